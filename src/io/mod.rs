@@ -1,0 +1,1 @@
+//! Writers and readers: OpenFOAM polyMesh, VTU for ParaView, JSON report.

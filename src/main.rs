@@ -1,0 +1,11 @@
+//! The `hexdom` binary: see `hexdom --help`.
+
+fn main() {
+    match hexdom::cli::run() {
+        Ok(code) => std::process::exit(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::exit(1);
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! Runs the stages for each region, timing each one.

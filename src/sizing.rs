@@ -1,0 +1,1 @@
+//! The size field: target edge length at any point of the domain.

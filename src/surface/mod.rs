@@ -1,0 +1,31 @@
+//! The wall surface: vertices, triangles and the patch of each triangle;
+//! readers, repair, topology, regions and built-in shapes.
+
+use glam::DVec3;
+
+/// A triangulated surface with a patch label per triangle.
+///
+/// Triangles are counter-clockwise seen from the side their normal points
+/// to. Topology (edges, shells, regions) lives in separate types built from
+/// this one; `Surface` itself is plain data.
+#[derive(Clone, Debug, Default)]
+pub struct Surface {
+    pub points: Vec<DVec3>,
+    pub triangles: Vec<[u32; 3]>,
+    /// Patch index of each triangle, into `patch_names`.
+    pub patch: Vec<u32>,
+    pub patch_names: Vec<String>,
+}
+
+impl Surface {
+    /// The three corner positions of triangle `t`.
+    #[inline]
+    pub fn corners(&self, t: usize) -> [DVec3; 3] {
+        let [a, b, c] = self.triangles[t];
+        [
+            self.points[a as usize],
+            self.points[b as usize],
+            self.points[c as usize],
+        ]
+    }
+}
