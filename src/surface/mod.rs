@@ -1,6 +1,8 @@
 //! The wall surface: vertices, triangles and the patch of each triangle;
 //! readers, repair, topology, regions and built-in shapes.
 
+pub mod edges;
+
 use glam::DVec3;
 
 /// A triangulated surface with a patch label per triangle.
