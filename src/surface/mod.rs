@@ -2,6 +2,12 @@
 //! readers, repair, topology, regions and built-in shapes.
 
 pub mod edges;
+pub mod error;
+pub mod info;
+pub mod intersections;
+pub mod read;
+pub mod repair;
+pub mod topology;
 
 use glam::DVec3;
 
