@@ -146,7 +146,10 @@ fn binary_stl_round_trip_keeps_f32_values_exactly() {
     // Writing the f32 values again and reading gives identical data.
     let path2 = dir.path().join("box2.stl");
     write_stl_binary(&b, &path2).unwrap();
-    assert_eq!(std::fs::read(&path).unwrap(), std::fs::read(&path2).unwrap());
+    assert_eq!(
+        std::fs::read(&path).unwrap(),
+        std::fs::read(&path2).unwrap()
+    );
 }
 
 const CUBE_OBJ: &str = "\
@@ -326,12 +329,21 @@ fn nan_coordinates_are_errors_with_their_place() {
     let bad = text.replacen("vertex 0 0 0", "vertex 0 NaN 0", 1);
     let e = err_of(bad.as_bytes(), "n.stl");
     assert!(
-        matches!(e, SurfaceError::NonFinite { at: Location::Line(4), .. }),
+        matches!(
+            e,
+            SurfaceError::NonFinite {
+                at: Location::Line(4),
+                ..
+            }
+        ),
         "{e}"
     );
     assert!(e.to_string().contains("n.stl: line 4"), "{e}");
     let bad = text.replacen("vertex 0 0 0", "vertex 0 0 inf", 1);
-    assert!(matches!(err_of(bad.as_bytes(), "n.stl"), SurfaceError::NonFinite { .. }));
+    assert!(matches!(
+        err_of(bad.as_bytes(), "n.stl"),
+        SurfaceError::NonFinite { .. }
+    ));
     // Binary: a NaN in triangle 3.
     let s = Surface {
         points: pts.clone(),
@@ -350,7 +362,10 @@ fn nan_coordinates_are_errors_with_their_place() {
         matches!(
             e,
             SurfaceError::NonFinite {
-                at: Location::Triangle { index: 3, offset: 234 },
+                at: Location::Triangle {
+                    index: 3,
+                    offset: 234
+                },
                 ..
             }
         ),
@@ -370,7 +385,10 @@ fn empty_unknown_and_malformed_files_are_clear_errors() {
     let e = read_surface(&path).unwrap_err();
     assert!(matches!(e, SurfaceError::Empty { .. }));
     assert!(e.to_string().contains("empty.stl"), "{e}");
-    assert!(matches!(err_of(b" \n\n", "e.obj"), SurfaceError::Empty { .. }));
+    assert!(matches!(
+        err_of(b" \n\n", "e.obj"),
+        SurfaceError::Empty { .. }
+    ));
     assert!(matches!(
         err_of(b"solid x\nendsolid x\n", "e.stl"),
         SurfaceError::NoTriangles { .. }
@@ -381,11 +399,22 @@ fn empty_unknown_and_malformed_files_are_clear_errors() {
     assert!(matches!(e, SurfaceError::Io { .. }), "{e}");
     let e = err_of(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -4\n", "i.obj");
     assert!(
-        matches!(e, SurfaceError::IndexOutOfRange { line: 4, index: -4, count: 3, .. }),
+        matches!(
+            e,
+            SurfaceError::IndexOutOfRange {
+                line: 4,
+                index: -4,
+                count: 3,
+                ..
+            }
+        ),
         "{e}"
     );
     let e = err_of(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n", "i.obj");
-    assert!(matches!(e, SurfaceError::IndexOutOfRange { index: 0, .. }), "{e}");
+    assert!(
+        matches!(e, SurfaceError::IndexOutOfRange { index: 0, .. }),
+        "{e}"
+    );
     let e = err_of(
         b"solid s\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 0\n",
         "cut.stl",
@@ -435,7 +464,10 @@ fn blob_is_one_closed_shell_of_volume_3_817() {
     let report = hexdom::surface::info::info_report(&path).unwrap();
     assert!(report.contains("closed, volume 3.81"), "{report}");
     assert!(report.contains("open edges (holes): 0"), "{report}");
-    assert!(report.contains("self-intersecting triangle pairs: 0"), "{report}");
+    assert!(
+        report.contains("self-intersecting triangle pairs: 0"),
+        "{report}"
+    );
 }
 
 #[test]
