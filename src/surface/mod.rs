@@ -2,6 +2,9 @@
 //! readers, repair, topology, regions and built-in shapes.
 
 pub mod edges;
+pub mod inside;
+pub mod regions;
+pub mod shapes;
 
 use glam::DVec3;
 
