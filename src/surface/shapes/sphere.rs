@@ -1,0 +1,288 @@
+//! Spheres and ellipsoids from a geodesic subdivision of the icosahedron.
+//!
+//! Each of the 20 faces is split into `n²` triangles by a barycentric grid
+//! (one subdivision of frequency `n` rather than repeated halving, so that
+//! the edge size can be met without overshooting by a factor of two), and
+//! the grid points are projected to the sphere. Ellipsoids stretch that
+//! sphere and then relax the vertices along the surface, which evens out
+//! the stretched triangles.
+
+use super::{check_count, finite, one_patch, positive, ShapeError};
+use crate::surface::Surface;
+use glam::DVec3;
+use rustc_hash::FxHashMap;
+
+/// Unit-sphere points and outward triangles of the frequency-`n` geodesic
+/// icosphere.
+fn geodesic(n: usize) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    let phi = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut corners = Vec::with_capacity(12);
+    for s1 in [-1.0, 1.0] {
+        for s2 in [-1.0, 1.0] {
+            corners.push(DVec3::new(0.0, s1, s2 * phi));
+            corners.push(DVec3::new(s1, s2 * phi, 0.0));
+            corners.push(DVec3::new(s2 * phi, 0.0, s1));
+        }
+    }
+    // Faces are the triples of mutually adjacent corners (edge length 2),
+    // turned so that they face outward.
+    let mut faces = vec![];
+    for i in 0..12 {
+        for j in i + 1..12 {
+            for k in j + 1..12 {
+                let adj = |a: usize, b: usize| (corners[a].distance(corners[b]) - 2.0).abs() < 1e-9;
+                if adj(i, j) && adj(j, k) && adj(i, k) {
+                    let (a, b, c) = (corners[i], corners[j], corners[k]);
+                    if (b - a).cross(c - a).dot(a + b + c) > 0.0 {
+                        faces.push([i, j, k]);
+                    } else {
+                        faces.push([i, k, j]);
+                    }
+                }
+            }
+        }
+    }
+    debug_assert_eq!(faces.len(), 20);
+    let mut index: FxHashMap<[(usize, usize); 3], u32> = FxHashMap::default();
+    let mut points = vec![];
+    let mut triangles = Vec::with_capacity(20 * n * n);
+    for f in &faces {
+        // Grid point (i, j) has weights (n - i - j, i, j) on the corners;
+        // the key is the sorted list of (corner, weight) with weight > 0,
+        // so points on shared icosahedron edges and corners are shared.
+        let mut vid = |i: usize, j: usize| -> u32 {
+            let w = [(f[0], n - i - j), (f[1], i), (f[2], j)];
+            let mut key = w.map(|(c, wt)| if wt == 0 { (usize::MAX, 0) } else { (c, wt) });
+            key.sort();
+            *index.entry(key).or_insert_with(|| {
+                let p = w
+                    .iter()
+                    .fold(DVec3::ZERO, |acc, &(c, wt)| acc + corners[c] * wt as f64);
+                points.push(p.normalize());
+                (points.len() - 1) as u32
+            })
+        };
+        for j in 0..n {
+            for i in 0..n - j {
+                let (p00, p10, p01) = (vid(i, j), vid(i + 1, j), vid(i, j + 1));
+                triangles.push([p00, p10, p01]);
+                if i + j + 1 < n {
+                    let p11 = vid(i + 1, j + 1);
+                    triangles.push([p10, p11, p01]);
+                }
+            }
+        }
+    }
+    (points, triangles)
+}
+
+fn max_edge(points: &[DVec3], triangles: &[[u32; 3]]) -> f64 {
+    triangles
+        .iter()
+        .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
+        .map(|(a, b)| points[a as usize].distance(points[b as usize]))
+        .fold(0.0, f64::max)
+}
+
+/// A sphere of `radius` around `center` with every edge at most `size`.
+/// Vertices lie on the sphere; triangles face outward, patch `patch`.
+pub fn icosphere(
+    center: DVec3,
+    radius: f64,
+    size: f64,
+    patch: &str,
+) -> Result<Surface, ShapeError> {
+    const SHAPE: &str = "sphere";
+    finite(SHAPE, "centre", center)?;
+    positive(SHAPE, "radius", radius)?;
+    positive(SHAPE, "size", size)?;
+    check_count(SHAPE, 4.0 * std::f64::consts::PI * radius * radius, size)?;
+    // Icosahedron edge on the unit sphere is 1.0515; the projection
+    // stretches the grid near face centres, so correct once by measurement.
+    let mut n = ((1.0515 * radius / size).ceil() as usize).max(1);
+    let (p, t) = geodesic(n);
+    let e = max_edge(&p, &t) * radius;
+    if e > size {
+        n = ((n as f64 * e / size).ceil() as usize).max(n + 1);
+    }
+    let (mut points, triangles) = loop {
+        let (p, t) = geodesic(n);
+        if max_edge(&p, &t) * radius <= size {
+            break (p, t);
+        }
+        n += 1;
+    };
+    for p in &mut points {
+        *p = center + *p * radius;
+    }
+    Ok(one_patch(points, triangles, patch))
+}
+
+/// Approximate ellipsoid area (Knud Thomsen's formula, within about 1%).
+fn ellipsoid_area(s: DVec3) -> f64 {
+    let p = 1.6075;
+    let (a, b, c) = (s.x.powf(p), s.y.powf(p), s.z.powf(p));
+    4.0 * std::f64::consts::PI * ((a * b + a * c + b * c) / 3.0).powf(1.0 / p)
+}
+
+/// Vertex neighbours of a triangle mesh (each undirected edge once per end).
+fn neighbours(n_points: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
+    let mut nb: Vec<Vec<u32>> = vec![vec![]; n_points];
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            // Each edge of a closed mesh is seen twice, once per direction;
+            // keep the a → b direction of one of them for both ends.
+            if a < b {
+                nb[a as usize].push(b);
+                nb[b as usize].push(a);
+            }
+        }
+    }
+    nb
+}
+
+/// An ellipsoid with semi-axes `semi_axes` (along x, y, z) around `center`,
+/// edges at most about `size`. Vertices lie on the ellipsoid; triangles
+/// face outward, patch `patch`.
+pub fn ellipsoid(
+    center: DVec3,
+    semi_axes: DVec3,
+    size: f64,
+    patch: &str,
+) -> Result<Surface, ShapeError> {
+    const SHAPE: &str = "ellipsoid";
+    finite(SHAPE, "centre", center)?;
+    for (k, what) in ["semi-axis x", "semi-axis y", "semi-axis z"]
+        .iter()
+        .enumerate()
+    {
+        positive(SHAPE, what, semi_axes[k])?;
+    }
+    positive(SHAPE, "size", size)?;
+    let area = ellipsoid_area(semi_axes);
+    check_count(SHAPE, area, size)?;
+    // Frequency from the area an equilateral triangle of edge `size` covers,
+    // then raised until the relaxed mesh meets the size.
+    let tri_area = 3f64.sqrt() / 4.0 * size * size;
+    let mut n = ((area / tri_area / 20.0).sqrt().ceil() as usize).max(1);
+    for _ in 0..8 {
+        let (points, triangles) = relaxed_ellipsoid(n, semi_axes);
+        let e = max_edge(&points, &triangles);
+        if e <= size * 1.05 {
+            let points = points.into_iter().map(|p| center + p).collect();
+            return Ok(one_patch(points, triangles, patch));
+        }
+        n = ((n as f64 * e / size).ceil() as usize).max(n + 1);
+    }
+    Err(ShapeError::Invalid {
+        shape: SHAPE,
+        why: format!("could not meet size {size} for semi-axes {semi_axes}"),
+    })
+}
+
+/// A stretched icosphere of frequency `n`, relaxed along the ellipsoid.
+fn relaxed_ellipsoid(n: usize, semi_axes: DVec3) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    let (unit, triangles) = geodesic(n);
+    let onto = |p: DVec3| -> DVec3 {
+        // Back onto the ellipsoid along the ray from its centre.
+        let u = p / semi_axes;
+        semi_axes * (u / u.length())
+    };
+    let mut points: Vec<DVec3> = unit.iter().map(|&u| semi_axes * u).collect();
+    let ratio = semi_axes.max_element() / semi_axes.min_element();
+    if ratio > 1.0 + 1e-12 {
+        let nb = neighbours(points.len(), &triangles);
+        // Umbrella smoothing evens the spacing the stretch made uneven;
+        // more passes for finer meshes (diffusion length ∝ √passes).
+        let passes = (4.0 * n as f64).min(400.0) as usize;
+        let mut next = points.clone();
+        for _ in 0..passes {
+            for (i, p) in points.iter().enumerate() {
+                let avg =
+                    nb[i].iter().map(|&j| points[j as usize]).sum::<DVec3>() / nb[i].len() as f64;
+                next[i] = onto(*p + 0.5 * (avg - *p));
+            }
+            std::mem::swap(&mut points, &mut next);
+        }
+    }
+    (points, triangles)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::triangle::min_angle_deg;
+
+    fn volume(s: &Surface) -> f64 {
+        (0..s.triangles.len())
+            .map(|t| {
+                let [a, b, c] = s.corners(t);
+                a.dot(b.cross(c)) / 6.0
+            })
+            .sum()
+    }
+
+    #[test]
+    fn icosphere_meets_size_and_is_closed() {
+        let s = icosphere(DVec3::new(1.0, 2.0, 3.0), 0.5, 0.1, "ball").unwrap();
+        assert!(max_edge(&s.points, &s.triangles) <= 0.1);
+        let m = crate::surface::edges::EdgeMap::build(&s.triangles);
+        for e in 0..m.n_edges() {
+            let u = m.uses_of(e);
+            assert_eq!(u.len(), 2);
+            assert_ne!(u[0].forward, u[1].forward);
+        }
+        // Euler characteristic of a sphere.
+        assert_eq!(
+            s.points.len() as i64 - m.n_edges() as i64 + s.triangles.len() as i64,
+            2
+        );
+        for p in &s.points {
+            assert!((p.distance(DVec3::new(1.0, 2.0, 3.0)) - 0.5).abs() < 1e-12);
+        }
+        let exact = 4.0 / 3.0 * std::f64::consts::PI * 0.125;
+        let v = volume(&s);
+        // Translation does not change the enclosed volume of a closed shell.
+        assert!(v > 0.0 && (v - exact).abs() / exact < 0.02, "volume {v}");
+        let worst = (0..s.triangles.len())
+            .map(|t| {
+                let [a, b, c] = s.corners(t);
+                min_angle_deg(a, b, c)
+            })
+            .fold(90.0, f64::min);
+        assert!(worst > 45.0, "min angle {worst}");
+    }
+
+    #[test]
+    fn ellipsoid_has_good_triangles() {
+        let axes = DVec3::new(4.0, 2.0, 2.0);
+        let s = ellipsoid(DVec3::ZERO, axes, 0.4, "outer").unwrap();
+        for p in &s.points {
+            assert!(((*p / axes).length() - 1.0).abs() < 1e-12);
+        }
+        assert!(max_edge(&s.points, &s.triangles) <= 0.4 * 1.05);
+        let exact = 4.0 / 3.0 * std::f64::consts::PI * 16.0;
+        let v = volume(&s);
+        assert!((v - exact).abs() / exact < 0.02, "volume {v}");
+        let worst = (0..s.triangles.len())
+            .map(|t| {
+                let [a, b, c] = s.corners(t);
+                min_angle_deg(a, b, c)
+            })
+            .fold(90.0, f64::min);
+        assert!(worst > 25.0, "min angle {worst}");
+    }
+
+    #[test]
+    fn bad_arguments_are_errors() {
+        assert!(icosphere(DVec3::ZERO, -1.0, 0.1, "x").is_err());
+        assert!(icosphere(DVec3::ZERO, 1.0, 0.0, "x").is_err());
+        assert!(icosphere(DVec3::NAN, 1.0, 0.1, "x").is_err());
+        assert!(matches!(
+            icosphere(DVec3::ZERO, 1.0, 1e-6, "x"),
+            Err(ShapeError::TooFine { .. })
+        ));
+        assert!(ellipsoid(DVec3::ZERO, DVec3::new(1.0, 0.0, 1.0), 0.1, "x").is_err());
+    }
+}
