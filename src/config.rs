@@ -401,10 +401,7 @@ impl LoadedCase {
     /// resolve relative file names.
     pub fn from_str(text: &str, path: &Path) -> Result<LoadedCase, ConfigError> {
         let case: Case = toml::from_str(text).map_err(|e| {
-            let (line, column) = e
-                .span()
-                .map(|s| line_col(text, s.start))
-                .unwrap_or((0, 0));
+            let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
             ConfigError::Parse {
                 path: path.to_path_buf(),
                 line,
@@ -485,7 +482,10 @@ impl Case {
                 if present {
                     Ok(())
                 } else {
-                    Err(bad(key(name), format!("required for shape {:?}", g.shape.unwrap())))
+                    Err(bad(
+                        key(name),
+                        format!("required for shape {:?}", g.shape.unwrap()),
+                    ))
                 }
             };
             match g.shape {
@@ -520,17 +520,29 @@ impl Case {
             if let Some(l) = &p.layers {
                 let key = |k: &str| format!("patches.{name}.layers.{k}");
                 if l.count == 0 {
-                    return Err(bad(key("count"), "must be at least 1 (remove [layers] for none)".into()));
+                    return Err(bad(
+                        key("count"),
+                        "must be at least 1 (remove [layers] for none)".into(),
+                    ));
                 }
                 if l.count > 200 {
-                    return Err(bad(key("count"), format!("{} layers is more than the 200 allowed", l.count)));
+                    return Err(bad(
+                        key("count"),
+                        format!("{} layers is more than the 200 allowed", l.count),
+                    ));
                 }
                 if !(l.growth.is_finite() && (1.0..=3.0).contains(&l.growth)) {
-                    return Err(bad(key("growth"), format!("must be in [1, 3], got {}", l.growth)));
+                    return Err(bad(
+                        key("growth"),
+                        format!("must be in [1, 3], got {}", l.growth),
+                    ));
                 }
                 match (l.first_height, l.total_thickness) {
                     (None, None) => {
-                        return Err(bad(key("first_height"), "give `first_height` or `total_thickness`".into()))
+                        return Err(bad(
+                            key("first_height"),
+                            "give `first_height` or `total_thickness`".into(),
+                        ))
                     }
                     (Some(_), Some(_)) => {
                         return Err(bad(
@@ -583,22 +595,34 @@ impl Case {
         let mut names = std::collections::BTreeSet::new();
         for (i, r) in self.regions.iter().enumerate() {
             if !names.insert(&r.name) {
-                return Err(bad(format!("regions[{i}].name"), format!("region `{}` is named twice", r.name)));
+                return Err(bad(
+                    format!("regions[{i}].name"),
+                    format!("region `{}` is named twice", r.name),
+                ));
             }
             if !valid_name(&r.name) {
-                return Err(bad(format!("regions[{i}].name"), "use letters, digits and _ only".into()));
+                return Err(bad(
+                    format!("regions[{i}].name"),
+                    "use letters, digits and _ only".into(),
+                ));
             }
         }
         if let Some(f) = self.layers.max_fill {
             if !(f > 0.0 && f < 1.0) {
-                return Err(bad("layers.max_fill".into(), format!("must be in (0, 1), got {f}")));
+                return Err(bad(
+                    "layers.max_fill".into(),
+                    format!("must be in (0, 1), got {f}"),
+                ));
             }
         }
         if let Some(c) = self.octree.carve_distance {
             positive("octree.carve_distance".into(), c)?;
         }
         if self.output.formats.is_empty() {
-            return Err(bad("output.formats".into(), "list at least one of \"openfoam\", \"vtu\"".into()));
+            return Err(bad(
+                "output.formats".into(),
+                "list at least one of \"openfoam\", \"vtu\"".into(),
+            ));
         }
         Ok(())
     }
@@ -614,7 +638,10 @@ fn check_box(
         return Err(bad(key.into(), "coordinates must be finite".into()));
     }
     if (0..3).any(|k| max[k] <= min[k]) {
-        return Err(bad(key.into(), format!("max {max:?} must exceed min {min:?} on every axis")));
+        return Err(bad(
+            key.into(),
+            format!("max {max:?} must exceed min {min:?} on every axis"),
+        ));
     }
     Ok(())
 }

@@ -1,1 +1,0 @@
-//! Runs the stages for each region, timing each one.

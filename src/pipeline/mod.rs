@@ -1,0 +1,3 @@
+//! Runs the stages for each region, timing each one, and writes the case.
+
+pub mod surface_input;
