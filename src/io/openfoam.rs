@@ -1,0 +1,461 @@
+//! OpenFOAM case writer: `constant/polyMesh` in ascii or binary, the
+//! minimal `system/` dictionaries, `<case>.foam`, and the multi-region
+//! layout (`constant/<region>/polyMesh`, `constant/regionProperties`,
+//! `system/<region>/`) that chtMultiRegionFoam expects.
+//!
+//! A case is written into a temporary sibling directory and renamed into
+//! place at the end, so a failure never leaves a half-written case.
+
+use super::IoError;
+use crate::mesh::polymesh::{PatchKind, PolyMesh};
+use std::fmt::Write as _;
+use std::fs;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Ascii or binary polyMesh files.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Format {
+    #[default]
+    Ascii,
+    Binary,
+}
+
+/// How to write a case.
+#[derive(Clone, Debug, Default)]
+pub struct WriteOptions {
+    pub format: Format,
+    /// Replace `dir` when it already exists (it is removed entirely).
+    pub overwrite: bool,
+    /// Regions written as `solid` in `regionProperties` (the others are fluid).
+    pub solid_regions: Vec<String>,
+}
+
+/// Writes a single-region case to `dir` (`constant/polyMesh`, `system/`,
+/// `<name>.foam`). Errors when `dir` exists and `opts.overwrite` is off.
+pub fn write_case(dir: &Path, mesh: &PolyMesh, opts: &WriteOptions) -> Result<(), IoError> {
+    in_temp_dir(dir, opts, |tmp| {
+        write_polymesh(&tmp.join("constant/polyMesh"), mesh, opts.format)?;
+        write_system(&tmp.join("system"), true)?;
+        Ok(())
+    })
+}
+
+/// Writes a multi-region case: `constant/<region>/polyMesh` per region,
+/// `constant/regionProperties`, `system/<region>/{fvSchemes,fvSolution}`.
+/// Region names must be distinct, non-empty words.
+pub fn write_case_regions(
+    dir: &Path,
+    regions: &[(String, PolyMesh)],
+    opts: &WriteOptions,
+) -> Result<(), IoError> {
+    for (i, (name, _)) in regions.iter().enumerate() {
+        if !is_word(name) {
+            return Err(IoError::Invalid(format!(
+                "region name '{name}' is not an OpenFOAM word"
+            )));
+        }
+        if regions[..i].iter().any(|(n, _)| n == name) {
+            return Err(IoError::Invalid(format!("region '{name}' given twice")));
+        }
+    }
+    in_temp_dir(dir, opts, |tmp| {
+        for (name, mesh) in regions {
+            write_polymesh(
+                &tmp.join("constant").join(name).join("polyMesh"),
+                mesh,
+                opts.format,
+            )?;
+            write_system(&tmp.join("system").join(name), false)?;
+        }
+        write_system(&tmp.join("system"), true)?;
+        let mut s = header(
+            "dictionary",
+            "constant",
+            "regionProperties",
+            Format::Ascii,
+            None,
+        );
+        s.push_str("regions\n(\n");
+        let (solid, fluid): (Vec<&String>, Vec<&String>) = regions
+            .iter()
+            .map(|(n, _)| n)
+            .partition(|n| opts.solid_regions.contains(n));
+        for (kind, list) in [("fluid", fluid), ("solid", solid)] {
+            let names: Vec<&str> = list.iter().map(|s| s.as_str()).collect();
+            let _ = writeln!(s, "    {kind:<8} ({})", names.join(" "));
+        }
+        s.push_str(");\n\n// ************************************************************************* //\n");
+        write_file(&tmp.join("constant/regionProperties"), s.as_bytes())
+    })
+}
+
+fn is_word(s: &str) -> bool {
+    !s.is_empty()
+        && s.chars()
+            .all(|c| !c.is_whitespace() && !"\"'/;{}()[]#$\\".contains(c))
+}
+
+/// Runs `body` on a fresh temporary sibling of `dir`, then renames it to
+/// `dir` (replacing it when allowed). The temporary is removed on error.
+fn in_temp_dir(
+    dir: &Path,
+    opts: &WriteOptions,
+    body: impl FnOnce(&Path) -> Result<(), IoError>,
+) -> Result<(), IoError> {
+    let name = dir
+        .file_name()
+        .ok_or_else(|| IoError::Invalid(format!("case path {} has no name", dir.display())))?
+        .to_string_lossy()
+        .to_string();
+    let parent = match dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if dir.exists() && !opts.overwrite {
+        return Err(IoError::Exists(dir.to_path_buf()));
+    }
+    fs::create_dir_all(&parent).map_err(|e| IoError::io(&parent, e))?;
+    let tmp = parent.join(format!(".{name}.hexdom-tmp-{}", std::process::id()));
+    if tmp.exists() {
+        fs::remove_dir_all(&tmp).map_err(|e| IoError::io(&tmp, e))?;
+    }
+    fs::create_dir_all(&tmp).map_err(|e| IoError::io(&tmp, e))?;
+    let result = body(&tmp).and_then(|_| write_file(&tmp.join(format!("{name}.foam")), b""));
+    if let Err(e) = result {
+        let _ = fs::remove_dir_all(&tmp);
+        return Err(e);
+    }
+    if dir.exists() {
+        let old = parent.join(format!(".{name}.hexdom-old-{}", std::process::id()));
+        fs::rename(dir, &old).map_err(|e| IoError::io(dir, e))?;
+        fs::rename(&tmp, dir).map_err(|e| IoError::io(dir, e))?;
+        fs::remove_dir_all(&old).map_err(|e| IoError::io(&old, e))?;
+    } else {
+        fs::rename(&tmp, dir).map_err(|e| IoError::io(dir, e))?;
+    }
+    Ok(())
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
+    if let Some(p) = path.parent() {
+        fs::create_dir_all(p).map_err(|e| IoError::io(p, e))?;
+    }
+    fs::write(path, bytes).map_err(|e| IoError::io(path, e))
+}
+
+/// The `FoamFile` header of a file.
+fn header(class: &str, location: &str, object: &str, format: Format, note: Option<&str>) -> String {
+    let mut s = String::new();
+    s.push_str(
+        "/*--------------------------------*- C++ -*----------------------------------*\\\n",
+    );
+    s.push_str("  Written by hexdom, a hex-dominant mesh generator (OpenFOAM format)\n");
+    s.push_str(
+        "\\*---------------------------------------------------------------------------*/\n",
+    );
+    s.push_str("FoamFile\n{\n    version     2.0;\n");
+    let _ = writeln!(
+        s,
+        "    format      {};",
+        if format == Format::Binary {
+            "binary"
+        } else {
+            "ascii"
+        }
+    );
+    if format == Format::Binary {
+        s.push_str("    arch        \"LSB;label=32;scalar=64\";\n");
+    }
+    let _ = writeln!(s, "    class       {class};");
+    if let Some(n) = note {
+        let _ = writeln!(s, "    note        \"{n}\";");
+    }
+    let _ = writeln!(s, "    location    \"{location}\";");
+    let _ = writeln!(s, "    object      {object};");
+    s.push_str(
+        "}\n// * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //\n\n",
+    );
+    s
+}
+
+const FOOTER: &str =
+    "\n\n// ************************************************************************* //\n";
+
+struct File {
+    w: BufWriter<fs::File>,
+    path: PathBuf,
+}
+
+impl File {
+    fn create(path: &Path) -> Result<File, IoError> {
+        let f = fs::File::create(path).map_err(|e| IoError::io(path, e))?;
+        Ok(File {
+            w: BufWriter::with_capacity(1 << 20, f),
+            path: path.to_path_buf(),
+        })
+    }
+    fn put(&mut self, b: &[u8]) -> Result<(), IoError> {
+        self.w.write_all(b).map_err(|e| IoError::io(&self.path, e))
+    }
+    fn finish(mut self) -> Result<(), IoError> {
+        self.w.flush().map_err(|e| IoError::io(&self.path, e))?;
+        let f = self
+            .w
+            .into_inner()
+            .map_err(|e| IoError::io(&self.path, e.into_error()))?;
+        f.sync_all().map_err(|e| IoError::io(&self.path, e))
+    }
+}
+
+/// Writes a binary list: `\nN\n(` raw bytes `)`, or just the count when
+/// empty (OpenFOAM reads no delimiters for an empty binary list).
+fn put_binary_list<T: Copy>(
+    out: &mut File,
+    items: &[T],
+    le: impl Fn(T, &mut Vec<u8>),
+) -> Result<(), IoError> {
+    out.put(format!("\n{}\n", items.len()).as_bytes())?;
+    if !items.is_empty() {
+        out.put(b"(")?;
+        let mut buf = Vec::with_capacity(1 << 16);
+        for chunk in items.chunks(1 << 12) {
+            buf.clear();
+            for &x in chunk {
+                le(x, &mut buf);
+            }
+            out.put(&buf)?;
+        }
+        out.put(b")")?;
+    }
+    Ok(())
+}
+
+fn le_u32(x: u32, b: &mut Vec<u8>) {
+    b.extend_from_slice(&x.to_le_bytes());
+}
+
+fn put_ascii_labels(out: &mut File, labels: &[u32]) -> Result<(), IoError> {
+    out.put(format!("{}\n(\n", labels.len()).as_bytes())?;
+    let mut s = String::with_capacity(1 << 16);
+    for chunk in labels.chunks(1 << 13) {
+        s.clear();
+        for &l in chunk {
+            let _ = writeln!(s, "{l}");
+        }
+        out.put(s.as_bytes())?;
+    }
+    out.put(b")")
+}
+
+/// Writes `constant/polyMesh` (or a region's) into `dir`.
+pub fn write_polymesh(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<(), IoError> {
+    fs::create_dir_all(dir).map_err(|e| IoError::io(dir, e))?;
+    let location = dir
+        .components()
+        .rev()
+        .take(2)
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+        .map(|c| c.as_os_str().to_string_lossy().to_string())
+        .collect::<Vec<_>>()
+        .join("/");
+    let note = format!(
+        "nPoints:{}  nCells:{}  nFaces:{}  nInternalFaces:{}",
+        mesh.points.len(),
+        mesh.n_cells,
+        mesh.n_faces(),
+        mesh.n_internal_faces()
+    );
+
+    // points
+    let mut out = File::create(&dir.join("points"))?;
+    out.put(header("vectorField", &location, "points", format, None).as_bytes())?;
+    match format {
+        Format::Binary => {
+            put_binary_list(&mut out, &mesh.points, |p, b| {
+                for x in [p.x, p.y, p.z] {
+                    b.extend_from_slice(&x.to_le_bytes());
+                }
+            })?;
+        }
+        Format::Ascii => {
+            out.put(format!("{}\n(\n", mesh.points.len()).as_bytes())?;
+            let mut s = String::with_capacity(1 << 16);
+            for chunk in mesh.points.chunks(1 << 12) {
+                s.clear();
+                for p in chunk {
+                    let _ = writeln!(s, "({:?} {:?} {:?})", p.x, p.y, p.z);
+                }
+                out.put(s.as_bytes())?;
+            }
+            out.put(b")")?;
+        }
+    }
+    out.put(FOOTER.as_bytes())?;
+    out.finish()?;
+
+    // faces: faceList in ascii, faceCompactList in binary (as OpenFOAM does).
+    let mut out = File::create(&dir.join("faces"))?;
+    match format {
+        Format::Binary => {
+            out.put(header("faceCompactList", &location, "faces", format, None).as_bytes())?;
+            put_binary_list(&mut out, &mesh.face_offsets, le_u32)?;
+            put_binary_list(&mut out, &mesh.face_verts, le_u32)?;
+        }
+        Format::Ascii => {
+            out.put(header("faceList", &location, "faces", format, None).as_bytes())?;
+            out.put(format!("{}\n(\n", mesh.n_faces()).as_bytes())?;
+            let mut s = String::with_capacity(1 << 16);
+            for f in 0..mesh.n_faces() {
+                let v = mesh.face(f);
+                let _ = write!(s, "{}(", v.len());
+                for (i, x) in v.iter().enumerate() {
+                    if i > 0 {
+                        s.push(' ');
+                    }
+                    let _ = write!(s, "{x}");
+                }
+                s.push_str(")\n");
+                if s.len() > (1 << 16) {
+                    out.put(s.as_bytes())?;
+                    s.clear();
+                }
+            }
+            out.put(s.as_bytes())?;
+            out.put(b")")?;
+        }
+    }
+    out.put(FOOTER.as_bytes())?;
+    out.finish()?;
+
+    for (name, labels) in [("owner", &mesh.owner), ("neighbour", &mesh.neighbour)] {
+        let mut out = File::create(&dir.join(name))?;
+        out.put(header("labelList", &location, name, format, Some(&note)).as_bytes())?;
+        match format {
+            Format::Binary => put_binary_list(&mut out, labels, le_u32)?,
+            Format::Ascii => put_ascii_labels(&mut out, labels)?,
+        }
+        out.put(FOOTER.as_bytes())?;
+        out.finish()?;
+    }
+
+    // boundary
+    let mut s = header(
+        "polyBoundaryMesh",
+        &location,
+        "boundary",
+        Format::Ascii,
+        None,
+    );
+    let _ = writeln!(s, "{}\n(", mesh.patches.len());
+    for p in &mesh.patches {
+        let _ = writeln!(s, "    {}\n    {{", p.name);
+        let _ = writeln!(s, "        type            {};", p.kind.type_name());
+        if !p.in_groups.is_empty() {
+            let _ = writeln!(
+                s,
+                "        inGroups        {}({});",
+                p.in_groups.len(),
+                p.in_groups.join(" ")
+            );
+        }
+        let _ = writeln!(s, "        nFaces          {};", p.size);
+        let _ = writeln!(s, "        startFace       {};", p.start);
+        if let PatchKind::MappedWall {
+            sample_region,
+            sample_patch,
+        } = &p.kind
+        {
+            s.push_str("        sampleMode      nearestPatchFace;\n");
+            let _ = writeln!(s, "        sampleRegion    {sample_region};");
+            let _ = writeln!(s, "        samplePatch     {sample_patch};");
+            s.push_str("        offsetMode      uniform;\n        offset          (0 0 0);\n");
+        }
+        s.push_str("    }\n");
+    }
+    s.push(')');
+    s.push_str(FOOTER);
+    write_file(&dir.join("boundary"), s.as_bytes())?;
+
+    // Zones are small; they are written in ascii whatever the format.
+    let mut s = header("regIOobject", &location, "cellZones", Format::Ascii, None);
+    let _ = writeln!(s, "{}\n(", mesh.cell_zones.len());
+    for z in &mesh.cell_zones {
+        let _ = writeln!(s, "{}\n{{\n    type cellZone;", z.name);
+        s.push_str("cellLabels      List<label> ");
+        label_list_inline(&mut s, &z.cells);
+        s.push_str(";\n}\n");
+    }
+    s.push(')');
+    s.push_str(FOOTER);
+    write_file(&dir.join("cellZones"), s.as_bytes())?;
+
+    let mut s = header("regIOobject", &location, "faceZones", Format::Ascii, None);
+    let _ = writeln!(s, "{}\n(", mesh.face_zones.len());
+    for z in &mesh.face_zones {
+        let _ = writeln!(s, "{}\n{{\n    type faceZone;", z.name);
+        s.push_str("faceLabels      List<label> ");
+        label_list_inline(&mut s, &z.faces);
+        s.push_str(";\nflipMap         List<bool> ");
+        let flips: Vec<u32> = z.flip.iter().map(|&b| b as u32).collect();
+        label_list_inline(&mut s, &flips);
+        s.push_str(";\n}\n");
+    }
+    s.push(')');
+    s.push_str(FOOTER);
+    write_file(&dir.join("faceZones"), s.as_bytes())
+}
+
+fn label_list_inline(s: &mut String, labels: &[u32]) {
+    let _ = write!(s, "{}\n(\n", labels.len());
+    for l in labels {
+        let _ = writeln!(s, "{l}");
+    }
+    s.push(')');
+}
+
+/// Writes `controlDict` (when `control`), `fvSchemes` and `fvSolution`.
+fn write_system(dir: &Path, control: bool) -> Result<(), IoError> {
+    let loc = if control {
+        "system".to_string()
+    } else {
+        format!(
+            "system/{}",
+            dir.file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_default()
+        )
+    };
+    if control {
+        let mut s = header("dictionary", &loc, "controlDict", Format::Ascii, None);
+        s.push_str(
+            "application     simpleFoam;\nstartFrom       startTime;\nstartTime       0;\n\
+             stopAt          endTime;\nendTime         1;\ndeltaT          1;\n\
+             writeControl    timeStep;\nwriteInterval   1;\npurgeWrite      0;\n\
+             writeFormat     ascii;\nwritePrecision  6;\nwriteCompression off;\n\
+             timeFormat      general;\ntimePrecision   6;\nrunTimeModifiable true;",
+        );
+        s.push_str(FOOTER);
+        write_file(&dir.join("controlDict"), s.as_bytes())?;
+    }
+    let mut s = header("dictionary", &loc, "fvSchemes", Format::Ascii, None);
+    s.push_str(
+        "ddtSchemes\n{\n    default         steadyState;\n}\n\n\
+         gradSchemes\n{\n    default         Gauss linear;\n}\n\n\
+         divSchemes\n{\n    default         none;\n}\n\n\
+         laplacianSchemes\n{\n    default         Gauss linear corrected;\n}\n\n\
+         interpolationSchemes\n{\n    default         linear;\n}\n\n\
+         snGradSchemes\n{\n    default         corrected;\n}",
+    );
+    s.push_str(FOOTER);
+    write_file(&dir.join("fvSchemes"), s.as_bytes())?;
+    let mut s = header("dictionary", &loc, "fvSolution", Format::Ascii, None);
+    s.push_str(
+        "solvers\n{\n}\n\nSIMPLE\n{\n    nNonOrthogonalCorrectors 0;\n}\n\n\
+         PIMPLE\n{\n    nOuterCorrectors 1;\n}",
+    );
+    s.push_str(FOOTER);
+    write_file(&dir.join("fvSolution"), s.as_bytes())
+}

@@ -1,0 +1,390 @@
+//! VTU (VTK XML unstructured grid) writer for ParaView.
+//!
+//! Cells that are exactly a hexahedron, wedge (prism), pyramid or
+//! tetrahedron are written as those VTK types, their vertices ordered as
+//! VTK's cell models require (checked face by face against the model);
+//! every other cell is a `VTK_POLYHEDRON` with its face stream. Data are
+//! binary: raw appended, or base64 inline.
+
+use super::IoError;
+use crate::mesh::polymesh::PolyMesh;
+use crate::mesh::quality::{cell_shapes, CellShape, Metrics};
+use base64::Engine as _;
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::Path;
+
+/// How binary data are stored in the file.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Encoding {
+    /// One `<AppendedData encoding="raw">` block (smallest, fastest).
+    #[default]
+    Raw,
+    /// Base64 inside each `<DataArray>` (plain-text safe).
+    Base64,
+}
+
+/// Values of one cell data array.
+#[derive(Clone, Debug)]
+pub enum CellValues {
+    F64(Vec<f64>),
+    I32(Vec<i32>),
+}
+
+/// A named cell data array; it must have one value per cell.
+#[derive(Clone, Debug)]
+pub struct CellArray {
+    pub name: String,
+    pub values: CellValues,
+}
+
+const VTK_TETRA: u8 = 10;
+const VTK_HEXAHEDRON: u8 = 12;
+const VTK_WEDGE: u8 = 13;
+const VTK_PYRAMID: u8 = 14;
+const VTK_POLYHEDRON: u8 = 42;
+
+// VTK's cell models as outward faces over the model's vertex numbers.
+const HEX_FACES: &[&[usize]] = &[
+    &[0, 4, 7, 3],
+    &[1, 2, 6, 5],
+    &[0, 1, 5, 4],
+    &[3, 7, 6, 2],
+    &[0, 3, 2, 1],
+    &[4, 5, 6, 7],
+];
+const WEDGE_FACES: &[&[usize]] = &[
+    &[0, 1, 2],
+    &[3, 5, 4],
+    &[0, 3, 4, 1],
+    &[1, 4, 5, 2],
+    &[2, 5, 3, 0],
+];
+const PYR_FACES: &[&[usize]] = &[
+    &[0, 3, 2, 1],
+    &[0, 1, 4],
+    &[1, 2, 4],
+    &[2, 3, 4],
+    &[3, 0, 4],
+];
+const TET_FACES: &[&[usize]] = &[&[0, 1, 3], &[1, 2, 3], &[2, 0, 3], &[0, 2, 1]];
+
+/// The usual cell data: OpenFOAM shape code (0 hex, 1 prism, 2 wedge,
+/// 3 pyramid, 4 tet-wedge, 5 tet, 6 polyhedron), region (cell zone index
+/// or -1), volume, non-orthogonality (max over the cell's faces, degrees),
+/// skewness (max) and aspect ratio.
+pub fn standard_cell_arrays(mesh: &PolyMesh) -> Vec<CellArray> {
+    let shapes: Vec<i32> = cell_shapes(mesh)
+        .into_iter()
+        .map(|s| match s {
+            CellShape::Hex => 0,
+            CellShape::Prism => 1,
+            CellShape::Wedge => 2,
+            CellShape::Pyramid => 3,
+            CellShape::TetWedge => 4,
+            CellShape::Tet => 5,
+            CellShape::Polyhedron => 6,
+        })
+        .collect();
+    let mut region = vec![-1i32; mesh.n_cells];
+    for (z, zone) in mesh.cell_zones.iter().enumerate() {
+        for &c in &zone.cells {
+            region[c as usize] = z as i32;
+        }
+    }
+    let m = Metrics::compute(mesh);
+    vec![
+        CellArray {
+            name: "cellShape".into(),
+            values: CellValues::I32(shapes),
+        },
+        CellArray {
+            name: "region".into(),
+            values: CellValues::I32(region),
+        },
+        CellArray {
+            name: "volume".into(),
+            values: CellValues::F64(m.cell_volumes.clone()),
+        },
+        CellArray {
+            name: "nonOrthogonality".into(),
+            values: CellValues::F64(m.cell_non_ortho_deg(mesh)),
+        },
+        CellArray {
+            name: "skewness".into(),
+            values: CellValues::F64(m.cell_skewness(mesh)),
+        },
+        CellArray {
+            name: "aspectRatio".into(),
+            values: CellValues::F64(m.aspect_ratio),
+        },
+    ]
+}
+
+/// The cell's faces, outward, as vertex lists.
+fn outward_faces(mesh: &PolyMesh, cell: usize, faces: &[u32]) -> Vec<Vec<u32>> {
+    faces
+        .iter()
+        .map(|&f| {
+            let mut v = mesh.face(f as usize).to_vec();
+            if mesh.owner[f as usize] as usize != cell {
+                v.reverse();
+            }
+            v
+        })
+        .collect()
+}
+
+fn same_cycle(a: &[u32], b: &[u32]) -> bool {
+    a.len() == b.len()
+        && b.iter()
+            .position(|&x| x == a[0])
+            .is_some_and(|j| (0..a.len()).all(|i| a[i] == b[(j + i) % b.len()]))
+}
+
+/// Tries to number the cell's vertices as VTK model `model` with the given
+/// base face (model vertices `0..base.len()`), the rest reached by the edge
+/// leaving each base vertex; checks every model face against the cell.
+fn match_model(
+    faces: &[Vec<u32>],
+    base: Vec<u32>,
+    model: &[&[usize]],
+    n_verts: usize,
+) -> Option<Vec<u32>> {
+    let mut verts = base.clone();
+    if n_verts == base.len() + 1 {
+        // Apex: the one vertex not in the base.
+        let apex = faces.iter().flatten().find(|v| !base.contains(v))?;
+        verts.push(*apex);
+    } else {
+        for &b in &base {
+            let up = faces.iter().find_map(|f| {
+                (0..f.len()).find_map(|i| {
+                    let (x, y) = (f[i], f[(i + 1) % f.len()]);
+                    if x == b && !base.contains(&y) {
+                        Some(y)
+                    } else if y == b && !base.contains(&x) {
+                        Some(x)
+                    } else {
+                        None
+                    }
+                })
+            })?;
+            verts.push(up);
+        }
+    }
+    if verts.len() != n_verts {
+        return None;
+    }
+    for mf in model {
+        let want: Vec<u32> = mf.iter().map(|&i| verts[i]).collect();
+        if !faces.iter().any(|f| same_cycle(&want, f)) {
+            return None;
+        }
+    }
+    Some(verts)
+}
+
+/// VTK type and vertex numbering of a cell when it is exactly a VTK shape.
+fn vtk_shape(faces: &[Vec<u32>]) -> Option<(u8, Vec<u32>)> {
+    let n_tri = faces.iter().filter(|f| f.len() == 3).count();
+    let n_quad = faces.iter().filter(|f| f.len() == 4).count();
+    let rev = |f: &Vec<u32>| f.iter().rev().copied().collect::<Vec<u32>>();
+    match (faces.len(), n_tri, n_quad) {
+        (6, 0, 6) => match_model(faces, rev(&faces[0]), HEX_FACES, 8).map(|v| (VTK_HEXAHEDRON, v)),
+        (5, 2, 3) => {
+            let t = faces.iter().find(|f| f.len() == 3)?;
+            match_model(faces, t.clone(), WEDGE_FACES, 6).map(|v| (VTK_WEDGE, v))
+        }
+        (5, 4, 1) => {
+            let q = faces.iter().find(|f| f.len() == 4)?;
+            match_model(faces, rev(q), PYR_FACES, 5).map(|v| (VTK_PYRAMID, v))
+        }
+        (4, 4, 0) => match_model(faces, rev(&faces[0]), TET_FACES, 4).map(|v| (VTK_TETRA, v)),
+        _ => None,
+    }
+}
+
+struct Arrays {
+    xml: String,
+    appended: Vec<u8>,
+    enc: Encoding,
+}
+
+impl Arrays {
+    fn add(&mut self, ty: &str, name: &str, ncomp: usize, data: &[u8]) {
+        let comp = if ncomp > 1 {
+            format!(" NumberOfComponents=\"{ncomp}\"")
+        } else {
+            String::new()
+        };
+        let mut block = (data.len() as u64).to_le_bytes().to_vec();
+        block.extend_from_slice(data);
+        match self.enc {
+            Encoding::Raw => {
+                let _ = writeln!(
+                    self.xml,
+                    "        <DataArray type=\"{ty}\" Name=\"{name}\"{comp} format=\"appended\" offset=\"{}\"/>",
+                    self.appended.len()
+                );
+                self.appended.extend_from_slice(&block);
+            }
+            Encoding::Base64 => {
+                let _ = writeln!(
+                    self.xml,
+                    "        <DataArray type=\"{ty}\" Name=\"{name}\"{comp} format=\"binary\">\n          {}\n        </DataArray>",
+                    base64::engine::general_purpose::STANDARD.encode(&block)
+                );
+            }
+        }
+    }
+}
+
+fn le_i64(v: &[i64]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// Writes `mesh` as a `.vtu` file at `path` with the given cell data
+/// arrays (each with one value per cell).
+pub fn write_vtu(
+    path: &Path,
+    mesh: &PolyMesh,
+    cell_data: &[CellArray],
+    enc: Encoding,
+) -> Result<(), IoError> {
+    for a in cell_data {
+        let n = match &a.values {
+            CellValues::F64(v) => v.len(),
+            CellValues::I32(v) => v.len(),
+        };
+        if n != mesh.n_cells {
+            return Err(IoError::Invalid(format!(
+                "cell data '{}' has {n} values for {} cells",
+                a.name, mesh.n_cells
+            )));
+        }
+    }
+    let (off, cf) = mesh.cell_faces();
+    let mut connectivity: Vec<i64> = Vec::new();
+    let mut offsets: Vec<i64> = Vec::with_capacity(mesh.n_cells);
+    let mut types: Vec<u8> = Vec::with_capacity(mesh.n_cells);
+    let mut face_stream: Vec<i64> = Vec::new();
+    let mut face_offsets: Vec<i64> = Vec::with_capacity(mesh.n_cells);
+    let mut any_poly = false;
+    for c in 0..mesh.n_cells {
+        let faces = outward_faces(mesh, c, &cf[off[c] as usize..off[c + 1] as usize]);
+        match vtk_shape(&faces) {
+            Some((ty, verts)) => {
+                connectivity.extend(verts.iter().map(|&v| v as i64));
+                types.push(ty);
+                face_offsets.push(-1);
+            }
+            None => {
+                any_poly = true;
+                let mut verts: Vec<u32> = faces.iter().flatten().copied().collect();
+                verts.sort_unstable();
+                verts.dedup();
+                connectivity.extend(verts.iter().map(|&v| v as i64));
+                types.push(VTK_POLYHEDRON);
+                face_stream.push(faces.len() as i64);
+                for f in &faces {
+                    face_stream.push(f.len() as i64);
+                    face_stream.extend(f.iter().map(|&v| v as i64));
+                }
+                face_offsets.push(face_stream.len() as i64);
+            }
+        }
+        offsets.push(connectivity.len() as i64);
+    }
+
+    let mut arrays = Arrays {
+        xml: String::new(),
+        appended: Vec::new(),
+        enc,
+    };
+    let mut xml = String::new();
+    xml.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <UnstructuredGrid>\n");
+    let _ = writeln!(
+        xml,
+        "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
+        mesh.points.len(),
+        mesh.n_cells
+    );
+    let pts: Vec<u8> = mesh
+        .points
+        .iter()
+        .flat_map(|p| [p.x, p.y, p.z])
+        .flat_map(|x| x.to_le_bytes())
+        .collect();
+    arrays.add("Float64", "Points", 3, &pts);
+    xml.push_str("      <Points>\n");
+    xml.push_str(&std::mem::take(&mut arrays.xml));
+    xml.push_str("      </Points>\n      <Cells>\n");
+    arrays.add("Int64", "connectivity", 1, &le_i64(&connectivity));
+    arrays.add("Int64", "offsets", 1, &le_i64(&offsets));
+    arrays.add("UInt8", "types", 1, &types);
+    if any_poly {
+        arrays.add("Int64", "faces", 1, &le_i64(&face_stream));
+        arrays.add("Int64", "faceoffsets", 1, &le_i64(&face_offsets));
+    }
+    xml.push_str(&std::mem::take(&mut arrays.xml));
+    xml.push_str("      </Cells>\n      <CellData>\n");
+    for a in cell_data {
+        match &a.values {
+            CellValues::F64(v) => {
+                let b: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+                arrays.add("Float64", &a.name, 1, &b)
+            }
+            CellValues::I32(v) => {
+                let b: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+                arrays.add("Int32", &a.name, 1, &b)
+            }
+        }
+    }
+    xml.push_str(&std::mem::take(&mut arrays.xml));
+    xml.push_str("      </CellData>\n    </Piece>\n  </UnstructuredGrid>\n");
+
+    let file = std::fs::File::create(path).map_err(|e| IoError::io(path, e))?;
+    let mut w = std::io::BufWriter::new(file);
+    let mut put = |b: &[u8]| w.write_all(b).map_err(|e| IoError::io(path, e));
+    put(xml.as_bytes())?;
+    if enc == Encoding::Raw {
+        put(b"  <AppendedData encoding=\"raw\">\n   _")?;
+        put(&arrays.appended)?;
+        put(b"\n  </AppendedData>\n")?;
+    }
+    put(b"</VTKFile>\n")?;
+    drop(put);
+    w.flush().map_err(|e| IoError::io(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unit_hex_is_vtk_hexahedron() {
+        // Outward faces of the unit cube, vertex i at (i&1, (i>>1)&1, i>>2).
+        let faces: Vec<Vec<u32>> = vec![
+            vec![0, 2, 3, 1],
+            vec![4, 5, 7, 6],
+            vec![0, 1, 5, 4],
+            vec![2, 6, 7, 3],
+            vec![0, 4, 6, 2],
+            vec![1, 3, 7, 5],
+        ];
+        let (ty, v) = vtk_shape(&faces).unwrap();
+        assert_eq!(ty, VTK_HEXAHEDRON);
+        // The VTK base 0-1-2-3 has its normal towards 4-5-6-7.
+        let base: Vec<u32> = v[..4].to_vec();
+        assert!(same_cycle(
+            &base.iter().rev().copied().collect::<Vec<_>>(),
+            &faces[0]
+        ));
+        // A face split in two makes it a polyhedron.
+        let mut split = faces.clone();
+        split[0] = vec![0, 2, 3];
+        split.push(vec![0, 3, 1]);
+        assert!(vtk_shape(&split).is_none());
+    }
+}

@@ -1,0 +1,670 @@
+//! The mesh builder: matches the faces of a [`CellSoup`] into a
+//! [`PolyMesh`] ordered as OpenFOAM requires.
+//!
+//! Shared faces are matched by their vertex sets. Faces are bucketed by
+//! their smallest vertex id (a counting sort, so memory stays one `u32` per
+//! soup face), and inside a bucket the few candidates are compared by their
+//! sorted vertex lists. A matched pair must traverse its vertices in
+//! opposite cyclic order (both were given outward from their own cell).
+//! Every cell must be closed edge-wise: each directed edge of its faces has
+//! its reverse in another face of the same cell, which is exactly the
+//! "zipped" condition OpenFOAM's `zipUpMesh` establishes.
+
+use super::cells::{CellSoup, NO_PATCH};
+use super::polymesh::{CellZone, FaceZone, Patch, PatchSpec, PolyMesh};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// Face zone label of a soup face that is in no face zone.
+pub const NO_ZONE: u32 = u32::MAX;
+
+/// Face zones requested by the caller: `face_zone[f]` is the zone of soup
+/// face `f` (an index into `names`) or [`NO_ZONE`]. The zone's orientation
+/// is the outward normal of the labelled soup face (its cell's side); when
+/// both sides of an internal face are labelled, the owner side wins.
+#[derive(Clone, Copy, Debug)]
+pub struct FaceZoneInput<'a> {
+    pub names: &'a [String],
+    pub face_zone: &'a [u32],
+}
+
+/// Optional inputs of [`build_polymesh_with`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct BuildOptions<'a> {
+    pub face_zones: Option<FaceZoneInput<'a>>,
+}
+
+/// Why a soup could not be turned into a mesh. Every variant says where.
+#[derive(Debug, thiserror::Error)]
+pub enum MeshError {
+    #[error("malformed cell soup: {0}")]
+    Malformed(String),
+    #[error("cell {cell}: face {face} is degenerate ({why}): {at}")]
+    DegenerateFace {
+        cell: u32,
+        face: u32,
+        why: String,
+        at: String,
+    },
+    #[error(
+        "cell {cell}: face {face} has patch label {patch} but only {n_patches} patches were given"
+    )]
+    BadPatch {
+        cell: u32,
+        face: u32,
+        patch: u32,
+        n_patches: usize,
+    },
+    #[error("cell {cell} has zone {zone} but only {n_zones} zone names were given")]
+    BadZone {
+        cell: u32,
+        zone: u32,
+        n_zones: usize,
+    },
+    #[error("face used by {} cells ({cells:?}), at most two may share a face: {at}", cells.len())]
+    SharedByMany { cells: Vec<u32>, at: String },
+    #[error("cell {cell}: face {face} has no patch but no other cell has it (a big face beside split faces must be split by the caller): {at}")]
+    Unmatched { cell: u32, face: u32, at: String },
+    #[error("cells {a} and {b} share a face with the same orientation (one of them is inverted or mis-oriented): {at}")]
+    SameOrientation { a: u32, b: u32, at: String },
+    #[error("cells {a} and {b} share a face's vertex set but not its cyclic vertex order: {at}")]
+    OrderMismatch { a: u32, b: u32, at: String },
+    #[error("cell {cell} uses the same face twice: {at}")]
+    FaceTwice { cell: u32, at: String },
+    #[error("cells {a} and {b} share a face labelled as boundary patch '{patch}' (a matched face must carry NO_PATCH): {at}")]
+    MatchedWithPatch {
+        a: u32,
+        b: u32,
+        patch: String,
+        at: String,
+    },
+    #[error("cell {cell} is open: edge {from}->{to} from ({}) to ({}) {why} (unzipped hanging node?)", fmt_p(*pa), fmt_p(*pb))]
+    OpenCell {
+        cell: u32,
+        from: u32,
+        to: u32,
+        pa: glam::DVec3,
+        pb: glam::DVec3,
+        why: &'static str,
+    },
+    #[error("face zones: {0}")]
+    FaceZone(String),
+}
+
+fn fmt_p(p: glam::DVec3) -> String {
+    format!("{} {} {}", p.x, p.y, p.z)
+}
+
+/// Describes soup face `f` for an error: its vertices and their coordinates.
+fn describe_face(soup: &CellSoup, f: usize) -> String {
+    let verts = soup.face(f);
+    let mut s = format!("soup face {f} with vertices {verts:?} at");
+    for &v in verts {
+        if let Some(p) = soup.points.get(v as usize) {
+            s.push_str(&format!(" ({})", fmt_p(*p)));
+        }
+    }
+    s
+}
+
+/// Builds the mesh from cells given as outward-oriented polygons.
+///
+/// `patches` names the boundary patches that soup faces' labels index;
+/// `zone_names` names the cell zones that `soup.cell_zone` indexes (empty:
+/// no cell zones are written). Precondition: shared faces have identical
+/// vertex sets from both sides (run [`super::zip::zip_soup`] first when the
+/// soup has hanging nodes). Returns the ordered mesh or an error saying
+/// which cell and where.
+pub fn build_polymesh(
+    soup: &CellSoup,
+    patches: &[PatchSpec],
+    zone_names: &[String],
+) -> Result<PolyMesh, MeshError> {
+    build_polymesh_with(soup, patches, zone_names, &BuildOptions::default())
+}
+
+/// [`build_polymesh`] with face zones.
+pub fn build_polymesh_with(
+    soup: &CellSoup,
+    patches: &[PatchSpec],
+    zone_names: &[String],
+    opts: &BuildOptions,
+) -> Result<PolyMesh, MeshError> {
+    validate(soup, patches, zone_names, opts)?;
+    let n_faces = soup.n_faces();
+    let n_cells = soup.n_cells();
+
+    let mut face_cell = vec![0u32; n_faces];
+    for c in 0..n_cells {
+        for f in soup.cell_faces(c) {
+            face_cell[f] = c as u32;
+        }
+    }
+
+    let partner = match_faces(soup, &face_cell, patches)?;
+    check_closed(soup, &partner, &face_cell)?;
+
+    // Internal faces in upper-triangular order come straight from walking
+    // cells in order and sorting each cell's higher neighbours.
+    const BLOCK: usize = 4096;
+    let n_blocks = n_cells.div_ceil(BLOCK);
+    let blocks: Vec<(Vec<(u32, u32)>, Vec<(u32, u32)>)> = (0..n_blocks)
+        .into_par_iter()
+        .map(|b| {
+            let mut internal = Vec::new();
+            let mut boundary = Vec::new();
+            let mut local = Vec::new();
+            for c in b * BLOCK..((b + 1) * BLOCK).min(n_cells) {
+                local.clear();
+                for f in soup.cell_faces(c) {
+                    let p = partner[f].load(Ordering::Relaxed);
+                    if p == u32::MAX {
+                        boundary.push((soup.face_patch[f], f as u32));
+                    } else {
+                        let nc = face_cell[p as usize];
+                        if nc as usize > c {
+                            local.push((nc, f as u32));
+                        }
+                    }
+                }
+                local.sort_unstable();
+                internal.extend_from_slice(&local);
+            }
+            (internal, boundary)
+        })
+        .collect();
+    let n_internal: usize = blocks.iter().map(|b| b.0.len()).sum();
+    let n_boundary: usize = blocks.iter().map(|b| b.1.len()).sum();
+    let n_out = n_internal + n_boundary;
+
+    // Output face order: soup face ids (the owner's copy).
+    let mut order: Vec<u32> = Vec::with_capacity(n_out);
+    let mut neighbour: Vec<u32> = Vec::with_capacity(n_internal);
+    for (internal, _) in &blocks {
+        for &(nc, f) in internal {
+            order.push(f);
+            neighbour.push(nc);
+        }
+    }
+    // Boundary faces: a stable counting sort by patch keeps owner order.
+    let mut patch_count = vec![0usize; patches.len() + 1];
+    for (_, boundary) in &blocks {
+        for &(p, _) in boundary {
+            patch_count[p as usize + 1] += 1;
+        }
+    }
+    for i in 0..patches.len() {
+        patch_count[i + 1] += patch_count[i];
+    }
+    let mut out_patches = Vec::with_capacity(patches.len());
+    for (i, spec) in patches.iter().enumerate() {
+        let mut groups: Vec<String> = Vec::new();
+        if let Some(g) = spec.kind.default_group() {
+            groups.push(g.to_string());
+        }
+        for g in &spec.in_groups {
+            if !groups.contains(g) {
+                groups.push(g.clone());
+            }
+        }
+        out_patches.push(Patch {
+            name: spec.name.clone(),
+            kind: spec.kind.clone(),
+            start: n_internal + patch_count[i],
+            size: patch_count[i + 1] - patch_count[i],
+            in_groups: groups,
+        });
+    }
+    let mut bnd = vec![0u32; n_boundary];
+    let mut fill = patch_count.clone();
+    for (_, boundary) in &blocks {
+        for &(p, f) in boundary {
+            bnd[fill[p as usize]] = f;
+            fill[p as usize] += 1;
+        }
+    }
+    drop(blocks);
+    order.extend_from_slice(&bnd);
+    drop(bnd);
+
+    // Drop unused points (checkMesh rejects them), keeping their order.
+    let mut point_map = vec![u32::MAX; soup.points.len()];
+    for &f in &order {
+        for &v in soup.face(f as usize) {
+            point_map[v as usize] = 0;
+        }
+    }
+    let mut points = Vec::with_capacity(soup.points.len());
+    for (i, m) in point_map.iter_mut().enumerate() {
+        if *m == 0 {
+            *m = points.len() as u32;
+            points.push(soup.points[i]);
+        }
+    }
+
+    let mut face_offsets = Vec::with_capacity(n_out + 1);
+    face_offsets.push(0u32);
+    let mut total = 0u32;
+    for &f in &order {
+        total += soup.face(f as usize).len() as u32;
+        face_offsets.push(total);
+    }
+    let mut face_verts = vec![0u32; total as usize];
+    {
+        // Faces are filled in parallel chunks of whole faces.
+        let chunk = 1 << 16;
+        let starts: Vec<usize> = (0..n_out).step_by(chunk).collect();
+        let mut rest: &mut [u32] = &mut face_verts;
+        let mut pieces = Vec::with_capacity(starts.len());
+        for &s in &starts {
+            let e = (s + chunk).min(n_out);
+            let len = (face_offsets[e] - face_offsets[s]) as usize;
+            let (a, b) = rest.split_at_mut(len);
+            pieces.push((s, e, a));
+            rest = b;
+        }
+        pieces.into_par_iter().for_each(|(s, e, out)| {
+            let mut k = 0;
+            for &f in &order[s..e] {
+                for &v in soup.face(f as usize) {
+                    out[k] = point_map[v as usize];
+                    k += 1;
+                }
+            }
+        });
+    }
+    let owner: Vec<u32> = order.par_iter().map(|&f| face_cell[f as usize]).collect();
+
+    let cell_zones = if zone_names.is_empty() {
+        Vec::new()
+    } else {
+        let mut zones: Vec<CellZone> = zone_names
+            .iter()
+            .map(|n| CellZone {
+                name: n.clone(),
+                cells: Vec::new(),
+            })
+            .collect();
+        for (c, &z) in soup.cell_zone.iter().enumerate() {
+            zones[z as usize].cells.push(c as u32);
+        }
+        zones
+    };
+
+    let face_zones = match opts.face_zones {
+        None => Vec::new(),
+        Some(fz) => build_face_zones(soup, &fz, &order, n_internal, &partner)?,
+    };
+
+    Ok(PolyMesh {
+        points,
+        face_offsets,
+        face_verts,
+        owner,
+        neighbour,
+        n_cells,
+        patches: out_patches,
+        cell_zones,
+        face_zones,
+    })
+}
+
+fn validate(
+    soup: &CellSoup,
+    patches: &[PatchSpec],
+    zone_names: &[String],
+    opts: &BuildOptions,
+) -> Result<(), MeshError> {
+    let n_faces = soup.n_faces();
+    let n_cells = soup.n_cells();
+    if soup.face_start.first() != Some(&0) || soup.cell_start.first() != Some(&0) {
+        return Err(MeshError::Malformed(
+            "face_start and cell_start must begin with 0".into(),
+        ));
+    }
+    if soup.face_patch.len() != n_faces {
+        return Err(MeshError::Malformed(format!(
+            "{} face patches for {} faces",
+            soup.face_patch.len(),
+            n_faces
+        )));
+    }
+    if soup.cell_zone.len() != n_cells {
+        return Err(MeshError::Malformed(format!(
+            "{} cell zones for {} cells",
+            soup.cell_zone.len(),
+            n_cells
+        )));
+    }
+    if soup.face_start.windows(2).any(|w| w[0] > w[1])
+        || *soup.face_start.last().unwrap() as usize != soup.face_verts.len()
+    {
+        return Err(MeshError::Malformed(
+            "face_start is not increasing or does not end at face_verts.len()".into(),
+        ));
+    }
+    if soup.cell_start.windows(2).any(|w| w[0] >= w[1])
+        || *soup.cell_start.last().unwrap() as usize != n_faces
+    {
+        return Err(MeshError::Malformed(
+            "cell_start is not strictly increasing (a cell without faces?) or does not end at the face count".into(),
+        ));
+    }
+    if n_cells >= u32::MAX as usize || n_faces >= u32::MAX as usize {
+        return Err(MeshError::Malformed(
+            "more than 2^32-1 cells or faces".into(),
+        ));
+    }
+    if !zone_names.is_empty() {
+        if let Some((c, &z)) = soup
+            .cell_zone
+            .iter()
+            .enumerate()
+            .find(|(_, &z)| z as usize >= zone_names.len())
+        {
+            return Err(MeshError::BadZone {
+                cell: c as u32,
+                zone: z,
+                n_zones: zone_names.len(),
+            });
+        }
+    }
+    if let Some(fz) = opts.face_zones {
+        if fz.face_zone.len() != n_faces {
+            return Err(MeshError::FaceZone(format!(
+                "{} face zone labels for {} soup faces",
+                fz.face_zone.len(),
+                n_faces
+            )));
+        }
+        if let Some(f) = fz
+            .face_zone
+            .iter()
+            .position(|&z| z != NO_ZONE && z as usize >= fz.names.len())
+        {
+            return Err(MeshError::FaceZone(format!(
+                "soup face {f} has zone {} but only {} zone names were given",
+                fz.face_zone[f],
+                fz.names.len()
+            )));
+        }
+    }
+    let n_points = soup.points.len();
+    (0..n_cells).into_par_iter().try_for_each(|c| {
+        for f in soup.cell_faces(c) {
+            let verts = soup.face(f);
+            let bad = |why: String| MeshError::DegenerateFace {
+                cell: c as u32,
+                face: (f - soup.cell_start[c] as usize) as u32,
+                why,
+                at: describe_face(soup, f),
+            };
+            if verts.len() < 3 {
+                return Err(bad(format!("{} vertices", verts.len())));
+            }
+            if let Some(&v) = verts.iter().find(|&&v| v as usize >= n_points) {
+                return Err(bad(format!("vertex {v} but only {n_points} points")));
+            }
+            for i in 0..verts.len() {
+                if verts[i + 1..].contains(&verts[i]) {
+                    return Err(bad(format!("vertex {} repeated", verts[i])));
+                }
+            }
+            let p = soup.face_patch[f];
+            if p != NO_PATCH && p as usize >= patches.len() {
+                return Err(MeshError::BadPatch {
+                    cell: c as u32,
+                    face: (f - soup.cell_start[c] as usize) as u32,
+                    patch: p,
+                    n_patches: patches.len(),
+                });
+            }
+        }
+        Ok(())
+    })
+}
+
+/// Position of `b` relative to `a`: `Some(true)` when `b` is `a` reversed
+/// cyclically, `Some(false)` when it is `a` rotated, `None` otherwise.
+/// Precondition: equal vertex sets, no repeated vertex.
+fn cyclic_relation(a: &[u32], b: &[u32]) -> Option<bool> {
+    let n = a.len();
+    let j = b.iter().position(|&v| v == a[0])?;
+    if (0..n).all(|i| a[i] == b[(j + n - i) % n]) {
+        Some(true)
+    } else if (0..n).all(|i| a[i] == b[(j + i) % n]) {
+        Some(false)
+    } else {
+        None
+    }
+}
+
+/// Returns for every soup face the soup face it is matched with, or
+/// `u32::MAX` for boundary faces.
+fn match_faces(
+    soup: &CellSoup,
+    face_cell: &[u32],
+    patches: &[PatchSpec],
+) -> Result<Vec<AtomicU32>, MeshError> {
+    let n_faces = soup.n_faces();
+    let n_points = soup.points.len();
+    let min_vert = |f: usize| *soup.face(f).iter().min().unwrap();
+
+    // Counting sort of faces by smallest vertex.
+    let mut bucket_start = vec![0u32; n_points + 1];
+    for f in 0..n_faces {
+        bucket_start[min_vert(f) as usize + 1] += 1;
+    }
+    for i in 0..n_points {
+        bucket_start[i + 1] += bucket_start[i];
+    }
+    let mut by_min = vec![0u32; n_faces];
+    {
+        let mut fill = bucket_start.clone();
+        for f in 0..n_faces {
+            let m = min_vert(f) as usize;
+            by_min[fill[m] as usize] = f as u32;
+            fill[m] += 1;
+        }
+    }
+
+    let partner: Vec<AtomicU32> = (0..n_faces).map(|_| AtomicU32::new(u32::MAX)).collect();
+    struct Scratch {
+        keys: Vec<u32>,
+        start: Vec<usize>,
+        idx: Vec<usize>,
+    }
+    (0..n_points)
+        .into_par_iter()
+        .with_min_len(4096)
+        .try_for_each_init(
+            || Scratch {
+                keys: Vec::new(),
+                start: Vec::new(),
+                idx: Vec::new(),
+            },
+            |s, p| {
+                let faces = &by_min[bucket_start[p] as usize..bucket_start[p + 1] as usize];
+                if faces.len() < 2 {
+                    return Ok(());
+                }
+                s.keys.clear();
+                s.start.clear();
+                s.idx.clear();
+                for &f in faces {
+                    s.start.push(s.keys.len());
+                    let k0 = s.keys.len();
+                    s.keys.extend_from_slice(soup.face(f as usize));
+                    s.keys[k0..].sort_unstable();
+                }
+                s.start.push(s.keys.len());
+                s.idx.extend(0..faces.len());
+                let key = |i: usize| &s.keys[s.start[i]..s.start[i + 1]];
+                let mut idx = std::mem::take(&mut s.idx);
+                idx.sort_unstable_by(|&i, &j| key(i).cmp(key(j)));
+                let mut g = 0;
+                while g < idx.len() {
+                    let mut e = g + 1;
+                    while e < idx.len() && key(idx[e]) == key(idx[g]) {
+                        e += 1;
+                    }
+                    let group = &idx[g..e];
+                    if group.len() > 2 {
+                        let f0 = faces[group[0]] as usize;
+                        return Err(MeshError::SharedByMany {
+                            cells: group
+                                .iter()
+                                .map(|&i| face_cell[faces[i] as usize])
+                                .collect(),
+                            at: describe_face(soup, f0),
+                        });
+                    }
+                    if group.len() == 2 {
+                        let (f, h) = (faces[group[0]] as usize, faces[group[1]] as usize);
+                        let (a, b) = (face_cell[f], face_cell[h]);
+                        if a == b {
+                            return Err(MeshError::FaceTwice {
+                                cell: a,
+                                at: describe_face(soup, f),
+                            });
+                        }
+                        match cyclic_relation(soup.face(f), soup.face(h)) {
+                            Some(true) => {}
+                            Some(false) => {
+                                return Err(MeshError::SameOrientation {
+                                    a: a.min(b),
+                                    b: a.max(b),
+                                    at: describe_face(soup, f),
+                                })
+                            }
+                            None => {
+                                return Err(MeshError::OrderMismatch {
+                                    a: a.min(b),
+                                    b: a.max(b),
+                                    at: describe_face(soup, f),
+                                })
+                            }
+                        }
+                        for x in [f, h] {
+                            let pl = soup.face_patch[x];
+                            if pl != NO_PATCH {
+                                return Err(MeshError::MatchedWithPatch {
+                                    a: a.min(b),
+                                    b: a.max(b),
+                                    patch: patches[pl as usize].name.clone(),
+                                    at: describe_face(soup, x),
+                                });
+                            }
+                        }
+                        partner[f].store(h as u32, Ordering::Relaxed);
+                        partner[h].store(f as u32, Ordering::Relaxed);
+                    }
+                    g = e;
+                }
+                s.idx = idx;
+                Ok(())
+            },
+        )?;
+    Ok(partner)
+}
+
+/// Checks that every unmatched face has a patch and every cell is closed
+/// edge-wise (each directed edge has its reverse in the same cell, once).
+fn check_closed(
+    soup: &CellSoup,
+    partner: &[AtomicU32],
+    face_cell: &[u32],
+) -> Result<(), MeshError> {
+    let _ = face_cell;
+    (0..soup.n_cells())
+        .into_par_iter()
+        .with_min_len(1024)
+        .try_for_each_init(Vec::<u64>::new, |edges, c| {
+            edges.clear();
+            for f in soup.cell_faces(c) {
+                if partner[f].load(Ordering::Relaxed) == u32::MAX && soup.face_patch[f] == NO_PATCH
+                {
+                    return Err(MeshError::Unmatched {
+                        cell: c as u32,
+                        face: (f - soup.cell_start[c] as usize) as u32,
+                        at: describe_face(soup, f),
+                    });
+                }
+                let v = soup.face(f);
+                for i in 0..v.len() {
+                    let (a, b) = (v[i], v[(i + 1) % v.len()]);
+                    edges.push(((a as u64) << 32) | b as u64);
+                }
+            }
+            edges.sort_unstable();
+            let open = |from: u32, to: u32, why| MeshError::OpenCell {
+                cell: c as u32,
+                from,
+                to,
+                pa: soup.points[from as usize],
+                pb: soup.points[to as usize],
+                why,
+            };
+            for (i, &e) in edges.iter().enumerate() {
+                let (a, b) = ((e >> 32) as u32, e as u32);
+                if i + 1 < edges.len() && edges[i + 1] == e {
+                    return Err(open(a, b, "is used twice in the same direction"));
+                }
+                let rev = ((b as u64) << 32) | a as u64;
+                if edges.binary_search(&rev).is_err() {
+                    return Err(open(
+                        a,
+                        b,
+                        "has no reverse edge in another face of the cell",
+                    ));
+                }
+            }
+            Ok(())
+        })
+}
+
+fn build_face_zones(
+    soup: &CellSoup,
+    fz: &FaceZoneInput,
+    order: &[u32],
+    n_internal: usize,
+    partner: &[AtomicU32],
+) -> Result<Vec<FaceZone>, MeshError> {
+    let mut zones: Vec<FaceZone> = fz
+        .names
+        .iter()
+        .map(|n| FaceZone {
+            name: n.clone(),
+            faces: Vec::new(),
+            flip: Vec::new(),
+        })
+        .collect();
+    for (out, &f) in order.iter().enumerate() {
+        let f = f as usize;
+        let zf = fz.face_zone[f];
+        let (zone, flip) = if out < n_internal {
+            let p = partner[f].load(Ordering::Relaxed) as usize;
+            let zp = fz.face_zone[p];
+            if zf != NO_ZONE && zp != NO_ZONE && zf != zp {
+                return Err(MeshError::FaceZone(format!(
+                    "the two sides of a face are labelled with zones '{}' and '{}': {}",
+                    fz.names[zf as usize],
+                    fz.names[zp as usize],
+                    describe_face(soup, f)
+                )));
+            }
+            if zf != NO_ZONE {
+                (zf, false)
+            } else {
+                (zp, true)
+            }
+        } else {
+            (zf, false)
+        };
+        if zone != NO_ZONE {
+            zones[zone as usize].faces.push(out as u32);
+            zones[zone as usize].flip.push(flip);
+        }
+    }
+    Ok(zones)
+}

@@ -1,0 +1,224 @@
+//! Zipping hanging nodes: inserts into every face each mesh point that lies
+//! strictly inside one of the face's edges, as OpenFOAM's `zipUpMesh` does.
+//!
+//! It runs on the [`CellSoup`] before face matching, so that a face shared
+//! by a big and a small cell gets the same vertex set from both sides.
+//! Zipping only adds points on edges: a big face beside four small faces is
+//! not one face, and the caller must split it into the four.
+//!
+//! Candidates for an edge `a -> b` are found by walking edges of the soup:
+//! a hanging point on `ab` is the end of a chain of collinear edges of the
+//! smaller cells starting at `a` (or `b`), so only the points adjacent to
+//! `a`, then to those, are tested. Collinearity is exact (`orient2d` on
+//! the three axis projections), betweenness is an exact coordinate
+//! comparison on the edge's dominant axis.
+
+use super::cells::CellSoup;
+use crate::geom::predicates::orient2d_dropped;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Inserts hanging points into the faces of `soup` in place. Returns the
+/// number of points inserted (over all faces). Precondition: faces are
+/// given with distinct vertices; points are not duplicated (two points at
+/// the same position would both be inserted).
+pub fn zip_soup(soup: &mut CellSoup) -> usize {
+    let adj = adjacency(soup);
+    let points = &soup.points;
+    let n_faces = soup.n_faces();
+
+    // Per face, the new vertex list if it changes.
+    const BLOCK: usize = 1 << 14;
+    let changed: Vec<Vec<(u32, Vec<u32>)>> = (0..n_faces.div_ceil(BLOCK))
+        .into_par_iter()
+        .map(|b| {
+            let mut out = Vec::new();
+            let mut on_edge: Vec<u32> = Vec::new();
+            for f in b * BLOCK..((b + 1) * BLOCK).min(n_faces) {
+                let verts = soup.face(f);
+                let mut new: Option<Vec<u32>> = None;
+                for i in 0..verts.len() {
+                    let (a, c) = (verts[i], verts[(i + 1) % verts.len()]);
+                    on_edge.clear();
+                    points_on_edge(points, &adj, a, c, &mut on_edge);
+                    if !on_edge.is_empty() || new.is_some() {
+                        let nv = new.get_or_insert_with(|| verts[..i].to_vec());
+                        nv.push(a);
+                        on_edge.retain(|v| !verts.contains(v));
+                        sort_along(points, a, c, &mut on_edge);
+                        nv.extend_from_slice(&on_edge);
+                    }
+                }
+                if let Some(nv) = new {
+                    if nv.len() > verts.len() {
+                        out.push((f as u32, nv));
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    let n_changed: usize = changed.iter().map(|c| c.len()).sum();
+    if n_changed == 0 {
+        return 0;
+    }
+    let mut inserted = 0;
+    let mut verts = Vec::with_capacity(soup.face_verts.len() + 4 * n_changed);
+    let mut starts = Vec::with_capacity(soup.face_start.len());
+    starts.push(0u32);
+    let mut it = changed.iter().flatten().peekable();
+    for f in 0..n_faces {
+        match it.peek() {
+            Some((g, nv)) if *g as usize == f => {
+                inserted += nv.len() - soup.face(f).len();
+                verts.extend_from_slice(nv);
+                it.next();
+            }
+            _ => verts.extend_from_slice(soup.face(f)),
+        }
+        starts.push(verts.len() as u32);
+    }
+    soup.face_verts = verts;
+    soup.face_start = starts;
+    inserted
+}
+
+/// Undirected point adjacency (CSR) from the edges of all faces.
+fn adjacency(soup: &CellSoup) -> (Vec<u32>, Vec<u32>) {
+    let n = soup.points.len();
+    let mut count = vec![0u32; n + 1];
+    // Every edge of a closed cell appears in both directions within the
+    // cell, so recording a -> b for each directed face edge covers both.
+    for f in 0..soup.n_faces() {
+        let v = soup.face(f);
+        for &a in v {
+            count[a as usize + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        count[i + 1] += count[i];
+    }
+    let mut fill = count.clone();
+    let mut nbr = vec![0u32; count[n] as usize];
+    for f in 0..soup.n_faces() {
+        let v = soup.face(f);
+        for i in 0..v.len() {
+            let (a, b) = (v[i], v[(i + 1) % v.len()]);
+            nbr[fill[a as usize] as usize] = b;
+            fill[a as usize] += 1;
+        }
+    }
+    // Deduplicate each point's list in place, compacting the CSR.
+    let mut out_start = vec![0u32; n + 1];
+    let mut w = 0usize;
+    for p in 0..n {
+        let (s, e) = (count[p] as usize, count[p + 1] as usize);
+        let mut local: Vec<u32> = nbr[s..e].to_vec();
+        local.sort_unstable();
+        local.dedup();
+        for x in local {
+            nbr[w] = x;
+            w += 1;
+        }
+        out_start[p + 1] = w as u32;
+    }
+    nbr.truncate(w);
+    (out_start, nbr)
+}
+
+fn dominant_axis(d: DVec3) -> usize {
+    let a = d.abs();
+    if a.x >= a.y && a.x >= a.z {
+        0
+    } else if a.y >= a.z {
+        1
+    } else {
+        2
+    }
+}
+
+/// True when `x` lies on the open segment `ab`, decided exactly.
+fn strictly_inside(a: DVec3, b: DVec3, x: DVec3) -> bool {
+    let k = dominant_axis(b - a);
+    let (lo, hi) = if a[k] < b[k] {
+        (a[k], b[k])
+    } else {
+        (b[k], a[k])
+    };
+    if !(x[k] > lo && x[k] < hi) {
+        return false;
+    }
+    (0..3).all(|drop| orient2d_dropped(a, b, x, drop) == 0.0)
+}
+
+/// Collects the points strictly inside edge `ab` reachable from `a` or `b`
+/// by chains of edges lying on `ab`.
+fn points_on_edge(
+    points: &[DVec3],
+    adj: &(Vec<u32>, Vec<u32>),
+    a: u32,
+    b: u32,
+    out: &mut Vec<u32>,
+) {
+    let (pa, pb) = (points[a as usize], points[b as usize]);
+    let mut stack = vec![a, b];
+    while let Some(p) = stack.pop() {
+        let (s, e) = (adj.0[p as usize] as usize, adj.0[p as usize + 1] as usize);
+        for &x in &adj.1[s..e] {
+            if x == a || x == b || out.contains(&x) {
+                continue;
+            }
+            if strictly_inside(pa, pb, points[x as usize]) {
+                out.push(x);
+                stack.push(x);
+            }
+        }
+    }
+}
+
+/// Sorts points on segment `ab` by their distance from `a`, exactly (by the
+/// dominant-axis coordinate, which is monotone along the segment).
+fn sort_along(points: &[DVec3], a: u32, b: u32, v: &mut [u32]) {
+    let (pa, pb) = (points[a as usize], points[b as usize]);
+    let k = dominant_axis(pb - pa);
+    let up = pb[k] > pa[k];
+    v.sort_by(|&x, &y| {
+        let (cx, cy) = (points[x as usize][k], points[y as usize][k]);
+        if up {
+            cx.total_cmp(&cy)
+        } else {
+            cy.total_cmp(&cx)
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inside_is_exact() {
+        let a = DVec3::new(0.0, 0.0, 0.0);
+        let b = DVec3::new(0.3, 0.6, 0.9);
+        // 0.1, 0.2, 0.3 are not exactly a third of 0.3, 0.6, 0.9 in binary.
+        let x = DVec3::new(0.1, 0.2, 0.3);
+        let exact = (0..3).all(|d| orient2d_dropped(a, b, x, d) == 0.0);
+        assert_eq!(strictly_inside(a, b, x), exact);
+        assert!(strictly_inside(
+            a,
+            DVec3::new(0.5, 1.0, 1.5),
+            DVec3::new(0.25, 0.5, 0.75)
+        ));
+        assert!(strictly_inside(
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::new(0.5, 0.0, 0.0)
+        ));
+        assert!(!strictly_inside(DVec3::ZERO, DVec3::X, DVec3::X));
+        assert!(!strictly_inside(
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::new(0.5, 1e-300, 0.0)
+        ));
+    }
+}
