@@ -1,7 +1,10 @@
-//! The `hexdom` command line.
+//! The `hexdom` command line: argument parsing, logging set-up, and the
+//! dispatch of each subcommand to the library.
 
+use anyhow::Context;
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 
 /// hexdom — hex-dominant meshes for CFD: boundary-layer prisms, octree
 /// hexahedra, and frontal tetrahedra in between, written for OpenFOAM.
@@ -20,35 +23,149 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Mesh a case file.
+    /// Mesh a case file and write the OpenFOAM case.
     Mesh {
-        /// The case file (TOML).
+        /// The case file (TOML); see docs/config.md.
         case: PathBuf,
         /// Output directory (overrides the case's `output.directory`).
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
-    /// Check an OpenFOAM case's mesh and print a quality report.
+    /// Check an OpenFOAM case's mesh and print a checkMesh-style report;
+    /// exits with 1 when a hard check fails.
     Check {
         /// The case directory (holding constant/polyMesh).
         case: PathBuf,
     },
     /// Describe a surface file: patches, shells, holes, volumes.
     Info {
-        /// A surface file (STL, OBJ, optionally .gz).
+        /// A surface file (STL ascii/binary, OBJ; optionally .gz).
         file: PathBuf,
     },
     /// Write a shipped example case file to the current folder.
     Example {
         /// Name of the example; omit to list them.
         name: Option<String>,
+        /// Folder to write into.
+        #[arg(short, long, default_value = ".")]
+        dir: PathBuf,
     },
+}
+
+/// The example case files shipped inside the binary.
+pub const EXAMPLES: &[(&str, &str, &str)] = &[
+    (
+        "sphere",
+        "external flow past a sphere in a channel box, 8 layers",
+        include_str!("../examples/sphere.toml"),
+    ),
+    (
+        "sphere_in_ellipsoid",
+        "two regions: a sphere inside an ellipsoid (the HexDom paper's Fig. 1)",
+        include_str!("../examples/sphere_in_ellipsoid.toml"),
+    ),
+    (
+        "suboff",
+        "the DARPA SUBOFF bare hull in a box, 10 layers",
+        include_str!("../examples/suboff.toml"),
+    ),
+    (
+        "building",
+        "a CAD-style skyscraper in a wind box, remeshed, 5 layers",
+        include_str!("../examples/building.toml"),
+    ),
+];
+
+/// Sets up logging to stderr: colour only on a terminal.
+fn init_logging(verbose: u8, quiet: bool) {
+    let level = if quiet {
+        "error"
+    } else {
+        match verbose {
+            0 => "info",
+            1 => "debug",
+            _ => "trace",
+        }
+    };
+    let filter = tracing_subscriber::EnvFilter::try_from_env("HEXDOM_LOG")
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(format!("hexdom={level}")));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
+        .with_target(false)
+        .without_time()
+        .try_init();
 }
 
 /// Parses the command line and runs it; returns the process exit code.
 pub fn run() -> anyhow::Result<i32> {
     let cli = Cli::parse();
+    init_logging(cli.verbose, cli.quiet);
     match cli.command {
-        _ => anyhow::bail!("not implemented yet"),
+        Command::Mesh { case, output } => {
+            let loaded = crate::config::LoadedCase::load(&case)?;
+            let opts = crate::pipeline::RunOptions {
+                output_dir: output,
+                quiet: cli.quiet,
+            };
+            let summary = crate::pipeline::run(&loaded, &opts)?;
+            println!("{}", summary.report);
+            Ok(0)
+        }
+        Command::Check { case } => {
+            let mesh = crate::io::openfoam_read::read_polymesh(&case)
+                .with_context(|| format!("reading the mesh of case {}", case.display()))?;
+            let report = crate::mesh::quality::QualityReport::new(&mesh);
+            println!("{report}");
+            Ok(if report.failed_hard_checks().is_empty() { 0 } else { 1 })
+        }
+        Command::Info { file } => {
+            let text = crate::surface::info::info_report(&file)?;
+            println!("{text}");
+            Ok(0)
+        }
+        Command::Example { name, dir } => example(name.as_deref(), &dir),
+    }
+}
+
+fn example(name: Option<&str>, dir: &Path) -> anyhow::Result<i32> {
+    let Some(name) = name else {
+        println!("Examples (write one with `hexdom example NAME`):");
+        for (n, what, _) in EXAMPLES {
+            println!("  {n:<22} {what}");
+        }
+        return Ok(0);
+    };
+    let Some((_, _, text)) = EXAMPLES.iter().find(|(n, _, _)| *n == name) else {
+        let names: Vec<&str> = EXAMPLES.iter().map(|e| e.0).collect();
+        anyhow::bail!("no example named `{name}`; there are: {}", names.join(", "));
+    };
+    let path = dir.join(format!("{name}.toml"));
+    if path.exists() {
+        anyhow::bail!("{} exists already; remove it or pick another --dir", path.display());
+    }
+    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+    println!("wrote {}; mesh it with: hexdom mesh {}", path.display(), path.display());
+    Ok(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn every_example_parses_and_validates() {
+        for (name, _, text) in EXAMPLES {
+            let path = PathBuf::from(format!("examples/{name}.toml"));
+            crate::config::LoadedCase::from_str(text, &path)
+                .unwrap_or_else(|e| panic!("example {name}: {e}"));
+        }
     }
 }

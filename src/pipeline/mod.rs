@@ -1,3 +1,354 @@
 //! Runs the stages for each region, timing each one, and writes the case.
+//!
+//! surface → regions → per region (layers, size field, octree, cavity,
+//! tetrahedra) → one `CellSoup` → zip → `PolyMesh` → quality → writers.
+//! Nothing is written until the whole mesh is built and checked, and the
+//! writers themselves write to a temporary folder renamed at the end, so an
+//! error never leaves a half-written case.
 
+pub mod patches;
+pub mod region;
 pub mod surface_input;
+
+use crate::config::{Format, Layout, LoadedCase};
+use crate::io::{openfoam, vtu};
+use crate::mesh::{builder, quality::QualityReport, zip, CellSoup, PolyMesh};
+use crate::surface::regions::{self, RegionSet};
+use crate::surface::Surface;
+use anyhow::{bail, Context};
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// How `run` is called from the command line.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Overrides the case's `output.directory`.
+    pub output_dir: Option<PathBuf>,
+    pub quiet: bool,
+}
+
+/// One stage's figures for the report.
+#[derive(Debug, Clone)]
+pub struct StageTime {
+    pub stage: String,
+    pub seconds: f64,
+    pub what: String,
+}
+
+/// What a run produced.
+#[derive(Debug)]
+pub struct Summary {
+    pub case_dir: PathBuf,
+    pub mesh: PolyMesh,
+    pub quality: QualityReport,
+    pub stages: Vec<StageTime>,
+    /// Per region: name, and lines about what each stage did there.
+    pub regions: Vec<region::RegionSummary>,
+    /// The report printed at the end.
+    pub report: String,
+}
+
+/// A region to mesh: its name, where it is in the region set, a seed point.
+#[derive(Debug, Clone)]
+pub struct Target {
+    pub name: String,
+    /// Index into the `RegionSet`.
+    pub region: usize,
+    pub seed: crate::geom::DVec3,
+}
+
+/// Records stage times as they finish and logs a line for each.
+struct Clock {
+    start: Instant,
+    last: Instant,
+    stages: Vec<StageTime>,
+}
+
+impl Clock {
+    fn new() -> Clock {
+        let now = Instant::now();
+        Clock {
+            start: now,
+            last: now,
+            stages: vec![],
+        }
+    }
+
+    fn done(&mut self, stage: &str, what: String) {
+        let now = Instant::now();
+        let seconds = (now - self.last).as_secs_f64();
+        self.last = now;
+        tracing::info!("{stage:<10} {seconds:7.2} s  {what}");
+        self.stages.push(StageTime {
+            stage: stage.into(),
+            seconds,
+            what,
+        });
+    }
+}
+
+/// Meshes the case and writes it. Returns the summary; on any error nothing
+/// is written.
+pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
+    let case = &lc.case;
+    let mut clock = Clock::new();
+    let out_dir = opts
+        .output_dir
+        .clone()
+        .unwrap_or_else(|| case.output.directory.clone());
+
+    let input = surface_input::assemble_surface(lc)?;
+    let surface = input.surface;
+    clock.done(
+        "surface",
+        format!(
+            "{} triangles, {} points, {} patches ({} vertices merged)",
+            surface.triangles.len(),
+            surface.points.len(),
+            surface.patch_names.len(),
+            input.vertices_merged
+        ),
+    );
+
+    let set = regions::find_regions(&surface).with_context(|| "finding the regions the surface bounds")?;
+    let targets = select_regions(lc, &surface, &set)?;
+    clock.done(
+        "regions",
+        format!(
+            "{} bounded regions; meshing {}",
+            set.bounded().count(),
+            targets.iter().map(|t| t.name.as_str()).collect::<Vec<_>>().join(", ")
+        ),
+    );
+
+    let mut table = patches::PatchTable::new(lc, &surface)?;
+    if case.octree.only {
+        table.extra("octree_exposed");
+    }
+    if case.layers.only {
+        table.extra("layer_front");
+    }
+    let mut soup = CellSoup::new();
+    soup.points = surface.points.clone();
+    let n_surface = surface.points.len() as u32;
+    let mut summaries = Vec::new();
+    for (zone, t) in targets.iter().enumerate() {
+        let rc = region::mesh_region(lc, &surface, &set, t, &table, zone as u32)
+            .with_context(|| format!("meshing region `{}`", t.name))?;
+        for st in &rc.summary.stages {
+            clock.stages.push(st.clone());
+        }
+        clock.last = Instant::now();
+        let off = soup.points.len() as u32 - n_surface;
+        soup.points.extend_from_slice(&rc.cells.points[n_surface as usize..]);
+        soup.append_sharing_points(&rc.cells, |v| if v < n_surface { v } else { v + off }, 0);
+        summaries.push(rc.summary);
+    }
+    drop_unused_points(&mut soup);
+    let zipped = zip::zip_soup(&mut soup);
+    let zone_names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
+    let mesh = builder::build_polymesh(&soup, &table.specs, &zone_names)
+        .with_context(|| "assembling the polyhedral mesh")?;
+    clock.done(
+        "assembly",
+        format!(
+            "{} cells, {} faces, {} points ({} hanging points zipped)",
+            mesh.n_cells,
+            mesh.n_faces(),
+            mesh.points.len(),
+            zipped
+        ),
+    );
+
+    let quality = QualityReport::new(&mesh);
+    let failed = quality.failed_hard_checks();
+    clock.done("quality", if failed.is_empty() { "all checks passed".into() } else { failed.join("; ") });
+    if !failed.is_empty() {
+        tracing::warn!("the mesh fails {} checkMesh checks: {}", failed.len(), failed.join("; "));
+    }
+
+    write_outputs(lc, &out_dir, &mesh, &zone_names)?;
+    clock.done("writing", format!("{}", out_dir.display()));
+
+    let total = clock.start.elapsed().as_secs_f64();
+    let report = render_report(&out_dir, &mesh, &quality, &clock.stages, &summaries, total);
+    Ok(Summary {
+        case_dir: out_dir,
+        mesh,
+        quality,
+        stages: clock.stages,
+        regions: summaries,
+        report,
+    })
+}
+
+/// The regions to mesh: those named in the case (by a point), or every
+/// bounded one; with a domain box the outside is bounded by the box.
+fn select_regions(lc: &LoadedCase, surface: &Surface, set: &RegionSet) -> anyhow::Result<Vec<Target>> {
+    let case = &lc.case;
+    let has_domain = case.domain.is_some();
+    let mut out = Vec::new();
+    if !case.regions.is_empty() {
+        let locator = regions::RegionLocator::new(set, surface);
+        for (i, r) in case.regions.iter().enumerate() {
+            let p = crate::geom::DVec3::from_array(r.point);
+            if let Some(d) = &case.domain {
+                let b = crate::geom::Aabb::new(d.min.into(), d.max.into());
+                if !b.contains(p) {
+                    bail!("{}: regions[{i}].point {:?} is outside the domain box", lc.path.display(), r.point);
+                }
+            }
+            let Some(k) = locator.locate(surface, p)? else {
+                bail!(
+                    "{}: regions[{i}].point {:?} lies on the surface; move it inside region `{}`",
+                    lc.path.display(),
+                    r.point,
+                    r.name
+                );
+            };
+            if k == set.outside() && !has_domain {
+                bail!(
+                    "{}: regions[{i}].point {:?} is outside every closed surface, and there is no [domain] box to bound it",
+                    lc.path.display(),
+                    r.point
+                );
+            }
+            if let Some(j) = out.iter().position(|t: &Target| t.region == k) {
+                bail!(
+                    "{}: regions[{i}] (`{}`) is the same region as `{}`",
+                    lc.path.display(),
+                    r.name,
+                    out[j].name
+                );
+            }
+            if r.mesh {
+                out.push(Target {
+                    name: r.name.clone(),
+                    region: k,
+                    seed: p,
+                });
+            }
+        }
+    } else {
+        for k in set.bounded() {
+            let seed = set.regions[k]
+                .interior_point
+                .context("a bounded region without an interior point")?;
+            out.push(Target {
+                name: format!("region{}", out.len()),
+                region: k,
+                seed,
+            });
+        }
+        if has_domain {
+            bail!(
+                "{}: with a [domain] box, name the fluid region with [[regions]] name and point (a point in the box, outside the bodies)",
+                lc.path.display()
+            );
+        }
+    }
+    if out.is_empty() {
+        bail!("{}: nothing to mesh: no region selected", lc.path.display());
+    }
+    Ok(out)
+}
+
+/// Removes points no face uses (surface points of unmeshed regions) and
+/// renumbers the rest in order.
+fn drop_unused_points(soup: &mut CellSoup) {
+    let mut used = vec![u32::MAX; soup.points.len()];
+    for &v in &soup.face_verts {
+        used[v as usize] = 0;
+    }
+    let mut next = 0u32;
+    let mut points = Vec::with_capacity(soup.points.len());
+    for (i, u) in used.iter_mut().enumerate() {
+        if *u == 0 {
+            *u = next;
+            next += 1;
+            points.push(soup.points[i]);
+        }
+    }
+    for v in &mut soup.face_verts {
+        *v = used[*v as usize];
+    }
+    soup.points = points;
+}
+
+fn write_outputs(lc: &LoadedCase, dir: &std::path::Path, mesh: &PolyMesh, zones: &[String]) -> anyhow::Result<()> {
+    let out = &lc.case.output;
+    let opts = openfoam::WriteOptions {
+        format: if out.binary {
+            openfoam::Format::Binary
+        } else {
+            openfoam::Format::Ascii
+        },
+        overwrite: true,
+        solid_regions: vec![],
+    };
+    if out.formats.contains(&Format::Openfoam) {
+        match out.layout {
+            Layout::Single => openfoam::write_case(dir, mesh, &opts)?,
+            Layout::Regions => {
+                let parts = crate::mesh::split::split_regions(mesh, zones)?;
+                openfoam::write_case_regions(dir, &parts, &opts)?
+            }
+        }
+    } else {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    if out.formats.contains(&Format::Vtu) {
+        let arrays = vtu::standard_cell_arrays(mesh);
+        vtu::write_vtu(&dir.join("mesh.vtu"), mesh, &arrays, vtu::Encoding::Base64)?;
+    }
+    Ok(())
+}
+
+/// The end-of-run table a CFD user reads in ten seconds.
+fn render_report(
+    dir: &std::path::Path,
+    mesh: &PolyMesh,
+    q: &QualityReport,
+    stages: &[StageTime],
+    regions: &[region::RegionSummary],
+    total: f64,
+) -> String {
+    let mut s = String::new();
+    let n = mesh.n_cells.max(1) as f64;
+    let sh = &q.shapes;
+    let _ = writeln!(s, "hexdom: {} cells written to {}", mesh.n_cells, dir.display());
+    let _ = writeln!(
+        s,
+        "  cells: {} hex ({:.1}%), {} prism ({:.1}%), {} tet ({:.1}%), {} pyramid, {} polyhedra ({:.1}%)",
+        sh.hex,
+        100.0 * sh.hex as f64 / n,
+        sh.prism,
+        100.0 * sh.prism as f64 / n,
+        sh.tet,
+        100.0 * sh.tet as f64 / n,
+        sh.pyramid,
+        sh.polyhedron,
+        100.0 * sh.polyhedron as f64 / n
+    );
+    for r in regions {
+        for line in &r.lines {
+            let _ = writeln!(s, "  {}: {line}", r.name);
+        }
+    }
+    let _ = writeln!(
+        s,
+        "  quality: max non-orthogonality {:.1}°, max skewness {:.2}, min volume {:.3e}, {}",
+        q.max_non_ortho.unwrap_or(0.0),
+        q.max_skewness,
+        q.min_volume,
+        if q.failed_hard_checks().is_empty() {
+            "checkMesh-style checks pass".to_string()
+        } else {
+            format!("FAILED: {}", q.failed_hard_checks().join("; "))
+        }
+    );
+    let times: Vec<String> = stages.iter().map(|t| format!("{} {:.2}s", t.stage, t.seconds)).collect();
+    let _ = write!(s, "  time: {total:.2} s ({})", times.join(", "));
+    s
+}
