@@ -6,6 +6,7 @@ pub mod aabb;
 pub mod bvh;
 pub mod intersect;
 pub mod predicates;
+pub mod tri_box;
 pub mod triangle;
 
 pub use aabb::Aabb;
