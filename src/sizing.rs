@@ -188,7 +188,7 @@ fn validate_zone(i: usize, z: &RefinementZone) -> Result<(), SizingError> {
             }
         }
         ZoneShape::Sphere { centre, radius } => {
-            if !centre.is_finite() || !(radius >= 0.0 && radius.is_finite()) {
+            if !(centre.is_finite() && radius >= 0.0 && radius.is_finite()) {
                 return err("sphere needs a finite centre and radius >= 0");
             }
         }

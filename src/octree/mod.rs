@@ -1,2 +1,30 @@
 //! The linear (Morton-ordered) octree: refine to the size field, balance
 //! 2:1, classify against the region, carve for the cavity, emit hexahedra.
+//!
+//! Stages are plain functions over the plain [`Octree`] value:
+//! [`build`] (roots → [`refine::refine`] → [`balance::balance`]),
+//! [`classify::classify`], [`carve::carve`], [`emit::emit`].
+
+pub mod balance;
+pub mod carve;
+pub mod classify;
+pub mod emit;
+pub mod morton;
+pub mod refine;
+pub mod tree;
+
+pub use carve::{carve, Carved, GapStats};
+pub use classify::{classify, LeafClass, Region, TriangleSet};
+pub use emit::{emit, EmitParams, Emitted, ExposedFace};
+pub use tree::{Octree, OctreeError, RootGrid};
+
+use crate::sizing::SizeField;
+
+/// Builds the 2:1-balanced octree over `grid` refined to `field`, no leaf
+/// deeper than `max_level` (capped by the tree's depth).
+pub fn build(grid: RootGrid, field: &SizeField, max_level: u8) -> Octree {
+    let mut t = Octree::roots(grid);
+    refine::refine(&mut t, field, max_level);
+    balance::balance(&mut t);
+    t
+}

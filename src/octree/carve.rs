@@ -1,0 +1,312 @@
+//! Carving the cavity out of a region's leaves.
+//!
+//! First every leaf that is not inside, or whose box could be closer to the
+//! front (the boundary-layer front, or the bare wall) than `clearance ×`
+//! its own edge, is removed. The test uses the centre distance minus the
+//! half diagonal, a lower bound of the box's distance, so every kept leaf
+//! is provably at least `clearance · h` from the front.
+//!
+//! Then leaves are removed until the boundary of the kept set is a
+//! 2-manifold. At a grid point `v` the 8 octants around it are either kept
+//! or not (outside the grid counts as not kept). The boundary is manifold
+//! at `v` and along the 6 half-axes leaving `v` iff (a) around no half-axis
+//! the 4 octants alternate kept / removed (an edge shared by two kept leaves
+//! only), and (b) the kept octants and the removed octants are each
+//! face-connected (otherwise two sheets of boundary meet only at `v`). Every
+//! place where the pattern changes is a corner of a kept leaf or lies on a
+//! kept leaf's edge between corners and midpoint, so corners and edge
+//! midpoints of kept leaves are the points checked. At a bad point the
+//! finest kept leaf there is removed; passes repeat on the points near the
+//! removed leaves until none is bad (the kept set shrinks, so it ends).
+
+use super::classify::{LeafClass, TriangleSet};
+use super::tree::{all_dirs, Octree, OctreeError, FACE_DIRS};
+use rayon::prelude::*;
+
+/// How thick the carved gap is, in units of the local leaf edge, measured
+/// from the centres of exposed kept faces to the front.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GapStats {
+    pub min: f64,
+    pub mean: f64,
+    pub max: f64,
+    /// Number of exposed faces measured.
+    pub faces: usize,
+}
+
+/// The carved region: which leaves are kept, and what was removed why.
+#[derive(Clone, Debug)]
+pub struct Carved {
+    pub kept: Vec<bool>,
+    /// Leaves removed as cut, outside, or too close to the front.
+    pub removed_clearance: usize,
+    /// Leaves removed afterwards to make the kept boundary manifold.
+    pub removed_manifold: usize,
+    pub gap: GapStats,
+}
+
+/// Carves the leaves classified `class` against the `front` triangles,
+/// keeping inside leaves at least `clearance` times their edge away from
+/// it, then making the kept boundary manifold. `clearance` is typically
+/// 1.0 to 1.5.
+pub fn carve(
+    tree: &Octree,
+    class: &[LeafClass],
+    front: &TriangleSet,
+    clearance: f64,
+) -> Result<Carved, OctreeError> {
+    if class.len() != tree.len() {
+        return Err(OctreeError::LengthMismatch {
+            what: "leaf classes",
+            got: class.len(),
+            leaves: tree.len(),
+        });
+    }
+    let mut kept: Vec<bool> = (0..tree.len())
+        .into_par_iter()
+        .map(|i| {
+            if class[i] != LeafClass::Inside {
+                return false;
+            }
+            let b = tree.leaf_box(i);
+            let r = 0.5 * b.diagonal();
+            let need = clearance * tree.leaf_edge(i);
+            front
+                .distance(b.center(), need + r)
+                .is_none_or(|d| d - r >= need)
+        })
+        .collect();
+    let removed_clearance = tree.len() - kept.iter().filter(|&&k| k).count();
+    let removed_manifold = make_manifold(tree, &mut kept);
+    let gap = gap_stats(tree, &kept, front);
+    Ok(Carved {
+        kept,
+        removed_clearance,
+        removed_manifold,
+        gap,
+    })
+}
+
+/// Corners and edge midpoints of leaf `i`, in finest units.
+fn check_points(tree: &Octree, i: usize, out: &mut Vec<[u32; 3]>) {
+    let a = tree.anchor(i);
+    let s = tree.size_units(i);
+    let h = s / 2;
+    for x in 0..3u32 {
+        for y in 0..3u32 {
+            for z in 0..3u32 {
+                let mids = (x == 1) as u32 + (y == 1) as u32 + (z == 1) as u32;
+                if mids > 1 || (mids == 1 && h == 0) {
+                    continue;
+                }
+                out.push([a[0] + x * h, a[1] + y * h, a[2] + z * h]);
+            }
+        }
+    }
+}
+
+/// The leaf in each octant around `v` (bit `k` set = positive side on axis `k`).
+fn octants(tree: &Octree, v: [u32; 3]) -> [Option<usize>; 8] {
+    let mut o = [None; 8];
+    for (c, oc) in o.iter_mut().enumerate() {
+        let p = [
+            v[0] as i64 - 1 + (c & 1) as i64,
+            v[1] as i64 - 1 + ((c >> 1) & 1) as i64,
+            v[2] as i64 - 1 + ((c >> 2) & 1) as i64,
+        ];
+        *oc = tree.find_signed(p);
+    }
+    o
+}
+
+/// Whether the octants in `mask` are face-connected (empty counts as yes).
+fn connected(mask: u8) -> bool {
+    if mask == 0 {
+        return true;
+    }
+    let start = mask.trailing_zeros() as u8;
+    let mut seen = 1u8 << start;
+    let mut stack = vec![start];
+    while let Some(c) = stack.pop() {
+        for k in 0..3 {
+            let n = c ^ (1 << k);
+            if mask & (1 << n) != 0 && seen & (1 << n) == 0 {
+                seen |= 1 << n;
+                stack.push(n);
+            }
+        }
+    }
+    seen == mask
+}
+
+/// True when the kept-octant `mask` makes the boundary non-manifold at the
+/// point or along a half-axis leaving it.
+pub fn pattern_is_bad(mask: u8) -> bool {
+    if mask == 0 || mask == 0xff {
+        return false;
+    }
+    for a in 0..3 {
+        let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+        for side in 0..2u8 {
+            let bit = |vb: u8, vc: u8| {
+                let o = (side << a) | (vb << b) | (vc << c);
+                mask & (1 << o) != 0
+            };
+            let (k00, k10, k11, k01) = (bit(0, 0), bit(1, 0), bit(1, 1), bit(0, 1));
+            if k00 == k11 && k10 == k01 && k00 != k10 {
+                return true;
+            }
+        }
+    }
+    !connected(mask) || !connected(!mask)
+}
+
+/// The leaf to remove at `v`, if the kept pattern there is bad.
+fn fix_at(tree: &Octree, kept: &[bool], v: [u32; 3]) -> Option<usize> {
+    let o = octants(tree, v);
+    let mut mask = 0u8;
+    for (c, l) in o.iter().enumerate() {
+        if l.is_some_and(|j| kept[j]) {
+            mask |= 1 << c;
+        }
+    }
+    if !pattern_is_bad(mask) {
+        return None;
+    }
+    o.iter()
+        .flatten()
+        .copied()
+        .filter(|&j| kept[j])
+        .max_by_key(|&j| (tree.levels[j], std::cmp::Reverse(j)))
+}
+
+/// Removes leaves until the kept boundary is manifold; returns how many.
+pub fn make_manifold(tree: &Octree, kept: &mut [bool]) -> usize {
+    let mut leaves: Vec<usize> = (0..tree.len()).filter(|&i| kept[i]).collect();
+    let mut removed = 0;
+    loop {
+        let k: &[bool] = kept;
+        let mut pts: Vec<[u32; 3]> = leaves
+            .par_iter()
+            .fold(Vec::new, |mut v, &i| {
+                if k[i] {
+                    check_points(tree, i, &mut v);
+                }
+                v
+            })
+            .flatten_iter()
+            .collect();
+        pts.par_sort_unstable();
+        pts.dedup();
+        let mut bad: Vec<usize> = pts.par_iter().filter_map(|&v| fix_at(tree, k, v)).collect();
+        if bad.is_empty() {
+            return removed;
+        }
+        bad.par_sort_unstable();
+        bad.dedup();
+        removed += bad.len();
+        for &j in &bad {
+            kept[j] = false;
+        }
+        // Only points of kept leaves touching a removed one can have changed.
+        let mut nb = Vec::new();
+        let mut next = Vec::new();
+        for &j in &bad {
+            for d in all_dirs() {
+                nb.clear();
+                tree.neighbours(j, d, &mut nb);
+                next.extend(nb.iter().copied().filter(|&n| kept[n]));
+            }
+        }
+        next.sort_unstable();
+        next.dedup();
+        leaves = next;
+    }
+}
+
+/// Fills `nb` with the non-kept leaves across face `f` of leaf `i` (none
+/// where the face is on the grid boundary).
+pub fn exposed_squares(tree: &Octree, kept: &[bool], i: usize, f: usize, nb: &mut Vec<usize>) {
+    nb.clear();
+    tree.neighbours(i, FACE_DIRS[f], nb);
+    nb.retain(|&j| !kept[j]);
+}
+
+fn gap_stats(tree: &Octree, kept: &[bool], front: &TriangleSet) -> GapStats {
+    let per_leaf: Vec<(f64, f64, f64, usize)> = (0..tree.len())
+        .into_par_iter()
+        .filter(|&i| kept[i])
+        .map(|i| {
+            let mut nb = Vec::new();
+            let mut acc = (f64::INFINITY, 0.0, 0.0f64, 0usize);
+            let h = tree.leaf_edge(i);
+            let a = tree.anchor(i);
+            let s = tree.size_units(i);
+            for f in 0..6 {
+                exposed_squares(tree, kept, i, f, &mut nb);
+                for &j in nb.iter() {
+                    // The shared square is the smaller leaf's face.
+                    let (qa, qs) = if tree.size_units(j) < s {
+                        (tree.anchor(j), tree.size_units(j))
+                    } else {
+                        (a, s)
+                    };
+                    let axis = f / 2;
+                    let plane = if f % 2 == 1 { a[axis] + s } else { a[axis] };
+                    let mut lo = qa;
+                    lo[axis] = plane;
+                    let mut hi = [qa[0] + qs, qa[1] + qs, qa[2] + qs];
+                    hi[axis] = plane;
+                    let c = 0.5 * (tree.coord(lo) + tree.coord(hi));
+                    if let Some(d) = front.distance(c, 1e3 * h) {
+                        let g = d / h;
+                        acc.0 = acc.0.min(g);
+                        acc.1 += g;
+                        acc.2 = acc.2.max(g);
+                        acc.3 += 1;
+                    }
+                }
+            }
+            acc
+        })
+        .collect();
+    let mut g = GapStats {
+        min: f64::INFINITY,
+        ..Default::default()
+    };
+    let mut sum = 0.0;
+    for (mn, s, mx, n) in per_leaf {
+        if n > 0 {
+            g.min = g.min.min(mn);
+            g.max = g.max.max(mx);
+            sum += s;
+            g.faces += n;
+        }
+    }
+    if g.faces == 0 {
+        g.min = 0.0;
+    } else {
+        g.mean = sum / g.faces as f64;
+    }
+    g
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn patterns() {
+        // One octant, a half space, a quarter: manifold.
+        assert!(!pattern_is_bad(0b0000_0001));
+        assert!(!pattern_is_bad(0b0101_0101));
+        assert!(!pattern_is_bad(0b0000_0011));
+        // Two octants sharing only an edge, or only the point.
+        assert!(pattern_is_bad(0b0000_1001));
+        assert!(pattern_is_bad(0b1000_0001));
+        // Complement of a corner-only pair.
+        assert!(pattern_is_bad(!0b1000_0001));
+        // Seven octants (an inner corner) are fine.
+        assert!(!pattern_is_bad(0b0111_1111));
+    }
+}
