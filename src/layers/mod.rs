@@ -1,2 +1,404 @@
 //! Boundary layers: prisms grown from the wall along smoothed normals,
 //! honouring first-layer height, growth ratio and layer count.
+//!
+//! [`grow`] is the stage's one entry: a [`Surface`], the wall triangles to
+//! extrude (each with its side) and a [`LayerSpec`] per patch go in; prisms
+//! as a [`CellSoup`], the outer front for the cavity, and a per-patch
+//! [`LayerReport`] come out. The steps live one per file:
+//! `topology` (which faces share a column), `directions` (extrusion
+//! directions and their 1/cos scale), `heights` (layer spacing and
+//! shortfall), `proximity` (free distance along each direction),
+//! `prism` (exact validity of each prism) and `assemble` (the cells, the
+//! front and the report).
+
+mod assemble;
+mod directions;
+mod heights;
+mod prism;
+mod proximity;
+mod topology;
+
+use crate::mesh::cells::{CellSoup, NO_PATCH};
+use crate::surface::Surface;
+use glam::DVec3;
+use thiserror::Error;
+
+pub use prism::{prism_is_valid, prism_tets};
+
+/// Which side of a wall triangle the layers grow on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    /// Along the triangle's normal (the fluid side of a body in external flow).
+    Normal,
+    /// Against the triangle's normal.
+    Against,
+}
+
+/// What to do where the free space is shorter than the requested thickness.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Shortfall {
+    /// Keep the first-layer height and the growth; drop the outer layers
+    /// that do not fit (the layer count drops locally, with stair steps in
+    /// the front). A column too short even for one layer keeps one
+    /// compressed layer.
+    #[default]
+    KeepFirstHeight,
+    /// Keep the layer count and scale every layer height down.
+    ScaleAll,
+}
+
+/// Layer settings of one patch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LayerSpec {
+    /// Number of layers (at least 1).
+    pub layers: u32,
+    /// Height of the layer on the wall.
+    pub first_height: f64,
+    /// Ratio of each layer's height to the one below it.
+    pub growth: f64,
+    /// When set, the growth is solved so the layers sum to this thickness
+    /// (first height kept) and `growth` is ignored.
+    pub total_thickness: Option<f64>,
+    /// When set, the last layer grows toward this fraction of the local
+    /// surface edge length (never shrinks, at most `last_layer_max_jump`
+    /// times its geometric height), so the front meets tetrahedra of a
+    /// sensible aspect ratio.
+    pub last_layer_to_surface: Option<f64>,
+    pub shortfall: Shortfall,
+}
+
+impl LayerSpec {
+    /// A geometric spec: `layers` layers from `first_height`, ratio `growth`.
+    pub fn geometric(layers: u32, first_height: f64, growth: f64) -> LayerSpec {
+        LayerSpec {
+            layers,
+            first_height,
+            growth,
+            total_thickness: None,
+            last_layer_to_surface: None,
+            shortfall: Shortfall::KeepFirstHeight,
+        }
+    }
+}
+
+/// A plane of the domain (e.g. a side of the domain box): `normal` points
+/// into the domain. Layers never cross it; a layered patch edge lying on
+/// it slides along it, and the layer side faces there get `patch`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DomainPlane {
+    pub point: DVec3,
+    pub normal: DVec3,
+    pub patch: u32,
+}
+
+/// Everything [`grow`] needs besides the surface.
+#[derive(Clone, Debug)]
+pub struct LayerParams {
+    /// The wall triangles to extrude and the side of each. A triangle may
+    /// appear twice, once per side (a baffle layered on both sides).
+    pub faces: Vec<(u32, Side)>,
+    /// Spec per surface patch index; every extruded face's patch needs one.
+    pub specs: Vec<Option<LayerSpec>>,
+    /// Domain planes the layers must stay inside of (6 for a box).
+    pub domain: Vec<DomainPlane>,
+    /// Patch for layer side faces on an open edge of the layered set that do
+    /// not lie on a planar neighbour ([`NO_PATCH`] when the cavity closes them).
+    pub open_side_patch: u32,
+    /// Patch for the outer faces of the outermost layers ([`NO_PATCH`] when
+    /// the cavity meets them; set a patch for a layer-only mesh).
+    pub front_patch: u32,
+    /// Total thickness is at most this fraction of the free distance along
+    /// the direction (below 0.5 so facing fronts never meet).
+    pub proximity_fraction: f64,
+    /// Largest thickness gradient along the wall (thickness change per unit
+    /// length) after smoothing.
+    pub thickness_slope: f64,
+    /// Upper bound of the 1/cos height scale at sharp edges and corners.
+    pub max_scale: f64,
+    /// Laplacian smoothing passes over the directions.
+    pub smoothing_passes: u32,
+    /// Largest factor `last_layer_to_surface` may raise the last layer by.
+    pub last_layer_max_jump: f64,
+    /// Zone of the prism cells.
+    pub zone: u32,
+}
+
+impl LayerParams {
+    /// Every triangle of `surface` extruded on its normal side with `spec`.
+    pub fn all_faces(surface: &Surface, spec: LayerSpec) -> LayerParams {
+        let n_patch = surface
+            .patch
+            .iter()
+            .map(|&p| p as usize + 1)
+            .max()
+            .unwrap_or(0)
+            .max(surface.patch_names.len());
+        LayerParams {
+            faces: (0..surface.triangles.len() as u32)
+                .map(|t| (t, Side::Normal))
+                .collect(),
+            specs: vec![Some(spec); n_patch],
+            ..LayerParams::default()
+        }
+    }
+}
+
+impl Default for LayerParams {
+    fn default() -> Self {
+        LayerParams {
+            faces: Vec::new(),
+            specs: Vec::new(),
+            domain: Vec::new(),
+            open_side_patch: NO_PATCH,
+            front_patch: NO_PATCH,
+            proximity_fraction: 0.45,
+            thickness_slope: 0.5,
+            max_scale: 3.0,
+            smoothing_passes: 5,
+            last_layer_max_jump: 2.5,
+            zone: 0,
+        }
+    }
+}
+
+/// What the layers achieved on one patch, as a user wants to read it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LayerReport {
+    pub patch: u32,
+    pub name: String,
+    /// Faces of the patch asked to be extruded, and those that got at least
+    /// one layer.
+    pub faces_requested: usize,
+    pub faces_extruded: usize,
+    pub layers_requested: u32,
+    pub layers_mean: f64,
+    pub layers_min: u32,
+    /// Faces with fewer layers than requested.
+    pub faces_short_of_layers: usize,
+    /// Requested total thickness, and achieved thickness (measured along
+    /// each face normal at its centre) mean and min over extruded faces.
+    pub thickness_requested: f64,
+    pub thickness_mean: f64,
+    pub thickness_min: f64,
+    /// Requested first-layer height and the achieved one, measured from
+    /// each face centre along its normal to the prism's opposite face.
+    pub first_height_requested: f64,
+    pub first_height_min: f64,
+    pub first_height_max: f64,
+    /// Faces whose thickness was cut by proximity (another wall, the
+    /// front, the domain), by prism validity, or by the 1/cos scale limit.
+    pub cut_by_proximity: usize,
+    pub cut_by_validity: usize,
+    pub cut_by_scale_limit: usize,
+    /// A face centre where the thickness was cut the most, and why.
+    pub worst_cut: Option<(DVec3, f64, &'static str)>,
+}
+
+impl std::fmt::Display for LayerReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let pct = if self.faces_requested == 0 {
+            0.0
+        } else {
+            100.0 * self.faces_extruded as f64 / self.faces_requested as f64
+        };
+        writeln!(
+            f,
+            "patch {} ({}): {:.1}% of {} faces extruded; layers {:.2} mean, {} min of {} ({} faces short)",
+            self.patch,
+            self.name,
+            pct,
+            self.faces_requested,
+            self.layers_mean,
+            self.layers_min,
+            self.layers_requested,
+            self.faces_short_of_layers
+        )?;
+        writeln!(
+            f,
+            "  thickness {:.4e} mean, {:.4e} min of {:.4e} requested; first layer {:.4e}..{:.4e} of {:.4e}",
+            self.thickness_mean,
+            self.thickness_min,
+            self.thickness_requested,
+            self.first_height_min,
+            self.first_height_max,
+            self.first_height_requested
+        )?;
+        write!(
+            f,
+            "  cut back: {} faces by proximity, {} by prism validity, {} by the edge scale limit",
+            self.cut_by_proximity, self.cut_by_validity, self.cut_by_scale_limit
+        )?;
+        if let Some((p, r, why)) = self.worst_cut {
+            write!(
+                f,
+                "; worst at ({:.4}, {:.4}, {:.4}): {:.0}% of requested ({why})",
+                p.x,
+                p.y,
+                p.z,
+                100.0 * r
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// The layer stage's output.
+#[derive(Clone, Debug, Default)]
+pub struct Layers {
+    /// Prisms (wedges). `cells.points` starts with all surface points at
+    /// their surface ids, then the new layer points.
+    pub cells: CellSoup,
+    /// Outer faces of the layers (and bare wall faces where a face got no
+    /// layer), ids into `cells.points`, normals pointing away from the wall
+    /// into the cavity. A prism's outer face has exactly these vertices in
+    /// this order (its outward normal also points into the cavity); the
+    /// cavity's tetrahedra use each front triangle reversed.
+    pub front: Vec<[u32; 3]>,
+    /// The distinct points of `front`, with the local tangential size (mean
+    /// length of their front edges) and the height of the last layer under
+    /// them (0 on a bare wall point).
+    pub front_points: Vec<u32>,
+    pub front_size: Vec<f64>,
+    pub front_last_height: Vec<f64>,
+    /// Layer side faces that lie on a planar unlayered neighbour or on a
+    /// domain plane, as (cell face id, patch): the caller must make that
+    /// patch's surface conformal with them.
+    pub plane_side_faces: Vec<(u32, u32)>,
+    pub report: Vec<LayerReport>,
+}
+
+/// Why the layers could not be grown.
+#[derive(Debug, Error)]
+pub enum LayerError {
+    #[error("extruded face {index} names triangle {triangle}, but the surface has {n} triangles")]
+    TriangleOutOfRange {
+        index: usize,
+        triangle: u32,
+        n: usize,
+    },
+    #[error("triangle {triangle} uses vertex {vertex}, but the surface has {n} points")]
+    VertexOutOfRange {
+        triangle: u32,
+        vertex: u32,
+        n: usize,
+    },
+    #[error("triangle {triangle} (patch {patch}) is extruded but its patch has no layer spec")]
+    NoSpec { triangle: u32, patch: u32 },
+    #[error("layer spec of patch {patch}: {what}")]
+    BadSpec { patch: u32, what: String },
+    #[error("layer parameters: {0}")]
+    BadParams(String),
+    #[error(
+        "triangle {triangle} is degenerate (zero area); repair the surface before growing layers"
+    )]
+    Degenerate { triangle: u32 },
+}
+
+/// Grows the boundary layers of `params.faces` over `surface`.
+///
+/// Precondition: the surface is consistently oriented where it is layered
+/// (each triangle's normal on the same side as its neighbours').
+/// Returns the prisms, the front and the per-patch report; never an
+/// inverted prism (a column that cannot be made valid gets fewer layers,
+/// down to none).
+pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerError> {
+    validate(surface, params)?;
+    let topo = topology::Topology::build(surface, params);
+    let dirs = directions::compute(surface, &topo, params);
+    let plan = heights::plan(surface, &topo, params);
+    let free = proximity::free_thickness(surface, &topo, &dirs, params, &plan);
+    Ok(assemble::assemble(
+        surface, &topo, &dirs, &plan, &free, params,
+    ))
+}
+
+fn validate(surface: &Surface, params: &LayerParams) -> Result<(), LayerError> {
+    let n = surface.triangles.len();
+    let np = surface.points.len();
+    for (t, tri) in surface.triangles.iter().enumerate() {
+        for &v in tri {
+            if v as usize >= np {
+                return Err(LayerError::VertexOutOfRange {
+                    triangle: t as u32,
+                    vertex: v,
+                    n: np,
+                });
+            }
+        }
+    }
+    let positive = |x: f64| x.is_finite() && x > 0.0;
+    if !(params.proximity_fraction > 0.0 && params.proximity_fraction < 1.0) {
+        return Err(LayerError::BadParams(format!(
+            "proximity_fraction {} must lie in (0, 1)",
+            params.proximity_fraction
+        )));
+    }
+    if !positive(params.thickness_slope) || !(params.max_scale >= 1.0) {
+        return Err(LayerError::BadParams(format!(
+            "thickness_slope {} must be > 0 and max_scale {} >= 1",
+            params.thickness_slope, params.max_scale
+        )));
+    }
+    if !(params.last_layer_max_jump >= 1.0) {
+        return Err(LayerError::BadParams(format!(
+            "last_layer_max_jump {} must be >= 1",
+            params.last_layer_max_jump
+        )));
+    }
+    for (p, plane) in params.domain.iter().enumerate() {
+        if !(plane.normal.length() > 0.0) || !plane.point.is_finite() {
+            return Err(LayerError::BadParams(format!(
+                "domain plane {p} has a zero or non-finite normal or point"
+            )));
+        }
+    }
+    for (i, spec) in params.specs.iter().enumerate() {
+        let Some(s) = spec else { continue };
+        let bad = |what: String| LayerError::BadSpec {
+            patch: i as u32,
+            what,
+        };
+        if s.layers == 0 {
+            return Err(bad("layers must be at least 1".into()));
+        }
+        if !positive(s.first_height) {
+            return Err(bad(format!("first_height {} must be > 0", s.first_height)));
+        }
+        if s.total_thickness.is_none() && !positive(s.growth) {
+            return Err(bad(format!("growth {} must be > 0", s.growth)));
+        }
+        if let Some(t) = s.total_thickness {
+            if !positive(t) {
+                return Err(bad(format!("total_thickness {t} must be > 0")));
+            }
+        }
+        if let Some(f) = s.last_layer_to_surface {
+            if !positive(f) {
+                return Err(bad(format!("last_layer_to_surface {f} must be > 0")));
+            }
+        }
+    }
+    for (index, &(t, _)) in params.faces.iter().enumerate() {
+        if t as usize >= n {
+            return Err(LayerError::TriangleOutOfRange {
+                index,
+                triangle: t,
+                n,
+            });
+        }
+        let patch = surface.patch.get(t as usize).copied().unwrap_or(0);
+        if params
+            .specs
+            .get(patch as usize)
+            .and_then(|s| s.as_ref())
+            .is_none()
+        {
+            return Err(LayerError::NoSpec { triangle: t, patch });
+        }
+        let [a, b, c] = surface.corners(t as usize);
+        if (b - a).cross(c - a).length_squared() == 0.0 {
+            return Err(LayerError::Degenerate { triangle: t });
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,306 @@
+//! Extrusion directions: per column, the direction that sees every incident
+//! face as squarely as possible, smoothed over the surface, and the 1/cos
+//! height scale that keeps the layer thickness uniform along each face.
+//!
+//! The direction starts from the angle-weighted normal and is improved
+//! toward the max-min direction (largest smallest dot product with the
+//! incident face normals: the centre of the smallest spherical cap holding
+//! them, found by Bădoiu–Clarkson iterations on the sphere). A cube corner
+//! gets the diagonal, seen at 54.7° from each face, scaled by √3. Columns on
+//! an open edge whose unlayered neighbour is planar (or a domain plane)
+//! keep their direction inside that plane, so the layer side faces lie on it.
+
+use super::topology::Topology;
+use super::LayerParams;
+use crate::geom::predicates::orient3d;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// A plane a column slides in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SlidePlane {
+    pub point: DVec3,
+    /// Unit normal.
+    pub normal: DVec3,
+    pub patch: u32,
+    /// The axis when the normal is a coordinate axis exactly: layer points
+    /// then keep that coordinate of the wall point bit for bit.
+    pub axis: Option<usize>,
+}
+
+/// Per-column extrusion data.
+#[derive(Clone, Debug, Default)]
+pub struct Directions {
+    /// Unit direction of each column.
+    pub dir: Vec<DVec3>,
+    /// Length along `dir` per unit of wall-normal thickness (1/cos, limited).
+    pub scale: Vec<f64>,
+    /// Smallest dot product of `dir` with the incident face normals.
+    pub min_dot: Vec<f64>,
+    /// True where `max_scale` cut the 1/cos scale.
+    pub scale_limited: Vec<bool>,
+    /// Planes each column slides in (0, 1 or 2).
+    pub slide: Vec<Vec<SlidePlane>>,
+    /// Unit normal of each oriented face.
+    pub face_normal: Vec<DVec3>,
+}
+
+/// Computes the directions of all columns of `topo`.
+pub fn compute(
+    surface: &crate::surface::Surface,
+    topo: &Topology,
+    params: &LayerParams,
+) -> Directions {
+    let pts = &surface.points;
+    let face_normal: Vec<DVec3> = topo
+        .faces
+        .par_iter()
+        .map(|f| {
+            let [a, b, c] = f.v.map(|v| pts[v as usize]);
+            (b - a).cross(c - a).normalize()
+        })
+        .collect();
+    let slide = slide_planes(surface, topo, params);
+
+    let nc = topo.n_cols();
+    let normals_of = |c: usize| -> Vec<(DVec3, f64)> {
+        topo.faces_of(c)
+            .iter()
+            .map(|&(f, k)| {
+                let of = &topo.faces[f as usize];
+                let k = k as usize;
+                let p = pts[of.v[k] as usize];
+                let e1 = pts[of.v[(k + 1) % 3] as usize] - p;
+                let e2 = pts[of.v[(k + 2) % 3] as usize] - p;
+                let ang = e1.angle_between(e2);
+                (face_normal[f as usize], ang)
+            })
+            .collect()
+    };
+    let project = |c: usize, d: DVec3| -> DVec3 { project_to(&slide[c], d) };
+
+    let best: Vec<(DVec3, f64)> = (0..nc)
+        .into_par_iter()
+        .map(|c| {
+            let ns = normals_of(c);
+            let d0 = project(c, ns.iter().map(|&(n, w)| n * w).sum::<DVec3>());
+            let d0 = d0.try_normalize().unwrap_or(ns[0].0);
+            max_min(&ns, d0, |d| project(c, d))
+        })
+        .collect();
+
+    let mut dir: Vec<DVec3> = best.iter().map(|b| b.0).collect();
+    for _ in 0..params.smoothing_passes {
+        dir = (0..nc)
+            .into_par_iter()
+            .map(|c| {
+                let sum: DVec3 = topo.nbrs_of(c).iter().map(|&u| dir[u as usize]).sum();
+                let k = topo.nbrs_of(c).len() as f64;
+                let cand = project(c, dir[c] * k + sum).try_normalize();
+                match cand {
+                    Some(d) => {
+                        let m = min_dot(&normals_of(c), d);
+                        // Smoothing may tilt a direction only while every face
+                        // stays seen nearly as well as the best direction sees it.
+                        if m >= 0.9 * best[c].1 && m > 0.0 {
+                            d
+                        } else {
+                            dir[c]
+                        }
+                    }
+                    None => dir[c],
+                }
+            })
+            .collect();
+    }
+
+    let md: Vec<f64> = (0..nc)
+        .into_par_iter()
+        .map(|c| min_dot(&normals_of(c), dir[c]))
+        .collect();
+    let mut scale = Vec::with_capacity(nc);
+    let mut scale_limited = Vec::with_capacity(nc);
+    for &m in &md {
+        let s = if m > 0.0 { 1.0 / m } else { f64::INFINITY };
+        scale_limited.push(s > params.max_scale);
+        scale.push(s.min(params.max_scale));
+    }
+    Directions {
+        dir,
+        scale,
+        min_dot: md,
+        scale_limited,
+        slide,
+        face_normal,
+    }
+}
+
+fn min_dot(ns: &[(DVec3, f64)], d: DVec3) -> f64 {
+    ns.iter()
+        .map(|&(n, _)| n.dot(d))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Bădoiu–Clarkson iterations toward the max-min direction from `d0`;
+/// returns the best direction seen and its smallest dot product.
+fn max_min(ns: &[(DVec3, f64)], d0: DVec3, project: impl Fn(DVec3) -> DVec3) -> (DVec3, f64) {
+    let mut best = (d0, min_dot(ns, d0));
+    if best.1 > 0.9999 {
+        return best;
+    }
+    let mut d = d0;
+    for it in 1..=80 {
+        let far = ns
+            .iter()
+            .min_by(|a, b| a.0.dot(d).total_cmp(&b.0.dot(d)))
+            .unwrap()
+            .0;
+        let Some(nd) = project(d + (far - d) / (it as f64 + 1.0)).try_normalize() else {
+            break;
+        };
+        d = nd;
+        let m = min_dot(ns, d);
+        if m > best.1 {
+            best = (d, m);
+        }
+    }
+    best
+}
+
+/// `d` with its components along the slide planes' normals removed.
+pub fn project_to(planes: &[SlidePlane], d: DVec3) -> DVec3 {
+    match planes {
+        [] => d,
+        [p] => {
+            let mut r = d - p.normal * p.normal.dot(d);
+            if let Some(a) = p.axis {
+                r[a] = 0.0;
+            }
+            r
+        }
+        [p, q, ..] => {
+            let line = p.normal.cross(q.normal);
+            match line.try_normalize() {
+                Some(l) => {
+                    let mut r = l * l.dot(d);
+                    for s in [p, q] {
+                        if let Some(a) = s.axis {
+                            r[a] = 0.0;
+                        }
+                    }
+                    r
+                }
+                None => project_to(&planes[..1], d),
+            }
+        }
+    }
+}
+
+/// The planes each column must slide in: the plane of the unlayered
+/// triangles across its open edges when they are exactly coplanar, or a
+/// domain plane the wall vertex lies on.
+fn slide_planes(
+    surface: &crate::surface::Surface,
+    topo: &Topology,
+    params: &LayerParams,
+) -> Vec<Vec<SlidePlane>> {
+    let pts = &surface.points;
+    let mut across: Vec<Vec<u32>> = vec![Vec::new(); topo.n_cols()];
+    let mut open: Vec<bool> = vec![false; topo.n_cols()];
+    for (f, k, tris) in &topo.open_edges {
+        let of = &topo.faces[*f as usize];
+        for c in [of.col[*k as usize], of.col[(*k as usize + 1) % 3]] {
+            open[c as usize] = true;
+            across[c as usize].extend_from_slice(tris);
+        }
+    }
+    let bbox = crate::geom::Aabb::from_points(pts.iter());
+    let tol = 1e-12 * bbox.diagonal().max(1e-300);
+    (0..topo.n_cols())
+        .map(|c| {
+            if !open[c] {
+                return Vec::new();
+            }
+            let p = pts[topo.col_vertex[c] as usize];
+            let mut planes: Vec<SlidePlane> = Vec::new();
+            let mut tris = across[c].clone();
+            tris.sort_unstable();
+            tris.dedup();
+            // Group the across triangles into exactly coplanar sets.
+            let mut groups: Vec<(u32, Vec<u32>)> = Vec::new();
+            for &t in &tris {
+                let [a, b, cc] = surface.corners(t as usize);
+                let joined = groups.iter_mut().find(|(g, _)| {
+                    let [p0, p1, p2] = surface.corners(*g as usize);
+                    [a, b, cc].iter().all(|&q| orient3d(p0, p1, p2, q) == 0.0)
+                });
+                match joined {
+                    Some(g) => g.1.push(t),
+                    None => groups.push((t, vec![t])),
+                }
+            }
+            if groups.len() <= 2 {
+                for (g, _) in &groups {
+                    let [p0, p1, p2] = surface.corners(*g as usize);
+                    let n = (p1 - p0).cross(p2 - p0).normalize();
+                    planes.push(SlidePlane {
+                        point: p0,
+                        normal: n,
+                        patch: surface.patch.get(*g as usize).copied().unwrap_or(0),
+                        axis: exact_axis(n),
+                    });
+                }
+            }
+            if groups.is_empty() {
+                for d in &params.domain {
+                    let n = d.normal.normalize();
+                    if (n.dot(p - d.point)).abs() <= tol && planes.len() < 2 {
+                        planes.push(SlidePlane {
+                            point: d.point,
+                            normal: n,
+                            patch: d.patch,
+                            axis: exact_axis(n),
+                        });
+                    }
+                }
+            }
+            planes
+        })
+        .collect()
+}
+
+fn exact_axis(n: DVec3) -> Option<usize> {
+    let zeros = (0..3).filter(|&i| n[i] == 0.0).count();
+    if zeros == 2 {
+        (0..3).find(|&i| n[i] != 0.0)
+    } else {
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn max_min_finds_the_cube_diagonal() {
+        let ns = [(DVec3::X, 1.0), (DVec3::Y, 0.3), (DVec3::Z, 0.1)];
+        let d0 = (DVec3::X + DVec3::Y * 0.3 + DVec3::Z * 0.1).normalize();
+        let (d, m) = max_min(&ns, d0, |d| d);
+        let diag = DVec3::ONE.normalize();
+        assert!(d.angle_between(diag) < 0.02, "{d}");
+        assert!(m > 0.57);
+    }
+
+    #[test]
+    fn projection_keeps_an_axis_plane_exact() {
+        let p = SlidePlane {
+            point: DVec3::ZERO,
+            normal: DVec3::Z,
+            patch: 0,
+            axis: exact_axis(DVec3::Z),
+        };
+        let d = project_to(&[p], DVec3::new(0.3, 0.4, 0.7));
+        assert_eq!(d.z, 0.0);
+    }
+}

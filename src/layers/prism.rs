@@ -1,0 +1,82 @@
+//! Exact validity of a prism (wedge): positive volume in every one of its
+//! six decompositions into three tetrahedra, by exact `orient3d`.
+//!
+//! Corners 0, 1, 2 are the bottom triangle (counter-clockwise seen from the
+//! top) and 3, 4, 5 the top, `i + 3` above `i`. The six decompositions use
+//! twelve distinct tetrahedra: every 4-subset of the corners except the
+//! three that are a side quad. A prism whose twelve tetrahedra are all
+//! positive is valid whichever diagonal a later stage (or OpenFOAM's
+//! face-pyramid check) picks for its side quads.
+
+use crate::geom::predicates::orient3d;
+use glam::DVec3;
+
+/// The twelve tetrahedra, each ordered so a right prism gives positive volume.
+pub const PRISM_TETS: [[usize; 4]; 12] = [
+    [0, 1, 2, 5],
+    [0, 1, 5, 4],
+    [0, 4, 5, 3],
+    [0, 1, 2, 4],
+    [0, 2, 5, 4],
+    [1, 2, 0, 3],
+    [1, 2, 3, 5],
+    [1, 5, 3, 4],
+    [1, 0, 3, 5],
+    [2, 0, 4, 3],
+    [2, 3, 4, 5],
+    [2, 1, 4, 3],
+];
+
+/// The tetrahedra of the prism with corners `p` (see the module doc), as
+/// corner positions.
+pub fn prism_tets(p: &[DVec3; 6]) -> [[DVec3; 4]; 12] {
+    PRISM_TETS.map(|t| t.map(|i| p[i]))
+}
+
+/// True when all twelve tetrahedra of the prism `p` have exactly positive
+/// orientation.
+pub fn prism_is_valid(p: &[DVec3; 6]) -> bool {
+    PRISM_TETS
+        .iter()
+        .all(|t| orient3d(p[t[0]], p[t[1]], p[t[2]], p[t[3]]) > 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn right_prism(h: f64) -> [DVec3; 6] {
+        let b = [DVec3::ZERO, DVec3::X, DVec3::Y];
+        [
+            b[0],
+            b[1],
+            b[2],
+            b[0] + DVec3::Z * h,
+            b[1] + DVec3::Z * h,
+            b[2] + DVec3::Z * h,
+        ]
+    }
+
+    #[test]
+    fn right_prism_is_valid_and_tets_sum_to_its_volume() {
+        let p = right_prism(2.0);
+        assert!(prism_is_valid(&p));
+        // Each decomposition (three tets) sums to the volume 1; all twelve
+        // tets together are four decompositions' worth.
+        let six_v: f64 = prism_tets(&p)
+            .iter()
+            .map(|t| orient3d(t[0], t[1], t[2], t[3]))
+            .sum();
+        assert!((six_v / 6.0 - 4.0).abs() < 1e-12, "{six_v}");
+    }
+
+    #[test]
+    fn inverted_and_flat_prisms_are_invalid() {
+        assert!(!prism_is_valid(&right_prism(-1.0)));
+        assert!(!prism_is_valid(&right_prism(0.0)));
+        // A top corner pushed past the opposite side: twisted.
+        let mut p = right_prism(0.1);
+        p[5] = DVec3::new(2.0, -1.0, 0.1);
+        assert!(!prism_is_valid(&p));
+    }
+}

@@ -1,0 +1,117 @@
+//! Free space along each column: a ray cast against the whole wall surface
+//! (other bodies, the far side of a notch) and the domain planes limits the
+//! column's thickness to a fraction of the free distance; the limit is then
+//! smoothed so neighbouring thicknesses differ gently (a Lipschitz bound,
+//! spread by Dijkstra, which only ever lowers a thickness).
+
+use super::directions::Directions;
+use super::heights::Plan;
+use super::topology::Topology;
+use super::LayerParams;
+use crate::geom::{triangle, Aabb, Bvh};
+use crate::surface::Surface;
+use rayon::prelude::*;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// Thickness limit of every column.
+#[derive(Clone, Debug, Default)]
+pub struct Free {
+    /// Largest wall-normal thickness each column may take.
+    pub allowed: Vec<f64>,
+    /// True where the limit is below the requested thickness.
+    pub cut: Vec<bool>,
+}
+
+/// A BVH over all surface triangles.
+pub fn surface_bvh(surface: &Surface) -> Bvh {
+    let boxes: Vec<Aabb> = (0..surface.triangles.len())
+        .map(|t| Aabb::from_points(surface.corners(t).iter()))
+        .collect();
+    Bvh::build(&boxes)
+}
+
+/// The thickness each column may take by proximity.
+pub fn free_thickness(
+    surface: &Surface,
+    topo: &Topology,
+    dirs: &Directions,
+    params: &LayerParams,
+    plan: &Plan,
+) -> Free {
+    let bvh = surface_bvh(surface);
+    let pts = &surface.points;
+    let frac = params.proximity_fraction;
+    let mut allowed: Vec<f64> = (0..topo.n_cols())
+        .into_par_iter()
+        .map(|c| {
+            let v = topo.col_vertex[c];
+            let o = pts[v as usize];
+            let d = dirs.dir[c];
+            let s = dirs.scale[c];
+            let want = plan.total(c);
+            // Only hits closer than the column could reach matter.
+            let tmax = s * want / frac;
+            let slide = &dirs.slide[c];
+            let hit = bvh.ray_cast(o, d, tmax, |t, tm| {
+                let tri = surface.triangles[t as usize];
+                if tri.contains(&v) {
+                    return None;
+                }
+                let [a, b, cc] = surface.corners(t as usize);
+                if !slide.is_empty() {
+                    // A ray inside the plane it slides on grazes that plane's
+                    // triangles; they are not obstacles to it.
+                    let n = (b - a).cross(cc - a).normalize();
+                    if slide.iter().any(|p| n.dot(p.normal).abs() > 1.0 - 1e-12) {
+                        return None;
+                    }
+                }
+                triangle::ray_hit(o, d, a, b, cc, tm)
+            });
+            let mut free = hit.map_or(tmax, |h| h.1);
+            for plane in &params.domain {
+                let n = plane.normal.normalize();
+                if slide.iter().any(|p| p.normal.dot(n).abs() > 1.0 - 1e-12) {
+                    continue;
+                }
+                let den = n.dot(d);
+                if den < 0.0 {
+                    let t = (n.dot(plane.point - o) / den).max(0.0);
+                    free = free.min(t);
+                }
+            }
+            (frac * free / s).min(want)
+        })
+        .collect();
+    smooth(surface, topo, params.thickness_slope, &mut allowed);
+    let cut = (0..topo.n_cols())
+        .map(|c| allowed[c] < plan.total(c) * (1.0 - 1e-12))
+        .collect();
+    Free { allowed, cut }
+}
+
+/// Lowers `t` until `t[c] <= t[u] + slope·|p_c − p_u|` for neighbouring
+/// columns: the smallest such field below the input.
+pub fn smooth(surface: &Surface, topo: &Topology, slope: f64, t: &mut [f64]) {
+    let pts = &surface.points;
+    // Non-negative f64 order like their bit patterns.
+    let mut heap: BinaryHeap<Reverse<(u64, u32)>> = (0..t.len())
+        .map(|c| Reverse((t[c].max(0.0).to_bits(), c as u32)))
+        .collect();
+    while let Some(Reverse((bits, c))) = heap.pop() {
+        let tc = f64::from_bits(bits);
+        if tc > t[c as usize] {
+            continue;
+        }
+        let pc = pts[topo.col_vertex[c as usize] as usize];
+        for &u in topo.nbrs_of(c as usize) {
+            let pu = pts[topo.col_vertex[u as usize] as usize];
+            let bound = tc + slope * (pu - pc).length();
+            if bound < t[u as usize] {
+                t[u as usize] = bound;
+                heap.push(Reverse((bound.to_bits(), u)));
+            }
+        }
+    }
+}
