@@ -128,6 +128,7 @@ pub fn assemble(
         st.update_col(c, &mut scratch);
     }
     let mut cut_valid = vec![false; nc];
+    let mut cut_front = vec![false; nc];
 
     let mut dirty: Vec<u32> = (0..nf as u32).collect();
     for round in 0..FRONT_ROUNDS {
@@ -140,14 +141,14 @@ pub fn assemble(
         let mut touched = Vec::new();
         for c in bad {
             st.allowed[c as usize] *= SHRINK;
-            cut_valid[c as usize] = true;
+            cut_front[c as usize] = true;
             st.update_col(c as usize, &mut scratch);
             touched.push(c);
         }
         dirty = faces_around(topo, &touched);
     }
 
-    emit(&st, params, free, &cut_valid)
+    emit(&st, params, free, [&cut_valid, &cut_front])
 }
 
 /// Shrinks columns under invalid prisms until all prisms of the `dirty`
@@ -330,7 +331,7 @@ fn front_conflicts(st: &State, front: &[FrontTri]) -> Vec<u32> {
 }
 
 /// Writes the cells, the front and the report.
-fn emit(st: &State, params: &LayerParams, free: &Free, cut_valid: &[bool]) -> Layers {
+fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> Layers {
     let topo = st.topo;
     let s = st.surface;
     let nf = topo.faces.len();
@@ -345,9 +346,9 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cut_valid: &[bool]) -> La
     let mut cells = CellSoup::new();
     cells.points = s.points.clone();
     let mut first_id = vec![0u32; nc];
-    for c in 0..nc {
+    for (c, &u) in used.iter().enumerate() {
         first_id[c] = cells.points.len() as u32;
-        for k in 1..=used[c] as usize {
+        for k in 1..=u as usize {
             cells.points.push(st.pos(c, k));
         }
     }
@@ -425,8 +426,8 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cut_valid: &[bool]) -> La
         }
     }
     let mut last_h = vec![0.0f64; npts];
-    for c in 0..nc {
-        for k in 1..=used[c] {
+    for (c, &u) in used.iter().enumerate() {
+        for k in 1..=u {
             let i = id(c as u32, k) as usize;
             last_h[i] = (cells.points[i] - cells.points[id(c as u32, k - 1) as usize]).length();
         }
@@ -440,7 +441,7 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cut_valid: &[bool]) -> La
         .collect();
     let front_last_height = front_points.iter().map(|&v| last_h[v as usize]).collect();
 
-    let report = report(st, params, free, cut_valid, &n_face, &cells, &id);
+    let report = report(st, params, free, cuts, &n_face, &cells, &id);
     Layers {
         cells,
         front,
@@ -464,7 +465,7 @@ fn report(
     st: &State,
     params: &LayerParams,
     free: &Free,
-    cut_valid: &[bool],
+    [cut_valid, cut_front]: [&[bool]; 2],
     n_face: &[u32],
     cells: &CellSoup,
     id: &dyn Fn(u32, u32) -> u32,
@@ -518,18 +519,23 @@ fn report(
         sum_thick[p] += thick;
         r.thickness_min = r.thickness_min.min(thick);
         let cols = of.col.map(|c| c as usize);
-        let why = if cols.iter().any(|&c| cut_valid[c]) || st.cap[f] != u32::MAX {
-            r.cut_by_validity += 1;
-            Some("prism validity or front crossing")
-        } else if cols.iter().any(|&c| free.cut[c]) {
-            r.cut_by_proximity += 1;
-            Some("proximity")
-        } else if cols.iter().any(|&c| st.dirs.scale_limited[c]) {
-            r.cut_by_scale_limit += 1;
-            Some("edge scale limit")
-        } else {
-            None
-        };
+        let by_prox = cols.iter().any(|&c| free.cut[c]);
+        let by_valid = cols.iter().any(|&c| cut_valid[c]) || st.cap[f] != u32::MAX;
+        let by_front = cols.iter().any(|&c| cut_front[c]);
+        let by_scale = cols.iter().any(|&c| st.dirs.scale_limited[c]);
+        r.cut_by_proximity += by_prox as usize;
+        r.cut_by_validity += by_valid as usize;
+        r.cut_by_front += by_front as usize;
+        r.cut_by_scale_limit += by_scale as usize;
+        let why = [
+            (by_prox, "proximity"),
+            (by_front, "front crossing"),
+            (by_valid, "prism validity"),
+            (by_scale, "edge scale limit"),
+        ]
+        .into_iter()
+        .find(|w| w.0)
+        .map(|w| w.1);
         if let Some(why) = why {
             let ratio = thick / req;
             if r.worst_cut.is_none_or(|w| ratio < w.1) {

@@ -35,8 +35,6 @@ pub struct Directions {
     pub dir: Vec<DVec3>,
     /// Length along `dir` per unit of wall-normal thickness (1/cos, limited).
     pub scale: Vec<f64>,
-    /// Smallest dot product of `dir` with the incident face normals.
-    pub min_dot: Vec<f64>,
     /// True where `max_scale` cut the 1/cos scale.
     pub scale_limited: Vec<bool>,
     /// Planes each column slides in (0, 1 or 2).
@@ -99,10 +97,14 @@ pub fn compute(
                 let cand = project(c, dir[c] * k + sum).try_normalize();
                 match cand {
                     Some(d) => {
-                        let m = min_dot(&normals_of(c), d);
+                        let ns = normals_of(c);
+                        let (m, big) = dot_range(&ns, d);
+                        let (bm, bbig) = dot_range(&ns, best[c].0);
                         // Smoothing may tilt a direction only while every face
-                        // stays seen nearly as well as the best direction sees it.
-                        if m >= 0.9 * best[c].1 && m > 0.0 {
+                        // stays seen nearly as well as the best direction sees
+                        // it, and the heights along the face normals (which go
+                        // as dot / min dot) stay within 1% of the best's spread.
+                        if m >= 0.9 * bm && m > 0.0 && big / m <= (bbig / bm).max(1.0) * 1.01 {
                             d
                         } else {
                             dir[c]
@@ -128,11 +130,19 @@ pub fn compute(
     Directions {
         dir,
         scale,
-        min_dot: md,
         scale_limited,
         slide,
         face_normal,
     }
+}
+
+/// Smallest and largest dot product of `d` with the normals.
+fn dot_range(ns: &[(DVec3, f64)], d: DVec3) -> (f64, f64) {
+    ns.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &(n, _)| {
+            let x = n.dot(d);
+            (lo.min(x), hi.max(x))
+        })
 }
 
 fn min_dot(ns: &[(DVec3, f64)], d: DVec3) -> f64 {

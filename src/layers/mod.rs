@@ -185,10 +185,13 @@ pub struct LayerReport {
     pub first_height_requested: f64,
     pub first_height_min: f64,
     pub first_height_max: f64,
-    /// Faces whose thickness was cut by proximity (another wall, the
-    /// front, the domain), by prism validity, or by the 1/cos scale limit.
+    /// Faces whose thickness was cut (a face may count under several):
+    /// by proximity (free distance to a wall or the domain), by prism
+    /// validity, by the front crossing itself or a wall, or by the 1/cos
+    /// scale limit.
     pub cut_by_proximity: usize,
     pub cut_by_validity: usize,
+    pub cut_by_front: usize,
     pub cut_by_scale_limit: usize,
     /// A face centre where the thickness was cut the most, and why.
     pub worst_cut: Option<(DVec3, f64, &'static str)>,
@@ -225,8 +228,8 @@ impl std::fmt::Display for LayerReport {
         )?;
         write!(
             f,
-            "  cut back: {} faces by proximity, {} by prism validity, {} by the edge scale limit",
-            self.cut_by_proximity, self.cut_by_validity, self.cut_by_scale_limit
+            "  cut back: {} faces by proximity, {} by prism validity, {} by front crossing, {} by the edge scale limit",
+            self.cut_by_proximity, self.cut_by_validity, self.cut_by_front, self.cut_by_scale_limit
         )?;
         if let Some((p, r, why)) = self.worst_cut {
             write!(
@@ -333,20 +336,20 @@ fn validate(surface: &Surface, params: &LayerParams) -> Result<(), LayerError> {
             params.proximity_fraction
         )));
     }
-    if !positive(params.thickness_slope) || !(params.max_scale >= 1.0) {
+    if !positive(params.thickness_slope) || params.max_scale.is_nan() || params.max_scale < 1.0 {
         return Err(LayerError::BadParams(format!(
             "thickness_slope {} must be > 0 and max_scale {} >= 1",
             params.thickness_slope, params.max_scale
         )));
     }
-    if !(params.last_layer_max_jump >= 1.0) {
+    if params.last_layer_max_jump.is_nan() || params.last_layer_max_jump < 1.0 {
         return Err(LayerError::BadParams(format!(
             "last_layer_max_jump {} must be >= 1",
             params.last_layer_max_jump
         )));
     }
     for (p, plane) in params.domain.iter().enumerate() {
-        if !(plane.normal.length() > 0.0) || !plane.point.is_finite() {
+        if !positive(plane.normal.length()) || !plane.point.is_finite() {
             return Err(LayerError::BadParams(format!(
                 "domain plane {p} has a zero or non-finite normal or point"
             )));

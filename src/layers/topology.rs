@@ -140,14 +140,14 @@ impl Topology {
         }
         let mut root_col = vec![NONE; faces.len() * 3];
         let mut col_vertex = Vec::new();
-        for f in 0..faces.len() {
+        for (f, of) in faces.iter_mut().enumerate() {
             for k in 0..3 {
                 let r = uf.find(f * 3 + k);
                 if root_col[r] == NONE {
                     root_col[r] = col_vertex.len() as u32;
-                    col_vertex.push(faces[f].v[k]);
+                    col_vertex.push(of.v[k]);
                 }
-                faces[f].col[k] = root_col[r];
+                of.col[k] = root_col[r];
             }
         }
         let nc = col_vertex.len();

@@ -1,0 +1,114 @@
+//! Layers on a sphere and on a cube: full coverage, exact first-layer
+//! height, exactly positive prisms, conserved volume.
+
+mod layers_common;
+
+use glam::DVec3;
+use hexdom::layers::{grow, LayerParams, LayerSpec};
+use hexdom::mesh::cells::NO_PATCH;
+use layers_common::*;
+
+#[test]
+fn sphere_gets_all_layers_with_exact_first_height() {
+    let s = icosphere(3, 1.0, DVec3::ZERO, 0);
+    let h0 = 0.004;
+    let params = LayerParams::all_faces(&s, LayerSpec::geometric(8, h0, 1.2));
+    let layers = grow(&s, &params).expect("layers");
+    let nt = s.triangles.len();
+    assert_eq!(layers.cells.n_cells(), nt * 8);
+    // Wall points keep their ids.
+    assert_eq!(&layers.cells.points[..s.points.len()], &s.points[..]);
+    check_layers(&layers, NO_PATCH);
+
+    // First-layer height: wall face centre along its normal to the opposite
+    // face of the first prism, within 1% everywhere.
+    let cells = &layers.cells;
+    let mut n_wall = 0;
+    for c in 0..cells.n_cells() {
+        let f = cells.cell_faces(c);
+        if cells.face_patch[f.start] != 0 {
+            continue;
+        }
+        n_wall += 1;
+        let p = prism_corners(cells, c).map(|v| cells.points[v as usize]);
+        let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
+        let centre = (p[0] + p[1] + p[2]) / 3.0;
+        let m = (p[4] - p[3]).cross(p[5] - p[3]);
+        let h = m.dot(p[3] - centre) / m.dot(n);
+        assert!((h / h0 - 1.0).abs() < 0.01, "first layer {h} at {centre}");
+    }
+    assert_eq!(n_wall, nt);
+
+    // Front: one triangle per wall face, closed and outward; the prisms fill
+    // exactly the shell between wall and front.
+    assert_eq!(layers.front.len(), nt);
+    let v_front = enclosed_volume(&cells.points, &layers.front);
+    let v_wall = enclosed_volume(&s.points, &s.triangles);
+    let v_cells: f64 = (0..cells.n_cells()).map(|c| cell_volume(cells, c)).sum();
+    assert!(
+        ((v_front - v_wall) - v_cells).abs() < 1e-9 * v_front,
+        "{v_front} {v_wall} {v_cells}"
+    );
+
+    let r = &layers.report[0];
+    assert_eq!(r.faces_extruded, nt);
+    assert_eq!(r.layers_min, 8);
+    assert_eq!(r.faces_short_of_layers, 0);
+    let want: f64 = (0..8).map(|k| h0 * 1.2f64.powi(k)).sum();
+    assert!((r.thickness_min / want - 1.0).abs() < 0.01, "{r}");
+    // Last layer height under each front point: h0·1.2⁷ along the direction.
+    for &lh in &layers.front_last_height {
+        assert!((lh / (h0 * 1.2f64.powi(7)) - 1.0).abs() < 0.01, "{lh}");
+    }
+    println!("{r}");
+}
+
+#[test]
+fn cube_gets_all_layers_on_every_face() {
+    let s = cube(4, 0.5);
+    let params = LayerParams::all_faces(&s, LayerSpec::geometric(8, 0.004, 1.2));
+    let layers = grow(&s, &params).expect("layers");
+    check_layers(&layers, NO_PATCH);
+    let r = &layers.report[0];
+    println!("{r}");
+    assert_eq!(r.faces_extruded, s.triangles.len());
+    assert_eq!(r.layers_min, 8);
+    assert_eq!(r.faces_short_of_layers, 0);
+    assert_eq!(
+        r.cut_by_proximity + r.cut_by_validity + r.cut_by_front + r.cut_by_scale_limit,
+        0
+    );
+    // Uniform thickness along each face normal, corners and edges included.
+    let want: f64 = (0..8).map(|k| 0.004 * 1.2f64.powi(k)).sum();
+    assert!((r.thickness_min / want - 1.0).abs() < 1e-6, "{r}");
+    let cells = &layers.cells;
+    let v_front = enclosed_volume(&cells.points, &layers.front);
+    let v_cells: f64 = (0..cells.n_cells()).map(|c| cell_volume(cells, c)).sum();
+    assert!(
+        ((v_front - 1.0) - v_cells).abs() < 1e-9,
+        "{v_front} {v_cells}"
+    );
+}
+
+#[test]
+fn total_thickness_sets_the_growth() {
+    let s = icosphere(2, 1.0, DVec3::ZERO, 0);
+    let mut spec = LayerSpec::geometric(5, 0.01, 1.0);
+    spec.total_thickness = Some(0.1);
+    let layers = grow(&s, &LayerParams::all_faces(&s, spec)).expect("layers");
+    check_layers(&layers, NO_PATCH);
+    let r = &layers.report[0];
+    assert!((r.thickness_min / 0.1 - 1.0).abs() < 0.01, "{r}");
+    assert!((r.first_height_min / 0.01 - 1.0).abs() < 0.01, "{r}");
+}
+
+#[test]
+fn bad_spec_is_a_clear_error() {
+    let s = icosphere(1, 1.0, DVec3::ZERO, 0);
+    let params = LayerParams::all_faces(&s, LayerSpec::geometric(8, -0.004, 1.2));
+    let e = grow(&s, &params).unwrap_err().to_string();
+    assert!(e.contains("first_height"), "{e}");
+    let mut params = LayerParams::all_faces(&s, LayerSpec::geometric(8, 0.004, 1.2));
+    params.faces.push((99999, hexdom::layers::Side::Normal));
+    assert!(grow(&s, &params).is_err());
+}
