@@ -2,6 +2,15 @@
 //! readers, repair, topology, regions and built-in shapes.
 
 pub mod edges;
+pub mod error;
+pub mod info;
+pub mod inside;
+pub mod intersections;
+pub mod read;
+pub mod regions;
+pub mod repair;
+pub mod shapes;
+pub mod topology;
 
 use glam::DVec3;
 
