@@ -40,6 +40,8 @@ fn cube_hole_around_octahedron_gives_two_closed_shells() {
     let cav = cavity::extract(&input, &CavityParams::default()).unwrap();
     assert_eq!(cav.triangles.len(), 8 + 12);
     assert_eq!(cav.shells.len(), 2);
+    assert_eq!(cav.regions.len(), 1);
+    assert!((cav.regions[0].volume - cav.volume).abs() < 1e-15);
     let mut vols: Vec<f64> = cav.shells.iter().map(|s| s.volume).collect();
     vols.sort_by(f64::total_cmp);
     let v_oct = 4.0 / 3.0 * 0.3f64.powi(3);
@@ -331,4 +333,69 @@ fn half_cavity_on_a_symmetry_plane_is_capped() {
         .filter(|o| matches!(o, TriOrigin::Cap(0)))
         .count();
     assert_eq!(n_cap, 24);
+}
+
+#[test]
+fn two_holes_make_two_regions_and_reversed_octants_are_caught() {
+    // 5×3×3 unit cubes with two holes, at x = 1 and x = 3, each around an
+    // octahedron.
+    let cells: Vec<Cell> = {
+        let mut c = Vec::new();
+        for k in 0..3 {
+            for j in 0..3 {
+                for i in 0..5 {
+                    if !(j == 1 && k == 1 && (i == 1 || i == 3)) {
+                        c.push(Cell {
+                            lo: [i, j, k],
+                            size: 1,
+                        });
+                    }
+                }
+            }
+        }
+        c
+    };
+    let block = Block::new(cells, 1.0);
+    let mut faces = block.exposed_faces(([1.0; 3], [2.0; 3]));
+    faces.extend(block.exposed_faces(([3.0, 1.0, 1.0], [4.0, 2.0, 2.0])));
+    let mut points = block.points.clone();
+    let mut front = octahedron(&mut points, DVec3::splat(1.5), 0.3);
+    front.extend(octahedron(&mut points, DVec3::new(3.5, 1.5, 1.5), 0.2));
+    let input = CavityInput {
+        points: &points,
+        front: &front,
+        octant_faces: &faces,
+        planes: &[],
+    };
+    let cav = cavity::extract(&input, &CavityParams::default()).unwrap();
+    assert_eq!(cav.shells.len(), 4);
+    assert_eq!(cav.regions.len(), 2);
+    let mut vols: Vec<f64> = cav.regions.iter().map(|r| r.volume).collect();
+    vols.sort_by(f64::total_cmp);
+    let v = |r: f64| 1.0 - 4.0 / 3.0 * r * r * r;
+    assert!(
+        (vols[0] - v(0.3)).abs() < 1e-14 && (vols[1] - v(0.2)).abs() < 1e-14,
+        "{vols:?}"
+    );
+    for r in &cav.regions {
+        assert_eq!(r.shells.len(), 2);
+        assert!(cav.shells[r.shells[0] as usize].volume > 0.0);
+    }
+    // Octant faces the wrong way round: every shell looks like a body.
+    let flipped: Vec<_> = faces
+        .iter()
+        .map(|f| cavity::OctantFace {
+            verts: f.verts.iter().rev().copied().collect(),
+            cell: f.cell,
+        })
+        .collect();
+    let err = cavity::extract(
+        &CavityInput {
+            octant_faces: &flipped,
+            ..input
+        },
+        &CavityParams::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(err, CavityError::Nest(_)), "{err}");
 }

@@ -5,13 +5,14 @@
 //! bare wall triangles), the exposed octant polygons, and optionally the
 //! domain planes the cavity may reach; it triangulates the polygons without
 //! adding points ([`polygon`]), closes the openings on domain planes with
-//! planar caps ([`cap`]), checks the result ([`shell`]) and returns the
-//! shells, their volume, the per-hex face replacements (apply them to a
+//! planar caps ([`cap`]), checks the result ([`shell`]), groups the shells
+//! into separate cavities ([`nest`]) and returns the shells, their volume, the per-hex face replacements (apply them to a
 //! `CellSoup` with [`soup`]) and the caps' patch faces. On a failed check it
 //! writes the offending faces as legacy VTK ([`dump`]) when asked to.
 
 pub mod cap;
 pub mod dump;
+pub mod nest;
 pub mod polygon;
 pub mod shell;
 pub mod soup;
@@ -21,6 +22,7 @@ use std::path::PathBuf;
 use glam::DVec3;
 
 pub use cap::{cap_plane, CapError, DomainPlane};
+pub use nest::{group_regions, NestError, Region};
 pub use polygon::{triangulate_polygon, PolygonError};
 pub use shell::{check_shells, EdgeFault, Shell, ShellFaults};
 pub use soup::{replace_faces, split_soup_faces, SoupError};
@@ -89,6 +91,8 @@ pub struct Cavity {
     pub origin: Vec<TriOrigin>,
     /// Connected shells (indices into `triangles`).
     pub shells: Vec<Shell>,
+    /// Shells grouped into separate cavities (each can be filled alone).
+    pub regions: Vec<Region>,
     /// Per exposed octant face, its triangles, in input order.
     pub splits: Vec<FaceSplit>,
     /// One per plane that the cavity reaches.
@@ -128,6 +132,8 @@ pub enum CavityError {
         value: f64,
         source: CapError,
     },
+    #[error("cavity shells do not nest into regions: {0}")]
+    Nest(#[from] NestError),
     #[error("cavity boundary is not a set of closed, oriented, manifold shells: {faults}{}", dump_note(.dump))]
     Shells {
         faults: ShellFaults,
@@ -231,10 +237,12 @@ pub fn extract(input: &CavityInput, params: &CavityParams) -> Result<Cavity, Cav
     match check_shells(input.points, &triangles) {
         Ok(shells) => {
             let volume = shells.iter().map(|s| s.volume).sum();
+            let regions = group_regions(input.points, &triangles, &shells)?;
             Ok(Cavity {
                 triangles,
                 origin,
                 shells,
+                regions,
                 splits,
                 caps,
                 volume,
