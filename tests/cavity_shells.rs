@@ -172,11 +172,11 @@ fn soup_face_replacement_keeps_every_cell_closed() {
     let tris = split_soup_faces(&mut soup, &exposed).unwrap();
     let added: usize = tris.iter().map(|t| t.len() - 1).sum();
     assert_eq!(soup.n_faces(), n_faces + added);
-    for c in 0..soup.n_cells() {
+    for (c, &v0) in before.iter().enumerate() {
         let (s, z) = cell_closure(&soup, c);
         assert!(s.length() < 1e-14, "cell {c}: area vectors sum to {s}");
         assert!(z, "cell {c} is not zipped after the split");
-        assert!((cell_volume(&soup, c) - before[c]).abs() < 1e-14);
+        assert!((cell_volume(&soup, c) - v0).abs() < 1e-14);
     }
     // The soup carries exactly the triangles the cavity uses.
     let mut points = block.points.clone();
