@@ -399,3 +399,82 @@ fn two_holes_make_two_regions_and_reversed_octants_are_caught() {
     .unwrap_err();
     assert!(matches!(err, CavityError::Nest(_)), "{err}");
 }
+
+#[test]
+fn quarter_cavity_in_a_domain_corner_is_capped_on_both_planes() {
+    // 4×2×2 unit cubes in the corner y ≥ 0, z ≥ 0; the hole [1,3]×[0,1]×[0,1]
+    // touches both planes, around a quarter sphere centred on their line.
+    let block = Block::new(
+        cube_block(4, 1, |lo| {
+            lo[1] >= 2 || lo[2] >= 2 || (lo[1] == 0 && lo[2] == 0 && (1..3).contains(&lo[0]))
+        }),
+        1.0,
+    );
+    let faces = block.exposed_faces(([1.0, -1.0, -1.0], [3.0, 1.0, 1.0]));
+    assert_eq!(faces.len(), 6);
+    let mut points = block.points.clone();
+    let centre = DVec3::new(2.0, 0.0, 0.0);
+    let (front, rim_z, rim_y) = quarter_sphere(&mut points, centre, 0.6, 8, 4);
+    let planes = [
+        DomainPlane {
+            axis: 2,
+            value: 0.0,
+            patch: 1,
+        },
+        DomainPlane {
+            axis: 1,
+            value: 0.0,
+            patch: 2,
+        },
+    ];
+    let cav = cavity::extract(
+        &CavityInput {
+            points: &points,
+            front: &front,
+            octant_faces: &faces,
+            planes: &planes,
+        },
+        &CavityParams::default(),
+    )
+    .unwrap();
+    assert_eq!(cav.shells.len(), 1);
+    assert_eq!(cav.caps.len(), 2);
+    let rim_area = [
+        polygon_area(&points, &rim_z).z,
+        -polygon_area(&points, &rim_y).y,
+    ];
+    for (cap, want_rim) in cav.caps.iter().zip(rim_area) {
+        let axis = planes[cap.plane as usize].axis;
+        let mut area = 0.0;
+        for &t in &cap.patch_faces {
+            for v in t {
+                assert_eq!(points[v as usize][axis], 0.0, "cap vertex off its plane");
+            }
+            let a = tri_area(&points, t)[axis];
+            assert!(a < 0.0, "patch faces point out of the domain");
+            area -= a;
+        }
+        assert!(want_rim > 0.0);
+        assert!(
+            (area - (2.0 - want_rim)).abs() < 1e-12,
+            "plane {axis}: cap area {area}"
+        );
+    }
+    let body: f64 = front
+        .iter()
+        .map(|t| {
+            let (a, b, c) = (
+                points[t[0] as usize] - centre,
+                points[t[1] as usize] - centre,
+                points[t[2] as usize] - centre,
+            );
+            a.dot(b.cross(c)) / 6.0
+        })
+        .sum();
+    assert!(
+        (cav.volume - (2.0 - body)).abs() < 1e-12,
+        "{} vs {}",
+        cav.volume,
+        2.0 - body
+    );
+}

@@ -76,6 +76,63 @@ pub enum CapError {
     Orientation { keep: u32, flip: u32 },
 }
 
+/// Closes the open chains of `edges` (directed, in `plane`) that end on the
+/// line where `plane` meets another domain plane (a cavity in a corner of the
+/// domain): along each such line the chain ends, sorted, pair up into the
+/// intervals inside the cap, and each pair gets a straight edge from the
+/// chain's end to the next chain's start. No point is added; the edge is
+/// shared with the other plane's cap, built after this one.
+pub fn close_chains_on_lines(
+    points: &[DVec3],
+    edges: &mut Vec<(u32, u32)>,
+    plane: &DomainPlane,
+    others: &[DomainPlane],
+) -> Result<(), CapError> {
+    let mut balance: FxHashMap<u32, i32> = FxHashMap::default();
+    for &(a, b) in edges.iter() {
+        *balance.entry(a).or_default() += 1;
+        *balance.entry(b).or_default() -= 1;
+    }
+    let mut loose: Vec<(u32, i32)> = balance.into_iter().filter(|&(_, d)| d != 0).collect();
+    loose.sort_unstable();
+    if loose.is_empty() {
+        return Ok(());
+    }
+    for other in others {
+        if other.axis == plane.axis || other.axis > 2 {
+            continue;
+        }
+        let along = 3 - plane.axis - other.axis;
+        let mut on: Vec<(u32, i32)> = loose
+            .iter()
+            .copied()
+            .filter(|&(v, _)| other.contains(points[v as usize]))
+            .collect();
+        if on.is_empty() {
+            continue;
+        }
+        on.sort_by(|a, b| points[a.0 as usize][along].total_cmp(&points[b.0 as usize][along]));
+        for pair in on.chunks(2) {
+            let bad = |v: u32, d: i32| CapError::UnclosedLoop {
+                vertex: v,
+                coord: points[v as usize],
+                ins: d.min(0).unsigned_abs(),
+                outs: d.max(0) as u32,
+            };
+            match pair {
+                // A chain end has one more incoming edge (-1); a start one
+                // more outgoing (+1).
+                [(a, -1), (b, 1)] => edges.push((*a, *b)),
+                [(a, 1), (b, -1)] => edges.push((*b, *a)),
+                [(v, d), ..] => return Err(bad(*v, *d)),
+                [] => {}
+            }
+        }
+        loose.retain(|&(v, _)| !other.contains(points[v as usize]));
+    }
+    Ok(())
+}
+
 /// Triangulates the region bounded by `loop_edges` in `plane`: directed
 /// edges `a -> b` as the shell's triangles run along them. Returns triangles
 /// over the loop vertices only, oriented so that each loop edge is used the

@@ -21,7 +21,7 @@ use std::path::PathBuf;
 
 use glam::DVec3;
 
-pub use cap::{cap_plane, CapError, DomainPlane};
+pub use cap::{cap_plane, close_chains_on_lines, CapError, DomainPlane};
 pub use nest::{group_regions, NestError, Region};
 pub use polygon::{triangulate_polygon, PolygonError};
 pub use shell::{check_shells, EdgeFault, Shell, ShellFaults};
@@ -200,38 +200,38 @@ pub fn extract(input: &CavityInput, params: &CavityParams) -> Result<Cavity, Cav
     }
 
     let mut caps = Vec::new();
-    if !input.planes.is_empty() {
-        let open = open_edges(&triangles);
-        for (k, plane) in input.planes.iter().enumerate() {
-            let cap_err = |source| CavityError::Cap {
-                plane: k,
-                axis: plane.axis,
-                value: plane.value,
-                source,
-            };
-            if plane.axis > 2 {
-                return Err(cap_err(CapError::BadAxis(plane.axis)));
-            }
-            let on: Vec<(u32, u32)> = open
-                .iter()
-                .copied()
-                .filter(|&(a, b)| {
-                    plane.contains(input.points[a as usize])
-                        && plane.contains(input.points[b as usize])
-                })
-                .collect();
-            if on.is_empty() {
-                continue;
-            }
-            let cap = cap_plane(input.points, &on, plane).map_err(cap_err)?;
-            triangles.extend_from_slice(&cap);
-            origin.extend(std::iter::repeat_n(TriOrigin::Cap(k as u32), cap.len()));
-            caps.push(Cap {
-                plane: k as u32,
-                patch: plane.patch,
-                patch_faces: cap.iter().map(|t| [t[0], t[2], t[1]]).collect(),
-            });
+    for (k, plane) in input.planes.iter().enumerate() {
+        let cap_err = |source| CavityError::Cap {
+            plane: k,
+            axis: plane.axis,
+            value: plane.value,
+            source,
+        };
+        if plane.axis > 2 {
+            return Err(cap_err(CapError::BadAxis(plane.axis)));
         }
+        // Open edges are recomputed after each cap: in a corner of the
+        // domain, an earlier cap's edges on the shared line close this
+        // plane's loops.
+        let mut on: Vec<(u32, u32)> = open_edges(&triangles)
+            .into_iter()
+            .filter(|&(a, b)| {
+                plane.contains(input.points[a as usize]) && plane.contains(input.points[b as usize])
+            })
+            .collect();
+        if on.is_empty() {
+            continue;
+        }
+        close_chains_on_lines(input.points, &mut on, plane, &input.planes[k + 1..])
+            .map_err(cap_err)?;
+        let cap = cap_plane(input.points, &on, plane).map_err(cap_err)?;
+        triangles.extend_from_slice(&cap);
+        origin.extend(std::iter::repeat_n(TriOrigin::Cap(k as u32), cap.len()));
+        caps.push(Cap {
+            plane: k as u32,
+            patch: plane.patch,
+            patch_faces: cap.iter().map(|t| [t[0], t[2], t[1]]).collect(),
+        });
     }
 
     match check_shells(input.points, &triangles) {

@@ -274,3 +274,56 @@ pub fn polygon_area(points: &[DVec3], verts: &[u32]) -> DVec3 {
     }
     a
 }
+
+/// Appends a quarter sphere (y ≥ c.y, z ≥ c.z) of radius `r` about `c`,
+/// its rims exactly on the planes y = c.y and z = c.z; returns its triangles
+/// (normals outward), its rim on z = c.z (from +x to -x) and its rim on
+/// y = c.y (from +x over the pole to -x).
+pub fn quarter_sphere(
+    points: &mut Vec<DVec3>,
+    c: DVec3,
+    r: f64,
+    n_th: u32,
+    n_rings: u32,
+) -> (Vec<[u32; 3]>, Vec<u32>, Vec<u32>) {
+    let base = points.len() as u32;
+    let w = n_th + 1;
+    let ring = |i: u32, j: u32| base + i * w + j;
+    for i in 0..n_rings {
+        let phi = std::f64::consts::FRAC_PI_2 * i as f64 / n_rings as f64;
+        for j in 0..w {
+            let th = std::f64::consts::PI * j as f64 / n_th as f64;
+            let mut p = c + r * DVec3::new(phi.cos() * th.cos(), phi.cos() * th.sin(), phi.sin());
+            if i == 0 {
+                p.z = c.z;
+            }
+            if j == 0 || j == n_th {
+                p.y = c.y;
+            }
+            points.push(p);
+        }
+    }
+    let pole = points.len() as u32;
+    points.push(c + DVec3::Z * r);
+    let mut tris = Vec::new();
+    for i in 0..n_rings - 1 {
+        for j in 0..n_th {
+            let (a, b, cc, d) = (
+                ring(i, j),
+                ring(i, j + 1),
+                ring(i + 1, j + 1),
+                ring(i + 1, j),
+            );
+            tris.push([a, b, cc]);
+            tris.push([a, cc, d]);
+        }
+    }
+    for j in 0..n_th {
+        tris.push([ring(n_rings - 1, j), ring(n_rings - 1, j + 1), pole]);
+    }
+    let rim_z = (0..w).map(|j| ring(0, j)).collect();
+    let mut rim_y: Vec<u32> = (0..n_rings).map(|i| ring(i, 0)).collect();
+    rim_y.push(pole);
+    rim_y.extend((0..n_rings).rev().map(|i| ring(i, n_th)));
+    (tris, rim_z, rim_y)
+}
