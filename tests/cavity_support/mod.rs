@@ -327,3 +327,99 @@ pub fn quarter_sphere(
     rim_y.extend((0..n_rings).rev().map(|i| ring(i, n_th)));
     (tris, rim_z, rim_y)
 }
+
+/// A uniform `n`³ grid of unit cubes with the cells where `removed(cell)`
+/// holds carved out: the grid points and the kept cells' faces that face a
+/// removed cell (oriented out of the kept cell), each with the kept cell's
+/// linear id. Fast enough for large blocks (no hanging points).
+pub fn carved_grid(n: i64, removed: impl Fn([i64; 3]) -> bool) -> (Vec<DVec3>, Vec<OctantFace>) {
+    let m = n + 1;
+    let pid = |x: i64, y: i64, z: i64| (x + m * (y + m * z)) as u32;
+    let mut points = Vec::with_capacity((m * m * m) as usize);
+    for z in 0..m {
+        for y in 0..m {
+            for x in 0..m {
+                points.push(DVec3::new(x as f64, y as f64, z as f64));
+            }
+        }
+    }
+    let inside = |c: [i64; 3]| c.iter().all(|&x| (0..n).contains(&x));
+    let mut faces = Vec::new();
+    for z in 0..n {
+        for y in 0..n {
+            for x in 0..n {
+                let k = [x, y, z];
+                if removed(k) {
+                    continue;
+                }
+                for d in 0..3 {
+                    for side in [-1i64, 1] {
+                        let mut r = k;
+                        r[d] += side;
+                        if !inside(r) || !removed(r) {
+                            continue;
+                        }
+                        let (u, v) = ((d + 1) % 3, (d + 2) % 3);
+                        let at = |du: i64, dv: i64| {
+                            let mut p = k;
+                            p[d] += (side > 0) as i64;
+                            p[u] += du;
+                            p[v] += dv;
+                            pid(p[0], p[1], p[2])
+                        };
+                        let mut verts = vec![at(0, 0), at(1, 0), at(1, 1), at(0, 1)];
+                        if side < 0 {
+                            verts.reverse();
+                        }
+                        faces.push(OctantFace {
+                            verts,
+                            cell: (x + n * (y + n * z)) as u32,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    (points, faces)
+}
+
+/// Appends a latitude–longitude sphere of radius `r` about `c`; returns its
+/// triangles with normals outward.
+pub fn sphere(
+    points: &mut Vec<DVec3>,
+    c: DVec3,
+    r: f64,
+    n_around: u32,
+    n_rings: u32,
+) -> Vec<[u32; 3]> {
+    let base = points.len() as u32;
+    // Rings 1..n_rings-1 between the poles.
+    let ring = |i: u32, j: u32| base + 2 + (i - 1) * n_around + (j % n_around);
+    points.push(c - DVec3::Z * r);
+    points.push(c + DVec3::Z * r);
+    for i in 1..n_rings {
+        let phi = -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * i as f64 / n_rings as f64;
+        for j in 0..n_around {
+            let th = std::f64::consts::TAU * j as f64 / n_around as f64;
+            points.push(c + r * DVec3::new(phi.cos() * th.cos(), phi.cos() * th.sin(), phi.sin()));
+        }
+    }
+    let mut tris = Vec::new();
+    for j in 0..n_around {
+        tris.push([base, ring(1, j + 1), ring(1, j)]);
+        tris.push([ring(n_rings - 1, j), ring(n_rings - 1, j + 1), base + 1]);
+    }
+    for i in 1..n_rings - 1 {
+        for j in 0..n_around {
+            let (a, b, cc, d) = (
+                ring(i, j),
+                ring(i, j + 1),
+                ring(i + 1, j + 1),
+                ring(i + 1, j),
+            );
+            tris.push([a, b, cc]);
+            tris.push([a, cc, d]);
+        }
+    }
+    tris
+}
