@@ -53,42 +53,77 @@ pub fn group_regions(
     tris: &[[u32; 3]],
     shells: &[Shell],
 ) -> Result<Vec<Region>, NestError> {
-    let mut shell_of = vec![0u32; tris.len()];
+    let shell_box: Vec<Aabb> = shells
+        .iter()
+        .map(|sh| {
+            Aabb::from_points(
+                sh.triangles
+                    .iter()
+                    .flat_map(|&t| tris[t as usize].iter().map(|&v| &points[v as usize])),
+            )
+        })
+        .collect();
+    let probe: Vec<u32> = shells
+        .iter()
+        .map(|sh| tris[sh.triangles[0] as usize][0])
+        .collect();
+    // Only a shell whose box holds a probe can contain that probe's shell;
+    // usually that is the one octant shell, so the ray tests touch only its
+    // triangles.
+    let candidates: Vec<Vec<u32>> = (0..shells.len())
+        .map(|s| {
+            let p = points[probe[s] as usize];
+            (0..shells.len() as u32)
+                .filter(|&t| t as usize != s && shell_box[t as usize].contains(p))
+                .collect()
+        })
+        .collect();
+    let mut is_target = vec![false; shells.len()];
+    for c in candidates.iter().flatten() {
+        is_target[*c as usize] = true;
+    }
+    let mut shell_of = vec![u32::MAX; tris.len()];
     for (s, sh) in shells.iter().enumerate() {
         for &t in &sh.triangles {
             shell_of[t as usize] = s as u32;
         }
     }
-    let boxes: Vec<Aabb> = tris
-        .iter()
-        .map(|t| Aabb::from_points(t.iter().map(|&v| &points[v as usize])))
+    let targets: Vec<u32> = (0..tris.len() as u32)
+        .filter(|&t| shell_of[t as usize] != u32::MAX && is_target[shell_of[t as usize] as usize])
         .collect();
+    let all = shell_box.iter().fold(Aabb::EMPTY, |a, b| a.union(b));
     // A hair of slack so the float slab test never drops a box the exact
     // segment test would hit at its rim.
-    let slack = boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(b)).diagonal() * 1e-9;
-    let boxes: Vec<Aabb> = boxes.iter().map(|b| b.inflated(slack)).collect();
+    let slack = all.diagonal() * 1e-9;
+    let boxes: Vec<Aabb> = targets
+        .iter()
+        .map(|&t| {
+            Aabb::from_points(tris[t as usize].iter().map(|&v| &points[v as usize])).inflated(slack)
+        })
+        .collect();
     let bvh = Bvh::build(&boxes);
-    let reach = bvh.bounds().diagonal() * 4.0 + 1.0;
+    let reach = all.diagonal() * 4.0 + 1.0;
 
     // Immediate container of each shell: the smallest containing one.
     let mut container: Vec<Option<u32>> = vec![None; shells.len()];
-    for (s, sh) in shells.iter().enumerate() {
-        let v = tris[sh.triangles[0] as usize][0];
-        let p = points[v as usize];
-        let inside = containing_shells(
+    for s in 0..shells.len() {
+        if candidates[s].is_empty() {
+            continue;
+        }
+        let p = points[probe[s] as usize];
+        let ray = Ray {
             points,
             tris,
-            &shell_of,
-            &bvh,
-            s as u32,
-            p,
-            reach,
-            shells.len(),
-        )
-        .ok_or(NestError::Undecided {
-            shell: s as u32,
-            coord: p,
-        })?;
+            targets: &targets,
+            shell_of: &shell_of,
+            bvh: &bvh,
+        };
+        let inside = ray
+            .containing(&candidates[s], p, reach)
+            .ok_or(NestError::Undecided {
+                shell: s as u32,
+                coord: p,
+            })?;
         container[s] = inside.into_iter().min_by(|&a, &b| {
             shells[a as usize]
                 .volume
@@ -150,61 +185,60 @@ pub fn group_regions(
     Ok(regions)
 }
 
-/// Shells other than `own` that contain `p`, by the parity of proper
-/// crossings along a ray; `None` when every ray tried was degenerate.
-#[allow(clippy::too_many_arguments)]
-fn containing_shells(
-    points: &[DVec3],
-    tris: &[[u32; 3]],
-    shell_of: &[u32],
-    bvh: &Bvh,
-    own: u32,
-    p: DVec3,
-    reach: f64,
-    n_shells: usize,
-) -> Option<Vec<u32>> {
-    // Fixed, irrational-looking directions: degenerate hits on one are
-    // unlikely to repeat on the next.
-    const DIRS: [[f64; 3]; 6] = [
-        [0.5773, 0.5921, 0.5627],
-        [-0.3713, 0.8129, 0.4488],
-        [0.7013, -0.1234, -0.6963],
-        [-0.2311, -0.6047, 0.7622],
-        [0.9311, 0.2903, -0.2213],
-        [-0.6180, -0.3819, -0.6872],
-    ];
-    'dirs: for d in DIRS {
-        let dir = DVec3::from(d).normalize() * reach;
-        let q = p + dir;
-        let mut parity = vec![false; n_shells];
-        let mut degenerate = false;
-        bvh.ray_cast(p, dir, 1.0, |i, _| {
-            let s = shell_of[i as usize];
-            if s == own || degenerate {
-                return None;
+/// Ray parity against the triangles of candidate container shells.
+struct Ray<'a> {
+    points: &'a [DVec3],
+    tris: &'a [[u32; 3]],
+    /// Global triangle id of each BVH primitive.
+    targets: &'a [u32],
+    shell_of: &'a [u32],
+    bvh: &'a Bvh,
+}
+
+impl Ray<'_> {
+    /// Which of `cands` contain `p`, by the parity of proper crossings along
+    /// a ray; `None` when every ray tried touched an edge or vertex.
+    fn containing(&self, cands: &[u32], p: DVec3, reach: f64) -> Option<Vec<u32>> {
+        // Fixed, irrational-looking directions: a degenerate hit on one is
+        // unlikely to repeat on the next.
+        const DIRS: [[f64; 3]; 6] = [
+            [0.5773, 0.5921, 0.5627],
+            [-0.3713, 0.8129, 0.4488],
+            [0.7013, -0.1234, -0.6963],
+            [-0.2311, -0.6047, 0.7622],
+            [0.9311, 0.2903, -0.2213],
+            [-0.6180, -0.3819, -0.6872],
+        ];
+        for d in DIRS {
+            let dir = DVec3::from(d).normalize() * reach;
+            let q = p + dir;
+            let mut parity = vec![false; cands.len()];
+            let mut degenerate = false;
+            self.bvh.ray_cast(p, dir, 1.0, |i, _| {
+                let g = self.targets[i as usize];
+                let k = cands.iter().position(|&c| c == self.shell_of[g as usize])?;
+                if degenerate {
+                    return None;
+                }
+                let t = self.tris[g as usize].map(|v| self.points[v as usize]);
+                match segment_triangle(p, q, t[0], t[1], t[2]) {
+                    SegTri::Disjoint => {}
+                    SegTri::Proper => parity[k] ^= true,
+                    SegTri::Touch | SegTri::Coplanar => degenerate = true,
+                }
+                None
+            });
+            if !degenerate {
+                return Some(
+                    cands
+                        .iter()
+                        .zip(&parity)
+                        .filter(|(_, &odd)| odd)
+                        .map(|(&c, _)| c)
+                        .collect(),
+                );
             }
-            let t = tris[i as usize];
-            match segment_triangle(
-                p,
-                q,
-                points[t[0] as usize],
-                points[t[1] as usize],
-                points[t[2] as usize],
-            ) {
-                SegTri::Disjoint => {}
-                SegTri::Proper => parity[s as usize] ^= true,
-                SegTri::Touch | SegTri::Coplanar => degenerate = true,
-            }
-            None
-        });
-        if degenerate {
-            continue 'dirs;
         }
-        return Some(
-            (0..n_shells as u32)
-                .filter(|&s| parity[s as usize])
-                .collect(),
-        );
+        None
     }
-    None
 }
