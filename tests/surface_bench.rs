@@ -36,6 +36,15 @@ fn torus(big: f64, small: f64, n: u32, m: u32) -> Surface {
     s
 }
 
+/// Time this thread has spent on a CPU, in seconds, where Linux tells it
+/// (`/proc/thread-self/schedstat`): on a loaded machine wall time says
+/// more about the neighbours than about the reader.
+fn thread_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
 #[test]
 #[ignore = "benchmark: run in release with --ignored --nocapture"]
 fn read_20mb_ascii_stl() {
@@ -48,16 +57,19 @@ fn read_20mb_ascii_stl() {
     assert!(bytes > 20_000_000, "only {bytes} bytes");
     // Warm the page cache so that the figure is parsing, not the disk.
     let _ = std::fs::read(&path).unwrap();
+    let c0 = thread_cpu_seconds();
     let t0 = Instant::now();
     let (r, rep) = read_surface(&path).unwrap();
     let dt = t0.elapsed();
+    let cpu = c0.and_then(|c0| Some(thread_cpu_seconds()? - c0));
     println!(
-        "read {:.1} MB ascii STL, {} triangles, {} vertices merged to {}: {:.3} s",
+        "read {:.1} MB ascii STL, {} triangles, {} vertices merged to {}: {:.3} s wall, {} s on CPU",
         bytes as f64 / 1e6,
         rep.triangles_read,
         rep.vertices_read,
         r.points.len(),
-        dt.as_secs_f64()
+        dt.as_secs_f64(),
+        cpu.map_or("?".to_string(), |c| format!("{c:.3}"))
     );
     assert_eq!(r.triangles.len(), (2 * n * m) as usize);
     assert_eq!(r.points.len(), (n * m) as usize);

@@ -487,3 +487,40 @@ fn building_obj_reads_closed() {
     assert!(topo.shells[0].closed);
     assert!(topo.shells[0].volume > 0.0);
 }
+
+#[test]
+fn ascii_stl_variants_upper_case_bom_crlf_no_solid_line() {
+    let pts = cube_points(1.0, DVec3::ZERO);
+    let text = stl_text(&pts, &cube_blocks());
+    let (want, _) = read_surface_bytes(text.as_bytes(), "c.stl").unwrap();
+    let upper = text
+        .lines()
+        .map(|l| {
+            // Keywords upper case, names kept.
+            let mut w: Vec<String> = l.split_whitespace().map(str::to_string).collect();
+            if w[0] != "solid" && w[0] != "endsolid" {
+                w = w.iter().map(|x| x.to_uppercase()).collect();
+            } else {
+                w[0] = w[0].to_uppercase();
+            }
+            w.join(" ")
+        })
+        .collect::<Vec<_>>()
+        .join("\r\n");
+    let with_bom = format!("\u{feff}{upper}");
+    let (got, rep) = read_surface_bytes(with_bom.as_bytes(), "C.STL").unwrap();
+    assert_eq!(rep.format, Format::StlAscii);
+    assert_eq!(got.points, want.points);
+    assert_eq!(got.triangles, want.triangles);
+    assert_eq!(got.patch_names, want.patch_names);
+    // Facets without any solid line: one patch named from the file.
+    let bare: String = text
+        .lines()
+        .filter(|l| !l.contains("solid"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let (b, rep) = read_surface_bytes(bare.as_bytes(), "dir/wing.stl").unwrap();
+    assert_eq!(rep.format, Format::StlAscii);
+    assert_eq!(b.patch_names, vec!["wing"]);
+    assert_eq!(b.triangles.len(), 12);
+}

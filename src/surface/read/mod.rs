@@ -127,6 +127,8 @@ pub fn read_surface_bytes_with(
     } else {
         bytes
     };
+    // A UTF-8 byte-order mark would otherwise glue onto the first keyword.
+    let data = data.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(data);
     if data.iter().all(|b| b.is_ascii_whitespace()) {
         return Err(SurfaceError::Empty {
             file: file.to_string(),

@@ -11,38 +11,86 @@ use std::io::Write;
 use std::path::Path;
 
 /// Parses STL bytes (already inflated). `stem` names unnamed solids.
+///
+/// Ascii when the text starts with `solid` and facets follow; otherwise
+/// binary when the size is exactly 84 + 50·n for the declared n; otherwise
+/// ascii again if it reads as STL text (some writers omit `solid`), else
+/// binary, which then reports the truncation.
 pub(super) fn read(data: &[u8], file: &str, stem: &str) -> Result<(Surface, Format), SurfaceError> {
-    if looks_ascii(data) {
+    let text = looks_like_text(data);
+    if text && starts_with_solid(data) {
         return Ok((read_ascii(data, file, stem)?, Format::StlAscii));
     }
-    if data.len() < 84 {
-        return Err(SurfaceError::NotStl {
-            file: file.to_string(),
-            actual: data.len() as u64,
-        });
+    if data.len() >= 84 {
+        let n = u32::from_le_bytes([data[80], data[81], data[82], data[83]]) as u64;
+        if data.len() as u64 == 84 + 50 * n || !text {
+            return Ok((read_binary(data, file, stem)?, Format::StlBinary));
+        }
     }
-    Ok((read_binary(data, file, stem)?, Format::StlBinary))
+    if text {
+        return Ok((read_ascii(data, file, stem)?, Format::StlAscii));
+    }
+    Err(SurfaceError::NotStl {
+        file: file.to_string(),
+        actual: data.len() as u64,
+    })
 }
 
-/// True when the data starts with `solid` and the first kilobyte is text
-/// holding a facet or the end of the solid. Binary files may also start
-/// with "solid" in their free-form header, but their triangle count and
-/// float records are not text.
-fn looks_ascii(data: &[u8]) -> bool {
+fn starts_with_solid(data: &[u8]) -> bool {
     let start = data
         .iter()
         .position(|b| !b.is_ascii_whitespace())
         .unwrap_or(data.len());
-    let rest = &data[start..];
-    if !rest.starts_with(b"solid") {
-        return false;
-    }
-    let window = &rest[..rest.len().min(1024)];
+    data[start..]
+        .get(..5)
+        .is_some_and(|w| w.eq_ignore_ascii_case(b"solid"))
+}
+
+/// True when the first kilobyte is text holding STL keywords. Binary files
+/// may start with "solid" in their free-form header, but their triangle
+/// count and float records are not text.
+fn looks_like_text(data: &[u8]) -> bool {
+    let window = &data[..data.len().min(1024)];
     let text = window
         .iter()
         .all(|&b| b >= 0x20 || b == b'\n' || b == b'\r' || b == b'\t');
-    let has = |w: &[u8]| window.windows(w.len()).any(|x| x == w);
-    text && (has(b"facet") || has(b"endsolid") || rest.len() < 84)
+    let has = |w: &[u8]| window.windows(w.len()).any(|x| x.eq_ignore_ascii_case(w));
+    text && (has(b"facet") || has(b"endsolid") || (data.len() < 84 && has(b"solid")))
+}
+
+/// The keywords of ascii STL, matched without regard to case.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Key {
+    Vertex,
+    Facet,
+    Outer,
+    EndLoop,
+    EndFacet,
+    Solid,
+    EndSolid,
+    Other,
+}
+
+fn keyword(tok: &[u8]) -> Key {
+    // Most tokens are "vertex"; test it first.
+    for (k, w) in [
+        (Key::Vertex, &b"vertex"[..]),
+        (Key::Facet, b"facet"),
+        (Key::Outer, b"outer"),
+        (Key::EndLoop, b"endloop"),
+        (Key::EndFacet, b"endfacet"),
+        (Key::Solid, b"solid"),
+        (Key::EndSolid, b"endsolid"),
+    ] {
+        if tok.eq_ignore_ascii_case(w) {
+            return k;
+        }
+    }
+    Key::Other
+}
+
+fn is_word(tok: Option<&[u8]>, w: &[u8]) -> bool {
+    tok.is_some_and(|t| t.eq_ignore_ascii_case(w))
 }
 
 /// Whitespace tokenizer over bytes that tracks the line number.
@@ -126,8 +174,8 @@ fn read_ascii(data: &[u8], file: &str, stem: &str) -> Result<Surface, SurfaceErr
     let mut in_loop = false;
     let mut loop_start = 0usize;
     while let Some(tok) = t.next_token() {
-        match tok {
-            b"vertex" => {
+        match keyword(tok) {
+            Key::Vertex => {
                 if !in_loop {
                     return Err(SurfaceError::syntax(
                         file,
@@ -141,8 +189,8 @@ fn read_ascii(data: &[u8], file: &str, stem: &str) -> Result<Surface, SurfaceErr
                 }
                 surface.points.push(DVec3::from_array(p));
             }
-            b"facet" => {
-                if t.next_token() != Some(b"normal") {
+            Key::Facet => {
+                if !is_word(t.next_token(), b"normal") {
                     return Err(SurfaceError::syntax(
                         file,
                         t.line,
@@ -164,8 +212,8 @@ fn read_ascii(data: &[u8], file: &str, stem: &str) -> Result<Surface, SurfaceErr
                     current = Some(patches.index(stem));
                 }
             }
-            b"outer" => {
-                if t.next_token() != Some(b"loop") {
+            Key::Outer => {
+                if !is_word(t.next_token(), b"loop") {
                     return Err(SurfaceError::syntax(
                         file,
                         t.line,
@@ -175,7 +223,7 @@ fn read_ascii(data: &[u8], file: &str, stem: &str) -> Result<Surface, SurfaceErr
                 in_loop = true;
                 loop_start = surface.points.len();
             }
-            b"endloop" => {
+            Key::EndLoop => {
                 if !in_loop {
                     return Err(SurfaceError::syntax(
                         file,
@@ -201,8 +249,8 @@ fn read_ascii(data: &[u8], file: &str, stem: &str) -> Result<Surface, SurfaceErr
                     surface.patch.push(patch);
                 }
             }
-            b"endfacet" => {}
-            b"solid" => {
+            Key::EndFacet => {}
+            Key::Solid => {
                 let name = String::from_utf8_lossy(t.rest_of_line()).into_owned();
                 let name = if name.is_empty() {
                     stem.to_string()
@@ -211,15 +259,15 @@ fn read_ascii(data: &[u8], file: &str, stem: &str) -> Result<Surface, SurfaceErr
                 };
                 current = Some(patches.index(&name));
             }
-            b"endsolid" => {
+            Key::EndSolid => {
                 t.rest_of_line();
                 current = None;
             }
-            other => {
+            Key::Other => {
                 return Err(SurfaceError::syntax(
                     file,
                     t.line,
-                    format!("unexpected '{}' in ascii STL", show(other)),
+                    format!("unexpected '{}' in ascii STL", show(tok)),
                 ));
             }
         }
