@@ -232,7 +232,13 @@ fn sig(v: f64) -> String {
             s
         }
     } else {
-        format!("{v:.5e}")
+        let s = format!("{v:.5e}");
+        match s.split_once('e') {
+            Some((m, e)) if m.contains('.') => {
+                format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+            }
+            _ => s,
+        }
     }
 }
 
@@ -245,6 +251,8 @@ mod tests {
         assert_eq!(sig(3.8171234), "3.81712");
         assert_eq!(sig(-0.00012345678), "-0.000123457");
         assert_eq!(sig(120.0), "120");
-        assert_eq!(sig(1e-9), "1.00000e-9");
+        assert_eq!(sig(1e-9), "1e-9");
+        assert_eq!(sig(7.5e-6), "7.5e-6");
+        assert_eq!(sig(-1.234567e12), "-1.23457e12");
     }
 }

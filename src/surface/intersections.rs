@@ -142,4 +142,24 @@ mod tests {
         let s = surf(pts, vec![[0, 1, 2], [0, 5, 6]]);
         assert!(pair_intersects(&s, 0, 1));
     }
+
+    #[test]
+    fn coplanar_vertex_neighbours() {
+        let pts = vec![
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::Y,
+            DVec3::new(1.0, 0.5, 0.0),
+            DVec3::new(0.5, 1.0, 0.0),
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(1.0, -1.0, 0.0),
+        ];
+        // Overlapping wedges from the shared origin.
+        let s = surf(pts.clone(), vec![[0, 1, 2], [0, 3, 4]]);
+        assert!(pair_intersects(&s, 0, 1));
+        // Sharing the origin and overlapping along the x axis from it: the
+        // common part is a segment, not the vertex alone.
+        let s = surf(pts, vec![[0, 1, 2], [0, 6, 5]]);
+        assert!(pair_intersects(&s, 0, 1));
+    }
 }
