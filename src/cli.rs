@@ -118,7 +118,11 @@ pub fn run() -> anyhow::Result<i32> {
                 .with_context(|| format!("reading the mesh of case {}", case.display()))?;
             let report = crate::mesh::quality::QualityReport::new(&mesh);
             println!("{report}");
-            Ok(if report.failed_hard_checks().is_empty() { 0 } else { 1 })
+            Ok(if report.failed_hard_checks().is_empty() {
+                0
+            } else {
+                1
+            })
         }
         Command::Info { file } => {
             let text = crate::surface::info::info_report(&file)?;
@@ -143,10 +147,17 @@ fn example(name: Option<&str>, dir: &Path) -> anyhow::Result<i32> {
     };
     let path = dir.join(format!("{name}.toml"));
     if path.exists() {
-        anyhow::bail!("{} exists already; remove it or pick another --dir", path.display());
+        anyhow::bail!(
+            "{} exists already; remove it or pick another --dir",
+            path.display()
+        );
     }
     std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
-    println!("wrote {}; mesh it with: hexdom mesh {}", path.display(), path.display());
+    println!(
+        "wrote {}; mesh it with: hexdom mesh {}",
+        path.display(),
+        path.display()
+    );
     Ok(0)
 }
 

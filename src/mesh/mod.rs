@@ -5,6 +5,7 @@ pub mod builder;
 pub mod cells;
 pub mod polymesh;
 pub mod quality;
+pub mod split;
 pub mod zip;
 
 pub use builder::{

@@ -111,14 +111,19 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         ),
     );
 
-    let set = regions::find_regions(&surface).with_context(|| "finding the regions the surface bounds")?;
+    let set = regions::find_regions(&surface)
+        .with_context(|| "finding the regions the surface bounds")?;
     let targets = select_regions(lc, &surface, &set)?;
     clock.done(
         "regions",
         format!(
             "{} bounded regions; meshing {}",
             set.bounded().count(),
-            targets.iter().map(|t| t.name.as_str()).collect::<Vec<_>>().join(", ")
+            targets
+                .iter()
+                .map(|t| t.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
     );
 
@@ -141,7 +146,8 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         }
         clock.last = Instant::now();
         let off = soup.points.len() as u32 - n_surface;
-        soup.points.extend_from_slice(&rc.cells.points[n_surface as usize..]);
+        soup.points
+            .extend_from_slice(&rc.cells.points[n_surface as usize..]);
         soup.append_sharing_points(&rc.cells, |v| if v < n_surface { v } else { v + off }, 0);
         summaries.push(rc.summary);
     }
@@ -163,12 +169,23 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
 
     let quality = QualityReport::new(&mesh);
     let failed = quality.failed_hard_checks();
-    clock.done("quality", if failed.is_empty() { "all checks passed".into() } else { failed.join("; ") });
+    clock.done(
+        "quality",
+        if failed.is_empty() {
+            "all checks passed".into()
+        } else {
+            failed.join("; ")
+        },
+    );
     if !failed.is_empty() {
-        tracing::warn!("the mesh fails {} checkMesh checks: {}", failed.len(), failed.join("; "));
+        tracing::warn!(
+            "the mesh fails {} checkMesh checks: {}",
+            failed.len(),
+            failed.join("; ")
+        );
     }
 
-    write_outputs(lc, &out_dir, &mesh, &zone_names)?;
+    write_outputs(lc, &out_dir, &mesh)?;
     clock.done("writing", format!("{}", out_dir.display()));
 
     let total = clock.start.elapsed().as_secs_f64();
@@ -185,7 +202,11 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
 
 /// The regions to mesh: those named in the case (by a point), or every
 /// bounded one; with a domain box the outside is bounded by the box.
-fn select_regions(lc: &LoadedCase, surface: &Surface, set: &RegionSet) -> anyhow::Result<Vec<Target>> {
+fn select_regions(
+    lc: &LoadedCase,
+    surface: &Surface,
+    set: &RegionSet,
+) -> anyhow::Result<Vec<Target>> {
     let case = &lc.case;
     let has_domain = case.domain.is_some();
     let mut out = Vec::new();
@@ -196,7 +217,11 @@ fn select_regions(lc: &LoadedCase, surface: &Surface, set: &RegionSet) -> anyhow
             if let Some(d) = &case.domain {
                 let b = crate::geom::Aabb::new(d.min.into(), d.max.into());
                 if !b.contains(p) {
-                    bail!("{}: regions[{i}].point {:?} is outside the domain box", lc.path.display(), r.point);
+                    bail!(
+                        "{}: regions[{i}].point {:?} is outside the domain box",
+                        lc.path.display(),
+                        r.point
+                    );
                 }
             }
             let Some(k) = locator.locate(surface, p)? else {
@@ -276,7 +301,7 @@ fn drop_unused_points(soup: &mut CellSoup) {
     soup.points = points;
 }
 
-fn write_outputs(lc: &LoadedCase, dir: &std::path::Path, mesh: &PolyMesh, zones: &[String]) -> anyhow::Result<()> {
+fn write_outputs(lc: &LoadedCase, dir: &std::path::Path, mesh: &PolyMesh) -> anyhow::Result<()> {
     let out = &lc.case.output;
     let opts = openfoam::WriteOptions {
         format: if out.binary {
@@ -291,7 +316,7 @@ fn write_outputs(lc: &LoadedCase, dir: &std::path::Path, mesh: &PolyMesh, zones:
         match out.layout {
             Layout::Single => openfoam::write_case(dir, mesh, &opts)?,
             Layout::Regions => {
-                let parts = crate::mesh::split::split_regions(mesh, zones)?;
+                let parts = crate::mesh::split::split_regions(mesh)?;
                 openfoam::write_case_regions(dir, &parts, &opts)?
             }
         }
@@ -317,7 +342,12 @@ fn render_report(
     let mut s = String::new();
     let n = mesh.n_cells.max(1) as f64;
     let sh = &q.shapes;
-    let _ = writeln!(s, "hexdom: {} cells written to {}", mesh.n_cells, dir.display());
+    let _ = writeln!(
+        s,
+        "hexdom: {} cells written to {}",
+        mesh.n_cells,
+        dir.display()
+    );
     let _ = writeln!(
         s,
         "  cells: {} hex ({:.1}%), {} prism ({:.1}%), {} tet ({:.1}%), {} pyramid, {} polyhedra ({:.1}%)",
@@ -348,7 +378,10 @@ fn render_report(
             format!("FAILED: {}", q.failed_hard_checks().join("; "))
         }
     );
-    let times: Vec<String> = stages.iter().map(|t| format!("{} {:.2}s", t.stage, t.seconds)).collect();
+    let times: Vec<String> = stages
+        .iter()
+        .map(|t| format!("{} {:.2}s", t.stage, t.seconds))
+        .collect();
     let _ = write!(s, "  time: {total:.2} s ({})", times.join(", "));
     s
 }

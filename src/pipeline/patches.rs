@@ -71,6 +71,23 @@ impl PatchTable {
                         }
                     };
                 }
+                // OpenFOAM rejects a symmetryPlane patch that is not planar.
+                for k in 0..6 {
+                    for j in k + 1..6 {
+                        if ids[k] == ids[j]
+                            && specs[ids[k] as usize].kind == PatchKind::SymmetryPlane
+                            && j / 2 != k / 2
+                        {
+                            bail!(
+                                "{}: domain sides {} and {} share the symmetryPlane patch `{}`, which OpenFOAM rejects as not planar; use type \"symmetry\" or name the sides apart",
+                                lc.path.display(),
+                                BOX_SIDES[k],
+                                BOX_SIDES[j],
+                                specs[ids[k] as usize].name
+                            );
+                        }
+                    }
+                }
                 Some(ids)
             }
         };

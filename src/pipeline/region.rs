@@ -52,7 +52,10 @@ impl Stages<'_> {
         let now = Instant::now();
         let seconds = (now - self.last).as_secs_f64();
         self.last = now;
-        tracing::info!("{stage:<10} {seconds:7.2} s  [{}] {what}", self.summary.name);
+        tracing::info!(
+            "{stage:<10} {seconds:7.2} s  [{}] {what}",
+            self.summary.name
+        );
         self.summary.stages.push(StageTime {
             stage: stage.into(),
             seconds,
@@ -64,12 +67,20 @@ impl Stages<'_> {
 /// Wall size of each surface patch: its `size`, else `sizing.default_size`,
 /// else a fiftieth of the surface's extent.
 pub fn wall_sizes(lc: &LoadedCase, surface: &Surface) -> Vec<f64> {
-    let extent = Aabb::from_points(surface.points.iter()).size().max_element();
+    let extent = Aabb::from_points(surface.points.iter())
+        .size()
+        .max_element();
     let fallback = lc.case.sizing.default_size.unwrap_or(extent / 50.0);
     surface
         .patch_names
         .iter()
-        .map(|n| lc.case.patches.get(n).and_then(|p| p.size).unwrap_or(fallback))
+        .map(|n| {
+            lc.case
+                .patches
+                .get(n)
+                .and_then(|p| p.size)
+                .unwrap_or(fallback)
+        })
         .collect()
 }
 
@@ -175,7 +186,8 @@ pub fn mesh_region(
                 .specs
                 .iter()
                 .position(|s| s.name == "layer_front")
-                .context("layer-only mode needs the layer_front patch")? as u32;
+                .context("layer-only mode needs the layer_front patch")?
+                as u32;
             lp.front_patch = extra;
             lp.open_side_patch = extra;
         }
@@ -203,7 +215,10 @@ pub fn mesh_region(
         soup = grown.cells;
     }
     if layers_only {
-        return Ok(RegionCells { cells: soup, summary });
+        return Ok(RegionCells {
+            cells: soup,
+            summary,
+        });
     }
     // Bare-wall front triangles are boundary faces of the tetrahedra that
     // meet them: remember their patch by vertex set.
@@ -222,7 +237,10 @@ pub fn mesh_region(
         v.dedup();
         v
     };
-    let domain_box = case.domain.as_ref().map(|d| Aabb::new(d.min.into(), d.max.into()));
+    let domain_box = case
+        .domain
+        .as_ref()
+        .map(|d| Aabb::new(d.min.into(), d.max.into()));
     let region_box = Aabb::from_points(
         region_tris
             .iter()
@@ -236,10 +254,13 @@ pub fn mesh_region(
         gradation: case.sizing.gradation,
         max_size,
         zones: case.refinement.iter().map(zone_of).collect(),
-        curvature: case.sizing.curvature_cells_per_radian.map(|c| sizing::CurvatureRefinement {
-            cells_per_radian: c,
-            min_size: sizes.iter().cloned().fold(f64::INFINITY, f64::min) / 4.0,
-        }),
+        curvature: case
+            .sizing
+            .curvature_cells_per_radian
+            .map(|c| sizing::CurvatureRefinement {
+                cells_per_radian: c,
+                min_size: sizes.iter().cloned().fold(f64::INFINITY, f64::min) / 4.0,
+            }),
         gap: case.sizing.gap_cells.map(|c| sizing::GapRefinement {
             cells_across: c,
             min_size: sizes.iter().cloned().fold(f64::INFINITY, f64::min) / 4.0,
@@ -311,12 +332,17 @@ pub fn mesh_region(
             carved.gap.mean
         ),
     );
-    st.summary
-        .lines
-        .push(format!("octree: {} hexahedra kept of {} leaves", n_kept, tree.len()));
+    st.summary.lines.push(format!(
+        "octree: {} hexahedra kept of {} leaves",
+        n_kept,
+        tree.len()
+    ));
     let off = soup.append(&emitted.soup, 0);
     if octree_only {
-        return Ok(RegionCells { cells: soup, summary });
+        return Ok(RegionCells {
+            cells: soup,
+            summary,
+        });
     }
 
     // --- Cavity ---------------------------------------------------------------
@@ -374,7 +400,8 @@ pub fn mesh_region(
         tp.flip_passes = s;
     }
     let size_fn = |p: DVec3| field.size_at(p);
-    let fill = tetra::fill(&soup.points, &cav.triangles, &size_fn, &tp).context("filling the cavity with tetrahedra")?;
+    let fill = tetra::fill(&soup.points, &cav.triangles, &size_fn, &tp)
+        .context("filling the cavity with tetrahedra")?;
     for &p in &fill.new_points {
         soup.add_point(p);
     }
@@ -391,24 +418,27 @@ pub fn mesh_region(
             .collect();
         soup.add_cell(labelled.iter().map(|(f, p)| (&f[..], *p)), zone);
     }
-    let fallbacks = fill.stats.fallbacks_total();
+    let fallbacks = fill.stats.restarts + fill.stats.star_fills;
     st.done(
         "tetra",
         format!(
-            "{} tetrahedra, {} interior points, {} fallbacks",
+            "{} tetrahedra, {} interior points, fallbacks {:?}",
             fill.tets.len(),
             fill.new_points.len(),
-            fallbacks
+            fill.stats.fallbacks()
         ),
     );
     st.summary.lines.push(format!(
-        "tetrahedra: {} in the cavity ({} fallbacks)",
+        "tetrahedra: {} in the cavity ({} restarts or star fills)",
         fill.tets.len(),
         fallbacks
     ));
     summary.tet_fallbacks = fallbacks;
     let _ = n_surface;
-    Ok(RegionCells { cells: soup, summary })
+    Ok(RegionCells {
+        cells: soup,
+        summary,
+    })
 }
 
 /// The six planes of the domain box, normals into the box.
@@ -440,14 +470,23 @@ fn zone_of(z: &crate::config::RefinementZone) -> sizing::RefinementZone {
             },
             size: *size,
         },
-        Z::Sphere { center, radius, size } => sizing::RefinementZone {
+        Z::Sphere {
+            center,
+            radius,
+            size,
+        } => sizing::RefinementZone {
             shape: sizing::ZoneShape::Sphere {
                 centre: (*center).into(),
                 radius: *radius,
             },
             size: *size,
         },
-        Z::Cylinder { p0, p1, radius, size } => sizing::RefinementZone {
+        Z::Cylinder {
+            p0,
+            p1,
+            radius,
+            size,
+        } => sizing::RefinementZone {
             shape: sizing::ZoneShape::Cylinder {
                 a: (*p0).into(),
                 b: (*p1).into(),
