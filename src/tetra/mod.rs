@@ -1,2 +1,305 @@
 //! The frontal (advancing-front) tetrahedral mesher that fills a cavity
 //! while keeping every boundary face exactly, and its tet-only quality pass.
+//!
+//! Entry point: [`fill`]. The front starts as the cavity boundary (closed,
+//! consistently oriented shells whose normals point into the cavity); each
+//! step closes one front face with a tetrahedron whose apex is an ideal new
+//! point or an existing front point, accepted only when exact predicates
+//! show it meets the front nowhere but in shared vertices, edges and faces.
+//! Failing faces escalate (`advance`); stuck regions are emptied and
+//! re-advanced, and small pockets get a star-shaped fill (`rescue`); the
+//! result is improved by smoothing and flips (`improve`).
+
+mod advance;
+mod check;
+pub mod dump;
+mod front;
+mod grid;
+pub mod improve;
+pub mod quality;
+mod rescue;
+
+use glam::DVec3;
+use std::path::Path;
+use std::time::Instant;
+
+/// Settings of the frontal mesher.
+#[derive(Clone, Debug)]
+pub struct TetParams {
+    /// Highest escalation class a face may reach before it counts as stuck.
+    pub max_class: u8,
+    /// Rounds of "delete the tets around the stuck region and re-advance".
+    pub max_restarts: u32,
+    /// Largest pocket (in faces) tried with a star-shaped fill.
+    pub star_max_faces: usize,
+    /// Smoothing sweeps over interior points (0 = none).
+    pub smooth_sweeps: u32,
+    /// Flip passes (2-3 / 3-2); 0 = none.
+    pub flip_passes: u32,
+    /// Check the result (positive tets, faces matched) before returning it.
+    pub verify: bool,
+}
+
+impl Default for TetParams {
+    fn default() -> Self {
+        TetParams {
+            max_class: 7,
+            max_restarts: 8,
+            star_max_faces: 400,
+            smooth_sweeps: 3,
+            flip_passes: 3,
+            verify: true,
+        }
+    }
+}
+
+/// What the mesher did, in numbers.
+#[derive(Clone, Debug, Default)]
+pub struct TetStats {
+    /// Tetrahedra in the result.
+    pub tets: usize,
+    /// Interior points added.
+    pub new_points: usize,
+    /// Faces that needed at least one escalation (a second try).
+    pub escalated_faces: usize,
+    /// Total escalation steps over all faces.
+    pub escalations: usize,
+    /// Rounds of deleting tets around a stuck region and re-advancing.
+    pub restarts: usize,
+    /// Tetrahedra deleted by those rounds.
+    pub tets_deleted: usize,
+    /// Pockets closed by a star-shaped fill around one new centre point.
+    pub star_fills: usize,
+    /// 2-3 flips done by the quality pass.
+    pub flips23: usize,
+    /// 3-2 flips done by the quality pass.
+    pub flips32: usize,
+    /// Interior point moves accepted by smoothing.
+    pub smooth_moves: usize,
+    /// Worst mean-ratio quality before and after the quality pass.
+    pub min_quality_before: f64,
+    pub min_quality_after: f64,
+    /// Largest non-orthogonality (degrees) across internal tet faces.
+    pub max_non_orthogonality: f64,
+    /// Wall time of the front advance (with rescues) and of the quality pass, s.
+    pub time_advance: f64,
+    pub time_improve: f64,
+}
+
+impl TetStats {
+    /// Fallbacks used of every kind, as `(name, count)`.
+    pub fn fallbacks(&self) -> [(&'static str, usize); 4] {
+        [
+            ("escalated_faces", self.escalated_faces),
+            ("restarts", self.restarts),
+            ("tets_deleted", self.tets_deleted),
+            ("star_fills", self.star_fills),
+        ]
+    }
+}
+
+/// The tetrahedra filling a cavity.
+#[derive(Clone, Debug)]
+pub struct TetFill {
+    /// Interior points; their ids continue at `points.len()` of the input.
+    pub new_points: Vec<DVec3>,
+    /// Tetrahedra, positively oriented: `orient3d(a, b, c, d) > 0`.
+    pub tets: Vec<[u32; 4]>,
+    pub stats: TetStats,
+}
+
+/// Why a cavity could not be filled.
+#[derive(Debug, thiserror::Error)]
+pub enum TetraError {
+    #[error("cavity boundary: triangle {tri} refers to point {point}, but only {n_points} points were given")]
+    BadIndex { tri: usize, point: u32, n_points: usize },
+    #[error("cavity boundary: triangle {tri} is degenerate (zero area) near {at}")]
+    Degenerate { tri: usize, at: DVec3 },
+    #[error("cavity boundary is not closed and consistently oriented: edge {a}-{b} near {at} is used {forward} times one way and {backward} times the other")]
+    NotClosed { a: u32, b: u32, at: DVec3, forward: usize, backward: usize },
+    #[error("cavity boundary encloses a non-positive volume ({volume}); normals must point into the cavity")]
+    BadVolume { volume: f64 },
+    #[error("frontal mesher stuck: {} front faces remain open, the first near {at}; see TetraError::write_stuck_front", faces.len())]
+    Stuck { at: DVec3, faces: Vec<[DVec3; 3]> },
+    #[error("tetrahedra failed verification: {what}")]
+    Verify { what: String },
+}
+
+impl TetraError {
+    /// Write the open front faces of a `Stuck` error as a legacy-VTK file
+    /// (for ParaView); other errors write nothing and return `Ok(false)`.
+    pub fn write_stuck_front(&self, path: &Path) -> std::io::Result<bool> {
+        match self {
+            TetraError::Stuck { faces, .. } => {
+                dump::write_vtk_triangles(path, faces)?;
+                Ok(true)
+            }
+            _ => Ok(false),
+        }
+    }
+}
+
+/// Signed volume enclosed by triangles whose normals point into the region.
+pub fn enclosed_volume(points: &[DVec3], boundary: &[[u32; 3]]) -> f64 {
+    -boundary
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| points[i as usize]);
+            a.dot(b.cross(c))
+        })
+        .sum::<f64>()
+        / 6.0
+}
+
+fn validate(points: &[DVec3], boundary: &[[u32; 3]]) -> Result<(), TetraError> {
+    use crate::geom::predicates::orient2d_dropped;
+    use rustc_hash::FxHashMap;
+    let mut edges: FxHashMap<(u32, u32), (usize, usize)> = FxHashMap::default();
+    for (ti, t) in boundary.iter().enumerate() {
+        for &p in t {
+            if p as usize >= points.len() {
+                return Err(TetraError::BadIndex {
+                    tri: ti,
+                    point: p,
+                    n_points: points.len(),
+                });
+            }
+        }
+        let [a, b, c] = t.map(|i| points[i as usize]);
+        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || (0..3).all(|d| orient2d_dropped(a, b, c, d) == 0.0) {
+            return Err(TetraError::Degenerate {
+                tri: ti,
+                at: (a + b + c) / 3.0,
+            });
+        }
+        for i in 0..3 {
+            let (u, v) = (t[i], t[(i + 1) % 3]);
+            let e = edges.entry((u.min(v), u.max(v))).or_default();
+            if u < v {
+                e.0 += 1;
+            } else {
+                e.1 += 1;
+            }
+        }
+    }
+    for (&(a, b), &(f, r)) in &edges {
+        if f != r {
+            return Err(TetraError::NotClosed {
+                a,
+                b,
+                at: (points[a as usize] + points[b as usize]) / 2.0,
+                forward: f,
+                backward: r,
+            });
+        }
+    }
+    let volume = enclosed_volume(points, boundary);
+    if volume.is_nan() || volume <= 0.0 {
+        return Err(TetraError::BadVolume { volume });
+    }
+    Ok(())
+}
+
+/// Fill the cavity bounded by `boundary` with tetrahedra.
+///
+/// `points` are the boundary points (never moved); `boundary` triangles form
+/// closed, 2-manifold, consistently oriented shells with every normal
+/// pointing into the region to fill; `size` gives the wanted edge length at
+/// a point. Returns new interior points (ids from `points.len()`) and
+/// positively oriented tets in which every boundary triangle is exactly one
+/// tet face and every other face is shared by two tets. Fails with a
+/// `TetraError` saying where, if the input is malformed or the front stuck.
+pub fn fill(
+    points: &[DVec3],
+    boundary: &[[u32; 3]],
+    size: &(dyn Fn(DVec3) -> f64 + Sync),
+    params: &TetParams,
+) -> Result<TetFill, TetraError> {
+    validate(points, boundary)?;
+    let t0 = Instant::now();
+    let mut m = advance::Mesher::new(points, boundary, size, params);
+    m.run()?;
+    let (mut pts, mut tets, mut stats) = m.finish();
+    stats.time_advance = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    improve::improve(&mut pts, points.len(), &mut tets, params, &mut stats);
+    stats.time_improve = t1.elapsed().as_secs_f64();
+    // Drop interior points no tet uses (left behind by deleted tets).
+    let n0 = points.len();
+    let mut remap = vec![u32::MAX; pts.len()];
+    for t in &tets {
+        for &p in t {
+            remap[p as usize] = 0;
+        }
+    }
+    let mut new_points = Vec::new();
+    for i in n0..pts.len() {
+        if remap[i] == 0 {
+            remap[i] = (n0 + new_points.len()) as u32;
+            new_points.push(pts[i]);
+        }
+    }
+    for t in tets.iter_mut() {
+        for p in t.iter_mut() {
+            if *p as usize >= n0 {
+                *p = remap[*p as usize];
+            }
+        }
+    }
+    stats.tets = tets.len();
+    stats.new_points = new_points.len();
+    let out = TetFill {
+        new_points,
+        tets,
+        stats,
+    };
+    if params.verify {
+        verify(points, boundary, &out)?;
+    }
+    Ok(out)
+}
+
+/// Check a fill: every tet positive (exact), every boundary triangle used by
+/// exactly one tet on its normal side, every other face by exactly two.
+pub fn verify(points: &[DVec3], boundary: &[[u32; 3]], fill: &TetFill) -> Result<(), TetraError> {
+    use crate::geom::predicates::orient3d;
+    use rustc_hash::FxHashMap;
+    let p = |i: u32| {
+        if (i as usize) < points.len() {
+            points[i as usize]
+        } else {
+            fill.new_points[i as usize - points.len()]
+        }
+    };
+    let err = |what: String| Err(TetraError::Verify { what });
+    let sorted = |mut v: [u32; 3]| {
+        v.sort_unstable();
+        v
+    };
+    // face -> (count, oriented copy of the last use, from the tet's outside)
+    let mut faces: FxHashMap<[u32; 3], u32> = FxHashMap::default();
+    for (ti, t) in fill.tets.iter().enumerate() {
+        let [a, b, c, d] = t.map(p);
+        if orient3d(a, b, c, d) <= 0.0 {
+            return err(format!("tet {ti} {t:?} is not positive, near {}", (a + b + c + d) / 4.0));
+        }
+        for fc in check::TET_FACES {
+            *faces.entry(sorted(fc.map(|i| t[i]))).or_default() += 1;
+        }
+    }
+    for (bi, b) in boundary.iter().enumerate() {
+        match faces.remove(&sorted(*b)) {
+            Some(1) => {}
+            n => {
+                return err(format!(
+                    "boundary triangle {bi} {b:?} is used by {} tets",
+                    n.unwrap_or(0)
+                ))
+            }
+        }
+    }
+    if let Some((f, n)) = faces.iter().find(|(_, &n)| n != 2) {
+        return err(format!("interior face {f:?} is shared by {n} tets, near {}", p(f[0])));
+    }
+    Ok(())
+}

@@ -1,0 +1,397 @@
+//! The advance loop: take the front face with the lowest (class, size), try
+//! to close it with one tetrahedron, escalate it on failure. Candidate apexes
+//! are the ideal point (from the local size, clamped to the face and its
+//! neighbours) and the front points near it, ranked by tet quality; the
+//! first that passes the metric distance checks (epsilons are fine there)
+//! and the exact front-crossing checks (`check`) is taken.
+
+use super::check::{face_conflicts_tet, TET_FACES};
+use super::front::Front;
+use super::quality::mean_ratio;
+use super::{TetParams, TetStats, TetraError};
+use crate::geom::triangle::closest_point;
+use glam::DVec3;
+
+/// Minimum candidate quality per escalation class (the last accepts any
+/// positively oriented, non-crossing tet).
+const QMIN: [f64; 8] = [0.3, 0.2, 0.12, 0.06, 0.02, 0.005, 1e-4, 0.0];
+/// Minimum distance (in local sizes) of a new point to other front faces.
+const DFACE: [f64; 8] = [0.45, 0.35, 0.25, 0.15, 0.08, 0.03, 0.0, 0.0];
+/// Minimum distance (in local sizes) of other front points to the new faces.
+const DPT: [f64; 8] = [0.3, 0.22, 0.15, 0.08, 0.04, 0.0, 0.0, 0.0];
+/// Heights of the new-point candidates, relative to the ideal height.
+const SHRINK: [&[f64]; 8] = [
+    &[1.0],
+    &[1.0, 0.75],
+    &[1.0, 0.75, 0.5],
+    &[1.0, 0.7, 0.45, 0.25],
+    &[1.0, 0.7, 0.45, 0.25, 0.12],
+    &[1.0, 0.7, 0.45, 0.25, 0.12],
+    &[1.0, 0.6, 0.3, 0.15, 0.07],
+    &[1.0, 0.6, 0.3, 0.15, 0.07, 0.03],
+];
+/// A new point must score this much better than an existing point to win:
+/// reusing front points closes the front and keeps the point count down.
+const NEW_POINT_FACTOR: f64 = 0.8;
+
+#[derive(Clone, Copy)]
+struct Cand {
+    score: f64,
+    /// Existing point id, or `u32::MAX` for the new point `pos`.
+    id: u32,
+    pos: DVec3,
+}
+
+/// State of one fill.
+pub(crate) struct Mesher<'a> {
+    pub pts: Vec<DVec3>,
+    pub front: Front,
+    pub tets: Vec<[u32; 4]>,
+    pub tet_alive: Vec<bool>,
+    size: &'a (dyn Fn(DVec3) -> f64 + Sync),
+    pub params: &'a TetParams,
+    pub stats: TetStats,
+    near: Vec<u32>,
+    cands: Vec<Cand>,
+    seen: Vec<u32>,
+    stamp: u32,
+}
+
+impl<'a> Mesher<'a> {
+    /// Front = the boundary triangles.
+    pub(crate) fn new(
+        points: &[DVec3],
+        boundary: &[[u32; 3]],
+        size: &'a (dyn Fn(DVec3) -> f64 + Sync),
+        params: &'a TetParams,
+    ) -> Self {
+        let mut ext_min = f64::INFINITY;
+        let mut lo = DVec3::splat(f64::INFINITY);
+        for t in boundary {
+            let [a, b, c] = t.map(|i| points[i as usize]);
+            ext_min = ext_min.min((a.max(b).max(c) - a.min(b).min(c)).max_element());
+            lo = lo.min(a).min(b).min(c);
+        }
+        let mut front = Front::new(points.len(), 0.5 * ext_min, lo);
+        for t in boundary {
+            front.add(points, *t, 0);
+        }
+        Mesher {
+            pts: points.to_vec(),
+            front,
+            tets: Vec::new(),
+            tet_alive: Vec::new(),
+            size,
+            params,
+            stats: TetStats::default(),
+            near: Vec::new(),
+            cands: Vec::new(),
+            seen: vec![0; points.len()],
+            stamp: 0,
+        }
+    }
+
+    /// Advance, then rescue what is left: star fills of small pockets, and
+    /// rounds of deleting the tets around the stuck region and re-advancing.
+    pub(crate) fn run(&mut self) -> Result<(), TetraError> {
+        self.advance_all();
+        for round in 0..=self.params.max_restarts {
+            if self.front.n_alive == 0 {
+                return Ok(());
+            }
+            self.star_pockets();
+            if self.front.n_alive == 0 || round == self.params.max_restarts {
+                break;
+            }
+            self.delete_around_open(1 + round as usize / 2);
+            self.stats.restarts += 1;
+            for f in self.front.alive_ids() {
+                self.front.requeue(&self.pts, f, 0);
+            }
+            self.advance_all();
+        }
+        if self.front.n_alive == 0 {
+            return Ok(());
+        }
+        let faces: Vec<[DVec3; 3]> = self
+            .front
+            .alive_ids()
+            .iter()
+            .map(|&f| self.front.faces[f as usize].v.map(|i| self.pts[i as usize]))
+            .collect();
+        let at = faces.first().map_or(DVec3::ZERO, |t| (t[0] + t[1] + t[2]) / 3.0);
+        Err(TetraError::Stuck { at, faces })
+    }
+
+    /// Points and alive tets.
+    pub(crate) fn finish(self) -> (Vec<DVec3>, Vec<[u32; 4]>, TetStats) {
+        let tets = self
+            .tets
+            .iter()
+            .zip(&self.tet_alive)
+            .filter(|(_, &a)| a)
+            .map(|(t, _)| *t)
+            .collect();
+        (self.pts, tets, self.stats)
+    }
+
+    /// Pop faces until the queue is empty.
+    pub(crate) fn advance_all(&mut self) {
+        while let Some(f) = self.front.pop() {
+            if !self.try_face(f) {
+                let class = self.front.faces[f as usize].class;
+                if class == 0 {
+                    self.stats.escalated_faces += 1;
+                }
+                self.stats.escalations += 1;
+                if class < self.params.max_class.min(QMIN.len() as u8 - 1) {
+                    self.front.requeue(&self.pts, f, class + 1);
+                } else {
+                    // Stuck at the top class: it stays open for the rescues.
+                    self.front.faces[f as usize].class = u8::MAX;
+                }
+            }
+        }
+    }
+
+    /// Add point `p`, returning its id.
+    pub(crate) fn add_point(&mut self, p: DVec3) -> u32 {
+        self.pts.push(p);
+        self.seen.push(0);
+        self.front.ensure_points(self.pts.len());
+        (self.pts.len() - 1) as u32
+    }
+
+    /// Record tet `base + apex` and update the front: the base leaves it,
+    /// each side face either closes a matching front face or joins it.
+    pub(crate) fn accept(&mut self, f: u32, apex: u32) {
+        let [a, b, c] = self.front.faces[f as usize].v;
+        self.tets.push([a, b, c, apex]);
+        self.tet_alive.push(true);
+        self.front.remove(f);
+        for (u, w) in [(a, b), (b, c), (c, a)] {
+            if let Some(g) = self.front.find(u, w, apex) {
+                self.front.remove(g);
+            } else {
+                self.front.add(&self.pts, [u, w, apex], 0);
+            }
+        }
+    }
+
+    /// Delete tet `t`: each of its faces toggles on or off the front.
+    pub(crate) fn delete_tet(&mut self, t: usize) {
+        if !self.tet_alive[t] {
+            return;
+        }
+        self.tet_alive[t] = false;
+        let tv = self.tets[t];
+        for fc in TET_FACES {
+            let v = fc.map(|i| tv[i]);
+            if let Some(g) = self.front.find(v[0], v[1], v[2]) {
+                self.front.remove(g);
+            } else {
+                self.front.add(&self.pts, v, 0);
+            }
+        }
+        self.stats.tets_deleted += 1;
+    }
+
+    /// Delete every tet within `rings` vertex rings of the open front.
+    fn delete_around_open(&mut self, rings: usize) {
+        let mut mark = vec![false; self.pts.len()];
+        for f in self.front.alive_ids() {
+            for &v in &self.front.faces[f as usize].v {
+                mark[v as usize] = true;
+            }
+        }
+        for _ in 1..rings {
+            let mut next = mark.clone();
+            for (t, tv) in self.tets.iter().enumerate() {
+                if self.tet_alive[t] && tv.iter().any(|&v| mark[v as usize]) {
+                    for &v in tv {
+                        next[v as usize] = true;
+                    }
+                }
+            }
+            mark = next;
+        }
+        for t in 0..self.tets.len() {
+            if self.tet_alive[t] && self.tets[t].iter().any(|&v| mark[v as usize]) {
+                self.delete_tet(t);
+            }
+        }
+    }
+
+    /// Alive front faces whose boxes overlap `[lo, hi]`, into `out`.
+    pub(crate) fn faces_in_box(&self, lo: DVec3, hi: DVec3, out: &mut Vec<u32>) {
+        out.clear();
+        self.front.grid.query(lo, hi, out);
+        out.retain(|&g| {
+            let fg = &self.front.faces[g as usize];
+            fg.alive && fg.lo.cmple(hi).all() && fg.hi.cmpge(lo).all()
+        });
+    }
+
+    /// Exact check of tet `tv` (coordinates `tp`) against the front faces in
+    /// `near` that overlap its box, except face `skip`.
+    pub(crate) fn tet_is_free(&self, tv: [u32; 4], tp: [DVec3; 4], near: &[u32], skip: u32) -> bool {
+        let lo = tp[0].min(tp[1]).min(tp[2]).min(tp[3]);
+        let hi = tp[0].max(tp[1]).max(tp[2]).max(tp[3]);
+        near.iter().all(|&g| {
+            if g == skip {
+                return true;
+            }
+            let fg = &self.front.faces[g as usize];
+            if !fg.alive || !(fg.lo.cmple(hi).all() && fg.hi.cmpge(lo).all()) {
+                return true;
+            }
+            !face_conflicts_tet(fg.v, fg.v.map(|i| self.pts[i as usize]), tv, tp)
+        })
+    }
+
+    fn mean_edge(&self, v: [u32; 3]) -> f64 {
+        let [a, b, c] = v.map(|i| self.pts[i as usize]);
+        ((a - b).length() + (b - c).length() + (c - a).length()) / 3.0
+    }
+
+    /// Try to close face `f` at its current class.
+    fn try_face(&mut self, f: u32) -> bool {
+        let face = self.front.faces[f as usize];
+        let class = (face.class as usize).min(QMIN.len() - 1);
+        let v = face.v;
+        let [pa, pb, pc] = v.map(|i| self.pts[i as usize]);
+        let n = (pb - pa).cross(pc - pa);
+        let nl = n.length();
+        if nl == 0.0 {
+            return false;
+        }
+        let nh = n / nl;
+        let g = (pa + pb + pc) / 3.0;
+        let e = self.mean_edge(v);
+        // Neighbourhood size: the faces across the three edges.
+        let (mut esum, mut cnt) = (0.0, 0);
+        for (u, w) in [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])] {
+            for nf in self.front.on_edge(u, w) {
+                if nf != f {
+                    esum += self.mean_edge(self.front.faces[nf as usize].v);
+                    cnt += 1;
+                }
+            }
+        }
+        let e_nb = if cnt > 0 { 0.5 * (e + esum / cnt as f64) } else { e };
+        let s = (self.size)(g);
+        let l = if s.is_finite() && s > 0.0 {
+            s.clamp(0.6 * e_nb, 1.6 * e_nb)
+        } else {
+            e_nb
+        };
+        let rv = [pa, pb, pc].map(|p| (p - g).length());
+        let r_mean = (rv[0] + rv[1] + rv[2]) / 3.0;
+        let h = (l * l - r_mean * r_mean).max(0.1 * e * e).sqrt();
+        let radius = l * (1.3 + 0.6 * class as f64);
+        let reach = radius.max(h) + rv[0].max(rv[1]).max(rv[2]);
+        let mut near = std::mem::take(&mut self.near);
+        self.faces_in_box(g - DVec3::splat(reach), g + DVec3::splat(reach), &mut near);
+
+        // Candidates.
+        let mut cands = std::mem::take(&mut self.cands);
+        cands.clear();
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.seen.iter_mut().for_each(|s| *s = 0);
+            self.stamp = 1;
+        }
+        for &i in &v {
+            self.seen[i as usize] = self.stamp;
+        }
+        let qmin = QMIN[class];
+        for &nf in &near {
+            for &p in &self.front.faces[nf as usize].v {
+                if self.seen[p as usize] == self.stamp {
+                    continue;
+                }
+                self.seen[p as usize] = self.stamp;
+                let x = self.pts[p as usize];
+                if (x - g).length_squared() > radius * radius {
+                    continue;
+                }
+                let q = mean_ratio(pa, pb, pc, x);
+                if q > qmin {
+                    cands.push(Cand { score: q, id: p, pos: x });
+                }
+            }
+        }
+        for &sh in SHRINK[class] {
+            let x = g + nh * (h * sh);
+            let q = mean_ratio(pa, pb, pc, x);
+            if q > qmin {
+                cands.push(Cand {
+                    score: q * NEW_POINT_FACTOR,
+                    id: u32::MAX,
+                    pos: x,
+                });
+            }
+        }
+        cands.sort_by(|a, b| b.score.total_cmp(&a.score));
+
+        let dface = DFACE[class] * l;
+        let dpt = DPT[class] * l;
+        let new_id = self.pts.len() as u32;
+        let mut chosen = None;
+        for cand in &cands {
+            let p = cand.pos;
+            let apex = if cand.id == u32::MAX { new_id } else { cand.id };
+            if cand.id == u32::MAX && dface > 0.0 {
+                let too_close = near.iter().any(|&nf| {
+                    let [x, y, z] = self.front.faces[nf as usize].v.map(|i| self.pts[i as usize]);
+                    nf != f && (closest_point(p, x, y, z) - p).length_squared() < dface * dface
+                });
+                if too_close {
+                    continue;
+                }
+            }
+            let tv = [v[0], v[1], v[2], apex];
+            let tp = [pa, pb, pc, p];
+            if dpt > 0.0 && self.point_near_new_faces(&near, tv, tp, dpt) {
+                continue;
+            }
+            if self.tet_is_free(tv, tp, &near, f) {
+                chosen = Some(*cand);
+                break;
+            }
+        }
+        self.near = near;
+        self.cands = cands;
+        match chosen {
+            Some(c) => {
+                let apex = if c.id == u32::MAX { self.add_point(c.pos) } else { c.id };
+                self.accept(f, apex);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Some front point other than the tet's own lies within `d` of one of
+    /// the three new faces (a sliver in the making).
+    fn point_near_new_faces(&self, near: &[u32], tv: [u32; 4], tp: [DVec3; 4], d: f64) -> bool {
+        let lo = tp[0].min(tp[1]).min(tp[2]).min(tp[3]) - DVec3::splat(d);
+        let hi = tp[0].max(tp[1]).max(tp[2]).max(tp[3]) + DVec3::splat(d);
+        let new_faces = [[0usize, 1, 3], [1, 2, 3], [2, 0, 3]];
+        near.iter().any(|&nf| {
+            self.front.faces[nf as usize].v.iter().any(|&x| {
+                if tv.contains(&x) {
+                    return false;
+                }
+                let q = self.pts[x as usize];
+                if !(q.cmpge(lo).all() && q.cmple(hi).all()) {
+                    return false;
+                }
+                new_faces.iter().any(|fc| {
+                    let [a, b, c] = fc.map(|i| tp[i]);
+                    (closest_point(q, a, b, c) - q).length_squared() < d * d
+                })
+            })
+        })
+    }
+}

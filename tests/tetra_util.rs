@@ -1,0 +1,232 @@
+//! Shared helpers for the tetra tests: surface builders (with points merged
+//! by coordinates), a seeded RNG, and the property checks every fill
+//! must pass. Compiled into each `tetra_*` test through `#[path]`.
+#![allow(dead_code)]
+
+use glam::DVec3;
+use hexdom::geom::predicates::orient3d;
+use hexdom::tetra::{enclosed_volume, TetFill};
+use std::collections::HashMap;
+
+/// Triangle soup with points merged by coordinates (to 1e-9).
+#[derive(Default)]
+pub struct Shell {
+    pub points: Vec<DVec3>,
+    pub tris: Vec<[u32; 3]>,
+    ids: HashMap<[i64; 3], u32>,
+}
+
+impl Shell {
+    pub fn point(&mut self, p: DVec3) -> u32 {
+        // Merge points equal to 1e-9 (builders reach a point by different
+        // float paths); the first coordinates win.
+        let key = [p.x, p.y, p.z].map(|c| (c * 1e9).round() as i64);
+        if let Some(&i) = self.ids.get(&key) {
+            return i;
+        }
+        let i = self.points.len() as u32;
+        self.points.push(p);
+        self.ids.insert(key, i);
+        i
+    }
+
+    /// Add triangle `abc` (normal by the right-hand rule, into the region).
+    pub fn tri(&mut self, a: DVec3, b: DVec3, c: DVec3) {
+        let t = [self.point(a), self.point(b), self.point(c)];
+        self.tris.push(t);
+    }
+
+    /// Rectangle `o + (i/nu) u + (j/nv) v` split into `nu × nv` quads, each
+    /// cut into two triangles along the diagonal `diag(i, j)` picks; the
+    /// normal is `u × v`.
+    pub fn grid(
+        &mut self,
+        o: DVec3,
+        u: DVec3,
+        v: DVec3,
+        nu: usize,
+        nv: usize,
+        diag: &mut dyn FnMut(usize, usize) -> bool,
+    ) {
+        let p = |i: usize, j: usize| o + u * (i as f64 / nu as f64) + v * (j as f64 / nv as f64);
+        for i in 0..nu {
+            for j in 0..nv {
+                let (a, b, c, d) = (p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1));
+                if diag(i, j) {
+                    self.tri(a, b, c);
+                    self.tri(a, c, d);
+                } else {
+                    self.tri(a, b, d);
+                    self.tri(b, c, d);
+                }
+            }
+        }
+    }
+
+    /// The six faces of box `[lo, hi]` gridded `n` cells per axis, normals
+    /// pointing into the box (`inward`) or out of it.
+    pub fn box_faces(
+        &mut self,
+        lo: DVec3,
+        hi: DVec3,
+        n: [usize; 3],
+        inward: bool,
+        diag: &mut dyn FnMut(usize, usize) -> bool,
+    ) {
+        let d = hi - lo;
+        let e = [DVec3::X * d.x, DVec3::Y * d.y, DVec3::Z * d.z];
+        let centre = (lo + hi) / 2.0;
+        for axis in 0..3 {
+            let (a1, a2) = ((axis + 1) % 3, (axis + 2) % 3);
+            for side in [lo, lo + e[axis]] {
+                let (u, v, nu, nv) = (e[a1], e[a2], n[a1], n[a2]);
+                let fc = side + 0.5 * (u + v);
+                let into = u.cross(v).dot(centre - fc) > 0.0;
+                if into == inward {
+                    self.grid(side, u, v, nu, nv, diag);
+                } else {
+                    self.grid(side, v, u, nv, nu, &mut |i, j| diag(j, i));
+                }
+            }
+        }
+    }
+}
+
+/// Unit icosphere subdivided `levels` times, scaled by `r` about `c`, with
+/// normals pointing out of the sphere.
+pub fn icosphere(shell: &mut Shell, c: DVec3, r: f64, levels: u32) {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut v: Vec<DVec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
+    .collect();
+    let mut f: Vec<[usize; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..levels {
+        let mut mid: HashMap<(usize, usize), usize> = HashMap::new();
+        let mut nf = Vec::new();
+        for [a, b, cc] in f {
+            let mut m = |x: usize, y: usize| {
+                *mid.entry((x.min(y), x.max(y))).or_insert_with(|| {
+                    v.push(((v[x] + v[y]) / 2.0).normalize());
+                    v.len() - 1
+                })
+            };
+            let (ab, bc, ca) = (m(a, b), m(b, cc), m(cc, a));
+            nf.extend([[a, ab, ca], [b, bc, ab], [cc, ca, bc], [ab, bc, ca]]);
+        }
+        f = nf;
+    }
+    // Orientation: make each normal point away from the centre.
+    for [a, b, cc] in f {
+        let (pa, pb, pc) = (v[a], v[b], v[cc]);
+        if (pb - pa).cross(pc - pa).dot(pa + pb + pc) > 0.0 {
+            shell.tri(c + pa * r, c + pb * r, c + pc * r);
+        } else {
+            shell.tri(c + pa * r, c + pc * r, c + pb * r);
+        }
+    }
+}
+
+/// splitmix64: small, seeded, reproducible.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in `[lo, hi)`.
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn bool(&mut self) -> bool {
+        self.next_u64() & 1 == 1
+    }
+}
+
+/// Assert every property a fill must have: all tets positive (exact), each
+/// boundary triangle the face of exactly one tet lying on its normal side,
+/// every other face shared by exactly two tets, and the tet volumes summing
+/// to the enclosed volume to 1e-9 relative.
+pub fn check_fill(points: &[DVec3], boundary: &[[u32; 3]], fill: &TetFill) {
+    let n0 = points.len();
+    let p = |i: u32| {
+        if (i as usize) < n0 {
+            points[i as usize]
+        } else {
+            fill.new_points[i as usize - n0]
+        }
+    };
+    let mut faces: HashMap<[u32; 3], Vec<(usize, u32)>> = HashMap::new();
+    let mut vol = 0.0;
+    for (ti, t) in fill.tets.iter().enumerate() {
+        for &i in t {
+            assert!(
+                (i as usize) < n0 + fill.new_points.len(),
+                "tet {ti} has bad point {i}"
+            );
+        }
+        let [a, b, c, d] = t.map(p);
+        let o = orient3d(a, b, c, d);
+        assert!(o > 0.0, "tet {ti} {t:?} not positive ({o})");
+        vol += o / 6.0;
+        for (k, opp) in [([0, 1, 2], 3), ([0, 3, 1], 2), ([1, 3, 2], 0), ([0, 2, 3], 1)] {
+            let mut key = [t[k[0]], t[k[1]], t[k[2]]];
+            key.sort_unstable();
+            faces.entry(key).or_default().push((ti, t[opp]));
+        }
+    }
+    for (bi, b) in boundary.iter().enumerate() {
+        let mut key = *b;
+        key.sort_unstable();
+        let uses = faces.remove(&key).unwrap_or_default();
+        assert_eq!(uses.len(), 1, "boundary triangle {bi} used by {} tets", uses.len());
+        let [x, y, z] = b.map(p);
+        assert!(
+            orient3d(x, y, z, p(uses[0].1)) > 0.0,
+            "boundary triangle {bi}: its tet lies on the wrong side"
+        );
+    }
+    for (f, uses) in &faces {
+        assert_eq!(uses.len(), 2, "interior face {f:?} shared by {} tets", uses.len());
+    }
+    let want = enclosed_volume(points, boundary);
+    assert!(((vol - want) / want).abs() < 1e-9, "volume {vol} != enclosed {want}");
+}
