@@ -26,7 +26,9 @@ fn run(name: &str, s: &Shell, size: &(dyn Fn(DVec3) -> f64 + Sync)) {
 #[test]
 fn cube_shell() {
     let mut s = Shell::default();
-    s.box_faces(DVec3::ZERO, DVec3::ONE, [4, 4, 4], true, &mut |i, j| (i + j) % 2 == 0);
+    s.box_faces(DVec3::ZERO, DVec3::ONE, [4, 4, 4], true, &mut |i, j| {
+        (i + j) % 2 == 0
+    });
     run("cube", &s, &|_| 0.25);
 }
 
@@ -37,13 +39,34 @@ fn thin_slab_two_spacings() {
     let w = 2.0;
     let mut s = Shell::default();
     // Bottom (normal +z) and top (normal -z).
-    s.grid(DVec3::ZERO, DVec3::X * w, DVec3::Y * w, nb, nb, &mut |_, _| true);
-    s.grid(DVec3::Z * t, DVec3::Y * w, DVec3::X * w, nt, nt, &mut |i, j| (i + j) % 2 == 0);
+    s.grid(
+        DVec3::ZERO,
+        DVec3::X * w,
+        DVec3::Y * w,
+        nb,
+        nb,
+        &mut |_, _| true,
+    );
+    s.grid(
+        DVec3::Z * t,
+        DVec3::Y * w,
+        DVec3::X * w,
+        nt,
+        nt,
+        &mut |i, j| (i + j) % 2 == 0,
+    );
     // Side walls: a strip between the bottom polyline (nb) and the top (nt).
-    let corners = [DVec3::ZERO, DVec3::X * w, DVec3::new(w, w, 0.0), DVec3::Y * w];
+    let corners = [
+        DVec3::ZERO,
+        DVec3::X * w,
+        DVec3::new(w, w, 0.0),
+        DVec3::Y * w,
+    ];
     for k in 0..4 {
         let (a, b) = (corners[k], corners[(k + 1) % 4]);
-        let bot: Vec<DVec3> = (0..=nb).map(|i| a + (b - a) * (i as f64 / nb as f64)).collect();
+        let bot: Vec<DVec3> = (0..=nb)
+            .map(|i| a + (b - a) * (i as f64 / nb as f64))
+            .collect();
         let top: Vec<DVec3> = (0..=nt)
             .map(|i| a + (b - a) * (i as f64 / nt as f64) + DVec3::Z * t)
             .collect();
@@ -62,7 +85,9 @@ fn thin_slab_two_spacings() {
             }
         }
     }
-    run("slab", &s, &|p: DVec3| 1.0 / 6.0 + (0.25 - 1.0 / 6.0) * (p.z / t));
+    run("slab", &s, &|p: DVec3| {
+        1.0 / 6.0 + (0.25 - 1.0 / 6.0) * (p.z / t)
+    });
 }
 
 /// The region between a sphere (icosphere, normals outward) and a cube of
@@ -71,7 +96,13 @@ fn thin_slab_two_spacings() {
 fn sphere_in_carved_cube() {
     let mut s = Shell::default();
     let h = 1.6;
-    s.box_faces(DVec3::splat(-h), DVec3::splat(h), [8, 8, 8], true, &mut |i, j| (i + j) % 2 == 0);
+    s.box_faces(
+        DVec3::splat(-h),
+        DVec3::splat(h),
+        [8, 8, 8],
+        true,
+        &mut |i, j| (i + j) % 2 == 0,
+    );
     icosphere(&mut s, DVec3::ZERO, 1.1, 2);
     run("sphere", &s, &|p: DVec3| {
         let r = p.length();
@@ -93,7 +124,8 @@ fn hanging_node_quad() {
     // Keep every triangle except the four bottom quads of the left half.
     for t in &all.tris {
         let [a, b, c] = t.map(|i| all.points[i as usize]);
-        let on_left_bottom = a.z == 0.0 && b.z == 0.0 && c.z == 0.0 && a.x <= 1.0 && b.x <= 1.0 && c.x <= 1.0;
+        let on_left_bottom =
+            a.z == 0.0 && b.z == 0.0 && c.z == 0.0 && a.x <= 1.0 && b.x <= 1.0 && c.x <= 1.0;
         if !on_left_bottom {
             s.tri(a, b, c);
         }

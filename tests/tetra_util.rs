@@ -207,7 +207,12 @@ pub fn check_fill(points: &[DVec3], boundary: &[[u32; 3]], fill: &TetFill) {
         let o = orient3d(a, b, c, d);
         assert!(o > 0.0, "tet {ti} {t:?} not positive ({o})");
         vol += o / 6.0;
-        for (k, opp) in [([0, 1, 2], 3), ([0, 3, 1], 2), ([1, 3, 2], 0), ([0, 2, 3], 1)] {
+        for (k, opp) in [
+            ([0, 1, 2], 3),
+            ([0, 3, 1], 2),
+            ([1, 3, 2], 0),
+            ([0, 2, 3], 1),
+        ] {
             let mut key = [t[k[0]], t[k[1]], t[k[2]]];
             key.sort_unstable();
             faces.entry(key).or_default().push((ti, t[opp]));
@@ -217,7 +222,12 @@ pub fn check_fill(points: &[DVec3], boundary: &[[u32; 3]], fill: &TetFill) {
         let mut key = *b;
         key.sort_unstable();
         let uses = faces.remove(&key).unwrap_or_default();
-        assert_eq!(uses.len(), 1, "boundary triangle {bi} used by {} tets", uses.len());
+        assert_eq!(
+            uses.len(),
+            1,
+            "boundary triangle {bi} used by {} tets",
+            uses.len()
+        );
         let [x, y, z] = b.map(p);
         assert!(
             orient3d(x, y, z, p(uses[0].1)) > 0.0,
@@ -225,8 +235,16 @@ pub fn check_fill(points: &[DVec3], boundary: &[[u32; 3]], fill: &TetFill) {
         );
     }
     for (f, uses) in &faces {
-        assert_eq!(uses.len(), 2, "interior face {f:?} shared by {} tets", uses.len());
+        assert_eq!(
+            uses.len(),
+            2,
+            "interior face {f:?} shared by {} tets",
+            uses.len()
+        );
     }
     let want = enclosed_volume(points, boundary);
-    assert!(((vol - want) / want).abs() < 1e-9, "volume {vol} != enclosed {want}");
+    assert!(
+        ((vol - want) / want).abs() < 1e-9,
+        "volume {vol} != enclosed {want}"
+    );
 }

@@ -14,21 +14,28 @@ use glam::DVec3;
 
 /// Minimum candidate quality per escalation class (the last accepts any
 /// positively oriented, non-crossing tet).
-const QMIN: [f64; 8] = [0.3, 0.2, 0.12, 0.06, 0.02, 0.005, 1e-4, 0.0];
+const QMIN: [f64; 8] = [0.3, 0.2, 0.12, 0.06, 0.03, 0.012, 0.004, 0.0];
+/// From this class on, a tet below `QCLOSE` is only taken if it closes at
+/// least one other front face: flat tets that close nothing open cracks
+/// that the front then fills with ever flatter tets.
+const CLOSE_FROM: usize = 4;
+const QCLOSE: f64 = 0.06;
+/// Bonus per other front face a candidate closes (matches).
+const CLOSE_BONUS: f64 = 0.08;
 /// Minimum distance (in local sizes) of a new point to other front faces.
-const DFACE: [f64; 8] = [0.45, 0.35, 0.25, 0.15, 0.08, 0.03, 0.0, 0.0];
+const DFACE: [f64; 8] = [0.45, 0.35, 0.25, 0.18, 0.12, 0.1, 0.08, 0.06];
 /// Minimum distance (in local sizes) of other front points to the new faces.
-const DPT: [f64; 8] = [0.3, 0.22, 0.15, 0.08, 0.04, 0.0, 0.0, 0.0];
+const DPT: [f64; 8] = [0.3, 0.22, 0.15, 0.1, 0.06, 0.03, 0.01, 0.0];
 /// Heights of the new-point candidates, relative to the ideal height.
 const SHRINK: [&[f64]; 8] = [
     &[1.0],
     &[1.0, 0.75],
     &[1.0, 0.75, 0.5],
     &[1.0, 0.7, 0.45, 0.25],
-    &[1.0, 0.7, 0.45, 0.25, 0.12],
-    &[1.0, 0.7, 0.45, 0.25, 0.12],
-    &[1.0, 0.6, 0.3, 0.15, 0.07],
-    &[1.0, 0.6, 0.3, 0.15, 0.07, 0.03],
+    &[1.0, 0.7, 0.45, 0.3],
+    &[1.0, 0.7, 0.45, 0.3],
+    &[1.0, 0.6, 0.4, 0.3],
+    &[1.0, 0.6, 0.4, 0.3],
 ];
 /// A new point must score this much better than an existing point to win:
 /// reusing front points closes the front and keeps the point count down.
@@ -119,7 +126,9 @@ impl<'a> Mesher<'a> {
             .iter()
             .map(|&f| self.front.faces[f as usize].v.map(|i| self.pts[i as usize]))
             .collect();
-        let at = faces.first().map_or(DVec3::ZERO, |t| (t[0] + t[1] + t[2]) / 3.0);
+        let at = faces
+            .first()
+            .map_or(DVec3::ZERO, |t| (t[0] + t[1] + t[2]) / 3.0);
         Err(TetraError::Stuck { at, faces })
     }
 
@@ -234,7 +243,13 @@ impl<'a> Mesher<'a> {
 
     /// Exact check of tet `tv` (coordinates `tp`) against the front faces in
     /// `near` that overlap its box, except face `skip`.
-    pub(crate) fn tet_is_free(&self, tv: [u32; 4], tp: [DVec3; 4], near: &[u32], skip: u32) -> bool {
+    pub(crate) fn tet_is_free(
+        &self,
+        tv: [u32; 4],
+        tp: [DVec3; 4],
+        near: &[u32],
+        skip: u32,
+    ) -> bool {
         let lo = tp[0].min(tp[1]).min(tp[2]).min(tp[3]);
         let hi = tp[0].max(tp[1]).max(tp[2]).max(tp[3]);
         near.iter().all(|&g| {
@@ -278,7 +293,11 @@ impl<'a> Mesher<'a> {
                 }
             }
         }
-        let e_nb = if cnt > 0 { 0.5 * (e + esum / cnt as f64) } else { e };
+        let e_nb = if cnt > 0 {
+            0.5 * (e + esum / cnt as f64)
+        } else {
+            e
+        };
         let s = (self.size)(g);
         let l = if s.is_finite() && s > 0.0 {
             s.clamp(0.6 * e_nb, 1.6 * e_nb)
@@ -317,14 +336,25 @@ impl<'a> Mesher<'a> {
                 }
                 let q = mean_ratio(pa, pb, pc, x);
                 if q > qmin {
-                    cands.push(Cand { score: q, id: p, pos: x });
+                    let closes = [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])]
+                        .iter()
+                        .filter(|&&(u, w)| self.front.find(u, w, p).is_some())
+                        .count();
+                    if class >= CLOSE_FROM && q < QCLOSE && closes == 0 {
+                        continue;
+                    }
+                    cands.push(Cand {
+                        score: q + CLOSE_BONUS * closes as f64,
+                        id: p,
+                        pos: x,
+                    });
                 }
             }
         }
         for &sh in SHRINK[class] {
             let x = g + nh * (h * sh);
             let q = mean_ratio(pa, pb, pc, x);
-            if q > qmin {
+            if q > qmin.max(if class >= CLOSE_FROM { QCLOSE } else { 0.0 }) {
                 cands.push(Cand {
                     score: q * NEW_POINT_FACTOR,
                     id: u32::MAX,
@@ -343,7 +373,9 @@ impl<'a> Mesher<'a> {
             let apex = if cand.id == u32::MAX { new_id } else { cand.id };
             if cand.id == u32::MAX && dface > 0.0 {
                 let too_close = near.iter().any(|&nf| {
-                    let [x, y, z] = self.front.faces[nf as usize].v.map(|i| self.pts[i as usize]);
+                    let [x, y, z] = self.front.faces[nf as usize]
+                        .v
+                        .map(|i| self.pts[i as usize]);
                     nf != f && (closest_point(p, x, y, z) - p).length_squared() < dface * dface
                 });
                 if too_close {
@@ -364,7 +396,11 @@ impl<'a> Mesher<'a> {
         self.cands = cands;
         match chosen {
             Some(c) => {
-                let apex = if c.id == u32::MAX { self.add_point(c.pos) } else { c.id };
+                let apex = if c.id == u32::MAX {
+                    self.add_point(c.pos)
+                } else {
+                    c.id
+                };
                 self.accept(f, apex);
                 true
             }

@@ -99,7 +99,12 @@ fn tri_tri_share1(v: DVec3, x: DVec3, y: DVec3, g: DVec3, h: DVec3) -> bool {
 /// (coordinates `tp`, positively oriented) in more than the simplex spanned
 /// by their shared vertices, or when it is a face of the tet whose normal
 /// points away from the tet (the tet would lie on the filled side).
-pub(crate) fn face_conflicts_tet(fv: [u32; 3], fp: [DVec3; 3], tv: [u32; 4], tp: [DVec3; 4]) -> bool {
+pub(crate) fn face_conflicts_tet(
+    fv: [u32; 3],
+    fp: [DVec3; 3],
+    tv: [u32; 4],
+    tp: [DVec3; 4],
+) -> bool {
     let mut loc = [usize::MAX; 3];
     let mut k = 0;
     for i in 0..3 {
@@ -162,16 +167,17 @@ mod tests {
     use super::*;
 
     fn tet() -> ([u32; 4], [DVec3; 4]) {
-        (
-            [0, 1, 2, 3],
-            [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z],
-        )
+        ([0, 1, 2, 3], [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z])
     }
 
     #[test]
     fn disjoint_and_piercing_faces() {
         let (tv, tp) = tet();
-        let far = [DVec3::splat(2.0), DVec3::new(3.0, 2.0, 2.0), DVec3::new(2.0, 3.0, 2.0)];
+        let far = [
+            DVec3::splat(2.0),
+            DVec3::new(3.0, 2.0, 2.0),
+            DVec3::new(2.0, 3.0, 2.0),
+        ];
         assert!(!face_conflicts_tet([10, 11, 12], far, tv, tp));
         let pierce = [
             DVec3::new(0.1, 0.1, -1.0),
@@ -185,13 +191,25 @@ mod tests {
     fn shared_vertex_cases() {
         let (tv, tp) = tet();
         // Face at the origin pointing away from the tet: fine.
-        let out = [DVec3::ZERO, DVec3::new(-1.0, 0.0, 0.0), DVec3::new(0.0, -1.0, 0.0)];
+        let out = [
+            DVec3::ZERO,
+            DVec3::new(-1.0, 0.0, 0.0),
+            DVec3::new(0.0, -1.0, 0.0),
+        ];
         assert!(!face_conflicts_tet([0, 10, 11], out, tv, tp));
         // Face at the origin reaching into the tet's cone: conflict.
-        let inn = [DVec3::ZERO, DVec3::new(2.0, 0.2, 0.2), DVec3::new(0.2, 2.0, 0.2)];
+        let inn = [
+            DVec3::ZERO,
+            DVec3::new(2.0, 0.2, 0.2),
+            DVec3::new(0.2, 2.0, 0.2),
+        ];
         assert!(face_conflicts_tet([0, 10, 11], inn, tv, tp));
         // Coplanar with face z=0 and overlapping it: conflict.
-        let cop = [DVec3::ZERO, DVec3::new(0.5, 0.1, 0.0), DVec3::new(0.1, 0.5, 0.0)];
+        let cop = [
+            DVec3::ZERO,
+            DVec3::new(0.5, 0.1, 0.0),
+            DVec3::new(0.1, 0.5, 0.0),
+        ];
         assert!(face_conflicts_tet([0, 10, 11], cop, tv, tp));
     }
 
@@ -209,7 +227,12 @@ mod tests {
     fn matching_face_orientation() {
         let (tv, tp) = tet();
         // Base face (0,1,2) with normal into the tet is fine; reversed is not.
-        assert!(!face_conflicts_tet([0, 1, 2], [tp[0], tp[1], tp[2]], tv, tp));
+        assert!(!face_conflicts_tet(
+            [0, 1, 2],
+            [tp[0], tp[1], tp[2]],
+            tv,
+            tp
+        ));
         assert!(face_conflicts_tet([0, 2, 1], [tp[0], tp[2], tp[1]], tv, tp));
     }
 }

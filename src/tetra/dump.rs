@@ -8,7 +8,10 @@ use std::path::Path;
 /// Write triangles (given by their corners) as a legacy-VTK polydata file.
 pub fn write_vtk_triangles(path: &Path, tris: &[[DVec3; 3]]) -> std::io::Result<()> {
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(w, "# vtk DataFile Version 3.0\nhexdom tetra front\nASCII\nDATASET POLYDATA")?;
+    writeln!(
+        w,
+        "# vtk DataFile Version 3.0\nhexdom tetra front\nASCII\nDATASET POLYDATA"
+    )?;
     writeln!(w, "POINTS {} double", 3 * tris.len())?;
     for t in tris {
         for p in t {
@@ -39,7 +42,10 @@ pub fn write_obj_triangles(path: &Path, tris: &[[DVec3; 3]]) -> std::io::Result<
 /// Write tetrahedra as a legacy-VTK unstructured grid (cell type 10).
 pub fn write_vtk_tets(path: &Path, points: &[DVec3], tets: &[[u32; 4]]) -> std::io::Result<()> {
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(w, "# vtk DataFile Version 3.0\nhexdom tetra fill\nASCII\nDATASET UNSTRUCTURED_GRID")?;
+    writeln!(
+        w,
+        "# vtk DataFile Version 3.0\nhexdom tetra fill\nASCII\nDATASET UNSTRUCTURED_GRID"
+    )?;
     writeln!(w, "POINTS {} double", points.len())?;
     for p in points {
         writeln!(w, "{} {} {}", p.x, p.y, p.z)?;

@@ -42,7 +42,9 @@ pub fn improve(
 
 /// Worst mean ratio over `tets` (1 when empty).
 pub fn min_quality(pts: &[DVec3], tets: &[[u32; 4]]) -> f64 {
-    tets.iter().map(|&t| tet_quality(pts, t)).fold(1.0, f64::min)
+    tets.iter()
+        .map(|&t| tet_quality(pts, t))
+        .fold(1.0, f64::min)
 }
 
 fn sorted3(mut v: [u32; 3]) -> [u32; 3] {
@@ -73,7 +75,9 @@ pub fn max_non_orthogonality(pts: &[DVec3], tets: &[[u32; 4]]) -> f64 {
 }
 
 fn min_q(pts: &[DVec3], ts: &[[u32; 4]]) -> f64 {
-    ts.iter().map(|&t| tet_quality(pts, t)).fold(f64::INFINITY, f64::min)
+    ts.iter()
+        .map(|&t| tet_quality(pts, t))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// One pass of 3-2 then 2-3 flips over tets not yet touched in this pass.
@@ -144,7 +148,10 @@ fn flip_pass(pts: &[DVec3], tets: &mut Vec<[u32; 4]>, stats: &mut TetStats) {
         {
             continue;
         }
-        let q_old = ring.iter().map(|&t| q[t as usize]).fold(f64::INFINITY, f64::min);
+        let q_old = ring
+            .iter()
+            .map(|&t| q[t as usize])
+            .fold(f64::INFINITY, f64::min);
         let q_new = min_q(pts, &[a, b]);
         if q_new > q_old + GAIN {
             for &t in ring {

@@ -112,11 +112,21 @@ pub struct TetFill {
 #[derive(Debug, thiserror::Error)]
 pub enum TetraError {
     #[error("cavity boundary: triangle {tri} refers to point {point}, but only {n_points} points were given")]
-    BadIndex { tri: usize, point: u32, n_points: usize },
+    BadIndex {
+        tri: usize,
+        point: u32,
+        n_points: usize,
+    },
     #[error("cavity boundary: triangle {tri} is degenerate (zero area) near {at}")]
     Degenerate { tri: usize, at: DVec3 },
     #[error("cavity boundary is not closed and consistently oriented: edge {a}-{b} near {at} is used {forward} times one way and {backward} times the other")]
-    NotClosed { a: u32, b: u32, at: DVec3, forward: usize, backward: usize },
+    NotClosed {
+        a: u32,
+        b: u32,
+        at: DVec3,
+        forward: usize,
+        backward: usize,
+    },
     #[error("cavity boundary encloses a non-positive volume ({volume}); normals must point into the cavity")]
     BadVolume { volume: f64 },
     #[error("frontal mesher stuck: {} front faces remain open, the first near {at}; see TetraError::write_stuck_front", faces.len())]
@@ -166,7 +176,11 @@ fn validate(points: &[DVec3], boundary: &[[u32; 3]]) -> Result<(), TetraError> {
             }
         }
         let [a, b, c] = t.map(|i| points[i as usize]);
-        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || (0..3).all(|d| orient2d_dropped(a, b, c, d) == 0.0) {
+        if t[0] == t[1]
+            || t[1] == t[2]
+            || t[0] == t[2]
+            || (0..3).all(|d| orient2d_dropped(a, b, c, d) == 0.0)
+        {
             return Err(TetraError::Degenerate {
                 tri: ti,
                 at: (a + b + c) / 3.0,
@@ -281,7 +295,10 @@ pub fn verify(points: &[DVec3], boundary: &[[u32; 3]], fill: &TetFill) -> Result
     for (ti, t) in fill.tets.iter().enumerate() {
         let [a, b, c, d] = t.map(p);
         if orient3d(a, b, c, d) <= 0.0 {
-            return err(format!("tet {ti} {t:?} is not positive, near {}", (a + b + c + d) / 4.0));
+            return err(format!(
+                "tet {ti} {t:?} is not positive, near {}",
+                (a + b + c + d) / 4.0
+            ));
         }
         for fc in check::TET_FACES {
             *faces.entry(sorted(fc.map(|i| t[i]))).or_default() += 1;
@@ -299,7 +316,10 @@ pub fn verify(points: &[DVec3], boundary: &[[u32; 3]], fill: &TetFill) -> Result
         }
     }
     if let Some((f, n)) = faces.iter().find(|(_, &n)| n != 2) {
-        return err(format!("interior face {f:?} is shared by {n} tets, near {}", p(f[0])));
+        return err(format!(
+            "interior face {f:?} is shared by {n} tets, near {}",
+            p(f[0])
+        ));
     }
     Ok(())
 }

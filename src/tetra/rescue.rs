@@ -53,7 +53,10 @@ impl Mesher<'_> {
 
     /// Close pocket `comp` from one new centre point, if one sees all faces.
     fn star_fill(&mut self, comp: &[u32]) -> bool {
-        let faces: Vec<[u32; 3]> = comp.iter().map(|&f| self.front.faces[f as usize].v).collect();
+        let faces: Vec<[u32; 3]> = comp
+            .iter()
+            .map(|&f| self.front.faces[f as usize].v)
+            .collect();
         let planes: Vec<(DVec3, DVec3)> = faces
             .iter()
             .map(|t| {
