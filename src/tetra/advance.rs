@@ -62,6 +62,9 @@ pub(crate) struct Mesher<'a> {
     cands: Vec<Cand>,
     seen: Vec<u32>,
     stamp: u32,
+    /// Restart round; varies the ideal height and the new-point preference
+    /// so that a re-advance does not rebuild the same stuck pocket.
+    round: u32,
 }
 
 impl<'a> Mesher<'a> {
@@ -95,6 +98,7 @@ impl<'a> Mesher<'a> {
             cands: Vec::new(),
             seen: vec![0; points.len()],
             stamp: 0,
+            round: 0,
         }
     }
 
@@ -110,8 +114,10 @@ impl<'a> Mesher<'a> {
             if self.front.n_alive == 0 || round == self.params.max_restarts {
                 break;
             }
-            self.delete_around_open(1 + round as usize / 2);
+            self.delete_around_open(1 + round as usize / 3);
             self.stats.restarts += 1;
+            self.round = round + 1;
+            self.front.jitter = self.round;
             for f in self.front.alive_ids() {
                 self.front.requeue(&self.pts, f, 0);
             }
@@ -306,7 +312,9 @@ impl<'a> Mesher<'a> {
         };
         let rv = [pa, pb, pc].map(|p| (p - g).length());
         let r_mean = (rv[0] + rv[1] + rv[2]) / 3.0;
-        let h = (l * l - r_mean * r_mean).max(0.1 * e * e).sqrt();
+        let vary = [1.0, 0.85, 1.15, 0.7, 1.0, 0.9, 1.25, 0.8][self.round as usize % 8];
+        let h = vary * (l * l - r_mean * r_mean).max(0.1 * e * e).sqrt();
+        let new_factor = if self.round % 2 == 1 { 0.6 } else { NEW_POINT_FACTOR };
         let radius = l * (1.3 + 0.6 * class as f64);
         let reach = radius.max(h) + rv[0].max(rv[1]).max(rv[2]);
         let mut near = std::mem::take(&mut self.near);
@@ -356,7 +364,7 @@ impl<'a> Mesher<'a> {
             let q = mean_ratio(pa, pb, pc, x);
             if q > qmin.max(if class >= CLOSE_FROM { QCLOSE } else { 0.0 }) {
                 cands.push(Cand {
-                    score: q * NEW_POINT_FACTOR,
+                    score: q * new_factor,
                     id: u32::MAX,
                     pos: x,
                 });

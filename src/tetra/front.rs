@@ -28,6 +28,9 @@ pub(crate) struct Front {
     pub grid: FaceGrid,
     heap: BinaryHeap<Reverse<(u8, u64, u32)>>,
     pub n_alive: usize,
+    /// Restart round: from round 1 on, priorities get a pseudo-random
+    /// factor so that a re-advance takes the faces in another order.
+    pub jitter: u32,
 }
 
 impl Front {
@@ -39,6 +42,7 @@ impl Front {
             grid: FaceGrid::new(s0, origin),
             heap: BinaryHeap::new(),
             n_alive: 0,
+            jitter: 0,
         }
     }
 
@@ -52,13 +56,20 @@ impl Front {
     /// Priority key: squared longest edge. Small faces first: they sit where
     /// the front is most constrained (the fine side of the gap), and closing
     /// them before large tets grow over them avoids pinching.
-    fn key(pts: &[DVec3], v: [u32; 3]) -> u64 {
+    fn key(&self, pts: &[DVec3], v: [u32; 3]) -> u64 {
         let [a, b, c] = v.map(|i| pts[i as usize]);
         let l = (a - b)
             .length_squared()
             .max((b - c).length_squared())
             .max((c - a).length_squared());
-        l.to_bits()
+        if self.jitter == 0 {
+            return l.to_bits();
+        }
+        let mut z = (v[0] as u64) ^ ((v[1] as u64) << 21) ^ ((v[2] as u64) << 42);
+        z = (z ^ self.jitter as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        z ^= z >> 29;
+        let r = (z >> 11) as f64 / (1u64 << 53) as f64;
+        (l * (1.0 + 3.0 * r)).to_bits()
     }
 
     /// Add face `v` (normal into the unfilled region) and queue it.
@@ -78,7 +89,7 @@ impl Front {
             self.star[p as usize].push(id);
         }
         self.grid.insert(id, lo, hi);
-        self.heap.push(Reverse((class, Self::key(pts, v), id)));
+        self.heap.push(Reverse((class, self.key(pts, v), id)));
         self.n_alive += 1;
         id
     }
@@ -106,7 +117,7 @@ impl Front {
         let f = &mut self.faces[id as usize];
         f.class = class;
         let v = f.v;
-        self.heap.push(Reverse((class, Self::key(pts, v), id)));
+        self.heap.push(Reverse((class, self.key(pts, v), id)));
     }
 
     /// Next alive face to advance, skipping stale queue entries.

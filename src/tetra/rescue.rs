@@ -99,6 +99,9 @@ impl Mesher<'_> {
             }
             step *= 0.99;
         }
+        if std::env::var_os("TETRA_DEBUG").is_some() {
+            eprintln!("star: {} faces, best phi {best_phi} (l {l})", faces.len());
+        }
         if best_phi.is_nan() || best_phi <= 0.0 {
             return false;
         }
@@ -119,6 +122,9 @@ impl Mesher<'_> {
             let hi = tp[0].max(tp[1]).max(tp[2]).max(tp[3]);
             self.faces_in_box(lo, hi, &mut near);
             if !self.tet_is_free([t[0], t[1], t[2], cid], tp, &near, comp[k]) {
+                if std::env::var_os("TETRA_DEBUG").is_some() {
+                    eprintln!("star: tet on face {k} conflicts");
+                }
                 return false;
             }
         }
