@@ -96,3 +96,31 @@ pub(crate) fn one_patch(points: Vec<DVec3>, triangles: Vec<[u32; 3]>, patch: &st
         patch_names: vec![patch.to_string()],
     }
 }
+
+/// Joins surfaces into one: points and triangles appended in order, patches
+/// with equal names merged. Vertices are not merged, so separate shapes stay
+/// separate shells.
+pub fn combine(parts: &[Surface]) -> Surface {
+    let mut out = Surface::default();
+    for s in parts {
+        let base = out.points.len() as u32;
+        out.points.extend_from_slice(&s.points);
+        out.triangles
+            .extend(s.triangles.iter().map(|t| t.map(|v| v + base)));
+        let map: Vec<u32> = s
+            .patch_names
+            .iter()
+            .map(
+                |name| match out.patch_names.iter().position(|n| n == name) {
+                    Some(i) => i as u32,
+                    None => {
+                        out.patch_names.push(name.clone());
+                        (out.patch_names.len() - 1) as u32
+                    }
+                },
+            )
+            .collect();
+        out.patch.extend(s.patch.iter().map(|&p| map[p as usize]));
+    }
+    out
+}
