@@ -134,7 +134,11 @@ pub fn suboff(size: f64, patch: &str) -> Result<Surface, ShapeError> {
         } else {
             FT * suboff_radius_ft(x / FT)
         };
-        let n = ((std::f64::consts::TAU * r / hk).round() as usize).max(3);
+        // Spacing round the ring: π/3 of the axial step, so that a ring at
+        // k axial steps from a tip gets 6k points (the hexagonal pattern)
+        // and the bands stay near-equilateral along the body.
+        let around = std::f64::consts::FRAC_PI_3 * hk * 3f64.sqrt() / 2.0;
+        let n = ((std::f64::consts::TAU * r / around).round() as usize).max(3);
         let x = if k == bands { FT * LENGTH_FT } else { x };
         rings.push(Ring { x, r, n });
     }
