@@ -3,11 +3,11 @@
 //! Each of the 20 faces is split into `n²` triangles by a barycentric grid
 //! (one subdivision of frequency `n` rather than repeated halving, so that
 //! the edge size can be met without overshooting by a factor of two), and
-//! the grid points are projected to the sphere. Ellipsoids stretch that
-//! sphere and then relax the vertices along the surface, which evens out
-//! the stretched triangles.
+//! the grid points are projected to the sphere. Ellipsoids map that sphere
+//! conformally about their longest axis, so that triangles keep their
+//! shape rather than being stretched by the axis ratio.
 
-use super::{check_count, finite, one_patch, positive, ShapeError};
+use super::{check_count, finite, one_patch, positive, ShapeError, MAX_TRIANGLES};
 use crate::surface::Surface;
 use glam::DVec3;
 use rustc_hash::FxHashMap;
@@ -125,23 +125,6 @@ fn ellipsoid_area(s: DVec3) -> f64 {
     4.0 * std::f64::consts::PI * ((a * b + a * c + b * c) / 3.0).powf(1.0 / p)
 }
 
-/// Vertex neighbours of a triangle mesh (each undirected edge once per end).
-fn neighbours(n_points: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
-    let mut nb: Vec<Vec<u32>> = vec![vec![]; n_points];
-    for t in triangles {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            // Each edge of a closed mesh is seen twice, once per direction;
-            // keep the a → b direction of one of them for both ends.
-            if a < b {
-                nb[a as usize].push(b);
-                nb[b as usize].push(a);
-            }
-        }
-    }
-    nb
-}
-
 /// An ellipsoid with semi-axes `semi_axes` (along x, y, z) around `center`,
 /// edges at most about `size`. Vertices lie on the ellipsoid; triangles
 /// face outward, patch `patch`.
@@ -163,11 +146,18 @@ pub fn ellipsoid(
     let area = ellipsoid_area(semi_axes);
     check_count(SHAPE, area, size)?;
     // Frequency from the area an equilateral triangle of edge `size` covers,
-    // then raised until the relaxed mesh meets the size.
+    // then raised until the mapped mesh meets the size.
     let tri_area = 3f64.sqrt() / 4.0 * size * size;
     let mut n = ((area / tri_area / 20.0).sqrt().ceil() as usize).max(1);
     for _ in 0..8 {
-        let (points, triangles) = relaxed_ellipsoid(n, semi_axes);
+        if 20.0 * (n as f64).powi(2) > MAX_TRIANGLES as f64 {
+            return Err(ShapeError::TooFine {
+                shape: SHAPE,
+                size,
+                estimate: 20.0 * (n as f64).powi(2),
+            });
+        }
+        let (points, triangles) = conformal_ellipsoid(n, semi_axes);
         let e = max_edge(&points, &triangles);
         if e <= size * 1.05 {
             let points = points.into_iter().map(|p| center + p).collect();
@@ -181,32 +171,119 @@ pub fn ellipsoid(
     })
 }
 
-/// A stretched icosphere of frequency `n`, relaxed along the ellipsoid.
-fn relaxed_ellipsoid(n: usize, semi_axes: DVec3) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+/// How far the latitude map goes from plain scaling (0) to conformal (1).
+/// Fully conformal keeps every angle but makes triangles near the ends of a
+/// 2:1 ellipsoid about twice as large as at its waist (five times the
+/// triangles for a given largest edge); 0.6 measured on semi-axes 4, 2, 2
+/// at size 0.4: min angle 40° instead of 29° for plain scaling, with 3380
+/// triangles against 6480 for the fully conformal map.
+const CONFORMAL_SHARE: f64 = 0.6;
+
+/// The frequency-`n` icosphere mapped onto the ellipsoid with `semi_axes`
+/// by a latitude map about the longest axis, part way (`CONFORMAL_SHARE`)
+/// to the map that is conformal when the two other semi-axes are equal:
+/// the sphere's near-equilateral triangles nearly keep their angles instead
+/// of being stretched by the axis ratio as plain scaling would. For three
+/// unequal axes the conformal part uses the mean of the two short ones.
+fn conformal_ellipsoid(n: usize, semi_axes: DVec3) -> (Vec<DVec3>, Vec<[u32; 3]>) {
     let (unit, triangles) = geodesic(n);
-    let onto = |p: DVec3| -> DVec3 {
-        // Back onto the ellipsoid along the ray from its centre.
-        let u = p / semi_axes;
-        semi_axes * (u / u.length())
-    };
-    let mut points: Vec<DVec3> = unit.iter().map(|&u| semi_axes * u).collect();
-    let ratio = semi_axes.max_element() / semi_axes.min_element();
-    if ratio > 1.0 + 1e-12 {
-        let nb = neighbours(points.len(), &triangles);
-        // Umbrella smoothing evens the spacing the stretch made uneven;
-        // more passes for finer meshes (diffusion length ∝ √passes).
-        let passes = (4.0 * n as f64).min(400.0) as usize;
-        let mut next = points.clone();
-        for _ in 0..passes {
-            for (i, p) in points.iter().enumerate() {
-                let avg =
-                    nb[i].iter().map(|&j| points[j as usize]).sum::<DVec3>() / nb[i].len() as f64;
-                next[i] = onto(*p + 0.5 * (avg - *p));
+    let k = semi_axes.max_position();
+    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+    let a = semi_axes[k];
+    let b = (semi_axes[i] * semi_axes[j]).sqrt();
+    let table = LatitudeMap::new(a / b);
+    let points = unit
+        .iter()
+        .map(|&u| {
+            let theta = u[k].clamp(-1.0, 1.0).acos();
+            let psi = theta + CONFORMAL_SHARE * (table.parameter(theta) - theta);
+            let mut v = u;
+            v[k] = 0.0;
+            let len = v.length();
+            let v = if len > 0.0 { v / len } else { v };
+            let mut p = DVec3::ZERO;
+            p[k] = a * psi.cos();
+            p[i] = semi_axes[i] * psi.sin() * v[i];
+            p[j] = semi_axes[j] * psi.sin() * v[j];
+            p
+        })
+        .collect();
+    (points, triangles)
+}
+
+/// The conformal latitude map from the unit sphere to the spheroid
+/// `(a cos ψ, b sin ψ)` with `ratio = a / b ≥ 1`. Isothermal coordinates
+/// match when `ln tan(θ/2) = ln tan(ψ/2) − G(ψ)`, with
+/// `G(ψ) = ∫_ψ^{π/2} (√(ratio² sin²t + cos²t) − 1) / sin t dt`, a regular
+/// integrand, tabulated once.
+struct LatitudeMap {
+    ratio: f64,
+    /// G at `k · π/2 / (len - 1)`.
+    g: Vec<f64>,
+}
+
+impl LatitudeMap {
+    const SAMPLES: usize = 4097;
+
+    fn new(ratio: f64) -> LatitudeMap {
+        let half = std::f64::consts::FRAC_PI_2;
+        let step = half / (Self::SAMPLES - 1) as f64;
+        let integrand = |t: f64| {
+            let s = t.sin();
+            if s == 0.0 {
+                0.0
+            } else {
+                ((ratio * ratio * s * s + t.cos().powi(2)).sqrt() - 1.0) / s
             }
-            std::mem::swap(&mut points, &mut next);
+        };
+        let mut g = vec![0.0; Self::SAMPLES];
+        for m in (0..Self::SAMPLES - 1).rev() {
+            let (t0, t1) = (m as f64 * step, (m + 1) as f64 * step);
+            g[m] = g[m + 1] + 0.5 * step * (integrand(t0) + integrand(t1));
+        }
+        LatitudeMap { ratio, g }
+    }
+
+    fn big_g(&self, psi: f64) -> f64 {
+        let f = psi / std::f64::consts::FRAC_PI_2 * (Self::SAMPLES - 1) as f64;
+        let m = (f.floor() as usize).min(Self::SAMPLES - 2);
+        let w = f - m as f64;
+        self.g[m] * (1.0 - w) + self.g[m + 1] * w
+    }
+
+    /// Spheroid parameter ψ of sphere colatitude θ ∈ [0, π].
+    fn parameter(&self, theta: f64) -> f64 {
+        let half = std::f64::consts::FRAC_PI_2;
+        if self.ratio <= 1.0 + 1e-12 {
+            return theta;
+        }
+        // Symmetric about the equator.
+        let (t, mirrored) = if theta > half {
+            (std::f64::consts::PI - theta, true)
+        } else {
+            (theta, false)
+        };
+        if t <= 0.0 {
+            return if mirrored { std::f64::consts::PI } else { 0.0 };
+        }
+        let q = (t / 2.0).tan().ln();
+        // Q(ψ) = ln tan(ψ/2) − G(ψ) increases with ψ: bisect.
+        let (mut lo, mut hi) = (0.0f64, half);
+        for _ in 0..64 {
+            let mid = 0.5 * (lo + hi);
+            if (mid / 2.0).tan().ln() - self.big_g(mid) < q {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let psi = 0.5 * (lo + hi);
+        if mirrored {
+            std::f64::consts::PI - psi
+        } else {
+            psi
         }
     }
-    (points, triangles)
 }
 
 #[cfg(test)]
@@ -271,7 +348,7 @@ mod tests {
                 min_angle_deg(a, b, c)
             })
             .fold(90.0, f64::min);
-        assert!(worst > 25.0, "min angle {worst}");
+        assert!(worst > 38.0, "min angle {worst}");
     }
 
     #[test]
