@@ -215,3 +215,32 @@ fn cubes_sharing_an_edge_are_two_regions() {
         .unwrap();
     assert!(ra != rb && ra != set.outside() && rb != set.outside());
 }
+
+#[test]
+fn three_walls_split_a_box_into_octants() {
+    // Walls x = ½, y = ½, z = ½ across the unit box: edges where two walls
+    // cross carry four triangles, edges where a wall meets the box three.
+    let mut s = box_surface(DVec3::ZERO, DVec3::ONE, 0.25, "box").unwrap();
+    for axis in 0..3 {
+        add_plate(&mut s, axis, 0.5, [0.0, 0.0], [1.0, 1.0], 4);
+    }
+    let set = find_regions(&s).unwrap();
+    assert_eq!(set.regions.len(), 9);
+    let mut seen = vec![];
+    for r in set.bounded() {
+        assert!((set.regions[r].volume - 0.125).abs() < 1e-12);
+        assert!(set.regions[r].baffle_triangles.is_empty());
+    }
+    for corner in 0..8 {
+        let p = DVec3::new(
+            if corner & 1 == 0 { 0.3 } else { 0.7 },
+            if corner & 2 == 0 { 0.2 } else { 0.6 },
+            if corner & 4 == 0 { 0.45 } else { 0.9 },
+        );
+        let r = locate(&set, &s, p).unwrap().unwrap();
+        assert!(set.regions[r].bounded);
+        assert!(!seen.contains(&r));
+        seen.push(r);
+    }
+    assert_eq!(locate(&set, &s, DVec3::splat(0.5)).unwrap(), None);
+}
