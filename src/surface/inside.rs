@@ -84,98 +84,133 @@ impl Shell {
         self.triangles.is_empty()
     }
 
-    /// Corners of member `i`, in the orientation the shell uses.
+    /// The surface triangle and orientation weight of member `i`.
     #[inline]
-    fn member_corners(&self, surface: &Surface, i: u32) -> [DVec3; 3] {
-        let [a, b, c] = surface.corners(self.triangles[i as usize] as usize);
-        if self.flipped[i as usize] {
-            [a, c, b]
-        } else {
-            [a, b, c]
-        }
+    fn member(&self, i: u32) -> Option<(u32, i32)> {
+        let w = if self.flipped[i as usize] { -1 } else { 1 };
+        Some((self.triangles[i as usize], w))
     }
 
     /// True when `p` lies on a (closed) member triangle, decided exactly.
     pub fn on_surface(&self, surface: &Surface, p: DVec3) -> bool {
-        let mut on = false;
-        self.bvh.query_box(&Aabb::new(p, p), |i| {
-            if !on {
-                let [a, b, c] = self.member_corners(surface, i);
-                // A zero-length segment meets a triangle only when the point
-                // is in the closed triangle.
-                on = segment_triangle(p, p, a, b, c) != SegTri::Disjoint;
-            }
-        });
-        on
+        on_surface_in(surface, &self.bvh, p, |i| self.member(i))
     }
 
     /// Exact winding number of the shell around `p`, or `OnSurface`.
     /// Precondition: `surface` is the one the shell was built from.
     pub fn winding(&self, surface: &Surface, p: DVec3) -> Result<Winding, InsideError> {
-        if self.bvh.is_empty() || !self.bounds.contains(p) {
-            // Outside the box of every triangle: no triangle is on the
-            // point, and a ray away from the box crosses nothing.
-            return Ok(Winding::Number(0));
-        }
-        if self.on_surface(surface, p) {
-            return Ok(Winding::OnSurface);
-        }
-        let reach = 2.0 * (self.bounds.diagonal() + (p - self.bounds.center()).length());
-        // Node boxes are widened so that round-off in the float slab test
-        // never drops a candidate; the exact test decides afterwards.
-        let pad = 1e-9 * self.bounds.diagonal() + f64::MIN_POSITIVE;
-        for k in 0..MAX_RAYS {
-            let q = p + ray_direction(k) * reach;
-            if let Some(w) = self.count_crossings(surface, p, q, pad) {
-                return Ok(Winding::Number(w));
-            }
-        }
-        Err(InsideError::NoClearRay(p))
+        winding_in(surface, &self.bvh, &self.bounds, p, |i| self.member(i))
     }
+}
 
-    /// Signed crossings of segment `pq` with the shell, or `None` when the
-    /// segment touches an edge, a vertex or lies in a triangle's plane.
-    /// Precondition: `p` is on no triangle and `q` is outside the bounds.
-    fn count_crossings(&self, surface: &Surface, p: DVec3, q: DVec3, pad: f64) -> Option<i32> {
-        let dir = q - p;
-        let inv = DVec3::ONE / dir;
-        let mut total = 0i32;
-        let mut clear = true;
-        self.bvh.walk(
-            |b| b.inflated(pad).ray_entry(p, inv, 1.0).is_some(),
-            |i| {
-                if self
-                    .bvh
-                    .primitive_box(i)
-                    .inflated(pad)
-                    .ray_entry(p, inv, 1.0)
-                    .is_none()
-                {
-                    return true;
-                }
-                let [a, b, c] = self.member_corners(surface, i);
-                match segment_triangle(p, q, a, b, c) {
-                    SegTri::Disjoint => true,
-                    SegTri::Proper => {
-                        // Leaving through the back of a triangle means the
-                        // point is on its back side: counts +1, so that an
-                        // outward shell winds once around its inside.
-                        total += if sign(orient3d(a, b, c, p)) < 0 {
-                            1
-                        } else {
-                            -1
-                        };
-                        true
-                    }
-                    SegTri::Touch | SegTri::Coplanar => {
-                        clear = false;
-                        false
-                    }
-                }
-            },
-        );
-        clear.then_some(total)
+/// True when `p` lies on a closed triangle that `member` selects among the
+/// primitives of `bvh`, exactly. `member(i)` maps BVH primitive `i` to its
+/// `(surface triangle, weight)`, or `None` to ignore it.
+pub fn on_surface_in(
+    surface: &Surface,
+    bvh: &Bvh,
+    p: DVec3,
+    member: impl Fn(u32) -> Option<(u32, i32)>,
+) -> bool {
+    let mut on = false;
+    bvh.query_box(&Aabb::new(p, p), |i| {
+        if on {
+            return;
+        }
+        if let Some((t, _)) = member(i) {
+            let [a, b, c] = surface.corners(t as usize);
+            // A zero-length segment meets a triangle only when the point is
+            // in the closed triangle.
+            on = segment_triangle(p, p, a, b, c) != SegTri::Disjoint;
+        }
+    });
+    on
+}
+
+/// Exact winding number around `p` of weighted triangles indexed by `bvh`:
+/// `member(i)` maps primitive `i` to `(surface triangle, weight)` — weight
+/// +1 for the triangle as oriented, -1 flipped, 0 for both sides (they
+/// cancel) — or `None` for a triangle not in the set. `bounds` must hold
+/// every member. Returns `OnSurface` when `p` is on a member.
+pub fn winding_in(
+    surface: &Surface,
+    bvh: &Bvh,
+    bounds: &Aabb,
+    p: DVec3,
+    member: impl Fn(u32) -> Option<(u32, i32)>,
+) -> Result<Winding, InsideError> {
+    if bvh.is_empty() || !bounds.contains(p) {
+        // Outside the box of every member: no member is on the point, and a
+        // ray away from the box crosses nothing.
+        return Ok(Winding::Number(0));
     }
+    if on_surface_in(surface, bvh, p, &member) {
+        return Ok(Winding::OnSurface);
+    }
+    let reach = 2.0 * (bounds.diagonal() + (p - bounds.center()).length());
+    // Node boxes are widened so that round-off in the float slab test never
+    // drops a candidate; the exact test decides afterwards.
+    let pad = 1e-9 * bounds.diagonal() + f64::MIN_POSITIVE;
+    for k in 0..MAX_RAYS {
+        let q = p + ray_direction(k) * reach;
+        if let Some(w) = count_crossings(surface, bvh, p, q, pad, &member) {
+            return Ok(Winding::Number(w));
+        }
+    }
+    Err(InsideError::NoClearRay(p))
+}
+
+/// Weighted signed crossings of segment `pq` with the members, or `None`
+/// when the segment touches a member's edge or vertex or lies in its plane.
+/// Precondition: `p` is on no member and `q` is outside their bounds.
+fn count_crossings(
+    surface: &Surface,
+    bvh: &Bvh,
+    p: DVec3,
+    q: DVec3,
+    pad: f64,
+    member: impl Fn(u32) -> Option<(u32, i32)>,
+) -> Option<i32> {
+    let inv = DVec3::ONE / (q - p);
+    let mut total = 0i32;
+    let mut clear = true;
+    bvh.walk(
+        |b| b.inflated(pad).ray_entry(p, inv, 1.0).is_some(),
+        |i| {
+            let Some((t, weight)) = member(i) else {
+                return true;
+            };
+            if bvh
+                .primitive_box(i)
+                .inflated(pad)
+                .ray_entry(p, inv, 1.0)
+                .is_none()
+            {
+                return true;
+            }
+            let [a, b, c] = surface.corners(t as usize);
+            match segment_triangle(p, q, a, b, c) {
+                SegTri::Disjoint => true,
+                SegTri::Proper => {
+                    // Leaving through the back of a triangle means the point
+                    // is on its back side: counts +1, so that an outward
+                    // shell winds once around its inside.
+                    let crossing = if sign(orient3d(a, b, c, p)) < 0 {
+                        1
+                    } else {
+                        -1
+                    };
+                    total += weight * crossing;
+                    true
+                }
+                SegTri::Touch | SegTri::Coplanar => {
+                    clear = false;
+                    false
+                }
+            }
+        },
+    );
+    clear.then_some(total)
 }
 
 /// The `k`-th direction of a fixed, well-spread sequence on the unit sphere

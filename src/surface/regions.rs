@@ -20,7 +20,7 @@
 //! vertices (no self-intersections; see the surface diagnostics).
 
 use super::edges::EdgeMap;
-use super::inside::{InsideError, Shell, Winding};
+use super::inside::{on_surface_in, winding_in, InsideError, Winding};
 use super::Surface;
 use crate::geom::intersect::{segment_triangle, SegTri};
 use crate::geom::predicates::{orient2d_dropped, orient3d, sign};
@@ -102,6 +102,8 @@ pub struct RegionSet {
     /// Region of each triangle side: index `2 * t` for the front of `t`,
     /// `2 * t + 1` for its back.
     pub side_region: Vec<u32>,
+    /// Boundary shell of each triangle side, indexed like `side_region`.
+    pub side_shell: Vec<u32>,
 }
 
 impl RegionSet {
@@ -180,6 +182,7 @@ pub fn find_regions(surface: &Surface) -> Result<RegionSet, RegionError> {
     // Components of sides, numbered by their smallest side.
     let mut comp_of_root = vec![u32::MAX; 2 * n_tri];
     let mut shell_sides: Vec<Vec<(u32, Side)>> = vec![];
+    let mut side_shell = vec![0u32; 2 * n_tri];
     for s in 0..2 * n_tri {
         let r = uf.find(s);
         if comp_of_root[r] == u32::MAX {
@@ -187,6 +190,7 @@ pub fn find_regions(surface: &Surface) -> Result<RegionSet, RegionError> {
             shell_sides.push(vec![]);
         }
         let side = if s % 2 == 0 { Side::Front } else { Side::Back };
+        side_shell[s] = comp_of_root[r];
         shell_sides[comp_of_root[r] as usize].push(((s / 2) as u32, side));
     }
 
@@ -194,20 +198,28 @@ pub fn find_regions(surface: &Surface) -> Result<RegionSet, RegionError> {
         .map(|t| Aabb::from_points(&surface.corners(t)))
         .collect();
     let all = Bvh::build(&all_boxes);
-
-    // Each shell oriented away from its region: a back side keeps the
-    // triangle's orientation, a front side flips it.
-    let shells: Vec<Shell> = shell_sides
+    let shell_bounds: Vec<Aabb> = shell_sides
         .iter()
-        .map(|sides| Shell::new(surface, sides.iter().map(|&(t, s)| (t, s == Side::Front))))
+        .map(|sides| {
+            sides
+                .iter()
+                .fold(Aabb::EMPTY, |b, &(t, _)| b.union(&all_boxes[t as usize]))
+        })
         .collect();
-    let mut points = Vec::with_capacity(shells.len());
-    let mut outer = Vec::with_capacity(shells.len());
+    let wind = |sh: usize, p: DVec3| -> Result<Winding, InsideError> {
+        winding_in(surface, &all, &shell_bounds[sh], p, |t| {
+            shell_member(&side_shell, sh as u32, t)
+        })
+    };
+
+    let n_shells = shell_sides.len();
+    let mut points = Vec::with_capacity(n_shells);
+    let mut outer = Vec::with_capacity(n_shells);
     for (i, sides) in shell_sides.iter().enumerate() {
         let y = interior_point(surface, &all, sides).ok_or(RegionError::NoInteriorPoint(i))?;
         // The shell's winding is constant on its region: 1 when the region
         // is on its bounded side, 0 when the region is outside it.
-        match shells[i].winding(surface, y)? {
+        match wind(i, y)? {
             Winding::Number(1) => outer.push(true),
             Winding::Number(0) => outer.push(false),
             Winding::Number(w) => {
@@ -222,11 +234,10 @@ pub fn find_regions(surface: &Surface) -> Result<RegionSet, RegionError> {
     }
 
     // Bounded regions, one per outer shell; depth = outer shells around it.
-    let outer_ids: Vec<usize> = (0..shells.len()).filter(|&i| outer[i]).collect();
-    let encloses = |o: usize, p: DVec3| -> Result<bool, RegionError> {
-        Ok(shells[o].winding(surface, p)? == Winding::Number(1))
-    };
-    let mut depth = vec![0u32; shells.len()];
+    let outer_ids: Vec<usize> = (0..n_shells).filter(|&i| outer[i]).collect();
+    let encloses =
+        |o: usize, p: DVec3| -> Result<bool, RegionError> { Ok(wind(o, p)? == Winding::Number(1)) };
+    let mut depth = vec![0u32; n_shells];
     for &i in &outer_ids {
         for &j in &outer_ids {
             if i != j && encloses(j, points[i])? {
@@ -236,11 +247,11 @@ pub fn find_regions(surface: &Surface) -> Result<RegionSet, RegionError> {
     }
     let n_regions = outer_ids.len() + 1;
     let outside = outer_ids.len();
-    let mut region_of_shell = vec![outside; shells.len()];
+    let mut region_of_shell = vec![outside; n_shells];
     for (r, &i) in outer_ids.iter().enumerate() {
         region_of_shell[i] = r;
     }
-    for i in (0..shells.len()).filter(|&i| !outer[i]) {
+    for i in (0..n_shells).filter(|&i| !outer[i]) {
         // A hole belongs to the innermost outer shell around it.
         let mut best: Option<usize> = None;
         for (r, &o) in outer_ids.iter().enumerate() {
@@ -263,7 +274,7 @@ pub fn find_regions(surface: &Surface) -> Result<RegionSet, RegionError> {
         })
         .collect();
     let mut side_region = vec![0u32; 2 * n_tri];
-    let mut out_shells = Vec::with_capacity(shells.len());
+    let mut out_shells = Vec::with_capacity(n_shells);
     for (i, sides) in shell_sides.into_iter().enumerate() {
         let r = region_of_shell[i];
         for &(t, s) in &sides {
@@ -304,7 +315,18 @@ pub fn find_regions(surface: &Surface) -> Result<RegionSet, RegionError> {
         regions,
         shells: out_shells,
         side_region,
+        side_shell,
     })
+}
+
+/// Triangle `t` as a member of shell `sh`, oriented away from the shell's
+/// region: +1 when its back side is in the shell (keeps its orientation),
+/// -1 for its front, 0 for both (a baffle: its two sides cancel).
+#[inline]
+fn shell_member(side_shell: &[u32], sh: u32, t: u32) -> Option<(u32, i32)> {
+    let front = side_shell[2 * t as usize] == sh;
+    let back = side_shell[2 * t as usize + 1] == sh;
+    (front || back).then_some((t, back as i32 - front as i32))
 }
 
 /// Volume enclosed by `sides`, each oriented away from the region.
@@ -324,27 +346,35 @@ fn region_volume(surface: &Surface, sides: &[(u32, Side)]) -> f64 {
 /// Answers "which region is this point in" for many points.
 #[derive(Clone, Debug)]
 pub struct RegionLocator {
-    all: Shell,
-    /// (region, its outer shell as an away-oriented shell, depth).
-    outer: Vec<(usize, Shell, u32)>,
+    all: Bvh,
+    side_shell: Vec<u32>,
+    /// (region, its outer shell, depth, the shell's bounds).
+    outer: Vec<(usize, u32, u32, Aabb)>,
     outside: usize,
 }
 
 impl RegionLocator {
     /// Prepares point location in `set`, which must come from `surface`.
     pub fn new(set: &RegionSet, surface: &Surface) -> RegionLocator {
+        let boxes: Vec<Aabb> = (0..surface.triangles.len())
+            .map(|t| Aabb::from_points(&surface.corners(t)))
+            .collect();
         let outer = set
             .shells
             .iter()
-            .filter(|s| s.outer)
-            .map(|s| {
-                let shell =
-                    Shell::new(surface, s.sides.iter().map(|&(t, d)| (t, d == Side::Front)));
-                (s.region, shell, set.regions[s.region].depth)
+            .enumerate()
+            .filter(|(_, s)| s.outer)
+            .map(|(i, s)| {
+                let bounds = s
+                    .sides
+                    .iter()
+                    .fold(Aabb::EMPTY, |b, &(t, _)| b.union(&boxes[t as usize]));
+                (s.region, i as u32, set.regions[s.region].depth, bounds)
             })
             .collect();
         RegionLocator {
-            all: Shell::whole(surface),
+            all: Bvh::build(&boxes),
+            side_shell: set.side_shell.clone(),
             outer,
             outside: set.outside(),
         }
@@ -352,16 +382,20 @@ impl RegionLocator {
 
     /// The region containing `p`, exactly; `None` when `p` is on the surface.
     pub fn locate(&self, surface: &Surface, p: DVec3) -> Result<Option<usize>, RegionError> {
-        if self.all.on_surface(surface, p) {
+        if on_surface_in(surface, &self.all, p, |t| Some((t, 1))) {
             return Ok(None);
         }
+        // The innermost outer shell around `p` bounds its region.
         let mut best: Option<(usize, u32)> = None;
-        for (r, shell, d) in &self.outer {
-            if best.is_some_and(|(_, bd)| bd >= *d) {
+        for &(r, sh, d, ref bounds) in &self.outer {
+            if best.is_some_and(|(_, bd)| bd >= d) {
                 continue;
             }
-            if shell.winding(surface, p)? == Winding::Number(1) {
-                best = Some((*r, *d));
+            let w = winding_in(surface, &self.all, bounds, p, |t| {
+                shell_member(&self.side_shell, sh, t)
+            })?;
+            if w == Winding::Number(1) {
+                best = Some((r, d));
             }
         }
         Ok(Some(best.map_or(self.outside, |(r, _)| r)))
@@ -420,6 +454,10 @@ fn sorted_around_edge(surface: &Surface, edges: &EdgeMap, e: usize) -> Vec<(u32,
     let a = surface.points[lo as usize];
     let b = surface.points[hi as usize];
     let uses = edges.uses_of(e);
+    if uses.len() <= 2 {
+        // One or two half-planes have a single cyclic order.
+        return uses.iter().map(|u| (u.triangle, u.forward)).collect();
+    }
     let apex = |t: u32| -> DVec3 {
         let tri = surface.triangles[t as usize];
         let v = *tri
@@ -482,8 +520,15 @@ fn interior_point(surface: &Surface, all: &Bvh, sides: &[(u32, Side)]) -> Option
             (-inradius(a, b, c), t, s)
         })
         .collect();
-    order.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-    for &(neg_r, t, s) in order.iter().take(64) {
+    let by_shape =
+        |x: &(f64, u32, Side), y: &(f64, u32, Side)| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1));
+    const TRIES: usize = 64;
+    if order.len() > TRIES {
+        order.select_nth_unstable_by(TRIES, by_shape);
+        order.truncate(TRIES);
+    }
+    order.sort_by(by_shape);
+    for &(neg_r, t, s) in &order {
         let [a, b, c] = surface.corners(t as usize);
         let centre = (a + b + c) / 3.0;
         let n = (b - a).cross(c - a).normalize();
