@@ -183,14 +183,14 @@ pub fn find_regions(surface: &Surface) -> Result<RegionSet, RegionError> {
     let mut comp_of_root = vec![u32::MAX; 2 * n_tri];
     let mut shell_sides: Vec<Vec<(u32, Side)>> = vec![];
     let mut side_shell = vec![0u32; 2 * n_tri];
-    for s in 0..2 * n_tri {
+    for (s, shell_of) in side_shell.iter_mut().enumerate() {
         let r = uf.find(s);
         if comp_of_root[r] == u32::MAX {
             comp_of_root[r] = shell_sides.len() as u32;
             shell_sides.push(vec![]);
         }
         let side = if s % 2 == 0 { Side::Front } else { Side::Back };
-        side_shell[s] = comp_of_root[r];
+        *shell_of = comp_of_root[r];
         shell_sides[comp_of_root[r] as usize].push(((s / 2) as u32, side));
     }
 
