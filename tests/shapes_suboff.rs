@@ -48,7 +48,7 @@ fn hull_volume_matches_the_published_value() {
             min_angle_deg(a, b, c)
         })
         .fold(90.0, f64::min);
-    assert!(worst > 28.0, "min angle {worst}");
+    assert!(worst > 36.0, "min angle {worst}");
     eprintln!(
         "suboff(0.01): {} triangles, volume {v:.5} m³, min angle {worst:.1}°",
         s.triangles.len()

@@ -80,6 +80,7 @@ impl Shell {
         self.triangles.len()
     }
 
+    /// True for a shell without triangles.
     pub fn is_empty(&self) -> bool {
         self.triangles.is_empty()
     }

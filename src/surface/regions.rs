@@ -17,7 +17,9 @@
 //! fluid would.
 //!
 //! Precondition for exact answers: triangles meet only at shared edges and
-//! vertices (no self-intersections; see the surface diagnostics).
+//! vertices (no self-intersections; see the surface diagnostics). Invalid
+//! indices, non-finite points, degenerate and duplicate triangles are
+//! refused with an error.
 
 use super::edges::EdgeMap;
 use super::inside::{on_surface_in, winding_in, InsideError, Winding};
@@ -25,6 +27,7 @@ use super::Surface;
 use crate::geom::intersect::{segment_triangle, SegTri};
 use crate::geom::predicates::{orient2d_dropped, orient3d, sign};
 use crate::geom::{Aabb, Bvh, DVec3};
+use rustc_hash::FxHashMap;
 use std::cmp::Ordering;
 
 /// One side of a triangle.
@@ -140,6 +143,10 @@ pub enum RegionError {
         "triangle {0} is degenerate (repeated or collinear corners); repair the surface first"
     )]
     Degenerate(usize),
+    #[error(
+        "triangles {first} and {second} have the same three vertices; remove duplicates first"
+    )]
+    Duplicate { first: usize, second: usize },
     #[error("could not place a point beside boundary shell {0} (its triangles are crowded by others); the surface may self-intersect")]
     NoInteriorPoint(usize),
     #[error("boundary shell {shell} winds {winding} times around its own region; the surface self-intersects")]
@@ -425,7 +432,10 @@ fn plus_side(forward: bool) -> Side {
     }
 }
 
-/// Checks indices, finiteness and non-degeneracy (exactly) of every triangle.
+/// Checks indices, finiteness, non-degeneracy (exactly) and uniqueness of
+/// every triangle. Coincident triangles would tie in the angular order
+/// around each of their edges, and no tie-break keeps the sheet between
+/// them consistent, so they are refused here.
 fn validate(surface: &Surface) -> Result<(), RegionError> {
     if let Some(i) = surface.points.iter().position(|p| !p.is_finite()) {
         return Err(RegionError::NonFinite(i));
@@ -443,6 +453,16 @@ fn validate(surface: &Surface) -> Result<(), RegionError> {
         if (0..3).all(|k| orient2d_dropped(a, b, c, k) == 0.0) {
             return Err(RegionError::Degenerate(ti));
         }
+    }
+    let mut seen: FxHashMap<[u32; 3], usize> = FxHashMap::default();
+    seen.reserve(surface.triangles.len());
+    for (ti, tri) in surface.triangles.iter().enumerate() {
+        let mut key = *tri;
+        key.sort_unstable();
+        if let Some(&first) = seen.get(&key) {
+            return Err(RegionError::Duplicate { first, second: ti });
+        }
+        seen.insert(key, ti);
     }
     Ok(())
 }
@@ -672,6 +692,43 @@ mod tests {
         assert_eq!(set.regions.len(), 1);
         assert_eq!(set.regions[0].baffle_triangles, vec![0]);
         assert!(!set.regions[0].bounded);
+    }
+
+    #[test]
+    fn duplicate_triangle_is_an_error() {
+        let (p, mut t) = tetra(DVec3::ZERO, 1.0);
+        t.push(t[0]);
+        let s = surface(p, t);
+        assert_eq!(
+            find_regions(&s),
+            Err(RegionError::Duplicate {
+                first: 0,
+                second: 4
+            })
+        );
+    }
+
+    #[test]
+    fn tetrahedra_touching_at_a_vertex_stay_apart() {
+        let (mut p, mut t) = tetra(DVec3::ZERO, 1.0);
+        // A second tetrahedron sharing only vertex 3 (0, 0, 1).
+        let q = [
+            DVec3::new(0.0, 0.0, 2.0),
+            DVec3::new(1.0, 0.0, 2.0),
+            DVec3::new(0.0, 1.0, 2.0),
+        ];
+        p.extend(q);
+        // Vertices (3, 4, 5, 6) with 3 shared: tetra apex at z = 1 below its base.
+        t.extend([[3, 4, 5], [3, 5, 6], [3, 6, 4], [4, 6, 5]]);
+        let s = surface(p, t);
+        let set = find_regions(&s).unwrap();
+        assert_eq!(set.regions.len(), 3);
+        let vols: Vec<f64> = set.bounded().map(|r| set.regions[r].volume).collect();
+        assert!(
+            vols.iter().all(|v| (v - 1.0 / 6.0).abs() < 1e-15),
+            "{vols:?}"
+        );
+        assert_eq!(set.regions[set.outside()].shells.len(), 2);
     }
 
     #[test]

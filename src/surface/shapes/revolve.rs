@@ -54,14 +54,14 @@ pub fn revolve(rings: &[Ring], origin: DVec3, axis: DVec3, patch: &str) -> Surfa
             (first[k + 2] - first[k + 1]) as usize,
             offsets[k + 1],
         );
-        stitch(a, b, &mut triangles);
+        stitch(&points, a, b, &mut triangles);
     }
     one_patch(points, triangles, patch)
 }
 
 /// Triangles between ring `a` and the next ring `b`, each given as (first
 /// point id, count, angle of its point 0).
-fn stitch(a: (u32, usize, f64), b: (u32, usize, f64), out: &mut Vec<[u32; 3]>) {
+fn stitch(points: &[DVec3], a: (u32, usize, f64), b: (u32, usize, f64), out: &mut Vec<[u32; 3]>) {
     let (fa, na, oa) = a;
     let (fb, nb, ob) = b;
     let ai = |i: usize| fa + (i % na) as u32;
@@ -77,20 +77,23 @@ fn stitch(a: (u32, usize, f64), b: (u32, usize, f64), out: &mut Vec<[u32; 3]>) {
         }
         return;
     }
-    let (sa, sb) = (TAU / na as f64, TAU / nb as f64);
     // Start b at its point nearest in angle to a's point 0, and walk both
-    // rings once, always advancing the ring whose next point comes first.
+    // rings once, each step closing the triangle with the shorter new
+    // diagonal (the classic rule for joining two contours).
+    let sb = TAU / nb as f64;
     let shift = ((oa - ob) / sb).round().rem_euclid(nb as f64) as usize;
-    let beta = |j: usize| ob + sb * (shift + j) as f64;
-    let beta0 = beta(0);
-    // Unwrap b's angles to start within half a step of a's point 0.
-    let turn = ((oa - beta0) / TAU).round() * TAU;
     let bj = |j: usize| fb + ((shift + j) % nb) as u32;
+    let dist = |p: u32, q: u32| points[p as usize].distance_squared(points[q as usize]);
     let (mut i, mut j) = (0usize, 0usize);
     while i < na || j < nb {
-        let next_a = oa + sa * (i + 1) as f64;
-        let next_b = beta(j + 1) + turn;
-        if i < na && (j == nb || next_a <= next_b) {
+        let advance_a = if i == na {
+            false
+        } else if j == nb {
+            true
+        } else {
+            dist(ai(i + 1), bj(j)) <= dist(ai(i), bj(j + 1))
+        };
+        if advance_a {
             out.push([ai(i), ai(i + 1), bj(j)]);
             i += 1;
         } else {
@@ -192,6 +195,6 @@ mod tests {
                 min_angle_deg(a, b, c)
             })
             .fold(90.0, f64::min);
-        assert!(worst > 25.0, "min angle {worst}");
+        assert!(worst > 38.0, "min angle {worst}");
     }
 }

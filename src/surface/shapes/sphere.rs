@@ -105,12 +105,25 @@ pub fn icosphere(
     if e > size {
         n = ((n as f64 * e / size).ceil() as usize).max(n + 1);
     }
-    let (mut points, triangles) = loop {
+    let (points, triangles) = loop {
         let (p, t) = geodesic(n);
         if max_edge(&p, &t) * radius <= size {
             break (p, t);
         }
         n += 1;
+    };
+    // The correction may overshoot: take the coarsest frequency that fits.
+    let (mut points, triangles) = {
+        let mut best = (points, triangles);
+        while n > 1 {
+            let (p, t) = geodesic(n - 1);
+            if max_edge(&p, &t) * radius > size {
+                break;
+            }
+            best = (p, t);
+            n -= 1;
+        }
+        best
     };
     for p in &mut points {
         *p = center + *p * radius;
