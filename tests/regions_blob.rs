@@ -6,16 +6,14 @@ use glam::DVec3;
 use hexdom::geom::intersect::{segment_triangle, SegTri};
 use hexdom::geom::predicates::orient3d;
 use hexdom::surface::inside::{Shell, Winding};
+use hexdom::surface::read::read_surface;
 use hexdom::surface::regions::find_regions;
 use hexdom::surface::Surface;
-use rustc_hash::FxHashMap;
-use std::io::Read;
 
-/// A minimal ascii STL reader for this test: vertices merged when their
-/// coordinates are bit-identical.
+/// The shared blob, read with the surface reader (which merges coincident
+/// vertices). The shared geometry folder sits beside the repository (or
+/// beside the worktrees folder).
 fn read_blob() -> Surface {
-    // The shared geometry folder sits beside the repository (or beside the
-    // worktrees folder).
     let root = env!("CARGO_MANIFEST_DIR");
     let path = ["../shared", "../../shared", "/work/shared"]
         .iter()
@@ -26,37 +24,7 @@ fn read_blob() -> Surface {
         })
         .find(|p| p.exists())
         .expect("shared/geometry/blob.stl.gz not found beside the repository");
-    let file = std::fs::File::open(&path).expect("blob.stl.gz");
-    let mut text = String::new();
-    flate2::read::GzDecoder::new(file)
-        .read_to_string(&mut text)
-        .unwrap();
-    let mut index: FxHashMap<[u64; 3], u32> = FxHashMap::default();
-    let mut s = Surface {
-        patch_names: vec!["patch1".into()],
-        ..Default::default()
-    };
-    let mut corners = vec![];
-    for line in text.lines() {
-        let mut w = line.split_whitespace();
-        if w.next() == Some("vertex") {
-            let c: Vec<f64> = w.map(|x| x.parse().unwrap()).collect();
-            let p = DVec3::new(c[0], c[1], c[2]);
-            let id = *index
-                .entry([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
-                .or_insert_with(|| {
-                    s.points.push(p);
-                    (s.points.len() - 1) as u32
-                });
-            corners.push(id);
-            if corners.len() == 3 {
-                s.triangles.push([corners[0], corners[1], corners[2]]);
-                s.patch.push(0);
-                corners.clear();
-            }
-        }
-    }
-    s
+    read_surface(&path).expect("blob.stl.gz reads").0
 }
 
 /// Crossings of the segment `p → p + d` with all triangles, or `None` when
