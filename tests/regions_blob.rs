@@ -8,6 +8,7 @@ use hexdom::geom::predicates::orient3d;
 use hexdom::surface::inside::{Shell, Winding};
 use hexdom::surface::read::read_surface;
 use hexdom::surface::regions::find_regions;
+use hexdom::surface::topology::Topology;
 use hexdom::surface::Surface;
 
 /// The shared blob, read with the surface reader (which merges coincident
@@ -52,6 +53,10 @@ fn blob_is_one_region_of_the_expected_volume() {
     let r = set.bounded().next().unwrap();
     let v = set.regions[r].volume;
     assert!((v - 3.817).abs() < 0.001, "volume {v}");
+    // The same number the surface diagnostics report for the shell.
+    let topo = Topology::build(&s);
+    assert_eq!(topo.shells.len(), 1);
+    assert_eq!(v, topo.shells[0].volume);
 }
 
 #[test]

@@ -4,18 +4,11 @@
 //! point location agrees with the analytic shapes away from the walls.
 
 use glam::DVec3;
-use hexdom::surface::regions::{find_regions, tet_volume, RegionLocator, Side};
+use hexdom::surface::regions::{find_regions, RegionLocator, Side};
 use hexdom::surface::shapes::{combine, ellipsoid, icosphere};
+use hexdom::surface::topology::Topology;
 use hexdom::surface::Surface;
 use std::f64::consts::PI;
-
-fn signed_volume(s: &Surface, tris: std::ops::Range<usize>) -> f64 {
-    tris.map(|t| {
-        let [a, b, c] = s.corners(t);
-        tet_volume(a, b, c)
-    })
-    .sum()
-}
 
 fn fig1() -> (Surface, usize) {
     let outer = ellipsoid(DVec3::ZERO, DVec3::new(4.0, 2.0, 2.0), 0.3, "ellipsoid").unwrap();
@@ -51,12 +44,16 @@ fn sphere_in_ellipsoid_gives_two_regions() {
     assert_eq!(set.regions[ball].depth, 1);
     assert_eq!(set.regions[shell].depth, 0);
 
-    let v_sphere = signed_volume(&s, n_outer..n);
-    let v_ell = signed_volume(&s, 0..n_outer);
+    // The surface diagnostics' shell volumes: the same formula over the
+    // same triangles.
+    let topo = Topology::build(&s);
+    let v_sphere = topo.shells[topo.shell_of[n_outer] as usize].volume;
+    let v_ell = topo.shells[topo.shell_of[0] as usize].volume;
     let v_ball = set.regions[ball].volume;
     let v_shell = set.regions[shell].volume;
     // Same triangles, same formula, same order: bit-identical for the ball;
-    // the shell differs from V_E - V_S only by the order of summation.
+    // the shell differs from V_E - V_S only by round-off (another reference
+    // point and order of summation).
     assert_eq!(v_ball, v_sphere);
     assert!(
         (v_shell - (v_ell - v_sphere)).abs() <= 1e-12 * v_ell,

@@ -80,9 +80,9 @@ pub struct Region {
     pub sides: Vec<(u32, Side)>,
     /// False only for the unbounded outside.
     pub bounded: bool,
-    /// Enclosed volume: Σ of signed tetrahedron volumes `a·(b×c)/6` over the
-    /// sides, each oriented away from the region. `f64::INFINITY` for the
-    /// outside.
+    /// Enclosed volume: Σ of signed tetrahedron volumes over the sides, each
+    /// oriented away from the region ([`region_volume`]). `f64::INFINITY`
+    /// for the outside.
     pub volume: f64,
     /// Triangles with both sides in this region (internal baffles, open
     /// sheets), sorted.
@@ -155,7 +155,8 @@ pub enum RegionError {
     Inside(#[from] InsideError),
 }
 
-/// Signed volume of the tetrahedron from the origin to triangle `abc`.
+/// Signed volume of the tetrahedron from the origin to triangle `abc`,
+/// positive when the origin is on the triangle's back side.
 #[inline]
 pub fn tet_volume(a: DVec3, b: DVec3, c: DVec3) -> f64 {
     a.dot(b.cross(c)) / 6.0
@@ -336,18 +337,27 @@ fn shell_member(side_shell: &[u32], sh: u32, t: u32) -> Option<(u32, i32)> {
     (front || back).then_some((t, back as i32 - front as i32))
 }
 
-/// Volume enclosed by `sides`, each oriented away from the region.
-fn region_volume(surface: &Surface, sides: &[(u32, Side)]) -> f64 {
-    sides
-        .iter()
-        .map(|&(t, s)| {
-            let [a, b, c] = surface.corners(t as usize);
-            match s {
-                Side::Back => tet_volume(a, b, c),
-                Side::Front => -tet_volume(a, b, c),
-            }
-        })
-        .sum()
+/// Volume enclosed by `sides`, each oriented away from the region: the sum
+/// of signed tetrahedra from the centre of the sides' bounding box (the
+/// formula `topology` uses for shells; the centre keeps round-off small far
+/// from the origin). Exact for any reference point on a closed set of sides.
+pub fn region_volume(surface: &Surface, sides: &[(u32, Side)]) -> f64 {
+    let mut bb = Aabb::EMPTY;
+    for &(t, _) in sides {
+        for p in surface.corners(t as usize) {
+            bb.grow(p);
+        }
+    }
+    let o = bb.center();
+    let mut volume = 0.0;
+    for &(t, s) in sides {
+        let [a, b, c] = surface.corners(t as usize).map(|p| p - o);
+        match s {
+            Side::Back => volume += tet_volume(a, b, c),
+            Side::Front => volume -= tet_volume(a, b, c),
+        }
+    }
+    volume
 }
 
 /// Answers "which region is this point in" for many points.
