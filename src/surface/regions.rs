@@ -166,7 +166,8 @@ pub fn tet_volume(a: DVec3, b: DVec3, c: DVec3) -> f64 {
 ///
 /// Returns every bounded region and, last, the outside, with each region's
 /// bounding sides, volume and baffles. Errors on invalid indices, non-finite
-/// coordinates or degenerate triangles. Precondition: no self-intersections.
+/// coordinates, degenerate or duplicate triangles. Precondition: no
+/// self-intersections (triangles meet only at shared edges and vertices).
 pub fn find_regions(surface: &Surface) -> Result<RegionSet, RegionError> {
     validate(surface)?;
     let n_tri = surface.triangles.len();
