@@ -244,3 +244,63 @@ fn three_walls_split_a_box_into_octants() {
     }
     assert_eq!(locate(&set, &s, DVec3::splat(0.5)).unwrap(), None);
 }
+
+mod soups {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        /// Arbitrary triangle soups over a few lattice points (open,
+        /// non-manifold, self-intersecting, degenerate, duplicated): the
+        /// region finder answers or errors, never panics, and when it
+        /// answers every side has exactly one region.
+        #[test]
+        fn soups_never_panic(
+            tris in prop::collection::vec(prop::array::uniform3(0u32..10), 1..24),
+            probes in prop::collection::vec(prop::array::uniform3(-2i32..4), 8),
+        ) {
+            // Cube corners (coplanar fours, shared faces) and points on the
+            // moment curve (no three collinear with each other).
+            let points: Vec<DVec3> = (0..10)
+                .map(|i| {
+                    if i < 8 {
+                        DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64) * 2.0
+                    } else {
+                        let t = (i - 7) as f64 * 0.35 + 0.05;
+                        DVec3::new(t, t * t, t * t * t)
+                    }
+                })
+                .collect();
+            // Drop triangles with a repeated corner and repeats of a corner
+            // set: those are refused up front (tested elsewhere), and the
+            // point here is to reach the angular sort and the nesting.
+            let mut seen = std::collections::HashSet::new();
+            let tris: Vec<[u32; 3]> = tris
+                .into_iter()
+                .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
+                .filter(|t| {
+                    let mut k = *t;
+                    k.sort();
+                    seen.insert(k)
+                })
+                .collect();
+            let s = Surface {
+                points,
+                patch: vec![0; tris.len()],
+                triangles: tris,
+                patch_names: vec!["soup".into()],
+            };
+            if let Ok(set) = find_regions(&s) {
+                prop_assert_eq!(set.side_region.len(), 2 * s.triangles.len());
+                let total: usize = set.regions.iter().map(|r| r.sides.len()).sum();
+                prop_assert_eq!(total, 2 * s.triangles.len());
+                for q in probes {
+                    let p = DVec3::new(q[0] as f64, q[1] as f64, q[2] as f64) * 0.5;
+                    let _ = locate(&set, &s, p);
+                }
+            }
+        }
+    }
+}

@@ -561,21 +561,30 @@ fn interior_point(surface: &Surface, all: &Bvh, sides: &[(u32, Side)]) -> Option
     order.sort_by(by_shape);
     for &(neg_r, t, s) in &order {
         let [a, b, c] = surface.corners(t as usize);
-        let centre = (a + b + c) / 3.0;
         let n = (b - a).cross(c - a).normalize();
         let towards = if s == Side::Front { n } else { -n };
         let want = if s == Side::Front { 1 } else { -1 };
-        let mut h = 0.5 * -neg_r;
-        for _ in 0..8 {
-            let y = centre + towards * h;
-            let z = centre - towards * h;
-            if sign(orient3d(a, b, c, y)) == want
-                && segment_triangle(z, y, a, b, c) == SegTri::Proper
-                && segment_clear(surface, all, z, y, t)
-            {
-                return Some(y);
+        // The centroid first, then off-centre points: another sheet may
+        // pass through the centroid exactly on symmetric input.
+        for w in [
+            [4.0, 4.0, 4.0],
+            [6.0, 3.0, 3.0],
+            [3.0, 6.0, 3.0],
+            [3.0, 3.0, 6.0],
+        ] {
+            let centre = (a * w[0] + b * w[1] + c * w[2]) / 12.0;
+            let mut h = 0.5 * -neg_r;
+            for _ in 0..8 {
+                let y = centre + towards * h;
+                let z = centre - towards * h;
+                if sign(orient3d(a, b, c, y)) == want
+                    && segment_triangle(z, y, a, b, c) == SegTri::Proper
+                    && segment_clear(surface, all, z, y, t)
+                {
+                    return Some(y);
+                }
+                h *= 0.0625;
             }
-            h *= 0.0625;
         }
     }
     None
