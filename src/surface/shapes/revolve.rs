@@ -160,7 +160,7 @@ mod tests {
     use crate::surface::edges::EdgeMap;
     use std::f64::consts::PI;
 
-    pub(crate) fn closed_and_consistent(s: &Surface) {
+    fn closed_and_consistent(s: &Surface) {
         let m = EdgeMap::build(&s.triangles);
         for e in 0..m.n_edges() {
             let u = m.uses_of(e);
@@ -171,6 +171,17 @@ mod tests {
             s.points.len() as i64 - m.n_edges() as i64 + s.triangles.len() as i64,
             2
         );
+    }
+
+    #[test]
+    fn coarse_shapes_stay_closed() {
+        for size in [0.3, 1.0, 10.0] {
+            let s = cylinder(DVec3::ZERO, DVec3::Z * 0.2, 0.5, size, "c").unwrap();
+            closed_and_consistent(&s);
+            let s = crate::surface::shapes::suboff(size, "hull").unwrap();
+            closed_and_consistent(&s);
+        }
+        assert!(cylinder(DVec3::ZERO, DVec3::ZERO, 0.5, 0.1, "c").is_err());
     }
 
     #[test]
