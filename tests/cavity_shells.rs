@@ -9,7 +9,7 @@ use cavity_support::*;
 use glam::DVec3;
 use hexdom::cavity::{
     self, split_soup_faces, CavityError, CavityInput, CavityParams, DomainPlane, EdgeFault,
-    TriOrigin,
+    IntersectionCheck, NestError, TriOrigin,
 };
 use hexdom::geom::triangle::area_vector;
 use hexdom::mesh::CellSoup;
@@ -218,6 +218,7 @@ fn missing_triangle_gives_a_clear_error_and_a_dump() {
         &input,
         &CavityParams {
             dump: Some(path.clone()),
+            ..Default::default()
         },
     )
     .unwrap_err();
@@ -476,5 +477,65 @@ fn quarter_cavity_in_a_domain_corner_is_capped_on_both_planes() {
         "{} vs {}",
         cav.volume,
         2.0 - body
+    );
+}
+
+#[test]
+fn front_poking_through_an_octant_face_is_caught() {
+    let block = Block::new(cube_block(3, 1, |lo| lo == [1, 1, 1]), 1.0);
+    let faces = block.exposed_faces(([1.0; 3], [2.0; 3]));
+    let mut points = block.points.clone();
+    // Radius 0.6 about the hole's centre: the tips stick 0.1 out of the hole.
+    let front = octahedron(&mut points, DVec3::splat(1.5), 0.6);
+    let input = CavityInput {
+        points: &points,
+        front: &front,
+        octant_faces: &faces,
+        planes: &[],
+    };
+    let err = cavity::extract(&input, &CavityParams::default()).unwrap_err();
+    let CavityError::SelfIntersection { clashes, .. } = &err else {
+        panic!("wrong error: {err}")
+    };
+    // Each of the six tips pierces one face (two triangles) of the hole; each
+    // of its four front triangles meets them.
+    assert!(!clashes.is_empty());
+    for c in clashes {
+        let kinds = (
+            matches!(c.origins.0, TriOrigin::Front(_)),
+            matches!(c.origins.1, TriOrigin::Front(_)),
+        );
+        assert!(
+            kinds.0 ^ kinds.1,
+            "a front triangle meets an octant triangle"
+        );
+    }
+    assert!(err.to_string().contains("intersects itself"));
+    // The full self-test finds the same pairs (the octahedron alone is clean).
+    let all = cavity::extract(
+        &input,
+        &CavityParams {
+            intersections: IntersectionCheck::All,
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    let CavityError::SelfIntersection { clashes: all, .. } = all else {
+        panic!("wrong error")
+    };
+    assert_eq!(&all, clashes);
+    // With the test off the topology passes, but the octahedron's tip lies
+    // outside the hole, so it is a body in no cavity.
+    let err = cavity::extract(
+        &input,
+        &CavityParams {
+            intersections: IntersectionCheck::Off,
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(
+        matches!(err, CavityError::Nest(NestError::OrphanBody { .. })),
+        "{err}"
     );
 }

@@ -13,6 +13,7 @@
 pub mod cap;
 pub mod dump;
 pub mod nest;
+pub mod overlap;
 pub mod polygon;
 pub mod shell;
 pub mod soup;
@@ -102,10 +103,41 @@ pub struct Cavity {
 }
 
 /// Options for [`extract`].
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct CavityParams {
     /// Where to write the offending faces (legacy VTK) when the check fails.
     pub dump: Option<PathBuf>,
+    /// Which boundary triangles to test exactly for intersection.
+    pub intersections: IntersectionCheck,
+}
+
+/// How much of the cavity boundary to test for self-intersection.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum IntersectionCheck {
+    /// No test.
+    Off,
+    /// Front against octant faces and caps, octant faces against caps: what
+    /// a carving too close to the front breaks. The default.
+    BetweenSources,
+    /// Every pair, the front against itself too (slower).
+    All,
+}
+
+impl Default for CavityParams {
+    fn default() -> Self {
+        CavityParams {
+            dump: None,
+            intersections: IntersectionCheck::BetweenSources,
+        }
+    }
+}
+
+/// Two cavity boundary triangles that intersect.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Clash {
+    pub triangles: (u32, u32),
+    pub origins: (TriOrigin, TriOrigin),
+    pub corners: ([DVec3; 3], [DVec3; 3]),
 }
 
 /// Why a cavity could not be built.
@@ -134,12 +166,43 @@ pub enum CavityError {
     },
     #[error("cavity shells do not nest into regions: {0}")]
     Nest(#[from] NestError),
+    #[error("cavity boundary intersects itself: {}{}", clash_list(.clashes), dump_note(.dump))]
+    SelfIntersection {
+        /// The first clashing pairs found (at most 100).
+        clashes: Vec<Clash>,
+        dump: Option<Result<PathBuf, String>>,
+    },
     #[error("cavity boundary is not a set of closed, oriented, manifold shells: {faults}{}", dump_note(.dump))]
     Shells {
         faults: ShellFaults,
         /// The debug dump written, or why it could not be.
         dump: Option<Result<PathBuf, String>>,
     },
+}
+
+fn clash_list(c: &[Clash]) -> String {
+    let mut s = format!("{} intersecting pairs (first ones listed)", c.len());
+    for k in c.iter().take(10) {
+        s += &format!(
+            "\n  triangle {} ({:?}, corners {:?}) meets triangle {} ({:?}, corners {:?})",
+            k.triangles.0, k.origins.0, k.corners.0, k.triangles.1, k.origins.1, k.corners.1
+        );
+    }
+    s
+}
+
+fn write_dump(
+    path: &Option<PathBuf>,
+    points: &[DVec3],
+    tris: &[[u32; 3]],
+    offending: &[u32],
+) -> Option<Result<PathBuf, String>> {
+    path.as_ref().map(|path| {
+        let (t, flag) = dump::with_neighbours(tris, offending);
+        dump::write_vtk(path, points, &t, &flag)
+            .map(|_| path.clone())
+            .map_err(|e| format!("{}: {e}", path.display()))
+    })
 }
 
 fn dump_note(d: &Option<Result<PathBuf, String>>) -> String {
@@ -236,6 +299,33 @@ pub fn extract(input: &CavityInput, params: &CavityParams) -> Result<Cavity, Cav
 
     match check_shells(input.points, &triangles) {
         Ok(shells) => {
+            if params.intersections != IntersectionCheck::Off {
+                let group: Vec<u8> = origin
+                    .iter()
+                    .map(|o| match o {
+                        TriOrigin::Front(_) => 0,
+                        TriOrigin::Octant(_) => 1,
+                        TriOrigin::Cap(_) => 2,
+                    })
+                    .collect();
+                let group = (params.intersections == IntersectionCheck::BetweenSources)
+                    .then_some(group.as_slice());
+                let pairs = overlap::find_clashes(input.points, &triangles, group, 100);
+                if !pairs.is_empty() {
+                    let corners = |t: u32| triangles[t as usize].map(|v| input.points[v as usize]);
+                    let clashes: Vec<Clash> = pairs
+                        .iter()
+                        .map(|&(a, b)| Clash {
+                            triangles: (a, b),
+                            origins: (origin[a as usize], origin[b as usize]),
+                            corners: (corners(a), corners(b)),
+                        })
+                        .collect();
+                    let offending: Vec<u32> = pairs.iter().flat_map(|&(a, b)| [a, b]).collect();
+                    let dump = write_dump(&params.dump, input.points, &triangles, &offending);
+                    return Err(CavityError::SelfIntersection { clashes, dump });
+                }
+            }
             let volume = shells.iter().map(|s| s.volume).sum();
             let regions = group_regions(input.points, &triangles, &shells)?;
             Ok(Cavity {
@@ -249,12 +339,12 @@ pub fn extract(input: &CavityInput, params: &CavityParams) -> Result<Cavity, Cav
             })
         }
         Err(faults) => {
-            let dump = params.dump.as_ref().map(|path| {
-                let (tris, flag) = dump::with_neighbours(&triangles, &faults.offending_triangles());
-                dump::write_vtk(path, input.points, &tris, &flag)
-                    .map(|_| path.clone())
-                    .map_err(|e| format!("{}: {e}", path.display()))
-            });
+            let dump = write_dump(
+                &params.dump,
+                input.points,
+                &triangles,
+                &faults.offending_triangles(),
+            );
             Err(CavityError::Shells { faults, dump })
         }
     }
