@@ -191,6 +191,23 @@ fn soup_face_replacement_keeps_every_cell_closed() {
         &CavityParams::default(),
     )
     .unwrap();
+    // The soup's faces as cavity input give the same cells and polygons.
+    let (soup0, _) = block.soup(hole);
+    let from = cavity::octant_faces_from_soup(&soup0, &exposed).unwrap();
+    let mut a: Vec<_> = from.iter().map(|f| (f.cell, f.verts.clone())).collect();
+    let mut b: Vec<_> = faces.iter().map(|f| (f.cell, f.verts.clone())).collect();
+    a.sort();
+    b.sort();
+    assert_eq!(a, b);
+    let by_cell = cav.splits_by_cell();
+    assert_eq!(
+        by_cell.iter().map(|c| c.1.len()).sum::<usize>(),
+        cav.splits.len()
+    );
+    assert!(by_cell.windows(2).all(|w| w[0].0 < w[1].0));
+    let dir = tempfile::tempdir().unwrap();
+    cav.write_vtk(&dir.path().join("cavity.vtk"), &points)
+        .unwrap();
     let mut from_soup: Vec<[u32; 3]> = tris.into_iter().flatten().collect();
     let mut from_cav: Vec<[u32; 3]> = cav
         .splits

@@ -26,7 +26,7 @@ pub use cap::{cap_plane, close_chains_on_lines, CapError, DomainPlane};
 pub use nest::{group_regions, NestError, Region};
 pub use polygon::{triangulate_polygon, PolygonError};
 pub use shell::{check_shells, EdgeFault, Shell, ShellFaults};
-pub use soup::{replace_faces, split_soup_faces, SoupError};
+pub use soup::{octant_faces_from_soup, replace_faces, split_soup_faces, SoupError};
 
 use crate::surface::edges::EdgeMap;
 
@@ -100,6 +100,39 @@ pub struct Cavity {
     pub caps: Vec<Cap>,
     /// Volume enclosed by all shells together (for mass conservation).
     pub volume: f64,
+}
+
+impl Cavity {
+    /// The splits grouped by hex cell: `(cell, indices into splits)`, by
+    /// ascending cell id.
+    pub fn splits_by_cell(&self) -> Vec<(u32, Vec<usize>)> {
+        let mut order: Vec<usize> = (0..self.splits.len()).collect();
+        order.sort_by_key(|&i| (self.splits[i].cell, i));
+        let mut out: Vec<(u32, Vec<usize>)> = Vec::new();
+        for i in order {
+            let c = self.splits[i].cell;
+            match out.last_mut() {
+                Some((lc, v)) if *lc == c => v.push(i),
+                _ => out.push((c, vec![i])),
+            }
+        }
+        out
+    }
+
+    /// Writes the cavity boundary as legacy VTK for ParaView, with the cell
+    /// field `flag` = 0 front, 1 octant face, 2 cap.
+    pub fn write_vtk(&self, path: &std::path::Path, points: &[DVec3]) -> std::io::Result<()> {
+        let flag: Vec<i32> = self
+            .origin
+            .iter()
+            .map(|o| match o {
+                TriOrigin::Front(_) => 0,
+                TriOrigin::Octant(_) => 1,
+                TriOrigin::Cap(_) => 2,
+            })
+            .collect();
+        dump::write_vtk(path, points, &self.triangles, &flag)
+    }
 }
 
 /// Options for [`extract`].

@@ -6,6 +6,7 @@
 use rustc_hash::FxHashMap;
 
 use super::polygon::{triangulate_polygon, PolygonError};
+use super::OctantFace;
 use crate::mesh::CellSoup;
 
 /// Why a face replacement could not be applied.
@@ -112,4 +113,34 @@ pub fn split_soup_faces(
     }
     replace_faces(soup, &replacements)?;
     Ok(replacements.into_iter().map(|(_, t)| t).collect())
+}
+
+/// The listed faces of `soup` as cavity input, in the order given, each with
+/// the cell that owns it, so that `Cavity::splits[i]` belongs to `faces[i]`
+/// (pass the pairs to [`replace_faces`]). Precondition: the soup shares its
+/// point ids with the cavity's point array.
+pub fn octant_faces_from_soup(
+    soup: &CellSoup,
+    faces: &[u32],
+) -> Result<Vec<OctantFace>, SoupError> {
+    let n_faces = soup.n_faces();
+    // Owner of each face: cells list their faces as contiguous ranges.
+    let mut owner = vec![u32::MAX; n_faces];
+    for c in 0..soup.n_cells() {
+        for f in soup.cell_faces(c) {
+            owner[f] = c as u32;
+        }
+    }
+    faces
+        .iter()
+        .map(|&f| {
+            if f as usize >= n_faces {
+                return Err(SoupError::NoSuchFace { face: f, n_faces });
+            }
+            Ok(OctantFace {
+                verts: soup.face(f as usize).to_vec(),
+                cell: owner[f as usize],
+            })
+        })
+        .collect()
 }
