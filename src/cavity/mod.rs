@@ -183,6 +183,8 @@ pub enum CavityError {
         point: u32,
         n_points: usize,
     },
+    #[error("point {point} used by the cavity is not finite: {coord:?}")]
+    NonFinite { point: u32, coord: DVec3 },
     #[error("exposed octant face {face} of hex cell {cell} (vertices {verts:?}): {source}")]
     Polygon {
         face: usize,
