@@ -110,8 +110,14 @@ fn check_carving(removed: &dyn Fn([i64; 3]) -> bool) -> Result<(), TestCaseError
             prop_assert!((sum - n_removed as f64).abs() < 1e-12);
             prop_assert!(cav.shells.iter().all(|s| s.volume > 0.0));
         }
-        Err(CavityError::Shells { faults, .. }) => {
+        Err(CavityError::Shells { faults, cells, .. }) => {
             prop_assert!(expect_pinch, "rejected a clean carving: {}", faults);
+            // The cells named are kept cells next to the pinch.
+            prop_assert!(!cells.is_empty());
+            for &c in &cells {
+                let c = c as i64;
+                prop_assert!(!removed([c % N, (c / N) % N, c / (N * N)]));
+            }
             // A valid carving never has open or misoriented edges.
             prop_assert!(faults
                 .edges

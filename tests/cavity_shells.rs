@@ -241,10 +241,20 @@ fn missing_triangle_gives_a_clear_error_and_a_dump() {
     .unwrap_err();
     let msg = err.to_string();
     eprintln!("{msg}");
-    let CavityError::Shells { faults, dump } = &err else {
+    let CavityError::Shells {
+        faults,
+        dump,
+        cells,
+        ..
+    } = &err
+    else {
         panic!("wrong error: {err}");
     };
     assert_eq!(faults.edges.len(), 3);
+    assert!(
+        cells.is_empty(),
+        "the hole in the front involves no octant face"
+    );
     for e in &faults.edges {
         assert_eq!(e.fault, EdgeFault::Open);
         let mut ends = [e.ends.0, e.ends.1];

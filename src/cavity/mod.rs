@@ -205,11 +205,16 @@ pub enum CavityError {
     SelfIntersection {
         /// The first clashing pairs found (at most 100).
         clashes: Vec<Clash>,
+        /// Hex cells owning the clashing octant faces (ascending).
+        cells: Vec<u32>,
         dump: Option<Result<PathBuf, String>>,
     },
     #[error("cavity boundary is not a set of closed, oriented, manifold shells: {faults}{}", dump_note(.dump))]
     Shells {
-        faults: ShellFaults,
+        faults: Box<ShellFaults>,
+        /// Hex cells owning octant faces at the faults (ascending): removing
+        /// or keeping them differently is how a carving fixes a pinch.
+        cells: Vec<u32>,
         /// The debug dump written, or why it could not be.
         dump: Option<Result<PathBuf, String>>,
     },
@@ -358,7 +363,12 @@ pub fn extract(input: &CavityInput, params: &CavityParams) -> Result<Cavity, Cav
                         .collect();
                     let offending: Vec<u32> = pairs.iter().flat_map(|&(a, b)| [a, b]).collect();
                     let dump = write_dump(&params.dump, input.points, &triangles, &offending);
-                    return Err(CavityError::SelfIntersection { clashes, dump });
+                    let cells = owning_cells(&offending, &origin, input.octant_faces);
+                    return Err(CavityError::SelfIntersection {
+                        clashes,
+                        cells,
+                        dump,
+                    });
                 }
             }
             let volume = shells.iter().map(|s| s.volume).sum();
@@ -380,9 +390,28 @@ pub fn extract(input: &CavityInput, params: &CavityParams) -> Result<Cavity, Cav
                 &triangles,
                 &faults.offending_triangles(),
             );
-            Err(CavityError::Shells { faults, dump })
+            let cells = owning_cells(&faults.offending_triangles(), &origin, input.octant_faces);
+            Err(CavityError::Shells {
+                faults: Box::new(faults),
+                cells,
+                dump,
+            })
         }
     }
+}
+
+/// Hex cells owning the octant faces among `tris` (ascending, unique).
+fn owning_cells(tris: &[u32], origin: &[TriOrigin], faces: &[OctantFace]) -> Vec<u32> {
+    let mut cells: Vec<u32> = tris
+        .iter()
+        .filter_map(|&t| match origin[t as usize] {
+            TriOrigin::Octant(f) => Some(faces[f as usize].cell),
+            _ => None,
+        })
+        .collect();
+    cells.sort_unstable();
+    cells.dedup();
+    cells
 }
 
 /// Directed edges used by exactly one triangle, as that triangle runs

@@ -50,6 +50,8 @@ pub struct VertexProblem {
     pub vertex: u32,
     pub coord: DVec3,
     pub fans: u32,
+    /// Every triangle at the vertex.
+    pub triangles: Vec<u32>,
 }
 
 /// Every fault found in one check, and the triangles involved.
@@ -70,6 +72,9 @@ impl ShellFaults {
         let mut t: Vec<u32> = self.degenerate.iter().map(|d| d.0).collect();
         for e in &self.edges {
             t.extend_from_slice(&e.triangles);
+        }
+        for v in &self.vertices {
+            t.extend_from_slice(&v.triangles);
         }
         t.sort_unstable();
         t.dedup();
@@ -243,6 +248,7 @@ fn vertex_fans(points: &[DVec3], tris: &[[u32; 3]], em: &EdgeMap) -> Vec<VertexP
                 vertex: v as u32,
                 coord: points[v],
                 fans,
+                triangles: cs.iter().map(|c| c.0).collect(),
             });
         }
     }
