@@ -208,6 +208,11 @@ fn soup_face_replacement_keeps_every_cell_closed() {
     let dir = tempfile::tempdir().unwrap();
     cav.write_vtk(&dir.path().join("cavity.vtk"), &points)
         .unwrap();
+    // Applying the cavity's splits by cell and vertex cycle gives the same soup.
+    let mut soup2 = soup0.clone();
+    cavity::apply_splits(&mut soup2, &faces, &cav.splits).unwrap();
+    assert_eq!(soup2.face_verts, soup.face_verts);
+    assert_eq!(soup2.cell_start, soup.cell_start);
     let mut from_soup: Vec<[u32; 3]> = tris.into_iter().flatten().collect();
     let mut from_cav: Vec<[u32; 3]> = cav
         .splits

@@ -26,7 +26,7 @@ pub use cap::{cap_plane, close_chains_on_lines, CapError, DomainPlane};
 pub use nest::{group_regions, NestError, Region};
 pub use polygon::{triangulate_polygon, PolygonError};
 pub use shell::{check_shells, EdgeFault, Shell, ShellFaults};
-pub use soup::{octant_faces_from_soup, replace_faces, split_soup_faces, SoupError};
+pub use soup::{apply_splits, octant_faces_from_soup, replace_faces, split_soup_faces, SoupError};
 
 use crate::surface::edges::EdgeMap;
 

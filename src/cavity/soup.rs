@@ -6,7 +6,7 @@
 use rustc_hash::FxHashMap;
 
 use super::polygon::{triangulate_polygon, PolygonError};
-use super::OctantFace;
+use super::{FaceSplit, OctantFace};
 use crate::mesh::CellSoup;
 
 /// Why a face replacement could not be applied.
@@ -16,6 +16,12 @@ pub enum SoupError {
     NoSuchFace { face: u32, n_faces: usize },
     #[error("face {0} is listed twice")]
     Duplicate(u32),
+    #[error("cell {cell} has no face with the vertex cycle {verts:?} of exposed face {face}")]
+    NotInCell {
+        face: u32,
+        cell: u32,
+        verts: Vec<u32>,
+    },
     #[error("face {face} (vertices {verts:?}) cannot be triangulated: {source}")]
     Polygon {
         face: u32,
@@ -143,4 +149,38 @@ pub fn octant_faces_from_soup(
             })
         })
         .collect()
+}
+
+/// Applies a cavity's splits to the soup its octant faces came from: each
+/// split's polygon (`faces[split.face]`) is looked up among the faces of
+/// `split.cell` by its vertex cycle (any starting vertex) and replaced by the
+/// split's triangles. For soups whose exposed faces are known by cell and
+/// vertices rather than by face id.
+pub fn apply_splits(
+    soup: &mut CellSoup,
+    faces: &[OctantFace],
+    splits: &[FaceSplit],
+) -> Result<(), SoupError> {
+    let mut replacements = Vec::with_capacity(splits.len());
+    for sp in splits {
+        let poly = &faces[sp.face as usize].verts;
+        let not_found = || SoupError::NotInCell {
+            face: sp.face,
+            cell: sp.cell,
+            verts: poly.clone(),
+        };
+        if sp.cell as usize >= soup.n_cells() || poly.is_empty() {
+            return Err(not_found());
+        }
+        let found = soup.cell_faces(sp.cell as usize).find(|&f| {
+            let v = soup.face(f);
+            v.len() == poly.len()
+                && v.iter()
+                    .position(|&x| x == poly[0])
+                    .is_some_and(|k| (0..v.len()).all(|i| v[(k + i) % v.len()] == poly[i]))
+        });
+        let f = found.ok_or_else(not_found)?;
+        replacements.push((f as u32, sp.triangles.clone()));
+    }
+    replace_faces(soup, &replacements)
 }
