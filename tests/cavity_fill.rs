@@ -74,6 +74,31 @@ fn fill_and_check(points: &[DVec3], cav: &Cavity, size: f64) {
 }
 
 #[test]
+fn geosphere_in_a_carved_block_fills() {
+    let n = 10;
+    let c = DVec3::splat(5.0);
+    let (mut points, faces) = carved_grid(n, |k| {
+        (DVec3::new(k[0] as f64, k[1] as f64, k[2] as f64) + 0.5).distance(c) < 3.2
+    });
+    let front = geosphere(&mut points, c, 1.8, 4, false);
+    assert!(
+        (volume_outward(&points, &front) - 4.0 / 3.0 * std::f64::consts::PI * 1.8f64.powi(3)).abs()
+            < 3.0
+    );
+    let cav = cavity::extract(
+        &CavityInput {
+            points: &points,
+            front: &front,
+            octant_faces: &faces,
+            planes: &[],
+        },
+        &CavityParams::default(),
+    )
+    .unwrap();
+    fill_and_check(&points, &cav, 0.8);
+}
+
+#[test]
 fn cube_hole_around_octahedron_fills() {
     let block = Block::new(cube_block(3, 1, |lo| lo == [1, 1, 1]), 1.0);
     let faces = block.exposed_faces(([1.0; 3], [2.0; 3]));
@@ -151,6 +176,37 @@ fn capped_half_cavity_around_a_pyramid_fills() {
     .unwrap();
     assert_eq!(cav.caps.len(), 1);
     fill_and_check(&points, &cav, 0.4);
+}
+
+/// The half cavity on z = 0 around a half geosphere standing on the plane.
+#[test]
+fn capped_half_cavity_around_a_half_geosphere_fills() {
+    let block = Block::new(
+        cube_block(4, 1, |lo| {
+            lo[2] >= 2 || (lo[2] == 0 && (1..3).contains(&lo[0]) && (1..3).contains(&lo[1]))
+        }),
+        1.0,
+    );
+    let faces = block.exposed_faces(([1.0, 1.0, -1.0], [3.0, 3.0, 1.0]));
+    let mut points = block.points.clone();
+    let front = geosphere(&mut points, DVec3::new(2.0, 2.0, 0.0), 0.6, 3, true);
+    let planes = [DomainPlane {
+        axis: 2,
+        value: 0.0,
+        patch: 0,
+    }];
+    let cav = cavity::extract(
+        &CavityInput {
+            points: &points,
+            front: &front,
+            octant_faces: &faces,
+            planes: &planes,
+        },
+        &CavityParams::default(),
+    )
+    .unwrap();
+    assert_eq!(cav.caps.len(), 1);
+    fill_and_check(&points, &cav, 0.35);
 }
 
 /// Ignored: the frontal mesher (branch `tetra`, df119cb) does not finish on

@@ -423,3 +423,46 @@ pub fn sphere(
     }
     tris
 }
+
+/// Appends a sphere of radius `r` about `c` made by splitting each
+/// octahedron face into `k`² triangles and projecting to the sphere (a
+/// near-uniform front with no pole fans); returns its triangles, normals
+/// outward. With `half`, keeps only z ≥ c.z (rim exactly on z = c.z).
+pub fn geosphere(points: &mut Vec<DVec3>, c: DVec3, r: f64, k: u32, half: bool) -> Vec<[u32; 3]> {
+    let mut index: HashMap<[i64; 3], u32> = HashMap::new();
+    let mut tris = Vec::new();
+    let corners = [DVec3::X, DVec3::Y, -DVec3::X, -DVec3::Y];
+    for zs in [1.0, -1.0] {
+        if half && zs < 0.0 {
+            continue;
+        }
+        for q in 0..4 {
+            // Face (a, b, pole) in integer barycentric steps.
+            let (a, b, p) = (corners[q], corners[(q + 1) % 4], DVec3::Z * zs);
+            let mut id = |i: u32, j: u32| -> u32 {
+                // Point a*(k-i-j) + b*i + p*j, keyed by exact integer coords.
+                let v = a * (k - i - j) as f64 + b * i as f64 + p * j as f64;
+                let key = [v.x as i64, v.y as i64, v.z as i64];
+                *index.entry(key).or_insert_with(|| {
+                    let mut x = c + v.normalize() * r;
+                    if key[2] == 0 {
+                        x.z = c.z;
+                    }
+                    points.push(x);
+                    (points.len() - 1) as u32
+                })
+            };
+            for j in 0..k {
+                for i in 0..k - j {
+                    let (u0, u1, u2) = (id(i, j), id(i + 1, j), id(i, j + 1));
+                    tris.push(if zs > 0.0 { [u0, u1, u2] } else { [u0, u2, u1] });
+                    if i + j + 1 < k {
+                        let u3 = id(i + 1, j + 1);
+                        tris.push(if zs > 0.0 { [u1, u3, u2] } else { [u1, u2, u3] });
+                    }
+                }
+            }
+        }
+    }
+    tris
+}
