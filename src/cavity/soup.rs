@@ -163,7 +163,13 @@ pub fn apply_splits(
 ) -> Result<(), SoupError> {
     let mut replacements = Vec::with_capacity(splits.len());
     for sp in splits {
-        let poly = &faces[sp.face as usize].verts;
+        let Some(poly) = faces.get(sp.face as usize).map(|f| &f.verts) else {
+            return Err(SoupError::NotInCell {
+                face: sp.face,
+                cell: sp.cell,
+                verts: Vec::new(),
+            });
+        };
         let not_found = || SoupError::NotInCell {
             face: sp.face,
             cell: sp.cell,
