@@ -70,6 +70,8 @@ pub struct TetStats {
     pub tets_deleted: usize,
     /// Pockets closed by a star-shaped fill around one new centre point.
     pub star_fills: usize,
+    /// Pockets (not star-shaped) closed greedily from their own points.
+    pub pocket_fills: usize,
     /// 2-3 flips done by the quality pass.
     pub flips23: usize,
     /// 3-2 flips done by the quality pass.
@@ -88,12 +90,13 @@ pub struct TetStats {
 
 impl TetStats {
     /// Fallbacks used of every kind, as `(name, count)`.
-    pub fn fallbacks(&self) -> [(&'static str, usize); 4] {
+    pub fn fallbacks(&self) -> [(&'static str, usize); 5] {
         [
             ("escalated_faces", self.escalated_faces),
             ("restarts", self.restarts),
             ("tets_deleted", self.tets_deleted),
             ("star_fills", self.star_fills),
+            ("pocket_fills", self.pocket_fills),
         ]
     }
 }

@@ -4,7 +4,9 @@
 //! faces to it. The point is found by maximising the smallest signed
 //! distance to the faces' planes (the Chebyshev centre of the kernel) with
 //! a subgradient ascent; the signs that decide are then checked exactly,
-//! and every new tet is checked against the front like any other.
+//! and every new tet is checked against the front like any other. Pockets
+//! that are not star-shaped are, after the restarts, closed greedily with
+//! tets between their own faces and points.
 
 use super::advance::Mesher;
 use crate::geom::predicates::orient3d;
@@ -42,13 +44,93 @@ impl Mesher<'_> {
         comps
     }
 
-    /// Try a star fill on every small open pocket.
-    pub(crate) fn star_pockets(&mut self) {
+    /// Try a star fill on every small open pocket; with `greedy`, close the
+    /// pockets that are not star-shaped by `pocket_greedy`.
+    pub(crate) fn star_pockets(&mut self, greedy: bool) {
         for comp in self.open_components() {
-            if comp.len() <= self.params.star_max_faces && self.star_fill(&comp) {
+            if comp.len() > self.params.star_max_faces {
+                continue;
+            }
+            if self.star_fill(&comp) {
                 self.stats.star_fills += 1;
+            } else if greedy && self.pocket_greedy(&comp) {
+                self.stats.pocket_fills += 1;
             }
         }
+    }
+
+    /// Close a pocket with tets between its own faces and points only (the
+    /// last resort, after restarts): repeatedly take the valid tet of best
+    /// quality (closing faces counts extra) over all pairs of pocket face
+    /// and pocket point, retrying a star fill after each. Returns whether
+    /// the pocket closed; a partial result is still a valid front.
+    fn pocket_greedy(&mut self, comp: &[u32]) -> bool {
+        use super::quality::mean_ratio;
+        let mut vset: Vec<u32> = comp
+            .iter()
+            .flat_map(|&f| self.front.faces[f as usize].v)
+            .collect();
+        vset.sort_unstable();
+        vset.dedup();
+        let mut near = Vec::new();
+        for _ in 0..4 * comp.len() + 16 {
+            let mut open: Vec<u32> = vset
+                .iter()
+                .flat_map(|&p| self.front.star[p as usize].iter().copied())
+                .filter(|&f| {
+                    self.front.faces[f as usize]
+                        .v
+                        .iter()
+                        .all(|x| vset.binary_search(x).is_ok())
+                })
+                .collect();
+            open.sort_unstable();
+            open.dedup();
+            if open.is_empty() {
+                return true;
+            }
+            if self.star_fill(&open) {
+                return true;
+            }
+            let mut cands: Vec<(f64, u32, u32)> = Vec::new();
+            for &f in &open {
+                let v = self.front.faces[f as usize].v;
+                let [a, b, c] = v.map(|i| self.pts[i as usize]);
+                for &p in &vset {
+                    if v.contains(&p) || self.front.star[p as usize].is_empty() {
+                        continue;
+                    }
+                    let q = mean_ratio(a, b, c, self.pts[p as usize]);
+                    if q <= 0.0 {
+                        continue;
+                    }
+                    let closes = [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])]
+                        .iter()
+                        .filter(|&&(u, w)| self.front.find(u, w, p).is_some())
+                        .count();
+                    cands.push((q + 0.1 * closes as f64, f, p));
+                }
+            }
+            cands.sort_by(|x, y| y.0.total_cmp(&x.0));
+            let mut done = false;
+            for &(_, f, p) in &cands {
+                let v = self.front.faces[f as usize].v;
+                let tv = [v[0], v[1], v[2], p];
+                let tp = tv.map(|i| self.pts[i as usize]);
+                let lo = tp[0].min(tp[1]).min(tp[2]).min(tp[3]);
+                let hi = tp[0].max(tp[1]).max(tp[2]).max(tp[3]);
+                self.faces_in_box(lo, hi, &mut near);
+                if self.tet_is_free(tv, tp, &near, f) {
+                    self.accept(f, p);
+                    done = true;
+                    break;
+                }
+            }
+            if !done {
+                return false;
+            }
+        }
+        false
     }
 
     /// Close pocket `comp` from one new centre point, if one sees all faces.
@@ -99,9 +181,6 @@ impl Mesher<'_> {
             }
             step *= 0.99;
         }
-        if std::env::var_os("TETRA_DEBUG").is_some() {
-            eprintln!("star: {} faces, best phi {best_phi} (l {l})", faces.len());
-        }
         if best_phi.is_nan() || best_phi <= 0.0 {
             return false;
         }
@@ -122,9 +201,6 @@ impl Mesher<'_> {
             let hi = tp[0].max(tp[1]).max(tp[2]).max(tp[3]);
             self.faces_in_box(lo, hi, &mut near);
             if !self.tet_is_free([t[0], t[1], t[2], cid], tp, &near, comp[k]) {
-                if std::env::var_os("TETRA_DEBUG").is_some() {
-                    eprintln!("star: tet on face {k} conflicts");
-                }
                 return false;
             }
         }
