@@ -312,17 +312,24 @@ impl<'a> Mesher<'a> {
         };
         let rv = [pa, pb, pc].map(|p| (p - g).length());
         let r_mean = (rv[0] + rv[1] + rv[2]) / 3.0;
-        let vary = [1.0, 0.85, 1.15, 0.7, 1.0, 0.9, 1.25, 0.8][self.round as usize % 8];
+        let vary = [1.0, 0.85, 1.15, 0.7, 1.0, 0.9, 1.2, 0.8][self.round as usize % 8];
         let h = vary * (l * l - r_mean * r_mean).max(0.1 * e * e).sqrt();
         let new_factor = if self.round % 2 == 1 {
             0.6
         } else {
             NEW_POINT_FACTOR
         };
-        let radius = l * (1.3 + 0.6 * class as f64);
-        let reach = radius.max(h) + rv[0].max(rv[1]).max(rv[2]);
+        // Existing points are sought in a ball around the ideal point; the
+        // query box covers that ball, the face and the new-point candidates,
+        // plus the metric margins, so it holds every face a candidate tet
+        // could meet.
+        let ideal = g + nh * h;
+        let radius = l * (0.9 + 0.5 * class as f64);
+        let margin = DFACE[class].max(DPT[class]) * l;
+        let qlo = (ideal - DVec3::splat(radius)).min(face.lo).min(g) - DVec3::splat(margin);
+        let qhi = (ideal + DVec3::splat(radius)).max(face.hi).max(g + nh * (1.3 * h)) + DVec3::splat(margin);
         let mut near = std::mem::take(&mut self.near);
-        self.faces_in_box(g - DVec3::splat(reach), g + DVec3::splat(reach), &mut near);
+        self.faces_in_box(qlo, qhi, &mut near);
 
         // Candidates.
         let mut cands = std::mem::take(&mut self.cands);
@@ -343,7 +350,7 @@ impl<'a> Mesher<'a> {
                 }
                 self.seen[p as usize] = self.stamp;
                 let x = self.pts[p as usize];
-                if (x - g).length_squared() > radius * radius {
+                if (x - ideal).length_squared() > radius * radius {
                     continue;
                 }
                 let q = mean_ratio(pa, pb, pc, x);
@@ -385,10 +392,15 @@ impl<'a> Mesher<'a> {
             let apex = if cand.id == u32::MAX { new_id } else { cand.id };
             if cand.id == u32::MAX && dface > 0.0 {
                 let too_close = near.iter().any(|&nf| {
-                    let [x, y, z] = self.front.faces[nf as usize]
-                        .v
-                        .map(|i| self.pts[i as usize]);
-                    nf != f && (closest_point(p, x, y, z) - p).length_squared() < dface * dface
+                    let fr = &self.front.faces[nf as usize];
+                    if nf == f
+                        || (fr.lo - p).max(p - fr.hi).max(DVec3::ZERO).length_squared()
+                            >= dface * dface
+                    {
+                        return false;
+                    }
+                    let [x, y, z] = fr.v.map(|i| self.pts[i as usize]);
+                    (closest_point(p, x, y, z) - p).length_squared() < dface * dface
                 });
                 if too_close {
                     continue;
