@@ -46,8 +46,8 @@ impl Default for TetParams {
             max_class: 7,
             max_restarts: 8,
             star_max_faces: 400,
-            smooth_sweeps: 3,
-            flip_passes: 3,
+            smooth_sweeps: 6,
+            flip_passes: 6,
             verify: true,
         }
     }
