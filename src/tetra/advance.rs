@@ -14,21 +14,28 @@ use glam::DVec3;
 
 /// Minimum candidate quality per escalation class (the last accepts any
 /// positively oriented, non-crossing tet).
-const QMIN: [f64; 8] = [0.3, 0.2, 0.12, 0.06, 0.02, 0.005, 1e-4, 0.0];
+const QMIN: [f64; 8] = [0.3, 0.2, 0.12, 0.06, 0.03, 0.012, 0.004, 0.0];
+/// From this class on, a tet below `QCLOSE` is only taken if it closes at
+/// least one other front face: flat tets that close nothing open cracks
+/// that the front then fills with ever flatter tets.
+const CLOSE_FROM: usize = 4;
+const QCLOSE: f64 = 0.06;
+/// Bonus per other front face a candidate closes (matches).
+const CLOSE_BONUS: f64 = 0.08;
 /// Minimum distance (in local sizes) of a new point to other front faces.
-const DFACE: [f64; 8] = [0.45, 0.35, 0.25, 0.15, 0.08, 0.03, 0.0, 0.0];
+const DFACE: [f64; 8] = [0.45, 0.35, 0.25, 0.18, 0.12, 0.1, 0.08, 0.06];
 /// Minimum distance (in local sizes) of other front points to the new faces.
-const DPT: [f64; 8] = [0.3, 0.22, 0.15, 0.08, 0.04, 0.0, 0.0, 0.0];
+const DPT: [f64; 8] = [0.3, 0.22, 0.15, 0.1, 0.06, 0.03, 0.01, 0.0];
 /// Heights of the new-point candidates, relative to the ideal height.
 const SHRINK: [&[f64]; 8] = [
     &[1.0],
     &[1.0, 0.75],
     &[1.0, 0.75, 0.5],
     &[1.0, 0.7, 0.45, 0.25],
-    &[1.0, 0.7, 0.45, 0.25, 0.12],
-    &[1.0, 0.7, 0.45, 0.25, 0.12],
-    &[1.0, 0.6, 0.3, 0.15, 0.07],
-    &[1.0, 0.6, 0.3, 0.15, 0.07, 0.03],
+    &[1.0, 0.7, 0.45, 0.3],
+    &[1.0, 0.7, 0.45, 0.3],
+    &[1.0, 0.6, 0.4, 0.3],
+    &[1.0, 0.6, 0.4, 0.3],
 ];
 /// A new point must score this much better than an existing point to win:
 /// reusing front points closes the front and keeps the point count down.
@@ -55,6 +62,9 @@ pub(crate) struct Mesher<'a> {
     cands: Vec<Cand>,
     seen: Vec<u32>,
     stamp: u32,
+    /// Restart round; varies the ideal height and the new-point preference
+    /// so that a re-advance does not rebuild the same stuck pocket.
+    round: u32,
 }
 
 impl<'a> Mesher<'a> {
@@ -88,6 +98,7 @@ impl<'a> Mesher<'a> {
             cands: Vec::new(),
             seen: vec![0; points.len()],
             stamp: 0,
+            round: 0,
         }
     }
 
@@ -99,12 +110,14 @@ impl<'a> Mesher<'a> {
             if self.front.n_alive == 0 {
                 return Ok(());
             }
-            self.star_pockets();
+            self.star_pockets(round >= 2);
             if self.front.n_alive == 0 || round == self.params.max_restarts {
                 break;
             }
-            self.delete_around_open(1 + round as usize / 2);
+            self.delete_around_open(1 + round as usize / 3);
             self.stats.restarts += 1;
+            self.round = round + 1;
+            self.front.jitter = self.round;
             for f in self.front.alive_ids() {
                 self.front.requeue(&self.pts, f, 0);
             }
@@ -119,7 +132,9 @@ impl<'a> Mesher<'a> {
             .iter()
             .map(|&f| self.front.faces[f as usize].v.map(|i| self.pts[i as usize]))
             .collect();
-        let at = faces.first().map_or(DVec3::ZERO, |t| (t[0] + t[1] + t[2]) / 3.0);
+        let at = faces
+            .first()
+            .map_or(DVec3::ZERO, |t| (t[0] + t[1] + t[2]) / 3.0);
         Err(TetraError::Stuck { at, faces })
     }
 
@@ -234,7 +249,13 @@ impl<'a> Mesher<'a> {
 
     /// Exact check of tet `tv` (coordinates `tp`) against the front faces in
     /// `near` that overlap its box, except face `skip`.
-    pub(crate) fn tet_is_free(&self, tv: [u32; 4], tp: [DVec3; 4], near: &[u32], skip: u32) -> bool {
+    pub(crate) fn tet_is_free(
+        &self,
+        tv: [u32; 4],
+        tp: [DVec3; 4],
+        near: &[u32],
+        skip: u32,
+    ) -> bool {
         let lo = tp[0].min(tp[1]).min(tp[2]).min(tp[3]);
         let hi = tp[0].max(tp[1]).max(tp[2]).max(tp[3]);
         near.iter().all(|&g| {
@@ -278,7 +299,11 @@ impl<'a> Mesher<'a> {
                 }
             }
         }
-        let e_nb = if cnt > 0 { 0.5 * (e + esum / cnt as f64) } else { e };
+        let e_nb = if cnt > 0 {
+            0.5 * (e + esum / cnt as f64)
+        } else {
+            e
+        };
         let s = (self.size)(g);
         let l = if s.is_finite() && s > 0.0 {
             s.clamp(0.6 * e_nb, 1.6 * e_nb)
@@ -287,11 +312,24 @@ impl<'a> Mesher<'a> {
         };
         let rv = [pa, pb, pc].map(|p| (p - g).length());
         let r_mean = (rv[0] + rv[1] + rv[2]) / 3.0;
-        let h = (l * l - r_mean * r_mean).max(0.1 * e * e).sqrt();
-        let radius = l * (1.3 + 0.6 * class as f64);
-        let reach = radius.max(h) + rv[0].max(rv[1]).max(rv[2]);
+        let vary = [1.0, 0.85, 1.15, 0.7, 1.0, 0.9, 1.2, 0.8][self.round as usize % 8];
+        let h = vary * (l * l - r_mean * r_mean).max(0.1 * e * e).sqrt();
+        let new_factor = if self.round % 2 == 1 {
+            0.6
+        } else {
+            NEW_POINT_FACTOR
+        };
+        // Existing points are sought in a ball around the ideal point; the
+        // query box covers that ball, the face and the new-point candidates,
+        // plus the metric margins, so it holds every face a candidate tet
+        // could meet.
+        let ideal = g + nh * h;
+        let radius = l * (0.9 + 0.5 * class as f64);
+        let margin = DFACE[class].max(DPT[class]) * l;
+        let qlo = (ideal - DVec3::splat(radius)).min(face.lo).min(g) - DVec3::splat(margin);
+        let qhi = (ideal + DVec3::splat(radius)).max(face.hi).max(g + nh * (1.3 * h)) + DVec3::splat(margin);
         let mut near = std::mem::take(&mut self.near);
-        self.faces_in_box(g - DVec3::splat(reach), g + DVec3::splat(reach), &mut near);
+        self.faces_in_box(qlo, qhi, &mut near);
 
         // Candidates.
         let mut cands = std::mem::take(&mut self.cands);
@@ -312,21 +350,32 @@ impl<'a> Mesher<'a> {
                 }
                 self.seen[p as usize] = self.stamp;
                 let x = self.pts[p as usize];
-                if (x - g).length_squared() > radius * radius {
+                if (x - ideal).length_squared() > radius * radius {
                     continue;
                 }
                 let q = mean_ratio(pa, pb, pc, x);
                 if q > qmin {
-                    cands.push(Cand { score: q, id: p, pos: x });
+                    let closes = [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])]
+                        .iter()
+                        .filter(|&&(u, w)| self.front.find(u, w, p).is_some())
+                        .count();
+                    if class >= CLOSE_FROM && q < QCLOSE && closes == 0 {
+                        continue;
+                    }
+                    cands.push(Cand {
+                        score: q + CLOSE_BONUS * closes as f64,
+                        id: p,
+                        pos: x,
+                    });
                 }
             }
         }
         for &sh in SHRINK[class] {
             let x = g + nh * (h * sh);
             let q = mean_ratio(pa, pb, pc, x);
-            if q > qmin {
+            if q > qmin.max(if class >= CLOSE_FROM { QCLOSE } else { 0.0 }) {
                 cands.push(Cand {
-                    score: q * NEW_POINT_FACTOR,
+                    score: q * new_factor,
                     id: u32::MAX,
                     pos: x,
                 });
@@ -343,8 +392,15 @@ impl<'a> Mesher<'a> {
             let apex = if cand.id == u32::MAX { new_id } else { cand.id };
             if cand.id == u32::MAX && dface > 0.0 {
                 let too_close = near.iter().any(|&nf| {
-                    let [x, y, z] = self.front.faces[nf as usize].v.map(|i| self.pts[i as usize]);
-                    nf != f && (closest_point(p, x, y, z) - p).length_squared() < dface * dface
+                    let fr = &self.front.faces[nf as usize];
+                    if nf == f
+                        || (fr.lo - p).max(p - fr.hi).max(DVec3::ZERO).length_squared()
+                            >= dface * dface
+                    {
+                        return false;
+                    }
+                    let [x, y, z] = fr.v.map(|i| self.pts[i as usize]);
+                    (closest_point(p, x, y, z) - p).length_squared() < dface * dface
                 });
                 if too_close {
                     continue;
@@ -364,7 +420,11 @@ impl<'a> Mesher<'a> {
         self.cands = cands;
         match chosen {
             Some(c) => {
-                let apex = if c.id == u32::MAX { self.add_point(c.pos) } else { c.id };
+                let apex = if c.id == u32::MAX {
+                    self.add_point(c.pos)
+                } else {
+                    c.id
+                };
                 self.accept(f, apex);
                 true
             }
