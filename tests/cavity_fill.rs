@@ -209,11 +209,8 @@ fn capped_half_cavity_around_a_half_geosphere_fills() {
     fill_and_check(&points, &cav, 0.35);
 }
 
-/// Ignored: the frontal mesher (branch `tetra`, df119cb) does not finish on
-/// latitude–longitude fronts (this one and the sphere below); kept as the
-/// reproducer for that issue.
+/// A latitude–longitude hemisphere (pole fans): the fill still closes.
 #[test]
-#[ignore]
 fn capped_half_cavity_around_a_hemisphere_fills() {
     let block = Block::new(
         cube_block(4, 1, |lo| {
@@ -243,7 +240,6 @@ fn capped_half_cavity_around_a_hemisphere_fills() {
 }
 
 #[test]
-#[ignore]
 fn sphere_in_a_carved_block_fills() {
     // Cells whose centre lies within 3.2 of the block centre are removed;
     // a sphere of radius 1.8 sits in the hole.
