@@ -261,3 +261,26 @@ fn sphere_in_a_carved_block_fills() {
     .unwrap();
     fill_and_check(&points, &cav, 0.7);
 }
+
+/// A slim cavity, as the pipeline makes them: a geosphere whose triangles
+/// match the unit octants, at 0.3 to 1.2 cells from the carved faces.
+#[test]
+fn slim_cavity_around_a_geosphere_fills() {
+    let n = 12;
+    let c = DVec3::splat(6.0);
+    let (mut points, faces) = carved_grid(n, |k| {
+        (DVec3::new(k[0] as f64, k[1] as f64, k[2] as f64) + 0.5).distance(c) < 3.6
+    });
+    let front = geosphere(&mut points, c, 2.8, 8, false);
+    let cav = cavity::extract(
+        &CavityInput {
+            points: &points,
+            front: &front,
+            octant_faces: &faces,
+            planes: &[],
+        },
+        &CavityParams::default(),
+    )
+    .unwrap();
+    fill_and_check(&points, &cav, 0.9);
+}
