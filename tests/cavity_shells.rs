@@ -9,7 +9,7 @@ use cavity_support::*;
 use glam::DVec3;
 use hexdom::cavity::{
     self, split_soup_faces, CavityError, CavityInput, CavityParams, DomainPlane, EdgeFault,
-    TriOrigin,
+    IntersectionCheck, NestError, TriOrigin,
 };
 use hexdom::geom::triangle::area_vector;
 use hexdom::mesh::CellSoup;
@@ -191,6 +191,28 @@ fn soup_face_replacement_keeps_every_cell_closed() {
         &CavityParams::default(),
     )
     .unwrap();
+    // The soup's faces as cavity input give the same cells and polygons.
+    let (soup0, _) = block.soup(hole);
+    let from = cavity::octant_faces_from_soup(&soup0, &exposed).unwrap();
+    let mut a: Vec<_> = from.iter().map(|f| (f.cell, f.verts.clone())).collect();
+    let mut b: Vec<_> = faces.iter().map(|f| (f.cell, f.verts.clone())).collect();
+    a.sort();
+    b.sort();
+    assert_eq!(a, b);
+    let by_cell = cav.splits_by_cell();
+    assert_eq!(
+        by_cell.iter().map(|c| c.1.len()).sum::<usize>(),
+        cav.splits.len()
+    );
+    assert!(by_cell.windows(2).all(|w| w[0].0 < w[1].0));
+    let dir = tempfile::tempdir().unwrap();
+    cav.write_vtk(&dir.path().join("cavity.vtk"), &points)
+        .unwrap();
+    // Applying the cavity's splits by cell and vertex cycle gives the same soup.
+    let mut soup2 = soup0.clone();
+    cavity::apply_splits(&mut soup2, &faces, &cav.splits).unwrap();
+    assert_eq!(soup2.face_verts, soup.face_verts);
+    assert_eq!(soup2.cell_start, soup.cell_start);
     let mut from_soup: Vec<[u32; 3]> = tris.into_iter().flatten().collect();
     let mut from_cav: Vec<[u32; 3]> = cav
         .splits
@@ -218,15 +240,26 @@ fn missing_triangle_gives_a_clear_error_and_a_dump() {
         &input,
         &CavityParams {
             dump: Some(path.clone()),
+            ..Default::default()
         },
     )
     .unwrap_err();
     let msg = err.to_string();
     eprintln!("{msg}");
-    let CavityError::Shells { faults, dump } = &err else {
+    let CavityError::Shells {
+        faults,
+        dump,
+        cells,
+        ..
+    } = &err
+    else {
         panic!("wrong error: {err}");
     };
     assert_eq!(faults.edges.len(), 3);
+    assert!(
+        cells.is_empty(),
+        "the hole in the front involves no octant face"
+    );
     for e in &faults.edges {
         assert_eq!(e.fault, EdgeFault::Open);
         let mut ends = [e.ends.0, e.ends.1];
@@ -476,5 +509,65 @@ fn quarter_cavity_in_a_domain_corner_is_capped_on_both_planes() {
         "{} vs {}",
         cav.volume,
         2.0 - body
+    );
+}
+
+#[test]
+fn front_poking_through_an_octant_face_is_caught() {
+    let block = Block::new(cube_block(3, 1, |lo| lo == [1, 1, 1]), 1.0);
+    let faces = block.exposed_faces(([1.0; 3], [2.0; 3]));
+    let mut points = block.points.clone();
+    // Radius 0.6 about the hole's centre: the tips stick 0.1 out of the hole.
+    let front = octahedron(&mut points, DVec3::splat(1.5), 0.6);
+    let input = CavityInput {
+        points: &points,
+        front: &front,
+        octant_faces: &faces,
+        planes: &[],
+    };
+    let err = cavity::extract(&input, &CavityParams::default()).unwrap_err();
+    let CavityError::SelfIntersection { clashes, .. } = &err else {
+        panic!("wrong error: {err}")
+    };
+    // Each of the six tips pierces one face (two triangles) of the hole; each
+    // of its four front triangles meets them.
+    assert!(!clashes.is_empty());
+    for c in clashes {
+        let kinds = (
+            matches!(c.origins.0, TriOrigin::Front(_)),
+            matches!(c.origins.1, TriOrigin::Front(_)),
+        );
+        assert!(
+            kinds.0 ^ kinds.1,
+            "a front triangle meets an octant triangle"
+        );
+    }
+    assert!(err.to_string().contains("intersects itself"));
+    // The full self-test finds the same pairs (the octahedron alone is clean).
+    let all = cavity::extract(
+        &input,
+        &CavityParams {
+            intersections: IntersectionCheck::All,
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    let CavityError::SelfIntersection { clashes: all, .. } = all else {
+        panic!("wrong error")
+    };
+    assert_eq!(&all, clashes);
+    // With the test off the topology passes, but the octahedron's tip lies
+    // outside the hole, so it is a body in no cavity.
+    let err = cavity::extract(
+        &input,
+        &CavityParams {
+            intersections: IntersectionCheck::Off,
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(
+        matches!(err, CavityError::Nest(NestError::OrphanBody { .. })),
+        "{err}"
     );
 }
