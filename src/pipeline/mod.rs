@@ -151,10 +151,17 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         soup.append_sharing_points(&rc.cells, |v| if v < n_surface { v } else { v + off }, 0);
         summaries.push(rc.summary);
     }
+    let (fz_names, face_zone) = join_interfaces(&surface, &set, &targets, &mut soup);
     drop_unused_points(&mut soup);
     let zipped = zip::zip_soup(&mut soup);
     let zone_names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
-    let mesh = builder::build_polymesh(&soup, &table.specs, &zone_names)
+    let build_opts = builder::BuildOptions {
+        face_zones: (!fz_names.is_empty()).then_some(builder::FaceZoneInput {
+            names: &fz_names,
+            face_zone: &face_zone,
+        }),
+    };
+    let mesh = builder::build_polymesh_with(&soup, &table.specs, &zone_names, &build_opts)
         .with_context(|| "assembling the polyhedral mesh")?;
     clock.done(
         "assembly",
@@ -277,6 +284,63 @@ fn select_regions(
         bail!("{}: nothing to mesh: no region selected", lc.path.display());
     }
     Ok(out)
+}
+
+/// Surface triangles with a meshed region on both sides are interfaces:
+/// both regions' cells carry them as wall faces, which become internal
+/// faces here, in a face zone per pair of regions (`<a>_<b>`). Returns the
+/// face-zone names and the zone of every soup face.
+fn join_interfaces(
+    surface: &Surface,
+    set: &RegionSet,
+    targets: &[Target],
+    soup: &mut CellSoup,
+) -> (Vec<String>, Vec<u32>) {
+    use rustc_hash::FxHashMap;
+    let target_of = |r: usize| targets.iter().position(|t| t.region == r);
+    let mut names: Vec<String> = Vec::new();
+    let mut key_zone: FxHashMap<[u32; 3], u32> = FxHashMap::default();
+    for (t, tri) in surface.triangles.iter().enumerate() {
+        let a = target_of(set.region_of(t as u32, regions::Side::Front));
+        let b = target_of(set.region_of(t as u32, regions::Side::Back));
+        if let (Some(a), Some(b)) = (a, b) {
+            if a == b {
+                continue;
+            }
+            let (lo, hi) = (a.min(b), a.max(b));
+            let name = format!("{}_{}", targets[lo].name, targets[hi].name);
+            let z = match names.iter().position(|n| *n == name) {
+                Some(z) => z,
+                None => {
+                    names.push(name);
+                    names.len() - 1
+                }
+            } as u32;
+            let mut k = *tri;
+            k.sort_unstable();
+            key_zone.insert(k, z);
+        }
+    }
+    let mut face_zone = vec![builder::NO_ZONE; soup.n_faces()];
+    if key_zone.is_empty() {
+        return (names, face_zone);
+    }
+    let n_surface_patches = surface.patch_names.len() as u32;
+    for (f, zone) in face_zone.iter_mut().enumerate() {
+        if soup.face_patch[f] >= n_surface_patches
+            || soup.face_start[f + 1] - soup.face_start[f] != 3
+        {
+            continue;
+        }
+        let v = soup.face(f);
+        let mut k = [v[0], v[1], v[2]];
+        k.sort_unstable();
+        if let Some(&z) = key_zone.get(&k) {
+            soup.face_patch[f] = crate::mesh::NO_PATCH;
+            *zone = z;
+        }
+    }
+    (names, face_zone)
 }
 
 /// Removes points no face uses (surface points of unmeshed regions) and

@@ -283,11 +283,15 @@ pub fn mesh_region(
             seed: target.seed,
         },
     )?;
+    // Carve against the front and the walls under it, so that no octant
+    // survives inside the layers (between the wall and the front).
     let front_corners: Vec<[DVec3; 3]> = front
         .iter()
         .map(|t| t.map(|v| soup.points[v as usize]))
+        .chain(region_tris.iter().map(|&t| surface.corners(t as usize)))
         .collect();
-    let front_set = TriangleSet::from_corners(front_corners, (0..front.len() as u32).collect());
+    let n_carve = front_corners.len() as u32;
+    let front_set = TriangleSet::from_corners(front_corners, (0..n_carve).collect());
     let clearance = case.octree.carve_distance.unwrap_or(1.0);
     let carved = if octree_only {
         let kept: Vec<bool> = class.iter().map(|c| *c == LeafClass::Inside).collect();
@@ -370,6 +374,7 @@ pub fn mesh_region(
         },
         &CavityParams {
             dump: Some(std::env::temp_dir().join(format!("hexdom_{}_cavity.vtk", target.name))),
+            ..Default::default()
         },
     )?;
     let replacements: Vec<(u32, Vec<[u32; 3]>)> = cav
@@ -400,8 +405,44 @@ pub fn mesh_region(
         tp.flip_passes = s;
     }
     let size_fn = |p: DVec3| field.size_at(p);
-    let fill = tetra::fill(&soup.points, &cav.triangles, &size_fn, &tp)
+    // Each separate cavity (an enclosing shell and the bodies inside it) is
+    // filled on its own, in parallel; interior point ids are renumbered
+    // after the soup's points.
+    use rayon::prelude::*;
+    let fills: Vec<tetra::TetFill> = cav
+        .regions
+        .par_iter()
+        .map(|r| {
+            let tris: Vec<[u32; 3]> = r
+                .shells
+                .iter()
+                .flat_map(|&sh| cav.shells[sh as usize].triangles.iter())
+                .map(|&t| cav.triangles[t as usize])
+                .collect();
+            tetra::fill(&soup.points, &tris, &size_fn, &tp)
+        })
+        .collect::<Result<_, _>>()
         .context("filling the cavity with tetrahedra")?;
+    let mut fill = tetra::TetFill {
+        new_points: vec![],
+        tets: vec![],
+        stats: Default::default(),
+    };
+    let base = soup.points.len() as u32;
+    for f in fills {
+        let off = fill.new_points.len() as u32;
+        fill.tets.extend(
+            f.tets
+                .iter()
+                .map(|t| t.map(|v| if v < base { v } else { v + off })),
+        );
+        fill.new_points.extend_from_slice(&f.new_points);
+        let (a, b) = (&mut fill.stats, &f.stats);
+        a.escalated_faces += b.escalated_faces;
+        a.restarts += b.restarts;
+        a.tets_deleted += b.tets_deleted;
+        a.star_fills += b.star_fills;
+    }
     for &p in &fill.new_points {
         soup.add_point(p);
     }

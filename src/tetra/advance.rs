@@ -327,7 +327,10 @@ impl<'a> Mesher<'a> {
         let radius = l * (0.9 + 0.5 * class as f64);
         let margin = DFACE[class].max(DPT[class]) * l;
         let qlo = (ideal - DVec3::splat(radius)).min(face.lo).min(g) - DVec3::splat(margin);
-        let qhi = (ideal + DVec3::splat(radius)).max(face.hi).max(g + nh * (1.3 * h)) + DVec3::splat(margin);
+        let qhi = (ideal + DVec3::splat(radius))
+            .max(face.hi)
+            .max(g + nh * (1.3 * h))
+            + DVec3::splat(margin);
         let mut near = std::mem::take(&mut self.near);
         self.faces_in_box(qlo, qhi, &mut near);
 

@@ -1,0 +1,90 @@
+//! End to end: two regions sharing a surface (a sphere inside an ellipsoid,
+//! the HexDom paper's Fig. 1), both meshed, conformal across the sphere;
+//! one mesh with a cell zone per region, and the multi-region layout.
+
+mod common;
+
+use common::{assert_mesh_ok, mesh_case};
+use hexdom::mesh::quality::{cell_geometry, face_geometry};
+
+const FIG1: &str = r#"
+[[geometry]]
+shape = "ellipsoid"
+semi_axes = [2.0, 1.0, 1.0]
+patch = "ellipsoid"
+
+[[geometry]]
+shape = "sphere"
+radius = 0.5
+patch = "sphere"
+
+[patches.ellipsoid]
+size = 0.2
+
+[patches.sphere]
+size = 0.1
+layers = { count = 3, first_height = 0.01, growth = 1.2 }
+
+[sizing]
+max_size = 0.4
+
+[[regions]]
+name = "outer"
+point = [1.5, 0.0, 0.0]
+
+[[regions]]
+name = "inner"
+point = [0.0, 0.0, 0.0]
+"#;
+
+fn signed_volume(s: &hexdom::surface::Surface) -> f64 {
+    (0..s.triangles.len())
+        .map(|t| {
+            let [a, b, c] = s.corners(t);
+            a.dot(b.cross(c)) / 6.0
+        })
+        .sum()
+}
+
+#[test]
+fn sphere_in_ellipsoid_two_zones_conserve_volume() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = mesh_case(FIG1, dir.path());
+    let m = &s.mesh;
+    assert_eq!(m.cell_zones.len(), 2);
+    // The sphere is an interface: internal faces in a face zone, no patch.
+    assert!(m.patches.iter().all(|p| p.name != "sphere" || p.size == 0));
+    assert_eq!(m.face_zones.len(), 1);
+    let (fc, fa) = face_geometry(m);
+    let (_, vols) = cell_geometry(m, &fc, &fa);
+    let zone_vol = |name: &str| -> f64 {
+        let z = m.cell_zones.iter().find(|z| z.name == name).unwrap();
+        z.cells.iter().map(|&c| vols[c as usize]).sum()
+    };
+    let o = hexdom::geom::DVec3::ZERO;
+    let ell =
+        hexdom::surface::shapes::ellipsoid(o, hexdom::geom::DVec3::new(2.0, 1.0, 1.0), 0.2, "e")
+            .unwrap();
+    let sph = hexdom::surface::shapes::icosphere(o, 0.5, 0.1, "s").unwrap();
+    let (ve, vs) = (signed_volume(&ell), signed_volume(&sph));
+    let (vo, vi) = (zone_vol("outer"), zone_vol("inner"));
+    assert!(((vi - vs) / vs).abs() < 1e-9, "inner {vi} vs {vs}");
+    assert!(
+        ((vo - (ve - vs)) / (ve - vs)).abs() < 1e-9,
+        "outer {vo} vs {}",
+        ve - vs
+    );
+    assert_mesh_ok(&dir.path().join("case"), &[]);
+}
+
+#[test]
+fn multi_region_layout_passes_checkmesh_all_regions() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!("{FIG1}\n[output]\nlayout = \"regions\"\n");
+    mesh_case(&text, dir.path());
+    let case = dir.path().join("case");
+    assert!(case.join("constant/regionProperties").exists());
+    assert!(case.join("constant/outer/polyMesh/faces").exists());
+    let out = assert_mesh_ok(&case, &["-allRegions"]);
+    assert_eq!(out.matches("Mesh OK").count(), 2, "{out}");
+}
