@@ -111,6 +111,7 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         ),
     );
 
+    check_closed(lc, &surface)?;
     let set = regions::find_regions(&surface)
         .with_context(|| "finding the regions the surface bounds")?;
     let targets = select_regions(lc, &surface, &set)?;
@@ -205,6 +206,30 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         regions: summaries,
         report,
     })
+}
+
+/// Without a domain box to close it, an open surface bounds nothing: say
+/// where it is open.
+fn check_closed(lc: &LoadedCase, surface: &Surface) -> anyhow::Result<()> {
+    if lc.case.domain.is_some() || surface.triangles.is_empty() {
+        return Ok(());
+    }
+    let topo = crate::surface::topology::Topology::build(surface);
+    if let Some(&e) = topo.open_edges.first() {
+        let [a, b] = topo.edge_points(surface, e);
+        bail!(
+            "{}: the surface is open ({} open edges, e.g. from ({:.4}, {:.4}, {:.4}) to ({:.4}, {:.4}, {:.4})) and there is no [domain] box to close it; close the surface (see `hexdom info`) or add a [domain]",
+            lc.path.display(),
+            topo.open_edges.len(),
+            a.x,
+            a.y,
+            a.z,
+            b.x,
+            b.y,
+            b.z
+        );
+    }
+    Ok(())
 }
 
 /// The regions to mesh: those named in the case (by a point), or every
