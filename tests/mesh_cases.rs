@@ -309,3 +309,67 @@ fn existing_case_is_kept_unless_overwrite() {
         .collect();
     assert_eq!(names, vec!["c".to_string()]);
 }
+
+#[test]
+fn renumbering_shrinks_bandwidth() {
+    // A 6x6x6 block whose cells come in a scrambled order.
+    let n = 6i64;
+    let mut cells: Vec<[i64; 3]> = Vec::new();
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                cells.push([i, j, k]);
+            }
+        }
+    }
+    let mut state = 12345u64;
+    for i in (1..cells.len()).rev() {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        cells.swap(i, (state >> 33) as usize % (i + 1));
+    }
+    let mut soup = CellSoup::new();
+    let mut lat = Lattice::new(1.0);
+    let pf = box_patches([0; 3], [n; 3]);
+    for c in &cells {
+        add_box(
+            &mut soup,
+            &mut lat,
+            *c,
+            [c[0] + 1, c[1] + 1, c[2] + 1],
+            &[],
+            &pf,
+            0,
+        );
+    }
+    let bandwidth = |m: &PolyMesh| {
+        (0..m.n_internal_faces())
+            .map(|f| m.neighbour[f] - m.owner[f])
+            .max()
+            .unwrap()
+    };
+    let plain = build_polymesh(&soup, &box_patch_specs(), &[]).unwrap();
+    let opts = hexdom::mesh::BuildOptions {
+        renumber: true,
+        ..Default::default()
+    };
+    let names = ["all".to_string()];
+    let rcm = hexdom::mesh::build_polymesh_with(&soup, &box_patch_specs(), &names, &opts).unwrap();
+    let (b0, b1) = (bandwidth(&plain), bandwidth(&rcm));
+    // RCM on an n^3 grid keeps the bandwidth near one layer of cells.
+    assert!(
+        b1 <= (2 * n * n) as u32 && b1 < b0,
+        "bandwidth {b0} -> {b1}"
+    );
+    let mut zone = rcm.cell_zones[0].cells.clone();
+    zone.sort();
+    assert_eq!(zone, (0..216).collect::<Vec<u32>>());
+    let report = QualityReport::new(&rcm);
+    assert!(report.failed_hard_checks().is_empty(), "{report}");
+    assert!((report.total_volume - 216.0).abs() < 1e-9);
+    let dir = tempfile::tempdir().unwrap();
+    let case = dir.path().join("rcm");
+    write_case(&case, &rcm, &WriteOptions::default()).unwrap();
+    assert!(parse_check_mesh(&check_mesh(&case, None)).mesh_ok);
+}

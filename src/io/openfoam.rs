@@ -251,16 +251,22 @@ fn put_ascii_labels(out: &mut File, labels: &[u32]) -> Result<(), IoError> {
 /// Writes `constant/polyMesh` (or a region's) into `dir`.
 pub fn write_polymesh(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<(), IoError> {
     fs::create_dir_all(dir).map_err(|e| IoError::io(dir, e))?;
-    let location = dir
+    // The FoamFile location: the path from `constant` on (as OpenFOAM writes it).
+    let comps: Vec<String> = dir
         .components()
-        .rev()
-        .take(2)
-        .collect::<Vec<_>>()
-        .into_iter()
-        .rev()
         .map(|c| c.as_os_str().to_string_lossy().to_string())
-        .collect::<Vec<_>>()
-        .join("/");
+        .collect();
+    let from = comps
+        .iter()
+        .rposition(|c| c == "constant")
+        .unwrap_or(comps.len().saturating_sub(2));
+    let location = comps[from..].join("/");
+    if let Some(p) = mesh.points.iter().position(|p| !p.is_finite()) {
+        return Err(IoError::Invalid(format!(
+            "point {p} is not finite: ({} {} {})",
+            mesh.points[p].x, mesh.points[p].y, mesh.points[p].z
+        )));
+    }
     let note = format!(
         "nPoints:{}  nCells:{}  nFaces:{}  nInternalFaces:{}",
         mesh.points.len(),

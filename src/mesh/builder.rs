@@ -32,6 +32,10 @@ pub struct FaceZoneInput<'a> {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct BuildOptions<'a> {
     pub face_zones: Option<FaceZoneInput<'a>>,
+    /// Renumber cells by reverse Cuthill–McKee to make the owner–neighbour
+    /// bandwidth small (off: cells keep the soup's order, which is already
+    /// local for Morton-ordered octree output).
+    pub renumber: bool,
 }
 
 /// Why a soup could not be turned into a mesh. Every variant says where.
@@ -143,6 +147,18 @@ pub fn build_polymesh_with(
 
     let partner = match_faces(soup, &face_cell, patches)?;
     check_closed(soup, &partner, &face_cell)?;
+    let perm = if opts.renumber {
+        let old_of_new = reverse_cuthill_mckee(soup, &partner, &face_cell);
+        let mut new_of_old = vec![0u32; n_cells];
+        for (n, &o) in old_of_new.iter().enumerate() {
+            new_of_old[o as usize] = n as u32;
+        }
+        Some((old_of_new, new_of_old))
+    } else {
+        None
+    };
+    let old = |c: usize| perm.as_ref().map_or(c, |p| p.0[c] as usize);
+    let new = |c: u32| perm.as_ref().map_or(c, |p| p.1[c as usize]);
 
     // Internal faces in upper-triangular order come straight from walking
     // cells in order and sorting each cell's higher neighbours.
@@ -156,12 +172,12 @@ pub fn build_polymesh_with(
             let mut local = Vec::new();
             for c in b * BLOCK..((b + 1) * BLOCK).min(n_cells) {
                 local.clear();
-                for f in soup.cell_faces(c) {
+                for f in soup.cell_faces(old(c)) {
                     let p = partner[f].load(Ordering::Relaxed);
                     if p == u32::MAX {
                         boundary.push((soup.face_patch[f], f as u32));
                     } else {
-                        let nc = face_cell[p as usize];
+                        let nc = new(face_cell[p as usize]);
                         if nc as usize > c {
                             local.push((nc, f as u32));
                         }
@@ -273,7 +289,10 @@ pub fn build_polymesh_with(
             }
         });
     }
-    let owner: Vec<u32> = order.par_iter().map(|&f| face_cell[f as usize]).collect();
+    let owner: Vec<u32> = order
+        .par_iter()
+        .map(|&f| new(face_cell[f as usize]))
+        .collect();
 
     let cell_zones = if zone_names.is_empty() {
         Vec::new()
@@ -285,8 +304,8 @@ pub fn build_polymesh_with(
                 cells: Vec::new(),
             })
             .collect();
-        for (c, &z) in soup.cell_zone.iter().enumerate() {
-            zones[z as usize].cells.push(c as u32);
+        for c in 0..n_cells {
+            zones[soup.cell_zone[old(c)] as usize].cells.push(c as u32);
         }
         zones
     };
@@ -621,6 +640,52 @@ fn check_closed(
             }
             Ok(())
         })
+}
+
+/// Reverse Cuthill–McKee order of the cells (returns old id per new id):
+/// breadth-first from a lowest-degree cell of each connected part, visiting
+/// neighbours by increasing degree, then reversed.
+fn reverse_cuthill_mckee(soup: &CellSoup, partner: &[AtomicU32], face_cell: &[u32]) -> Vec<u32> {
+    let n = soup.n_cells();
+    let nbrs = |c: usize| {
+        soup.cell_faces(c).filter_map(|f| {
+            let p = partner[f].load(Ordering::Relaxed);
+            (p != u32::MAX).then(|| face_cell[p as usize])
+        })
+    };
+    let degree: Vec<u32> = (0..n)
+        .into_par_iter()
+        .map(|c| nbrs(c).count() as u32)
+        .collect();
+    let mut seeds: Vec<u32> = (0..n as u32).collect();
+    seeds.par_sort_by_key(|&c| (degree[c as usize], c));
+    let mut visited = vec![false; n];
+    let mut order: Vec<u32> = Vec::with_capacity(n);
+    let mut local: Vec<u32> = Vec::new();
+    for &s in &seeds {
+        if visited[s as usize] {
+            continue;
+        }
+        visited[s as usize] = true;
+        let mut head = order.len();
+        order.push(s);
+        while head < order.len() {
+            let c = order[head] as usize;
+            head += 1;
+            local.clear();
+            local.extend(nbrs(c).filter(|&x| !visited[x as usize]));
+            local.sort_unstable_by_key(|&x| (degree[x as usize], x));
+            local.dedup();
+            for &x in &local {
+                if !visited[x as usize] {
+                    visited[x as usize] = true;
+                    order.push(x);
+                }
+            }
+        }
+    }
+    order.reverse();
+    order
 }
 
 fn build_face_zones(

@@ -359,6 +359,8 @@ pub struct QualityReport {
     pub n_cell_zones: usize,
     pub n_face_zones: usize,
     pub shapes: ShapeCounts,
+    /// Polyhedra by number of faces: (faces, cells), increasing.
+    pub polyhedra_by_faces: Vec<(usize, usize)>,
     pub bbox: (DVec3, DVec3),
     pub n_unused_points: usize,
     pub n_bad_face_vertices: usize,
@@ -400,9 +402,26 @@ impl QualityReport {
     /// Checks `mesh` against `t`.
     pub fn with_thresholds(mesh: &PolyMesh, t: Thresholds) -> QualityReport {
         let m = Metrics::compute(mesh);
+        let all_shapes = cell_shapes(mesh);
+        let polyhedra_by_faces = {
+            let mut nf = vec![0usize; mesh.n_cells];
+            for &o in &mesh.owner {
+                nf[o as usize] += 1;
+            }
+            for &n in &mesh.neighbour {
+                nf[n as usize] += 1;
+            }
+            let mut hist = std::collections::BTreeMap::new();
+            for (c, sh) in all_shapes.iter().enumerate() {
+                if *sh == CellShape::Polyhedron {
+                    *hist.entry(nf[c]).or_insert(0usize) += 1;
+                }
+            }
+            hist.into_iter().collect()
+        };
         let shapes = {
             let mut s = ShapeCounts::default();
-            for sh in cell_shapes(mesh) {
+            for sh in all_shapes {
                 match sh {
                     CellShape::Hex => s.hex += 1,
                     CellShape::Prism => s.prism += 1,
@@ -534,6 +553,7 @@ impl QualityReport {
             n_cell_zones: mesh.cell_zones.len(),
             n_face_zones: mesh.face_zones.len(),
             shapes,
+            polyhedra_by_faces,
             bbox: (lo, hi),
             n_unused_points,
             n_bad_face_vertices,
@@ -729,6 +749,13 @@ impl fmt::Display for QualityReport {
         writeln!(out, "    tet wedges:    {}", s.tet_wedge)?;
         writeln!(out, "    tetrahedra:    {}", s.tet)?;
         writeln!(out, "    polyhedra:     {}", s.polyhedron)?;
+        if !self.polyhedra_by_faces.is_empty() {
+            writeln!(out, "    Breakdown of polyhedra by number of faces:")?;
+            writeln!(out, "        faces   number of cells")?;
+            for (f, n) in &self.polyhedra_by_faces {
+                writeln!(out, "{f:>13}   {n}")?;
+            }
+        }
         writeln!(out)?;
         writeln!(out, "Checking topology...")?;
         let ok = |b: bool| if b { "OK" } else { "FAILED" };
