@@ -141,10 +141,12 @@ fn hanging_nodes_on_faces_and_edges() {
     let mut soup = hanging();
     let before = soup.face_verts.len();
     let inserted = zip_soup(&mut soup);
-    // B1: four mid-edge points into its four faces around the split face;
-    // B2: one on its x = 1 face and one on its bottom; B3: four around its
-    // split bottom... and the small cells' faces stay as they are.
-    assert!(inserted > 0 && soup.face_verts.len() == before + inserted);
+    // B1 gets the four mid-edge points of its split face into the four
+    // faces around it; B2 gets (1, 0.5, 1) into its x = 1 face and its
+    // bottom; B3 gets its split bottom's four mid-edge points into its
+    // four sides. The small cells' faces stay as they are.
+    assert_eq!(inserted, 10);
+    assert_eq!(soup.face_verts.len(), before + inserted);
     let shapes = ShapeCounts {
         hex: 8,
         polyhedron: 3,

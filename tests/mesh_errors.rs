@@ -224,6 +224,7 @@ fn face_zones_keep_orientation() {
     }
     let names = vec!["mid".to_string()];
     let opts = BuildOptions {
+        renumber: false,
         face_zones: Some(FaceZoneInput {
             names: &names,
             face_zone: &fz,

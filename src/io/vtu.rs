@@ -346,16 +346,17 @@ pub fn write_vtu(
 
     let file = std::fs::File::create(path).map_err(|e| IoError::io(path, e))?;
     let mut w = std::io::BufWriter::new(file);
-    let mut put = |b: &[u8]| w.write_all(b).map_err(|e| IoError::io(path, e));
-    put(xml.as_bytes())?;
-    if enc == Encoding::Raw {
-        put(b"  <AppendedData encoding=\"raw\">\n   _")?;
-        put(&arrays.appended)?;
-        put(b"\n  </AppendedData>\n")?;
-    }
-    put(b"</VTKFile>\n")?;
-    drop(put);
-    w.flush().map_err(|e| IoError::io(path, e))
+    let mut body = || -> std::io::Result<()> {
+        w.write_all(xml.as_bytes())?;
+        if enc == Encoding::Raw {
+            w.write_all(b"  <AppendedData encoding=\"raw\">\n   _")?;
+            w.write_all(&arrays.appended)?;
+            w.write_all(b"\n  </AppendedData>\n")?;
+        }
+        w.write_all(b"</VTKFile>\n")?;
+        w.flush()
+    };
+    body().map_err(|e| IoError::io(path, e))
 }
 
 #[cfg(test)]

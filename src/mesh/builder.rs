@@ -164,7 +164,9 @@ pub fn build_polymesh_with(
     // cells in order and sorting each cell's higher neighbours.
     const BLOCK: usize = 4096;
     let n_blocks = n_cells.div_ceil(BLOCK);
-    let blocks: Vec<(Vec<(u32, u32)>, Vec<(u32, u32)>)> = (0..n_blocks)
+    // Per block of cells: (neighbour, soup face) internal, (patch, soup face) boundary.
+    type Block = (Vec<(u32, u32)>, Vec<(u32, u32)>);
+    let blocks: Vec<Block> = (0..n_blocks)
         .into_par_iter()
         .map(|b| {
             let mut internal = Vec::new();
