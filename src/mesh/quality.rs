@@ -696,7 +696,7 @@ pub fn g(x: f64) -> String {
     let (mant, exp) = s.split_once('e').unwrap();
     let exp: i32 = exp.parse().unwrap();
     let _ = e;
-    if !(-5..6).contains(&exp) {
+    if !(-4..6).contains(&exp) {
         let mant = strip_zeros(mant);
         format!(
             "{}e{}{:02}",
