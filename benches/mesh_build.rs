@@ -15,6 +15,18 @@ fn peak_bytes() -> Option<u64> {
     Some(kb * 1024)
 }
 
+/// CPU time (user + system, all threads) in seconds, from /proc/self/stat;
+/// unlike wall time it does not grow when other processes load the machine.
+fn cpu_secs() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the command name (which is in parentheses).
+    let rest = s.rsplit_once(')').map_or("", |r| r.1);
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
+    // utime and stime are fields 14 and 15 (1-based), i.e. 11 and 12 here.
+    (ticks(11) + ticks(12)) / 100.0
+}
+
 fn uniform_soup(n: usize) -> CellSoup {
     let mut soup = CellSoup::new();
     let id = |i: usize, j: usize, k: usize| (i + (n + 1) * (j + (n + 1) * k)) as u32;
@@ -63,9 +75,11 @@ fn main() {
     let after_soup = peak_bytes().unwrap_or(0);
 
     let t = Instant::now();
+    let c0 = cpu_secs();
     let mesh = build_polymesh(&soup, &[PatchSpec::new("walls", PatchKind::Wall)], &[])
         .expect("uniform mesh builds");
     let t_build = t.elapsed().as_secs_f64();
+    let cpu_build = cpu_secs() - c0;
     let after_build = peak_bytes().unwrap_or(0);
     drop(soup);
 
@@ -74,6 +88,7 @@ fn main() {
     for format in [Format::Binary, Format::Ascii] {
         let case = dir.join(format!("{format:?}"));
         let t = Instant::now();
+        let c0 = cpu_secs();
         write_case(
             &case,
             &mesh,
@@ -84,7 +99,7 @@ fn main() {
             },
         )
         .expect("case written");
-        t_write.push((format, t.elapsed().as_secs_f64()));
+        t_write.push((format, t.elapsed().as_secs_f64(), cpu_secs() - c0));
     }
     let _ = std::fs::remove_dir_all(&dir);
     let mesh_bytes = mesh.points.len() * 24
@@ -101,13 +116,27 @@ fn main() {
     );
     println!("soup:   {:.3} s", t_soup);
     println!(
-        "build:  {:.3} s  = {:.3e} cells/s",
+        "build:  {:.3} s wall = {:.3e} cells/s; {:.3} s CPU (all threads)",
         t_build,
-        cells / t_build
+        cells / t_build,
+        cpu_build
     );
-    for (f, s) in t_write {
-        println!("write {:?}: {:.3} s  = {:.3e} cells/s", f, s, cells / s);
+    for (f, s, cpu) in t_write {
+        println!(
+            "write {:?}: {:.3} s wall = {:.3e} cells/s; {:.3} s CPU",
+            f,
+            s,
+            cells / s,
+            cpu
+        );
     }
+    println!(
+        "threads: {}; load average: {}",
+        rayon::current_num_threads(),
+        std::fs::read_to_string("/proc/loadavg")
+            .unwrap_or_default()
+            .trim()
+    );
     println!(
         "memory: final mesh arrays {:.0} B/cell; peak RSS after soup {:.0} B/cell, after build {:.0} B/cell (soup + mesh + builder scratch)",
         mesh_bytes as f64 / cells,

@@ -134,7 +134,11 @@ pub fn build_polymesh_with(
     zone_names: &[String],
     opts: &BuildOptions,
 ) -> Result<PolyMesh, MeshError> {
+    let t0 = std::time::Instant::now();
+    let lap =
+        |phase: &str| tracing::debug!(phase, secs = t0.elapsed().as_secs_f64(), "build_polymesh");
     validate(soup, patches, zone_names, opts)?;
+    lap("validate");
     let n_faces = soup.n_faces();
     let n_cells = soup.n_cells();
 
@@ -145,8 +149,11 @@ pub fn build_polymesh_with(
         }
     }
 
+    lap("face_cell");
     let partner = match_faces(soup, &face_cell, patches)?;
+    lap("match");
     check_closed(soup, &partner, &face_cell)?;
+    lap("closed");
     let perm = if opts.renumber {
         let old_of_new = reverse_cuthill_mckee(soup, &partner, &face_cell);
         let mut new_of_old = vec![0u32; n_cells];
@@ -191,6 +198,7 @@ pub fn build_polymesh_with(
             (internal, boundary)
         })
         .collect();
+    lap("blocks");
     let n_internal: usize = blocks.iter().map(|b| b.0.len()).sum();
     let n_boundary: usize = blocks.iter().map(|b| b.1.len()).sum();
     let n_out = n_internal + n_boundary;
@@ -245,6 +253,7 @@ pub fn build_polymesh_with(
     order.extend_from_slice(&bnd);
     drop(bnd);
 
+    lap("order");
     // Drop unused points (checkMesh rejects them), keeping their order.
     let mut point_map = vec![u32::MAX; soup.points.len()];
     for &f in &order {
@@ -291,6 +300,7 @@ pub fn build_polymesh_with(
             }
         });
     }
+    lap("verts");
     let owner: Vec<u32> = order
         .par_iter()
         .map(|&f| new(face_cell[f as usize]))
@@ -411,38 +421,41 @@ fn validate(
         }
     }
     let n_points = soup.points.len();
-    (0..n_cells).into_par_iter().try_for_each(|c| {
-        for f in soup.cell_faces(c) {
-            let verts = soup.face(f);
-            let bad = |why: String| MeshError::DegenerateFace {
-                cell: c as u32,
-                face: (f - soup.cell_start[c] as usize) as u32,
-                why,
-                at: describe_face(soup, f),
-            };
-            if verts.len() < 3 {
-                return Err(bad(format!("{} vertices", verts.len())));
-            }
-            if let Some(&v) = verts.iter().find(|&&v| v as usize >= n_points) {
-                return Err(bad(format!("vertex {v} but only {n_points} points")));
-            }
-            for i in 0..verts.len() {
-                if verts[i + 1..].contains(&verts[i]) {
-                    return Err(bad(format!("vertex {} repeated", verts[i])));
-                }
-            }
-            let p = soup.face_patch[f];
-            if p != NO_PATCH && p as usize >= patches.len() {
-                return Err(MeshError::BadPatch {
+    (0..n_cells)
+        .into_par_iter()
+        .with_min_len(1024)
+        .try_for_each(|c| {
+            for f in soup.cell_faces(c) {
+                let verts = soup.face(f);
+                let bad = |why: String| MeshError::DegenerateFace {
                     cell: c as u32,
                     face: (f - soup.cell_start[c] as usize) as u32,
-                    patch: p,
-                    n_patches: patches.len(),
-                });
+                    why,
+                    at: describe_face(soup, f),
+                };
+                if verts.len() < 3 {
+                    return Err(bad(format!("{} vertices", verts.len())));
+                }
+                if let Some(&v) = verts.iter().find(|&&v| v as usize >= n_points) {
+                    return Err(bad(format!("vertex {v} but only {n_points} points")));
+                }
+                for i in 0..verts.len() {
+                    if verts[i + 1..].contains(&verts[i]) {
+                        return Err(bad(format!("vertex {} repeated", verts[i])));
+                    }
+                }
+                let p = soup.face_patch[f];
+                if p != NO_PATCH && p as usize >= patches.len() {
+                    return Err(MeshError::BadPatch {
+                        cell: c as u32,
+                        face: (f - soup.cell_start[c] as usize) as u32,
+                        patch: p,
+                        n_patches: patches.len(),
+                    });
+                }
             }
-        }
-        Ok(())
-    })
+            Ok(())
+        })
 }
 
 /// Position of `b` relative to `a`: `Some(true)` when `b` is `a` reversed
