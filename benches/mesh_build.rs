@@ -64,6 +64,11 @@ fn uniform_soup(n: usize) -> CellSoup {
 }
 
 fn main() {
+    // Builder phase timings with RUST_LOG=hexdom=debug.
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        .with_writer(std::io::stderr)
+        .init();
     let n: usize = std::env::var("HEXDOM_BENCH_N")
         .ok()
         .and_then(|s| s.parse().ok())

@@ -152,7 +152,6 @@ pub fn build_polymesh_with(
     lap("face_cell");
     let partner = match_faces(soup, &face_cell, patches)?;
     lap("match");
-    check_closed(soup, &partner, &face_cell)?;
     lap("closed");
     let perm = if opts.renumber {
         let old_of_new = reverse_cuthill_mckee(soup, &partner, &face_cell);
@@ -175,7 +174,7 @@ pub fn build_polymesh_with(
     type Block = (Vec<(u32, u32)>, Vec<(u32, u32)>);
     let blocks: Vec<Block> = (0..n_blocks)
         .into_par_iter()
-        .map(|b| {
+        .map(|b| -> Result<Block, MeshError> {
             let mut internal = Vec::new();
             let mut boundary = Vec::new();
             let mut local = Vec::new();
@@ -184,6 +183,14 @@ pub fn build_polymesh_with(
                 for f in soup.cell_faces(old(c)) {
                     let p = partner[f].load(Ordering::Relaxed);
                     if p == u32::MAX {
+                        if soup.face_patch[f] == NO_PATCH {
+                            let c = old(c);
+                            return Err(MeshError::Unmatched {
+                                cell: c as u32,
+                                face: (f - soup.cell_start[c] as usize) as u32,
+                                at: describe_face(soup, f),
+                            });
+                        }
                         boundary.push((soup.face_patch[f], f as u32));
                     } else {
                         let nc = new(face_cell[p as usize]);
@@ -195,9 +202,9 @@ pub fn build_polymesh_with(
                 local.sort_unstable();
                 internal.extend_from_slice(&local);
             }
-            (internal, boundary)
+            Ok((internal, boundary))
         })
-        .collect();
+        .collect::<Result<_, _>>()?;
     lap("blocks");
     let n_internal: usize = blocks.iter().map(|b| b.0.len()).sum();
     let n_boundary: usize = blocks.iter().map(|b| b.1.len()).sum();
@@ -424,7 +431,7 @@ fn validate(
     (0..n_cells)
         .into_par_iter()
         .with_min_len(1024)
-        .try_for_each(|c| {
+        .try_for_each_init(Vec::new, |edges, c| {
             for f in soup.cell_faces(c) {
                 let verts = soup.face(f);
                 let bad = |why: String| MeshError::DegenerateFace {
@@ -454,7 +461,7 @@ fn validate(
                     });
                 }
             }
-            Ok(())
+            check_cell_closed(soup, c, edges)
         })
 }
 
@@ -471,6 +478,17 @@ fn cyclic_relation(a: &[u32], b: &[u32]) -> Option<bool> {
     } else {
         None
     }
+}
+
+/// A hash of a face's vertex set that does not depend on vertex order.
+#[inline]
+fn fingerprint(verts: &[u32]) -> u64 {
+    let mut h = (verts.len() as u64) << 56;
+    for &v in verts {
+        let x = (v as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        h = h.wrapping_add(x ^ (x >> 29));
+    }
+    h
 }
 
 /// Returns for every soup face the soup face it is matched with, or
@@ -503,158 +521,180 @@ fn match_faces(
     }
 
     let partner: Vec<AtomicU32> = (0..n_faces).map(|_| AtomicU32::new(u32::MAX)).collect();
-    struct Scratch {
-        keys: Vec<u32>,
-        start: Vec<usize>,
-        idx: Vec<usize>,
-    }
+
+    // Settles one class of faces with equal vertex sets.
+    let settle = |group: &[u32]| -> Result<(), MeshError> {
+        if group.len() > 2 {
+            return Err(MeshError::SharedByMany {
+                cells: group.iter().map(|&f| face_cell[f as usize]).collect(),
+                at: describe_face(soup, group[0] as usize),
+            });
+        }
+        if group.len() < 2 {
+            return Ok(());
+        }
+        let (f, h) = (group[0] as usize, group[1] as usize);
+        let (a, b) = (face_cell[f], face_cell[h]);
+        if a == b {
+            return Err(MeshError::FaceTwice {
+                cell: a,
+                at: describe_face(soup, f),
+            });
+        }
+        let (lo, hi) = (a.min(b), a.max(b));
+        match cyclic_relation(soup.face(f), soup.face(h)) {
+            Some(true) => {}
+            Some(false) => {
+                return Err(MeshError::SameOrientation {
+                    a: lo,
+                    b: hi,
+                    at: describe_face(soup, f),
+                })
+            }
+            None => {
+                return Err(MeshError::OrderMismatch {
+                    a: lo,
+                    b: hi,
+                    at: describe_face(soup, f),
+                })
+            }
+        }
+        for x in [f, h] {
+            let pl = soup.face_patch[x];
+            if pl != NO_PATCH {
+                return Err(MeshError::MatchedWithPatch {
+                    a: lo,
+                    b: hi,
+                    patch: patches[pl as usize].name.clone(),
+                    at: describe_face(soup, x),
+                });
+            }
+        }
+        partner[f].store(h as u32, Ordering::Relaxed);
+        partner[h].store(f as u32, Ordering::Relaxed);
+        Ok(())
+    };
+    let same_set = |f: u32, g: u32| {
+        let (a, b) = (soup.face(f as usize), soup.face(g as usize));
+        // Faces have distinct vertices (validated), so containment suffices.
+        a.len() == b.len() && a.iter().all(|v| b.contains(v))
+    };
+
     (0..n_points)
         .into_par_iter()
         .with_min_len(4096)
         .try_for_each_init(
-            || Scratch {
-                keys: Vec::new(),
-                start: Vec::new(),
-                idx: Vec::new(),
-            },
-            |s, p| {
+            || (Vec::<(u64, u32)>::new(), Vec::<(Vec<u32>, u32)>::new()),
+            |(keyed, exact), p| {
                 let faces = &by_min[bucket_start[p] as usize..bucket_start[p + 1] as usize];
                 if faces.len() < 2 {
                     return Ok(());
                 }
-                s.keys.clear();
-                s.start.clear();
-                s.idx.clear();
-                for &f in faces {
-                    s.start.push(s.keys.len());
-                    let k0 = s.keys.len();
-                    s.keys.extend_from_slice(soup.face(f as usize));
-                    s.keys[k0..].sort_unstable();
-                }
-                s.start.push(s.keys.len());
-                s.idx.extend(0..faces.len());
-                let key = |i: usize| &s.keys[s.start[i]..s.start[i + 1]];
-                let mut idx = std::mem::take(&mut s.idx);
-                idx.sort_unstable_by(|&i, &j| key(i).cmp(key(j)));
+                // An order-free fingerprint of each vertex set groups the
+                // candidates; sets are then compared exactly.
+                keyed.clear();
+                keyed.extend(
+                    faces
+                        .iter()
+                        .map(|&f| (fingerprint(soup.face(f as usize)), f)),
+                );
+                keyed.sort_unstable();
                 let mut g = 0;
-                while g < idx.len() {
+                let mut group: Vec<u32> = Vec::with_capacity(4);
+                while g < keyed.len() {
                     let mut e = g + 1;
-                    while e < idx.len() && key(idx[e]) == key(idx[g]) {
+                    while e < keyed.len() && keyed[e].0 == keyed[g].0 {
                         e += 1;
                     }
-                    let group = &idx[g..e];
-                    if group.len() > 2 {
-                        let f0 = faces[group[0]] as usize;
-                        return Err(MeshError::SharedByMany {
-                            cells: group
-                                .iter()
-                                .map(|&i| face_cell[faces[i] as usize])
-                                .collect(),
-                            at: describe_face(soup, f0),
-                        });
-                    }
-                    if group.len() == 2 {
-                        let (f, h) = (faces[group[0]] as usize, faces[group[1]] as usize);
-                        let (a, b) = (face_cell[f], face_cell[h]);
-                        if a == b {
-                            return Err(MeshError::FaceTwice {
-                                cell: a,
-                                at: describe_face(soup, f),
-                            });
+                    let run = &keyed[g..e];
+                    if run.iter().all(|&(_, f)| same_set(f, run[0].1)) {
+                        group.clear();
+                        group.extend(run.iter().map(|&(_, f)| f));
+                        settle(&group)?;
+                    } else {
+                        // Fingerprint collision: split the run by sorted sets.
+                        exact.clear();
+                        for &(_, f) in run {
+                            let mut k = soup.face(f as usize).to_vec();
+                            k.sort_unstable();
+                            exact.push((k, f));
                         }
-                        match cyclic_relation(soup.face(f), soup.face(h)) {
-                            Some(true) => {}
-                            Some(false) => {
-                                return Err(MeshError::SameOrientation {
-                                    a: a.min(b),
-                                    b: a.max(b),
-                                    at: describe_face(soup, f),
-                                })
+                        exact.sort();
+                        let mut i = 0;
+                        while i < exact.len() {
+                            let mut j = i + 1;
+                            while j < exact.len() && exact[j].0 == exact[i].0 {
+                                j += 1;
                             }
-                            None => {
-                                return Err(MeshError::OrderMismatch {
-                                    a: a.min(b),
-                                    b: a.max(b),
-                                    at: describe_face(soup, f),
-                                })
-                            }
+                            group.clear();
+                            group.extend(exact[i..j].iter().map(|x| x.1));
+                            settle(&group)?;
+                            i = j;
                         }
-                        for x in [f, h] {
-                            let pl = soup.face_patch[x];
-                            if pl != NO_PATCH {
-                                return Err(MeshError::MatchedWithPatch {
-                                    a: a.min(b),
-                                    b: a.max(b),
-                                    patch: patches[pl as usize].name.clone(),
-                                    at: describe_face(soup, x),
-                                });
-                            }
-                        }
-                        partner[f].store(h as u32, Ordering::Relaxed);
-                        partner[h].store(f as u32, Ordering::Relaxed);
                     }
                     g = e;
                 }
-                s.idx = idx;
                 Ok(())
             },
         )?;
     Ok(partner)
 }
 
-/// Checks that every unmatched face has a patch and every cell is closed
-/// edge-wise (each directed edge has its reverse in the same cell, once).
-fn check_closed(
-    soup: &CellSoup,
-    partner: &[AtomicU32],
-    face_cell: &[u32],
-) -> Result<(), MeshError> {
-    let _ = face_cell;
-    (0..soup.n_cells())
-        .into_par_iter()
-        .with_min_len(1024)
-        .try_for_each_init(Vec::<u64>::new, |edges, c| {
-            edges.clear();
-            for f in soup.cell_faces(c) {
-                if partner[f].load(Ordering::Relaxed) == u32::MAX && soup.face_patch[f] == NO_PATCH
-                {
-                    return Err(MeshError::Unmatched {
-                        cell: c as u32,
-                        face: (f - soup.cell_start[c] as usize) as u32,
-                        at: describe_face(soup, f),
-                    });
-                }
-                let v = soup.face(f);
-                for i in 0..v.len() {
-                    let (a, b) = (v[i], v[(i + 1) % v.len()]);
-                    edges.push(((a as u64) << 32) | b as u64);
-                }
-            }
-            edges.sort_unstable();
-            let open = |from: u32, to: u32, why| MeshError::OpenCell {
-                cell: c as u32,
-                from,
-                to,
-                pa: soup.points[from as usize],
-                pb: soup.points[to as usize],
-                why,
-            };
-            for (i, &e) in edges.iter().enumerate() {
-                let (a, b) = ((e >> 32) as u32, e as u32);
-                if i + 1 < edges.len() && edges[i + 1] == e {
-                    return Err(open(a, b, "is used twice in the same direction"));
-                }
-                let rev = ((b as u64) << 32) | a as u64;
-                if edges.binary_search(&rev).is_err() {
-                    return Err(open(
-                        a,
-                        b,
-                        "has no reverse edge in another face of the cell",
-                    ));
-                }
-            }
-            Ok(())
+/// Checks that cell `c` is closed edge-wise: each directed edge of its
+/// faces has its reverse in another face of the cell, and no directed edge
+/// appears twice. `table` is scratch space (an open-addressing set).
+fn check_cell_closed(soup: &CellSoup, c: usize, table: &mut Vec<u64>) -> Result<(), MeshError> {
+    const EMPTY: u64 = u64::MAX;
+    let n_edges: usize = soup.cell_faces(c).map(|f| soup.face(f).len()).sum();
+    let bits = (2 * n_edges).next_power_of_two().trailing_zeros().max(4);
+    let mask = (1usize << bits) - 1;
+    table.clear();
+    table.resize(1 << bits, EMPTY);
+    let slot = |e: u64| (e.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - bits)) as usize;
+    let open = |e: u64, why| {
+        let (from, to) = ((e >> 32) as u32, e as u32);
+        MeshError::OpenCell {
+            cell: c as u32,
+            from,
+            to,
+            pa: soup.points[from as usize],
+            pb: soup.points[to as usize],
+            why,
+        }
+    };
+    let edges = || {
+        soup.cell_faces(c).flat_map(move |f| {
+            let v = soup.face(f);
+            (0..v.len()).map(move |i| ((v[i] as u64) << 32) | v[(i + 1) % v.len()] as u64)
         })
+    };
+    for e in edges() {
+        let mut i = slot(e);
+        loop {
+            if table[i] == EMPTY {
+                table[i] = e;
+                break;
+            }
+            if table[i] == e {
+                return Err(open(e, "is used twice in the same direction"));
+            }
+            i = (i + 1) & mask;
+        }
+    }
+    for e in edges() {
+        let r = e.rotate_left(32);
+        let mut i = slot(r);
+        loop {
+            if table[i] == r {
+                break;
+            }
+            if table[i] == EMPTY {
+                return Err(open(e, "has no reverse edge in another face of the cell"));
+            }
+            i = (i + 1) & mask;
+        }
+    }
+    Ok(())
 }
 
 /// Reverse Cuthill–McKee order of the cells (returns old id per new id):
