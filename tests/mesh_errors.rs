@@ -248,3 +248,48 @@ fn face_zones_keep_orientation() {
         mesh
     );
 }
+
+#[test]
+fn reads_what_openfoam_itself_writes() {
+    // OpenFOAM rewrites our ascii case in binary (foamFormatConvert), zones
+    // included; hexdom's reader must read OpenFOAM's own files back to the
+    // same mesh.
+    let soup = block_2x2x2();
+    let mut fz = vec![NO_ZONE; soup.n_faces()];
+    for c in [1usize, 3] {
+        for f in soup.cell_faces(c) {
+            if soup
+                .face(f)
+                .iter()
+                .all(|&p| soup.points[p as usize].x == 1.0)
+            {
+                fz[f] = 0;
+            }
+        }
+    }
+    let names = vec!["half".to_string()];
+    let opts = BuildOptions {
+        renumber: false,
+        face_zones: Some(FaceZoneInput {
+            names: &names,
+            face_zone: &fz,
+        }),
+    };
+    let mesh = build_polymesh_with(&soup, &box_patch_specs(), &["all".into()], &opts).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let case = dir.path().join("conv");
+    write_case(&case, &mesh, &WriteOptions::default()).unwrap();
+    let cd = case.join("system/controlDict");
+    let text = std::fs::read_to_string(&cd)
+        .unwrap()
+        .replace("writeFormat     ascii;", "writeFormat     binary;");
+    std::fs::write(&cd, text).unwrap();
+    run_foam("foamFormatConvert", &case, &["-constant"]);
+    let faces = std::fs::read(case.join("constant/polyMesh/faces")).unwrap();
+    assert!(
+        String::from_utf8_lossy(&faces).contains("format      binary"),
+        "not converted"
+    );
+    let back = hexdom::io::openfoam_read::read_polymesh(&case).unwrap();
+    assert_eq!(back, mesh);
+}

@@ -381,6 +381,26 @@ pub fn check_mesh(case: &Path, region: Option<&str>) -> String {
     stdout
 }
 
+/// Runs another OpenFOAM utility in `case` with `args`; panics (failing
+/// the test) when it is missing or fails. Returns its standard output.
+pub fn run_foam(tool: &str, case: &Path, args: &[&str]) -> String {
+    let mut cmd = Command::new(tool);
+    cmd.arg("-case").arg(case).args(args);
+    if std::env::var_os("WM_PROJECT_DIR").is_none() {
+        cmd.env("WM_PROJECT_DIR", "/usr/share/openfoam");
+    }
+    let out = cmd.output().unwrap_or_else(|e| {
+        panic!("could not run OpenFOAM's {tool} ({e}): install Debian's `openfoam` package")
+    });
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "{tool} failed:\n{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
+
 /// The figures of checkMesh's output that hexdom compares against.
 #[derive(Debug, Default)]
 pub struct CheckMeshFigures {
