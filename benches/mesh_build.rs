@@ -79,6 +79,14 @@ fn main() {
     let t_soup = t.elapsed().as_secs_f64();
     let after_soup = peak_bytes().unwrap_or(0);
 
+    // Zipping a conforming mesh inserts nothing; this is its cost.
+    let mut soup = soup;
+    let t = Instant::now();
+    let c0 = cpu_secs();
+    let inserted = hexdom::mesh::zip::zip_soup(&mut soup);
+    assert_eq!(inserted, 0);
+    let (t_zip, cpu_zip) = (t.elapsed().as_secs_f64(), cpu_secs() - c0);
+
     let t = Instant::now();
     let c0 = cpu_secs();
     let mesh = build_polymesh(&soup, &[PatchSpec::new("walls", PatchKind::Wall)], &[])
@@ -120,6 +128,12 @@ fn main() {
         mesh.n_faces()
     );
     println!("soup:   {:.3} s", t_soup);
+    println!(
+        "zip:    {:.3} s wall = {:.3e} cells/s; {:.3} s CPU (nothing to insert)",
+        t_zip,
+        cells / t_zip,
+        cpu_zip
+    );
     println!(
         "build:  {:.3} s wall = {:.3e} cells/s; {:.3} s CPU (all threads)",
         t_build,

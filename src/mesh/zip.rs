@@ -113,12 +113,16 @@ fn adjacency(soup: &CellSoup) -> (Vec<u32>, Vec<u32>) {
     let mut w = 0usize;
     for p in 0..n {
         let (s, e) = (count[p] as usize, count[p + 1] as usize);
-        let mut local: Vec<u32> = nbr[s..e].to_vec();
-        local.sort_unstable();
-        local.dedup();
-        for x in local {
-            nbr[w] = x;
-            w += 1;
+        // Compacting in place is safe: the write cursor never passes `s`.
+        nbr[s..e].sort_unstable();
+        let mut last = u32::MAX;
+        for i in s..e {
+            let x = nbr[i];
+            if x != last {
+                nbr[w] = x;
+                w += 1;
+                last = x;
+            }
         }
         out_start[p + 1] = w as u32;
     }
