@@ -6,7 +6,8 @@
 //! Zipping only adds points on edges: a big face beside four small faces is
 //! not one face, and the caller must split it into the four.
 //!
-//! Candidates for an edge `a -> b` are found by walking edges of the soup:
+//! Each undirected edge is examined once. Candidates for an edge `a - b`
+//! are found by walking edges of the soup:
 //! a hanging point on `ab` is the end of a chain of collinear edges of the
 //! smaller cells starting at `a` (or `b`), so only the points adjacent to
 //! `a`, then to those, are tested. Collinearity is exact (`orient2d` on
@@ -17,6 +18,7 @@ use super::cells::CellSoup;
 use crate::geom::predicates::orient2d_dropped;
 use glam::DVec3;
 use rayon::prelude::*;
+use rustc_hash::FxHashMap;
 
 /// Inserts hanging points into the faces of `soup` in place. Returns the
 /// number of points inserted (over all faces). Precondition: faces are
@@ -27,26 +29,69 @@ pub fn zip_soup(soup: &mut CellSoup) -> usize {
     let points = &soup.points;
     let n_faces = soup.n_faces();
 
+    // Each undirected edge once: the points strictly inside it, ordered
+    // from its lower to its higher end.
+    const PBLOCK: usize = 1 << 12;
+    let n_points = points.len();
+    let hanging: FxHashMap<u64, Vec<u32>> = (0..n_points.div_ceil(PBLOCK))
+        .into_par_iter()
+        .flat_map_iter(|blk| {
+            let mut found = Vec::new();
+            let mut on_edge: Vec<u32> = Vec::new();
+            let mut stack: Vec<u32> = Vec::new();
+            for a in blk * PBLOCK..((blk + 1) * PBLOCK).min(n_points) {
+                let (s, e) = (adj.0[a] as usize, adj.0[a + 1] as usize);
+                for &b in &adj.1[s..e] {
+                    // Each edge once: from its lower end, or from its
+                    // higher end when only that direction exists (an
+                    // unzipped cell's edge beside a split face).
+                    if (b as usize) < a {
+                        let (bs, be) = (adj.0[b as usize] as usize, adj.0[b as usize + 1] as usize);
+                        if adj.1[bs..be].binary_search(&(a as u32)).is_ok() {
+                            continue;
+                        }
+                    }
+                    on_edge.clear();
+                    points_on_edge(points, &adj, a as u32, b, &mut on_edge, &mut stack);
+                    if !on_edge.is_empty() {
+                        let (lo, hi) = ((a as u32).min(b), (a as u32).max(b));
+                        sort_along(points, lo, hi, &mut on_edge);
+                        found.push((((lo as u64) << 32) | hi as u64, on_edge.clone()));
+                    }
+                }
+            }
+            found
+        })
+        .collect();
+    drop(adj);
+    if hanging.is_empty() {
+        return 0;
+    }
+
     // Per face, the new vertex list if it changes.
     const BLOCK: usize = 1 << 14;
     let changed: Vec<Vec<(u32, Vec<u32>)>> = (0..n_faces.div_ceil(BLOCK))
         .into_par_iter()
         .map(|b| {
             let mut out = Vec::new();
-            let mut on_edge: Vec<u32> = Vec::new();
             for f in b * BLOCK..((b + 1) * BLOCK).min(n_faces) {
                 let verts = soup.face(f);
                 let mut new: Option<Vec<u32>> = None;
                 for i in 0..verts.len() {
                     let (a, c) = (verts[i], verts[(i + 1) % verts.len()]);
-                    on_edge.clear();
-                    points_on_edge(points, &adj, a, c, &mut on_edge);
-                    if !on_edge.is_empty() || new.is_some() {
+                    let key = ((a.min(c) as u64) << 32) | a.max(c) as u64;
+                    let on_edge = hanging.get(&key);
+                    if on_edge.is_some() || new.is_some() {
                         let nv = new.get_or_insert_with(|| verts[..i].to_vec());
                         nv.push(a);
-                        on_edge.retain(|v| !verts.contains(v));
-                        sort_along(points, a, c, &mut on_edge);
-                        nv.extend_from_slice(&on_edge);
+                        if let Some(pts) = on_edge {
+                            let fresh = |v: &&u32| !verts.contains(v);
+                            if a < c {
+                                nv.extend(pts.iter().filter(fresh));
+                            } else {
+                                nv.extend(pts.iter().rev().filter(fresh));
+                            }
+                        }
                     }
                 }
                 if let Some(nv) = new {
@@ -163,9 +208,11 @@ fn points_on_edge(
     a: u32,
     b: u32,
     out: &mut Vec<u32>,
+    stack: &mut Vec<u32>,
 ) {
     let (pa, pb) = (points[a as usize], points[b as usize]);
-    let mut stack = vec![a, b];
+    stack.clear();
+    stack.extend([a, b]);
     while let Some(p) = stack.pop() {
         let (s, e) = (adj.0[p as usize] as usize, adj.0[p as usize + 1] as usize);
         for &x in &adj.1[s..e] {
