@@ -375,3 +375,35 @@ fn renumbering_shrinks_bandwidth() {
     write_case(&case, &rcm, &WriteOptions::default()).unwrap();
     assert!(parse_check_mesh(&check_mesh(&case, None)).mesh_ok);
 }
+
+#[test]
+fn zipping_is_exact_on_sheared_meshes() {
+    // A shear with dyadic coefficients keeps every lattice point exact, so
+    // the hanging points stay exactly on the big cells' edges.
+    let shear = |p: glam::DVec3| glam::DVec3::new(p.x + 0.25 * p.y, p.y, p.z + 0.125 * p.x);
+    let mut soup = hanging();
+    for p in &mut soup.points {
+        *p = shear(*p);
+    }
+    let mut probe = soup.clone();
+    assert_eq!(zip_soup(&mut probe), 10);
+    let shapes = ShapeCounts {
+        hex: 8,
+        polyhedron: 3,
+        ..Default::default()
+    };
+    run_case("sheared", soup.clone(), &box_patch_specs(), 4.0, shapes);
+
+    // One hanging point moved off its edge by one ulp is not inserted, and
+    // the builder then reports the open cell instead of a wrong mesh.
+    let m = soup
+        .points
+        .iter()
+        .position(|p| *p == shear(glam::DVec3::new(1.0, 0.5, 0.0)))
+        .unwrap();
+    soup.points[m].y = f64::from_bits(soup.points[m].y.to_bits() + 1);
+    let n = zip_soup(&mut soup);
+    assert!(n < 10, "{n}");
+    let err = build_polymesh(&soup, &box_patch_specs(), &[]).unwrap_err();
+    assert!(err.to_string().contains("is open"), "{err}");
+}
