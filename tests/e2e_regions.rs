@@ -85,6 +85,8 @@ fn multi_region_layout_passes_checkmesh_all_regions() {
     let case = dir.path().join("case");
     assert!(case.join("constant/regionProperties").exists());
     assert!(case.join("constant/outer/polyMesh/faces").exists());
-    let out = assert_mesh_ok(&case, &["-allRegions"]);
-    assert_eq!(out.matches("Mesh OK").count(), 2, "{out}");
+    // OpenFOAM v1912's checkMesh has no -allRegions: check each region.
+    for region in ["outer", "inner"] {
+        assert_mesh_ok(&case, &["-region", region]);
+    }
 }

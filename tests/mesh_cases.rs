@@ -141,10 +141,12 @@ fn hanging_nodes_on_faces_and_edges() {
     let mut soup = hanging();
     let before = soup.face_verts.len();
     let inserted = zip_soup(&mut soup);
-    // B1: four mid-edge points into its four faces around the split face;
-    // B2: one on its x = 1 face and one on its bottom; B3: four around its
-    // split bottom... and the small cells' faces stay as they are.
-    assert!(inserted > 0 && soup.face_verts.len() == before + inserted);
+    // B1 gets the four mid-edge points of its split face into the four
+    // faces around it; B2 gets (1, 0.5, 1) into its x = 1 face and its
+    // bottom; B3 gets its split bottom's four mid-edge points into its
+    // four sides. The small cells' faces stay as they are.
+    assert_eq!(inserted, 10);
+    assert_eq!(soup.face_verts.len(), before + inserted);
     let shapes = ShapeCounts {
         hex: 8,
         polyhedron: 3,
@@ -308,4 +310,100 @@ fn existing_case_is_kept_unless_overwrite() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     assert_eq!(names, vec!["c".to_string()]);
+}
+
+#[test]
+fn renumbering_shrinks_bandwidth() {
+    // A 6x6x6 block whose cells come in a scrambled order.
+    let n = 6i64;
+    let mut cells: Vec<[i64; 3]> = Vec::new();
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                cells.push([i, j, k]);
+            }
+        }
+    }
+    let mut state = 12345u64;
+    for i in (1..cells.len()).rev() {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        cells.swap(i, (state >> 33) as usize % (i + 1));
+    }
+    let mut soup = CellSoup::new();
+    let mut lat = Lattice::new(1.0);
+    let pf = box_patches([0; 3], [n; 3]);
+    for c in &cells {
+        add_box(
+            &mut soup,
+            &mut lat,
+            *c,
+            [c[0] + 1, c[1] + 1, c[2] + 1],
+            &[],
+            &pf,
+            0,
+        );
+    }
+    let bandwidth = |m: &PolyMesh| {
+        (0..m.n_internal_faces())
+            .map(|f| m.neighbour[f] - m.owner[f])
+            .max()
+            .unwrap()
+    };
+    let plain = build_polymesh(&soup, &box_patch_specs(), &[]).unwrap();
+    let opts = hexdom::mesh::BuildOptions {
+        renumber: true,
+        ..Default::default()
+    };
+    let names = ["all".to_string()];
+    let rcm = hexdom::mesh::build_polymesh_with(&soup, &box_patch_specs(), &names, &opts).unwrap();
+    let (b0, b1) = (bandwidth(&plain), bandwidth(&rcm));
+    // RCM on an n^3 grid keeps the bandwidth near one layer of cells.
+    assert!(
+        b1 <= (2 * n * n) as u32 && b1 < b0,
+        "bandwidth {b0} -> {b1}"
+    );
+    let mut zone = rcm.cell_zones[0].cells.clone();
+    zone.sort();
+    assert_eq!(zone, (0..216).collect::<Vec<u32>>());
+    let report = QualityReport::new(&rcm);
+    assert!(report.failed_hard_checks().is_empty(), "{report}");
+    assert!((report.total_volume - 216.0).abs() < 1e-9);
+    let dir = tempfile::tempdir().unwrap();
+    let case = dir.path().join("rcm");
+    write_case(&case, &rcm, &WriteOptions::default()).unwrap();
+    assert!(parse_check_mesh(&check_mesh(&case, None)).mesh_ok);
+}
+
+#[test]
+fn zipping_is_exact_on_sheared_meshes() {
+    // A shear with dyadic coefficients keeps every lattice point exact, so
+    // the hanging points stay exactly on the big cells' edges.
+    let shear = |p: glam::DVec3| glam::DVec3::new(p.x + 0.25 * p.y, p.y, p.z + 0.125 * p.x);
+    let mut soup = hanging();
+    for p in &mut soup.points {
+        *p = shear(*p);
+    }
+    let mut probe = soup.clone();
+    assert_eq!(zip_soup(&mut probe), 10);
+    let shapes = ShapeCounts {
+        hex: 8,
+        polyhedron: 3,
+        ..Default::default()
+    };
+    run_case("sheared", soup.clone(), &box_patch_specs(), 4.0, shapes);
+
+    // One hanging point moved off its edge by one ulp is not inserted, and
+    // the builder then reports the open cell instead of a wrong mesh.
+    let m = soup
+        .points
+        .iter()
+        .position(|p| *p == shear(glam::DVec3::new(1.0, 0.5, 0.0)))
+        .unwrap();
+    soup.points[m].y = f64::from_bits(soup.points[m].y.to_bits() + 1);
+    let n = zip_soup(&mut soup);
+    assert!(n < 10, "{n}");
+    let err = build_polymesh(&soup, &box_patch_specs(), &[]).unwrap_err();
+    assert!(err.to_string().contains("is open"), "{err}");
 }
