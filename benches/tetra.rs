@@ -74,9 +74,15 @@ fn main() {
         let q = hexdom::tetra::quality::tet_quality(&pts, *t);
         if q < 0.05 && std::env::var_os("TETRA_BENCH_WORST").is_some() {
             let nb = t.iter().filter(|&&i| (i as usize) < s.points.len()).count();
-            println!("worst tet {t:?} q {q:.4}, {nb} boundary points, at {}", pts[t[0] as usize]);
+            println!(
+                "worst tet {t:?} q {q:.4}, {nb} boundary points, at {}",
+                pts[t[0] as usize]
+            );
         }
-        hist[[0.05, 0.1, 0.2, 0.4, f64::INFINITY].iter().position(|&b| q < b).unwrap_or(4)] += 1;
+        hist[[0.05, 0.1, 0.2, 0.4, f64::INFINITY]
+            .iter()
+            .position(|&b| q < b)
+            .unwrap_or(4)] += 1;
     }
     println!("mean ratio histogram <0.05 / <0.1 / <0.2 / <0.4 / rest: {hist:?}");
     println!(

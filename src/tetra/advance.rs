@@ -263,7 +263,7 @@ impl<'a> Mesher<'a> {
                 return true;
             }
             let fg = &self.front.faces[g as usize];
-            if !fg.alive || !(fg.lo.cmple(hi).all() && fg.hi.cmpge(lo).all()) {
+            if !(fg.alive && fg.lo.cmple(hi).all() && fg.hi.cmpge(lo).all()) {
                 return true;
             }
             !face_conflicts_tet(fg.v, fg.v.map(|i| self.pts[i as usize]), tv, tp)
@@ -327,7 +327,10 @@ impl<'a> Mesher<'a> {
         let radius = l * (0.9 + 0.5 * class as f64);
         let margin = DFACE[class].max(DPT[class]) * l;
         let qlo = (ideal - DVec3::splat(radius)).min(face.lo).min(g) - DVec3::splat(margin);
-        let qhi = (ideal + DVec3::splat(radius)).max(face.hi).max(g + nh * (1.3 * h)) + DVec3::splat(margin);
+        let qhi = (ideal + DVec3::splat(radius))
+            .max(face.hi)
+            .max(g + nh * (1.3 * h))
+            + DVec3::splat(margin);
         let mut near = std::mem::take(&mut self.near);
         self.faces_in_box(qlo, qhi, &mut near);
 
@@ -434,10 +437,20 @@ impl<'a> Mesher<'a> {
 
     /// Some front point other than the tet's own lies within `d` of one of
     /// the three new faces (a sliver in the making).
+    /// Side faces that close an existing front face are skipped: what lies
+    /// behind them is already filled.
     fn point_near_new_faces(&self, near: &[u32], tv: [u32; 4], tp: [DVec3; 4], d: f64) -> bool {
         let lo = tp[0].min(tp[1]).min(tp[2]).min(tp[3]) - DVec3::splat(d);
         let hi = tp[0].max(tp[1]).max(tp[2]).max(tp[3]) + DVec3::splat(d);
-        let new_faces = [[0usize, 1, 3], [1, 2, 3], [2, 0, 3]];
+        let mut new_faces: Vec<[usize; 3]> = Vec::with_capacity(3);
+        for fc in [[0usize, 1, 3], [1, 2, 3], [2, 0, 3]] {
+            if self.front.find(tv[fc[0]], tv[fc[1]], tv[fc[2]]).is_none() {
+                new_faces.push(fc);
+            }
+        }
+        if new_faces.is_empty() {
+            return false;
+        }
         near.iter().any(|&nf| {
             self.front.faces[nf as usize].v.iter().any(|&x| {
                 if tv.contains(&x) {
