@@ -1,0 +1,74 @@
+//! Bad cavity boundaries are refused with errors that say what and where,
+//! and a mesher that is not allowed to escalate reports its stuck front and
+//! can write it for ParaView.
+
+#[path = "tetra_util.rs"]
+mod util;
+
+use glam::DVec3;
+use hexdom::tetra::{fill, TetParams, TetraError};
+use util::Shell;
+
+fn cube(inward: bool) -> Shell {
+    let mut s = Shell::default();
+    s.box_faces(DVec3::ZERO, DVec3::ONE, [3, 3, 3], inward, &mut |i, j| {
+        (i + j) % 2 == 0
+    });
+    s
+}
+
+#[test]
+fn open_shell_is_refused() {
+    let mut s = cube(true);
+    s.tris.pop();
+    let e = fill(&s.points, &s.tris, &|_| 0.3, &TetParams::default()).unwrap_err();
+    assert!(matches!(e, TetraError::NotClosed { .. }), "{e}");
+}
+
+#[test]
+fn outward_normals_are_refused() {
+    let s = cube(false);
+    let e = fill(&s.points, &s.tris, &|_| 0.3, &TetParams::default()).unwrap_err();
+    assert!(matches!(e, TetraError::BadVolume { .. }), "{e}");
+}
+
+#[test]
+fn bad_index_is_refused() {
+    let mut s = cube(true);
+    s.tris[0][1] = 10_000;
+    let e = fill(&s.points, &s.tris, &|_| 0.3, &TetParams::default()).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            TetraError::BadIndex {
+                tri: 0,
+                point: 10_000,
+                ..
+            }
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn stuck_front_is_reported_and_written() {
+    let s = cube(true);
+    let params = TetParams {
+        max_class: 0,
+        max_restarts: 0,
+        star_max_faces: 0,
+        ..TetParams::default()
+    };
+    // Closing a cube's corners needs tets below the strict quality bound,
+    // so with no escalation and no rescue some faces must stay open.
+    let e = fill(&s.points, &s.tris, &|_| 0.3, &params).unwrap_err();
+    let TetraError::Stuck { ref faces, .. } = e else {
+        panic!("expected Stuck, got {e}");
+    };
+    assert!(!faces.is_empty());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("front.vtk");
+    assert!(e.write_stuck_front(&path).unwrap());
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains(&format!("POLYGONS {} {}", faces.len(), 4 * faces.len())));
+}
