@@ -161,6 +161,7 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
             names: &fz_names,
             face_zone: &face_zone,
         }),
+        renumber: true,
     };
     let mesh = builder::build_polymesh_with(&soup, &table.specs, &zone_names, &build_opts)
         .with_context(|| "assembling the polyhedral mesh")?;

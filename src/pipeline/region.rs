@@ -138,6 +138,17 @@ pub fn mesh_region(
             sides[p] = Some(side);
         }
     }
+    let closed_by_box = sheets_closed_by_box(lc, surface);
+    let region_sides: Vec<(u32, Side)> = region
+        .sides
+        .iter()
+        .copied()
+        .filter(|&(t, side)| !(side == Side::Back && closed_by_box[t as usize]))
+        .collect();
+    let region = &crate::surface::regions::Region {
+        sides: region_sides,
+        ..region.clone()
+    };
     let mut layer_faces = Vec::new();
     let mut bare: Vec<[u32; 3]> = Vec::new();
     for &(t, side) in &region.sides {
@@ -365,12 +376,22 @@ pub fn mesh_region(
         }
     }
     let _ = off;
+    let planes: Vec<cavity::DomainPlane> = match (&case.domain, &table.box_side) {
+        (Some(d), Some(ids)) => (0..6)
+            .map(|k| cavity::DomainPlane {
+                axis: k / 2,
+                value: if k % 2 == 0 { d.min[k / 2] } else { d.max[k / 2] },
+                patch: ids[k],
+            })
+            .collect(),
+        _ => vec![],
+    };
     let cav = cavity::extract(
         &CavityInput {
             points: &soup.points,
             front: &front,
             octant_faces: &octant_faces,
-            planes: &[],
+            planes: &planes,
         },
         &CavityParams {
             dump: Some(std::env::temp_dir().join(format!("hexdom_{}_cavity.vtk", target.name))),
@@ -386,6 +407,13 @@ pub fn mesh_region(
     for p in soup.face_patch.iter_mut() {
         if *p == EXPOSED {
             *p = NO_PATCH;
+        }
+    }
+    for cap in &cav.caps {
+        for t in &cap.patch_faces {
+            let mut k = *t;
+            k.sort_unstable();
+            wall_patch.insert(k, cap.patch);
         }
     }
     st.done(
@@ -480,6 +508,35 @@ pub fn mesh_region(
         cells: soup,
         summary,
     })
+}
+
+/// Per triangle: whether it belongs to an open sheet whose every open edge
+/// lies on a plane of the domain box (a hemisphere on the ground, a half
+/// hull on its centre plane). Such a sheet is closed by the box; its
+/// normals must point into the fluid, and only that side is meshed.
+fn sheets_closed_by_box(lc: &LoadedCase, surface: &Surface) -> Vec<bool> {
+    let mut out = vec![false; surface.triangles.len()];
+    let Some(d) = &lc.case.domain else {
+        return out;
+    };
+    let topo = crate::surface::topology::Topology::build(surface);
+    let on_box = |p: DVec3| (0..3).any(|k| p[k] == d.min[k] || p[k] == d.max[k]);
+    let mut open_ok = vec![true; topo.shells.len()];
+    let mut has_open = vec![false; topo.shells.len()];
+    for &e in &topo.open_edges {
+        let u = topo.edges.uses_of(e as usize)[0];
+        let sh = topo.shell_of[u.triangle as usize] as usize;
+        has_open[sh] = true;
+        let [a, b] = topo.edge_points(surface, e);
+        if !(on_box(a) && on_box(b)) {
+            open_ok[sh] = false;
+        }
+    }
+    for (t, o) in out.iter_mut().enumerate() {
+        let sh = topo.shell_of[t] as usize;
+        *o = has_open[sh] && open_ok[sh];
+    }
+    out
 }
 
 /// The six planes of the domain box, normals into the box.
