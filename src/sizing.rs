@@ -365,6 +365,54 @@ impl SizeField {
         best
     }
 
+    /// True when the field's lower bound over the ball of radius `r` around
+    /// `c` is below `h`: the same answer as `min_in_ball(c, r, h) < h`, but
+    /// it stops at the first source that proves it, which makes it the
+    /// cheap query for refinement decisions.
+    pub fn below(&self, c: DVec3, r: f64, h: f64) -> bool {
+        if self.max_size < h {
+            return true;
+        }
+        let k = self.slope;
+        for z in &self.zones {
+            if z.size < h && z.size + k * (zone_distance(&z.shape, c) - r).max(0.0) < h {
+                return true;
+            }
+        }
+        for bin in &self.bins {
+            if bin.s_min >= h {
+                break;
+            }
+            // s_min + k·max(0, d + off − r) < h  ⇔  d + off < r + (h − s_min)/k.
+            let reach = r + (h - bin.s_min) / k;
+            let reach2 = reach * reach;
+            let mut hit = false;
+            bin.bvh.walk(
+                |b| b.distance_squared(c) < reach2,
+                |i| {
+                    let [a, b, cc] = bin.corners[i as usize];
+                    let off = (bin.sizes[i as usize] - bin.s_min) / k;
+                    if off >= reach {
+                        return true;
+                    }
+                    let lim = reach - off;
+                    if bin.bvh.primitive_box(i).distance_squared(c) >= lim * lim {
+                        return true;
+                    }
+                    if triangle::closest_point(c, a, b, cc).distance_squared(c) < lim * lim {
+                        hit = true;
+                        return false;
+                    }
+                    true
+                },
+            );
+            if hit {
+                return true;
+            }
+        }
+        false
+    }
+
     /// Global id of the nearest wall triangle to `p` within `max_dist`,
     /// with its distance (a convenience for callers measuring gaps).
     pub fn nearest_wall(&self, p: DVec3, max_dist: f64) -> Option<(u32, f64)> {
@@ -555,6 +603,44 @@ mod tests {
                 assert!(ball <= brute(&s2, f.triangle_sizes(), 0.3, 0.5, q) + 1e-12);
             }
         }
+    }
+
+    #[test]
+    fn below_agrees_with_min_in_ball() {
+        let mut s = two_plates();
+        s.patch = vec![0, 0, 1, 1];
+        s.patch_names.push("other".into());
+        let f = SizeField::new(
+            &s,
+            &SizingParams {
+                wall_size: vec![0.02, 0.033],
+                max_size: 0.5,
+                gradation: 1.25,
+                zones: vec![RefinementZone {
+                    shape: ZoneShape::Sphere {
+                        centre: DVec3::new(0.2, 0.2, 0.5),
+                        radius: 0.1,
+                    },
+                    size: 0.01,
+                }],
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let mut agree = 0;
+        for i in 0..2000 {
+            let t = i as f64;
+            let p = DVec3::new(
+                (t * 0.37).fract() * 2.0 - 0.5,
+                (t * 0.61).fract() * 2.0 - 0.5,
+                (t * 0.23).fract() * 2.0 - 1.0,
+            );
+            for (r, h) in [(0.0, 0.05), (0.03, 0.06), (0.1, 0.2), (0.2, 0.6)] {
+                assert_eq!(f.below(p, r, h), f.min_in_ball(p, r, h) < h, "{p} {r} {h}");
+                agree += f.below(p, r, h) as usize;
+            }
+        }
+        assert!(agree > 500 && agree < 7500, "{agree}");
     }
 
     #[test]

@@ -1,13 +1,20 @@
 //! 2:1 balance across faces, edges and corners.
 //!
-//! A leaf of level `l` needs every leaf touching it to be of level `l − 1`
-//! or finer. Any leaf coarser than the same-size neighbour cube `Q` that
-//! overlaps `Q` contains `Q`, hence `Q`'s anchor: one point location per
-//! direction finds every violation. Violating leaves are split one level
-//! per pass; only the new children and the leaves that asked for a split
-//! can be in violation next pass (other leaves only saw neighbours get
-//! finer), so each pass works on a shrinking front. Each pass is
-//! `O(front · log n)` for the checks plus `O(n)` for the rebuild.
+//! A leaf `L` of level `l` is balanced when every leaf touching it is of
+//! level `l − 1` or finer. The check is done once per *family* (the parent
+//! cube `P` of level `l − 1` of a leaf) instead of once per leaf: a leaf
+//! `N` of level `≤ l − 2` touching a child of `P` from outside `P` is at
+//! least twice `P`'s size, so it contains the whole `P`-sized neighbour
+//! cube of `P` on that side, hence that cube's anchor; conversely such an
+//! `N` touches some descendant of `P`. So one point location per direction
+//! and per family finds every violation, and none of the directions that
+//! stay inside `P` (siblings are never coarser) needs a look.
+//!
+//! Violating leaves are split one level per pass. Only the families of the
+//! new children and the families that asked for a split can be in
+//! violation next pass (everywhere else neighbours only got finer), so each
+//! pass works on a shrinking front: `O(front · log n)` for the checks plus
+//! `O(n)` to rebuild the sorted leaf list.
 
 use super::morton;
 use super::tree::{all_dirs, Octree};
@@ -17,17 +24,28 @@ use rayon::prelude::*;
 /// number of leaves split.
 pub fn balance(tree: &mut Octree) -> usize {
     let dirs: Vec<[i32; 3]> = all_dirs().collect();
-    let mut front: Vec<usize> = (0..tree.len()).collect();
+    // Families as (parent key, parent level); roots' families (parent
+    // level 0) cannot have a coarser neighbour.
+    let mut front: Vec<(u64, u8)> = {
+        let t: &Octree = tree;
+        let mut f: Vec<(u64, u8)> = (0..t.len())
+            .into_par_iter()
+            .filter(|&i| t.levels[i] >= 2)
+            .map(|i| parent_of(t, i))
+            .collect();
+        f.par_sort_unstable();
+        f.dedup();
+        f
+    };
     let mut splits = 0;
     loop {
         let t: &Octree = tree;
-        // (leaf to split, leaf that asked) pairs.
-        let mut found: Vec<(usize, usize)> = front
+        // (leaf to split, family that asked).
+        let found: Vec<(usize, (u64, u8))> = front
             .par_iter()
-            .flat_map_iter(|&i| {
-                let a = t.anchor(i);
-                let s = t.size_units(i) as i64;
-                let li = t.levels[i];
+            .flat_map_iter(|&(k, lp)| {
+                let a = morton::decode(k);
+                let s = t.level_units(lp) as i64;
                 dirs.iter().filter_map(move |d| {
                     let q = [
                         a[0] as i64 + d[0] as i64 * s,
@@ -35,7 +53,7 @@ pub fn balance(tree: &mut Octree) -> usize {
                         a[2] as i64 + d[2] as i64 * s,
                     ];
                     let j = t.find_signed(q)?;
-                    (t.levels[j] + 1 < li).then_some((j, i))
+                    (t.levels[j] < lp).then_some((j, (k, lp)))
                 })
             })
             .collect();
@@ -45,52 +63,57 @@ pub fn balance(tree: &mut Octree) -> usize {
         let mut split: Vec<usize> = found.iter().map(|&(j, _)| j).collect();
         split.par_sort_unstable();
         split.dedup();
-        found.par_sort_unstable_by_key(|&(_, i)| i);
-        found.dedup_by_key(|&mut (_, i)| i);
-        let askers: Vec<(u64, u8)> = found
-            .iter()
-            .map(|&(_, i)| (t.keys[i], t.levels[i]))
-            .collect();
+        let mut next: Vec<(u64, u8)> = found.iter().map(|&(_, f)| f).collect();
+        // The split leaves become families of their own.
+        next.extend(
+            split
+                .iter()
+                .filter(|&&j| t.levels[j] >= 1)
+                .map(|&j| (t.keys[j], t.levels[j])),
+        );
+        next.par_sort_unstable();
+        next.dedup();
         splits += split.len();
-        let n_new = tree.len() + 7 * split.len();
-        let mut keys = Vec::with_capacity(n_new);
-        let mut levels = Vec::with_capacity(n_new);
-        let mut children = Vec::with_capacity(8 * split.len());
-        let mut si = 0;
-        for i in 0..tree.len() {
-            if si < split.len() && split[si] == i {
-                si += 1;
-                let a = tree.anchor(i);
-                let l = tree.levels[i] + 1;
-                let h = tree.level_units(l);
-                for c in 0..8u32 {
-                    let ca = [
-                        a[0] + (c & 1) * h,
-                        a[1] + ((c >> 1) & 1) * h,
-                        a[2] + ((c >> 2) & 1) * h,
-                    ];
-                    children.push(keys.len());
-                    keys.push(morton::encode(ca));
-                    levels.push(l);
-                }
-            } else {
-                keys.push(tree.keys[i]);
-                levels.push(tree.levels[i]);
-            }
-        }
-        tree.keys = keys;
-        tree.levels = levels;
-        front = children;
-        for (k, l) in askers {
-            // An asker that was split itself in this pass has its children
-            // in the front already; the level check skips it.
-            if let Ok(i) = tree.keys.binary_search(&k) {
-                if tree.levels[i] == l {
-                    front.push(i);
-                }
-            }
-        }
-        front.sort_unstable();
-        front.dedup();
+        split_leaves(tree, &split);
+        front = next;
     }
+}
+
+/// The family (parent cube key and level) of leaf `i`; `levels[i] ≥ 1`.
+fn parent_of(t: &Octree, i: usize) -> (u64, u8) {
+    let lp = t.levels[i] - 1;
+    let s = t.level_units(lp);
+    let a = t.anchor(i).map(|c| c & !(s - 1));
+    (morton::encode(a), lp)
+}
+
+/// Replaces each leaf in `split` (sorted, unique) by its 8 children, in
+/// place in Morton order.
+pub fn split_leaves(tree: &mut Octree, split: &[usize]) {
+    let n_new = tree.len() + 7 * split.len();
+    let mut keys = Vec::with_capacity(n_new);
+    let mut levels = Vec::with_capacity(n_new);
+    let mut si = 0;
+    for i in 0..tree.len() {
+        if si < split.len() && split[si] == i {
+            si += 1;
+            let a = tree.anchor(i);
+            let l = tree.levels[i] + 1;
+            let h = tree.level_units(l);
+            for c in 0..8u32 {
+                let ca = [
+                    a[0] + (c & 1) * h,
+                    a[1] + ((c >> 1) & 1) * h,
+                    a[2] + ((c >> 2) & 1) * h,
+                ];
+                keys.push(morton::encode(ca));
+                levels.push(l);
+            }
+        } else {
+            keys.push(tree.keys[i]);
+            levels.push(tree.levels[i]);
+        }
+    }
+    tree.keys = keys;
+    tree.levels = levels;
 }

@@ -9,11 +9,11 @@
 //! can be confirmed leaf by leaf with an exact point-in-shell test at the
 //! centres of uncut leaves (the tests do).
 
+use super::morton;
 use super::tree::{Octree, OctreeError, FACE_DIRS};
 use crate::geom::{tri_box::triangle_box_overlap, Aabb, Bvh, DVec3};
 use crate::surface::Surface;
 use rayon::prelude::*;
-use std::collections::VecDeque;
 
 /// A region to mesh: the triangles that bound it (ids into a `Surface`)
 /// and a point known to be inside it.
@@ -99,16 +99,113 @@ impl TriangleSet {
 }
 
 /// For each leaf, whether its closed box overlaps a triangle of `set`.
+///
+/// Descends the tree from the roots carrying the triangles whose boxes
+/// overlap the current cube (each child filters its parent's list), so
+/// the exact test runs only at leaves and only on those candidates: the
+/// same candidates a BVH box query per leaf would give, found with work
+/// proportional to the cubes near the surface.
 pub fn cut_leaves(tree: &Octree, set: &TriangleSet) -> Vec<bool> {
-    (0..tree.len())
-        .into_par_iter()
-        .map(|i| set.overlaps_box(&tree.leaf_box(i)))
-        .collect()
+    let side = tree.level_units(0);
+    let mut roots = Vec::new();
+    for z in 0..tree.grid.dims[2] {
+        for y in 0..tree.grid.dims[1] {
+            for x in 0..tree.grid.dims[0] {
+                roots.push([x * side, y * side, z * side]);
+            }
+        }
+    }
+    let hits: Vec<Vec<usize>> = roots
+        .par_iter()
+        .map(|&a| {
+            let k = morton::encode(a);
+            let lo = tree.keys.partition_point(|&x| x < k);
+            let hi = lo
+                + tree.keys[lo..].partition_point(|&x| x < k + (1u64 << (3 * tree.depth as u32)));
+            let mut cands = Vec::new();
+            set.bvh
+                .query_box(&tree.cube_box(a, side), |i| cands.push(i));
+            descend(tree, set, a, 0, lo, hi, &cands)
+        })
+        .collect();
+    let mut cut = vec![false; tree.len()];
+    for h in hits {
+        for i in h {
+            cut[i] = true;
+        }
+    }
+    cut
 }
 
-/// Labels uncut leaves by a face-connected flood fill from the leaf holding
-/// `seed`: reached leaves are inside, the others outside. Errors when the
-/// seed is outside the grid or in a cut leaf.
+/// Cut leaves among `keys[lo..hi]`, the leaves inside the cube at `a`,
+/// level `l`, given the triangles whose boxes overlap that cube.
+fn descend(
+    tree: &Octree,
+    set: &TriangleSet,
+    a: [u32; 3],
+    l: u8,
+    lo: usize,
+    hi: usize,
+    cands: &[u32],
+) -> Vec<usize> {
+    if cands.is_empty() || lo >= hi {
+        return Vec::new();
+    }
+    if tree.levels[lo] == l {
+        let b = tree.cube_box(a, tree.level_units(l));
+        let hit = cands
+            .iter()
+            .any(|&i| triangle_box_overlap(&set.corners[i as usize], &b));
+        return if hit { vec![lo] } else { Vec::new() };
+    }
+    let h = tree.level_units(l + 1);
+    let child = |c: u32| {
+        [
+            a[0] + (c & 1) * h,
+            a[1] + ((c >> 1) & 1) * h,
+            a[2] + ((c >> 2) & 1) * h,
+        ]
+    };
+    let keys = &tree.keys[lo..hi];
+    let mut bounds = [0usize; 9];
+    for c in 1..8u32 {
+        let k = morton::encode(child(c));
+        bounds[c as usize] = keys.partition_point(|&x| x < k);
+    }
+    bounds[8] = keys.len();
+    let work = |c: u32| {
+        let ca = child(c);
+        let b = tree.cube_box(ca, h);
+        let sub: Vec<u32> = cands
+            .iter()
+            .copied()
+            .filter(|&i| set.bvh.primitive_box(i).overlaps(&b))
+            .collect();
+        descend(
+            tree,
+            set,
+            ca,
+            l + 1,
+            lo + bounds[c as usize],
+            lo + bounds[c as usize + 1],
+            &sub,
+        )
+    };
+    if l < 4 && cands.len() > 64 {
+        (0..8u32).into_par_iter().map(work).flatten_iter().collect()
+    } else {
+        (0..8u32).flat_map(work).collect()
+    }
+}
+
+/// Labels uncut leaves by face-connectivity to the leaf holding `seed`:
+/// connected leaves are inside, the others outside. Errors when the seed
+/// is outside the grid or in a cut leaf.
+///
+/// The fill is a union-find over face adjacencies: each uncut leaf looks
+/// up its uncut neighbours across its three positive faces only (every
+/// adjacency is seen once from its lower side), in parallel; the unions
+/// then run in one cheap sequential pass.
 pub fn flood_fill(tree: &Octree, cut: &[bool], seed: DVec3) -> Result<Vec<LeafClass>, OctreeError> {
     if cut.len() != tree.len() {
         return Err(OctreeError::LengthMismatch {
@@ -123,31 +220,55 @@ pub fn flood_fill(tree: &Octree, cut: &[bool], seed: DVec3) -> Result<Vec<LeafCl
     if cut[start] {
         return Err(OctreeError::SeedCut(seed));
     }
-    let mut class: Vec<LeafClass> = cut
-        .iter()
-        .map(|&c| {
-            if c {
+    let pairs: Vec<(u32, u32)> = (0..tree.len())
+        .into_par_iter()
+        .filter(|&i| !cut[i])
+        .fold(
+            || (Vec::new(), Vec::with_capacity(8)),
+            |(mut acc, mut nb): (Vec<(u32, u32)>, Vec<usize>), i| {
+                for d in [FACE_DIRS[1], FACE_DIRS[3], FACE_DIRS[5]] {
+                    nb.clear();
+                    tree.neighbours(i, d, &mut nb);
+                    acc.extend(
+                        nb.iter()
+                            .filter(|&&j| !cut[j])
+                            .map(|&j| (i as u32, j as u32)),
+                    );
+                }
+                (acc, nb)
+            },
+        )
+        .map(|(acc, _)| acc)
+        .flatten_iter()
+        .collect();
+    let mut parent: Vec<u32> = (0..tree.len() as u32).collect();
+    fn root(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            // Path halving keeps the trees shallow.
+            let g = parent[parent[x as usize] as usize];
+            parent[x as usize] = g;
+            x = g;
+        }
+        x
+    }
+    for (a, b) in pairs {
+        let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+        if ra != rb {
+            parent[ra.max(rb) as usize] = ra.min(rb);
+        }
+    }
+    let rs = root(&mut parent, start as u32);
+    let class = (0..tree.len())
+        .map(|i| {
+            if cut[i] {
                 LeafClass::Cut
+            } else if root(&mut parent, i as u32) == rs {
+                LeafClass::Inside
             } else {
                 LeafClass::Outside
             }
         })
         .collect();
-    class[start] = LeafClass::Inside;
-    let mut queue = VecDeque::from([start]);
-    let mut nb = Vec::with_capacity(16);
-    while let Some(i) = queue.pop_front() {
-        for d in FACE_DIRS {
-            nb.clear();
-            tree.neighbours(i, d, &mut nb);
-            for &j in &nb {
-                if class[j] == LeafClass::Outside {
-                    class[j] = LeafClass::Inside;
-                    queue.push_back(j);
-                }
-            }
-        }
-    }
     Ok(class)
 }
 

@@ -3,10 +3,12 @@
 //!
 //! Stages are plain functions over the plain [`Octree`] value:
 //! [`build`] (roots → [`refine::refine`] → [`balance::balance`]),
-//! [`classify::classify`], [`carve::carve`], [`emit::emit`].
+//! [`classify::classify`], [`carve::carve`], [`emit::emit`]; all of them
+//! for one region by [`castellated::run`].
 
 pub mod balance;
 pub mod carve;
+pub mod castellated;
 pub mod classify;
 pub mod emit;
 pub mod morton;

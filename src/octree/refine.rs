@@ -23,7 +23,7 @@ fn needs_split(tree: &Octree, field: &SizeField, max_level: u8, a: [u32; 3], l: 
     let b = tree.cube_box(a, tree.level_units(l));
     let h = b.size().max_element();
     let r = 0.5 * b.diagonal();
-    field.min_in_ball(b.center(), r, h) < h
+    field.below(b.center(), r, h)
 }
 
 fn child_anchor(a: [u32; 3], h: u32, c: u32) -> [u32; 3] {

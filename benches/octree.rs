@@ -1,0 +1,169 @@
+//! Octree stage benchmark: build (refine), balance and classify an octree
+//! of about 2 M leaves around a SUBOFF-like body (an ellipsoid of length
+//! 4.356 m and diameter 0.508 m), printing leaves per second per stage.
+//! Run with `cargo bench --bench octree`; `HEXDOM_BENCH_WALL` overrides
+//! the wall size (m).
+
+use hexdom::geom::{Aabb, DVec3};
+use hexdom::octree::{self, classify, RootGrid, TriangleSet};
+use hexdom::sizing::{SizeField, SizingParams};
+use hexdom::surface::Surface;
+use rustc_hash::FxHashMap;
+use std::time::Instant;
+
+/// A unit icosphere subdivided `level` times, scaled to the ellipsoid.
+fn ellipsoid(semi: DVec3, level: u32) -> Surface {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut pts: Vec<DVec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
+    .collect();
+    let mut tris: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..level {
+        let mut mid: FxHashMap<(u32, u32), u32> = FxHashMap::default();
+        let mut next = Vec::with_capacity(tris.len() * 4);
+        for [a, b, c] in tris {
+            let mut m = |u: u32, v: u32| {
+                *mid.entry((u.min(v), u.max(v))).or_insert_with(|| {
+                    pts.push((pts[u as usize] + pts[v as usize]).normalize());
+                    (pts.len() - 1) as u32
+                })
+            };
+            let (ab, bc, ca) = (m(a, b), m(b, c), m(c, a));
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        tris = next;
+    }
+    Surface {
+        points: pts.iter().map(|&p| p * semi).collect(),
+        patch: vec![0; tris.len()],
+        triangles: tris,
+        patch_names: vec!["hull".into()],
+    }
+}
+
+fn rate(n: usize, secs: f64) -> String {
+    format!("{:>10.0} leaves/s", n as f64 / secs)
+}
+
+fn main() {
+    let wall: f64 = std::env::var("HEXDOM_BENCH_WALL")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.004);
+    let hull = ellipsoid(DVec3::new(4.356 / 2.0, 0.254, 0.254), 6);
+    let threads = rayon::current_num_threads();
+    println!(
+        "SUBOFF-like ellipsoid: {} triangles, wall size {wall} m, gradation 1.2, {threads} threads",
+        hull.triangles.len()
+    );
+    let field = SizeField::new(
+        &hull,
+        &SizingParams {
+            wall_size: vec![wall],
+            gradation: 1.2,
+            max_size: 0.5,
+            ..Default::default()
+        },
+    )
+    .expect("size field");
+    // Size-field query rate (single thread, points along the hull).
+    let nq = 1_000_000;
+    let t0 = Instant::now();
+    let mut acc = 0.0;
+    for i in 0..nq {
+        let f = i as f64 / nq as f64;
+        let p = DVec3::new(
+            -3.0 + 6.0 * f,
+            0.3 * (f * 91.0).sin(),
+            0.3 * (f * 57.0).cos(),
+        );
+        acc += field.min_in_ball(p, 0.01, 0.05);
+    }
+    let dt = t0.elapsed().as_secs_f64();
+    println!(
+        "size field:  {:>10.0} ball queries/s on one thread (checksum {acc:.3})",
+        nq as f64 / dt
+    );
+
+    let domain = Aabb::new(DVec3::new(-6.0, -3.0, -3.0), DVec3::new(10.0, 3.0, 3.0));
+    let grid = RootGrid::fit_box(domain, 1.0).expect("grid");
+    let t0 = Instant::now();
+    let mut tree = octree::Octree::roots(grid);
+    octree::refine::refine(&mut tree, &field, 30);
+    let t_refine = t0.elapsed().as_secs_f64();
+    let n_refined = tree.len();
+    let t0 = Instant::now();
+    let splits = octree::balance::balance(&mut tree);
+    let t_balance = t0.elapsed().as_secs_f64();
+    let n = tree.len();
+    let ids: Vec<u32> = (0..hull.triangles.len() as u32).collect();
+    let set = TriangleSet::new(&hull, &ids).expect("triangles");
+    let t0 = Instant::now();
+    let cut = classify::cut_leaves(&tree, &set);
+    let t_cut = t0.elapsed().as_secs_f64();
+    let t0 = Instant::now();
+    let class = classify::flood_fill(&tree, &cut, DVec3::new(0.0, 2.5, 2.5)).expect("seed");
+    let t_flood = t0.elapsed().as_secs_f64();
+    let n_cut = cut.iter().filter(|&&c| c).count();
+    let n_in = class
+        .iter()
+        .filter(|&&c| c == classify::LeafClass::Inside)
+        .count();
+    println!(
+        "refine:      {} ({n_refined} leaves in {t_refine:.3} s)",
+        rate(n_refined, t_refine)
+    );
+    println!(
+        "balance:     {} ({n} leaves, {splits} splits, {t_balance:.3} s)",
+        rate(n, t_balance)
+    );
+    println!(
+        "cut test:    {} ({n_cut} cut, {t_cut:.3} s)",
+        rate(n, t_cut)
+    );
+    println!(
+        "flood fill:  {} ({n_in} fluid leaves, {t_flood:.3} s)",
+        rate(n, t_flood)
+    );
+    let total = t_refine + t_balance + t_cut + t_flood;
+    println!(
+        "all stages:  {} ({:.0} leaves/s per core)",
+        rate(n, total),
+        n as f64 / total / threads as f64
+    );
+}
