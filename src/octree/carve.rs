@@ -205,6 +205,11 @@ pub fn make_manifold(tree: &Octree, kept: &mut [bool]) -> usize {
         bad.par_sort_unstable();
         bad.dedup();
         removed += bad.len();
+        tracing::debug!(
+            points = pts.len(),
+            removed = bad.len(),
+            "manifold repair pass"
+        );
         for &j in &bad {
             kept[j] = false;
         }
