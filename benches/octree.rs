@@ -116,7 +116,26 @@ fn main() {
     }
     let dt = t0.elapsed().as_secs_f64();
     println!(
-        "size field:  {:>10.0} ball queries/s on one thread (checksum {acc:.3})",
+        "size field:  {:>10.0} min_in_ball queries/s on one thread (checksum {acc:.3})",
+        nq as f64 / dt
+    );
+    // The refinement query: "is the field below h over this ball?" for
+    // leaf-like balls at several sizes and distances from the hull.
+    let t0 = Instant::now();
+    let mut yes = 0usize;
+    for i in 0..nq {
+        let f = i as f64 / nq as f64;
+        let h = [0.008, 0.016, 0.03, 0.06, 0.12][i % 5];
+        let p = DVec3::new(
+            -3.0 + 6.0 * f,
+            0.6 * (f * 91.0).sin(),
+            0.6 * (f * 57.0).cos(),
+        );
+        yes += field.below(p, 0.87 * h, h) as usize;
+    }
+    let dt = t0.elapsed().as_secs_f64();
+    println!(
+        "size field:  {:>10.0} below (refine) queries/s on one thread ({yes} true)",
         nq as f64 / dt
     );
 
