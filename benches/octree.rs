@@ -76,8 +76,37 @@ fn ellipsoid(semi: DVec3, level: u32) -> Surface {
     }
 }
 
-fn rate(n: usize, secs: f64) -> String {
-    format!("{:>10.0} leaves/s", n as f64 / secs)
+/// CPU seconds used by this process so far (user + system, from
+/// /proc/self/stat; clock ticks assumed 100 Hz), so rates can be given per
+/// core-second even on a loaded machine.
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the parenthesised command name; utime and stime are the
+    // 14th and 15th fields overall.
+    let rest = stat.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
+    (tick(11) + tick(12)) / 100.0
+}
+
+/// A stage's wall time and CPU time.
+struct Clock(Instant, f64);
+
+impl Clock {
+    fn start() -> Clock {
+        Clock(Instant::now(), cpu_seconds())
+    }
+    fn stop(&self) -> (f64, f64) {
+        (self.0.elapsed().as_secs_f64(), cpu_seconds() - self.1)
+    }
+}
+
+fn rate(n: usize, (wall, cpu): (f64, f64)) -> String {
+    format!(
+        "{:>10.0} leaves/s wall, {:>10.0} leaves per CPU-second",
+        n as f64 / wall,
+        n as f64 / cpu.max(0.01)
+    )
 }
 
 fn main() {
@@ -141,48 +170,41 @@ fn main() {
 
     let domain = Aabb::new(DVec3::new(-6.0, -3.0, -3.0), DVec3::new(10.0, 3.0, 3.0));
     let grid = RootGrid::fit_box(domain, 1.0).expect("grid");
-    let t0 = Instant::now();
+    let c = Clock::start();
     let mut tree = octree::Octree::roots(grid);
     octree::refine::refine(&mut tree, &field, 30);
-    let t_refine = t0.elapsed().as_secs_f64();
+    let t_refine = c.stop();
     let n_refined = tree.len();
-    let t0 = Instant::now();
+    let c = Clock::start();
     let splits = octree::balance::balance(&mut tree);
-    let t_balance = t0.elapsed().as_secs_f64();
+    let t_balance = c.stop();
     let n = tree.len();
     let ids: Vec<u32> = (0..hull.triangles.len() as u32).collect();
     let set = TriangleSet::new(&hull, &ids).expect("triangles");
-    let t0 = Instant::now();
+    let c = Clock::start();
     let cut = classify::cut_leaves(&tree, &set);
-    let t_cut = t0.elapsed().as_secs_f64();
-    let t0 = Instant::now();
+    let t_cut = c.stop();
+    let c = Clock::start();
     let class = classify::flood_fill(&tree, &cut, DVec3::new(0.0, 2.5, 2.5)).expect("seed");
-    let t_flood = t0.elapsed().as_secs_f64();
+    let t_flood = c.stop();
     let n_cut = cut.iter().filter(|&&c| c).count();
     let n_in = class
         .iter()
         .filter(|&&c| c == classify::LeafClass::Inside)
         .count();
     println!(
-        "refine:      {} ({n_refined} leaves in {t_refine:.3} s)",
+        "refine:      {} ({n_refined} leaves)",
         rate(n_refined, t_refine)
     );
     println!(
-        "balance:     {} ({n} leaves, {splits} splits, {t_balance:.3} s)",
+        "balance:     {} ({n} leaves, {splits} splits)",
         rate(n, t_balance)
     );
-    println!(
-        "cut test:    {} ({n_cut} cut, {t_cut:.3} s)",
-        rate(n, t_cut)
+    println!("cut test:    {} ({n_cut} cut)", rate(n, t_cut));
+    println!("flood fill:  {} ({n_in} fluid leaves)", rate(n, t_flood));
+    let total = (
+        t_refine.0 + t_balance.0 + t_cut.0 + t_flood.0,
+        t_refine.1 + t_balance.1 + t_cut.1 + t_flood.1,
     );
-    println!(
-        "flood fill:  {} ({n_in} fluid leaves, {t_flood:.3} s)",
-        rate(n, t_flood)
-    );
-    let total = t_refine + t_balance + t_cut + t_flood;
-    println!(
-        "all stages:  {} ({:.0} leaves/s per core)",
-        rate(n, total),
-        n as f64 / total / threads as f64
-    );
+    println!("all stages:  {} (wall {:.3} s)", rate(n, total), total.0);
 }

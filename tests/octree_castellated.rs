@@ -145,3 +145,51 @@ fn blob_outside_and_inside_pass_check_mesh() {
     assert!(inside_parity(&s, c), "blob centroid {c} should be inside");
     castellate_and_check(&s, domain, c, 0.05, 0.5);
 }
+
+#[test]
+fn blob_classification_matches_parity_at_every_uncut_centre() {
+    let s = read_ascii_stl_gz("/work/shared/geometry/blob.stl.gz");
+    let field = SizeField::new(
+        &s,
+        &SizingParams {
+            wall_size: vec![0.12],
+            max_size: 0.5,
+            gradation: 1.5,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let domain = Aabb::new(DVec3::new(-2.0, -2.0, -2.0), DVec3::new(1.5, 1.5, 1.5));
+    let tree = hexdom::octree::build(RootGrid::fit_box(domain, 0.5).unwrap(), &field, 30);
+    let region = Region {
+        triangles: (0..s.triangles.len() as u32).collect(),
+        seed: DVec3::new(1.4, 1.4, 1.4),
+    };
+    let class = hexdom::octree::classify(&tree, &s, &region).unwrap();
+    let mut n = [0usize; 3];
+    for (i, &c) in class.iter().enumerate() {
+        let p = tree.leaf_box(i).center();
+        match c {
+            hexdom::octree::LeafClass::Inside => {
+                n[0] += 1;
+                assert!(
+                    !inside_parity(&s, p),
+                    "fluid leaf {i} at {p} is inside the blob"
+                );
+            }
+            hexdom::octree::LeafClass::Outside => {
+                n[1] += 1;
+                assert!(
+                    inside_parity(&s, p),
+                    "leaf {i} at {p} not reached but outside the blob"
+                );
+            }
+            hexdom::octree::LeafClass::Cut => n[2] += 1,
+        }
+    }
+    eprintln!(
+        "blob classification: {n:?} (fluid, body, cut) of {}",
+        tree.len()
+    );
+    assert!(n.iter().all(|&k| k > 20), "{n:?}");
+}
