@@ -349,3 +349,60 @@ fn edge_only_contact_is_repaired() {
     let e = emit(&t, &kept, &PATCHES);
     assert_manifold(&boundary_faces(&e.soup));
 }
+
+#[test]
+fn several_regions_get_their_own_leaves() {
+    // Two spheres in one surface: inside each, and the space around both.
+    let a = icosphere(DVec3::new(-0.8, 0.0, 0.0), 0.5, 2);
+    let b = icosphere(DVec3::new(0.8, 0.1, 0.0), 0.4, 2);
+    let mut s = a.clone();
+    let off = s.points.len() as u32;
+    s.points.extend_from_slice(&b.points);
+    s.triangles
+        .extend(b.triangles.iter().map(|t| t.map(|v| v + off)));
+    s.patch.extend(b.patch.iter().map(|_| 0));
+    let na = a.triangles.len() as u32;
+    let nt = s.triangles.len() as u32;
+    let field = SizeField::new(
+        &s,
+        &SizingParams {
+            wall_size: vec![0.06],
+            max_size: 0.5,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let grid = RootGrid::fit_box(Aabb::new(DVec3::splat(-2.0), DVec3::splat(2.0)), 1.0).unwrap();
+    let t = octree::build(grid, &field, 30);
+    let regions = [
+        Region {
+            triangles: (0..na).collect(),
+            seed: DVec3::new(-0.8, 0.0, 0.0),
+        },
+        Region {
+            triangles: (na..nt).collect(),
+            seed: DVec3::new(0.8, 0.1, 0.0),
+        },
+        Region {
+            triangles: (0..nt).collect(),
+            seed: DVec3::splat(1.9),
+        },
+    ];
+    let owner = octree::classify::assign_regions(&t, &s, &regions).unwrap();
+    let mut count = [0usize; 3];
+    for (i, o) in owner.iter().enumerate() {
+        let c = t.leaf_box(i).center();
+        let (in_a, in_b) = (inside_parity(&a, c), inside_parity(&b, c));
+        match o {
+            Some(0) => assert!(in_a && !in_b),
+            Some(1) => assert!(in_b && !in_a),
+            Some(2) => assert!(!in_a && !in_b),
+            Some(_) => unreachable!(),
+            None => {}
+        }
+        if let Some(r) = o {
+            count[*r as usize] += 1;
+        }
+    }
+    assert!(count.iter().all(|&n| n > 10), "{count:?}");
+}
