@@ -8,7 +8,10 @@
 //! distance, `s(d) = s₀ + (g − 1)·d`. The field is the minimum over all
 //! sources, capped by the largest size:
 //!
-//! `s(p) = min(max_size, min_src s_src + (g − 1)·dist(p, src))`.
+//! `s(p) = min(max_size, min_src s_src + (g − 1)·dist(p, src))`,
+//!
+//! optionally with a flat band along the walls (`wall_band`): a wall
+//! triangle then gives `s_t + (g − 1)·max(0, d − band·s_t)`.
 //!
 //! It is `(g − 1)`-Lipschitz, which is what makes the conservative ball
 //! bound [`SizeField::min_in_ball`] valid: over a ball of radius `r`
@@ -103,6 +106,11 @@ pub struct SizingParams {
     pub gradation: f64,
     /// The largest cell size anywhere.
     pub max_size: f64,
+    /// Width, in wall sizes, of a band along the wall where the size stays
+    /// at the wall size before it starts to grow (0 = grow at once). A band
+    /// of a few sizes keeps octree level jumps away from the cavity, so the
+    /// leaves facing the front all have about the front's size.
+    pub wall_band: f64,
     pub zones: Vec<RefinementZone>,
     pub curvature: Option<CurvatureRefinement>,
     pub gap: Option<GapRefinement>,
@@ -114,6 +122,7 @@ impl Default for SizingParams {
             wall_size: vec![],
             gradation: 1.2,
             max_size: 1.0,
+            wall_band: 0.0,
             zones: vec![],
             curvature: None,
             gap: None,
@@ -126,6 +135,9 @@ impl Default for SizingParams {
 struct SizeBin {
     /// Smallest wall size in the bin.
     s_min: f64,
+    /// Wall band of the bin's largest size (a lower bound of the field
+    /// uses the widest band in the bin).
+    band: f64,
     /// Global triangle id of each primitive of `bvh`.
     tris: Vec<u32>,
     /// Wall size of each primitive, by primitive index.
@@ -216,6 +228,13 @@ impl SizeField {
         if !positive(params.max_size) {
             return Err(SizingError::MaxSize(params.max_size));
         }
+        if !(params.wall_band >= 0.0 && params.wall_band.is_finite()) {
+            return Err(SizingError::Refinement {
+                what: "wall band",
+                field: "wall_band",
+                value: params.wall_band,
+            });
+        }
         for (i, z) in params.zones.iter().enumerate() {
             validate_zone(i, z)?;
         }
@@ -296,6 +315,7 @@ impl SizeField {
                 let boxes: Vec<Aabb> = cs.iter().map(|c| Aabb::from_points(c.iter())).collect();
                 SizeBin {
                     s_min: sizes.iter().copied().fold(f64::INFINITY, f64::min),
+                    band: params.wall_band * sizes.iter().copied().fold(0.0, f64::max),
                     tris,
                     sizes,
                     corners: cs,
@@ -347,6 +367,8 @@ impl SizeField {
             if bin.s_min >= best {
                 break;
             }
+            // The band widens the ball: s_t + k·max(0, d − band − r).
+            let r = r + bin.band;
             // Only triangles closer than this can beat `best`.
             let reach = r + (best - bin.s_min) / k;
             // Distance plus the triangle's size offset is ≥ its distance,
@@ -383,6 +405,7 @@ impl SizeField {
             if bin.s_min >= h {
                 break;
             }
+            let r = r + bin.band;
             // s_min + k·max(0, d + off − r) < h  ⇔  d + off < r + (h − s_min)/k.
             let reach = r + (h - bin.s_min) / k;
             let reach2 = reach * reach;
@@ -641,6 +664,25 @@ mod tests {
             }
         }
         assert!(agree > 500 && agree < 7500, "{agree}");
+    }
+
+    #[test]
+    fn wall_band_delays_growth() {
+        let s = two_plates();
+        let f = SizeField::new(
+            &s,
+            &SizingParams {
+                wall_size: vec![0.01],
+                wall_band: 3.0,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let at = |z: f64| f.size_at(DVec3::new(0.5, 0.5, -z));
+        assert!((at(0.02) - 0.01).abs() < 1e-15);
+        assert!((at(0.3) - (0.01 + 0.2 * 0.27)).abs() < 1e-12);
+        assert!(f.below(DVec3::new(0.5, 0.5, -0.3), 0.0, 0.0641));
+        assert!(!f.below(DVec3::new(0.5, 0.5, -0.3), 0.0, 0.0639));
     }
 
     #[test]

@@ -69,12 +69,20 @@ fn check_mesh(case: &std::path::Path) -> String {
 
 /// Castellates the region of `surface` holding `seed` inside `domain`,
 /// checks the soup, writes the case and runs checkMesh.
-fn castellate_and_check(surface: &Surface, domain: Aabb, seed: DVec3, wall: f64, root: f64) {
+fn castellate_and_check(
+    surface: &Surface,
+    domain: Aabb,
+    seed: DVec3,
+    wall: f64,
+    root: f64,
+    band: f64,
+) -> usize {
     let field = SizeField::new(
         surface,
         &SizingParams {
             wall_size: vec![wall],
             max_size: root,
+            wall_band: band,
             ..Default::default()
         },
     )
@@ -125,13 +133,14 @@ fn castellate_and_check(surface: &Surface, domain: Aabb, seed: DVec3, wall: f64,
         st.carved.gap,
         st.carved.removed_manifold
     );
+    st.carved.removed_manifold
 }
 
 #[test]
 fn sphere_in_box_passes_check_mesh() {
     let s = icosphere(DVec3::new(0.05, -0.03, 0.02), 0.5, 3);
     let domain = Aabb::new(DVec3::new(-1.5, -1.0, -1.0), DVec3::new(2.5, 1.0, 1.0));
-    castellate_and_check(&s, domain, DVec3::new(-1.4, 0.9, -0.9), 0.04, 0.5);
+    castellate_and_check(&s, domain, DVec3::new(-1.4, 0.9, -0.9), 0.04, 0.5, 0.0);
 }
 
 #[test]
@@ -139,11 +148,19 @@ fn blob_outside_and_inside_pass_check_mesh() {
     let s = read_ascii_stl_gz("/work/shared/geometry/blob.stl.gz");
     assert_eq!(s.triangles.len(), 3072);
     let domain = Aabb::new(DVec3::new(-2.5, -2.0, -2.5), DVec3::new(2.0, 2.0, 1.5));
-    castellate_and_check(&s, domain, DVec3::new(1.9, 1.9, 1.4), 0.06, 0.5);
+    let plain = castellate_and_check(&s, domain, DVec3::new(1.9, 1.9, 1.4), 0.06, 0.5, 0.0);
+    // A flat size band along the wall keeps level jumps away from the
+    // cavity, so far fewer leaves go for manifold repair.
+    let banded = castellate_and_check(&s, domain, DVec3::new(1.9, 1.9, 1.4), 0.06, 0.5, 4.0);
+    eprintln!("manifold repair: {plain} leaves without band, {banded} with");
+    assert!(
+        banded < plain,
+        "band should reduce manifold repair: {banded} vs {plain}"
+    );
     // Inside the body: a seed found by the parity test near its centroid.
     let c = s.points.iter().sum::<DVec3>() / s.points.len() as f64;
     assert!(inside_parity(&s, c), "blob centroid {c} should be inside");
-    castellate_and_check(&s, domain, c, 0.05, 0.5);
+    castellate_and_check(&s, domain, c, 0.05, 0.5, 2.0);
 }
 
 #[test]
