@@ -46,13 +46,18 @@ pub fn balance(tree: &mut Octree) -> usize {
             .flat_map_iter(|&(k, lp)| {
                 let a = morton::decode(k);
                 let s = t.level_units(lp) as i64;
+                // The family's first leaf: neighbours are near it in key order.
+                let hint = t.keys.partition_point(|&x| x < k);
                 dirs.iter().filter_map(move |d| {
                     let q = [
                         a[0] as i64 + d[0] as i64 * s,
                         a[1] as i64 + d[1] as i64 * s,
                         a[2] as i64 + d[2] as i64 * s,
                     ];
-                    let j = t.find_signed(q)?;
+                    if q.iter().any(|&c| c < 0) {
+                        return None;
+                    }
+                    let j = t.find_near([q[0] as u32, q[1] as u32, q[2] as u32], hint)?;
                     (t.levels[j] < lp).then_some((j, (k, lp)))
                 })
             })

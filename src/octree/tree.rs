@@ -223,6 +223,40 @@ impl Octree {
         (i > 0).then(|| i - 1)
     }
 
+    /// Like [`find`](Self::find), searching outward from leaf `hint` by
+    /// galloping: `O(log distance)` in the key list, which is short for
+    /// neighbours because the Morton order keeps most of them close.
+    #[inline]
+    pub fn find_near(&self, p: [u32; 3], hint: usize) -> Option<usize> {
+        if p[0] >= self.n_units[0] || p[1] >= self.n_units[1] || p[2] >= self.n_units[2] {
+            return None;
+        }
+        let m = morton::encode(p);
+        let keys = &self.keys;
+        let n = keys.len();
+        let hint = hint.min(n - 1);
+        // Bracket the answer (last index with key <= m) in [lo, hi).
+        let (lo, hi) = if keys[hint] <= m {
+            let mut step = 1;
+            while hint + step < n && keys[hint + step] <= m {
+                step *= 2;
+            }
+            (hint + step / 2, (hint + step).min(n))
+        } else {
+            let mut step = 1;
+            while step <= hint && keys[hint - step] > m {
+                step *= 2;
+            }
+            if step > hint {
+                (0, hint - step / 2 + 1)
+            } else {
+                (hint - step, hint - step / 2 + 1)
+            }
+        };
+        let i = lo + keys[lo..hi].partition_point(|&k| k <= m);
+        (i > 0).then(|| i - 1)
+    }
+
     /// Like [`find`](Self::find) with signed coordinates (negative = outside).
     #[inline]
     pub fn find_signed(&self, p: [i64; 3]) -> Option<usize> {
@@ -265,11 +299,13 @@ impl Octree {
             }
             q[k] = c as u32;
         }
-        self.touching(q, s, d, out);
+        self.touching(q, s, d, i, out);
     }
 
-    fn touching(&self, q: [u32; 3], s: u32, d: [i32; 3], out: &mut Vec<usize>) {
-        let Some(j) = self.find(q) else { return };
+    fn touching(&self, q: [u32; 3], s: u32, d: [i32; 3], hint: usize, out: &mut Vec<usize>) {
+        let Some(j) = self.find_near(q, hint) else {
+            return;
+        };
         if self.size_units(j) >= s {
             out.push(j);
             return;
@@ -289,7 +325,7 @@ impl Octree {
                 p[k] += bit * h;
             }
             if ok {
-                self.touching(p, h, d, out);
+                self.touching(p, h, d, j, out);
             }
         }
     }
@@ -314,4 +350,31 @@ pub fn all_dirs() -> impl Iterator<Item = [i32; 3]> {
     (0..27)
         .filter(|&c| c != 13)
         .map(|c| [c % 3 - 1, (c / 3) % 3 - 1, c / 9 - 1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn find_near_agrees_with_find() {
+        let grid =
+            RootGrid::fit_box(Aabb::new(DVec3::ZERO, DVec3::new(3.0, 2.0, 1.0)), 1.0).unwrap();
+        let mut t = Octree::roots(grid);
+        // Split a few leaves twice to get mixed sizes.
+        crate::octree::balance::split_leaves(&mut t, &[0, 3, 5]);
+        crate::octree::balance::split_leaves(&mut t, &[1, 2, 9, 20]);
+        let s = t.n_units;
+        let mut seed = 7u64;
+        for _ in 0..5000 {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+            let p = [
+                (seed >> 10) as u32 % (s[0] + 3),
+                (seed >> 30) as u32 % s[1],
+                (seed >> 45) as u32 % s[2],
+            ];
+            let hint = (seed >> 20) as usize % t.len();
+            assert_eq!(t.find_near(p, hint), t.find(p), "{p:?} from {hint}");
+        }
+    }
 }
