@@ -8,7 +8,10 @@
 //! distance, `s(d) = s₀ + (g − 1)·d`. The field is the minimum over all
 //! sources, capped by the largest size:
 //!
-//! `s(p) = min(max_size, min_src s_src + (g − 1)·dist(p, src))`.
+//! `s(p) = min(max_size, min_src s_src + (g − 1)·dist(p, src))`,
+//!
+//! optionally with a flat band along the walls (`wall_band`): a wall
+//! triangle then gives `s_t + (g − 1)·max(0, d − band·s_t)`.
 //!
 //! It is `(g − 1)`-Lipschitz, which is what makes the conservative ball
 //! bound [`SizeField::min_in_ball`] valid: over a ball of radius `r`
@@ -103,6 +106,11 @@ pub struct SizingParams {
     pub gradation: f64,
     /// The largest cell size anywhere.
     pub max_size: f64,
+    /// Width, in wall sizes, of a band along the wall where the size stays
+    /// at the wall size before it starts to grow (0 = grow at once). A band
+    /// of a few sizes keeps octree level jumps away from the cavity, so the
+    /// leaves facing the front all have about the front's size.
+    pub wall_band: f64,
     pub zones: Vec<RefinementZone>,
     pub curvature: Option<CurvatureRefinement>,
     pub gap: Option<GapRefinement>,
@@ -114,6 +122,7 @@ impl Default for SizingParams {
             wall_size: vec![],
             gradation: 1.2,
             max_size: 1.0,
+            wall_band: 0.0,
             zones: vec![],
             curvature: None,
             gap: None,
@@ -126,6 +135,9 @@ impl Default for SizingParams {
 struct SizeBin {
     /// Smallest wall size in the bin.
     s_min: f64,
+    /// Wall band of the bin's largest size (a lower bound of the field
+    /// uses the widest band in the bin).
+    band: f64,
     /// Global triangle id of each primitive of `bvh`.
     tris: Vec<u32>,
     /// Wall size of each primitive, by primitive index.
@@ -216,6 +228,13 @@ impl SizeField {
         if !positive(params.max_size) {
             return Err(SizingError::MaxSize(params.max_size));
         }
+        if !(params.wall_band >= 0.0 && params.wall_band.is_finite()) {
+            return Err(SizingError::Refinement {
+                what: "wall band",
+                field: "wall_band",
+                value: params.wall_band,
+            });
+        }
         for (i, z) in params.zones.iter().enumerate() {
             validate_zone(i, z)?;
         }
@@ -296,6 +315,7 @@ impl SizeField {
                 let boxes: Vec<Aabb> = cs.iter().map(|c| Aabb::from_points(c.iter())).collect();
                 SizeBin {
                     s_min: sizes.iter().copied().fold(f64::INFINITY, f64::min),
+                    band: params.wall_band * sizes.iter().copied().fold(0.0, f64::max),
                     tris,
                     sizes,
                     corners: cs,
@@ -347,6 +367,8 @@ impl SizeField {
             if bin.s_min >= best {
                 break;
             }
+            // The band widens the ball: s_t + k·max(0, d − band − r).
+            let r = r + bin.band;
             // Only triangles closer than this can beat `best`.
             let reach = r + (best - bin.s_min) / k;
             // Distance plus the triangle's size offset is ≥ its distance,
@@ -363,6 +385,55 @@ impl SizeField {
             }
         }
         best
+    }
+
+    /// True when the field's lower bound over the ball of radius `r` around
+    /// `c` is below `h`: the same answer as `min_in_ball(c, r, h) < h`, but
+    /// it stops at the first source that proves it, which makes it the
+    /// cheap query for refinement decisions.
+    pub fn below(&self, c: DVec3, r: f64, h: f64) -> bool {
+        if self.max_size < h {
+            return true;
+        }
+        let k = self.slope;
+        for z in &self.zones {
+            if z.size < h && z.size + k * (zone_distance(&z.shape, c) - r).max(0.0) < h {
+                return true;
+            }
+        }
+        for bin in &self.bins {
+            if bin.s_min >= h {
+                break;
+            }
+            let r = r + bin.band;
+            // s_min + k·max(0, d + off − r) < h  ⇔  d + off < r + (h − s_min)/k.
+            let reach = r + (h - bin.s_min) / k;
+            let reach2 = reach * reach;
+            let mut hit = false;
+            bin.bvh.walk(
+                |b| b.distance_squared(c) < reach2,
+                |i| {
+                    let [a, b, cc] = bin.corners[i as usize];
+                    let off = (bin.sizes[i as usize] - bin.s_min) / k;
+                    if off >= reach {
+                        return true;
+                    }
+                    let lim = reach - off;
+                    if bin.bvh.primitive_box(i).distance_squared(c) >= lim * lim {
+                        return true;
+                    }
+                    if triangle::closest_point(c, a, b, cc).distance_squared(c) < lim * lim {
+                        hit = true;
+                        return false;
+                    }
+                    true
+                },
+            );
+            if hit {
+                return true;
+            }
+        }
+        false
     }
 
     /// Global id of the nearest wall triangle to `p` within `max_dist`,
@@ -555,6 +626,63 @@ mod tests {
                 assert!(ball <= brute(&s2, f.triangle_sizes(), 0.3, 0.5, q) + 1e-12);
             }
         }
+    }
+
+    #[test]
+    fn below_agrees_with_min_in_ball() {
+        let mut s = two_plates();
+        s.patch = vec![0, 0, 1, 1];
+        s.patch_names.push("other".into());
+        let f = SizeField::new(
+            &s,
+            &SizingParams {
+                wall_size: vec![0.02, 0.033],
+                max_size: 0.5,
+                gradation: 1.25,
+                zones: vec![RefinementZone {
+                    shape: ZoneShape::Sphere {
+                        centre: DVec3::new(0.2, 0.2, 0.5),
+                        radius: 0.1,
+                    },
+                    size: 0.01,
+                }],
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let mut agree = 0;
+        for i in 0..2000 {
+            let t = i as f64;
+            let p = DVec3::new(
+                (t * 0.37).fract() * 2.0 - 0.5,
+                (t * 0.61).fract() * 2.0 - 0.5,
+                (t * 0.23).fract() * 2.0 - 1.0,
+            );
+            for (r, h) in [(0.0, 0.05), (0.03, 0.06), (0.1, 0.2), (0.2, 0.6)] {
+                assert_eq!(f.below(p, r, h), f.min_in_ball(p, r, h) < h, "{p} {r} {h}");
+                agree += f.below(p, r, h) as usize;
+            }
+        }
+        assert!(agree > 500 && agree < 7500, "{agree}");
+    }
+
+    #[test]
+    fn wall_band_delays_growth() {
+        let s = two_plates();
+        let f = SizeField::new(
+            &s,
+            &SizingParams {
+                wall_size: vec![0.01],
+                wall_band: 3.0,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let at = |z: f64| f.size_at(DVec3::new(0.5, 0.5, -z));
+        assert!((at(0.02) - 0.01).abs() < 1e-15);
+        assert!((at(0.3) - (0.01 + 0.2 * 0.27)).abs() < 1e-12);
+        assert!(f.below(DVec3::new(0.5, 0.5, -0.3), 0.0, 0.0641));
+        assert!(!f.below(DVec3::new(0.5, 0.5, -0.3), 0.0, 0.0639));
     }
 
     #[test]
