@@ -134,7 +134,7 @@ fn notched_block_has_valid_layers_and_reports_the_notch() {
         if q.iter()
             .all(|p| p.x < 0.0 && p.y > 0.02 && p.y < 0.18 && p.z > 0.02 && p.z < 0.28)
         {
-            assert!(q.iter().all(|p| (p.x + want).abs() < 1e-9), "{q:?}");
+            assert!(q.iter().all(|p| (p.x + want).abs() < 1e-3 * want), "{q:?}");
         }
     }
 }

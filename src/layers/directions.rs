@@ -127,12 +127,90 @@ pub fn compute(
         scale_limited.push(s > params.max_scale);
         scale.push(s.min(params.max_scale));
     }
+    equalize_heights(
+        topo,
+        &face_normal,
+        &slide,
+        &scale_limited,
+        &mut dir,
+        &mut scale,
+    );
     Directions {
         dir,
         scale,
         scale_limited,
         slide,
         face_normal,
+    }
+}
+
+/// Sweeps of [`equalize_heights`].
+const EQUALIZE_SWEEPS: usize = 100;
+/// Largest relative change of a column's offset vector by equalization.
+const EQUALIZE_LIMIT: f64 = 0.25;
+
+/// Adjusts each column's offset vector `v = scale · dir` so that every face
+/// sees, at its centre, a wall-normal height equal to the requested one:
+/// `mean(v_a, v_b, v_c) · n_f = 1`. One direction per vertex cannot make
+/// `s · d · n_f` equal for all faces round a faceted vertex (a few percent
+/// off on a coarse hull), but with three unknowns per vertex and about two
+/// faces per vertex the face conditions can all hold. Solved by damped
+/// Jacobi sweeps on the least-squares residual, the corrections kept in the
+/// slide planes and within [`EQUALIZE_LIMIT`] of the starting vector, and
+/// never where the 1/cos scale hit its limit.
+fn equalize_heights(
+    topo: &Topology,
+    face_normal: &[DVec3],
+    slide: &[Vec<SlidePlane>],
+    limited: &[bool],
+    dir: &mut [DVec3],
+    scale: &mut [f64],
+) {
+    let v0: Vec<DVec3> = dir.iter().zip(scale.iter()).map(|(d, s)| *d * *s).collect();
+    let mut v = v0.clone();
+    for _ in 0..EQUALIZE_SWEEPS {
+        let r: Vec<f64> = topo
+            .faces
+            .par_iter()
+            .zip(face_normal.par_iter())
+            .map(|(of, n)| 1.0 - of.col.iter().map(|&c| v[c as usize]).sum::<DVec3>().dot(*n) / 3.0)
+            .collect();
+        if r.iter().all(|x| x.abs() < 1e-6) {
+            break;
+        }
+        v = (0..topo.n_cols())
+            .into_par_iter()
+            .map(|c| {
+                if limited[c] {
+                    return v[c];
+                }
+                let fs = topo.faces_of(c);
+                let g: DVec3 = fs
+                    .iter()
+                    .map(|&(f, _)| face_normal[f as usize] * r[f as usize])
+                    .sum();
+                let step = project_to(&slide[c], g * (1.5 / fs.len() as f64));
+                let mut nv = v[c] + step;
+                let dv = nv - v0[c];
+                let lim = EQUALIZE_LIMIT * v0[c].length();
+                if dv.length() > lim {
+                    nv = v0[c] + dv * (lim / dv.length());
+                }
+                nv
+            })
+            .collect();
+    }
+    for c in 0..v.len() {
+        // A correction that would lose sight of a face is dropped.
+        let d = v[c].normalize();
+        let seen = topo
+            .faces_of(c)
+            .iter()
+            .all(|&(f, _)| face_normal[f as usize].dot(d) > 0.0);
+        if seen && v[c].is_finite() {
+            dir[c] = d;
+            scale[c] = v[c].length();
+        }
     }
 }
 
