@@ -132,9 +132,17 @@ pub fn assemble(
 
     let mut dirty: Vec<u32> = (0..nf as u32).collect();
     for round in 0..FRONT_ROUNDS {
+        let t0 = std::time::Instant::now();
         validity_loop(&mut st, &mut dirty, &mut cut_valid, &mut scratch);
+        let t1 = std::time::Instant::now();
         let front = build_front(&st, params);
         let bad = front_conflicts(&st, &front);
+        tracing::debug!(
+            "layers round {round}: validity {:.2} s, front check {:.2} s, {} columns on crossing fronts",
+            (t1 - t0).as_secs_f64(),
+            t1.elapsed().as_secs_f64(),
+            bad.len()
+        );
         if bad.is_empty() || round + 1 == FRONT_ROUNDS {
             break;
         }
@@ -362,7 +370,14 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
 
     let mut front: Vec<[u32; 3]> = Vec::with_capacity(nf);
     let mut plane_side_faces = Vec::new();
-    let mut faces: Vec<(Vec<u32>, u32)> = Vec::with_capacity(8);
+    // Faces of one prism as (vertices, count, patch): no allocation per prism.
+    let mut faces: Vec<([u32; 4], usize, u32)> = Vec::with_capacity(8);
+    let n_prisms: usize = n_face.iter().map(|&n| n as usize).sum();
+    cells.face_verts.reserve(n_prisms * 18);
+    cells.face_start.reserve(n_prisms * 5);
+    cells.face_patch.reserve(n_prisms * 5);
+    cells.cell_start.reserve(n_prisms);
+    cells.cell_zone.reserve(n_prisms);
     for (f, of) in topo.faces.iter().enumerate() {
         let n = n_face[f];
         let c = of.col;
@@ -371,23 +386,23 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
             let b = c.map(|c| id(c, k));
             let t = c.map(|c| id(c, k + 1));
             let wall = if k == 0 { of.patch } else { NO_PATCH };
-            faces.push((vec![b[0], b[2], b[1]], wall));
+            faces.push(([b[0], b[2], b[1], 0], 3, wall));
             let top = if k + 1 == n {
                 params.front_patch
             } else {
                 NO_PATCH
             };
-            faces.push((t.to_vec(), top));
+            faces.push(([t[0], t[1], t[2], 0], 3, top));
             for j in 0..3 {
                 let jn = (j + 1) % 3;
                 let quad = [b[j], b[jn], t[jn], t[j]];
                 let g = of.nbr[j];
                 if g != NONE {
                     if k < n_face[g as usize] {
-                        faces.push((quad.to_vec(), NO_PATCH));
+                        faces.push((quad, 4, NO_PATCH));
                     } else {
                         for tri in split_quad(quad) {
-                            faces.push((tri.to_vec(), params.front_patch));
+                            faces.push(([tri[0], tri[1], tri[2], 0], 3, params.front_patch));
                             front.push(tri);
                         }
                     }
@@ -395,7 +410,7 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
                     let (patch, on_plane) = side_patch(st, params, f, j);
                     if patch == NO_PATCH {
                         for tri in split_quad(quad) {
-                            faces.push((tri.to_vec(), NO_PATCH));
+                            faces.push(([tri[0], tri[1], tri[2], 0], 3, NO_PATCH));
                             front.push(tri);
                         }
                     } else {
@@ -403,11 +418,11 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
                             let fid = cells.n_faces() + faces.len();
                             plane_side_faces.push((fid as u32, patch));
                         }
-                        faces.push((quad.to_vec(), patch));
+                        faces.push((quad, 4, patch));
                     }
                 }
             }
-            cells.add_cell(faces.iter().map(|(v, p)| (v.as_slice(), *p)), params.zone);
+            cells.add_cell(faces.iter().map(|(v, n, p)| (&v[..*n], *p)), params.zone);
         }
         front.push(c.map(|c| id(c, n)));
     }

@@ -306,13 +306,25 @@ pub enum LayerError {
 /// down to none).
 pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerError> {
     validate(surface, params)?;
+    let t0 = std::time::Instant::now();
     let topo = topology::Topology::build(surface, params);
+    let t1 = std::time::Instant::now();
     let dirs = directions::compute(surface, &topo, params);
+    let t2 = std::time::Instant::now();
     let plan = heights::plan(surface, &topo, params);
     let free = proximity::free_thickness(surface, &topo, &dirs, params, &plan);
-    Ok(assemble::assemble(
-        surface, &topo, &dirs, &plan, &free, params,
-    ))
+    let t3 = std::time::Instant::now();
+    let layers = assemble::assemble(surface, &topo, &dirs, &plan, &free, params);
+    let t4 = std::time::Instant::now();
+    tracing::info!(
+        "layers: topology {:.2} s, directions {:.2} s, heights and proximity {:.2} s, validity and cells {:.2} s; {} prisms",
+        (t1 - t0).as_secs_f64(),
+        (t2 - t1).as_secs_f64(),
+        (t3 - t2).as_secs_f64(),
+        (t4 - t3).as_secs_f64(),
+        layers.cells.n_cells()
+    );
+    Ok(layers)
 }
 
 fn validate(surface: &Surface, params: &LayerParams) -> Result<(), LayerError> {
