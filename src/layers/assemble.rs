@@ -370,6 +370,7 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
 
     let mut front: Vec<[u32; 3]> = Vec::with_capacity(nf);
     let mut plane_side_faces = Vec::new();
+    let mut bare_wall = Vec::new();
     // Faces of one prism as (vertices, count, patch): no allocation per prism.
     let mut faces: Vec<([u32; 4], usize, u32)> = Vec::with_capacity(8);
     let n_prisms: usize = n_face.iter().map(|&n| n as usize).sum();
@@ -425,6 +426,9 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
             cells.add_cell(faces.iter().map(|(v, n, p)| (&v[..*n], *p)), params.zone);
         }
         front.push(c.map(|c| id(c, n)));
+        if n == 0 {
+            bare_wall.push((front.len() - 1) as u32);
+        }
     }
 
     // Front points: tangential size and the last layer height under them.
@@ -464,6 +468,7 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
         front_size,
         front_last_height,
         plane_side_faces,
+        bare_wall,
         report,
     }
 }

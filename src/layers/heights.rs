@@ -40,7 +40,8 @@ impl Plan {
         out.clear();
         let req = self.cum_of(c);
         let total = *req.last().unwrap();
-        if allowed >= total {
+        // Round-off below the request is not a shortfall.
+        if allowed >= total * (1.0 - 1e-9) {
             out.extend_from_slice(req);
             return self.layers[c];
         }
@@ -51,7 +52,11 @@ impl Plan {
                 self.layers[c]
             }
             Shortfall::KeepFirstHeight => {
-                let n = req.iter().skip(1).take_while(|&&h| h <= allowed).count();
+                let n = req
+                    .iter()
+                    .skip(1)
+                    .take_while(|&&h| h <= allowed * (1.0 + 1e-9))
+                    .count();
                 if n == 0 {
                     out.extend_from_slice(&[0.0, allowed]);
                     1

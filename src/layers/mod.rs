@@ -267,6 +267,9 @@ pub struct Layers {
     /// domain plane, as (cell face id, patch): the caller must make that
     /// patch's surface conformal with them.
     pub plane_side_faces: Vec<(u32, u32)>,
+    /// Indices into `front` of bare wall faces (faces that got no layer):
+    /// the cavity's cells must give them the face's wall patch.
+    pub bare_wall: Vec<u32>,
     pub report: Vec<LayerReport>,
 }
 

@@ -69,7 +69,7 @@ pub fn free_thickness(
                 }
                 triangle::ray_hit(o, d, a, b, cc, tm)
             });
-            let mut free = hit.map_or(tmax, |h| h.1);
+            let mut free = hit.map_or(f64::INFINITY, |h| h.1);
             for plane in &params.domain {
                 let n = plane.normal.normalize();
                 if slide.iter().any(|p| p.normal.dot(n).abs() > 1.0 - 1e-12) {
@@ -80,6 +80,10 @@ pub fn free_thickness(
                     let t = (n.dot(plane.point - o) / den).max(0.0);
                     free = free.min(t);
                 }
+            }
+            if free >= tmax {
+                // Nothing within reach: the full request, without round-off.
+                return want;
             }
             (frac * free / s).min(want)
         })

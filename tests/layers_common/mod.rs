@@ -405,3 +405,40 @@ pub fn hemisphere_on_plane(rings: usize, m: usize, outer: f64) -> Surface {
         patch_names: vec!["hemisphere".into(), "symmetry".into()],
     }
 }
+
+/// Each triangle split into four by its edge midpoints, `levels` times
+/// (flat: the shape is unchanged).
+pub fn subdivide(s: &Surface, levels: u32) -> Surface {
+    let mut pts = s.points.clone();
+    let mut tris = s.triangles.clone();
+    let mut patch = s.patch.clone();
+    for _ in 0..levels {
+        let mut mid: FxHashMap<(u32, u32), u32> = FxHashMap::default();
+        let mut next = Vec::with_capacity(tris.len() * 4);
+        let mut np = Vec::with_capacity(tris.len() * 4);
+        for (t, &p) in tris.iter().zip(&patch) {
+            let m: [u32; 3] = std::array::from_fn(|k| {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                    pts.push((pts[a as usize] + pts[b as usize]) / 2.0);
+                    (pts.len() - 1) as u32
+                })
+            });
+            next.extend([
+                [t[0], m[0], m[2]],
+                [t[1], m[1], m[0]],
+                [t[2], m[2], m[1]],
+                m,
+            ]);
+            np.extend([p; 4]);
+        }
+        tris = next;
+        patch = np;
+    }
+    Surface {
+        points: pts,
+        triangles: tris,
+        patch,
+        patch_names: s.patch_names.clone(),
+    }
+}
