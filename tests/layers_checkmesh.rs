@@ -75,3 +75,35 @@ fn cube_layer_only_mesh_ok() {
     assert_mesh_ok(&text);
     assert_eq!(layers.report[0].layers_min, 8);
 }
+
+#[test]
+fn hemisphere_on_symmetry_plane_layer_only_mesh_ok() {
+    let s = layers_common::hemisphere_on_plane(10, 40, 2.5);
+    let mut params = LayerParams {
+        faces: (0..s.triangles.len() as u32)
+            .filter(|&t| s.patch[t as usize] == 0)
+            .map(|t| (t, hexdom::layers::Side::Normal))
+            .collect(),
+        specs: vec![Some(LayerSpec::geometric(8, 0.004, 1.2)), None],
+        ..LayerParams::default()
+    };
+    params.front_patch = 2;
+    let layers = grow(&s, &params).expect("layers");
+    layers_common::check_layers(&layers, 2);
+    let patches = [
+        PatchSpec::new("hemisphere", PatchKind::Wall),
+        PatchSpec::new("symmetry", PatchKind::SymmetryPlane),
+        PatchSpec::new("front", PatchKind::Patch),
+    ];
+    let mesh = build_polymesh(&layers.cells, &patches, &["layers".to_string()]).expect("polymesh");
+    let dir = tempfile::tempdir().unwrap();
+    let case = dir.path().join("hemisphere");
+    write_case(&case, &mesh, &WriteOptions::default()).expect("write case");
+    let out = Command::new("checkMesh")
+        .arg("-case")
+        .arg(&case)
+        .env("WM_PROJECT_DIR", "/usr/share/openfoam")
+        .output()
+        .expect("checkMesh must be installed (Debian package openfoam)");
+    assert_mesh_ok(&String::from_utf8_lossy(&out.stdout));
+}

@@ -518,12 +518,18 @@ fn report(
         if n < spec.layers {
             r.faces_short_of_layers += 1;
         }
-        let req: f64 = of
-            .col
-            .iter()
-            .map(|&c| st.plan.total(c as usize))
-            .sum::<f64>()
-            / 3.0;
+        // The face's own request (its columns may carry a neighbouring
+        // patch's deeper layers), unless the last layer follows the surface.
+        let req: f64 = if spec.last_layer_to_surface.is_some() {
+            of.col
+                .iter()
+                .map(|&c| st.plan.total(c as usize))
+                .sum::<f64>()
+                / 3.0
+        } else {
+            let (h0, g) = super::heights::first_and_growth(spec);
+            (0..spec.layers).map(|k| h0 * g.powi(k as i32)).sum()
+        };
         sum_req[p] += req;
         let w = of.col.map(|c| at(c, 0));
         let nrm = st.dirs.face_normal[f];

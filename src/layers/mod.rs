@@ -333,6 +333,12 @@ pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerErro
 fn validate(surface: &Surface, params: &LayerParams) -> Result<(), LayerError> {
     let n = surface.triangles.len();
     let np = surface.points.len();
+    if let Some(i) = surface.points.iter().position(|p| !p.is_finite()) {
+        return Err(LayerError::BadParams(format!(
+            "surface point {i} is not finite: {}",
+            surface.points[i]
+        )));
+    }
     for (t, tri) in surface.triangles.iter().enumerate() {
         for &v in tri {
             if v as usize >= np {
