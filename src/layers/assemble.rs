@@ -25,8 +25,10 @@ use rayon::prelude::*;
 const SHRINK: f64 = 0.7;
 /// Validity rounds before a face is cut down to its valid layers.
 const MAX_ROUNDS: usize = 40;
-/// Rounds of the front self-intersection check.
+/// Rounds of the front self-intersection check that shrink columns...
 const FRONT_ROUNDS: usize = 6;
+/// ...and then rounds that take the layers off the faces still crossing.
+const DROP_ROUNDS: usize = 3;
 
 /// Column heights under their current thickness limits.
 struct State<'a> {
@@ -131,7 +133,8 @@ pub fn assemble(
     let mut cut_front = vec![false; nc];
 
     let mut dirty: Vec<u32> = (0..nf as u32).collect();
-    for round in 0..FRONT_ROUNDS {
+    let mut crossings = 0;
+    for round in 0..FRONT_ROUNDS + DROP_ROUNDS {
         let t0 = std::time::Instant::now();
         validity_loop(&mut st, &mut dirty, &mut cut_valid, &mut scratch);
         let t1 = std::time::Instant::now();
@@ -143,20 +146,36 @@ pub fn assemble(
             t1.elapsed().as_secs_f64(),
             bad.len()
         );
-        if bad.is_empty() || round + 1 == FRONT_ROUNDS {
+        crossings = bad.len();
+        if bad.is_empty() || round + 1 == FRONT_ROUNDS + DROP_ROUNDS {
             break;
         }
-        let mut touched = Vec::new();
-        for c in bad {
-            st.allowed[c as usize] *= SHRINK;
+        for &c in &bad {
             cut_front[c as usize] = true;
-            st.update_col(c as usize, &mut scratch);
-            touched.push(c);
         }
-        dirty = faces_around(topo, &touched);
+        if round < FRONT_ROUNDS {
+            for &c in &bad {
+                st.allowed[c as usize] *= SHRINK;
+                st.update_col(c as usize, &mut scratch);
+            }
+            dirty = faces_around(topo, &bad);
+        } else {
+            // Shrinking did not untangle them: the faces there get no layers.
+            for f in faces_around(topo, &bad) {
+                st.cap[f as usize] = 0;
+            }
+            dirty.clear();
+        }
+    }
+    if crossings > 0 {
+        tracing::warn!(
+            "layers: {crossings} columns still on crossing front triangles (does the surface intersect itself?)"
+        );
     }
 
-    emit(&st, params, free, [&cut_valid, &cut_front])
+    let mut layers = emit(&st, params, free, [&cut_valid, &cut_front]);
+    layers.front_crossings = crossings;
+    layers
 }
 
 /// Shrinks columns under invalid prisms until all prisms of the `dirty`
@@ -469,6 +488,7 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
         front_last_height,
         plane_side_faces,
         bare_wall,
+        front_crossings: 0,
         report,
     }
 }

@@ -6,10 +6,28 @@
 //! as a [`CellSoup`], the outer front for the cavity, and a per-patch
 //! [`LayerReport`] come out. The steps live one per file:
 //! `topology` (which faces share a column), `directions` (extrusion
-//! directions and their 1/cos scale), `heights` (layer spacing and
-//! shortfall), `proximity` (free distance along each direction),
-//! `prism` (exact validity of each prism) and `assemble` (the cells, the
-//! front and the report).
+//! directions, their 1/cos scale, and the per-face height equalization),
+//! `heights` (layer spacing and shortfall), `proximity` (free distance
+//! along each direction), `prism` (exact validity of each prism) and
+//! `assemble` (the validity loop, the cells, the front and the report).
+//!
+//! What is covered, and what is not:
+//! - Open edges of the layered set whose unlayered neighbour triangles are
+//!   exactly coplanar (one plane, or two: the column then runs along their
+//!   line), or that lie on a [`DomainPlane`]: the columns slide in the
+//!   plane, their side faces lie on it (bit-exact for axis planes) and get
+//!   the plane's patch; they are listed in [`Layers::plane_side_faces`] so
+//!   the caller can make that plane's surface conformal with them (the
+//!   plane's triangles under the layer footprint are not re-triangulated
+//!   here). A curved unlayered neighbour is not slid on: its side faces
+//!   get `open_side_patch`.
+//! - Convex edges too sharp for one direction (a thin trailing edge) are
+//!   not fanned (no multi-normals): the 1/cos scale stops at `max_scale`,
+//!   the layers there are thinner and the report says so
+//!   (`cut_by_scale_limit`). Prisms stay valid.
+//! - Where the layer count changes (shortfall, or patches with different
+//!   counts) the front has stair steps: the exposed side quads are split
+//!   into front triangles, so the front is one closed triangle surface.
 
 mod assemble;
 mod directions;
@@ -270,6 +288,9 @@ pub struct Layers {
     /// Indices into `front` of bare wall faces (faces that got no layer):
     /// the cavity's cells must give them the face's wall patch.
     pub bare_wall: Vec<u32>,
+    /// Columns left on front triangles that cross another front triangle or
+    /// the wall (exact test): 0 unless the input surface intersects itself.
+    pub front_crossings: usize,
     pub report: Vec<LayerReport>,
 }
 

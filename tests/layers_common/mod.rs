@@ -209,6 +209,10 @@ pub fn enclosed_volume(points: &[DVec3], tris: &[[u32; 3]]) -> f64 {
 /// - the front is exactly the unmatched NO_PATCH faces plus the faces given
 ///   `front_patch`.
 pub fn check_layers(layers: &Layers, front_patch: u32) {
+    assert_eq!(
+        layers.front_crossings, 0,
+        "front crosses itself or the wall"
+    );
     let cells = &layers.cells;
     let key = |f: &[u32]| {
         let mut k = f.to_vec();
