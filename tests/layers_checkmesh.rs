@@ -107,3 +107,13 @@ fn hemisphere_on_symmetry_plane_layer_only_mesh_ok() {
         .expect("checkMesh must be installed (Debian package openfoam)");
     assert_mesh_ok(&String::from_utf8_lossy(&out.stdout));
 }
+
+#[test]
+fn notched_block_with_stair_steps_mesh_ok() {
+    // Layer counts drop in the slot: the front has stair steps.
+    let s = layers_common::voxels([6, 2, 3], 0.1, 2, |i, _, k| !(i == 3 && k >= 1));
+    let (layers, text) = layer_only_check(&s, LayerSpec::geometric(8, 0.004, 1.2), "notch");
+    assert!(layers.report[0].layers_min < 8);
+    assert!(layers.front.len() > s.triangles.len());
+    assert_mesh_ok(&text);
+}
