@@ -119,3 +119,55 @@ pub fn smooth(surface: &Surface, topo: &Topology, slope: f64, t: &mut [f64]) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::layers::{LayerParams, LayerSpec};
+    use glam::DVec3;
+
+    #[test]
+    fn smoothing_bounds_the_thickness_gradient_and_only_lowers() {
+        // A strip of 2 x 20 points, unit spacing along x.
+        let n = 20u32;
+        let mut points = Vec::new();
+        for i in 0..n {
+            points.push(DVec3::new(i as f64, 0.0, 0.0));
+            points.push(DVec3::new(i as f64, 1.0, 0.0));
+        }
+        let mut triangles = Vec::new();
+        for i in 0..n - 1 {
+            let (a, b, c, d) = (2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1);
+            triangles.push([a, b, c]);
+            triangles.push([a, c, d]);
+        }
+        let s = Surface {
+            patch: vec![0; triangles.len()],
+            points,
+            triangles,
+            patch_names: vec!["strip".into()],
+        };
+        let topo = Topology::build(
+            &s,
+            &LayerParams::all_faces(&s, LayerSpec::geometric(1, 1.0, 1.0)),
+        );
+        let orig: Vec<f64> = (0..topo.n_cols())
+            .map(|c| if topo.col_vertex[c] == 0 { 0.0 } else { 10.0 })
+            .collect();
+        let mut t = orig.clone();
+        smooth(&s, &topo, 1.0, &mut t);
+        for c in 0..topo.n_cols() {
+            assert!(t[c] <= orig[c]);
+            let pc = s.points[topo.col_vertex[c] as usize];
+            for &u in topo.nbrs_of(c) {
+                let pu = s.points[topo.col_vertex[u as usize] as usize];
+                assert!(t[c] <= t[u as usize] + pc.distance(pu) + 1e-12);
+            }
+        }
+        // Far from the pinched point the thickness is untouched.
+        let far = (0..topo.n_cols())
+            .find(|&c| topo.col_vertex[c] == 38)
+            .unwrap();
+        assert_eq!(t[far], 10.0);
+    }
+}
