@@ -25,8 +25,10 @@ use rayon::prelude::*;
 const SHRINK: f64 = 0.7;
 /// Validity rounds before a face is cut down to its valid layers.
 const MAX_ROUNDS: usize = 40;
-/// Rounds of the front self-intersection check.
+/// Rounds of the front self-intersection check that shrink columns...
 const FRONT_ROUNDS: usize = 6;
+/// ...and then rounds that take the layers off the faces still crossing.
+const DROP_ROUNDS: usize = 3;
 
 /// Column heights under their current thickness limits.
 struct State<'a> {
@@ -131,24 +133,49 @@ pub fn assemble(
     let mut cut_front = vec![false; nc];
 
     let mut dirty: Vec<u32> = (0..nf as u32).collect();
-    for round in 0..FRONT_ROUNDS {
+    let mut crossings = 0;
+    for round in 0..FRONT_ROUNDS + DROP_ROUNDS {
+        let t0 = std::time::Instant::now();
         validity_loop(&mut st, &mut dirty, &mut cut_valid, &mut scratch);
+        let t1 = std::time::Instant::now();
         let front = build_front(&st, params);
         let bad = front_conflicts(&st, &front);
-        if bad.is_empty() || round + 1 == FRONT_ROUNDS {
+        tracing::debug!(
+            "layers round {round}: validity {:.2} s, front check {:.2} s, {} columns on crossing fronts",
+            (t1 - t0).as_secs_f64(),
+            t1.elapsed().as_secs_f64(),
+            bad.len()
+        );
+        crossings = bad.len();
+        if bad.is_empty() || round + 1 == FRONT_ROUNDS + DROP_ROUNDS {
             break;
         }
-        let mut touched = Vec::new();
-        for c in bad {
-            st.allowed[c as usize] *= SHRINK;
+        for &c in &bad {
             cut_front[c as usize] = true;
-            st.update_col(c as usize, &mut scratch);
-            touched.push(c);
         }
-        dirty = faces_around(topo, &touched);
+        if round < FRONT_ROUNDS {
+            for &c in &bad {
+                st.allowed[c as usize] *= SHRINK;
+                st.update_col(c as usize, &mut scratch);
+            }
+            dirty = faces_around(topo, &bad);
+        } else {
+            // Shrinking did not untangle them: the faces there get no layers.
+            for f in faces_around(topo, &bad) {
+                st.cap[f as usize] = 0;
+            }
+            dirty.clear();
+        }
+    }
+    if crossings > 0 {
+        tracing::warn!(
+            "layers: {crossings} columns still on crossing front triangles (does the surface intersect itself?)"
+        );
     }
 
-    emit(&st, params, free, [&cut_valid, &cut_front])
+    let mut layers = emit(&st, params, free, [&cut_valid, &cut_front]);
+    layers.front_crossings = crossings;
+    layers
 }
 
 /// Shrinks columns under invalid prisms until all prisms of the `dirty`
@@ -362,7 +389,15 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
 
     let mut front: Vec<[u32; 3]> = Vec::with_capacity(nf);
     let mut plane_side_faces = Vec::new();
-    let mut faces: Vec<(Vec<u32>, u32)> = Vec::with_capacity(8);
+    let mut bare_wall = Vec::new();
+    // Faces of one prism as (vertices, count, patch): no allocation per prism.
+    let mut faces: Vec<([u32; 4], usize, u32)> = Vec::with_capacity(8);
+    let n_prisms: usize = n_face.iter().map(|&n| n as usize).sum();
+    cells.face_verts.reserve(n_prisms * 18);
+    cells.face_start.reserve(n_prisms * 5);
+    cells.face_patch.reserve(n_prisms * 5);
+    cells.cell_start.reserve(n_prisms);
+    cells.cell_zone.reserve(n_prisms);
     for (f, of) in topo.faces.iter().enumerate() {
         let n = n_face[f];
         let c = of.col;
@@ -371,23 +406,23 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
             let b = c.map(|c| id(c, k));
             let t = c.map(|c| id(c, k + 1));
             let wall = if k == 0 { of.patch } else { NO_PATCH };
-            faces.push((vec![b[0], b[2], b[1]], wall));
+            faces.push(([b[0], b[2], b[1], 0], 3, wall));
             let top = if k + 1 == n {
                 params.front_patch
             } else {
                 NO_PATCH
             };
-            faces.push((t.to_vec(), top));
+            faces.push(([t[0], t[1], t[2], 0], 3, top));
             for j in 0..3 {
                 let jn = (j + 1) % 3;
                 let quad = [b[j], b[jn], t[jn], t[j]];
                 let g = of.nbr[j];
                 if g != NONE {
                     if k < n_face[g as usize] {
-                        faces.push((quad.to_vec(), NO_PATCH));
+                        faces.push((quad, 4, NO_PATCH));
                     } else {
                         for tri in split_quad(quad) {
-                            faces.push((tri.to_vec(), params.front_patch));
+                            faces.push(([tri[0], tri[1], tri[2], 0], 3, params.front_patch));
                             front.push(tri);
                         }
                     }
@@ -395,7 +430,7 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
                     let (patch, on_plane) = side_patch(st, params, f, j);
                     if patch == NO_PATCH {
                         for tri in split_quad(quad) {
-                            faces.push((tri.to_vec(), NO_PATCH));
+                            faces.push(([tri[0], tri[1], tri[2], 0], 3, NO_PATCH));
                             front.push(tri);
                         }
                     } else {
@@ -403,13 +438,16 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
                             let fid = cells.n_faces() + faces.len();
                             plane_side_faces.push((fid as u32, patch));
                         }
-                        faces.push((quad.to_vec(), patch));
+                        faces.push((quad, 4, patch));
                     }
                 }
             }
-            cells.add_cell(faces.iter().map(|(v, p)| (v.as_slice(), *p)), params.zone);
+            cells.add_cell(faces.iter().map(|(v, n, p)| (&v[..*n], *p)), params.zone);
         }
         front.push(c.map(|c| id(c, n)));
+        if n == 0 {
+            bare_wall.push((front.len() - 1) as u32);
+        }
     }
 
     // Front points: tangential size and the last layer height under them.
@@ -449,6 +487,8 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
         front_size,
         front_last_height,
         plane_side_faces,
+        bare_wall,
+        front_crossings: 0,
         report,
     }
 }
@@ -498,12 +538,18 @@ fn report(
         if n < spec.layers {
             r.faces_short_of_layers += 1;
         }
-        let req: f64 = of
-            .col
-            .iter()
-            .map(|&c| st.plan.total(c as usize))
-            .sum::<f64>()
-            / 3.0;
+        // The face's own request (its columns may carry a neighbouring
+        // patch's deeper layers), unless the last layer follows the surface.
+        let req: f64 = if spec.last_layer_to_surface.is_some() {
+            of.col
+                .iter()
+                .map(|&c| st.plan.total(c as usize))
+                .sum::<f64>()
+                / 3.0
+        } else {
+            let (h0, g) = super::heights::first_and_growth(spec);
+            (0..spec.layers).map(|k| h0 * g.powi(k as i32)).sum()
+        };
         sum_req[p] += req;
         let w = of.col.map(|c| at(c, 0));
         let nrm = st.dirs.face_normal[f];

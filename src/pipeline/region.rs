@@ -264,6 +264,9 @@ pub fn mesh_region(
         wall_size: sizes.clone(),
         gradation: case.sizing.gradation,
         max_size,
+        // Keep the wall size over a couple of cells off the wall, so level
+        // jumps stay away from the cavity (hexcore practice).
+        wall_band: 2.0,
         zones: case.refinement.iter().map(zone_of).collect(),
         curvature: case
             .sizing
