@@ -37,6 +37,13 @@ const SHRINK: [&[f64]; 8] = [
     &[1.0, 0.6, 0.4, 0.3],
     &[1.0, 0.6, 0.4, 0.3],
 ];
+/// Smallest unfilled wedge angle (degrees) a new face may leave against a
+/// front face across one of its edges: a thinner wedge can only be closed by
+/// a sliver (two faces folded onto each other make a zero-volume pillow).
+const WEDGE_MIN: [f64; 8] = [35.0, 30.0, 25.0, 20.0, 15.0, 10.0, 5.0, 0.0];
+/// Candidates examined per attempt: a face that fails fast at a low class
+/// comes back later with more.
+const MAX_TRIES: [usize; 8] = [10, 14, 20, 28, 40, 64, 128, usize::MAX];
 /// A new point must score this much better than an existing point to win:
 /// reusing front points closes the front and keeps the point count down.
 const NEW_POINT_FACTOR: f64 = 0.8;
@@ -65,6 +72,7 @@ pub(crate) struct Mesher<'a> {
     /// Restart round; varies the ideal height and the new-point preference
     /// so that a re-advance does not rebuild the same stuck pocket.
     round: u32,
+    n_boundary: usize,
 }
 
 impl<'a> Mesher<'a> {
@@ -99,6 +107,7 @@ impl<'a> Mesher<'a> {
             seen: vec![0; points.len()],
             stamp: 0,
             round: 0,
+            n_boundary: boundary.len(),
         }
     }
 
@@ -151,8 +160,15 @@ impl<'a> Mesher<'a> {
     }
 
     /// Pop faces until the queue is empty.
+    /// Gives up (leaving the front open, so `run` reports it) once the tets
+    /// made exceed a budget far above any sane fill of the boundary: a
+    /// guard against a front that keeps refining instead of closing.
     pub(crate) fn advance_all(&mut self) {
+        let budget = 1000 * self.n_boundary + 1_000_000;
         while let Some(f) = self.front.pop() {
+            if self.tets.len() > budget {
+                break;
+            }
             if !self.try_face(f) {
                 let class = self.front.faces[f as usize].class;
                 if class == 0 {
@@ -390,7 +406,7 @@ impl<'a> Mesher<'a> {
         let dpt = DPT[class] * l;
         let new_id = self.pts.len() as u32;
         let mut chosen = None;
-        for cand in &cands {
+        for cand in cands.iter().take(MAX_TRIES[class]) {
             let p = cand.pos;
             let apex = if cand.id == u32::MAX { new_id } else { cand.id };
             if cand.id == u32::MAX && dface > 0.0 {
@@ -414,6 +430,9 @@ impl<'a> Mesher<'a> {
             if dpt > 0.0 && self.point_near_new_faces(&near, tv, tp, dpt) {
                 continue;
             }
+            if WEDGE_MIN[class] > 0.0 && !self.wedges_ok(f, tv, tp, WEDGE_MIN[class]) {
+                continue;
+            }
             if self.tet_is_free(tv, tp, &near, f) {
                 chosen = Some(*cand);
                 break;
@@ -433,6 +452,50 @@ impl<'a> Mesher<'a> {
             }
             None => false,
         }
+    }
+
+    /// Every side face of tet `tv` that stays on the front leaves an
+    /// unfilled wedge of at least `min_deg` against each other front face
+    /// across each of its edges.
+    fn wedges_ok(&self, base: u32, tv: [u32; 4], tp: [DVec3; 4], min_deg: f64) -> bool {
+        let min = min_deg.to_radians();
+        for fc in [[0usize, 1, 3], [1, 2, 3], [2, 0, 3]] {
+            let nv = fc.map(|i| tv[i]);
+            if self.front.find(nv[0], nv[1], nv[2]).is_some() {
+                continue; // closes a front face: no wedge left
+            }
+            let np = fc.map(|i| tp[i]);
+            let n = (np[1] - np[0]).cross(np[2] - np[0]);
+            for k in 0..3 {
+                let (u, w, o) = (nv[k], nv[(k + 1) % 3], np[(k + 2) % 3]);
+                let (pu, pw) = (np[k], np[(k + 1) % 3]);
+                let t = (pw - pu).normalize_or_zero();
+                let perp = |x: DVec3| {
+                    let d = x - pu;
+                    d - t * d.dot(t)
+                };
+                let vn = perp(o);
+                for g in self.front.on_edge(u, w) {
+                    if g == base {
+                        continue;
+                    }
+                    let gv = self.front.faces[g as usize].v;
+                    let Some(&x) = gv.iter().find(|&&x| x != u && x != w) else {
+                        continue;
+                    };
+                    if tv.contains(&x) {
+                        continue; // another face of this tet, or closed by it
+                    }
+                    let vf = perp(self.pts[x as usize]);
+                    let a = vn.cross(vf).length().atan2(vn.dot(vf));
+                    let wedge = if vf.dot(n) > 0.0 { a } else { std::f64::consts::TAU - a };
+                    if wedge < min {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
     }
 
     /// Some front point other than the tet's own lies within `d` of one of

@@ -133,7 +133,7 @@ impl Front {
 
     /// The alive front face with vertex set `{a, b, c}`, in any order.
     pub(crate) fn find(&self, a: u32, b: u32, c: u32) -> Option<u32> {
-        let s = &self.star[a as usize];
+        let s = self.star.get(a as usize)?;
         s.iter().copied().find(|&f| {
             let v = self.faces[f as usize].v;
             v.contains(&b) && v.contains(&c)
@@ -142,8 +142,11 @@ impl Front {
 
     /// Alive front faces using edge `{a, b}`.
     pub(crate) fn on_edge(&self, a: u32, b: u32) -> impl Iterator<Item = u32> + '_ {
-        self.star[a as usize]
-            .iter()
+        // A point not yet on the front (a new candidate) has no faces.
+        self.star
+            .get(a as usize)
+            .into_iter()
+            .flatten()
             .copied()
             .filter(move |&f| self.faces[f as usize].v.contains(&b))
     }
