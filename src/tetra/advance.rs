@@ -40,7 +40,7 @@ const SHRINK: [&[f64]; 8] = [
 /// Smallest unfilled wedge angle (degrees) a new face may leave against a
 /// front face across one of its edges: a thinner wedge can only be closed by
 /// a sliver (two faces folded onto each other make a zero-volume pillow).
-const WEDGE_MIN: [f64; 8] = [35.0, 30.0, 25.0, 20.0, 15.0, 10.0, 5.0, 0.0];
+const WEDGE_MIN: [f64; 8] = [25.0, 20.0, 15.0, 12.0, 9.0, 6.0, 3.0, 0.0];
 /// Candidates examined per attempt: a face that fails fast at a low class
 /// comes back later with more.
 const MAX_TRIES: [usize; 8] = [10, 14, 20, 28, 40, 64, 128, usize::MAX];
@@ -488,7 +488,11 @@ impl<'a> Mesher<'a> {
                     }
                     let vf = perp(self.pts[x as usize]);
                     let a = vn.cross(vf).length().atan2(vn.dot(vf));
-                    let wedge = if vf.dot(n) > 0.0 { a } else { std::f64::consts::TAU - a };
+                    let wedge = if vf.dot(n) > 0.0 {
+                        a
+                    } else {
+                        std::f64::consts::TAU - a
+                    };
                     if wedge < min {
                         return false;
                     }
