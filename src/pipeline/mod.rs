@@ -58,20 +58,61 @@ pub struct Target {
     pub seed: crate::geom::DVec3,
 }
 
+/// Progress on stderr: a spinner naming the running stage when stderr is a
+/// terminal (lines printed above it), plain log lines otherwise.
+pub struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl Progress {
+    fn new(quiet: bool) -> Progress {
+        use std::io::IsTerminal;
+        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+            let b = indicatif::ProgressBar::new_spinner();
+            b.enable_steady_tick(std::time::Duration::from_millis(120));
+            b
+        });
+        Progress { bar }
+    }
+
+    /// Prints a finished stage's line.
+    pub fn line(&self, text: &str) {
+        match &self.bar {
+            Some(b) => b.println(text),
+            None => tracing::info!("{text}"),
+        }
+    }
+
+    /// Names the stage now running on the spinner.
+    pub fn running(&self, what: &str) {
+        if let Some(b) = &self.bar {
+            b.set_message(what.to_string());
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
 /// Records stage times as they finish and logs a line for each.
 struct Clock {
     start: Instant,
     last: Instant,
     stages: Vec<StageTime>,
+    progress: Progress,
 }
 
 impl Clock {
-    fn new() -> Clock {
+    fn new(quiet: bool) -> Clock {
         let now = Instant::now();
         Clock {
             start: now,
             last: now,
             stages: vec![],
+            progress: Progress::new(quiet),
         }
     }
 
@@ -79,7 +120,7 @@ impl Clock {
         let now = Instant::now();
         let seconds = (now - self.last).as_secs_f64();
         self.last = now;
-        tracing::info!("{stage:<10} {seconds:7.2} s  {what}");
+        self.progress.line(&format!("{stage:<10} {seconds:7.2} s  {what}"));
         self.stages.push(StageTime {
             stage: stage.into(),
             seconds,
@@ -92,7 +133,8 @@ impl Clock {
 /// is written.
 pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     let case = &lc.case;
-    let mut clock = Clock::new();
+    let mut clock = Clock::new(opts.quiet);
+    clock.progress.running("reading the surface");
     let out_dir = opts
         .output_dir
         .clone()
@@ -140,7 +182,7 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     let n_surface = surface.points.len() as u32;
     let mut summaries = Vec::new();
     for (zone, t) in targets.iter().enumerate() {
-        let rc = region::mesh_region(lc, &surface, &set, t, &table, zone as u32)
+        let rc = region::mesh_region(lc, &surface, &set, t, &table, zone as u32, &clock.progress)
             .with_context(|| format!("meshing region `{}`", t.name))?;
         for st in &rc.summary.stages {
             clock.stages.push(st.clone());
@@ -197,6 +239,7 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     write_outputs(lc, &out_dir, &mesh)?;
     clock.done("writing", format!("{}", out_dir.display()));
 
+    clock.progress.finish();
     let total = clock.start.elapsed().as_secs_f64();
     let report = render_report(&out_dir, &mesh, &quality, &clock.stages, &summaries, total);
     Ok(Summary {

@@ -45,6 +45,7 @@ pub struct RegionCells {
 struct Stages<'a> {
     last: Instant,
     summary: &'a mut RegionSummary,
+    progress: &'a super::Progress,
 }
 
 impl Stages<'_> {
@@ -52,10 +53,10 @@ impl Stages<'_> {
         let now = Instant::now();
         let seconds = (now - self.last).as_secs_f64();
         self.last = now;
-        tracing::info!(
-            "{stage:<10} {seconds:7.2} s  [{}] {what}",
-            self.summary.name
-        );
+        self.progress
+            .line(&format!("{stage:<10} {seconds:7.2} s  [{}] {what}", self.summary.name));
+        self.progress
+            .running(&format!("[{}] after {stage}", self.summary.name));
         self.summary.stages.push(StageTime {
             stage: stage.into(),
             seconds,
@@ -116,6 +117,7 @@ pub fn mesh_region(
     target: &Target,
     table: &PatchTable,
     zone: u32,
+    progress: &super::Progress,
 ) -> anyhow::Result<RegionCells> {
     let case = &lc.case;
     let region = &set.regions[target.region];
@@ -126,6 +128,7 @@ pub fn mesh_region(
     let mut st = Stages {
         last: Instant::now(),
         summary: &mut summary,
+        progress,
     };
     let n_surface = surface.points.len() as u32;
 
