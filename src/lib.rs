@@ -14,6 +14,7 @@ pub mod layers;
 pub mod mesh;
 pub mod octree;
 pub mod pipeline;
+pub mod report;
 pub mod sizing;
 pub mod surface;
 pub mod tetra;

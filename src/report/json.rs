@@ -1,0 +1,676 @@
+//! `RunReport`: the figures a CFD user needs to trust a mesh — cells by
+//! shape (by count and by volume, per region), layer coverage per patch,
+//! checkMesh's quality figures and verdict, time per stage, peak memory and
+//! an all-tetrahedral cell-count estimate — serializable as `report.json`
+//! for scripts and printed by `Display` as a table read in ten seconds.
+
+use super::ReportError;
+use crate::layers::LayerReport;
+use crate::mesh::quality::{cell_geometry, cell_shapes, face_geometry, CellShape, QualityReport};
+use crate::mesh::PolyMesh;
+use crate::pipeline::region::RegionSummary;
+use crate::pipeline::{StageTime, Summary};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::Path;
+
+/// checkMesh's shape names, in the order the report lists them.
+pub const SHAPES: [&str; 7] = [
+    "hex",
+    "prism",
+    "wedge",
+    "pyramid",
+    "tetWedge",
+    "tet",
+    "polyhedron",
+];
+
+fn shape_slot(s: CellShape) -> usize {
+    match s {
+        CellShape::Hex => 0,
+        CellShape::Prism => 1,
+        CellShape::Wedge => 2,
+        CellShape::Pyramid => 3,
+        CellShape::TetWedge => 4,
+        CellShape::Tet => 5,
+        CellShape::Polyhedron => 6,
+    }
+}
+
+/// One shape's share of a region.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShapeShare {
+    /// checkMesh's name of the shape (see [`SHAPES`]).
+    pub shape: String,
+    pub count: usize,
+    pub volume: f64,
+    /// Percent of the region's cells and of its volume.
+    pub pct_count: f64,
+    pub pct_volume: f64,
+}
+
+/// Cells of one region (cell zone) by shape.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RegionShapes {
+    pub name: String,
+    pub n_cells: usize,
+    pub volume: f64,
+    /// One entry per shape of [`SHAPES`], in that order.
+    pub shapes: Vec<ShapeShare>,
+}
+
+impl RegionShapes {
+    fn new(name: String, counts: [usize; 7], volumes: [f64; 7]) -> RegionShapes {
+        let n: usize = counts.iter().sum();
+        let v: f64 = volumes.iter().sum();
+        let pct = |x: f64, of: f64| if of > 0.0 { 100.0 * x / of } else { 0.0 };
+        RegionShapes {
+            name,
+            n_cells: n,
+            volume: v,
+            shapes: (0..7)
+                .map(|i| ShapeShare {
+                    shape: SHAPES[i].to_string(),
+                    count: counts[i],
+                    volume: volumes[i],
+                    pct_count: pct(counts[i] as f64, n as f64),
+                    pct_volume: pct(volumes[i], v),
+                })
+                .collect(),
+        }
+    }
+
+    /// Count of the shape named `shape` (checkMesh's name), 0 if absent.
+    pub fn count(&self, shape: &str) -> usize {
+        self.shapes
+            .iter()
+            .find(|s| s.shape == shape)
+            .map_or(0, |s| s.count)
+    }
+}
+
+/// Where a patch's layers were cut the most.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorstCut {
+    pub point: [f64; 3],
+    /// Achieved thickness over requested there.
+    pub ratio: f64,
+    pub why: String,
+}
+
+/// Layer coverage of one patch: the fields of [`LayerReport`], serializable.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LayerCoverage {
+    /// The region the layers were grown in.
+    pub region: String,
+    pub patch: u32,
+    pub name: String,
+    pub faces_requested: usize,
+    pub faces_extruded: usize,
+    pub layers_requested: u32,
+    pub layers_mean: f64,
+    pub layers_min: u32,
+    pub faces_short_of_layers: usize,
+    pub thickness_requested: f64,
+    pub thickness_mean: f64,
+    pub thickness_min: f64,
+    pub first_height_requested: f64,
+    pub first_height_min: f64,
+    pub first_height_max: f64,
+    pub cut_by_proximity: usize,
+    pub cut_by_validity: usize,
+    pub cut_by_front: usize,
+    pub cut_by_scale_limit: usize,
+    pub worst_cut: Option<WorstCut>,
+}
+
+impl From<&LayerReport> for LayerCoverage {
+    fn from(r: &LayerReport) -> LayerCoverage {
+        LayerCoverage {
+            region: String::new(),
+            patch: r.patch,
+            name: r.name.clone(),
+            faces_requested: r.faces_requested,
+            faces_extruded: r.faces_extruded,
+            layers_requested: r.layers_requested,
+            layers_mean: r.layers_mean,
+            layers_min: r.layers_min,
+            faces_short_of_layers: r.faces_short_of_layers,
+            thickness_requested: r.thickness_requested,
+            thickness_mean: r.thickness_mean,
+            thickness_min: r.thickness_min,
+            first_height_requested: r.first_height_requested,
+            first_height_min: r.first_height_min,
+            first_height_max: r.first_height_max,
+            cut_by_proximity: r.cut_by_proximity,
+            cut_by_validity: r.cut_by_validity,
+            cut_by_front: r.cut_by_front,
+            cut_by_scale_limit: r.cut_by_scale_limit,
+            worst_cut: r.worst_cut.map(|(p, ratio, why)| WorstCut {
+                point: p.to_array(),
+                ratio,
+                why: why.to_string(),
+            }),
+        }
+    }
+}
+
+impl LayerCoverage {
+    /// Percent of the requested faces that got at least one layer.
+    pub fn pct_extruded(&self) -> f64 {
+        if self.faces_requested == 0 {
+            100.0
+        } else {
+            100.0 * self.faces_extruded as f64 / self.faces_requested as f64
+        }
+    }
+}
+
+/// checkMesh's limits the counts below are taken against.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Limits {
+    pub non_ortho_deg: f64,
+    pub skewness: f64,
+    pub aspect_ratio: f64,
+    pub min_face_weight: f64,
+    pub min_vol_ratio: f64,
+}
+
+/// checkMesh's figures and verdict (copied from [`QualityReport`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct QualityFigures {
+    /// Degrees; `None` without internal faces.
+    pub max_non_ortho: Option<f64>,
+    pub avg_non_ortho: Option<f64>,
+    pub max_skewness: f64,
+    pub min_volume: f64,
+    pub max_volume: f64,
+    pub total_volume: f64,
+    pub max_aspect_ratio: f64,
+    pub min_face_weight: f64,
+    pub min_vol_ratio: f64,
+    /// Faces over the non-orthogonality limit, and at 90° or more.
+    pub n_severe_non_ortho_faces: usize,
+    pub n_non_ortho_error_faces: usize,
+    /// Faces over the skewness limit.
+    pub n_high_skew_faces: usize,
+    /// Cells over the aspect-ratio limit, open, or of zero/negative volume.
+    pub n_high_aspect_cells: usize,
+    pub n_open_cells: usize,
+    pub n_zero_volume_cells: usize,
+    /// Faces with an inverted pyramid, zero area, small weight, small
+    /// volume ratio.
+    pub n_pyramid_error_faces: usize,
+    pub n_zero_area_faces: usize,
+    pub n_small_weight_faces: usize,
+    pub n_small_vol_ratio_faces: usize,
+    pub limits: Limits,
+    /// True when no hard check fails (checkMesh's "Mesh OK.").
+    pub mesh_ok: bool,
+    pub failed_checks: Vec<String>,
+}
+
+impl From<&QualityReport> for QualityFigures {
+    fn from(q: &QualityReport) -> QualityFigures {
+        let failed = q.failed_hard_checks();
+        QualityFigures {
+            max_non_ortho: q.max_non_ortho,
+            avg_non_ortho: q.avg_non_ortho,
+            max_skewness: q.max_skewness,
+            min_volume: q.min_volume,
+            max_volume: q.max_volume,
+            total_volume: q.total_volume,
+            max_aspect_ratio: q.max_aspect_ratio,
+            min_face_weight: q.min_face_weight,
+            min_vol_ratio: q.min_vol_ratio,
+            n_severe_non_ortho_faces: q.n_severe_non_ortho,
+            n_non_ortho_error_faces: q.n_non_ortho_errors,
+            n_high_skew_faces: q.n_high_skew,
+            n_high_aspect_cells: q.n_high_aspect,
+            n_open_cells: q.n_open_cells,
+            n_zero_volume_cells: q.n_zero_volume,
+            n_pyramid_error_faces: q.n_pyramid_errors,
+            n_zero_area_faces: q.n_zero_area,
+            n_small_weight_faces: q.n_small_weights,
+            n_small_vol_ratio_faces: q.n_small_vol_ratio,
+            limits: Limits {
+                non_ortho_deg: q.thresholds.non_ortho_deg,
+                skewness: q.thresholds.skewness,
+                aspect_ratio: q.thresholds.aspect_ratio,
+                min_face_weight: q.thresholds.min_face_weight,
+                min_vol_ratio: q.thresholds.min_vol_ratio,
+            },
+            mesh_ok: failed.is_empty(),
+            failed_checks: failed,
+        }
+    }
+}
+
+/// One stage's time.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StageFigure {
+    pub stage: String,
+    pub seconds: f64,
+    pub what: String,
+}
+
+impl From<&StageTime> for StageFigure {
+    fn from(s: &StageTime) -> StageFigure {
+        StageFigure {
+            stage: s.stage.clone(),
+            seconds: s.seconds,
+            what: s.what.clone(),
+        }
+    }
+}
+
+/// How many cells an all-tetrahedral mesh at the same local sizes would
+/// have — an estimate, see [`tet_estimate`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TetEstimate {
+    pub cells: u64,
+    /// `cells` over this mesh's cell count.
+    pub ratio: f64,
+    pub method: String,
+}
+
+/// Everything `report.json` holds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunReport {
+    pub case_dir: Option<String>,
+    pub n_points: usize,
+    pub n_faces: usize,
+    pub n_internal_faces: usize,
+    pub n_cells: usize,
+    pub n_patches: usize,
+    /// Per cell zone (one per region); one entry named `mesh` without zones.
+    pub regions: Vec<RegionShapes>,
+    /// The whole mesh.
+    pub all: RegionShapes,
+    pub layers: Vec<LayerCoverage>,
+    pub quality: QualityFigures,
+    pub stages: Vec<StageFigure>,
+    pub total_seconds: f64,
+    /// The process's peak resident memory (VmHWM) when the report was made.
+    pub peak_memory_bytes: Option<u64>,
+    pub all_tet_estimate: TetEstimate,
+    /// Restarts and star fills the tetrahedral mesher needed, per region.
+    pub tet_fallbacks: Vec<(String, usize)>,
+    /// The warnings of [`super::warnings`], as printed after the table.
+    pub warnings: Vec<String>,
+}
+
+/// The process's peak resident set size in bytes (`VmHWM` of
+/// `/proc/self/status`); `None` where that file does not exist.
+pub fn peak_memory_bytes() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line
+        .trim_start_matches("VmHWM:")
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kb * 1024)
+}
+
+/// Volume of a regular tetrahedron of edge `s`.
+fn regular_tet_volume(s: f64) -> f64 {
+    s * s * s / (6.0 * std::f64::consts::SQRT_2)
+}
+
+/// The all-tetrahedral estimate: per cell, its volume over the volume of a
+/// regular tetrahedron of the local size — the cube root of the volume for
+/// a hexahedron, the mean edge length for any other cell — but never fewer
+/// than the tetrahedra the cell itself splits into (hex 5, prism or wedge
+/// 3, pyramid 2, other 1), as a tet mesh resolving the same layer heights
+/// needs at least those; summed and rounded.
+pub fn tet_estimate(mesh: &PolyMesh, shapes: &[CellShape], volumes: &[f64]) -> TetEstimate {
+    let (off, faces) = mesh.cell_faces();
+    let total: f64 = (0..mesh.n_cells)
+        .into_par_iter()
+        .map(|c| {
+            let v = volumes[c].max(0.0);
+            let s = if shapes[c] == CellShape::Hex {
+                v.cbrt()
+            } else {
+                let (mut sum, mut n) = (0.0, 0usize);
+                for &f in &faces[off[c] as usize..off[c + 1] as usize] {
+                    let vs = mesh.face(f as usize);
+                    for i in 0..vs.len() {
+                        let a = mesh.points[vs[i] as usize];
+                        let b = mesh.points[vs[(i + 1) % vs.len()] as usize];
+                        sum += (b - a).length();
+                        n += 1;
+                    }
+                }
+                sum / n.max(1) as f64
+            };
+            let min_tets = match shapes[c] {
+                CellShape::Hex => 5.0,
+                CellShape::Prism | CellShape::Wedge => 3.0,
+                CellShape::Pyramid | CellShape::TetWedge => 2.0,
+                _ => 1.0,
+            };
+            let est = if s > 0.0 {
+                v / regular_tet_volume(s)
+            } else {
+                0.0
+            };
+            est.max(min_tets)
+        })
+        .sum();
+    let cells = total.round() as u64;
+    TetEstimate {
+        cells,
+        ratio: if mesh.n_cells > 0 {
+            cells as f64 / mesh.n_cells as f64
+        } else {
+            0.0
+        },
+        method: "estimate: cell volume / regular-tet volume at the local size (cube root of hex volume, else mean edge length), at least the cell's own tet split".into(),
+    }
+}
+
+impl RunReport {
+    /// The figures of `mesh` and its `quality` report (computed from the
+    /// same mesh): shapes per region by count and volume, the all-tet
+    /// estimate, peak memory so far. Stages and layers start empty; add
+    /// them with [`RunReport::with_stages`] and [`RunReport::with_regions`].
+    pub fn from_mesh(mesh: &PolyMesh, quality: &QualityReport) -> RunReport {
+        let shapes = cell_shapes(mesh);
+        let (fc, fa) = face_geometry(mesh);
+        let (_, volumes) = cell_geometry(mesh, &fc, &fa);
+        let tally = |cells: &mut dyn Iterator<Item = usize>| {
+            let mut n = [0usize; 7];
+            let mut v = [0.0f64; 7];
+            for c in cells {
+                let k = shape_slot(shapes[c]);
+                n[k] += 1;
+                v[k] += volumes[c];
+            }
+            (n, v)
+        };
+        let (n, v) = tally(&mut (0..mesh.n_cells));
+        let all = RegionShapes::new("all".into(), n, v);
+        let regions = if mesh.cell_zones.is_empty() {
+            vec![RegionShapes::new("mesh".into(), n, v)]
+        } else {
+            mesh.cell_zones
+                .iter()
+                .map(|z| {
+                    let (n, v) = tally(&mut z.cells.iter().map(|&c| c as usize));
+                    RegionShapes::new(z.name.clone(), n, v)
+                })
+                .collect()
+        };
+        let mut r = RunReport {
+            case_dir: None,
+            n_points: mesh.points.len(),
+            n_faces: mesh.n_faces(),
+            n_internal_faces: mesh.n_internal_faces(),
+            n_cells: mesh.n_cells,
+            n_patches: mesh.patches.len(),
+            regions,
+            all,
+            layers: vec![],
+            quality: QualityFigures::from(quality),
+            stages: vec![],
+            total_seconds: 0.0,
+            peak_memory_bytes: peak_memory_bytes(),
+            all_tet_estimate: tet_estimate(mesh, &shapes, &volumes),
+            tet_fallbacks: vec![],
+            warnings: vec![],
+        };
+        r.warnings = super::warnings(&r);
+        r
+    }
+
+    /// Adds the stage times; the total is their sum.
+    pub fn with_stages(mut self, stages: &[StageTime]) -> RunReport {
+        self.stages = stages.iter().map(StageFigure::from).collect();
+        self.total_seconds = self.stages.iter().map(|s| s.seconds).sum();
+        self
+    }
+
+    /// Adds each region's layer reports and tetrahedral fallbacks.
+    pub fn with_regions(mut self, regions: &[RegionSummary]) -> RunReport {
+        for r in regions {
+            for l in &r.layer_reports {
+                let mut c = LayerCoverage::from(l);
+                c.region = r.name.clone();
+                self.layers.push(c);
+            }
+            self.tet_fallbacks.push((r.name.clone(), r.tet_fallbacks));
+        }
+        self.warnings = super::warnings(&self);
+        self
+    }
+
+    /// The whole report of a pipeline run.
+    pub fn from_summary(s: &Summary) -> RunReport {
+        let mut r = RunReport::from_mesh(&s.mesh, &s.quality)
+            .with_stages(&s.stages)
+            .with_regions(&s.regions);
+        r.case_dir = Some(s.case_dir.display().to_string());
+        r
+    }
+
+    /// Writes the report as pretty-printed JSON.
+    pub fn write_json(&self, path: &Path) -> Result<(), ReportError> {
+        let err = |msg: String| ReportError::Write {
+            path: path.to_path_buf(),
+            msg,
+        };
+        let text = serde_json::to_string_pretty(self).map_err(|e| err(e.to_string()))?;
+        std::fs::write(path, text + "\n").map_err(|e| err(e.to_string()))
+    }
+}
+
+/// Most regions and patches the table lists one by one (the rest are in
+/// report.json).
+const MAX_REGIONS: usize = 4;
+const MAX_PATCHES: usize = 8;
+
+/// A number as checkMesh prints it (6 significant digits).
+fn num(x: f64) -> String {
+    crate::mesh::quality::g(x)
+}
+
+fn count_short(n: u64) -> String {
+    if n >= 10_000_000 {
+        format!("{:.1} M", n as f64 / 1e6)
+    } else {
+        n.to_string()
+    }
+}
+
+/// The table's five shape columns: checkMesh's shapes, with wedges and
+/// tet-wedges under prism.
+fn columns(r: &RegionShapes) -> [(usize, f64, f64); 5] {
+    let get = |names: &[&str]| {
+        let mut out = (0usize, 0.0, 0.0);
+        for s in r
+            .shapes
+            .iter()
+            .filter(|s| names.contains(&s.shape.as_str()))
+        {
+            out.0 += s.count;
+            out.1 += s.pct_count;
+            out.2 += s.pct_volume;
+        }
+        out
+    };
+    [
+        get(&["hex"]),
+        get(&["prism", "wedge", "tetWedge"]),
+        get(&["tet"]),
+        get(&["pyramid"]),
+        get(&["polyhedron"]),
+    ]
+}
+
+impl fmt::Display for RunReport {
+    /// The ten-second table (under 40 lines whatever the case).
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let q = &self.quality;
+        writeln!(
+            f,
+            "mesh: {} cells, {} faces, {} points, {} patches, volume {}",
+            self.n_cells,
+            self.n_faces,
+            self.n_points,
+            self.n_patches,
+            num(q.total_volume)
+        )?;
+        writeln!(
+            f,
+            "{:<22}{:>11}{:>11}{:>11}{:>11}{:>11}",
+            "cells by shape", "hex", "prism", "tet", "pyramid", "polyhedra"
+        )?;
+        let mut shown: Vec<&RegionShapes> = self.regions.iter().take(MAX_REGIONS).collect();
+        if self.regions.len() > 1 {
+            shown.push(&self.all);
+        }
+        for r in shown {
+            let cols = columns(r);
+            let name: String = r.name.chars().take(12).collect();
+            write!(f, "  {:<12}{:>8}", name, "count")?;
+            for c in &cols {
+                write!(f, "{:>11}", c.0)?;
+            }
+            writeln!(f)?;
+            write!(f, "  {:<12}{:>8}", "", "% count")?;
+            for c in &cols {
+                write!(f, "{:>10.1}%", c.1)?;
+            }
+            writeln!(f)?;
+            write!(f, "  {:<12}{:>8}", "", "% volume")?;
+            for c in &cols {
+                write!(f, "{:>10.1}%", c.2)?;
+            }
+            writeln!(f)?;
+        }
+        if self.regions.len() > MAX_REGIONS {
+            writeln!(
+                f,
+                "  ... {} more regions in report.json",
+                self.regions.len() - MAX_REGIONS
+            )?;
+        }
+        if !self.layers.is_empty() {
+            writeln!(
+                f,
+                "{:<26}{:>18}{:>22}{:>26}",
+                "layers by patch",
+                "faces extruded",
+                "layers mean/min/req",
+                "thickness mean/min/req"
+            )?;
+            // Patches whose layers were cut back first, so they are never
+            // among those left to report.json.
+            let mut order: Vec<&LayerCoverage> = self.layers.iter().collect();
+            order.sort_by_key(|l| {
+                !(l.faces_short_of_layers > 0 || l.faces_extruded < l.faces_requested)
+            });
+            let many_regions = self.tet_fallbacks.len() > 1;
+            for l in order.into_iter().take(MAX_PATCHES) {
+                let mut name = if many_regions && !l.region.is_empty() {
+                    format!("{}/{}", l.region, l.name)
+                } else {
+                    l.name.clone()
+                };
+                if name.chars().count() > 24 {
+                    name = name.chars().take(23).collect::<String>() + "~";
+                }
+                writeln!(
+                    f,
+                    "  {:<24}{:>18}{:>22}{:>26}",
+                    name,
+                    format!("{:.1}% of {}", l.pct_extruded(), l.faces_requested),
+                    format!(
+                        "{:.2}/{}/{}",
+                        l.layers_mean, l.layers_min, l.layers_requested
+                    ),
+                    format!(
+                        "{}/{}/{}",
+                        num(l.thickness_mean),
+                        num(l.thickness_min),
+                        num(l.thickness_requested)
+                    ),
+                )?;
+            }
+            if self.layers.len() > MAX_PATCHES {
+                writeln!(
+                    f,
+                    "  ... {} more patches in report.json",
+                    self.layers.len() - MAX_PATCHES
+                )?;
+            }
+        }
+        let deg = |x: Option<f64>| x.map_or("-".to_string(), num);
+        writeln!(
+            f,
+            "quality: max non-ortho {} deg (avg {}), max skewness {}, min volume {}, max aspect {}",
+            deg(q.max_non_ortho),
+            deg(q.avg_non_ortho),
+            num(q.max_skewness),
+            num(q.min_volume),
+            num(q.max_aspect_ratio)
+        )?;
+        writeln!(
+            f,
+            "  over checkMesh limits: {} faces non-ortho > {}, {} faces skewness > {}, {} cells aspect > {}, {} cells volume <= 0",
+            q.n_severe_non_ortho_faces,
+            num(q.limits.non_ortho_deg),
+            q.n_high_skew_faces,
+            num(q.limits.skewness),
+            q.n_high_aspect_cells,
+            num(q.limits.aspect_ratio),
+            q.n_zero_volume_cells
+        )?;
+        writeln!(
+            f,
+            "  {}",
+            if q.mesh_ok {
+                "Mesh OK (checkMesh's hard checks all pass)".to_string()
+            } else {
+                format!("FAILS {} checkMesh checks", q.failed_checks.len())
+            }
+        )?;
+        // Stage times summed over regions, in first-seen order.
+        let mut by_stage: Vec<(&str, f64)> = Vec::new();
+        for s in &self.stages {
+            match by_stage.iter_mut().find(|(n, _)| *n == s.stage) {
+                Some(e) => e.1 += s.seconds,
+                None => by_stage.push((&s.stage, s.seconds)),
+            }
+        }
+        let mut line = String::from("time:");
+        for (name, secs) in &by_stage {
+            let item = format!(" {name} {secs:.2} s,");
+            if line.len() + item.len() > 100 {
+                writeln!(f, "{line}")?;
+                line = String::from("     ");
+            }
+            line.push_str(&item);
+        }
+        let mem = self.peak_memory_bytes.map_or("unknown".to_string(), |b| {
+            format!("{:.0} MB", b as f64 / (1024.0 * 1024.0))
+        });
+        writeln!(
+            f,
+            "{line} total {:.2} s; peak memory {mem}",
+            self.total_seconds
+        )?;
+        let t = &self.all_tet_estimate;
+        writeln!(
+            f,
+            "all-tet comparison (an estimate): about {} tetrahedra at the same sizes, {:.1}x this mesh's cells",
+            count_short(t.cells),
+            t.ratio
+        )
+    }
+}

@@ -1,0 +1,117 @@
+//! The warnings that matter, printed after the table and never buried:
+//! layers cut back or dropped (which patch, how many faces, why), cells and
+//! faces over checkMesh's limits, and fallbacks the tetrahedral mesher
+//! needed.
+
+use super::json::{LayerCoverage, RunReport};
+use crate::mesh::quality::g;
+
+/// One line per warning, most serious first (failed checks, then limits,
+/// then layers, then tetrahedral fallbacks); empty when there is nothing
+/// to worry about.
+pub fn warnings(r: &RunReport) -> Vec<String> {
+    let q = &r.quality;
+    let mut out = Vec::new();
+    for c in &q.failed_checks {
+        out.push(format!("warning: checkMesh fails: {c}"));
+    }
+    let lim = &q.limits;
+    if q.n_severe_non_ortho_faces > 0 {
+        out.push(format!(
+            "warning: {} faces have non-orthogonality over {} deg (max {} deg)",
+            q.n_severe_non_ortho_faces,
+            g(lim.non_ortho_deg),
+            q.max_non_ortho.map_or("-".into(), g)
+        ));
+    }
+    if q.n_high_skew_faces > 0 && !q.failed_checks.iter().any(|c| c.contains("skewness")) {
+        out.push(format!(
+            "warning: {} faces have skewness over {} (max {})",
+            q.n_high_skew_faces,
+            g(lim.skewness),
+            g(q.max_skewness)
+        ));
+    }
+    if q.n_small_weight_faces > 0 {
+        out.push(format!(
+            "warning: {} faces have an interpolation weight under {} (min {})",
+            q.n_small_weight_faces,
+            g(lim.min_face_weight),
+            g(q.min_face_weight)
+        ));
+    }
+    if q.n_small_vol_ratio_faces > 0 {
+        out.push(format!(
+            "warning: {} faces have a neighbour volume ratio under {} (min {})",
+            q.n_small_vol_ratio_faces,
+            g(lim.min_vol_ratio),
+            g(q.min_vol_ratio)
+        ));
+    }
+    for l in &r.layers {
+        if let Some(w) = layer_warning(l) {
+            out.push(w);
+        }
+    }
+    for (region, n) in &r.tet_fallbacks {
+        if *n > 0 {
+            out.push(format!(
+                "warning: region `{region}`: the tetrahedral mesher needed {n} fallbacks (restarts or star fills) to close the cavity"
+            ));
+        }
+    }
+    out
+}
+
+/// The warning for one patch whose layers were cut back or dropped, if
+/// any: how many faces, by how much, and why.
+fn layer_warning(l: &LayerCoverage) -> Option<String> {
+    let dropped = l.faces_requested - l.faces_extruded.min(l.faces_requested);
+    let cut = l.cut_by_proximity + l.cut_by_validity + l.cut_by_front + l.cut_by_scale_limit;
+    if dropped == 0 && l.faces_short_of_layers == 0 && cut == 0 {
+        return None;
+    }
+    let mut s = format!("warning: layers cut back on patch `{}`", l.name);
+    if !l.region.is_empty() {
+        s.push_str(&format!(" (region `{}`)", l.region));
+    }
+    s.push_str(": ");
+    let mut parts = Vec::new();
+    if dropped > 0 {
+        parts.push(format!(
+            "{dropped} of {} faces got no layer",
+            l.faces_requested
+        ));
+    }
+    if l.faces_short_of_layers > 0 {
+        parts.push(format!(
+            "{} of {} faces have fewer than {} layers (min {})",
+            l.faces_short_of_layers, l.faces_requested, l.layers_requested, l.layers_min
+        ));
+    }
+    let why: Vec<String> = [
+        (l.cut_by_proximity, "proximity"),
+        (l.cut_by_validity, "prism validity"),
+        (l.cut_by_front, "front crossing"),
+        (l.cut_by_scale_limit, "edge scale limit"),
+    ]
+    .iter()
+    .filter(|(n, _)| *n > 0)
+    .map(|(n, w)| format!("{n} by {w}"))
+    .collect();
+    if !why.is_empty() {
+        parts.push(format!("thickness cut on {}", why.join(", ")));
+    }
+    s.push_str(&parts.join("; "));
+    if let Some(w) = &l.worst_cut {
+        s.push_str(&format!(
+            "; worst at ({}, {}, {}): {:.0}% of requested ({})",
+            g(w.point[0]),
+            g(w.point[1]),
+            g(w.point[2]),
+            100.0 * w.ratio,
+            w.why
+        ));
+    }
+    Some(s)
+}
