@@ -162,9 +162,14 @@ fn png_has_the_size_and_the_colours_of_what_it_shows() {
     let path = dir.path().join("y.png");
     let win = [-0.5, -0.25, 2.5, 1.75];
     let s = render_slice(&m, "y=0.3".parse().unwrap(), Some(win), 900, &path).unwrap();
-    assert_eq!((s.width_px, s.height_px), (900, 600));
+    assert_eq!((s.width_px, s.map_height_px), (900, 600));
+    assert!(
+        s.height_px > 600 && s.height_px < 700,
+        "legend band {}",
+        s.height_px
+    );
     let p = Pixmap::load_png(&path).unwrap();
-    assert_eq!((p.width(), p.height()), (900, 600));
+    assert_eq!((p.width(), p.height()), (900, s.height_px));
     // Present shapes fill far more than their legend box; absent ones only it.
     for c in ShapeClass::ALL {
         let n = pixels_of(&p, c.rgb());
@@ -204,6 +209,19 @@ fn zoom_window_keeps_only_cells_in_view() {
     .unwrap();
     assert_eq!(counts(&s), [2, 0, 0, 0, 0]);
     assert_eq!(s.cells_cut, 12);
+}
+
+#[test]
+fn wall_window_frames_the_cut_walls() {
+    let m = mixed_mesh(false);
+    // Every boundary face is a wall here: at z = 0.25 the cut walls span
+    // the section x in [0, 2], y in [0, 1].
+    let w = hexdom::report::slice::wall_window(&m, "z=0.25".parse().unwrap(), 0.1).unwrap();
+    let want = [-0.2, -0.2, 2.2, 1.2];
+    for k in 0..4 {
+        assert!((w[k] - want[k]).abs() < 1e-12, "{w:?}");
+    }
+    assert!(hexdom::report::slice::wall_window(&m, "z=3".parse().unwrap(), 0.1).is_none());
 }
 
 #[test]
@@ -409,4 +427,39 @@ fn quality_warnings_follow_the_counts() {
         "{w:?}"
     );
     assert!(!RunReport::from_mesh(&m, &q).quality.mesh_ok);
+}
+
+/// Manual look at a real case (not run by default): renders
+/// `$HEXDOM_SLICE_CASE` cut by `$HEXDOM_SLICE_PLANE` (default z=0) to
+/// `$HEXDOM_SLICE_OUT` and prints the stats, the time and the table.
+#[test]
+#[ignore]
+fn render_a_case_from_the_environment() {
+    let Ok(case) = std::env::var("HEXDOM_SLICE_CASE") else {
+        return;
+    };
+    let plane: Plane = std::env::var("HEXDOM_SLICE_PLANE")
+        .unwrap_or_else(|_| "z=0".into())
+        .parse()
+        .unwrap();
+    let out = std::env::var("HEXDOM_SLICE_OUT").unwrap_or_else(|_| "/tmp/slice.png".into());
+    let m = hexdom::io::openfoam_read::read_polymesh(Path::new(&case)).unwrap();
+    let window = std::env::var("HEXDOM_SLICE_WINDOW").ok().and_then(|w| {
+        if w == "walls" {
+            return hexdom::report::slice::wall_window(&m, plane, 0.15);
+        }
+        let v: Vec<f64> = w.split(',').map(|x| x.trim().parse().unwrap()).collect();
+        Some([v[0], v[1], v[2], v[3]])
+    });
+    let t = std::time::Instant::now();
+    let s = render_slice(&m, plane, window, 1600, Path::new(&out)).unwrap();
+    println!(
+        "{} cells: {s:?} in {:.3} s",
+        m.n_cells,
+        t.elapsed().as_secs_f64()
+    );
+    let t = std::time::Instant::now();
+    let q = QualityReport::new(&m);
+    let r = RunReport::from_mesh(&m, &q);
+    println!("report in {:.3} s\n{r}", t.elapsed().as_secs_f64());
 }

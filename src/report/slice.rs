@@ -20,7 +20,7 @@
 use super::font::{draw_text, text_width, GLYPH_H};
 use super::ReportError;
 use crate::mesh::quality::{cell_shape, CellShape};
-use crate::mesh::PolyMesh;
+use crate::mesh::{PatchKind, PolyMesh};
 use rayon::prelude::*;
 use std::fmt;
 use std::path::Path;
@@ -180,10 +180,13 @@ pub struct SliceStats {
     pub polyhedron: usize,
     /// All cells the plane cuts, inside the window or not.
     pub cells_cut: usize,
-    /// The window drawn, `[umin, vmin, umax, vmax]`, and the image size.
+    /// The window drawn, `[umin, vmin, umax, vmax]`, and the image size:
+    /// the window fills the top `map_height_px` rows, the legend band the
+    /// rest of `height_px`.
     pub window: [f64; 4],
     pub width_px: u32,
     pub height_px: u32,
+    pub map_height_px: u32,
 }
 
 impl SliceStats {
@@ -315,6 +318,45 @@ fn polygon_area(p: &[[f64; 2]]) -> f64 {
     0.5 * a
 }
 
+/// A window around the walls the plane cuts: the in-plane bounding box of
+/// the wall faces (patches of kind wall or mapped wall) with vertices on
+/// both sides of the plane, grown by `margin` times its larger side on
+/// every side — for a picture of the body and its layers rather than the
+/// whole domain. `None` when the plane cuts no wall face.
+pub fn wall_window(mesh: &PolyMesh, plane: Plane, margin: f64) -> Option<[f64; 4]> {
+    let k = plane.axis.index();
+    let (iu, iv) = plane.axis.in_plane();
+    let mut b = [f64::MAX, f64::MAX, f64::MIN, f64::MIN];
+    for p in mesh
+        .patches
+        .iter()
+        .filter(|p| matches!(p.kind, PatchKind::Wall | PatchKind::MappedWall { .. }))
+    {
+        for f in p.start..p.start + p.size {
+            let vs = mesh.face(f);
+            let s0 = mesh.points[vs[0] as usize][k] >= plane.value;
+            if vs
+                .iter()
+                .all(|&v| (mesh.points[v as usize][k] >= plane.value) == s0)
+            {
+                continue;
+            }
+            for &v in vs {
+                let q = mesh.points[v as usize];
+                b[0] = b[0].min(q[iu]);
+                b[1] = b[1].min(q[iv]);
+                b[2] = b[2].max(q[iu]);
+                b[3] = b[3].max(q[iv]);
+            }
+        }
+    }
+    if b[0] > b[2] {
+        return None;
+    }
+    let m = margin.max(0.0) * (b[2] - b[0]).max(b[3] - b[1]);
+    Some([b[0] - m, b[1] - m, b[2] + m, b[3] + m])
+}
+
 /// Largest image side accepted, in pixels.
 const MAX_SIDE: u32 = 16384;
 
@@ -324,7 +366,8 @@ const MAX_SIDE: u32 = 16384;
 /// [`Axis::in_plane`]; `None`: the cut's bounding box with a small
 /// margin); the image is `width_px` wide and as tall as the window's aspect
 /// needs. Cells are filled by shape class, outlined in a thin dark line,
-/// with a legend of coloured boxes, labels and counts at the top left.
+/// with a legend band under the picture: coloured boxes, labels, counts
+/// and the plane.
 /// Returns what was drawn; errors on a bad window or size, a plane that
 /// cuts nothing, or a file that cannot be written.
 pub fn render_slice(
@@ -383,12 +426,14 @@ pub fn render_slice(
             dv / du
         )));
     }
-    let height_px = (height as u32).max(16);
+    let map_height_px = (height as u32).max(16);
+    let scale = legend_scale(width_px);
+    let height_px = map_height_px + legend_height(scale);
     let mut pix = Pixmap::new(width_px, height_px)
         .ok_or_else(|| ReportError::BadSize(format!("{width_px} x {height_px} px")))?;
     pix.fill(Color::WHITE);
     let sx = width_px as f64 / du;
-    let sy = height_px as f64 / dv;
+    let sy = map_height_px as f64 / dv;
     let to_px = |p: [f64; 2]| (((p[0] - win[0]) * sx) as f32, ((win[3] - p[1]) * sy) as f32);
 
     let mut stats = SliceStats {
@@ -396,6 +441,7 @@ pub fn render_slice(
         window: win,
         width_px,
         height_px,
+        map_height_px,
         ..Default::default()
     };
     let mut fills: Vec<PathBuilder> = (0..ShapeClass::ALL.len())
@@ -465,7 +511,7 @@ pub fn render_slice(
         };
         pix.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
     }
-    draw_legend(&mut pix, &stats, plane);
+    draw_legend(&mut pix, &stats, plane, map_height_px, scale);
     pix.save_png(path).map_err(|e| ReportError::Write {
         path: path.to_path_buf(),
         msg: e.to_string(),
@@ -473,25 +519,21 @@ pub fn render_slice(
     Ok(stats)
 }
 
-/// The legend at the top left: a box per shape class with its label and
-/// count, and the plane under them, on a white panel.
-fn draw_legend(pix: &mut Pixmap, stats: &SliceStats, plane: Plane) {
-    let scale = (pix.width() / 640).clamp(1, 4);
-    let line_h = (GLYPH_H + 4) * scale;
+/// Image pixels per font pixel of the legend.
+fn legend_scale(width_px: u32) -> u32 {
+    (width_px / 640).clamp(1, 4)
+}
+
+/// Height of the legend band.
+fn legend_height(scale: u32) -> u32 {
+    (GLYPH_H + 8) * scale
+}
+
+/// The legend band under the picture (from row `top`): a box per shape
+/// class with its label and count, then the plane, on white above a rule.
+fn draw_legend(pix: &mut Pixmap, stats: &SliceStats, plane: Plane, top: u32, scale: u32) {
     let box_side = GLYPH_H * scale;
     let pad = 4 * scale;
-    let rows: Vec<(Option<ShapeClass>, String)> = ShapeClass::ALL
-        .iter()
-        .map(|&c| (Some(c), format!("{} {}", c.label(), stats.count(c))))
-        .chain(std::iter::once((None, format!("{plane}"))))
-        .collect();
-    let text_w = rows
-        .iter()
-        .map(|r| text_width(&r.1, scale))
-        .max()
-        .unwrap_or(0);
-    let panel_w = pad * 3 + box_side + text_w;
-    let panel_h = pad * 2 + line_h * rows.len() as u32 - 4 * scale;
     let mut paint = Paint {
         anti_alias: false,
         ..Paint::default()
@@ -501,35 +543,30 @@ fn draw_legend(pix: &mut Pixmap, stats: &SliceStats, plane: Plane) {
             pix.fill_rect(r, paint, Transform::identity(), None);
         }
     };
-    paint.set_color_rgba8(30, 30, 30, 255);
-    fill(pix, &paint, 0, 0, panel_w + scale, panel_h + scale);
     paint.set_color_rgba8(255, 255, 255, 255);
-    fill(pix, &paint, 0, 0, panel_w, panel_h);
-    for (i, (class, text)) in rows.iter().enumerate() {
-        let y = pad + i as u32 * line_h;
-        let mut x = pad;
-        if let Some(c) = class {
-            paint.set_color_rgba8(30, 30, 30, 255);
-            fill(pix, &paint, x, y, box_side, box_side);
-            let [r, g, b] = c.rgb();
-            paint.set_color_rgba8(r, g, b, 255);
-            fill(
-                pix,
-                &paint,
-                x + scale,
-                y + scale,
-                box_side - 2 * scale,
-                box_side - 2 * scale,
-            );
-            x += box_side + pad;
-        }
-        draw_text(
+    fill(pix, &paint, 0, top, pix.width(), legend_height(scale));
+    paint.set_color_rgba8(30, 30, 30, 255);
+    fill(pix, &paint, 0, top, pix.width(), scale);
+    let y = top + (legend_height(scale) - box_side) / 2 + scale / 2;
+    let mut x = pad;
+    let ink = Color::from_rgba8(20, 20, 20, 255);
+    for c in ShapeClass::ALL {
+        paint.set_color_rgba8(30, 30, 30, 255);
+        fill(pix, &paint, x, y, box_side, box_side);
+        let [r, g, b] = c.rgb();
+        paint.set_color_rgba8(r, g, b, 255);
+        fill(
             pix,
-            x as f32,
-            y as f32,
-            scale,
-            text,
-            Color::from_rgba8(20, 20, 20, 255),
+            &paint,
+            x + scale,
+            y + scale,
+            box_side - 2 * scale,
+            box_side - 2 * scale,
         );
+        x += box_side + pad;
+        let text = format!("{} {}", c.label(), stats.count(c));
+        draw_text(pix, x as f32, y as f32, scale, &text, ink);
+        x += text_width(&text, scale) + 3 * pad;
     }
+    draw_text(pix, x as f32, y as f32, scale, &plane.to_string(), ink);
 }
