@@ -7,6 +7,7 @@ pub mod info;
 pub mod inside;
 pub mod intersections;
 pub mod read;
+pub mod remesh;
 pub mod regions;
 pub mod repair;
 pub mod shapes;

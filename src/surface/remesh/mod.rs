@@ -1,0 +1,337 @@
+//! Feature-preserving isotropic surface remeshing, per patch.
+//!
+//! The patches to remesh are cut out of the surface into a half-edge mesh
+//! (cut also along non-manifold and inconsistently oriented edges, so the
+//! structure stays manifold); the cut edges become its border, frozen
+//! together with their vertices, so the remeshed part still meets the
+//! untouched triangles vertex for vertex. Sharp edges, patch boundaries and
+//! the border are feature curves, remeshed as curves; corners stay fixed.
+//! The loop itself is in `ops`, the measures in `report`.
+
+pub mod features;
+pub mod halfedge;
+pub mod ops;
+pub mod report;
+
+pub use report::RemeshReport;
+
+use crate::surface::edges::EdgeMap;
+use crate::surface::Surface;
+use features::{Kind, Projector};
+use glam::DVec3;
+use halfedge::{HalfEdgeMesh, NONE};
+
+/// What to remesh and how.
+#[derive(Clone, Debug)]
+pub struct RemeshParams {
+    /// Target edge length of each patch (by patch index); `None` leaves that
+    /// patch's triangles as they are.
+    pub target_size_per_patch: Vec<Option<f64>>,
+    /// Edges whose faces' normals differ by more than this (degrees) are
+    /// sharp feature edges; curves turning by more than it make corners.
+    pub feature_angle_deg: f64,
+    /// Rounds of split / collapse / flip / relax.
+    pub iterations: usize,
+}
+
+impl RemeshParams {
+    /// Every patch of `surface` to `size`, feature angle 30°, 10 rounds.
+    pub fn uniform(surface: &Surface, size: f64) -> Self {
+        RemeshParams {
+            target_size_per_patch: vec![Some(size); surface.patch_names.len()],
+            feature_angle_deg: 30.0,
+            iterations: 10,
+        }
+    }
+}
+
+/// Why a remeshing request was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum RemeshError {
+    #[error(
+        "remesh: {given} target sizes given for {patches} patches (one entry per patch, None to keep a patch)"
+    )]
+    TargetCount { given: usize, patches: usize },
+    #[error("remesh: target size of patch '{patch}' is {size}; it must be finite and > 0")]
+    BadTarget { patch: String, size: f64 },
+    #[error("remesh: feature angle {0}° must be in (0, 180)")]
+    BadAngle(f64),
+    #[error("remesh: triangle {triangle} {what}")]
+    BadTriangle { triangle: usize, what: String },
+    #[error("remesh: point {0} is not finite")]
+    BadPoint(usize),
+}
+
+/// Remeshes the patches of `surface` that have a target size to that
+/// size, keeping features; returns the new surface (patch names kept, the
+/// untouched patches' triangles unchanged) and the measures of the run.
+pub fn remesh(
+    surface: &Surface,
+    params: &RemeshParams,
+) -> Result<(Surface, RemeshReport), RemeshError> {
+    remesh_sized(surface, params, None)
+}
+
+/// Like [`remesh`], with the target edge length at a point given by
+/// `size` instead of per patch on the patches selected by
+/// `params.target_size_per_patch` (their values are then ignored).
+/// Precondition: `size` is positive and finite near the surface.
+pub fn remesh_sized(
+    surface: &Surface,
+    params: &RemeshParams,
+    size: Option<&dyn Fn(DVec3) -> f64>,
+) -> Result<(Surface, RemeshReport), RemeshError> {
+    let start = std::time::Instant::now();
+    validate(surface, params)?;
+    let np = surface.patch_names.len();
+    let patch_target: Vec<f64> = (0..np)
+        .map(|p| params.target_size_per_patch[p].unwrap_or(f64::NAN))
+        .collect();
+    let selected: Vec<bool> = surface
+        .patch
+        .iter()
+        .map(|&p| params.target_size_per_patch[p as usize].is_some())
+        .collect();
+    let cos_feature = params.feature_angle_deg.to_radians().cos();
+
+    // Cut the selected triangles into a manifold half-edge mesh.
+    let (hm, orig_of, f_patch, sel_tris) = cut(surface, &selected);
+    let mut feats = features::detect(&hm, &f_patch, cos_feature);
+    // An input vertex split into several mesh vertices (a pinch point)
+    // must stay one point: all its copies are corners, mapped back to it.
+    let mut copies = vec![0u32; surface.points.len()];
+    for &o in &orig_of {
+        copies[o as usize] += 1;
+    }
+    let pinned: Vec<bool> = orig_of.iter().map(|&o| copies[o as usize] > 1).collect();
+    for (k, &p) in feats.kind.iter_mut().zip(&pinned) {
+        if p {
+            *k = Kind::Corner;
+        }
+    }
+    let mut rep = RemeshReport {
+        triangles_in: surface.triangles.len(),
+        feature_edges_in: feats.segments.len(),
+        corners: feats.kind.iter().filter(|k| **k == Kind::Corner).count(),
+        ..Default::default()
+    };
+    let proj = Projector::new(
+        sel_tris.iter().map(|&t| surface.corners(t as usize)).collect(),
+        sel_tris.iter().map(|&t| surface.patch[t as usize]).collect(),
+        feats.segments.clone(),
+    );
+    let mut r = ops::Remesher::new(
+        hm,
+        f_patch,
+        feats.edge_curve,
+        feats.kind,
+        &proj,
+        &patch_target,
+        size,
+        cos_feature,
+    );
+    let counts = r.run(params.iterations);
+    rep.splits = counts.splits;
+    rep.collapses = counts.collapses;
+    rep.flips = counts.flips;
+    rep.moves = counts.moves;
+
+    // Assemble: untouched triangles on their input vertices, border
+    // (frozen) vertices of the remeshed part back onto their input ids.
+    let mut out = Surface {
+        patch_names: surface.patch_names.clone(),
+        ..Default::default()
+    };
+    let mut in_map = vec![NONE; surface.points.len()];
+    let mut is_corner = Vec::new();
+    let mut input_id = |v: u32, out: &mut Surface, is_corner: &mut Vec<bool>, corner: bool| {
+        if in_map[v as usize] == NONE {
+            in_map[v as usize] = out.points.len() as u32;
+            out.points.push(surface.points[v as usize]);
+            is_corner.push(corner);
+        }
+        in_map[v as usize]
+    };
+    for (t, tri) in surface.triangles.iter().enumerate() {
+        if !selected[t] {
+            let nt = tri.map(|v| input_id(v, &mut out, &mut is_corner, true));
+            out.triangles.push(nt);
+            out.patch.push(surface.patch[t]);
+        }
+    }
+    let m = &r.m;
+    let mut scratch = Vec::new();
+    let mut hv_map = vec![NONE; m.pos.len()];
+    for v in 0..m.pos.len() {
+        if m.v_dead[v] {
+            continue;
+        }
+        let corner = r.kind[v] == Kind::Corner;
+        hv_map[v] = if pinned.get(v).copied().unwrap_or(false)
+            || m.is_border_vertex(v as u32, &mut scratch)
+        {
+            input_id(orig_of[v], &mut out, &mut is_corner, true)
+        } else {
+            out.points.push(m.pos[v]);
+            is_corner.push(corner);
+            (out.points.len() - 1) as u32
+        };
+    }
+    let mut remeshed = Vec::new();
+    for f in 0..m.f_he.len() {
+        if m.f_dead[f] {
+            continue;
+        }
+        remeshed.push(out.triangles.len() as u32);
+        out.triangles
+            .push(m.face_vertices(f as u32).map(|v| hv_map[v as usize]));
+        out.patch.push(r.f_patch[f]);
+    }
+    rep.triangles_out = out.triangles.len();
+    rep.remeshed_triangles = remeshed.len();
+    let target = |p: DVec3, patch: u32| match size {
+        Some(s) => s(p),
+        None => patch_target[patch as usize],
+    };
+    report::measure(&mut rep, &out, &remeshed, &is_corner, &target);
+    rep.hausdorff_out_to_in = report::one_sided_distance(&out, &remeshed, surface, &sel_tris);
+    rep.hausdorff_in_to_out = report::one_sided_distance(surface, &sel_tris, &out, &remeshed);
+    rep.volume_in = report::signed_volume(surface);
+    rep.volume_out = report::signed_volume(&out);
+    rep.seconds = start.elapsed().as_secs_f64();
+    Ok((out, rep))
+}
+
+fn validate(surface: &Surface, params: &RemeshParams) -> Result<(), RemeshError> {
+    let np = surface.patch_names.len();
+    if params.target_size_per_patch.len() != np {
+        return Err(RemeshError::TargetCount {
+            given: params.target_size_per_patch.len(),
+            patches: np,
+        });
+    }
+    for (p, t) in params.target_size_per_patch.iter().enumerate() {
+        if let Some(s) = *t {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(RemeshError::BadTarget {
+                    patch: surface.patch_names[p].clone(),
+                    size: s,
+                });
+            }
+        }
+    }
+    let a = params.feature_angle_deg;
+    if !(a > 0.0 && a < 180.0) {
+        return Err(RemeshError::BadAngle(a));
+    }
+    if let Some(i) = surface.points.iter().position(|p| !p.is_finite()) {
+        return Err(RemeshError::BadPoint(i));
+    }
+    if surface.patch.len() != surface.triangles.len() {
+        return Err(RemeshError::BadTriangle {
+            triangle: surface.patch.len().min(surface.triangles.len()),
+            what: format!(
+                "count {} differs from the patch label count {}",
+                surface.triangles.len(),
+                surface.patch.len()
+            ),
+        });
+    }
+    for (t, tri) in surface.triangles.iter().enumerate() {
+        if let Some(&v) = tri.iter().find(|&&v| v as usize >= surface.points.len()) {
+            return Err(RemeshError::BadTriangle {
+                triangle: t,
+                what: format!("uses point {v}, beyond the {} points", surface.points.len()),
+            });
+        }
+        if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
+            return Err(RemeshError::BadTriangle {
+                triangle: t,
+                what: "repeats a vertex".into(),
+            });
+        }
+        if surface.patch[t] as usize >= np {
+            return Err(RemeshError::BadTriangle {
+                triangle: t,
+                what: format!("has patch {} of {np}", surface.patch[t]),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Builds the half-edge mesh of the selected triangles, gluing corners only
+/// across edges used by exactly two selected triangles in opposite
+/// directions. Returns the mesh, the input vertex of each mesh vertex, the
+/// patch of each face and the input ids of the selected triangles.
+fn cut(surface: &Surface, selected: &[bool]) -> (HalfEdgeMesh, Vec<u32>, Vec<u32>, Vec<u32>) {
+    let sel: Vec<u32> = (0..surface.triangles.len() as u32)
+        .filter(|&t| selected[t as usize])
+        .collect();
+    let tris: Vec<[u32; 3]> = sel
+        .iter()
+        .map(|&t| surface.triangles[t as usize])
+        .collect();
+    let em = EdgeMap::build(&tris);
+    // Union–find over corners 3·t + k.
+    let mut parent: Vec<u32> = (0..3 * tris.len() as u32).collect();
+    fn root(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            let g = p[p[x as usize] as usize];
+            p[x as usize] = g;
+            x = g;
+        }
+        x
+    }
+    let corner_of = |t: u32, v: u32| -> u32 {
+        let k = tris[t as usize].iter().position(|&w| w == v).unwrap_or(0);
+        3 * t + k as u32
+    };
+    // Corners at an end of a non-manifold or inconsistent edge are never
+    // glued: the fans there could otherwise join into an edge used thrice.
+    let mut bad = vec![false; surface.points.len()];
+    for e in 0..em.n_edges() {
+        let u = em.uses_of(e);
+        if u.len() > 2 || (u.len() == 2 && u[0].forward == u[1].forward) {
+            let (lo, hi) = em.ends[e];
+            bad[lo as usize] = true;
+            bad[hi as usize] = true;
+        }
+    }
+    for e in 0..em.n_edges() {
+        let u = em.uses_of(e);
+        if u.len() != 2 || u[0].forward == u[1].forward {
+            continue;
+        }
+        let (lo, hi) = em.ends[e];
+        for v in [lo, hi] {
+            if bad[v as usize] {
+                continue;
+            }
+            let a = root(&mut parent, corner_of(u[0].triangle, v));
+            let b = root(&mut parent, corner_of(u[1].triangle, v));
+            if a != b {
+                parent[a.max(b) as usize] = a.min(b);
+            }
+        }
+    }
+    let mut class = vec![NONE; parent.len()];
+    let mut orig = Vec::new();
+    let mut pos = Vec::new();
+    let mut htris = Vec::with_capacity(tris.len());
+    for (t, tri) in tris.iter().enumerate() {
+        let mut ht = [0u32; 3];
+        for k in 0..3 {
+            let r = root(&mut parent, (3 * t + k) as u32) as usize;
+            if class[r] == NONE {
+                class[r] = orig.len() as u32;
+                orig.push(tri[k]);
+                pos.push(surface.points[tri[k] as usize]);
+            }
+            ht[k] = class[r];
+        }
+        htris.push(ht);
+    }
+    let f_patch = sel.iter().map(|&t| surface.patch[t as usize]).collect();
+    (HalfEdgeMesh::from_triangles(pos, &htris), orig, f_patch, sel)
+}

@@ -1,0 +1,445 @@
+//! The isotropic remeshing loop (after Botsch & Kobbelt, "A remeshing
+//! approach to multiresolution modeling", 2004): split edges longer than
+//! 4/3 of the target, collapse edges shorter than 4/5 of it, flip edges
+//! toward the ideal valence, relax vertices tangentially and project them
+//! back onto the input. Every operation is local and checked before it is
+//! applied: the faces it creates must be non-degenerate and must not turn
+//! by more than 60° from the faces they replace (no folds, no inversions),
+//! feature curves are never crossed or collapsed across, and corners stay.
+
+use super::features::{face_normal, Kind, Projector};
+use super::halfedge::{HalfEdgeMesh, NONE};
+use crate::geom::triangle::min_angle_deg;
+use glam::DVec3;
+
+/// A new face must keep its normal within 60° of the face it replaces.
+const COS_MAX_TURN: f64 = 0.5;
+/// Faces below this shape quality (`4√3·area / Σ edge²`) count as degenerate.
+const MIN_QUALITY: f64 = 1e-3;
+
+/// Mutable state of one remeshing run.
+pub struct Remesher<'a> {
+    pub m: HalfEdgeMesh,
+    pub f_patch: Vec<u32>,
+    /// Curve id of each edge, `NONE` when not a feature.
+    pub e_curve: Vec<u32>,
+    pub kind: Vec<Kind>,
+    /// Ideal valence of each corner (from its angle sum); 6 elsewhere.
+    pub corner_valence: Vec<f64>,
+    pub proj: &'a Projector,
+    /// Target edge length by patch (only read for remeshed patches).
+    pub patch_target: &'a [f64],
+    pub size_fn: Option<&'a dyn Fn(DVec3) -> f64>,
+    pub cos_feature: f64,
+    s1: Vec<u32>,
+    s2: Vec<u32>,
+}
+
+/// Counts of the operations applied, summed over the run.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct OpCounts {
+    pub splits: usize,
+    pub collapses: usize,
+    pub flips: usize,
+    pub moves: usize,
+}
+
+/// True when triangle `abc` is not degenerate and, if `nref` is not zero,
+/// its normal is within 60° of `nref`.
+fn face_ok(a: DVec3, b: DVec3, c: DVec3, nref: DVec3) -> bool {
+    let av = (b - a).cross(c - a);
+    let s = (b - a).length_squared() + (c - b).length_squared() + (a - c).length_squared();
+    let len = av.length();
+    // quality = 2√3·|av| / s
+    if !(2.0 * 3f64.sqrt() * len > MIN_QUALITY * s) {
+        return false;
+    }
+    nref == DVec3::ZERO || av.dot(nref) > COS_MAX_TURN * len
+}
+
+impl<'a> Remesher<'a> {
+    /// Wraps a half-edge mesh with its features for remeshing.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        m: HalfEdgeMesh,
+        f_patch: Vec<u32>,
+        e_curve: Vec<u32>,
+        kind: Vec<Kind>,
+        proj: &'a Projector,
+        patch_target: &'a [f64],
+        size_fn: Option<&'a dyn Fn(DVec3) -> f64>,
+        cos_feature: f64,
+    ) -> Self {
+        let mut r = Remesher {
+            corner_valence: vec![6.0; m.pos.len()],
+            m,
+            f_patch,
+            e_curve,
+            kind,
+            proj,
+            patch_target,
+            size_fn,
+            cos_feature,
+            s1: Vec::new(),
+            s2: Vec::new(),
+        };
+        let mut ring = Vec::new();
+        for v in 0..r.m.pos.len() {
+            if r.m.v_dead[v] || r.kind[v] != Kind::Corner {
+                continue;
+            }
+            r.m.outgoing(v as u32, &mut ring);
+            let p = r.m.pos[v];
+            let mut sum = 0.0;
+            let mut border = false;
+            for &h in &ring {
+                if r.m.face(h) == NONE {
+                    border = true;
+                    continue;
+                }
+                let u = r.m.pos[r.m.to(h) as usize] - p;
+                let w = r.m.pos[r.m.to(r.m.next(h)) as usize] - p;
+                sum += u.cross(w).length().atan2(u.dot(w));
+            }
+            let ideal = sum.to_degrees() / 60.0 + if border { 1.0 } else { 0.0 };
+            r.corner_valence[v] = ideal.max(2.0);
+        }
+        r
+    }
+
+    /// Target edge length for an edge through `p` between faces of `h`.
+    fn target(&self, p: DVec3, h: u32) -> f64 {
+        if let Some(f) = self.size_fn {
+            return f(p);
+        }
+        let mut t = f64::INFINITY;
+        for g in [h, h ^ 1] {
+            let f = self.m.face(g);
+            if f != NONE {
+                t = t.min(self.patch_target[self.f_patch[f as usize] as usize]);
+            }
+        }
+        t
+    }
+
+    fn ends(&self, h: u32) -> (DVec3, DVec3) {
+        (
+            self.m.pos[self.m.from(h) as usize],
+            self.m.pos[self.m.to(h) as usize],
+        )
+    }
+
+    fn live_interior(&self, e: usize) -> bool {
+        !self.m.e_dead[e] && !self.m.is_border_edge(2 * e as u32)
+    }
+
+    /// Runs `iterations` rounds of split, collapse, flip and relaxation,
+    /// then a few rounds that only improve angles.
+    pub fn run(&mut self, iterations: usize) -> OpCounts {
+        let mut c = OpCounts::default();
+        for _ in 0..iterations {
+            c.splits += self.split_long();
+            c.collapses += self.collapse_short();
+            c.flips += self.flip_valence();
+            for _ in 0..2 {
+                c.moves += self.relax(0.5);
+            }
+        }
+        for _ in 0..3 {
+            c.flips += self.flip_angles();
+            c.moves += self.relax(0.5);
+        }
+        c
+    }
+
+    /// Splits every interior edge longer than 4/3 of its target.
+    pub fn split_long(&mut self) -> usize {
+        let mut n = 0;
+        let mut e = 0;
+        while e < self.m.n_edges() {
+            if self.live_interior(e) {
+                let h = 2 * e as u32;
+                let (pa, pb) = self.ends(h);
+                let mid = 0.5 * (pa + pb);
+                if pa.distance(pb) > 4.0 / 3.0 * self.target(mid, h) {
+                    self.split_edge(h, mid);
+                    n += 1;
+                    // Edge e is now half as long; look at it again.
+                    continue;
+                }
+            }
+            e += 1;
+        }
+        n
+    }
+
+    fn split_edge(&mut self, h: u32, mid: DVec3) {
+        let curve = self.e_curve[(h >> 1) as usize];
+        let (f0, f1) = (self.m.face(h), self.m.face(h ^ 1));
+        let (p0, p1) = (self.f_patch[f0 as usize], self.f_patch[f1 as usize]);
+        let (n0, n1) = (face_normal(&self.m, f0), face_normal(&self.m, f1));
+        let (v, e2, _, _) = self.m.split(h, mid);
+        self.e_curve.resize(self.m.n_edges(), NONE);
+        self.e_curve[(e2 >> 1) as usize] = curve;
+        self.f_patch.resize(self.m.f_he.len(), 0);
+        self.f_patch[self.m.face(e2) as usize] = p0;
+        self.f_patch[self.m.face(e2 ^ 1) as usize] = p1;
+        self.kind.push(if curve == NONE {
+            Kind::Free
+        } else {
+            Kind::Curve(curve)
+        });
+        self.corner_valence.push(6.0);
+        let q = if curve == NONE {
+            self.proj.onto_patch(mid, p0)
+        } else {
+            self.proj.onto_curve(mid, curve)
+        };
+        if let Some(q) = q {
+            // The midpoint itself is always valid; the projection only if
+            // it keeps the four faces unfolded.
+            let _ = (n0, n1);
+            if self.move_ok(v, q) {
+                self.m.pos[v as usize] = q;
+            }
+        }
+    }
+
+    /// True when moving `v` to `q` keeps every face around it valid.
+    fn move_ok(&mut self, v: u32, q: DVec3) -> bool {
+        let mut ring = std::mem::take(&mut self.s1);
+        self.m.outgoing(v, &mut ring);
+        let ok = ring.iter().all(|&h| {
+            let f = self.m.face(h);
+            if f == NONE {
+                return true;
+            }
+            let b = self.m.pos[self.m.to(h) as usize];
+            let c = self.m.pos[self.m.to(self.m.next(h)) as usize];
+            face_ok(q, b, c, face_normal(&self.m, f))
+        });
+        self.s1 = ring;
+        ok
+    }
+
+    /// Collapses interior edges shorter than 4/5 of their target where
+    /// the features, the link condition and the geometry allow.
+    pub fn collapse_short(&mut self) -> usize {
+        let mut n = 0;
+        for e in 0..self.m.n_edges() {
+            if !self.live_interior(e) {
+                continue;
+            }
+            let h = 2 * e as u32;
+            let (pa, pb) = self.ends(h);
+            let l = self.target(0.5 * (pa + pb), h);
+            if pa.distance(pb) >= 0.8 * l {
+                continue;
+            }
+            if self.try_collapse(h, l) || self.try_collapse(h ^ 1, l) {
+                n += 1;
+            }
+        }
+        n
+    }
+
+    /// Collapses `h` moving its source onto its target, if allowed.
+    fn try_collapse(&mut self, h: u32, l: f64) -> bool {
+        let (a, b) = (self.m.from(h), self.m.to(h));
+        let ec = self.e_curve[(h >> 1) as usize];
+        match self.kind[a as usize] {
+            Kind::Corner => return false,
+            Kind::Curve(k) if ec != k => return false,
+            Kind::Free if ec != NONE => return false,
+            _ => {}
+        }
+        let (mut s1, mut s2) = (std::mem::take(&mut self.s1), std::mem::take(&mut self.s2));
+        let ok = self.m.collapse_ok(h, &mut s1, &mut s2) && {
+            // s1 holds a's fan now.
+            let pb = self.m.pos[b as usize];
+            let (fh, ft) = (self.m.face(h), self.m.face(h ^ 1));
+            s1.iter().all(|&o| {
+                let x = self.m.to(o);
+                if x != b && self.m.pos[x as usize].distance(pb) > 4.0 / 3.0 * l {
+                    return false;
+                }
+                let f = self.m.face(o);
+                if f == NONE || f == fh || f == ft {
+                    return true;
+                }
+                let c = self.m.pos[self.m.to(self.m.next(o)) as usize];
+                face_ok(pb, self.m.pos[x as usize], c, face_normal(&self.m, f))
+            })
+        };
+        self.s1 = s1;
+        self.s2 = s2;
+        if !ok {
+            return false;
+        }
+        for (keep, gone) in self.m.collapse(h) {
+            let (k, g) = (keep as usize, gone as usize);
+            if self.e_curve[k] == NONE {
+                self.e_curve[k] = self.e_curve[g];
+            }
+        }
+        true
+    }
+
+    fn valence(&self, v: u32, ring: &mut Vec<u32>) -> f64 {
+        self.m.outgoing(v, ring);
+        ring.len() as f64
+    }
+
+    fn ideal(&self, v: u32) -> f64 {
+        self.corner_valence[v as usize]
+    }
+
+    /// The flip of `h` is topologically and geometrically allowed; returns
+    /// the two new faces' normals' agreement (their dot) when it is.
+    fn flip_geometry_ok(&mut self, h: u32) -> bool {
+        if self.e_curve[(h >> 1) as usize] != NONE || self.m.is_border_edge(h) {
+            return false;
+        }
+        let (a, b) = (self.m.from(h), self.m.to(h));
+        let c = self.m.to(self.m.next(h));
+        let d = self.m.to(self.m.next(h ^ 1));
+        if c == d {
+            return false;
+        }
+        let mut s = std::mem::take(&mut self.s1);
+        let exists = self.m.find(c, d, &mut s).is_some();
+        let va = self.valence(a, &mut s);
+        let vb = self.valence(b, &mut s);
+        self.s1 = s;
+        if exists || va <= 3.0 || vb <= 3.0 {
+            return false;
+        }
+        let p = |v: u32| self.m.pos[v as usize];
+        let n0 = face_normal(&self.m, self.m.face(h));
+        let n1 = face_normal(&self.m, self.m.face(h ^ 1));
+        let nref = (n0 + n1).normalize_or_zero();
+        if !face_ok(p(c), p(a), p(d), nref) || !face_ok(p(d), p(b), p(c), nref) {
+            return false;
+        }
+        let m0 = crate::geom::triangle::normal(p(c), p(a), p(d));
+        let m1 = crate::geom::triangle::normal(p(d), p(b), p(c));
+        // Keep the surface as smooth across the new edge as a non-feature
+        // edge must be.
+        m0.dot(m1) >= self.cos_feature.min(n0.dot(n1))
+    }
+
+    /// Flips interior non-feature edges where that brings the four
+    /// vertices' valences closer (in squares) to their ideals.
+    pub fn flip_valence(&mut self) -> usize {
+        let mut n = 0;
+        let mut s = Vec::new();
+        for e in 0..self.m.n_edges() {
+            if !self.live_interior(e) || self.e_curve[e] != NONE {
+                continue;
+            }
+            let h = 2 * e as u32;
+            let (a, b) = (self.m.from(h), self.m.to(h));
+            let c = self.m.to(self.m.next(h));
+            let d = self.m.to(self.m.next(h ^ 1));
+            let dev = |v: u32, k: f64, r: &Self, s: &mut Vec<u32>| {
+                let x = r.valence(v, s) + k - r.ideal(v);
+                x * x
+            };
+            let before = dev(a, 0.0, self, &mut s)
+                + dev(b, 0.0, self, &mut s)
+                + dev(c, 0.0, self, &mut s)
+                + dev(d, 0.0, self, &mut s);
+            let after = dev(a, -1.0, self, &mut s)
+                + dev(b, -1.0, self, &mut s)
+                + dev(c, 1.0, self, &mut s)
+                + dev(d, 1.0, self, &mut s);
+            if after + 1e-9 < before && self.flip_geometry_ok(h) {
+                self.m.flip(h);
+                n += 1;
+            }
+        }
+        n
+    }
+
+    /// Flips interior non-feature edges where that raises the smaller
+    /// minimum angle of the two faces by more than a degree.
+    pub fn flip_angles(&mut self) -> usize {
+        let mut n = 0;
+        for e in 0..self.m.n_edges() {
+            if !self.live_interior(e) || self.e_curve[e] != NONE {
+                continue;
+            }
+            let h = 2 * e as u32;
+            let p = |v: u32| self.m.pos[v as usize];
+            let (a, b) = (self.m.from(h), self.m.to(h));
+            let c = self.m.to(self.m.next(h));
+            let d = self.m.to(self.m.next(h ^ 1));
+            let before = min_angle_deg(p(a), p(b), p(c)).min(min_angle_deg(p(b), p(a), p(d)));
+            if before >= 30.0 {
+                continue;
+            }
+            let after = min_angle_deg(p(c), p(a), p(d)).min(min_angle_deg(p(d), p(b), p(c)));
+            if after > before + 1.0 && self.flip_geometry_ok(h) {
+                self.m.flip(h);
+                n += 1;
+            }
+        }
+        n
+    }
+
+    /// One pass of tangential relaxation (Gauss–Seidel, step `lambda`
+    /// toward the neighbours' centroid) with projection back onto the
+    /// input: free vertices onto their patch, curve vertices along their
+    /// curve; corners stay. Returns the number of vertices moved.
+    pub fn relax(&mut self, lambda: f64) -> usize {
+        let mut n = 0;
+        let mut ring = Vec::new();
+        for v in 0..self.m.pos.len() as u32 {
+            if self.m.v_dead[v as usize] {
+                continue;
+            }
+            let p = self.m.pos[v as usize];
+            self.m.outgoing(v, &mut ring);
+            let q = match self.kind[v as usize] {
+                Kind::Corner => continue,
+                Kind::Free => {
+                    let mut c = DVec3::ZERO;
+                    let mut nrm = DVec3::ZERO;
+                    for &h in &ring {
+                        c += self.m.pos[self.m.to(h) as usize];
+                        let f = self.m.face(h);
+                        if f != NONE {
+                            let b = self.m.pos[self.m.to(h) as usize];
+                            let w = self.m.pos[self.m.to(self.m.next(h)) as usize];
+                            nrm += (b - p).cross(w - p);
+                        }
+                    }
+                    c /= ring.len() as f64;
+                    let nrm = nrm.normalize_or_zero();
+                    let mut d = c - p;
+                    d -= nrm * nrm.dot(d);
+                    let q = p + lambda * d;
+                    let patch = self.f_patch[self.m.face(ring[0]) as usize];
+                    self.proj.onto_patch(q, patch).unwrap_or(q)
+                }
+                Kind::Curve(k) => {
+                    let nb: Vec<DVec3> = ring
+                        .iter()
+                        .filter(|&&h| self.e_curve[(h >> 1) as usize] == k)
+                        .map(|&h| self.m.pos[self.m.to(h) as usize])
+                        .collect();
+                    if nb.len() != 2 {
+                        continue;
+                    }
+                    let q = p + lambda * (0.5 * (nb[0] + nb[1]) - p);
+                    self.proj.onto_curve(q, k).unwrap_or(q)
+                }
+            };
+            if q != p && self.move_ok(v, q) {
+                self.m.pos[v as usize] = q;
+                n += 1;
+            }
+        }
+        n
+    }
+}

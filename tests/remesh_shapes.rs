@@ -1,0 +1,162 @@
+//! End-to-end remeshing of the building (slivers), the blob (smooth) and a
+//! box (sharp edges, flat faces): angles, edge lengths, features kept,
+//! distance to the input, volume, closedness and no self-intersections.
+
+use glam::DVec3;
+use hexdom::geom::triangle::min_angle_deg;
+use hexdom::surface::edges::EdgeMap;
+use hexdom::surface::intersections::self_intersections;
+use hexdom::surface::read::read_surface;
+use hexdom::surface::remesh::features::closest_on_segment;
+use hexdom::surface::remesh::report::one_sided_distance;
+use hexdom::surface::remesh::{remesh, RemeshParams, RemeshReport};
+use hexdom::surface::shapes::box_surface;
+use hexdom::surface::topology::Topology;
+use hexdom::surface::Surface;
+use std::path::Path;
+
+/// Edges whose two faces' normals differ by more than 30°, as segments.
+fn sharp_edges(s: &Surface) -> Vec<[DVec3; 2]> {
+    let em = EdgeMap::build(&s.triangles);
+    let cos = 30f64.to_radians().cos();
+    let nrm = |t: u32| {
+        let [a, b, c] = s.corners(t as usize);
+        (b - a).cross(c - a).normalize_or_zero()
+    };
+    (0..em.n_edges())
+        .filter(|&e| {
+            let u = em.uses_of(e);
+            u.len() != 2 || nrm(u[0].triangle).dot(nrm(u[1].triangle)) < cos
+        })
+        .map(|e| {
+            let (a, b) = em.ends[e];
+            [s.points[a as usize], s.points[b as usize]]
+        })
+        .collect()
+}
+
+fn dist_to_segments(p: DVec3, segs: &[[DVec3; 2]]) -> f64 {
+    segs.iter()
+        .map(|&s| closest_on_segment(p, s).distance(p))
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn total_volume(s: &Surface) -> f64 {
+    Topology::build(s).shells.iter().map(|sh| sh.volume).sum()
+}
+
+/// Checks every property the issue asks of a remeshed closed surface;
+/// `vol_tol` is the allowed relative volume change.
+fn check(name: &str, input: &Surface, target: f64, vol_tol: f64) -> (Surface, RemeshReport) {
+    let params = RemeshParams::uniform(input, target);
+    let (out, rep) = remesh(input, &params).expect("remesh");
+    println!("{name}:\n{rep}");
+    // Closed, manifold, consistently oriented.
+    let topo = Topology::build(&out);
+    assert!(topo.is_closed_manifold(), "{name}: not closed manifold");
+    assert!(topo.shells.iter().all(|s| s.closed && s.consistently_oriented));
+    assert_eq!(
+        topo.shells.len(),
+        Topology::build(input).shells.len(),
+        "{name}: shell count changed"
+    );
+    // Angles.
+    let min_angle = (0..out.triangles.len())
+        .map(|t| {
+            let [a, b, c] = out.corners(t);
+            min_angle_deg(a, b, c)
+        })
+        .fold(180.0, f64::min);
+    assert!(min_angle >= 20.0, "{name}: min angle {min_angle}");
+    assert!(
+        rep.min_angle_away_from_corners_deg >= 25.0,
+        "{name}: min angle away from corners {}",
+        rep.min_angle_away_from_corners_deg
+    );
+    // Edge lengths.
+    let em = EdgeMap::build(&out.triangles);
+    let within = em
+        .ends
+        .iter()
+        .filter(|&&(a, b)| {
+            let r = out.points[a as usize].distance(out.points[b as usize]) / target;
+            (0.7..=1.4).contains(&r)
+        })
+        .count() as f64
+        / em.n_edges() as f64;
+    assert!(within >= 0.95, "{name}: {within} of edges within [0.7, 1.4]");
+    // Sharp edges: every output sharp edge lies on input sharp edges, and
+    // every input sharp edge is covered by output sharp edges.
+    let tol = 1e-3 * target;
+    let sharp_in = sharp_edges(input);
+    let sharp_out = sharp_edges(&out);
+    for s in &sharp_out {
+        for p in s {
+            let d = dist_to_segments(*p, &sharp_in);
+            assert!(d <= tol, "{name}: output feature vertex {p} is {d} off");
+        }
+    }
+    for s in &sharp_in {
+        for k in 0..=4 {
+            let p = s[0].lerp(s[1], k as f64 / 4.0);
+            let d = dist_to_segments(p, &sharp_out);
+            assert!(d <= tol, "{name}: input sharp edge point {p} is {d} from output features");
+        }
+    }
+    // Hausdorff, recomputed both ways over all triangles.
+    let all_in: Vec<u32> = (0..input.triangles.len() as u32).collect();
+    let all_out: Vec<u32> = (0..out.triangles.len() as u32).collect();
+    let h1 = one_sided_distance(&out, &all_out, input, &all_in);
+    let h2 = one_sided_distance(input, &all_in, &out, &all_out);
+    assert!(h1 < 0.1 * target && h2 < 0.1 * target, "{name}: Hausdorff {h1} {h2}");
+    // Volume.
+    let (v0, v1) = (total_volume(input), total_volume(&out));
+    assert!(
+        ((v1 - v0) / v0).abs() <= vol_tol,
+        "{name}: volume {v0} -> {v1}"
+    );
+    // No self-intersections.
+    let hits = self_intersections(&out);
+    assert!(hits.is_empty(), "{name}: {} self-intersecting pairs", hits.len());
+    (out, rep)
+}
+
+fn geometry(file: &str) -> Surface {
+    read_surface(&Path::new("/work/shared/geometry").join(file))
+        .expect("read")
+        .0
+}
+
+#[test]
+fn box_keeps_edges_corners_and_volume_exactly() {
+    let input = box_surface(DVec3::ZERO, DVec3::new(1.0, 0.7, 0.5), 0.25, "box").unwrap();
+    let (out, _) = check("box", &input, 0.06, 1e-12);
+    // The eight corners are still there, exactly.
+    for c in 0..8 {
+        let p = DVec3::new(
+            if c & 1 == 0 { 0.0 } else { 1.0 },
+            if c & 2 == 0 { 0.0 } else { 0.7 },
+            if c & 4 == 0 { 0.0 } else { 0.5 },
+        );
+        assert!(out.points.contains(&p), "corner {p} lost");
+    }
+}
+
+#[test]
+fn blob_to_its_mean_edge() {
+    let input = geometry("blob.stl.gz");
+    let em = EdgeMap::build(&input.triangles);
+    let mean = em
+        .ends
+        .iter()
+        .map(|&(a, b)| input.points[a as usize].distance(input.points[b as usize]))
+        .sum::<f64>()
+        / em.n_edges() as f64;
+    check("blob", &input, mean, 0.01);
+}
+
+#[test]
+fn building_slivers_to_a_hundredth() {
+    let input = geometry("building_wtc2.obj.gz");
+    check("building", &input, 0.01, 0.01);
+}
