@@ -139,6 +139,7 @@ impl HalfEdgeMesh {
         }
         // Rotate back (h → next(twin h)) to the fan's first half-edge.
         let mut h = start;
+        let mut steps = 0usize;
         loop {
             let t = h ^ 1;
             if self.face(t) == NONE {
@@ -149,10 +150,13 @@ impl HalfEdgeMesh {
                 break;
             }
             h = g;
+            steps += 1;
+            debug_assert!(steps < 100_000, "half-edge fan of vertex {v} does not close");
         }
         let first = h;
         loop {
             out.push(h);
+            debug_assert!(out.len() < 100_000, "half-edge fan of vertex {v} does not close");
             if self.face(h) == NONE {
                 break;
             }

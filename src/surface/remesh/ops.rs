@@ -133,16 +133,28 @@ impl<'a> Remesher<'a> {
         !self.m.e_dead[e] && !self.m.is_border_edge(2 * e as u32)
     }
 
-    /// Runs `iterations` rounds of split, collapse, flip and relaxation,
-    /// then a few rounds that only improve angles.
+    /// Runs rounds of split, collapse, flip and relaxation: at least
+    /// `iterations`, and more while edges are still being split (each round
+    /// halves the longest edges once, so coarse input needs about
+    /// log2(length / target) rounds), then a few rounds that only improve
+    /// angles. Starts with angle-improving flips, which turn fans of input
+    /// slivers on flat faces into fatter triangles before anything is split.
     pub fn run(&mut self, iterations: usize) -> OpCounts {
         let mut c = OpCounts::default();
-        for _ in 0..iterations {
-            c.splits += self.split_long();
+        for _ in 0..3 {
+            c.flips += self.flip_angles();
+        }
+        let max_rounds = iterations + 40;
+        for round in 0..max_rounds {
+            let splits = self.split_long();
+            c.splits += splits;
             c.collapses += self.collapse_short();
             c.flips += self.flip_valence();
             for _ in 0..2 {
                 c.moves += self.relax(0.5);
+            }
+            if round + 1 >= iterations && splits == 0 {
+                break;
             }
         }
         for _ in 0..3 {
@@ -152,11 +164,13 @@ impl<'a> Remesher<'a> {
         c
     }
 
-    /// Splits every interior edge longer than 4/3 of its target.
+    /// Splits, once, every interior edge longer than 4/3 of its target.
+    /// Edges made by these splits wait for the next round: splitting to
+    /// completion at once inside a fan of slivers makes a swarm of points
+    /// that only the flips and collapses in between would have prevented.
     pub fn split_long(&mut self) -> usize {
         let mut n = 0;
-        let mut e = 0;
-        while e < self.m.n_edges() {
+        for e in 0..self.m.n_edges() {
             if self.live_interior(e) {
                 let h = 2 * e as u32;
                 let (pa, pb) = self.ends(h);
@@ -164,11 +178,8 @@ impl<'a> Remesher<'a> {
                 if pa.distance(pb) > 4.0 / 3.0 * self.target(mid, h) {
                     self.split_edge(h, mid);
                     n += 1;
-                    // Edge e is now half as long; look at it again.
-                    continue;
                 }
             }
-            e += 1;
         }
         n
     }
