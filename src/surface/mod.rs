@@ -1,6 +1,7 @@
 //! The wall surface: vertices, triangles and the patch of each triangle;
 //! readers, repair, topology, regions and built-in shapes.
 
+pub mod clip;
 pub mod edges;
 pub mod error;
 pub mod info;
