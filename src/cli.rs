@@ -42,6 +42,23 @@ pub enum Command {
         /// A surface file (STL ascii/binary, OBJ; optionally .gz).
         file: PathBuf,
     },
+    /// Draw the mesh of a case cut by a plane, cells coloured by shape, as PNG.
+    Slice {
+        /// The case directory (holding constant/polyMesh).
+        case: PathBuf,
+        /// The cutting plane: `x=VALUE`, `y=VALUE` or `z=VALUE`.
+        #[arg(long, default_value = "z=0")]
+        plane: String,
+        /// The picture to write.
+        #[arg(short, long, default_value = "slice.png")]
+        output: PathBuf,
+        /// Picture width in pixels.
+        #[arg(long, default_value_t = 1600)]
+        width: u32,
+        /// Frame the walls the plane cuts instead of the whole domain.
+        #[arg(long)]
+        walls: bool,
+    },
     /// Write a shipped example case file to the current folder.
     Example {
         /// Name of the example; omit to list them.
@@ -127,6 +144,34 @@ pub fn run() -> anyhow::Result<i32> {
         Command::Info { file } => {
             let text = crate::surface::info::info_report(&file)?;
             println!("{text}");
+            Ok(0)
+        }
+        Command::Slice {
+            case,
+            plane,
+            output,
+            width,
+            walls,
+        } => {
+            let mesh = crate::io::openfoam_read::read_polymesh(&case)
+                .with_context(|| format!("reading the mesh of case {}", case.display()))?;
+            let plane: crate::report::Plane = plane.parse()?;
+            let window = if walls {
+                crate::report::slice::wall_window(&mesh, plane, 0.6)
+            } else {
+                None
+            };
+            let stats = crate::report::render_slice(&mesh, plane, window, width, &output)?;
+            println!(
+                "wrote {}: {} cells cut ({} hex, {} prism, {} tet, {} pyramid, {} polyhedra drawn)",
+                output.display(),
+                stats.cells_cut,
+                stats.hex,
+                stats.prism,
+                stats.tet,
+                stats.pyramid,
+                stats.polyhedron
+            );
             Ok(0)
         }
         Command::Example { name, dir } => example(name.as_deref(), &dir),

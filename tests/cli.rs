@@ -9,7 +9,8 @@ fn hexdom(args: &[&str], dir: &std::path::Path) -> (bool, String) {
         .env("WM_PROJECT_DIR", "/usr/share/openfoam")
         .output()
         .expect("the hexdom binary runs");
-    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
     (out.status.success(), text)
 }
 
@@ -26,7 +27,10 @@ fn help_lists_the_subcommands() {
 #[test]
 fn info_on_the_blob_reports_one_closed_shell_and_its_volume() {
     let dir = tempfile::tempdir().unwrap();
-    let blob = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/geometry/blob.stl.gz");
+    let blob = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/geometry/blob.stl.gz"
+    );
     let blob = if std::path::Path::new(blob).exists() {
         blob.to_string()
     } else {
@@ -55,7 +59,11 @@ fn example_writes_a_case_that_parses_and_refuses_to_overwrite() {
 #[test]
 fn bad_case_file_exits_nonzero_with_the_line() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("c.toml"), "[[geometry]]\nshap = \"sphere\"\n").unwrap();
+    std::fs::write(
+        dir.path().join("c.toml"),
+        "[[geometry]]\nshap = \"sphere\"\n",
+    )
+    .unwrap();
     let (ok, text) = hexdom(&["mesh", "c.toml"], dir.path());
     assert!(!ok);
     assert!(text.contains("c.toml:2") && text.contains("shap"), "{text}");

@@ -54,7 +54,10 @@ fn check(name: &str, input: &Surface, target: f64, vol_tol: f64) -> (Surface, Re
     // Closed, manifold, consistently oriented.
     let topo = Topology::build(&out);
     assert!(topo.is_closed_manifold(), "{name}: not closed manifold");
-    assert!(topo.shells.iter().all(|s| s.closed && s.consistently_oriented));
+    assert!(topo
+        .shells
+        .iter()
+        .all(|s| s.closed && s.consistently_oriented));
     assert_eq!(
         topo.shells.len(),
         Topology::build(input).shells.len(),
@@ -84,7 +87,10 @@ fn check(name: &str, input: &Surface, target: f64, vol_tol: f64) -> (Surface, Re
         })
         .count() as f64
         / em.n_edges() as f64;
-    assert!(within >= 0.95, "{name}: {within} of edges within [0.7, 1.4]");
+    assert!(
+        within >= 0.95,
+        "{name}: {within} of edges within [0.7, 1.4]"
+    );
     // Sharp edges: every output sharp edge lies on input sharp edges, and
     // every input sharp edge is covered by output sharp edges.
     let tol = 1e-3 * target;
@@ -100,7 +106,10 @@ fn check(name: &str, input: &Surface, target: f64, vol_tol: f64) -> (Surface, Re
         for k in 0..=4 {
             let p = s[0].lerp(s[1], k as f64 / 4.0);
             let d = dist_to_segments(p, &sharp_out);
-            assert!(d <= tol, "{name}: input sharp edge point {p} is {d} from output features");
+            assert!(
+                d <= tol,
+                "{name}: input sharp edge point {p} is {d} from output features"
+            );
         }
     }
     // Hausdorff, recomputed both ways over all triangles.
@@ -108,7 +117,10 @@ fn check(name: &str, input: &Surface, target: f64, vol_tol: f64) -> (Surface, Re
     let all_out: Vec<u32> = (0..out.triangles.len() as u32).collect();
     let h1 = one_sided_distance(&out, &all_out, input, &all_in);
     let h2 = one_sided_distance(input, &all_in, &out, &all_out);
-    assert!(h1 < 0.1 * target && h2 < 0.1 * target, "{name}: Hausdorff {h1} {h2}");
+    assert!(
+        h1 < 0.1 * target && h2 < 0.1 * target,
+        "{name}: Hausdorff {h1} {h2}"
+    );
     // Volume.
     let (v0, v1) = (total_volume(input), total_volume(&out));
     assert!(
@@ -117,7 +129,11 @@ fn check(name: &str, input: &Surface, target: f64, vol_tol: f64) -> (Surface, Re
     );
     // No self-intersections.
     let hits = self_intersections(&out);
-    assert!(hits.is_empty(), "{name}: {} self-intersecting pairs", hits.len());
+    assert!(
+        hits.is_empty(),
+        "{name}: {} self-intersecting pairs",
+        hits.len()
+    );
     (out, rep)
 }
 

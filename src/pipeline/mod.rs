@@ -16,7 +16,6 @@ use crate::mesh::{builder, quality::QualityReport, zip, CellSoup, PolyMesh};
 use crate::surface::regions::{self, RegionSet};
 use crate::surface::Surface;
 use anyhow::{bail, Context};
-use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -120,7 +119,8 @@ impl Clock {
         let now = Instant::now();
         let seconds = (now - self.last).as_secs_f64();
         self.last = now;
-        self.progress.line(&format!("{stage:<10} {seconds:7.2} s  {what}"));
+        self.progress
+            .line(&format!("{stage:<10} {seconds:7.2} s  {what}"));
         self.stages.push(StageTime {
             stage: stage.into(),
             seconds,
@@ -240,16 +240,60 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     clock.done("writing", format!("{}", out_dir.display()));
 
     clock.progress.finish();
-    let total = clock.start.elapsed().as_secs_f64();
-    let report = render_report(&out_dir, &mesh, &quality, &clock.stages, &summaries, total);
-    Ok(Summary {
+    let mut summary = Summary {
         case_dir: out_dir,
         mesh,
         quality,
         stages: clock.stages,
         regions: summaries,
-        report,
-    })
+        report: String::new(),
+    };
+    let mut rr = crate::report::RunReport::from_summary(&summary);
+    rr.total_seconds = clock.start.elapsed().as_secs_f64();
+    rr.warnings = crate::report::warnings(&rr);
+    // The report files go into the finished case; a failure to draw the
+    // picture is a warning, not a failed mesh.
+    rr.write_json(&summary.case_dir.join("report.json"))?;
+    if let Err(e) = write_picture(&summary.mesh, &summary.case_dir.join("report.png")) {
+        rr.warnings.push(format!("report.png not written: {e}"));
+    }
+    let mut text = rr.to_string();
+    for w in &rr.warnings {
+        text.push_str(&format!("\n{w}"));
+    }
+    summary.report = text;
+    Ok(summary)
+}
+
+/// `report.png`: the mesh cut by the plane through the middle of the walls
+/// (z = centre of the wall bounding box), framed on the bodies.
+fn write_picture(mesh: &PolyMesh, path: &std::path::Path) -> anyhow::Result<()> {
+    use crate::report::{slice, Axis, Plane};
+    let mut lo = crate::geom::DVec3::splat(f64::MAX);
+    let mut hi = crate::geom::DVec3::splat(f64::MIN);
+    for p in mesh
+        .patches
+        .iter()
+        .filter(|p| matches!(p.kind, crate::mesh::PatchKind::Wall))
+    {
+        for f in p.start..p.start + p.size {
+            for &v in mesh.face(f) {
+                lo = lo.min(mesh.points[v as usize]);
+                hi = hi.max(mesh.points[v as usize]);
+            }
+        }
+    }
+    if lo.x > hi.x {
+        lo = crate::geom::Aabb::from_points(mesh.points.iter()).min;
+        hi = crate::geom::Aabb::from_points(mesh.points.iter()).max;
+    }
+    let plane = Plane {
+        axis: Axis::Z,
+        value: 0.5 * (lo.z + hi.z),
+    };
+    let window = slice::wall_window(mesh, plane, 0.6);
+    slice::render_slice(mesh, plane, window, 1600, path)?;
+    Ok(())
 }
 
 /// Without a domain box to close it, an open surface bounds nothing: say
@@ -461,60 +505,4 @@ fn write_outputs(lc: &LoadedCase, dir: &std::path::Path, mesh: &PolyMesh) -> any
         vtu::write_vtu(&dir.join("mesh.vtu"), mesh, &arrays, vtu::Encoding::Base64)?;
     }
     Ok(())
-}
-
-/// The end-of-run table a CFD user reads in ten seconds.
-fn render_report(
-    dir: &std::path::Path,
-    mesh: &PolyMesh,
-    q: &QualityReport,
-    stages: &[StageTime],
-    regions: &[region::RegionSummary],
-    total: f64,
-) -> String {
-    let mut s = String::new();
-    let n = mesh.n_cells.max(1) as f64;
-    let sh = &q.shapes;
-    let _ = writeln!(
-        s,
-        "hexdom: {} cells written to {}",
-        mesh.n_cells,
-        dir.display()
-    );
-    let _ = writeln!(
-        s,
-        "  cells: {} hex ({:.1}%), {} prism ({:.1}%), {} tet ({:.1}%), {} pyramid, {} polyhedra ({:.1}%)",
-        sh.hex,
-        100.0 * sh.hex as f64 / n,
-        sh.prism,
-        100.0 * sh.prism as f64 / n,
-        sh.tet,
-        100.0 * sh.tet as f64 / n,
-        sh.pyramid,
-        sh.polyhedron,
-        100.0 * sh.polyhedron as f64 / n
-    );
-    for r in regions {
-        for line in &r.lines {
-            let _ = writeln!(s, "  {}: {line}", r.name);
-        }
-    }
-    let _ = writeln!(
-        s,
-        "  quality: max non-orthogonality {:.1}°, max skewness {:.2}, min volume {:.3e}, {}",
-        q.max_non_ortho.unwrap_or(0.0),
-        q.max_skewness,
-        q.min_volume,
-        if q.failed_hard_checks().is_empty() {
-            "checkMesh-style checks pass".to_string()
-        } else {
-            format!("FAILED: {}", q.failed_hard_checks().join("; "))
-        }
-    );
-    let times: Vec<String> = stages
-        .iter()
-        .map(|t| format!("{} {:.2}s", t.stage, t.seconds))
-        .collect();
-    let _ = write!(s, "  time: {total:.2} s ({})", times.join(", "));
-    s
 }

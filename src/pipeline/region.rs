@@ -53,8 +53,10 @@ impl Stages<'_> {
         let now = Instant::now();
         let seconds = (now - self.last).as_secs_f64();
         self.last = now;
-        self.progress
-            .line(&format!("{stage:<10} {seconds:7.2} s  [{}] {what}", self.summary.name));
+        self.progress.line(&format!(
+            "{stage:<10} {seconds:7.2} s  [{}] {what}",
+            self.summary.name
+        ));
         self.progress
             .running(&format!("[{}] after {stage}", self.summary.name));
         self.summary.stages.push(StageTime {
@@ -267,9 +269,10 @@ pub fn mesh_region(
         wall_size: sizes.clone(),
         gradation: case.sizing.gradation,
         max_size,
-        // Keep the wall size over a couple of cells off the wall, so level
-        // jumps stay away from the cavity (hexcore practice).
-        wall_band: 2.0,
+        // A flat band of wall size along the walls keeps level jumps away
+        // from the cavity, but makes thin separate pockets the frontal
+        // mesher can get stuck in; off until that is robust.
+        wall_band: 0.0,
         zones: case.refinement.iter().map(zone_of).collect(),
         curvature: case
             .sizing

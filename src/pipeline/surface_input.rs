@@ -4,7 +4,7 @@
 
 use crate::config::{GeometrySource, LoadedCase, ShapeKind};
 use crate::geom::DVec3;
-use crate::surface::{read, repair, shapes, Surface};
+use crate::surface::{clip, read, remesh, repair, shapes, Surface};
 use anyhow::{bail, Context};
 
 /// What assembling the surface did, for the log.
@@ -31,6 +31,28 @@ pub fn assemble_surface(lc: &LoadedCase) -> anyhow::Result<SurfaceInput> {
     if !out.surface.triangles.is_empty() {
         out.vertices_merged = repair::merge_vertices(&mut out.surface, 1e-9);
     }
+    if let Some(d) = &lc.case.domain {
+        let (lo, hi) = (DVec3::from_array(d.min), DVec3::from_array(d.max));
+        let inside = out
+            .surface
+            .points
+            .iter()
+            .all(|p| p.cmpge(lo).all() && p.cmple(hi).all());
+        if !inside {
+            let r = clip::clip_to_box(&out.surface, lo, hi).with_context(|| {
+                format!(
+                    "{}: clipping the geometry to the [domain] box",
+                    lc.path.display()
+                )
+            })?;
+            out.sources.push(format!(
+                "clipped to the domain box: {} triangles split, {} dropped",
+                r.clipped, r.dropped
+            ));
+            out.surface = r.surface;
+        }
+    }
+    remesh_patches(lc, &mut out)?;
     check_patch_names(lc, &out.surface)?;
     Ok(out)
 }
@@ -99,6 +121,41 @@ fn source_surface(
         }
     }
     Ok((s, format!("built-in {shape:?} `{patch}` at size {size}")))
+}
+
+/// Remeshes the patches with `remesh = true` to their `size`.
+fn remesh_patches(lc: &LoadedCase, out: &mut SurfaceInput) -> anyhow::Result<()> {
+    let targets: Vec<Option<f64>> = out
+        .surface
+        .patch_names
+        .iter()
+        .map(|n| {
+            let p = lc.case.patches.get(n)?;
+            p.remesh.then(|| p.size.or(lc.case.sizing.default_size))?
+        })
+        .collect();
+    for (n, t) in out.surface.patch_names.iter().zip(&targets) {
+        let asked = lc.case.patches.get(n).is_some_and(|p| p.remesh);
+        if asked && t.is_none() {
+            bail!(
+                "{}: `patches.{n}.remesh = true` needs a target: give `patches.{n}.size` or sizing.default_size",
+                lc.path.display()
+            );
+        }
+    }
+    if targets.iter().all(Option::is_none) {
+        return Ok(());
+    }
+    let params = remesh::RemeshParams {
+        target_size_per_patch: targets,
+        feature_angle_deg: 30.0,
+        iterations: 10,
+    };
+    let (s, report) = remesh::remesh(&out.surface, &params)
+        .with_context(|| format!("{}: remeshing the surface", lc.path.display()))?;
+    out.sources.push(format!("remeshed: {report}"));
+    out.surface = s;
+    Ok(())
 }
 
 /// Appends `s` to `acc`, joining patches of the same name.
