@@ -326,6 +326,11 @@ pub fn mesh_region(
     } else {
         octree::carve(&tree, &class, &front_set, clearance)?
     };
+    let mut carved = carved;
+    let islands = drop_islands(&tree, &mut carved.kept);
+    if islands > 0 {
+        tracing::debug!("removed {islands} kept octants cut off from the core");
+    }
     let n_kept = carved.kept.iter().filter(|&&k| k).count();
     let exposed_patch = if octree_only {
         table
@@ -550,6 +555,61 @@ fn sheets_closed_by_box(lc: &LoadedCase, surface: &Surface) -> Vec<bool> {
         *o = has_open[sh] && open_ok[sh];
     }
     out
+}
+
+/// Keeps only the largest face-connected set of kept leaves: small islands
+/// of octants cut off by the carving (in a layer band, between close
+/// walls) would be bodies inside the cavity that the tetrahedra must wrap
+/// in a thin shell; the cavity is better off without them. Returns the
+/// number of leaves removed.
+fn drop_islands(tree: &octree::Octree, kept: &mut [bool]) -> usize {
+    const FACES: [[i32; 3]; 6] = [
+        [-1, 0, 0],
+        [1, 0, 0],
+        [0, -1, 0],
+        [0, 1, 0],
+        [0, 0, -1],
+        [0, 0, 1],
+    ];
+    let n = tree.len();
+    let mut comp = vec![u32::MAX; n];
+    let mut sizes: Vec<usize> = Vec::new();
+    let mut stack = Vec::new();
+    let mut nb = Vec::new();
+    for start in 0..n {
+        if !kept[start] || comp[start] != u32::MAX {
+            continue;
+        }
+        let c = sizes.len() as u32;
+        let mut size = 0;
+        comp[start] = c;
+        stack.push(start);
+        while let Some(i) = stack.pop() {
+            size += 1;
+            for d in FACES {
+                nb.clear();
+                tree.neighbours(i, d, &mut nb);
+                for &j in &nb {
+                    if kept[j] && comp[j] == u32::MAX {
+                        comp[j] = c;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        sizes.push(size);
+    }
+    let Some(big) = (0..sizes.len()).max_by_key(|&c| sizes[c]) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for i in 0..n {
+        if kept[i] && comp[i] != big as u32 {
+            kept[i] = false;
+            removed += 1;
+        }
+    }
+    removed
 }
 
 /// The six planes of the domain box, normals into the box.

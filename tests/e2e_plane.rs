@@ -1,0 +1,79 @@
+//! End to end: a body cut by a plane of the domain box (a sphere cut at the
+//! ground plane z = 0, a symmetry plane): the surface is clipped, the layers
+//! slide on the plane, the cavity is capped there, and the plane's patch is
+//! flat, closed against the body and conformal.
+
+mod common;
+
+use common::{assert_mesh_ok, mesh_case};
+use hexdom::geom::DVec3;
+use hexdom::mesh::quality::{cell_geometry, face_geometry};
+
+const HEMI: &str = r#"
+[[geometry]]
+shape = "sphere"
+radius = 0.5
+patch = "dome"
+
+[patches.dome]
+type = "wall"
+size = 0.1
+layers = { count = 4, first_height = 0.01, growth = 1.2 }
+
+[domain]
+min = [-2.0, -1.6, 0.0]
+max = [3.0, 1.6, 1.6]
+sides.xmin = { name = "inlet", type = "patch" }
+sides.xmax = { name = "outlet", type = "patch" }
+sides.zmin = { name = "ground", type = "symmetryPlane" }
+default = { name = "sides", type = "symmetry" }
+
+[sizing]
+max_size = 0.4
+
+[[regions]]
+name = "fluid"
+point = [-1.5, 0.0, 0.5]
+"#;
+
+#[test]
+fn hemisphere_on_a_symmetry_plane() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = mesh_case(HEMI, dir.path());
+    let m = &s.mesh;
+    let dome = m.patches.iter().find(|p| p.name == "dome").unwrap();
+    let ground = m.patches.iter().find(|p| p.name == "ground").unwrap();
+    // Full layers on every dome face, right up to the plane.
+    assert_eq!(s.quality.shapes.prism, 4 * dome.size);
+    // The ground patch lies exactly on z = 0.
+    for f in ground.start..ground.start + ground.size {
+        for &v in m.face(f) {
+            assert_eq!(
+                m.points[v as usize].z, 0.0,
+                "ground face {f} leaves the plane"
+            );
+        }
+    }
+    // Volume: the box minus the dome closed by the plane.
+    let sphere = hexdom::surface::shapes::icosphere(DVec3::ZERO, 0.5, 0.1, "dome").unwrap();
+    let clipped = hexdom::surface::clip::clip_to_box(
+        &sphere,
+        DVec3::new(-2.0, -1.6, 0.0),
+        DVec3::new(3.0, 1.6, 1.6),
+    )
+    .unwrap()
+    .surface;
+    let v_dome: f64 = (0..clipped.triangles.len())
+        .map(|t| {
+            let [a, b, c] = clipped.corners(t);
+            a.dot(b.cross(c)) / 6.0
+        })
+        .sum();
+    let want = 5.0 * 3.2 * 1.6 - v_dome;
+    let (fc, fa) = face_geometry(m);
+    let (_, vols) = cell_geometry(m, &fc, &fa);
+    let v: f64 = vols.iter().sum();
+    assert!(((v - want) / want).abs() < 1e-9, "volume {v} vs {want}");
+    // checkMesh: a symmetryPlane that is not planar is a fatal error there.
+    assert_mesh_ok(&dir.path().join("case"), &[]);
+}
