@@ -14,6 +14,11 @@ use glam::DVec3;
 
 /// A new face must keep its normal within 60° of the face it replaces.
 const COS_MAX_TURN: f64 = 0.5;
+/// An edge whose midpoint lies farther than this fraction of the target
+/// from the input is split (down to half the target) and never made by a
+/// collapse: it keeps the chord error, hence the Hausdorff distance, well
+/// under a tenth of the target on curved patches.
+const CHORD: f64 = 0.04;
 /// Faces below this shape quality (`4√3·area / Σ edge²`) count as degenerate.
 const MIN_QUALITY: f64 = 1e-3;
 
@@ -175,13 +180,30 @@ impl<'a> Remesher<'a> {
                 let h = 2 * e as u32;
                 let (pa, pb) = self.ends(h);
                 let mid = 0.5 * (pa + pb);
-                if pa.distance(pb) > 4.0 / 3.0 * self.target(mid, h) {
+                let (len, l) = (pa.distance(pb), self.target(mid, h));
+                if len > 4.0 / 3.0 * l || (len > 0.5 * l && self.chord_error(h, mid) > CHORD * l) {
                     self.split_edge(h, mid);
                     n += 1;
                 }
             }
         }
         n
+    }
+
+    /// Distance from `mid` (a point on the edge of `h`) to the input: to
+    /// the edge's own curve for a feature edge, else to its patch.
+    fn chord_error(&self, h: u32, mid: DVec3) -> f64 {
+        let curve = self.e_curve[(h >> 1) as usize];
+        let q = if curve == NONE {
+            let f = match self.m.face(h) {
+                NONE => self.m.face(h ^ 1),
+                f => f,
+            };
+            self.proj.onto_patch(mid, self.f_patch[f as usize])
+        } else {
+            self.proj.onto_curve(mid, curve)
+        };
+        q.map_or(0.0, |q| q.distance(mid))
     }
 
     fn split_edge(&mut self, h: u32, mid: DVec3) {
@@ -271,7 +293,12 @@ impl<'a> Remesher<'a> {
             let (fh, ft) = (self.m.face(h), self.m.face(h ^ 1));
             s1.iter().all(|&o| {
                 let x = self.m.to(o);
-                if x != b && self.m.pos[x as usize].distance(pb) > 4.0 / 3.0 * l {
+                let px = self.m.pos[x as usize];
+                if x != b && px.distance(pb) > 4.0 / 3.0 * l {
+                    return false;
+                }
+                // The edge b–x replaces a–x: it must stay close to the input.
+                if x != b && self.chord_error(o, 0.5 * (px + pb)) > CHORD * l {
                     return false;
                 }
                 let f = self.m.face(o);
