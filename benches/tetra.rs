@@ -19,12 +19,20 @@ fn main() {
     let h = 1.0 / n as f64;
     let mut rng = Rng(7);
     let mut outer = Shell::default();
-    outer.box_faces(DVec3::ZERO, DVec3::ONE, [n; 3], true, &mut |i, j| (i + j) % 2 == 0);
+    outer.box_faces(DVec3::ZERO, DVec3::ONE, [n; 3], true, &mut |i, j| {
+        (i + j) % 2 == 0
+    });
     let t = 2.0 * h;
     let h_in = 0.8 * h;
     let m = ((1.0 - 2.0 * t) / h_in).round() as usize;
     let mut inner = Shell::default();
-    inner.box_faces(DVec3::splat(t), DVec3::splat(1.0 - t), [m; 3], false, &mut |_, _| rng.bool());
+    inner.box_faces(
+        DVec3::splat(t),
+        DVec3::splat(1.0 - t),
+        [m; 3],
+        false,
+        &mut |_, _| rng.bool(),
+    );
     for p in inner.points.iter_mut() {
         let a = 0.15 * h_in;
         *p += DVec3::new(rng.range(-a, a), rng.range(-a, a), rng.range(-a, a));

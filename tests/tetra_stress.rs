@@ -18,7 +18,9 @@ fn cavity(seed: u64) -> (Shell, f64, f64) {
     let hi = DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64);
     let mut outer = Shell::default();
     let mut r2 = Rng(seed ^ 0xABCD);
-    outer.box_faces(DVec3::ZERO, hi, dims.map(|d| 2 * d), true, &mut |_, _| r2.bool());
+    outer.box_faces(DVec3::ZERO, hi, dims.map(|d| 2 * d), true, &mut |_, _| {
+        r2.bool()
+    });
     let h_out = 0.5;
     let h_in = rng.range(0.3, 0.75);
     let h = 0.5 * (h_in + h_out);
@@ -32,7 +34,11 @@ fn cavity(seed: u64) -> (Shell, f64, f64) {
     // Perturb the inner front.
     let amp = 0.2 * h_in;
     for p in inner.points.iter_mut() {
-        *p += DVec3::new(rng.range(-amp, amp), rng.range(-amp, amp), rng.range(-amp, amp));
+        *p += DVec3::new(
+            rng.range(-amp, amp),
+            rng.range(-amp, amp),
+            rng.range(-amp, amp),
+        );
     }
     // Merge into one point list.
     let mut s = Shell::default();
@@ -54,7 +60,9 @@ fn thousand_random_slim_cavities() {
     let params = TetParams::default();
     let mut totals = [0usize; 4];
     let (mut tets, mut worst_q, mut worst_no) = (0usize, 1.0f64, 0.0f64);
-    let only: Option<u64> = std::env::var("TETRA_STRESS_SEED").ok().and_then(|v| v.parse().ok());
+    let only: Option<u64> = std::env::var("TETRA_STRESS_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok());
     let mut failed = Vec::new();
     for seed in 0..n {
         if only.is_some_and(|o| o != seed) {
@@ -81,11 +89,17 @@ fn thousand_random_slim_cavities() {
         worst_q = worst_q.min(f.stats.min_quality_after);
         worst_no = worst_no.max(f.stats.max_non_orthogonality);
     }
-    let names = hexdom::tetra::TetStats::default().fallbacks().map(|(n, _)| n);
+    let names = hexdom::tetra::TetStats::default()
+        .fallbacks()
+        .map(|(n, _)| n);
     let n = if only.is_some() { 1 } else { n };
     println!("{n} cavities, {tets} tets, worst mean ratio {worst_q:.3}, worst non-orthogonality {worst_no:.1} deg");
     for (name, c) in names.iter().zip(totals) {
         println!("fallback {name}: {c}");
     }
-    assert!(failed.is_empty(), "{} cavities failed: seeds {failed:?}", failed.len());
+    assert!(
+        failed.is_empty(),
+        "{} cavities failed: seeds {failed:?}",
+        failed.len()
+    );
 }

@@ -314,7 +314,11 @@ impl<'a> Mesher<'a> {
         let r_mean = (rv[0] + rv[1] + rv[2]) / 3.0;
         let vary = [1.0, 0.85, 1.15, 0.7, 1.0, 0.9, 1.25, 0.8][self.round as usize % 8];
         let h = vary * (l * l - r_mean * r_mean).max(0.1 * e * e).sqrt();
-        let new_factor = if self.round % 2 == 1 { 0.6 } else { NEW_POINT_FACTOR };
+        let new_factor = if self.round % 2 == 1 {
+            0.6
+        } else {
+            NEW_POINT_FACTOR
+        };
         let radius = l * (1.3 + 0.6 * class as f64);
         let reach = radius.max(h) + rv[0].max(rv[1]).max(rv[2]);
         let mut near = std::mem::take(&mut self.near);

@@ -151,12 +151,18 @@ impl HalfEdgeMesh {
             }
             h = g;
             steps += 1;
-            debug_assert!(steps < 100_000, "half-edge fan of vertex {v} does not close");
+            debug_assert!(
+                steps < 100_000,
+                "half-edge fan of vertex {v} does not close"
+            );
         }
         let first = h;
         loop {
             out.push(h);
-            debug_assert!(out.len() < 100_000, "half-edge fan of vertex {v} does not close");
+            debug_assert!(
+                out.len() < 100_000,
+                "half-edge fan of vertex {v} does not close"
+            );
             if self.face(h) == NONE {
                 break;
             }

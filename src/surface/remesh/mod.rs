@@ -116,8 +116,14 @@ pub fn remesh_sized(
         ..Default::default()
     };
     let proj = Projector::new(
-        sel_tris.iter().map(|&t| surface.corners(t as usize)).collect(),
-        sel_tris.iter().map(|&t| surface.patch[t as usize]).collect(),
+        sel_tris
+            .iter()
+            .map(|&t| surface.corners(t as usize))
+            .collect(),
+        sel_tris
+            .iter()
+            .map(|&t| surface.patch[t as usize])
+            .collect(),
         feats.segments.clone(),
     );
     let mut r = ops::Remesher::new(
@@ -268,10 +274,7 @@ fn cut(surface: &Surface, selected: &[bool]) -> (HalfEdgeMesh, Vec<u32>, Vec<u32
     let sel: Vec<u32> = (0..surface.triangles.len() as u32)
         .filter(|&t| selected[t as usize])
         .collect();
-    let tris: Vec<[u32; 3]> = sel
-        .iter()
-        .map(|&t| surface.triangles[t as usize])
-        .collect();
+    let tris: Vec<[u32; 3]> = sel.iter().map(|&t| surface.triangles[t as usize]).collect();
     let em = EdgeMap::build(&tris);
     // Union–find over corners 3·t + k.
     let mut parent: Vec<u32> = (0..3 * tris.len() as u32).collect();
@@ -333,5 +336,10 @@ fn cut(surface: &Surface, selected: &[bool]) -> (HalfEdgeMesh, Vec<u32>, Vec<u32
         htris.push(ht);
     }
     let f_patch = sel.iter().map(|&t| surface.patch[t as usize]).collect();
-    (HalfEdgeMesh::from_triangles(pos, &htris), orig, f_patch, sel)
+    (
+        HalfEdgeMesh::from_triangles(pos, &htris),
+        orig,
+        f_patch,
+        sel,
+    )
 }
