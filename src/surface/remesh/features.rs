@@ -55,9 +55,7 @@ pub fn detect(m: &HalfEdgeMesh, face_patch: &[u32], cos_feature: f64) -> Feature
     for (e, feat) in is_feature.iter_mut().enumerate() {
         let h = 2 * e as u32;
         let (f0, f1) = (m.face(h), m.face(h ^ 1));
-        *feat = if f0 == NONE || f1 == NONE {
-            true
-        } else if face_patch[f0 as usize] != face_patch[f1 as usize] {
+        *feat = if f0 == NONE || f1 == NONE || face_patch[f0 as usize] != face_patch[f1 as usize] {
             true
         } else {
             let (n0, n1) = (face_normal(m, f0), face_normal(m, f1));

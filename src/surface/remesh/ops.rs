@@ -56,7 +56,10 @@ fn face_ok(a: DVec3, b: DVec3, c: DVec3, nref: DVec3) -> bool {
     let s = (b - a).length_squared() + (c - b).length_squared() + (a - c).length_squared();
     let len = av.length();
     // quality = 2√3·|av| / s
-    if !(2.0 * 3f64.sqrt() * len > MIN_QUALITY * s) {
+    // Written so that a NaN fails too.
+    if (2.0 * 3f64.sqrt() * len).partial_cmp(&(MIN_QUALITY * s))
+        != Some(std::cmp::Ordering::Greater)
+    {
         return false;
     }
     nref == DVec3::ZERO || av.dot(nref) > COS_MAX_TURN * len
