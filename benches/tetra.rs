@@ -2,6 +2,9 @@
 //! small octant quads around a perturbed inner box front, two local sizes
 //! away) and prints tetrahedra per second. Run: `cargo bench --bench tetra`
 //! (`TETRA_BENCH_N` sets the cells per box side, default 60).
+//! `TETRA_BENCH_CAVITY=file` fills a cavity dumped by the pipeline instead
+//! (`HEXDOM_TETRA_DUMP=dir hexdom mesh ...`), its size field taken from the
+//! nearest dumped point.
 
 #[path = "../tests/tetra_util.rs"]
 mod util;
@@ -11,7 +14,56 @@ use hexdom::tetra::{fill, TetParams};
 use std::time::Instant;
 use util::{Rng, Shell};
 
+/// Size at the nearest dumped point, from a uniform hash grid.
+fn nearest_size(points: &[DVec3], sizes: &[f64]) -> impl Fn(DVec3) -> f64 + Sync {
+    let cell = sizes
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min)
+        .max(1e-12)
+        * 2.0;
+    let key = move |p: DVec3| {
+        let q = (p / cell).floor();
+        (q.x as i64, q.y as i64, q.z as i64)
+    };
+    let mut grid: std::collections::HashMap<(i64, i64, i64), Vec<usize>> = Default::default();
+    for (i, p) in points.iter().enumerate() {
+        grid.entry(key(*p)).or_default().push(i);
+    }
+    let points = points.to_vec();
+    let sizes = sizes.to_vec();
+    move |p: DVec3| {
+        let (x, y, z) = key(p);
+        for r in 1..64i64 {
+            let mut best = (f64::INFINITY, 0usize);
+            for i in x - r..=x + r {
+                for j in y - r..=y + r {
+                    for k in z - r..=z + r {
+                        for &n in grid.get(&(i, j, k)).into_iter().flatten() {
+                            let d = (points[n] - p).length_squared();
+                            if d < best.0 {
+                                best = (d, n);
+                            }
+                        }
+                    }
+                }
+            }
+            if best.0.is_finite() {
+                return sizes[best.1];
+            }
+        }
+        sizes[0]
+    }
+}
+
 fn main() {
+    if let Some(path) = std::env::var_os("TETRA_BENCH_CAVITY") {
+        let c = hexdom::tetra::dump::read_cavity(std::path::Path::new(&path))
+            .expect("readable cavity dump");
+        let size = nearest_size(&c.points, &c.sizes);
+        report(&c.points, &c.boundary, &size);
+        return;
+    }
     let n: usize = std::env::var("TETRA_BENCH_N")
         .ok()
         .and_then(|v| v.parse().ok())
@@ -45,17 +97,43 @@ fn main() {
         }
     }
     let size = move |_p: DVec3| 0.9 * h;
-    let params = TetParams {
+    report(&s.points, &s.tris, &size);
+}
+
+/// Fill one cavity and print speed and quality.
+fn report(points: &[DVec3], tris: &[[u32; 3]], size: &(dyn Fn(DVec3) -> f64 + Sync)) {
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u32>().ok());
+    let mut params = TetParams {
         verify: false,
         ..TetParams::default()
     };
+    if let Some(r) = env("TETRA_BENCH_RESTARTS") {
+        params.max_restarts = r;
+    }
+    if let Some(o) = env("TETRA_BENCH_ORTHO") {
+        params.ortho_repair = o != 0;
+    }
     let t0 = Instant::now();
-    let f = fill(&s.points, &s.tris, &size, &params).expect("bench cavity must fill");
+    let f = match fill(points, tris, size, &params) {
+        Ok(f) => f,
+        Err(e) => {
+            let path = std::env::temp_dir().join("tetra_bench_stuck.vtk");
+            if let Ok(true) = e.write_stuck_front(&path) {
+                eprintln!("open front written to {}", path.display());
+            }
+            if let hexdom::tetra::TetraError::Stuck { faces, .. } = &e {
+                for t in faces {
+                    eprintln!("open face {:?}", t.map(|p| p.to_array()));
+                }
+            }
+            panic!("bench cavity must fill: {e}");
+        }
+    };
     let dt = t0.elapsed().as_secs_f64();
     let st = &f.stats;
     println!(
         "tetra bench: {} boundary triangles, {} tets, {} new points",
-        s.tris.len(),
+        tris.len(),
         f.tets.len(),
         f.new_points.len()
     );
@@ -67,13 +145,13 @@ fn main() {
         dt,
         f.tets.len() as f64 / dt
     );
-    let mut pts = s.points.clone();
+    let mut pts = points.to_vec();
     pts.extend_from_slice(&f.new_points);
     let mut hist = [0usize; 5];
     for t in &f.tets {
         let q = hexdom::tetra::quality::tet_quality(&pts, *t);
         if q < 0.05 && std::env::var_os("TETRA_BENCH_WORST").is_some() {
-            let nb = t.iter().filter(|&&i| (i as usize) < s.points.len()).count();
+            let nb = t.iter().filter(|&&i| (i as usize) < points.len()).count();
             println!(
                 "worst tet {t:?} q {q:.4}, {nb} boundary points, at {}",
                 pts[t[0] as usize]
@@ -84,7 +162,14 @@ fn main() {
             .position(|&b| q < b)
             .unwrap_or(4)] += 1;
     }
+    if std::env::var_os("TETRA_BENCH_WORST").is_some() {
+        worst_faces(&pts, points.len(), tris, &f.tets);
+    }
     println!("mean ratio histogram <0.05 / <0.1 / <0.2 / <0.4 / rest: {hist:?}");
+    println!(
+        "ortho repair: {} flips, {} moves, {} inserted",
+        st.ortho_flips, st.ortho_moves, st.ortho_inserted
+    );
     println!(
         "fallbacks {:?}; min mean ratio {:.3} -> {:.3}; max non-orthogonality {:.1} deg",
         st.fallbacks(),
@@ -92,4 +177,52 @@ fn main() {
         st.min_quality_after,
         st.max_non_orthogonality
     );
+}
+
+/// Print the worst faces between two tets: angle, both tets' mean ratio,
+/// boundary points and boundary faces of each.
+fn worst_faces(pts: &[DVec3], n_fixed: usize, tris: &[[u32; 3]], tets: &[[u32; 4]]) {
+    use hexdom::tetra::quality::{non_orthogonality_deg, tet_quality};
+    let key = |mut v: [u32; 3]| {
+        v.sort_unstable();
+        v
+    };
+    let bset: std::collections::HashSet<[u32; 3]> = tris.iter().map(|t| key(*t)).collect();
+    let mut faces: std::collections::HashMap<[u32; 3], Vec<usize>> = Default::default();
+    for (i, t) in tets.iter().enumerate() {
+        for k in 0..4 {
+            let f = [t[k], t[(k + 1) % 4], t[(k + 2) % 4]];
+            faces.entry(key(f)).or_default().push(i);
+        }
+    }
+    let mut bad = Vec::new();
+    for (f, ts) in &faces {
+        if ts.len() == 2 {
+            let d = tets[ts[0]].iter().find(|x| !f.contains(x)).unwrap();
+            let e = tets[ts[1]].iter().find(|x| !f.contains(x)).unwrap();
+            let [a, b, c] = f.map(|i| pts[i as usize]);
+            let ang = non_orthogonality_deg(a, b, c, pts[*d as usize], pts[*e as usize]);
+            bad.push((ang, ts[0], ts[1], *f));
+        }
+    }
+    bad.sort_by(|x, y| y.0.total_cmp(&x.0));
+    let n65 = bad.iter().filter(|b| b.0 > 65.0).count();
+    println!("faces > 65 deg: {n65}");
+    let desc = |t: usize| {
+        let tv = tets[t];
+        let nb = tv.iter().filter(|&&i| (i as usize) < n_fixed).count();
+        let nf = (0..4)
+            .filter(|&k| bset.contains(&key([tv[k], tv[(k + 1) % 4], tv[(k + 2) % 4]])))
+            .count();
+        format!("q {:.3} fixed {nb} bfaces {nf}", tet_quality(pts, tv))
+    };
+    for (ang, t1, t2, f) in bad.iter().take(15) {
+        let nfix = f.iter().filter(|&&i| (i as usize) < n_fixed).count();
+        println!(
+            "face {ang:.1} deg (fixed {nfix}) at {:.3}: [{}] [{}]",
+            pts[f[0] as usize],
+            desc(*t1),
+            desc(*t2)
+        );
+    }
 }

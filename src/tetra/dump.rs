@@ -60,3 +60,88 @@ pub fn write_vtk_tets(path: &Path, points: &[DVec3], tets: &[[u32; 4]]) -> std::
     }
     w.flush()
 }
+
+/// Write a cavity (only the points its triangles use, renumbered), with the
+/// size field sampled at those points, as a little-endian binary file that
+/// [`read_cavity`] loads: a fill problem from the pipeline, replayable in a
+/// test or the benchmark without the stages before it.
+pub fn write_cavity(
+    path: &Path,
+    points: &[DVec3],
+    boundary: &[[u32; 3]],
+    size: &dyn Fn(DVec3) -> f64,
+) -> std::io::Result<()> {
+    let mut remap = vec![u32::MAX; points.len()];
+    let mut used = Vec::new();
+    for t in boundary {
+        for &p in t {
+            if remap[p as usize] == u32::MAX {
+                remap[p as usize] = used.len() as u32;
+                used.push(points[p as usize]);
+            }
+        }
+    }
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+    w.write_all(&(used.len() as u64).to_le_bytes())?;
+    for p in &used {
+        for x in [p.x, p.y, p.z, size(*p)] {
+            w.write_all(&x.to_le_bytes())?;
+        }
+    }
+    w.write_all(&(boundary.len() as u64).to_le_bytes())?;
+    for t in boundary {
+        for &p in t {
+            w.write_all(&remap[p as usize].to_le_bytes())?;
+        }
+    }
+    w.flush()
+}
+
+/// A cavity read back by [`read_cavity`]: points, the size at each point,
+/// and the boundary triangles.
+pub struct CavityDump {
+    pub points: Vec<DVec3>,
+    pub sizes: Vec<f64>,
+    pub boundary: Vec<[u32; 3]>,
+}
+
+/// Read a cavity written by [`write_cavity`]; fails on a short or
+/// malformed file.
+pub fn read_cavity(path: &Path) -> std::io::Result<CavityDump> {
+    let bytes = std::fs::read(path)?;
+    let bad = || std::io::Error::new(std::io::ErrorKind::InvalidData, "truncated cavity dump");
+    let mut at = 0usize;
+    let mut take = |n: usize| -> std::io::Result<&[u8]> {
+        let s = bytes.get(at..at + n).ok_or_else(bad)?;
+        at += n;
+        Ok(s)
+    };
+    let np = u64::from_le_bytes(take(8)?.try_into().unwrap()) as usize;
+    let mut points = Vec::with_capacity(np.min(1 << 24));
+    let mut sizes = Vec::with_capacity(np.min(1 << 24));
+    for _ in 0..np {
+        let mut v = [0.0; 4];
+        for x in v.iter_mut() {
+            *x = f64::from_le_bytes(take(8)?.try_into().unwrap());
+        }
+        points.push(DVec3::new(v[0], v[1], v[2]));
+        sizes.push(v[3]);
+    }
+    let nt = u64::from_le_bytes(take(8)?.try_into().unwrap()) as usize;
+    let mut boundary = Vec::with_capacity(nt.min(1 << 24));
+    for _ in 0..nt {
+        let mut t = [0u32; 3];
+        for x in t.iter_mut() {
+            *x = u32::from_le_bytes(take(4)?.try_into().unwrap());
+            if *x as usize >= np {
+                return Err(bad());
+            }
+        }
+        boundary.push(t);
+    }
+    Ok(CavityDump {
+        points,
+        sizes,
+        boundary,
+    })
+}

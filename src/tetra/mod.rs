@@ -16,6 +16,7 @@ pub mod dump;
 mod front;
 mod grid;
 pub mod improve;
+pub mod ortho;
 pub mod quality;
 mod rescue;
 
@@ -36,6 +37,8 @@ pub struct TetParams {
     pub smooth_sweeps: u32,
     /// Flip passes (2-3 / 3-2); 0 = none.
     pub flip_passes: u32,
+    /// Run the non-orthogonality repair (`ortho`) after the quality pass.
+    pub ortho_repair: bool,
     /// Check the result (positive tets, faces matched) before returning it.
     pub verify: bool,
 }
@@ -48,6 +51,7 @@ impl Default for TetParams {
             star_max_faces: 400,
             smooth_sweeps: 6,
             flip_passes: 6,
+            ortho_repair: true,
             verify: true,
         }
     }
@@ -78,6 +82,11 @@ pub struct TetStats {
     pub flips32: usize,
     /// Interior point moves accepted by smoothing.
     pub smooth_moves: usize,
+    /// Flips, point moves and interior points inserted by the
+    /// non-orthogonality repair.
+    pub ortho_flips: usize,
+    pub ortho_moves: usize,
+    pub ortho_inserted: usize,
     /// Worst mean-ratio quality before and after the quality pass.
     pub min_quality_before: f64,
     pub min_quality_after: f64,
@@ -233,6 +242,13 @@ pub fn fill(
     params: &TetParams,
 ) -> Result<TetFill, TetraError> {
     validate(points, boundary)?;
+    // Debug hook: replayable dump of the fill problem (see dump::read_cavity).
+    if let Some(dir) = std::env::var_os("HEXDOM_TETRA_DUMP") {
+        let path = Path::new(&dir).join(format!("cavity_{}.bin", boundary.len()));
+        if let Err(e) = dump::write_cavity(&path, points, boundary, size) {
+            tracing::warn!("could not write {}: {e}", path.display());
+        }
+    }
     let t0 = Instant::now();
     let mut m = advance::Mesher::new(points, boundary, size, params);
     m.run()?;
@@ -240,6 +256,14 @@ pub fn fill(
     stats.time_advance = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     improve::improve(&mut pts, points.len(), &mut tets, params, &mut stats);
+    if params.ortho_repair {
+        let os = ortho::repair(&mut pts, points.len(), &mut tets);
+        stats.ortho_flips += os.flips23 + os.flips32;
+        stats.ortho_moves += os.moves;
+        stats.ortho_inserted += os.inserted;
+        stats.min_quality_after = improve::min_quality(&pts, &tets);
+        stats.max_non_orthogonality = improve::max_non_orthogonality(&pts, &tets);
+    }
     stats.time_improve = t1.elapsed().as_secs_f64();
     // Drop interior points no tet uses (left behind by deleted tets).
     let n0 = points.len();

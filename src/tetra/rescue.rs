@@ -112,16 +112,53 @@ impl Mesher<'_> {
                 }
             }
             cands.sort_by(|x, y| y.0.total_cmp(&x.0));
+            // After the pocket's own points: new points above each face, for
+            // pockets no tet of their own points can start (a Schönhardt-like
+            // twist); the pocket then shrinks and the star fill is retried.
+            let n_old = cands.len();
+            let mut new_pos: Vec<DVec3> = Vec::new();
+            for &f in &open {
+                let v = self.front.faces[f as usize].v;
+                let [a, b, c] = v.map(|i| self.pts[i as usize]);
+                let n = (b - a).cross(c - a);
+                let nl = n.length();
+                if nl == 0.0 {
+                    continue;
+                }
+                let g = (a + b + c) / 3.0;
+                let e = ((a - b).length() + (b - c).length() + (c - a).length()) / 3.0;
+                for h in [0.5, 0.3, 0.15, 0.07] {
+                    let x = g + n * (h * e / nl);
+                    let q = mean_ratio(a, b, c, x);
+                    if q > 0.0 {
+                        cands.push((q, f, u32::MAX - new_pos.len() as u32));
+                        new_pos.push(x);
+                    }
+                }
+            }
+            cands[n_old..].sort_by(|x, y| y.0.total_cmp(&x.0));
             let mut done = false;
             for &(_, f, p) in &cands {
                 let v = self.front.faces[f as usize].v;
-                let tv = [v[0], v[1], v[2], p];
-                let tp = tv.map(|i| self.pts[i as usize]);
+                let is_new = (p as usize) > u32::MAX as usize - new_pos.len();
+                let (apex, x) = if is_new {
+                    let x = new_pos[(u32::MAX - p) as usize];
+                    (self.pts.len() as u32, x)
+                } else {
+                    (p, self.pts[p as usize])
+                };
+                let tv = [v[0], v[1], v[2], apex];
+                let tp = [v[0], v[1], v[2]].map(|i| self.pts[i as usize]);
+                let tp = [tp[0], tp[1], tp[2], x];
                 let lo = tp[0].min(tp[1]).min(tp[2]).min(tp[3]);
                 let hi = tp[0].max(tp[1]).max(tp[2]).max(tp[3]);
                 self.faces_in_box(lo, hi, &mut near);
                 if self.tet_is_free(tv, tp, &near, f) {
-                    self.accept(f, p);
+                    let apex = if is_new { self.add_point(x) } else { p };
+                    if is_new {
+                        vset.push(apex); // ids only grow: vset stays sorted
+                    }
+                    self.accept(f, apex);
                     done = true;
                     break;
                 }
