@@ -1,6 +1,7 @@
 //! Non-orthogonality repair, after the mean-ratio quality pass: goes after
 //! the worst faces shared by two tets, worst first, and tries local changes
-//! that lower the largest non-orthogonality of the faces they touch.
+//! that lower the excess non-orthogonality of the faces they touch (sum of
+//! squared degrees above a threshold) without raising the largest.
 //!
 //! Across a face shared by tets `abcd` and `abce` the centroids differ by
 //! `(e - d) / 4`, so the face's non-orthogonality is the angle between its
@@ -27,12 +28,20 @@ const TARGET_DEG: f64 = 50.0;
 /// Sweeps over the bad faces.
 const PASSES: usize = 10;
 /// Mean-ratio floor for tets made by a change.
-const Q_FLOOR: f64 = 0.02;
-/// Required gain (degrees) in the local worst non-orthogonality.
-const GAIN_DEG: f64 = 0.05;
+const Q_FLOOR: f64 = 0.08;
+/// Faces above this (degrees) count in the local excess score.
+const EXCESS_FROM: f64 = 55.0;
+/// Required drop of the excess score (degrees squared).
+const GAIN: f64 = 0.05;
 /// Vertex opposite each face of `TET_FACES`.
 const OPP: [usize; 4] = [3, 2, 0, 1];
 const NONE: u32 = u32::MAX;
+
+/// `(worst, excess)` `a` improves on `b`: a lower excess score without
+/// raising the worst angle (above the target).
+fn better(a: (f64, f64), b: (f64, f64)) -> bool {
+    a.1 < b.1 - GAIN && a.0 <= b.0.max(TARGET_DEG)
+}
 
 fn key3(mut v: [u32; 3]) -> [u32; 3] {
     v.sort_unstable();
@@ -148,9 +157,11 @@ impl<'a> Mesh<'a> {
     }
 
     /// Worst non-orthogonality over the faces of `set`, which replaces the
-    /// tets `removed`; and the worst mean ratio of `set`.
-    fn judge(&self, set: &[[u32; 4]], removed: &[u32]) -> (f64, f64) {
+    /// tets `removed`; the excess score (sum of squared degrees above
+    /// `EXCESS_FROM`); and the worst mean ratio of `set`.
+    fn judge(&self, set: &[[u32; 4]], removed: &[u32]) -> (f64, f64, f64) {
         let mut worst: f64 = 0.0;
+        let mut excess = 0.0;
         let mut q = f64::INFINITY;
         for &t in set {
             q = q.min(mean_ratio(
@@ -162,10 +173,11 @@ impl<'a> Mesh<'a> {
             for k in 0..4 {
                 if let Some(a) = self.face_angle(t, k, set, removed) {
                     worst = worst.max(a);
+                    excess += (a - EXCESS_FROM).max(0.0).powi(2);
                 }
             }
         }
-        (worst, q)
+        (worst, excess, q)
     }
 
     fn positive(&self, t: [u32; 4]) -> bool {
@@ -179,9 +191,9 @@ impl<'a> Mesh<'a> {
             return false;
         }
         let old_set: Vec<[u32; 4]> = old.iter().map(|&i| self.tets[i as usize]).collect();
-        let (w0, q0) = self.judge(&old_set, old);
-        let (w1, q1) = self.judge(new, old);
-        if w1 < w0 - GAIN_DEG && q1 > Q_FLOOR.min(q0) {
+        let (w0, s0, q0) = self.judge(&old_set, old);
+        let (w1, s1, q1) = self.judge(new, old);
+        if better((w1, s1), (w0, s0)) && q1 > Q_FLOOR.min(q0) {
             for &i in old {
                 self.kill(i);
             }
@@ -267,8 +279,8 @@ impl<'a> Mesh<'a> {
                 l = l.max((self.p(u) - x0).length());
             }
         }
-        let (mut w_best, q0) = self.judge(&set, &ring);
-        let w_start = w_best;
+        let (w0, s0, q0) = self.judge(&set, &ring);
+        let mut best = (w0, s0);
         let floor = Q_FLOOR.min(q0);
         let mut x_best = x0;
         let dirs = [
@@ -288,11 +300,11 @@ impl<'a> Mesh<'a> {
                 for dir in dirs {
                     let x = x_best + dir * (step * l);
                     self.pts[v as usize] = x;
-                    let (w, q) = self.judge(&set, &ring);
+                    let (w, sc, q) = self.judge(&set, &ring);
                     // mean_ratio ≤ 0 for a tet that is not exactly positive,
                     // so q > floor ≥ 0 keeps every tet positive.
-                    if w < w_best - 1e-3 && q > floor && q > 0.0 {
-                        w_best = w;
+                    if better((w, sc), best) && q > floor && q > 0.0 {
+                        best = (w, sc);
                         x_best = x;
                         improved = true;
                     }
@@ -300,7 +312,7 @@ impl<'a> Mesh<'a> {
             }
         }
         self.pts[v as usize] = x_best;
-        w_best < w_start - GAIN_DEG
+        best != (w0, s0)
     }
 
     /// Split the bipyramid of `t1` and `t2` (sharing face `k` of `t1`) at a
@@ -316,7 +328,7 @@ impl<'a> Mesh<'a> {
             return false;
         };
         let old_set = [tv, self.tets[t2 as usize]];
-        let (w0, q0) = self.judge(&old_set, &[t1, t2]);
+        let (w0, s0, q0) = self.judge(&old_set, &[t1, t2]);
         // Outer faces oriented into the bipyramid: (a,b,c) faces d, so
         // t1's side faces with d replaced by the new point, and t2's.
         let np = self.pts.len() as u32;
@@ -349,9 +361,10 @@ impl<'a> Mesh<'a> {
         }
         let floor = Q_FLOOR.min(q0);
         let mut x_best = c0;
-        let (mut w_best, q) = self.judge(&new, &[t1, t2]);
+        let (w, sc, q) = self.judge(&new, &[t1, t2]);
+        let mut best = (w, sc);
         if !(q > 0.0 && new.iter().all(|&t| self.positive(t))) {
-            w_best = f64::INFINITY;
+            best = (f64::INFINITY, f64::INFINITY);
         }
         let dirs = [
             DVec3::X,
@@ -370,9 +383,10 @@ impl<'a> Mesh<'a> {
                 for dir in dirs {
                     let x = x_best + dir * (step * l);
                     self.pts[np as usize] = x;
-                    let (w, q) = self.judge(&new, &[t1, t2]);
-                    if w < w_best - 1e-3 && q > floor && q > 0.0 {
-                        w_best = w;
+                    let (w, sc, q) = self.judge(&new, &[t1, t2]);
+                    let start = best.0 == f64::INFINITY;
+                    if (start || better((w, sc), best)) && q > floor && q > 0.0 {
+                        best = (w, sc);
                         x_best = x;
                         improved = true;
                     }
@@ -380,9 +394,9 @@ impl<'a> Mesh<'a> {
             }
         }
         self.pts[np as usize] = x_best;
-        let ok = w_best < w0 - GAIN_DEG && new.iter().all(|&t| self.positive(t));
+        let ok = better(best, (w0, s0)) && new.iter().all(|&t| self.positive(t));
         if ok {
-            let (_, q) = self.judge(&new, &[t1, t2]);
+            let (_, _, q) = self.judge(&new, &[t1, t2]);
             if q > floor {
                 self.kill(t1);
                 self.kill(t2);
