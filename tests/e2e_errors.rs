@@ -9,15 +9,17 @@ use std::path::Path;
 /// no case directory was written.
 fn fails(text: &str, dir: &Path) -> String {
     let out = dir.join("case");
-    let r = LoadedCase::from_str(text, &dir.join("bad.toml")).map_err(anyhow::Error::from).and_then(|lc| {
-        pipeline::run(
-            &lc,
-            &RunOptions {
-                output_dir: Some(out.clone()),
-                quiet: true,
-            },
-        )
-    });
+    let r = LoadedCase::from_str(text, &dir.join("bad.toml"))
+        .map_err(anyhow::Error::from)
+        .and_then(|lc| {
+            pipeline::run(
+                &lc,
+                &RunOptions {
+                    output_dir: Some(out.clone()),
+                    quiet: true,
+                },
+            )
+        });
     let e = format!("{:#}", r.err().expect("the case must fail"));
     assert!(!out.exists(), "a case directory was written despite: {e}");
     e
@@ -52,8 +54,14 @@ fn open_surface_without_domain() {
         ]
         .iter()
         .map(|t| {
-            let v: Vec<String> = t.iter().map(|p| format!("vertex {} {} {}", p[0], p[1], p[2])).collect();
-            format!("facet normal 0 0 0\nouter loop\n{}\nendloop\nendfacet\n", v.join("\n"))
+            let v: Vec<String> = t
+                .iter()
+                .map(|p| format!("vertex {} {} {}", p[0], p[1], p[2]))
+                .collect();
+            format!(
+                "facet normal 0 0 0\nouter loop\n{}\nendloop\nendfacet\n",
+                v.join("\n")
+            )
         })
         .collect::<String>()
         + "endsolid open\n";
@@ -69,7 +77,10 @@ fn region_point_outside_every_region() {
     let dir = tempfile::tempdir().unwrap();
     let text = format!("{SPHERE}\n[[regions]]\nname = \"inside\"\npoint = [3.0, 0.0, 0.0]\n");
     let e = fails(&text, dir.path());
-    assert!(e.contains("regions[0].point") && e.contains("outside every closed surface"), "{e}");
+    assert!(
+        e.contains("regions[0].point") && e.contains("outside every closed surface"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -79,7 +90,10 @@ fn region_point_on_the_surface() {
     let text = format!("{SPHERE}\n[[regions]]\nname = \"inside\"\npoint = [0.0, 0.0, 0.5]\n");
     let s = hexdom::surface::shapes::icosphere(hexdom::geom::DVec3::ZERO, 0.5, 0.2, "b").unwrap();
     let p = s.points[0];
-    let text = text.replace("[0.0, 0.0, 0.5]", &format!("[{:?}, {:?}, {:?}]", p.x, p.y, p.z));
+    let text = text.replace(
+        "[0.0, 0.0, 0.5]",
+        &format!("[{:?}, {:?}, {:?}]", p.x, p.y, p.z),
+    );
     let e = fails(&text, dir.path());
     assert!(e.contains("lies on the surface"), "{e}");
 }

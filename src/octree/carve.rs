@@ -62,6 +62,7 @@ pub fn carve(
             leaves: tree.len(),
         });
     }
+    let t0 = std::time::Instant::now();
     let mut kept: Vec<bool> = (0..tree.len())
         .into_par_iter()
         .map(|i| {
@@ -77,8 +78,16 @@ pub fn carve(
         })
         .collect();
     let removed_clearance = tree.len() - kept.iter().filter(|&&k| k).count();
+    let t1 = std::time::Instant::now();
     let removed_manifold = make_manifold(tree, &mut kept);
+    let t2 = std::time::Instant::now();
     let gap = gap_stats(tree, &kept, front);
+    tracing::debug!(
+        clearance = ?t1 - t0,
+        manifold = ?t2 - t1,
+        gap = ?t2.elapsed(),
+        "octree carve"
+    );
     Ok(Carved {
         kept,
         removed_clearance,
@@ -105,8 +114,9 @@ fn check_points(tree: &Octree, i: usize, out: &mut Vec<[u32; 3]>) {
     }
 }
 
-/// The leaf in each octant around `v` (bit `k` set = positive side on axis `k`).
-fn octants(tree: &Octree, v: [u32; 3]) -> [Option<usize>; 8] {
+/// The leaf in each octant around `v` (bit `k` set = positive side on
+/// axis `k`), searched from leaf `hint` (any leaf; a near one is faster).
+fn octants(tree: &Octree, v: [u32; 3], hint: usize) -> [Option<usize>; 8] {
     let mut o = [None; 8];
     for (c, oc) in o.iter_mut().enumerate() {
         let p = [
@@ -114,7 +124,9 @@ fn octants(tree: &Octree, v: [u32; 3]) -> [Option<usize>; 8] {
             v[1] as i64 - 1 + ((c >> 1) & 1) as i64,
             v[2] as i64 - 1 + ((c >> 2) & 1) as i64,
         ];
-        *oc = tree.find_signed(p);
+        if p.iter().all(|&x| x >= 0) {
+            *oc = tree.find_near([p[0] as u32, p[1] as u32, p[2] as u32], hint);
+        }
     }
     o
 }
@@ -162,8 +174,8 @@ pub fn pattern_is_bad(mask: u8) -> bool {
 }
 
 /// The leaf to remove at `v`, if the kept pattern there is bad.
-fn fix_at(tree: &Octree, kept: &[bool], v: [u32; 3]) -> Option<usize> {
-    let o = octants(tree, v);
+fn fix_at(tree: &Octree, kept: &[bool], v: [u32; 3], hint: usize) -> Option<usize> {
+    let o = octants(tree, v, hint);
     let mut mask = 0u8;
     for (c, l) in o.iter().enumerate() {
         if l.is_some_and(|j| kept[j]) {
@@ -180,25 +192,81 @@ fn fix_at(tree: &Octree, kept: &[bool], v: [u32; 3]) -> Option<usize> {
         .max_by_key(|&j| (tree.levels[j], std::cmp::Reverse(j)))
 }
 
+/// Packs a unit position (each coordinate at most `2^21`) in one integer.
+#[inline]
+fn pack(p: [u32; 3]) -> u64 {
+    p[0] as u64 | (p[1] as u64) << 22 | (p[2] as u64) << 44
+}
+
+#[inline]
+fn unpack(k: u64) -> [u32; 3] {
+    let m = (1u64 << 22) - 1;
+    [(k & m) as u32, ((k >> 22) & m) as u32, (k >> 44) as u32]
+}
+
+/// Kept leaves touching a non-kept leaf or the grid's boundary: only
+/// their check points can see a removed octant, every other check point
+/// has all 8 octants kept and is fine.
+fn border_leaves(tree: &Octree, kept: &[bool]) -> Vec<usize> {
+    let n = tree.n_units;
+    let mut out: Vec<usize> = (0..tree.len())
+        .into_par_iter()
+        .fold(
+            || (Vec::new(), Vec::with_capacity(16)),
+            |(mut acc, mut nb): (Vec<usize>, Vec<usize>), i| {
+                if kept[i] {
+                    let a = tree.anchor(i);
+                    let s = tree.size_units(i);
+                    if (0..3).any(|k| a[k] == 0 || a[k] + s >= n[k]) {
+                        acc.push(i);
+                    }
+                } else {
+                    for d in all_dirs() {
+                        nb.clear();
+                        tree.neighbours(i, d, &mut nb);
+                        acc.extend(nb.iter().copied().filter(|&j| kept[j]));
+                    }
+                }
+                (acc, nb)
+            },
+        )
+        .map(|(acc, _)| acc)
+        .flatten_iter()
+        .collect();
+    out.par_sort_unstable();
+    out.dedup();
+    out
+}
+
 /// Removes leaves until the kept boundary is manifold; returns how many.
 pub fn make_manifold(tree: &Octree, kept: &mut [bool]) -> usize {
-    let mut leaves: Vec<usize> = (0..tree.len()).filter(|&i| kept[i]).collect();
+    let mut leaves = border_leaves(tree, kept);
     let mut removed = 0;
     loop {
         let k: &[bool] = kept;
-        let mut pts: Vec<[u32; 3]> = leaves
+        // (packed point, a leaf having it as a check point: a search hint).
+        let mut pts: Vec<(u64, u32)> = leaves
             .par_iter()
-            .fold(Vec::new, |mut v, &i| {
-                if k[i] {
-                    check_points(tree, i, &mut v);
-                }
-                v
-            })
+            .fold(
+                || (Vec::new(), Vec::with_capacity(27)),
+                |(mut v, mut tmp): (Vec<(u64, u32)>, Vec<[u32; 3]>), &i| {
+                    if k[i] {
+                        tmp.clear();
+                        check_points(tree, i, &mut tmp);
+                        v.extend(tmp.iter().map(|&p| (pack(p), i as u32)));
+                    }
+                    (v, tmp)
+                },
+            )
+            .map(|(v, _)| v)
             .flatten_iter()
             .collect();
-        pts.par_sort_unstable();
-        pts.dedup();
-        let mut bad: Vec<usize> = pts.par_iter().filter_map(|&v| fix_at(tree, k, v)).collect();
+        pts.par_sort_unstable_by_key(|&(p, _)| p);
+        pts.dedup_by_key(|&mut (p, _)| p);
+        let mut bad: Vec<usize> = pts
+            .par_iter()
+            .filter_map(|&(v, hint)| fix_at(tree, k, unpack(v), hint as usize))
+            .collect();
         if bad.is_empty() {
             return removed;
         }

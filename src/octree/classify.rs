@@ -279,9 +279,13 @@ pub fn classify(
     surface: &Surface,
     region: &Region,
 ) -> Result<Vec<LeafClass>, OctreeError> {
+    let t0 = std::time::Instant::now();
     let set = TriangleSet::new(surface, &region.triangles)?;
     let cut = cut_leaves(tree, &set);
-    flood_fill(tree, &cut, region.seed)
+    let t1 = std::time::Instant::now();
+    let class = flood_fill(tree, &cut, region.seed);
+    tracing::debug!(cut = ?t1 - t0, flood = ?t1.elapsed(), "octree classify");
+    class
 }
 
 /// Classifies leaves against several regions: entry `i` is the index of

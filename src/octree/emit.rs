@@ -13,7 +13,8 @@
 
 use super::tree::{Octree, FACE_DIRS};
 use crate::mesh::cells::{CellSoup, NO_PATCH};
-use rustc_hash::FxHashMap;
+use rayon::prelude::*;
+use rustc_hash::{FxHashMap, FxHashSet};
 
 /// Patches and zone for emission.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,63 +47,78 @@ pub struct Emitted {
 
 struct Emitter<'a> {
     tree: &'a Octree,
-    soup: CellSoup,
-    ids: FxHashMap<[u32; 3], u32>,
+    /// Packed unit positions of every leaf corner (all leaves, kept or not).
+    corners: &'a FxHashSet<u64>,
+}
+
+/// A unit position packed in one integer (22 bits per axis: positions run
+/// up to and including `n_units`, which may be `2^21`).
+#[inline]
+fn pack(p: [u32; 3]) -> u64 {
+    p[0] as u64 | (p[1] as u64) << 22 | (p[2] as u64) << 44
+}
+
+#[inline]
+fn unpack(k: u64) -> [u32; 3] {
+    let m = (1u64 << 22) - 1;
+    [(k & m) as u32, ((k >> 22) & m) as u32, (k >> 44) as u32]
+}
+
+/// The packed corners of every leaf of `tree`.
+fn all_corners(tree: &Octree) -> FxHashSet<u64> {
+    let mut set = FxHashSet::with_capacity_and_hasher(2 * tree.len() + 64, Default::default());
+    for i in 0..tree.len() {
+        let a = tree.anchor(i);
+        let s = tree.size_units(i);
+        for c in 0..8u32 {
+            set.insert(pack([
+                a[0] + (c & 1) * s,
+                a[1] + ((c >> 1) & 1) * s,
+                a[2] + ((c >> 2) & 1) * s,
+            ]));
+        }
+    }
+    set
 }
 
 impl Emitter<'_> {
-    fn point(&mut self, p: [u32; 3]) -> u32 {
-        if let Some(&id) = self.ids.get(&p) {
-            return id;
-        }
-        let id = self.soup.add_point(self.tree.coord(p));
-        self.ids.insert(p, id);
-        id
-    }
-
-    /// True when a leaf smaller than `t` touches the half of the edge
-    /// (axis `e`, from `start`, length `t`) starting at `at`.
-    fn smaller_around(&self, start: [u32; 3], e: usize, t: u32, at: u32) -> bool {
-        let (u, w) = ((e + 1) % 3, (e + 2) % 3);
-        for du in [-1i64, 0] {
-            for dw in [-1i64, 0] {
-                let mut p = [0i64; 3];
-                p[e] = at as i64;
-                p[u] = start[u] as i64 + du;
-                p[w] = start[w] as i64 + dw;
-                if let Some(j) = self.tree.find_signed(p) {
-                    if self.tree.size_units(j) < t {
-                        return true;
-                    }
-                }
-            }
-        }
-        false
-    }
-
     /// Hanging points strictly inside the edge from `start` along axis `e`
-    /// of length `t`, in increasing order.
-    fn hanging(&self, start: [u32; 3], e: usize, t: u32, out: &mut Vec<[u32; 3]>) {
+    /// of length `t`, in increasing order. `start[e]` is a multiple of `t`
+    /// and the edge lies on leaf boundaries.
+    ///
+    /// The midpoint is a vertex exactly when a leaf smaller than `t`
+    /// touches the edge there, and that holds exactly when the midpoint is
+    /// a corner of some leaf: a leaf smaller than `t` touching the edge at
+    /// the midpoint's unit cells is aligned to a grid through the midpoint,
+    /// so has it as a corner; and a leaf with the midpoint (an odd multiple
+    /// of `t / 2` along `e`) as corner is at most `t / 2` wide.
+    fn hanging(&self, start: [u32; 3], e: usize, t: u32, out: &mut Vec<u64>) {
         if t < 2 {
             return;
         }
         let h = t / 2;
-        let mid_e = start[e] + h;
-        if !(self.smaller_around(start, e, t, mid_e - 1) || self.smaller_around(start, e, t, mid_e))
-        {
+        let mut mid = start;
+        mid[e] = start[e] + h;
+        if !self.corners.contains(&pack(mid)) {
             return;
         }
-        let mut mid = start;
-        mid[e] = mid_e;
         self.hanging(start, e, h, out);
-        out.push(mid);
+        out.push(pack(mid));
         self.hanging(mid, e, h, out);
     }
 
-    /// The polygon of the square on plane `axis = plane`, lower corner `q`
-    /// (in the other two axes), edge `t`, normal along `+axis` if
-    /// `positive`, with all hanging points.
-    fn square(&mut self, axis: usize, plane: u32, q: [u32; 3], t: u32, positive: bool) -> Vec<u32> {
+    /// Appends to `out` the polygon (packed unit positions) of the square
+    /// on plane `axis = plane`, lower corner `q` (in the other two axes),
+    /// edge `t`, normal along `+axis` if `positive`, with all hanging points.
+    fn square(
+        &self,
+        axis: usize,
+        plane: u32,
+        q: [u32; 3],
+        t: u32,
+        positive: bool,
+        out: &mut Vec<u64>,
+    ) {
         let (b, c) = ((axis + 1) % 3, (axis + 2) % 3);
         let corner = |db: u32, dc: u32| {
             let mut p = q;
@@ -113,48 +129,49 @@ impl Emitter<'_> {
         };
         // Counter-clockwise about +axis: b × c = axis for the cyclic order.
         let cs = [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)];
-        let mut loop_pts: Vec<[u32; 3]> = Vec::with_capacity(8);
-        let mut tmp = Vec::new();
+        let first = out.len();
         for k in 0..4 {
             let (p0, p1) = (cs[k], cs[(k + 1) % 4]);
-            loop_pts.push(p0);
+            out.push(pack(p0));
             let e = if p0[b] != p1[b] { b } else { c };
             let lo = if p0[e] < p1[e] { p0 } else { p1 };
-            tmp.clear();
-            self.hanging(lo, e, t, &mut tmp);
+            let from = out.len();
+            self.hanging(lo, e, t, out);
             if p0[e] > p1[e] {
-                tmp.reverse();
+                out[from..].reverse();
             }
-            loop_pts.extend_from_slice(&tmp);
         }
         if !positive {
-            loop_pts.reverse();
+            out[first..].reverse();
         }
-        loop_pts.into_iter().map(|p| self.point(p)).collect()
     }
 }
 
-/// Emits the leaves with `kept[i]` as cells of a new soup. Faces between
-/// kept leaves are internal, faces on the grid sides get
-/// `domain_patches`, and faces against non-kept leaves are exposed: listed
-/// in `exposed` and put in the soup with `exposed_patch`.
-/// Precondition: `kept.len() == tree.len()`.
-pub fn emit(tree: &Octree, kept: &[bool], params: &EmitParams) -> Emitted {
-    let mut em = Emitter {
-        tree,
-        soup: CellSoup::new(),
-        ids: FxHashMap::default(),
-    };
-    let mut exposed = Vec::new();
-    let mut cell_leaf = Vec::new();
+/// The faces of a run of kept leaves in unit positions, built in parallel
+/// and numbered afterwards in order.
+#[derive(Default)]
+struct Chunk {
+    pts: Vec<u64>,
+    /// End of each face in `pts`.
+    face_end: Vec<u32>,
+    face_patch: Vec<u32>,
+    face_exposed: Vec<bool>,
+    /// Leaf and number of faces of each cell.
+    cells: Vec<(u32, u32)>,
+}
+
+/// Leaves per parallel task.
+const CHUNK: usize = 2048;
+
+fn emit_chunk(em: &Emitter, kept: &[bool], leaves: &[u32], params: &EmitParams) -> Chunk {
+    let tree = em.tree;
+    let mut out = Chunk::default();
     let mut nb = Vec::new();
-    let mut faces: Vec<(Vec<u32>, u32)> = Vec::new();
-    for i in (0..tree.len()).filter(|&i| kept[i]) {
+    for &li in leaves {
+        let i = li as usize;
         let a = tree.anchor(i);
         let s = tree.size_units(i);
-        let cell = em.soup.n_cells() as u32;
-        faces.clear();
-        let mut exposed_here = Vec::new();
+        let n_before = out.face_end.len();
         for (f, d) in FACE_DIRS.iter().enumerate() {
             let axis = f / 2;
             let positive = f % 2 == 1;
@@ -162,8 +179,10 @@ pub fn emit(tree: &Octree, kept: &[bool], params: &EmitParams) -> Emitted {
             nb.clear();
             tree.neighbours(i, *d, &mut nb);
             if nb.is_empty() {
-                let poly = em.square(axis, plane, a, s, positive);
-                faces.push((poly, params.domain_patches[f]));
+                em.square(axis, plane, a, s, positive, &mut out.pts);
+                out.face_end.push(out.pts.len() as u32);
+                out.face_patch.push(params.domain_patches[f]);
+                out.face_exposed.push(false);
                 continue;
             }
             for &j in &nb {
@@ -172,28 +191,101 @@ pub fn emit(tree: &Octree, kept: &[bool], params: &EmitParams) -> Emitted {
                 } else {
                     (a, s)
                 };
-                let poly = em.square(axis, plane, q, t, positive);
+                em.square(axis, plane, q, t, positive, &mut out.pts);
+                out.face_end.push(out.pts.len() as u32);
                 if kept[j] {
-                    faces.push((poly, NO_PATCH));
+                    out.face_patch.push(NO_PATCH);
+                    out.face_exposed.push(false);
                 } else {
-                    exposed_here.push(poly.clone());
-                    faces.push((poly, params.exposed_patch));
+                    out.face_patch.push(params.exposed_patch);
+                    out.face_exposed.push(true);
                 }
             }
         }
-        em.soup
-            .add_cell(faces.iter().map(|(v, p)| (v.as_slice(), *p)), params.zone);
-        for verts in exposed_here {
-            exposed.push(ExposedFace {
-                cell,
-                leaf: i as u32,
-                verts,
-            });
-        }
-        cell_leaf.push(i as u32);
+        out.cells.push((li, (out.face_end.len() - n_before) as u32));
     }
+    out
+}
+
+/// Emits the leaves with `kept[i]` as cells of a new soup. Faces between
+/// kept leaves are internal, faces on the grid sides get
+/// `domain_patches`, and faces against non-kept leaves are exposed: listed
+/// in `exposed` and put in the soup with `exposed_patch`.
+/// Precondition: `kept.len() == tree.len()`.
+///
+/// The polygons are built in parallel over runs of leaves; point ids are
+/// then given in one ordered pass (first use, leaf order), so the result
+/// does not depend on the thread count.
+pub fn emit(tree: &Octree, kept: &[bool], params: &EmitParams) -> Emitted {
+    let t0 = std::time::Instant::now();
+    let corners = all_corners(tree);
+    let em = Emitter {
+        tree,
+        corners: &corners,
+    };
+    let leaves: Vec<u32> = (0..tree.len() as u32)
+        .filter(|&i| kept[i as usize])
+        .collect();
+    let chunks: Vec<Chunk> = leaves
+        .par_chunks(CHUNK)
+        .map(|c| emit_chunk(&em, kept, c, params))
+        .collect();
+    let t1 = std::time::Instant::now();
+    let mut soup = CellSoup::new();
+    let n_pts: usize = chunks.iter().map(|c| c.pts.len()).sum();
+    let n_faces: usize = chunks.iter().map(|c| c.face_end.len()).sum();
+    soup.face_verts.reserve(n_pts);
+    soup.face_start.reserve(n_faces);
+    soup.face_patch.reserve(n_faces);
+    soup.cell_start.reserve(leaves.len());
+    soup.cell_zone.reserve(leaves.len());
+    let mut ids: FxHashMap<u64, u32> =
+        FxHashMap::with_capacity_and_hasher(corners.len(), Default::default());
+    let mut exposed = Vec::new();
+    let mut cell_leaf = Vec::with_capacity(leaves.len());
+    for ch in &chunks {
+        let mut f = 0;
+        for &(leaf, nf) in &ch.cells {
+            let cell = soup.n_cells() as u32;
+            for _ in 0..nf {
+                let from = if f == 0 {
+                    0
+                } else {
+                    ch.face_end[f - 1] as usize
+                };
+                let to = ch.face_end[f] as usize;
+                let v0 = soup.face_verts.len();
+                for &p in &ch.pts[from..to] {
+                    let id = *ids.entry(p).or_insert_with(|| {
+                        soup.points.push(tree.coord(unpack(p)));
+                        (soup.points.len() - 1) as u32
+                    });
+                    soup.face_verts.push(id);
+                }
+                soup.face_start.push(soup.face_verts.len() as u32);
+                soup.face_patch.push(ch.face_patch[f]);
+                if ch.face_exposed[f] {
+                    exposed.push(ExposedFace {
+                        cell,
+                        leaf,
+                        verts: soup.face_verts[v0..].to_vec(),
+                    });
+                }
+                f += 1;
+            }
+            soup.cell_start.push(soup.face_patch.len() as u32);
+            soup.cell_zone.push(params.zone);
+            cell_leaf.push(leaf);
+        }
+    }
+    tracing::debug!(
+        polygons = ?t1 - t0,
+        numbering = ?t1.elapsed(),
+        cells = leaves.len(),
+        "octree emit"
+    );
     Emitted {
-        soup: em.soup,
+        soup,
         exposed,
         cell_leaf,
     }

@@ -25,8 +25,17 @@ use crate::sizing::SizeField;
 /// Builds the 2:1-balanced octree over `grid` refined to `field`, no leaf
 /// deeper than `max_level` (capped by the tree's depth).
 pub fn build(grid: RootGrid, field: &SizeField, max_level: u8) -> Octree {
+    let t0 = std::time::Instant::now();
     let mut t = Octree::roots(grid);
     refine::refine(&mut t, field, max_level);
-    balance::balance(&mut t);
+    let t1 = std::time::Instant::now();
+    let splits = balance::balance(&mut t);
+    tracing::debug!(
+        refine = ?t1 - t0,
+        balance = ?t1.elapsed(),
+        leaves = t.len(),
+        splits,
+        "octree build"
+    );
     t
 }

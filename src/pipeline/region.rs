@@ -383,7 +383,11 @@ pub fn mesh_region(
         (Some(d), Some(ids)) => (0..6)
             .map(|k| cavity::DomainPlane {
                 axis: k / 2,
-                value: if k % 2 == 0 { d.min[k / 2] } else { d.max[k / 2] },
+                value: if k % 2 == 0 {
+                    d.min[k / 2]
+                } else {
+                    d.max[k / 2]
+                },
                 patch: ids[k],
             })
             .collect(),
