@@ -1,6 +1,7 @@
-//! Octree stage benchmark: build (refine), balance and classify an octree
-//! of about 2 M leaves around a SUBOFF-like body (an ellipsoid of length
-//! 4.356 m and diameter 0.508 m), printing leaves per second per stage.
+//! Octree stage benchmark: build (refine), balance, classify, carve and
+//! emit an octree of about 2 M leaves around a SUBOFF-like body (an
+//! ellipsoid of length 4.356 m and diameter 0.508 m), printing leaves per
+//! second per stage.
 //! Run with `cargo bench --bench octree`; `HEXDOM_BENCH_WALL` overrides
 //! the wall size (m).
 
@@ -202,9 +203,38 @@ fn main() {
     );
     println!("cut test:    {} ({n_cut} cut)", rate(n, t_cut));
     println!("flood fill:  {} ({n_in} fluid leaves)", rate(n, t_flood));
+    // Carve against the hull itself (clearance 1 leaf edge), as the
+    // pipeline does against the layer front.
+    let c = Clock::start();
+    let carved = octree::carve(&tree, &class, &set, 1.0).expect("carve");
+    let t_carve = c.stop();
+    let n_kept = carved.kept.iter().filter(|&&k| k).count();
+    println!(
+        "carve:       {} ({n_kept} kept, {} removed for manifoldness)",
+        rate(n, t_carve),
+        carved.removed_manifold
+    );
+    let c = Clock::start();
+    let emitted = octree::emit(
+        &tree,
+        &carved.kept,
+        &octree::EmitParams {
+            domain_patches: [0; 6],
+            exposed_patch: 1,
+            zone: 0,
+        },
+    );
+    let t_emit = c.stop();
+    println!(
+        "emit:        {} ({} cells, {} faces, {} points)",
+        rate(n, t_emit),
+        emitted.soup.n_cells(),
+        emitted.soup.n_faces(),
+        emitted.soup.points.len()
+    );
     let total = (
-        t_refine.0 + t_balance.0 + t_cut.0 + t_flood.0,
-        t_refine.1 + t_balance.1 + t_cut.1 + t_flood.1,
+        t_refine.0 + t_balance.0 + t_cut.0 + t_flood.0 + t_carve.0 + t_emit.0,
+        t_refine.1 + t_balance.1 + t_cut.1 + t_flood.1 + t_carve.1 + t_emit.1,
     );
     println!("all stages:  {} (wall {:.3} s)", rate(n, total), total.0);
 }

@@ -151,7 +151,10 @@ impl Emitter<'_> {
 /// and numbered afterwards in order.
 #[derive(Default)]
 struct Chunk {
-    pts: Vec<u64>,
+    /// Distinct points of the run, in order of first use.
+    uniq: Vec<u64>,
+    /// Face vertices as indices into `uniq`.
+    pts: Vec<u32>,
     /// End of each face in `pts`.
     face_end: Vec<u32>,
     face_patch: Vec<u32>,
@@ -166,7 +169,20 @@ const CHUNK: usize = 2048;
 fn emit_chunk(em: &Emitter, kept: &[bool], leaves: &[u32], params: &EmitParams) -> Chunk {
     let tree = em.tree;
     let mut out = Chunk::default();
+    let mut local: FxHashMap<u64, u32> = FxHashMap::default();
+    let mut poly = Vec::with_capacity(32);
     let mut nb = Vec::new();
+    let mut push = |out: &mut Chunk, poly: &mut Vec<u64>| {
+        for &p in poly.iter() {
+            let id = *local.entry(p).or_insert_with(|| {
+                out.uniq.push(p);
+                (out.uniq.len() - 1) as u32
+            });
+            out.pts.push(id);
+        }
+        poly.clear();
+        out.face_end.push(out.pts.len() as u32);
+    };
     for &li in leaves {
         let i = li as usize;
         let a = tree.anchor(i);
@@ -179,8 +195,8 @@ fn emit_chunk(em: &Emitter, kept: &[bool], leaves: &[u32], params: &EmitParams) 
             nb.clear();
             tree.neighbours(i, *d, &mut nb);
             if nb.is_empty() {
-                em.square(axis, plane, a, s, positive, &mut out.pts);
-                out.face_end.push(out.pts.len() as u32);
+                em.square(axis, plane, a, s, positive, &mut poly);
+                push(&mut out, &mut poly);
                 out.face_patch.push(params.domain_patches[f]);
                 out.face_exposed.push(false);
                 continue;
@@ -191,8 +207,8 @@ fn emit_chunk(em: &Emitter, kept: &[bool], leaves: &[u32], params: &EmitParams) 
                 } else {
                     (a, s)
                 };
-                em.square(axis, plane, q, t, positive, &mut out.pts);
-                out.face_end.push(out.pts.len() as u32);
+                em.square(axis, plane, q, t, positive, &mut poly);
+                push(&mut out, &mut poly);
                 if kept[j] {
                     out.face_patch.push(NO_PATCH);
                     out.face_exposed.push(false);
@@ -213,9 +229,10 @@ fn emit_chunk(em: &Emitter, kept: &[bool], leaves: &[u32], params: &EmitParams) 
 /// in `exposed` and put in the soup with `exposed_patch`.
 /// Precondition: `kept.len() == tree.len()`.
 ///
-/// The polygons are built in parallel over runs of leaves; point ids are
-/// then given in one ordered pass (first use, leaf order), so the result
-/// does not depend on the thread count.
+/// The polygons are built in parallel over runs of leaves, each run
+/// numbering its own distinct points in order of first use; global ids are
+/// then given run after run in that order, which is the order of first use
+/// in leaf order: the result does not depend on the thread count.
 pub fn emit(tree: &Octree, kept: &[bool], params: &EmitParams) -> Emitted {
     let t0 = std::time::Instant::now();
     let corners = all_corners(tree);
@@ -243,7 +260,15 @@ pub fn emit(tree: &Octree, kept: &[bool], params: &EmitParams) -> Emitted {
         FxHashMap::with_capacity_and_hasher(corners.len(), Default::default());
     let mut exposed = Vec::new();
     let mut cell_leaf = Vec::with_capacity(leaves.len());
+    let mut remap = Vec::new();
     for ch in &chunks {
+        remap.clear();
+        remap.extend(ch.uniq.iter().map(|&p| {
+            *ids.entry(p).or_insert_with(|| {
+                soup.points.push(tree.coord(unpack(p)));
+                (soup.points.len() - 1) as u32
+            })
+        }));
         let mut f = 0;
         for &(leaf, nf) in &ch.cells {
             let cell = soup.n_cells() as u32;
@@ -255,13 +280,8 @@ pub fn emit(tree: &Octree, kept: &[bool], params: &EmitParams) -> Emitted {
                 };
                 let to = ch.face_end[f] as usize;
                 let v0 = soup.face_verts.len();
-                for &p in &ch.pts[from..to] {
-                    let id = *ids.entry(p).or_insert_with(|| {
-                        soup.points.push(tree.coord(unpack(p)));
-                        (soup.points.len() - 1) as u32
-                    });
-                    soup.face_verts.push(id);
-                }
+                soup.face_verts
+                    .extend(ch.pts[from..to].iter().map(|&l| remap[l as usize]));
                 soup.face_start.push(soup.face_verts.len() as u32);
                 soup.face_patch.push(ch.face_patch[f]);
                 if ch.face_exposed[f] {
