@@ -57,15 +57,13 @@ pub enum ClipError {
     #[error("surface has {triangles} triangles but {patches} patch labels")]
     PatchCount { triangles: usize, patches: usize },
     #[error(
-        "body {shell} (patches {patches}; bounding box {body_min:?} .. {body_max:?}) lies entirely outside the domain box {box_min:?} .. {box_max:?} (or only touches its boundary): move the body or enlarge the domain"
+        "body {shell} (patches {patches}; bounding box {body_min:?} .. {body_max:?}) lies entirely outside the domain box (or only touches its boundary): move the body or enlarge the domain"
     )]
     Outside {
         shell: usize,
         patches: String,
         body_min: DVec3,
         body_max: DVec3,
-        box_min: DVec3,
-        box_max: DVec3,
     },
 }
 
@@ -128,7 +126,7 @@ pub fn clip_to_box(surface: &Surface, min: DVec3, max: DVec3) -> Result<ClipResu
     for &o in &work.origin {
         survives[o as usize] = true;
     }
-    check_shells(surface, &survives, min, max)?;
+    check_shells(surface, &survives)?;
     let dropped = survives.iter().filter(|&&s| !s).count();
     let clipped = (0..n_in).filter(|&t| survives[t] && split[t]).count();
     let out = compact(surface, work);
@@ -335,12 +333,7 @@ fn is_degenerate(points: &[DVec3], t: [u32; 3]) -> bool {
 }
 
 /// Fails when some connected shell of the input keeps no triangle.
-fn check_shells(
-    surface: &Surface,
-    survives: &[bool],
-    min: DVec3,
-    max: DVec3,
-) -> Result<(), ClipError> {
+fn check_shells(surface: &Surface, survives: &[bool]) -> Result<(), ClipError> {
     if survives.iter().all(|&s| s) {
         return Ok(());
     }
@@ -372,8 +365,6 @@ fn check_shells(
             patches,
             body_min: bb.min,
             body_max: bb.max,
-            box_min: min,
-            box_max: max,
         });
     }
     Ok(())
