@@ -292,3 +292,40 @@ fn sphere_cut_into_three_slabs_adds_up() {
     let v12 = volume_about(&r12.surface, DVec3::new(-0.4, 0.0, 0.0));
     assert!((v0 + v12 - v).abs() < 1e-12 * v);
 }
+
+#[test]
+fn sphere_octants_meet_at_a_domain_corner() {
+    // Each octant box has its corner at the sphere's centre: three planes
+    // cut, the rim is one loop of three arcs, and the eight octants add up
+    // to the sphere in volume (about the shared corner) and area.
+    let r = 1.0;
+    let s = icosphere(DVec3::new(0.01, -0.02, 0.03), r, 0.1, "ball").unwrap();
+    let (lo, hi) = far();
+    let o = DVec3::ZERO;
+    let (mut vol, mut ar) = (0.0, 0.0);
+    for k in 0..8 {
+        let mut min = lo;
+        let mut max = hi;
+        for a in 0..3 {
+            if k >> a & 1 == 1 {
+                min[a] = 0.0;
+            } else {
+                max[a] = 0.0;
+            }
+        }
+        let c = clip_to_box(&s, min, max).unwrap();
+        check_rim(&c, min, max, 1);
+        assert_eq!(c.rim_faces.iter().filter(|&&f| f).count(), 3);
+        let v = volume_about(&c.surface, o);
+        let eighth = std::f64::consts::PI * r.powi(3) / 6.0;
+        assert!(
+            (v - eighth).abs() < 0.1 * eighth,
+            "octant {k}: {v} vs {eighth}"
+        );
+        vol += v;
+        ar += area(&c.surface);
+    }
+    let v = volume_about(&s, o);
+    assert!((vol - v).abs() < 1e-12 * v, "{vol} vs {v}");
+    assert!((ar - area(&s)).abs() < 1e-12 * ar);
+}
