@@ -7,6 +7,7 @@ use hexdom::surface::clip::{clip_to_box, ClipError, ClipResult};
 use hexdom::surface::shapes::{box_surface, combine, icosphere, suboff};
 use hexdom::surface::topology::Topology;
 use hexdom::surface::Surface;
+use proptest::prelude::*;
 use std::collections::HashMap;
 
 /// Σ (a−o)·((b−o)×(c−o))/6: the volume enclosed by the surface together
@@ -35,9 +36,9 @@ fn on_box_plane(p: DVec3, q: DVec3, min: DVec3, max: DVec3) -> bool {
 
 /// Checks the clipped surface: consistently oriented and manifold, every
 /// open edge has both ends exactly on one box plane, every point inside the
-/// closed box, and the open edges form `loops` closed loops. Returns the
-/// number of open edges.
-fn check_rim(r: &ClipResult, min: DVec3, max: DVec3, loops: usize) -> usize {
+/// closed box, and the open edges form `loops` closed loops (any number
+/// when `None`). Returns the number of open edges.
+fn check_rim(r: &ClipResult, min: DVec3, max: DVec3, loops: impl Into<Option<usize>>) -> usize {
     let s = &r.surface;
     for p in &s.points {
         assert!(p.cmpge(min).all() && p.cmple(max).all(), "{p:?} outside");
@@ -78,7 +79,9 @@ fn check_rim(r: &ClipResult, min: DVec3, max: DVec3, loops: usize) -> usize {
             stack.extend(adj[&v].iter().copied());
         }
     }
-    assert_eq!(n_loops, loops);
+    if let Some(l) = loops.into() {
+        assert_eq!(n_loops, l);
+    }
     topo.open_edges.len()
 }
 
@@ -328,4 +331,37 @@ fn sphere_octants_meet_at_a_domain_corner() {
     let v = volume_about(&s, o);
     assert!((vol - v).abs() < 1e-12 * v, "{vol} vs {v}");
     assert!((ar - area(&s)).abs() < 1e-12 * ar);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// Any box against a sphere: either the sphere is wholly outside (an
+    /// error), or the result is manifold and consistently oriented with its
+    /// open edges exactly on the box planes, and what is cut away plus what
+    /// is kept is the whole area.
+    #[test]
+    fn random_boxes_clip_cleanly(
+        c in prop::array::uniform3(-0.5f64..0.5),
+        lo in prop::array::uniform3(-1.5f64..0.3),
+        ext in prop::array::uniform3(0.05f64..2.5),
+    ) {
+        let s = icosphere(DVec3::from(c), 1.0, 0.15, "ball").unwrap();
+        let min = DVec3::from(lo);
+        let max = min + DVec3::from(ext);
+        match clip_to_box(&s, min, max) {
+            Ok(r) => {
+                check_rim(&r, min, max, None);
+                prop_assert_eq!(r.kept + r.clipped + r.dropped, s.triangles.len());
+                prop_assert_eq!(r.degenerate, 0);
+                prop_assert!(area(&r.surface) <= area(&s) * (1.0 + 1e-12));
+            }
+            Err(ClipError::Outside { .. }) => {
+                // No vertex strictly inside the box.
+                let inside = s.points.iter().any(|p| p.cmpgt(min).all() && p.cmplt(max).all());
+                prop_assert!(!inside);
+            }
+            Err(e) => prop_assert!(false, "unexpected error {e}"),
+        }
+    }
 }

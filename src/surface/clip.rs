@@ -57,7 +57,7 @@ pub enum ClipError {
     #[error("surface has {triangles} triangles but {patches} patch labels")]
     PatchCount { triangles: usize, patches: usize },
     #[error(
-        "body {shell} (patches {patches}; bounding box {body_min:?} .. {body_max:?}) lies entirely outside the domain box (or only touches its boundary): move the body or enlarge the domain"
+        "body {shell} (patches {patches}; bounding box {body_min:?} .. {body_max:?}) has no part inside the domain box (it lies outside it, only touches its boundary, or encloses the whole box): move the body or change the domain"
     )]
     Outside {
         shell: usize,
@@ -104,7 +104,7 @@ pub struct ClipResult {
 /// planes (the cut coordinate equals the plane value bit for bit), and
 /// counts. Precondition: the surface is a consistent triangle set (indices
 /// in range, finite points). Errors on a bad box, bad input, or a body
-/// (connected shell) that lies entirely outside the box.
+/// (connected shell) with no part inside the box.
 pub fn clip_to_box(surface: &Surface, min: DVec3, max: DVec3) -> Result<ClipResult, ClipError> {
     validate(surface, min, max)?;
     let tol = SNAP_REL * (max - min).max_element();
