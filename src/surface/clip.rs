@@ -82,7 +82,7 @@ pub struct ClipResult {
     pub dropped: usize,
     /// Input triangles kept unchanged.
     pub kept: usize,
-    /// Vertices moved onto a plane by the snapping tolerance.
+    /// Input vertices moved onto a box plane by the snapping tolerance.
     pub snapped: usize,
     /// Degenerate (zero-area) pieces discarded.
     pub degenerate: usize,
