@@ -20,7 +20,7 @@ fn fails(text: &str, dir: &Path) -> String {
                 },
             )
         });
-    let e = format!("{:#}", r.err().expect("the case must fail"));
+    let e = format!("{:#}", r.expect_err("the case must fail"));
     assert!(!out.exists(), "a case directory was written despite: {e}");
     e
 }

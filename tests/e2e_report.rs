@@ -46,11 +46,24 @@ fn cut_back_layers_are_warned_and_report_json_agrees_with_checkmesh() {
     let s = mesh_case(TWO_SPHERES, dir.path());
     let case = dir.path().join("case");
     // The 0.2 gap cannot hold two stacks of 0.26 each: cut back, and said.
-    let warned: Vec<&str> = s.report.lines().filter(|l| l.contains("layers cut back")).collect();
+    let warned: Vec<&str> = s
+        .report
+        .lines()
+        .filter(|l| l.contains("layers cut back"))
+        .collect();
     assert!(!warned.is_empty(), "no layer warning in:\n{}", s.report);
-    assert!(warned.iter().any(|l| l.contains("`left`") || l.contains("`right`")), "{warned:?}");
+    assert!(
+        warned
+            .iter()
+            .any(|l| l.contains("`left`") || l.contains("`right`")),
+        "{warned:?}"
+    );
     assert!(warned.iter().all(|l| l.contains("faces")), "{warned:?}");
-    assert!(s.report.lines().count() < 40, "report longer than a screen:\n{}", s.report);
+    assert!(
+        s.report.lines().count() < 40,
+        "report longer than a screen:\n{}",
+        s.report
+    );
 
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(case.join("report.json")).unwrap()).unwrap();
@@ -58,13 +71,23 @@ fn cut_back_layers_are_warned_and_report_json_agrees_with_checkmesh() {
     // The figures agree with checkMesh's whether or not it passes (the
     // narrow gap still gives a few slivers: see the tetra issue).
     let out = check_mesh(&case, &[]);
-    assert_eq!(out.contains("Mesh OK"), json["quality"]["mesh_ok"].as_bool().unwrap(), "{out}");
+    assert_eq!(
+        out.contains("Mesh OK"),
+        json["quality"]["mesh_ok"].as_bool().unwrap(),
+        "{out}"
+    );
     let cells = figure_after(&out, "cells:").unwrap();
     assert_eq!(json["n_cells"].as_u64().unwrap() as f64, cells);
     let non_ortho = figure_after(&out, "Mesh non-orthogonality Max:").unwrap();
     let mine = json["quality"]["max_non_ortho"].as_f64().unwrap();
-    assert!((mine - non_ortho).abs() <= 1e-4 * non_ortho, "{mine} vs checkMesh {non_ortho}");
+    assert!(
+        (mine - non_ortho).abs() <= 1e-4 * non_ortho,
+        "{mine} vs checkMesh {non_ortho}"
+    );
     let skew = figure_after(&out, "Max skewness =").unwrap();
     let mine = json["quality"]["max_skewness"].as_f64().unwrap();
-    assert!((mine - skew).abs() <= 1e-4 * skew.max(1.0), "{mine} vs checkMesh {skew}");
+    assert!(
+        (mine - skew).abs() <= 1e-4 * skew.max(1.0),
+        "{mine} vs checkMesh {skew}"
+    );
 }

@@ -32,9 +32,7 @@ pub fn split_regions(mesh: &PolyMesh) -> Result<Vec<(String, PolyMesh)>, MeshErr
     let n_internal = mesh.n_internal_faces();
     let mut patch_of = vec![u32::MAX; mesh.n_faces()];
     for (p, patch) in mesh.patches.iter().enumerate() {
-        for f in patch.start..patch.start + patch.size {
-            patch_of[f] = p as u32;
-        }
+        patch_of[patch.start..patch.start + patch.size].fill(p as u32);
     }
     let names: Vec<&str> = mesh.cell_zones.iter().map(|z| z.name.as_str()).collect();
     let mut out = Vec::with_capacity(n_zones);

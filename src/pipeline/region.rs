@@ -158,12 +158,12 @@ pub fn mesh_region(
     let mut bare: Vec<[u32; 3]> = Vec::new();
     for &(t, side) in &region.sides {
         let p = surface.patch[t as usize] as usize;
-        let wanted = match (sides[p], side) {
-            (Some(LayerSide::Both), _) => true,
-            (Some(LayerSide::Front), Side::Front) => true,
-            (Some(LayerSide::Back), Side::Back) => true,
-            _ => false,
-        };
+        let wanted = matches!(
+            (sides[p], side),
+            (Some(LayerSide::Both), _)
+                | (Some(LayerSide::Front), Side::Front)
+                | (Some(LayerSide::Back), Side::Back)
+        );
         if wanted {
             let ls = match side {
                 Side::Front => layers::Side::Normal,

@@ -57,13 +57,16 @@ pub enum ClipError {
     #[error("surface has {triangles} triangles but {patches} patch labels")]
     PatchCount { triangles: usize, patches: usize },
     #[error(
-        "body {shell} (patches {patches}; bounding box {body_min:?} .. {body_max:?}) has no part inside the domain box (it lies outside it, only touches its boundary, or encloses the whole box): move the body or change the domain"
+        "body {shell} (patches {patches}; bounding box {:?} .. {:?}) has no part inside the domain box (it lies outside it, only touches its boundary, or encloses the whole box): move the body or change the domain",
+        .bounds[0],
+        .bounds[1]
     )]
     Outside {
         shell: usize,
         patches: String,
-        body_min: DVec3,
-        body_max: DVec3,
+        /// The body's bounding box, min and max corners (boxed: keeps the
+        /// error small on the happy path).
+        bounds: Box<[DVec3; 2]>,
     },
 }
 
@@ -363,8 +366,7 @@ fn check_shells(surface: &Surface, survives: &[bool]) -> Result<(), ClipError> {
         return Err(ClipError::Outside {
             shell: k,
             patches,
-            body_min: bb.min,
-            body_max: bb.max,
+            bounds: Box::new([bb.min, bb.max]),
         });
     }
     Ok(())
