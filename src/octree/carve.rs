@@ -194,13 +194,13 @@ fn fix_at(tree: &Octree, kept: &[bool], v: [u32; 3], hint: usize) -> Option<usiz
 
 /// Packs a unit position (each coordinate at most `2^21`) in one integer.
 #[inline]
-fn pack(p: [u32; 3]) -> u64 {
-    p[0] as u64 | (p[1] as u64) << 22 | (p[2] as u64) << 44
+fn pack(p: [u32; 3]) -> u128 {
+    p[0] as u128 | (p[1] as u128) << 22 | (p[2] as u128) << 44
 }
 
 #[inline]
-fn unpack(k: u64) -> [u32; 3] {
-    let m = (1u64 << 22) - 1;
+fn unpack(k: u128) -> [u32; 3] {
+    let m = (1u128 << 22) - 1;
     [(k & m) as u32, ((k >> 22) & m) as u32, (k >> 44) as u32]
 }
 
@@ -245,11 +245,11 @@ pub fn make_manifold(tree: &Octree, kept: &mut [bool]) -> usize {
     loop {
         let k: &[bool] = kept;
         // (packed point, a leaf having it as a check point: a search hint).
-        let mut pts: Vec<(u64, u32)> = leaves
+        let mut pts: Vec<(u128, u32)> = leaves
             .par_iter()
             .fold(
                 || (Vec::new(), Vec::with_capacity(27)),
-                |(mut v, mut tmp): (Vec<(u64, u32)>, Vec<[u32; 3]>), &i| {
+                |(mut v, mut tmp): (Vec<(u128, u32)>, Vec<[u32; 3]>), &i| {
                     if k[i] {
                         tmp.clear();
                         check_points(tree, i, &mut tmp);

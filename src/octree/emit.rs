@@ -48,24 +48,24 @@ pub struct Emitted {
 struct Emitter<'a> {
     tree: &'a Octree,
     /// Packed unit positions of every leaf corner (all leaves, kept or not).
-    corners: &'a FxHashSet<u64>,
+    corners: &'a FxHashSet<u128>,
 }
 
 /// A unit position packed in one integer (22 bits per axis: positions run
-/// up to and including `n_units`, which may be `2^21`).
+/// up to and including `n_units`, which may be `2^21`, so 66 bits).
 #[inline]
-fn pack(p: [u32; 3]) -> u64 {
-    p[0] as u64 | (p[1] as u64) << 22 | (p[2] as u64) << 44
+fn pack(p: [u32; 3]) -> u128 {
+    p[0] as u128 | (p[1] as u128) << 22 | (p[2] as u128) << 44
 }
 
 #[inline]
-fn unpack(k: u64) -> [u32; 3] {
-    let m = (1u64 << 22) - 1;
+fn unpack(k: u128) -> [u32; 3] {
+    let m = (1u128 << 22) - 1;
     [(k & m) as u32, ((k >> 22) & m) as u32, (k >> 44) as u32]
 }
 
 /// The packed corners of every leaf of `tree`.
-fn all_corners(tree: &Octree) -> FxHashSet<u64> {
+fn all_corners(tree: &Octree) -> FxHashSet<u128> {
     let mut set = FxHashSet::with_capacity_and_hasher(2 * tree.len() + 64, Default::default());
     for i in 0..tree.len() {
         let a = tree.anchor(i);
@@ -92,7 +92,7 @@ impl Emitter<'_> {
     /// the midpoint's unit cells is aligned to a grid through the midpoint,
     /// so has it as a corner; and a leaf with the midpoint (an odd multiple
     /// of `t / 2` along `e`) as corner is at most `t / 2` wide.
-    fn hanging(&self, start: [u32; 3], e: usize, t: u32, out: &mut Vec<u64>) {
+    fn hanging(&self, start: [u32; 3], e: usize, t: u32, out: &mut Vec<u128>) {
         if t < 2 {
             return;
         }
@@ -117,7 +117,7 @@ impl Emitter<'_> {
         q: [u32; 3],
         t: u32,
         positive: bool,
-        out: &mut Vec<u64>,
+        out: &mut Vec<u128>,
     ) {
         let (b, c) = ((axis + 1) % 3, (axis + 2) % 3);
         let corner = |db: u32, dc: u32| {
@@ -152,7 +152,7 @@ impl Emitter<'_> {
 #[derive(Default)]
 struct Chunk {
     /// Distinct points of the run, in order of first use.
-    uniq: Vec<u64>,
+    uniq: Vec<u128>,
     /// Face vertices as indices into `uniq`.
     pts: Vec<u32>,
     /// End of each face in `pts`.
@@ -169,10 +169,16 @@ const CHUNK: usize = 2048;
 fn emit_chunk(em: &Emitter, kept: &[bool], leaves: &[u32], params: &EmitParams) -> Chunk {
     let tree = em.tree;
     let mut out = Chunk::default();
-    let mut local: FxHashMap<u64, u32> = FxHashMap::default();
+    // About 1.2 distinct points per leaf in a run; sized so it never rehashes
+    // in the common case.
+    let mut local: FxHashMap<u128, u32> =
+        FxHashMap::with_capacity_and_hasher(2 * leaves.len() + 64, Default::default());
+    out.uniq.reserve(2 * leaves.len() + 64);
+    out.pts.reserve(28 * leaves.len());
+    out.face_end.reserve(7 * leaves.len());
     let mut poly = Vec::with_capacity(32);
     let mut nb = Vec::new();
-    let mut push = |out: &mut Chunk, poly: &mut Vec<u64>| {
+    let mut push = |out: &mut Chunk, poly: &mut Vec<u128>| {
         for &p in poly.iter() {
             let id = *local.entry(p).or_insert_with(|| {
                 out.uniq.push(p);
@@ -256,7 +262,7 @@ pub fn emit(tree: &Octree, kept: &[bool], params: &EmitParams) -> Emitted {
     soup.face_patch.reserve(n_faces);
     soup.cell_start.reserve(leaves.len());
     soup.cell_zone.reserve(leaves.len());
-    let mut ids: FxHashMap<u64, u32> =
+    let mut ids: FxHashMap<u128, u32> =
         FxHashMap::with_capacity_and_hasher(corners.len(), Default::default());
     let mut exposed = Vec::new();
     let mut cell_leaf = Vec::with_capacity(leaves.len());
@@ -308,5 +314,19 @@ pub fn emit(tree: &Octree, kept: &[bool], params: &EmitParams) -> Emitted {
         soup,
         exposed,
         cell_leaf,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pack_round_trips_up_to_the_far_end() {
+        let far = 1u32 << 21;
+        for p in [[0, 0, 0], [far, far, far], [far, 1, far - 1], [3, far, 7]] {
+            assert_eq!(unpack(pack(p)), p);
+        }
+        assert_ne!(pack([0, 0, far]), pack([0, 0, 0]));
     }
 }
