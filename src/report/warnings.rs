@@ -97,10 +97,14 @@ fn layer_warning(l: &LayerCoverage) -> Option<String> {
     ]
     .iter()
     .filter(|(n, _)| *n > 0)
-    .map(|(n, w)| format!("{n} by {w}"))
+    .map(|(n, w)| format!("{n} faces by {w}"))
     .collect();
     if !why.is_empty() {
-        parts.push(format!("thickness cut on {}", why.join(", ")));
+        parts.push(format!(
+            "thickness cut on {} (of {} faces)",
+            why.join(", "),
+            l.faces_requested
+        ));
     }
     s.push_str(&parts.join("; "));
     if let Some(w) = &l.worst_cut {
