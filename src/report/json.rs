@@ -563,7 +563,7 @@ impl fmt::Display for RunReport {
         if !self.layers.is_empty() {
             writeln!(
                 f,
-                "{:<26}{:>18}{:>22}{:>26}",
+                "{:<26}{:>18}  {:>20}  {:>30}",
                 "layers by patch",
                 "faces extruded",
                 "layers mean/min/req",
@@ -587,7 +587,7 @@ impl fmt::Display for RunReport {
                 }
                 writeln!(
                     f,
-                    "  {:<24}{:>18}{:>22}{:>26}",
+                    "  {:<24}{:>18}  {:>20}  {:>30}",
                     name,
                     format!("{:.1}% of {}", l.pct_extruded(), l.faces_requested),
                     format!(
