@@ -9,72 +9,15 @@ use hexdom::geom::{Aabb, DVec3};
 use hexdom::octree::{self, classify, RootGrid, TriangleSet};
 use hexdom::sizing::{SizeField, SizingParams};
 use hexdom::surface::Surface;
-use rustc_hash::FxHashMap;
 use std::time::Instant;
 
 /// A unit icosphere subdivided `level` times, scaled to the ellipsoid.
 fn ellipsoid(semi: DVec3, level: u32) -> Surface {
-    let t = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut pts: Vec<DVec3> = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
-    .collect();
-    let mut tris: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..level {
-        let mut mid: FxHashMap<(u32, u32), u32> = FxHashMap::default();
-        let mut next = Vec::with_capacity(tris.len() * 4);
-        for [a, b, c] in tris {
-            let mut m = |u: u32, v: u32| {
-                *mid.entry((u.min(v), u.max(v))).or_insert_with(|| {
-                    pts.push((pts[u as usize] + pts[v as usize]).normalize());
-                    (pts.len() - 1) as u32
-                })
-            };
-            let (ab, bc, ca) = (m(a, b), m(b, c), m(c, a));
-            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        tris = next;
+    let mut s = hexdom::surface::shapes::icosphere_levels(DVec3::ZERO, 1.0, level, "hull");
+    for p in &mut s.points {
+        *p *= semi;
     }
-    Surface {
-        points: pts.iter().map(|&p| p * semi).collect(),
-        patch: vec![0; tris.len()],
-        triangles: tris,
-        patch_names: vec!["hull".into()],
-    }
+    s
 }
 
 /// CPU seconds used by this process so far (user + system, from

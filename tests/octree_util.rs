@@ -11,69 +11,7 @@ use rustc_hash::FxHashMap;
 /// An icosphere of `radius` around `centre`, `level` subdivisions,
 /// outward-oriented, one patch.
 pub fn icosphere(centre: DVec3, radius: f64, level: u32) -> Surface {
-    let t = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut pts: Vec<DVec3> = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
-    .collect();
-    let mut tris: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..level {
-        let mut mid: FxHashMap<(u32, u32), u32> = FxHashMap::default();
-        let mut m = |a: u32, b: u32, pts: &mut Vec<DVec3>| {
-            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                pts.push((pts[a as usize] + pts[b as usize]).normalize());
-                (pts.len() - 1) as u32
-            })
-        };
-        let mut next = Vec::with_capacity(tris.len() * 4);
-        for [a, b, c] in tris {
-            let ab = m(a, b, &mut pts);
-            let bc = m(b, c, &mut pts);
-            let ca = m(c, a, &mut pts);
-            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        tris = next;
-    }
-    Surface {
-        points: pts.iter().map(|&p| centre + radius * p).collect(),
-        patch: vec![0; tris.len()],
-        triangles: tris,
-        patch_names: vec!["wall".into()],
-    }
+    hexdom::surface::shapes::icosphere_levels(centre, radius, level, "wall")
 }
 
 /// Exact parity test: is `p` inside the closed surface `s`? Casts segments

@@ -12,71 +12,10 @@ use rustc_hash::FxHashMap;
 /// An icosphere: the icosahedron subdivided `levels` times, projected to
 /// the sphere of `radius` about `centre`; outward normals.
 pub fn icosphere(levels: u32, radius: f64, centre: DVec3, patch: u32) -> Surface {
-    let t = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut pts: Vec<DVec3> = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
-    .collect();
-    let mut tris: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..levels {
-        let mut mid: FxHashMap<(u32, u32), u32> = FxHashMap::default();
-        let mut next = Vec::with_capacity(tris.len() * 4);
-        for t in &tris {
-            let m: [u32; 3] = std::array::from_fn(|k| {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                    pts.push(((pts[a as usize] + pts[b as usize]) / 2.0).normalize());
-                    (pts.len() - 1) as u32
-                })
-            });
-            next.push([t[0], m[0], m[2]]);
-            next.push([t[1], m[1], m[0]]);
-            next.push([t[2], m[2], m[1]]);
-            next.push(m);
-        }
-        tris = next;
-    }
-    let n = tris.len();
-    Surface {
-        points: pts.iter().map(|p| centre + *p * radius).collect(),
-        triangles: tris,
-        patch: vec![patch; n],
-        patch_names: (0..=patch).map(|i| format!("wall{i}")).collect(),
-    }
+    let mut s = hexdom::surface::shapes::icosphere_levels(centre, radius, levels, "wall0");
+    s.patch = vec![patch; s.triangles.len()];
+    s.patch_names = (0..=patch).map(|i| format!("wall{i}")).collect();
+    s
 }
 
 /// The cube `[-h, h]³`, each face an `n × n` grid of squares split in two

@@ -10,7 +10,7 @@ pub mod suboff;
 
 pub use cuboid::{box_surface, box_surface_named};
 pub use revolve::cylinder;
-pub use sphere::{ellipsoid, icosphere};
+pub use sphere::{ellipsoid, icosphere, icosphere_levels};
 pub use suboff::{suboff, suboff_radius_ft};
 
 use super::Surface;

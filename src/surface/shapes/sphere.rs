@@ -376,3 +376,98 @@ mod tests {
         assert!(ellipsoid(DVec3::ZERO, DVec3::new(1.0, 0.0, 1.0), 0.1, "x").is_err());
     }
 }
+
+/// The icosahedron subdivided `level` times by edge midpoints projected to
+/// the sphere of `radius` about `centre` (20·4^level triangles, outward,
+/// patch `patch`). For tests and benchmarks that need a triangle count fixed
+/// by a level rather than a size; cases use [`icosphere`].
+pub fn icosphere_levels(centre: DVec3, radius: f64, level: u32, patch: &str) -> Surface {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut pts: Vec<DVec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
+    .collect();
+    let mut tris: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..level {
+        let mut mid: FxHashMap<(u32, u32), u32> = FxHashMap::default();
+        let mut m = |a: u32, b: u32, pts: &mut Vec<DVec3>| {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                pts.push((pts[a as usize] + pts[b as usize]).normalize());
+                (pts.len() - 1) as u32
+            })
+        };
+        let mut next = Vec::with_capacity(tris.len() * 4);
+        for [a, b, c] in tris {
+            let ab = m(a, b, &mut pts);
+            let bc = m(b, c, &mut pts);
+            let ca = m(c, a, &mut pts);
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        tris = next;
+    }
+    Surface {
+        points: pts.iter().map(|&p| centre + radius * p).collect(),
+        patch: vec![0; tris.len()],
+        triangles: tris,
+        patch_names: vec![patch.to_string()],
+    }
+}
+
+#[cfg(test)]
+mod levels_tests {
+    use super::*;
+
+    #[test]
+    fn icosphere_levels_counts_and_volume() {
+        for l in 0..4 {
+            let s = icosphere_levels(DVec3::new(1.0, 2.0, 3.0), 2.0, l, "w");
+            assert_eq!(s.triangles.len(), 20 * 4usize.pow(l));
+            assert_eq!(s.points.len(), 10 * 4usize.pow(l) + 2);
+            let c = DVec3::new(1.0, 2.0, 3.0);
+            let v: f64 = s
+                .triangles
+                .iter()
+                .map(|t| {
+                    let [a, b, cc] = t.map(|i| s.points[i as usize] - c);
+                    a.dot(b.cross(cc)) / 6.0
+                })
+                .sum();
+            let exact = 4.0 / 3.0 * std::f64::consts::PI * 8.0;
+            assert!(v > 0.0 && v < exact, "level {l}: volume {v}");
+        }
+    }
+}
