@@ -160,6 +160,13 @@ pub struct PatchSettings {
     #[serde(default)]
     pub remesh: bool,
     pub layers: Option<LayerSettings>,
+    /// Where the patch has the same meshed region on both sides (a
+    /// zero-thickness baffle): true makes two boundary patches, `NAME` (the
+    /// cells on the side the triangle normals point to) and `NAME_slave`
+    /// (the other side); false (default) makes internal faces in the face
+    /// zone `NAME`.
+    #[serde(default)]
+    pub baffle: bool,
 }
 
 /// Boundary-layer settings of a patch.
@@ -516,6 +523,15 @@ impl Case {
         for (name, p) in &self.patches {
             if let Some(s) = p.size {
                 positive(format!("patches.{name}.size"), s)?;
+            }
+            if p.baffle && !matches!(p.kind, PatchType::Wall | PatchType::Patch) {
+                return Err(bad(
+                    format!("patches.{name}.baffle"),
+                    format!(
+                        "a baffle's two sides are boundary patches of type \"wall\" or \"patch\", not {:?}; change `type` or remove `baffle`",
+                        p.kind
+                    ),
+                ));
             }
             if let Some(l) = &p.layers {
                 let key = |k: &str| format!("patches.{name}.layers.{k}");

@@ -225,6 +225,7 @@ fn face_zones_keep_orientation() {
     let names = vec!["mid".to_string()];
     let opts = BuildOptions {
         renumber: false,
+        baffle_pairs: false,
         face_zones: Some(FaceZoneInput {
             names: &names,
             face_zone: &fz,
@@ -270,6 +271,7 @@ fn reads_what_openfoam_itself_writes() {
     let names = vec!["half".to_string()];
     let opts = BuildOptions {
         renumber: false,
+        baffle_pairs: false,
         face_zones: Some(FaceZoneInput {
             names: &names,
             face_zone: &fz,

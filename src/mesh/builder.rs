@@ -36,6 +36,10 @@ pub struct BuildOptions<'a> {
     /// bandwidth small (off: cells keep the soup's order, which is already
     /// local for Morton-ordered octree output).
     pub renumber: bool,
+    /// Two faces with the same vertex set that both carry a patch label
+    /// stay two boundary faces (the two sides of a baffle) instead of being
+    /// refused as a matched face with a patch.
+    pub baffle_pairs: bool,
 }
 
 /// Why a soup could not be turned into a mesh. Every variant says where.
@@ -150,7 +154,7 @@ pub fn build_polymesh_with(
     }
 
     lap("face_cell");
-    let partner = match_faces(soup, &face_cell, patches)?;
+    let partner = match_faces(soup, &face_cell, patches, opts.baffle_pairs)?;
     lap("match");
     lap("closed");
     let perm = if opts.renumber {
@@ -497,6 +501,7 @@ fn match_faces(
     soup: &CellSoup,
     face_cell: &[u32],
     patches: &[PatchSpec],
+    baffle_pairs: bool,
 ) -> Result<Vec<AtomicU32>, MeshError> {
     let n_faces = soup.n_faces();
     let n_points = soup.points.len();
@@ -542,6 +547,9 @@ fn match_faces(
             });
         }
         let (lo, hi) = (a.min(b), a.max(b));
+        if baffle_pairs && soup.face_patch[f] != NO_PATCH && soup.face_patch[h] != NO_PATCH {
+            return Ok(());
+        }
         match cyclic_relation(soup.face(f), soup.face(h)) {
             Some(true) => {}
             Some(false) => {

@@ -4,7 +4,7 @@
 //! named `<region>_to_<other>`, each sampling the other, as
 //! `chtMultiRegionFoam` expects.
 
-use super::builder::{build_polymesh, MeshError};
+use super::builder::{build_polymesh_with, BuildOptions, MeshError};
 use super::cells::{CellSoup, NO_PATCH};
 use super::polymesh::{PatchKind, PatchSpec, PolyMesh};
 
@@ -129,7 +129,12 @@ pub fn split_regions(mesh: &PolyMesh) -> Result<Vec<(String, PolyMesh)>, MeshErr
             }
         }
         let name = names[z as usize].to_string();
-        let part = build_polymesh(&soup, &kept, std::slice::from_ref(&name))?;
+        // Boundary faces in the same place (a baffle's two sides) stay two.
+        let opts = BuildOptions {
+            baffle_pairs: true,
+            ..Default::default()
+        };
+        let part = build_polymesh_with(&soup, &kept, std::slice::from_ref(&name), &opts)?;
         out.push((name, part));
     }
     Ok(out)

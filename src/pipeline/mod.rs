@@ -6,6 +6,7 @@
 //! writers themselves write to a temporary folder renamed at the end, so an
 //! error never leaves a half-written case.
 
+pub mod baffles;
 pub mod patches;
 pub mod region;
 pub mod surface_input;
@@ -194,7 +195,28 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         soup.append_sharing_points(&rc.cells, |v| if v < n_surface { v } else { v + off }, 0);
         summaries.push(rc.summary);
     }
-    let (fz_names, face_zone) = join_interfaces(&surface, &set, &targets, &mut soup);
+    let (mut fz_names, mut face_zone) = join_interfaces(&surface, &set, &targets, &mut soup);
+    for b in baffles::label_baffles(
+        lc,
+        &surface,
+        &set,
+        &targets,
+        &table,
+        &mut soup,
+        &mut fz_names,
+        &mut face_zone,
+    )? {
+        tracing::info!(
+            "baffle {}: {} triangles, {}",
+            b.patch,
+            b.triangles,
+            if b.split {
+                "master/slave patches"
+            } else {
+                "face zone"
+            }
+        );
+    }
     drop_unused_points(&mut soup);
     let zipped = zip::zip_soup(&mut soup);
     let zone_names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
@@ -204,6 +226,9 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
             face_zone: &face_zone,
         }),
         renumber: true,
+        // Only master/slave baffles put two patch faces in one place;
+        // elsewhere such a pair is a bug the builder should report.
+        baffle_pairs: table.slave.iter().any(Option::is_some),
     };
     let mesh = builder::build_polymesh_with(&soup, &table.specs, &zone_names, &build_opts)
         .with_context(|| "assembling the polyhedral mesh")?;

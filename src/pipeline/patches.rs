@@ -1,6 +1,7 @@
 //! The case's boundary patches: one per surface patch (in surface order),
 //! then the domain-box sides (sides sharing a name share a patch), then the
-//! inspection patches of the stage-only modes.
+//! `NAME_slave` patches of baffles (`baffle = true`), then the inspection
+//! patches of the stage-only modes.
 
 use crate::config::{LoadedCase, PatchType, BOX_SIDES};
 use crate::mesh::{PatchKind, PatchSpec};
@@ -15,6 +16,9 @@ pub struct PatchTable {
     /// Patch of each domain-box side (`xmin, xmax, ymin, ymax, zmin, zmax`),
     /// when there is a box.
     pub box_side: Option<[u32; 6]>,
+    /// Per surface patch: the `NAME_slave` patch that takes the back-side
+    /// faces where the patch is a baffle with `baffle = true`.
+    pub slave: Vec<Option<u32>>,
 }
 
 /// OpenFOAM patch kind of a configured patch type.
@@ -91,7 +95,26 @@ impl PatchTable {
                 Some(ids)
             }
         };
-        Ok(PatchTable { specs, box_side })
+        let mut slave = vec![None; surface.patch_names.len()];
+        for (p, n) in surface.patch_names.iter().enumerate() {
+            let Some(ps) = case.patches.get(n).filter(|ps| ps.baffle) else {
+                continue;
+            };
+            let name = format!("{n}_slave");
+            if specs.iter().any(|s| s.name == name) {
+                bail!(
+                    "{}: patches.{n}.baffle needs a patch named `{name}` for the baffle's back side, but that name is taken; rename the other patch",
+                    lc.path.display()
+                );
+            }
+            specs.push(PatchSpec::new(name, kind_of(ps.kind)));
+            slave[p] = Some((specs.len() - 1) as u32);
+        }
+        Ok(PatchTable {
+            specs,
+            box_side,
+            slave,
+        })
     }
 
     /// Adds (once) an inspection patch such as the exposed octree faces of

@@ -154,17 +154,20 @@ pub fn mesh_region(
         sides: region_sides,
         ..region.clone()
     };
-    let mut layer_faces = Vec::new();
-    let mut bare: Vec<[u32; 3]> = Vec::new();
-    for &(t, side) in &region.sides {
-        let p = surface.patch[t as usize] as usize;
-        let wanted = matches!(
+    let wants_layers = |p: usize, side: Side| {
+        matches!(
             (sides[p], side),
             (Some(LayerSide::Both), _)
                 | (Some(LayerSide::Front), Side::Front)
                 | (Some(LayerSide::Back), Side::Back)
-        );
-        if wanted {
+        )
+    };
+    check_bare_baffles(lc, surface, region, &target.name, &wants_layers)?;
+    let mut layer_faces = Vec::new();
+    let mut bare: Vec<[u32; 3]> = Vec::new();
+    for &(t, side) in &region.sides {
+        let p = surface.patch[t as usize] as usize;
+        if wants_layers(p, side) {
             let ls = match side {
                 Side::Front => layers::Side::Normal,
                 Side::Back => layers::Side::Against,
@@ -526,6 +529,42 @@ pub fn mesh_region(
         cells: soup,
         summary,
     })
+}
+
+/// A baffle (a triangle with this region on both sides) bare on both sides
+/// would put both sides' copies of its triangles into the cavity shell,
+/// pinched into zero thickness, which the tetrahedra cannot fill: refuse it
+/// and say how to layer it. Layers on one side are enough (the layer stack,
+/// closed at the free edges by its side faces, gives the cavity a body of
+/// non-zero thickness).
+fn check_bare_baffles(
+    lc: &LoadedCase,
+    surface: &Surface,
+    region: &crate::surface::regions::Region,
+    name: &str,
+    wants_layers: &dyn Fn(usize, Side) -> bool,
+) -> anyhow::Result<()> {
+    // `sides` is sorted: a baffle triangle's two sides are neighbours.
+    for w in region.sides.windows(2) {
+        let (t, _) = w[0];
+        if w[1].0 != t {
+            continue;
+        }
+        let p = surface.patch[t as usize] as usize;
+        if !wants_layers(p, Side::Front) && !wants_layers(p, Side::Back) {
+            let c = surface.corners(t as usize);
+            anyhow::bail!(
+                "{}: patch `{}` has region `{name}` on both sides (a zero-thickness baffle, e.g. triangle {t} at ({:.4}, {:.4}, {:.4})) but no layers on either side; give patches.{}.layers (side = \"both\", \"front\" or \"back\")",
+                lc.path.display(),
+                surface.patch_names[p],
+                c[0].x,
+                c[0].y,
+                c[0].z,
+                surface.patch_names[p]
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Per triangle: whether it belongs to an open sheet whose every open edge

@@ -1,0 +1,221 @@
+//! End to end: a zero-thickness plate with free edges inside the fluid box
+//! (a baffle: the fluid on both sides of it). Layers grow on both sides or
+//! on one; the cavity wraps the plate and the layers' side faces at its free
+//! edges. By default the plate becomes internal faces in a face zone; with
+//! `baffle = true` two wall patches, `plate` and `plate_slave`.
+
+mod common;
+
+use common::{assert_mesh_ok, mesh_case};
+use hexdom::config::LoadedCase;
+use hexdom::mesh::quality::{cell_geometry, face_geometry};
+use hexdom::mesh::PolyMesh;
+use std::path::Path;
+
+/// Plate corners: x in [X0, X0 + NX H], y in [Y0, Y0 + NY H], at z = Z. Off
+/// the octree's grid planes, so no octant face is flush with the plate.
+const X0: f64 = -0.33;
+const Y0: f64 = -0.21;
+const Z: f64 = 0.013;
+const H: f64 = 0.1;
+const NX: usize = 6;
+const NY: usize = 4;
+const BOX_MIN: [f64; 3] = [-0.8, -0.6, -0.5];
+const BOX_MAX: [f64; 3] = [0.8, 0.6, 0.5];
+
+/// Writes the plate as ASCII STL (solid `plate`, normals +z) into `dir`:
+/// a grid of NX x NY squares, two triangles each. Returns the file and the
+/// number of triangles.
+fn write_plate(dir: &Path) -> (std::path::PathBuf, usize) {
+    let p = |i: usize, j: usize| [X0 + i as f64 * H, Y0 + j as f64 * H, Z];
+    let mut s = String::from("solid plate\n");
+    let mut n = 0;
+    for i in 0..NX {
+        for j in 0..NY {
+            let (a, b, c, d) = (p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1));
+            for t in [[a, b, c], [a, c, d]] {
+                s += " facet normal 0 0 1\n  outer loop\n";
+                for v in t {
+                    s += &format!("   vertex {:?} {:?} {:?}\n", v[0], v[1], v[2]);
+                }
+                s += "  endloop\n endfacet\n";
+                n += 1;
+            }
+        }
+    }
+    s += "endsolid plate\n";
+    let path = dir.join("plate.stl");
+    std::fs::write(&path, s).unwrap();
+    (path, n)
+}
+
+fn case_text(stl: &Path, layers: &str, baffle: bool) -> String {
+    format!(
+        r#"
+[[geometry]]
+file = "{}"
+
+[patches.plate]
+type = "wall"
+size = 0.1
+baffle = {baffle}
+{layers}
+
+[domain]
+min = {BOX_MIN:?}
+max = {BOX_MAX:?}
+default = {{ name = "box", type = "patch" }}
+
+[sizing]
+max_size = 0.2
+
+[[regions]]
+name = "fluid"
+point = [0.7, 0.5, 0.4]
+"#,
+        stl.display()
+    )
+}
+
+fn box_volume() -> f64 {
+    (0..3).map(|k| BOX_MAX[k] - BOX_MIN[k]).product()
+}
+
+fn total_volume(m: &PolyMesh) -> f64 {
+    let (fc, fa) = face_geometry(m);
+    let (_, vols) = cell_geometry(m, &fc, &fa);
+    vols.iter().sum()
+}
+
+fn patch<'a>(m: &'a PolyMesh, name: &str) -> &'a hexdom::mesh::Patch {
+    m.patches
+        .iter()
+        .find(|p| p.name == name)
+        .unwrap_or_else(|| panic!("no patch {name}"))
+}
+
+/// Sorted vertex coordinates of a face, as a key to compare faces by place.
+fn face_key(m: &PolyMesh, f: usize) -> Vec<[u64; 3]> {
+    let mut k: Vec<[u64; 3]> = m
+        .face(f)
+        .iter()
+        .map(|&v| m.points[v as usize].to_array().map(f64::to_bits))
+        .collect();
+    k.sort_unstable();
+    k
+}
+
+#[test]
+fn plate_layered_both_sides_is_a_face_zone() {
+    let dir = tempfile::tempdir().unwrap();
+    let (stl, n_tri) = write_plate(dir.path());
+    let layers = r#"layers = { count = 1, first_height = 0.03, side = "both" }"#;
+    let s = mesh_case(&case_text(&stl, layers, false), dir.path());
+    let m = &s.mesh;
+    // Every plate triangle is one internal face of the zone; the wall patch
+    // is left empty.
+    let z = m
+        .face_zones
+        .iter()
+        .find(|z| z.name == "plate")
+        .expect("face zone plate");
+    assert_eq!(z.faces.len(), n_tri);
+    assert!(z.faces.iter().all(|&f| (f as usize) < m.n_internal_faces()));
+    assert_eq!(patch(m, "plate").size, 0);
+    // Both sides were layered: two prisms on each plate triangle.
+    assert_eq!(s.regions[0].layer_reports[0].faces_requested, 2 * n_tri);
+    let v = total_volume(m);
+    assert!(
+        ((v - box_volume()) / box_volume()).abs() < 1e-9,
+        "{v} vs {}",
+        box_volume()
+    );
+    assert_mesh_ok(&dir.path().join("case"), &[]);
+}
+
+#[test]
+fn plate_as_master_slave_baffle() {
+    let dir = tempfile::tempdir().unwrap();
+    let (stl, n_tri) = write_plate(dir.path());
+    let layers = r#"layers = { count = 1, first_height = 0.03, side = "both" }"#;
+    let s = mesh_case(&case_text(&stl, layers, true), dir.path());
+    let m = &s.mesh;
+    let (master, slave) = (patch(m, "plate"), patch(m, "plate_slave"));
+    assert_eq!(master.size, n_tri);
+    assert_eq!(slave.size, n_tri);
+    // The two patches cover the same triangles, from opposite sides: the
+    // master's cells lie on the +z side (the triangles' front), so its
+    // outward normals point down.
+    let (_, fa) = face_geometry(m);
+    let mut a: Vec<_> = (master.start..master.start + master.size)
+        .map(|f| face_key(m, f))
+        .collect();
+    let mut b: Vec<_> = (slave.start..slave.start + slave.size)
+        .map(|f| face_key(m, f))
+        .collect();
+    a.sort();
+    b.sort();
+    assert_eq!(a, b);
+    assert!((master.start..master.start + master.size).all(|f| fa[f].z < 0.0));
+    assert!((slave.start..slave.start + slave.size).all(|f| fa[f].z > 0.0));
+    assert!(m.face_zones.iter().all(|z| z.name != "plate"));
+    let v = total_volume(m);
+    assert!(
+        ((v - box_volume()) / box_volume()).abs() < 1e-9,
+        "{v} vs {}",
+        box_volume()
+    );
+    let text = assert_mesh_ok(&dir.path().join("case"), &[]);
+    assert!(text.contains("plate_slave"), "{text}");
+}
+
+#[test]
+fn plate_layered_on_one_side() {
+    let dir = tempfile::tempdir().unwrap();
+    let (stl, n_tri) = write_plate(dir.path());
+    let layers = r#"layers = { count = 1, first_height = 0.03, side = "front" }"#;
+    let s = mesh_case(&case_text(&stl, layers, false), dir.path());
+    let m = &s.mesh;
+    let z = m.face_zones.iter().find(|z| z.name == "plate").unwrap();
+    assert_eq!(z.faces.len(), n_tri);
+    assert_eq!(s.regions[0].layer_reports[0].faces_requested, n_tri);
+    let v = total_volume(m);
+    assert!(((v - box_volume()) / box_volume()).abs() < 1e-9);
+    assert_mesh_ok(&dir.path().join("case"), &[]);
+}
+
+#[test]
+fn bare_baffle_is_refused_with_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let (stl, _) = write_plate(dir.path());
+    let text = case_text(&stl, "", false);
+    let case_file = dir.path().join("case.toml");
+    let lc = LoadedCase::from_str(&text, &case_file).expect("case parses");
+    let opts = hexdom::pipeline::RunOptions {
+        output_dir: Some(dir.path().join("case")),
+        quiet: true,
+    };
+    let e = format!("{:#}", hexdom::pipeline::run(&lc, &opts).unwrap_err());
+    assert!(e.contains("no layers on either side"), "{e}");
+    assert!(e.contains("patches.plate.layers"), "{e}");
+    assert!(!dir.path().join("case").exists());
+}
+
+#[test]
+fn baffle_on_a_symmetry_patch_is_a_config_error() {
+    let text = r#"
+[[geometry]]
+shape = "sphere"
+radius = 0.5
+patch = "s"
+
+[patches.s]
+type = "symmetry"
+baffle = true
+"#;
+    let e = LoadedCase::from_str(text, Path::new("x.toml"))
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(e.contains("patches.s.baffle"), "{e}");
+}
