@@ -271,6 +271,10 @@ pub struct RegionSpec {
     /// Mesh this region (default true); false keeps it out of the mesh.
     #[serde(default = "yes")]
     pub mesh: bool,
+    /// A solid region (conjugate heat transfer): listed under `solid` in
+    /// `constant/regionProperties` with `output.layout = "regions"`.
+    #[serde(default)]
+    pub solid: bool,
 }
 
 /// The boundary-layer stage.

@@ -219,8 +219,7 @@ type = "symmetry"
 baffle = true
 "#;
     let e = LoadedCase::from_str(text, Path::new("x.toml"))
-        .err()
-        .expect("refused")
+        .expect_err("refused")
         .to_string();
     assert!(e.contains("patches.s.baffle"), "{e}");
 }

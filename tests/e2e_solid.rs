@@ -132,6 +132,7 @@ point = [0.75, 0.65, 0.55]
 [[regions]]
 name = "solid"
 point = [0.0, 0.0, 0.0]
+solid = true
 
 [output]
 layout = "{layout}"
@@ -223,8 +224,13 @@ fn cube_in_box_as_two_regions_with_mapped_walls() {
     let s = mesh_case(&case_text(&stl, "regions"), dir.path());
     let case = dir.path().join("case");
     let props = std::fs::read_to_string(case.join("constant/regionProperties")).unwrap();
+    let listed = |kind: &str, name: &str| {
+        props
+            .lines()
+            .any(|l| l.trim().starts_with(kind) && l.contains(&format!("({name})")))
+    };
     assert!(
-        props.contains("fluid") && props.contains("solid"),
+        listed("fluid", "fluid") && listed("solid", "solid"),
         "{props}"
     );
     for (region, other) in [("fluid", "solid"), ("solid", "fluid")] {

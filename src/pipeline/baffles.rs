@@ -27,8 +27,9 @@ pub struct BaffleLabels {
 }
 
 /// Labels the two soup copies of every baffle triangle of the meshed
-/// regions: as internal faces in face zone `NAME` (appended to `zone_names`
-/// if new; `face_zone` gets the zone of those soup faces), or, for patches
+/// regions: as internal faces in face zone `NAME` (`zones` is the face-zone
+/// names and the zone of every soup face; the name is appended if new, the
+/// faces get its zone), or, for patches
 /// with `baffle = true`, as the boundary faces of `NAME` (cells on the front
 /// side) and `NAME_slave` (cells on the back side). Build the mesh with
 /// `BuildOptions::baffle_pairs` so the pairs stay two faces. A triangle met
@@ -41,9 +42,9 @@ pub fn label_baffles(
     targets: &[Target],
     table: &PatchTable,
     soup: &mut CellSoup,
-    zone_names: &mut Vec<String>,
-    face_zone: &mut [u32],
+    zones: &mut (Vec<String>, Vec<u32>),
 ) -> anyhow::Result<Vec<BaffleLabels>> {
+    let (zone_names, face_zone) = zones;
     let meshed = |t: u32, s: Side| targets.iter().any(|g| g.region == set.region_of(t, s));
     let mut tri_of: FxHashMap<[u32; 3], u32> = FxHashMap::default();
     for (t, tri) in surface.triangles.iter().enumerate() {

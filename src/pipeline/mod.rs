@@ -195,17 +195,8 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         soup.append_sharing_points(&rc.cells, |v| if v < n_surface { v } else { v + off }, 0);
         summaries.push(rc.summary);
     }
-    let (mut fz_names, mut face_zone) = join_interfaces(&surface, &set, &targets, &mut soup);
-    for b in baffles::label_baffles(
-        lc,
-        &surface,
-        &set,
-        &targets,
-        &table,
-        &mut soup,
-        &mut fz_names,
-        &mut face_zone,
-    )? {
+    let mut zones = join_interfaces(&surface, &set, &targets, &mut soup);
+    for b in baffles::label_baffles(lc, &surface, &set, &targets, &table, &mut soup, &mut zones)? {
         tracing::info!(
             "baffle {}: {} triangles, {}",
             b.patch,
@@ -217,6 +208,7 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
             }
         );
     }
+    let (fz_names, face_zone) = zones;
     drop_unused_points(&mut soup);
     let zipped = zip::zip_soup(&mut soup);
     let zone_names: Vec<String> = targets.iter().map(|t| t.name.clone()).collect();
@@ -512,7 +504,13 @@ fn write_outputs(lc: &LoadedCase, dir: &std::path::Path, mesh: &PolyMesh) -> any
             openfoam::Format::Ascii
         },
         overwrite: true,
-        solid_regions: vec![],
+        solid_regions: lc
+            .case
+            .regions
+            .iter()
+            .filter(|r| r.solid)
+            .map(|r| r.name.clone())
+            .collect(),
     };
     if out.formats.contains(&Format::Openfoam) {
         match out.layout {
