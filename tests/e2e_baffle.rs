@@ -50,6 +50,10 @@ fn write_plate(dir: &Path) -> (std::path::PathBuf, usize) {
 }
 
 fn case_text(stl: &Path, layers: &str, baffle: bool) -> String {
+    case_text_layout(stl, layers, baffle, "single")
+}
+
+fn case_text_layout(stl: &Path, layers: &str, baffle: bool, layout: &str) -> String {
     format!(
         r#"
 [[geometry]]
@@ -72,6 +76,9 @@ max_size = 0.2
 [[regions]]
 name = "fluid"
 point = [0.7, 0.5, 0.4]
+
+[output]
+layout = "{layout}"
 "#,
         stl.display()
     )
@@ -167,6 +174,28 @@ fn plate_as_master_slave_baffle() {
     );
     let text = assert_mesh_ok(&dir.path().join("case"), &[]);
     assert!(text.contains("plate_slave"), "{text}");
+}
+
+/// The master/slave pair survives the per-region layout (each region's mesh
+/// is rebuilt from its cells there).
+#[test]
+fn master_slave_baffle_in_the_regions_layout() {
+    let dir = tempfile::tempdir().unwrap();
+    let (stl, n_tri) = write_plate(dir.path());
+    let layers = r#"layers = { count = 1, first_height = 0.03, side = "both" }"#;
+    mesh_case(&case_text_layout(&stl, layers, true, "regions"), dir.path());
+    let case = dir.path().join("case");
+    let boundary = std::fs::read_to_string(case.join("constant/fluid/polyMesh/boundary")).unwrap();
+    for name in ["plate", "plate_slave"] {
+        let at = boundary
+            .find(&format!("    {name}\n"))
+            .unwrap_or_else(|| panic!("no patch {name} in {boundary}"));
+        let rest = &boundary[at..];
+        let rest = &rest[rest.find("nFaces").unwrap() + "nFaces".len()..];
+        let n: usize = rest[..rest.find(';').unwrap()].trim().parse().unwrap();
+        assert_eq!(n, n_tri, "{name}");
+    }
+    assert_mesh_ok(&case, &["-region", "fluid"]);
 }
 
 /// Layers on the front side only, the back side bare. Ignored: the frontal
