@@ -27,7 +27,16 @@ const BOX_MAX: [f64; 3] = [0.8, 0.6, 0.5];
 /// a grid of NX x NY squares, two triangles each. Returns the file and the
 /// number of triangles.
 fn write_plate(dir: &Path) -> (std::path::PathBuf, usize) {
-    let p = |i: usize, j: usize| [X0 + i as f64 * H, Y0 + j as f64 * H, Z];
+    write_bent_plate(dir, 0.0)
+}
+
+/// The plate bent along the grid line i = NX / 2 (parallel to y): the
+/// squares past it rise at `slope` (dz/dx).
+fn write_bent_plate(dir: &Path, slope: f64) -> (std::path::PathBuf, usize) {
+    let p = |i: usize, j: usize| {
+        let rise = i.saturating_sub(NX / 2) as f64 * H * slope;
+        [X0 + i as f64 * H, Y0 + j as f64 * H, Z + rise]
+    };
     let mut s = String::from("solid plate\n");
     let mut n = 0;
     for i in 0..NX {
@@ -174,6 +183,26 @@ fn plate_as_master_slave_baffle() {
     );
     let text = assert_mesh_ok(&dir.path().join("case"), &[]);
     assert!(text.contains("plate_slave"), "{text}");
+}
+
+/// A plate bent by 30 degrees along a line across it: the layers on the
+/// two sides meet the bend as a concave and a convex edge. Ignored: three
+/// sliver tetrahedra (aspect up to 1.5e4) join a layer-front edge and a
+/// parallel octant edge 0.16 above it, over the flat part; a tetra-stage
+/// quality problem, reported.
+#[test]
+#[ignore = "tetra: sliver tetrahedra between parallel front and octant edges"]
+fn bent_plate_layered_both_sides() {
+    let dir = tempfile::tempdir().unwrap();
+    let (stl, n_tri) = write_bent_plate(dir.path(), 30f64.to_radians().tan());
+    let layers = r#"layers = { count = 1, first_height = 0.03, side = "both" }"#;
+    let s = mesh_case(&case_text(&stl, layers, false), dir.path());
+    let m = &s.mesh;
+    let z = m.face_zones.iter().find(|z| z.name == "plate").unwrap();
+    assert_eq!(z.faces.len(), n_tri);
+    let v = total_volume(m);
+    assert!(((v - box_volume()) / box_volume()).abs() < 1e-9);
+    assert_mesh_ok(&dir.path().join("case"), &[]);
 }
 
 /// The master/slave pair survives the per-region layout (each region's mesh
