@@ -29,9 +29,9 @@ pub struct BaffleLabels {
 /// Labels the two soup copies of every baffle triangle of the meshed
 /// regions: as internal faces in face zone `NAME` (`zones` is the face-zone
 /// names and the zone of every soup face; the name is appended if new, the
-/// faces get its zone), or, for patches
-/// with `baffle = true`, as the boundary faces of `NAME` (cells on the front
-/// side) and `NAME_slave` (cells on the back side). Build the mesh with
+/// faces get its zone), or, for patches with `baffle = true`, as the
+/// boundary faces of `NAME` (cells on the front side) and `NAME_slave`
+/// (cells on the back side). Build the mesh with
 /// `BuildOptions::baffle_pairs` so the pairs stay two faces. A triangle met
 /// only once (a sheet closed by the domain box, meshed on one side) is left
 /// a wall. Errors when a face zone name is already taken.
