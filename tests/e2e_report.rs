@@ -68,6 +68,15 @@ fn cut_back_layers_are_warned_and_report_json_agrees_with_checkmesh() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(case.join("report.json")).unwrap()).unwrap();
     assert!(case.join("report.png").exists());
+    // Memory per stage: every stage has its peak, none above the run's.
+    let peak = json["peak_memory_bytes"].as_u64().unwrap();
+    let stages = json["stages"].as_array().unwrap();
+    assert!(stages.len() >= 9, "{stages:?}");
+    for st in stages {
+        let p = st["peak_memory_bytes"].as_u64().unwrap();
+        assert!(p > 0 && p <= peak, "{st} vs run peak {peak}");
+    }
+    assert!(s.report.contains("memory: peak"), "{}", s.report);
     // The figures agree with checkMesh's whether or not it passes (the
     // narrow gap still gives a few slivers: see the tetra issue).
     let out = check_mesh(&case, &[]);

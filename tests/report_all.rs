@@ -365,6 +365,7 @@ fn table_fits_a_screen_and_warnings_name_the_patch() {
         stage: s.to_string(),
         seconds: 0.5,
         what: String::new(),
+        peak_bytes: Some(100 << 20),
     })
     .collect();
     let r = RunReport::from_mesh(&m, &q)

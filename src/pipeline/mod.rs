@@ -6,6 +6,7 @@
 //! writers themselves write to a temporary folder renamed at the end, so an
 //! error never leaves a half-written case.
 
+pub mod memory;
 pub mod patches;
 pub mod region;
 pub mod surface_input;
@@ -33,6 +34,21 @@ pub struct StageTime {
     pub stage: String,
     pub seconds: f64,
     pub what: String,
+    /// Peak resident memory while the stage ran (bytes), where known.
+    pub peak_bytes: Option<u64>,
+}
+
+impl StageTime {
+    /// A stage that just ended: its figures and the memory it peaked at
+    /// (which also starts the next stage's measurement).
+    pub fn ended(stage: &str, seconds: f64, what: String) -> StageTime {
+        StageTime {
+            stage: stage.into(),
+            seconds,
+            what,
+            peak_bytes: memory::stage_peak(),
+        }
+    }
 }
 
 /// What a run produced.
@@ -121,11 +137,7 @@ impl Clock {
         self.last = now;
         self.progress
             .line(&format!("{stage:<10} {seconds:7.2} s  {what}"));
-        self.stages.push(StageTime {
-            stage: stage.into(),
-            seconds,
-            what,
-        });
+        self.stages.push(StageTime::ended(stage, seconds, what));
     }
 }
 

@@ -59,11 +59,9 @@ impl Stages<'_> {
         ));
         self.progress
             .running(&format!("[{}] after {stage}", self.summary.name));
-        self.summary.stages.push(StageTime {
-            stage: stage.into(),
-            seconds,
-            what,
-        });
+        self.summary
+            .stages
+            .push(StageTime::ended(stage, seconds, what));
     }
 }
 

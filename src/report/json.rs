@@ -253,6 +253,8 @@ pub struct StageFigure {
     pub stage: String,
     pub seconds: f64,
     pub what: String,
+    /// Peak resident memory while the stage ran, where known.
+    pub peak_memory_bytes: Option<u64>,
 }
 
 impl From<&StageTime> for StageFigure {
@@ -261,6 +263,7 @@ impl From<&StageTime> for StageFigure {
             stage: s.stage.clone(),
             seconds: s.seconds,
             what: s.what.clone(),
+            peak_memory_bytes: s.peak_bytes,
         }
     }
 }
@@ -301,19 +304,9 @@ pub struct RunReport {
     pub warnings: Vec<String>,
 }
 
-/// The process's peak resident set size in bytes (`VmHWM` of
-/// `/proc/self/status`); `None` where that file does not exist.
-pub fn peak_memory_bytes() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: u64 = line
-        .trim_start_matches("VmHWM:")
-        .trim()
-        .trim_end_matches("kB")
-        .trim()
-        .parse()
-        .ok()?;
-    Some(kb * 1024)
+/// Bytes as whole megabytes (MiB), for the table.
+fn megabytes(b: u64) -> String {
+    format!("{:.0} MB", b as f64 / (1024.0 * 1024.0))
 }
 
 /// Volume of a regular tetrahedron of edge `s`.
@@ -419,7 +412,7 @@ impl RunReport {
             quality: QualityFigures::from(quality),
             stages: vec![],
             total_seconds: 0.0,
-            peak_memory_bytes: peak_memory_bytes(),
+            peak_memory_bytes: crate::pipeline::memory::run_peak([]),
             all_tet_estimate: tet_estimate(mesh, &shapes, &volumes),
             tet_fallbacks: vec![],
             warnings: vec![],
@@ -432,6 +425,12 @@ impl RunReport {
     pub fn with_stages(mut self, stages: &[StageTime]) -> RunReport {
         self.stages = stages.iter().map(StageFigure::from).collect();
         self.total_seconds = self.stages.iter().map(|s| s.seconds).sum();
+        self.peak_memory_bytes = crate::pipeline::memory::run_peak(
+            self.stages
+                .iter()
+                .map(|s| s.peak_memory_bytes)
+                .chain([self.peak_memory_bytes]),
+        );
         self
     }
 
@@ -640,16 +639,19 @@ impl fmt::Display for RunReport {
                 format!("FAILS {} checkMesh checks", q.failed_checks.len())
             }
         )?;
-        // Stage times summed over regions, in first-seen order.
-        let mut by_stage: Vec<(&str, f64)> = Vec::new();
+        // Stage times summed over regions and peaks maxed, in first-seen order.
+        let mut by_stage: Vec<(&str, f64, Option<u64>)> = Vec::new();
         for s in &self.stages {
-            match by_stage.iter_mut().find(|(n, _)| *n == s.stage) {
-                Some(e) => e.1 += s.seconds,
-                None => by_stage.push((&s.stage, s.seconds)),
+            match by_stage.iter_mut().find(|(n, _, _)| *n == s.stage) {
+                Some(e) => {
+                    e.1 += s.seconds;
+                    e.2 = e.2.max(s.peak_memory_bytes);
+                }
+                None => by_stage.push((&s.stage, s.seconds, s.peak_memory_bytes)),
             }
         }
         let mut line = String::from("time:");
-        for (name, secs) in &by_stage {
+        for (name, secs, _) in &by_stage {
             let item = format!(" {name} {secs:.2} s,");
             if line.len() + item.len() > 100 {
                 writeln!(f, "{line}")?;
@@ -657,14 +659,27 @@ impl fmt::Display for RunReport {
             }
             line.push_str(&item);
         }
-        let mem = self.peak_memory_bytes.map_or("unknown".to_string(), |b| {
-            format!("{:.0} MB", b as f64 / (1024.0 * 1024.0))
-        });
-        writeln!(
-            f,
-            "{line} total {:.2} s; peak memory {mem}",
-            self.total_seconds
-        )?;
+        writeln!(f, "{line} total {:.2} s", self.total_seconds)?;
+        if let Some(peak) = self.peak_memory_bytes {
+            let mut line = format!(
+                "memory: peak {} ({:.2} KB per cell); by stage:",
+                megabytes(peak),
+                peak as f64 / 1024.0 / self.n_cells.max(1) as f64
+            );
+            for (name, _, p) in &by_stage {
+                if let Some(p) = p {
+                    let item = format!(" {name} {},", megabytes(*p));
+                    if line.len() + item.len() > 100 {
+                        writeln!(f, "{line}")?;
+                        line = String::from("       ");
+                    }
+                    line.push_str(&item);
+                }
+            }
+            writeln!(f, "{}", line.trim_end_matches(','))?;
+        } else {
+            writeln!(f, "memory: unknown (no /proc on this system)")?;
+        }
         let t = &self.all_tet_estimate;
         writeln!(
             f,
