@@ -87,6 +87,11 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
         include_str!("../examples/suboff.toml"),
     ),
     (
+        "suboff_half",
+        "half the SUBOFF hull, cut at its centre plane by a symmetry plane",
+        include_str!("../examples/suboff_half.toml"),
+    ),
+    (
         "building",
         "a CAD-style skyscraper in a wind box, remeshed, 5 layers",
         include_str!("../examples/building.toml"),

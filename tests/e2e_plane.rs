@@ -77,3 +77,81 @@ fn hemisphere_on_a_symmetry_plane() {
     // checkMesh: a symmetryPlane that is not planar is a fatal error there.
     assert_mesh_ok(&dir.path().join("case"), &[]);
 }
+
+/// Issue 7: a closed hull crossing a box plane (SUBOFF cut at its centre
+/// plane y = 0, the usual half-body RANS set-up): clipped there, full layers
+/// up to the plane, the plane's patch flat, the volume that of the box minus
+/// the half hull, and checkMesh passes. Coarser than
+/// `examples/suboff_half.toml` so it runs in seconds.
+const HALF_SUBOFF: &str = r#"
+[[geometry]]
+shape = "suboff"
+patch = "hull"
+
+[patches.hull]
+type = "wall"
+size = 0.08
+layers = { count = 5, first_height = 1e-3, growth = 1.3 }
+
+[domain]
+min = [-4.4, 0.0, -1.6]
+max = [8.7, 1.6, 1.6]
+sides.xmin = { name = "inlet", type = "patch" }
+sides.xmax = { name = "outlet", type = "patch" }
+sides.ymin = { name = "centreplane", type = "symmetryPlane" }
+default = { name = "farfield", type = "patch" }
+
+[sizing]
+max_size = 0.8
+
+[[regions]]
+name = "fluid"
+point = [-4.0, 0.5, 0.0]
+"#;
+
+#[test]
+fn half_suboff_on_its_centre_plane() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = mesh_case(HALF_SUBOFF, dir.path());
+    let m = &s.mesh;
+    let hull = m.patches.iter().find(|p| p.name == "hull").unwrap();
+    let plane = m.patches.iter().find(|p| p.name == "centreplane").unwrap();
+    // Every hull face carries all five layers, up to the plane.
+    assert_eq!(s.quality.shapes.prism, 5 * hull.size);
+    for f in plane.start..plane.start + plane.size {
+        for &v in m.face(f) {
+            assert_eq!(m.points[v as usize].y, 0.0, "plane face {f} leaves y = 0");
+        }
+    }
+    // Hull faces touching the plane exist (the layers reach it).
+    let on_plane = (hull.start..hull.start + hull.size)
+        .filter(|&f| m.face(f).iter().any(|&v| m.points[v as usize].y == 0.0))
+        .count();
+    assert!(on_plane > 0, "no hull face reaches the centre plane");
+    // Volume: the box minus the half hull (the clipped hull closed by the
+    // plane; the plane's own triangles add nothing to the divergence sum
+    // because their points have y = 0 and the sum below is over y-moments).
+    let hull_surface = hexdom::surface::shapes::suboff(0.08, "hull").unwrap();
+    let half = hexdom::surface::clip::clip_to_box(
+        &hull_surface,
+        DVec3::new(-4.4, 0.0, -1.6),
+        DVec3::new(8.7, 1.6, 1.6),
+    )
+    .unwrap()
+    .surface;
+    // Volume of the open half hull closed by y = 0: the flux of (0, y, 0)
+    // through its triangles (zero through the plane itself).
+    let v_half: f64 = (0..half.triangles.len())
+        .map(|t| {
+            let [a, b, c] = half.corners(t);
+            let n = (b - a).cross(c - a) / 2.0;
+            n.y * (a.y + b.y + c.y) / 3.0
+        })
+        .sum();
+    let want = 13.1 * 1.6 * 3.2 - v_half;
+    let (fc, fa) = face_geometry(m);
+    let (_, vols) = cell_geometry(m, &fc, &fa);
+    let v: f64 = vols.iter().sum();
+    assert!(((v - want) / want).abs() < 1e-9, "volume {v} vs {want}");
+    assert_mesh_ok(&dir.path().join("case"), &[]);
+}
