@@ -2,8 +2,17 @@
 //! (`VmHWM`) is read when a stage ends and then reset (`clear_refs` 5), so
 //! each stage's figure is the most the process held while that stage ran,
 //! not the running maximum since start. Linux only; elsewhere `None`.
+//!
+//! Regions are meshed in parallel; there a stage's figure is the process's
+//! peak since the last stage ended in any region (both regions' memory, and
+//! a window that may start after the stage did). The run's peak is exact
+//! either way: every reading also goes into one running maximum.
 
 use std::fs;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// The largest reading so far, over all resets.
+static RUN_PEAK: AtomicU64 = AtomicU64::new(0);
 
 /// Reads the resident high-water mark in bytes since the last reset.
 fn high_water_mark() -> Option<u64> {
@@ -16,7 +25,9 @@ fn high_water_mark() -> Option<u64> {
         .trim()
         .parse()
         .ok()?;
-    Some(kb * 1024)
+    let bytes = kb * 1024;
+    RUN_PEAK.fetch_max(bytes, Ordering::Relaxed);
+    Some(bytes)
 }
 
 /// The peak resident memory since the previous call (or since start), and
@@ -29,9 +40,10 @@ pub fn stage_peak() -> Option<u64> {
     Some(peak)
 }
 
-/// The peak resident memory of the whole run so far: the largest of the
-/// stages' figures and the mark since the last reset.
+/// The peak resident memory of the process so far (over every reset), or
+/// the largest of `stage_peaks` if that is higher.
 pub fn run_peak(stage_peaks: impl IntoIterator<Item = Option<u64>>) -> Option<u64> {
-    let now = high_water_mark();
-    stage_peaks.into_iter().chain([now]).flatten().max()
+    high_water_mark()?;
+    let all = RUN_PEAK.load(Ordering::Relaxed);
+    stage_peaks.into_iter().flatten().chain([all]).max()
 }

@@ -193,9 +193,22 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     soup.points = surface.points.clone();
     let n_surface = surface.points.len() as u32;
     let mut summaries = Vec::new();
-    for (zone, t) in targets.iter().enumerate() {
-        let rc = region::mesh_region(lc, &surface, &set, t, &table, zone as u32, &clock.progress)
-            .with_context(|| format!("meshing region `{}`", t.name))?;
+    // Regions are independent: meshed in parallel, merged in their order
+    // (so the output does not depend on which finishes first).
+    let meshed: Vec<anyhow::Result<region::RegionCells>> = {
+        use rayon::prelude::*;
+        let progress = &clock.progress;
+        targets
+            .par_iter()
+            .enumerate()
+            .map(|(zone, t)| {
+                region::mesh_region(lc, &surface, &set, t, &table, zone as u32, progress)
+                    .with_context(|| format!("meshing region `{}`", t.name))
+            })
+            .collect()
+    };
+    for rc in meshed {
+        let rc = rc?;
         for st in &rc.summary.stages {
             clock.stages.push(st.clone());
         }
