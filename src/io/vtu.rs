@@ -9,8 +9,6 @@
 use super::IoError;
 use crate::mesh::polymesh::PolyMesh;
 use crate::mesh::quality::{cell_shapes, CellShape, Metrics};
-use base64::Engine as _;
-use std::fmt::Write as _;
 use std::io::Write;
 use std::path::Path;
 
@@ -205,43 +203,121 @@ fn vtk_shape(faces: &[Vec<u32>]) -> Option<(u8, Vec<u32>)> {
     }
 }
 
-struct Arrays {
-    xml: String,
-    appended: Vec<u8>,
-    enc: Encoding,
+/// The data of one array, borrowed from where it already is: written
+/// little-endian straight into the file, never copied whole.
+enum Data<'a> {
+    Points(&'a [crate::geom::DVec3]),
+    I64(&'a [i64]),
+    U8(&'a [u8]),
+    F64(&'a [f64]),
+    I32(&'a [i32]),
 }
 
-impl Arrays {
-    fn add(&mut self, ty: &str, name: &str, ncomp: usize, data: &[u8]) {
-        let comp = if ncomp > 1 {
-            format!(" NumberOfComponents=\"{ncomp}\"")
-        } else {
-            String::new()
-        };
-        let mut block = (data.len() as u64).to_le_bytes().to_vec();
-        block.extend_from_slice(data);
-        match self.enc {
-            Encoding::Raw => {
-                let _ = writeln!(
-                    self.xml,
-                    "        <DataArray type=\"{ty}\" Name=\"{name}\"{comp} format=\"appended\" offset=\"{}\"/>",
-                    self.appended.len()
-                );
-                self.appended.extend_from_slice(&block);
+impl Data<'_> {
+    fn n_bytes(&self) -> usize {
+        match self {
+            Data::Points(v) => v.len() * 24,
+            Data::I64(v) => v.len() * 8,
+            Data::U8(v) => v.len(),
+            Data::F64(v) => v.len() * 8,
+            Data::I32(v) => v.len() * 4,
+        }
+    }
+
+    /// Writes the values little-endian, a chunk at a time.
+    fn write_le(&self, w: &mut impl Write) -> std::io::Result<()> {
+        let mut buf: Vec<u8> = Vec::with_capacity(1 << 16);
+        let put = |w: &mut dyn Write, bytes: &[u8], buf: &mut Vec<u8>| {
+            buf.extend_from_slice(bytes);
+            if buf.len() >= 1 << 16 {
+                w.write_all(buf)?;
+                buf.clear();
             }
-            Encoding::Base64 => {
-                let _ = writeln!(
-                    self.xml,
-                    "        <DataArray type=\"{ty}\" Name=\"{name}\"{comp} format=\"binary\">\n          {}\n        </DataArray>",
-                    base64::engine::general_purpose::STANDARD.encode(&block)
-                );
+            Ok::<(), std::io::Error>(())
+        };
+        match self {
+            Data::Points(v) => {
+                for p in v.iter() {
+                    for x in [p.x, p.y, p.z] {
+                        put(w, &x.to_le_bytes(), &mut buf)?;
+                    }
+                }
+            }
+            Data::I64(v) => {
+                for x in v.iter() {
+                    put(w, &x.to_le_bytes(), &mut buf)?;
+                }
+            }
+            Data::U8(v) => put(w, v, &mut buf)?,
+            Data::F64(v) => {
+                for x in v.iter() {
+                    put(w, &x.to_le_bytes(), &mut buf)?;
+                }
+            }
+            Data::I32(v) => {
+                for x in v.iter() {
+                    put(w, &x.to_le_bytes(), &mut buf)?;
+                }
             }
         }
+        w.write_all(&buf)
     }
 }
 
-fn le_i64(v: &[i64]) -> Vec<u8> {
-    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+/// One `<DataArray>`: VTK type, name, components, data.
+struct Array<'a> {
+    ty: &'static str,
+    name: String,
+    ncomp: usize,
+    data: Data<'a>,
+}
+
+/// Writes the `<DataArray>` elements of one section. Base64: the data
+/// inline, encoded as they stream out. Raw: a reference into the appended
+/// block, whose running length `appended` grows by each array's block.
+fn write_arrays(
+    w: &mut impl Write,
+    arrays: &[Array],
+    enc: Encoding,
+    appended: &mut usize,
+) -> std::io::Result<()> {
+    for a in arrays {
+        let comp = if a.ncomp > 1 {
+            format!(" NumberOfComponents=\"{}\"", a.ncomp)
+        } else {
+            String::new()
+        };
+        match enc {
+            Encoding::Raw => {
+                writeln!(
+                    w,
+                    "        <DataArray type=\"{}\" Name=\"{}\"{comp} format=\"appended\" offset=\"{appended}\"/>",
+                    a.ty, a.name
+                )?;
+                *appended += 8 + a.data.n_bytes();
+            }
+            Encoding::Base64 => {
+                write!(
+                    w,
+                    "        <DataArray type=\"{}\" Name=\"{}\"{comp} format=\"binary\">\n          ",
+                    a.ty, a.name
+                )?;
+                // One base64 stream over the length header and the data, as
+                // VTK reads it.
+                {
+                    let mut enc = base64::write::EncoderWriter::new(
+                        &mut *w,
+                        &base64::engine::general_purpose::STANDARD,
+                    );
+                    enc.write_all(&(a.data.n_bytes() as u64).to_le_bytes())?;
+                    a.data.write_le(&mut enc)?;
+                    enc.finish()?;
+                }
+                writeln!(w, "\n        </DataArray>")?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Writes `mesh` as a `.vtu` file at `path` with the given cell data
@@ -297,60 +373,88 @@ pub fn write_vtu(
         offsets.push(connectivity.len() as i64);
     }
 
-    let mut arrays = Arrays {
-        xml: String::new(),
-        appended: Vec::new(),
-        enc,
-    };
-    let mut xml = String::new();
-    xml.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <UnstructuredGrid>\n");
-    let _ = writeln!(
-        xml,
-        "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
-        mesh.points.len(),
-        mesh.n_cells
-    );
-    let pts: Vec<u8> = mesh
-        .points
-        .iter()
-        .flat_map(|p| [p.x, p.y, p.z])
-        .flat_map(|x| x.to_le_bytes())
-        .collect();
-    arrays.add("Float64", "Points", 3, &pts);
-    xml.push_str("      <Points>\n");
-    xml.push_str(&std::mem::take(&mut arrays.xml));
-    xml.push_str("      </Points>\n      <Cells>\n");
-    arrays.add("Int64", "connectivity", 1, &le_i64(&connectivity));
-    arrays.add("Int64", "offsets", 1, &le_i64(&offsets));
-    arrays.add("UInt8", "types", 1, &types);
+    let point_arrays = [Array {
+        ty: "Float64",
+        name: "Points".into(),
+        ncomp: 3,
+        data: Data::Points(&mesh.points),
+    }];
+    let mut cell_arrays = vec![
+        Array {
+            ty: "Int64",
+            name: "connectivity".into(),
+            ncomp: 1,
+            data: Data::I64(&connectivity),
+        },
+        Array {
+            ty: "Int64",
+            name: "offsets".into(),
+            ncomp: 1,
+            data: Data::I64(&offsets),
+        },
+        Array {
+            ty: "UInt8",
+            name: "types".into(),
+            ncomp: 1,
+            data: Data::U8(&types),
+        },
+    ];
     if any_poly {
-        arrays.add("Int64", "faces", 1, &le_i64(&face_stream));
-        arrays.add("Int64", "faceoffsets", 1, &le_i64(&face_offsets));
+        cell_arrays.push(Array {
+            ty: "Int64",
+            name: "faces".into(),
+            ncomp: 1,
+            data: Data::I64(&face_stream),
+        });
+        cell_arrays.push(Array {
+            ty: "Int64",
+            name: "faceoffsets".into(),
+            ncomp: 1,
+            data: Data::I64(&face_offsets),
+        });
     }
-    xml.push_str(&std::mem::take(&mut arrays.xml));
-    xml.push_str("      </Cells>\n      <CellData>\n");
-    for a in cell_data {
-        match &a.values {
-            CellValues::F64(v) => {
-                let b: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
-                arrays.add("Float64", &a.name, 1, &b)
-            }
-            CellValues::I32(v) => {
-                let b: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
-                arrays.add("Int32", &a.name, 1, &b)
-            }
-        }
-    }
-    xml.push_str(&std::mem::take(&mut arrays.xml));
-    xml.push_str("      </CellData>\n    </Piece>\n  </UnstructuredGrid>\n");
+    let data_arrays: Vec<Array> = cell_data
+        .iter()
+        .map(|a| match &a.values {
+            CellValues::F64(v) => Array {
+                ty: "Float64",
+                name: a.name.clone(),
+                ncomp: 1,
+                data: Data::F64(v),
+            },
+            CellValues::I32(v) => Array {
+                ty: "Int32",
+                name: a.name.clone(),
+                ncomp: 1,
+                data: Data::I32(v),
+            },
+        })
+        .collect();
 
     let file = std::fs::File::create(path).map_err(|e| IoError::io(path, e))?;
-    let mut w = std::io::BufWriter::new(file);
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
     let mut body = || -> std::io::Result<()> {
-        w.write_all(xml.as_bytes())?;
+        w.write_all(b"<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <UnstructuredGrid>\n")?;
+        writeln!(
+            w,
+            "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
+            mesh.points.len(),
+            mesh.n_cells
+        )?;
+        let mut appended = 0usize;
+        w.write_all(b"      <Points>\n")?;
+        write_arrays(&mut w, &point_arrays, enc, &mut appended)?;
+        w.write_all(b"      </Points>\n      <Cells>\n")?;
+        write_arrays(&mut w, &cell_arrays, enc, &mut appended)?;
+        w.write_all(b"      </Cells>\n      <CellData>\n")?;
+        write_arrays(&mut w, &data_arrays, enc, &mut appended)?;
+        w.write_all(b"      </CellData>\n    </Piece>\n  </UnstructuredGrid>\n")?;
         if enc == Encoding::Raw {
             w.write_all(b"  <AppendedData encoding=\"raw\">\n   _")?;
-            w.write_all(&arrays.appended)?;
+            for a in point_arrays.iter().chain(&cell_arrays).chain(&data_arrays) {
+                w.write_all(&(a.data.n_bytes() as u64).to_le_bytes())?;
+                a.data.write_le(&mut w)?;
+            }
             w.write_all(b"\n  </AppendedData>\n")?;
         }
         w.write_all(b"</VTKFile>\n")?;
