@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{check_mesh, figure_after, mesh_case};
+use common::{assert_report_agrees, mesh_case};
 
 const TWO_SPHERES: &str = r#"
 [[geometry]]
@@ -59,14 +59,9 @@ fn cut_back_layers_are_warned_and_report_json_agrees_with_checkmesh() {
         "{warned:?}"
     );
     assert!(warned.iter().all(|l| l.contains("faces")), "{warned:?}");
-    assert!(
-        s.report.lines().count() < 40,
-        "report longer than a screen:\n{}",
-        s.report
-    );
-
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(case.join("report.json")).unwrap()).unwrap();
+    // The figures agree with checkMesh's whether or not it passes (the
+    // narrow gap still gives a few slivers: see the tetra issue).
+    let json = assert_report_agrees(&s, &case);
     assert!(case.join("report.png").exists());
     // Memory per stage: every stage has its peak, none above the run's.
     let peak = json["peak_memory_bytes"].as_u64().unwrap();
@@ -77,26 +72,4 @@ fn cut_back_layers_are_warned_and_report_json_agrees_with_checkmesh() {
         assert!(p > 0 && p <= peak, "{st} vs run peak {peak}");
     }
     assert!(s.report.contains("memory: peak"), "{}", s.report);
-    // The figures agree with checkMesh's whether or not it passes (the
-    // narrow gap still gives a few slivers: see the tetra issue).
-    let out = check_mesh(&case, &[]);
-    assert_eq!(
-        out.contains("Mesh OK"),
-        json["quality"]["mesh_ok"].as_bool().unwrap(),
-        "{out}"
-    );
-    let cells = figure_after(&out, "cells:").unwrap();
-    assert_eq!(json["n_cells"].as_u64().unwrap() as f64, cells);
-    let non_ortho = figure_after(&out, "Mesh non-orthogonality Max:").unwrap();
-    let mine = json["quality"]["max_non_ortho"].as_f64().unwrap();
-    assert!(
-        (mine - non_ortho).abs() <= 1e-4 * non_ortho,
-        "{mine} vs checkMesh {non_ortho}"
-    );
-    let skew = figure_after(&out, "Max skewness =").unwrap();
-    let mine = json["quality"]["max_skewness"].as_f64().unwrap();
-    assert!(
-        (mine - skew).abs() <= 1e-4 * skew.max(1.0),
-        "{mine} vs checkMesh {skew}"
-    );
 }

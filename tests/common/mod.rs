@@ -54,3 +54,44 @@ pub fn figure_after(text: &str, key: &str) -> Option<f64> {
         .filter(|s| !s.is_empty())
         .find_map(|s| s.trim_end_matches([',', ')', '.']).parse().ok())
 }
+
+/// Asserts that a run's report fits a screen and that its figures (Mesh OK,
+/// cells, max non-orthogonality, max skewness) agree with `report.json`
+/// and with checkMesh's output on the written case. Returns report.json.
+pub fn assert_report_agrees(s: &Summary, case: &Path) -> serde_json::Value {
+    assert!(
+        s.report.lines().count() < 40,
+        "report longer than a screen:\n{}",
+        s.report
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(case.join("report.json")).unwrap()).unwrap();
+    let out = check_mesh(case, &[]);
+    let ok = out.contains("Mesh OK");
+    assert_eq!(ok, json["quality"]["mesh_ok"].as_bool().unwrap(), "{out}");
+    assert_eq!(ok, s.report.contains("Mesh OK"), "{}", s.report);
+    let cells = figure_after(&out, "cells:").unwrap();
+    assert_eq!(json["n_cells"].as_u64().unwrap() as f64, cells);
+    assert!(s
+        .report
+        .contains(&format!("mesh: {} cells", s.mesh.n_cells)));
+    for (key, label) in [
+        ("max_non_ortho", "Mesh non-orthogonality Max:"),
+        ("max_skewness", "Max skewness ="),
+    ] {
+        let theirs = figure_after(&out, label).unwrap();
+        let mine = json["quality"][key].as_f64().unwrap();
+        assert!(
+            (mine - theirs).abs() <= 1e-4 * theirs.max(1.0),
+            "{key}: {mine} vs checkMesh {theirs}"
+        );
+        // The table prints the same figure, as checkMesh formats it.
+        let shown = hexdom::mesh::quality::g(mine);
+        assert!(
+            s.report.contains(&shown),
+            "{key} {shown} not in:\n{}",
+            s.report
+        );
+    }
+    json
+}
