@@ -140,6 +140,8 @@ pub fn run() -> anyhow::Result<i32> {
                 .with_context(|| format!("reading the mesh of case {}", case.display()))?;
             let report = crate::mesh::quality::QualityReport::new(&mesh);
             println!("{report}");
+            let metrics = crate::mesh::quality::Metrics::compute(&mesh);
+            print!("{}", crate::mesh::hotspots::hotspots(&mesh, &metrics, 8));
             Ok(if report.failed_hard_checks().is_empty() {
                 0
             } else {

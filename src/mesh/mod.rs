@@ -3,6 +3,7 @@
 
 pub mod builder;
 pub mod cells;
+pub mod hotspots;
 pub mod polymesh;
 pub mod quality;
 pub mod split;
