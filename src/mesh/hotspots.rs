@@ -98,7 +98,7 @@ pub fn hotspots(mesh: &PolyMesh, metrics: &Metrics, n_worst: usize) -> Hotspots 
             shapes: pair,
         });
     }
-    pairs.sort_by(|p, q| q.over.cmp(&p.over));
+    pairs.sort_by_key(|p| std::cmp::Reverse(p.over));
     bad.sort_by(|p, q| q.degrees.total_cmp(&p.degrees).then(p.face.cmp(&q.face)));
     bad.truncate(n_worst);
     Hotspots { pairs, worst: bad }
