@@ -87,6 +87,11 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
         include_str!("../examples/suboff.toml"),
     ),
     (
+        "suboff_half",
+        "half the SUBOFF hull, cut at its centre plane by a symmetry plane",
+        include_str!("../examples/suboff_half.toml"),
+    ),
+    (
         "building",
         "a CAD-style skyscraper in a wind box, remeshed, 5 layers",
         include_str!("../examples/building.toml"),
@@ -135,6 +140,8 @@ pub fn run() -> anyhow::Result<i32> {
                 .with_context(|| format!("reading the mesh of case {}", case.display()))?;
             let report = crate::mesh::quality::QualityReport::new(&mesh);
             println!("{report}");
+            let metrics = crate::mesh::quality::Metrics::compute(&mesh);
+            print!("{}", crate::mesh::hotspots::hotspots(&mesh, &metrics, 8));
             Ok(if report.failed_hard_checks().is_empty() {
                 0
             } else {

@@ -7,6 +7,7 @@
 //! error never leaves a half-written case.
 
 pub mod baffles;
+pub mod memory;
 pub mod patches;
 pub mod region;
 pub mod surface_input;
@@ -34,6 +35,21 @@ pub struct StageTime {
     pub stage: String,
     pub seconds: f64,
     pub what: String,
+    /// Peak resident memory while the stage ran (bytes), where known.
+    pub peak_bytes: Option<u64>,
+}
+
+impl StageTime {
+    /// A stage that just ended: its figures and the memory it peaked at
+    /// (which also starts the next stage's measurement).
+    pub fn ended(stage: &str, seconds: f64, what: String) -> StageTime {
+        StageTime {
+            stage: stage.into(),
+            seconds,
+            what,
+            peak_bytes: memory::stage_peak(),
+        }
+    }
 }
 
 /// What a run produced.
@@ -122,11 +138,7 @@ impl Clock {
         self.last = now;
         self.progress
             .line(&format!("{stage:<10} {seconds:7.2} s  {what}"));
-        self.stages.push(StageTime {
-            stage: stage.into(),
-            seconds,
-            what,
-        });
+        self.stages.push(StageTime::ended(stage, seconds, what));
     }
 }
 
@@ -182,9 +194,22 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     soup.points = surface.points.clone();
     let n_surface = surface.points.len() as u32;
     let mut summaries = Vec::new();
-    for (zone, t) in targets.iter().enumerate() {
-        let rc = region::mesh_region(lc, &surface, &set, t, &table, zone as u32, &clock.progress)
-            .with_context(|| format!("meshing region `{}`", t.name))?;
+    // Regions are independent: meshed in parallel, merged in their order
+    // (so the output does not depend on which finishes first).
+    let meshed: Vec<anyhow::Result<region::RegionCells>> = {
+        use rayon::prelude::*;
+        let progress = &clock.progress;
+        targets
+            .par_iter()
+            .enumerate()
+            .map(|(zone, t)| {
+                region::mesh_region(lc, &surface, &set, t, &table, zone as u32, progress)
+                    .with_context(|| format!("meshing region `{}`", t.name))
+            })
+            .collect()
+    };
+    for rc in meshed {
+        let rc = rc?;
         for st in &rc.summary.stages {
             clock.stages.push(st.clone());
         }
