@@ -86,7 +86,9 @@ fn check(
             rep.min_angle_away_from_corners_deg
         );
     }
-    // Edge lengths.
+    // Edge lengths: against the uniform target, recomputed here; where the
+    // input's local feature size capped the target (size sources), against
+    // the capped target, as the report measures them.
     let em = EdgeMap::build(&out.triangles);
     let within = em
         .ends
@@ -97,9 +99,22 @@ fn check(
         })
         .count() as f64
         / em.n_edges() as f64;
+    println!(
+        "{name}: {:.1}% of edges within [0.7, 1.4] of the uniform target, {:.1}% of the capped target ({} size sources)",
+        100.0 * within,
+        100.0 * rep.edges_within_target,
+        rep.size_sources
+    );
+    if rep.size_sources == 0 {
+        assert!(
+            within >= 0.95,
+            "{name}: {within} of edges within [0.7, 1.4]"
+        );
+    }
     assert!(
-        within >= 0.95,
-        "{name}: {within} of edges within [0.7, 1.4]"
+        rep.edges_within_target >= 0.95,
+        "{name}: {} of edges within [0.7, 1.4] of the capped target",
+        rep.edges_within_target
     );
     // Sharp edges: every output sharp edge lies on input sharp edges, and
     // every input sharp edge is covered by output sharp edges.
@@ -187,16 +202,52 @@ fn building_slivers_to_a_hundredth() {
     check("building", &input, 0.01, 0.01, false);
 }
 
-/// Known failure: the building has parallel sharp edges 0.0007–0.003
-/// apart (ledges, the crown), far below the 0.01 target; keeping both
-/// curves with target-sized triangles between them forces slivers (min
-/// angle about 1°, ~7% of triangles near such strips), and their normals
-/// make a few creases off the input's and soften a few input creases below
-/// 30° (an input crease point 2e-4 from any output crease). Needs a size field that follows the
-/// local feature size.
+/// Known failure, and not only of this remesher: six of the spire's
+/// twelve ridges are sharp (dihedral just over 30°) and meet at its apex,
+/// where the whole spire's angle sum is 6.9°; every face between two of
+/// them is a ~1.2° wedge at the apex, so any mesh that keeps all sharp
+/// edges has a triangle of at most ~1.2° there. Off the spire the ledge
+/// round the podium top (0.00075 wide, 0.075 × target) leaves ~4° slivers,
+/// which the feature-size cap raises (see `building_ledge_with_size_cap`).
 #[test]
-#[ignore = "known failure: sub-target strips between parallel feature curves"]
+#[ignore = "known failure: 1.2° wedges between sharp spire ridges at the apex"]
 fn building_angles() {
     let input = geometry("building_wtc2.obj.gz");
     check("building", &input, 0.01, 0.01, true);
+}
+
+/// Smallest angle of the output triangles with every vertex within `dz`
+/// of height `z`.
+fn min_angle_near_height(s: &Surface, z: f64, dz: f64) -> f64 {
+    (0..s.triangles.len())
+        .filter(|&t| s.corners(t).iter().all(|p| (p.z - z).abs() < dz))
+        .map(|t| {
+            let [a, b, c] = s.corners(t);
+            min_angle_deg(a, b, c)
+        })
+        .fold(180.0, f64::min)
+}
+
+/// The ledge round the top of the podium (z = 0.111383) is 0.00075 wide:
+/// at the uniform target its triangles must span it as slivers; with the
+/// target capped by the distance between its two feature curves they are
+/// graded down to the ledge's width and keep far better angles.
+#[test]
+fn building_ledge_with_size_cap() {
+    let input = geometry("building_wtc2.obj.gz");
+    let z = 0.111383;
+    let mut params = RemeshParams::uniform(&input, 0.01);
+    let (plain, _) = remesh(&input, &params).expect("remesh");
+    params.cap_by_feature_size = true;
+    let (capped, rep) = remesh(&input, &params).expect("remesh");
+    println!("building, capped:\n{rep}");
+    let (a0, a1) = (
+        min_angle_near_height(&plain, z, 0.003),
+        min_angle_near_height(&capped, z, 0.003),
+    );
+    println!("ledge min angle: {a0:.1}° uniform target, {a1:.1}° capped");
+    assert!(rep.size_sources > 0);
+    assert!(a1 >= 15.0 && a1 > a0 + 5.0, "ledge min angle {a0} -> {a1}");
+    assert!(Topology::build(&capped).is_closed_manifold());
+    assert!(self_intersections(&capped).is_empty());
 }

@@ -20,6 +20,12 @@ use glam::DVec3;
 /// primitives (distance ∞) never count as found.
 const FAR: f64 = 1e150;
 
+/// A search radius just above the distance √`d2` of a known candidate, so
+/// that rounding never makes the search miss that candidate.
+fn bound(d2: f64) -> f64 {
+    d2.sqrt() * (1.0 + 1e-9) + 1e-300
+}
+
 /// What a vertex may do.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {
@@ -177,33 +183,49 @@ impl Projector {
         }
     }
 
-    /// Closest point to `p` on the original triangles of `patch`.
-    pub fn onto_patch(&self, p: DVec3, patch: u32) -> Option<DVec3> {
-        self.tri_bvh
-            .nearest(p, FAR, |i| {
-                if self.tri_patch[i as usize] != patch {
-                    return f64::INFINITY;
-                }
-                let [a, b, c] = self.tris[i as usize];
-                closest_point(p, a, b, c).distance_squared(p)
-            })
-            .map(|(i, _)| {
-                let [a, b, c] = self.tris[i as usize];
-                closest_point(p, a, b, c)
-            })
+    /// Closest point to `p` on the original triangles of `patch`. `hint`
+    /// is an input triangle near `p` (or `NONE`): its distance bounds the
+    /// search, which then visits only a few nodes; it is set to the
+    /// triangle found.
+    pub fn onto_patch(&self, p: DVec3, patch: u32, hint: &mut u32) -> Option<DVec3> {
+        let d2 = |i: u32| {
+            if self.tri_patch[i as usize] != patch {
+                return f64::INFINITY;
+            }
+            let [a, b, c] = self.tris[i as usize];
+            closest_point(p, a, b, c).distance_squared(p)
+        };
+        let h = *hint;
+        let valid = h != NONE && (h as usize) < self.tris.len() && d2(h).is_finite();
+        let radius = if valid { bound(d2(h)) } else { FAR };
+        let (i, _) = self
+            .tri_bvh
+            .nearest(p, radius, d2)
+            .or_else(|| valid.then_some((h, 0.0)))?;
+        *hint = i;
+        let [a, b, c] = self.tris[i as usize];
+        Some(closest_point(p, a, b, c))
     }
 
-    /// Closest point to `p` on the original segments of curve `curve`.
-    pub fn onto_curve(&self, p: DVec3, curve: u32) -> Option<DVec3> {
-        self.seg_bvh
-            .nearest(p, FAR, |i| {
-                let (s, c) = self.segs[i as usize];
-                if c != curve {
-                    return f64::INFINITY;
-                }
-                closest_on_segment(p, s).distance_squared(p)
-            })
-            .map(|(i, _)| closest_on_segment(p, self.segs[i as usize].0))
+    /// Closest point to `p` on the original segments of curve `curve`;
+    /// `hint` as for [`Self::onto_patch`], over segments.
+    pub fn onto_curve(&self, p: DVec3, curve: u32, hint: &mut u32) -> Option<DVec3> {
+        let d2 = |i: u32| {
+            let (s, c) = self.segs[i as usize];
+            if c != curve {
+                return f64::INFINITY;
+            }
+            closest_on_segment(p, s).distance_squared(p)
+        };
+        let h = *hint;
+        let valid = h != NONE && (h as usize) < self.segs.len() && d2(h).is_finite();
+        let radius = if valid { bound(d2(h)) } else { FAR };
+        let (i, _) = self
+            .seg_bvh
+            .nearest(p, radius, d2)
+            .or_else(|| valid.then_some((h, 0.0)))?;
+        *hint = i;
+        Some(closest_on_segment(p, self.segs[i as usize].0))
     }
 
     /// Distance from `p` to the nearest original triangle of any patch.

@@ -137,26 +137,10 @@ impl HalfEdgeMesh {
         if start == NONE {
             return;
         }
-        // Rotate back (h → next(twin h)) to the fan's first half-edge.
+        // Walk forward (h → twin(prev h)) from the stored half-edge; an
+        // interior fan closes in one pass. Only a border fan, which stops
+        // at its face-less half-edge, needs the part before `start` too.
         let mut h = start;
-        let mut steps = 0usize;
-        loop {
-            let t = h ^ 1;
-            if self.face(t) == NONE {
-                break;
-            }
-            let g = self.next(t);
-            if g == start {
-                break;
-            }
-            h = g;
-            steps += 1;
-            debug_assert!(
-                steps < 100_000,
-                "half-edge fan of vertex {v} does not close"
-            );
-        }
-        let first = h;
         loop {
             out.push(h);
             debug_assert!(
@@ -166,12 +150,29 @@ impl HalfEdgeMesh {
             if self.face(h) == NONE {
                 break;
             }
-            let g = self.prev(h) ^ 1;
-            if g == first {
+            h = self.prev(h) ^ 1;
+            if h == start {
+                return;
+            }
+        }
+        // Border: rotate back (h → next(twin h)) from `start` to the fan's
+        // first half-edge, then put that part in front.
+        let n_fwd = out.len();
+        let mut h = start;
+        loop {
+            let t = h ^ 1;
+            if self.face(t) == NONE {
                 break;
             }
-            h = g;
+            h = self.next(t);
+            out.push(h);
+            debug_assert!(
+                out.len() < 100_000,
+                "half-edge fan of vertex {v} does not close"
+            );
         }
+        out[n_fwd..].reverse();
+        out.rotate_left(n_fwd);
     }
 
     /// True when `v` lies on the border of the mesh.
@@ -367,9 +368,8 @@ impl HalfEdgeMesh {
         // The faces beside the two opposite corners must not collapse to a
         // double edge: c and d keep at least three neighbours.
         for v in [c, d] {
-            let mut s = Vec::new();
-            self.outgoing(v, &mut s);
-            if s.len() <= 3 {
+            self.outgoing(v, s2);
+            if s2.len() <= 3 {
                 return false;
             }
         }

@@ -12,6 +12,7 @@ pub mod features;
 pub mod halfedge;
 pub mod ops;
 pub mod report;
+pub mod sizing;
 
 pub use report::RemeshReport;
 
@@ -32,15 +33,21 @@ pub struct RemeshParams {
     pub feature_angle_deg: f64,
     /// Rounds of split / collapse / flip / relax.
     pub iterations: usize,
+    /// Cap the target by the input's local feature size (feature curves
+    /// closer together than the target, see `sizing`): keeps good angles
+    /// in narrow strips at the price of many more, smaller triangles there.
+    pub cap_by_feature_size: bool,
 }
 
 impl RemeshParams {
-    /// Every patch of `surface` to `size`, feature angle 30°, 10 rounds.
+    /// Every patch of `surface` to `size`, feature angle 30°, 10 rounds,
+    /// no feature-size cap.
     pub fn uniform(surface: &Surface, size: f64) -> Self {
         RemeshParams {
             target_size_per_patch: vec![Some(size); surface.patch_names.len()],
             feature_angle_deg: 30.0,
             iterations: 10,
+            cap_by_feature_size: false,
         }
     }
 }
@@ -126,6 +133,28 @@ pub fn remesh_sized(
             .collect(),
         feats.segments.clone(),
     );
+    // Cap the target where features run closer than it or the surface is
+    // thinner than it: target-sized triangles there cannot keep good angles.
+    let base_target = |p: DVec3, patch: u32| match size {
+        Some(s) => s(p),
+        None => patch_target[patch as usize],
+    };
+    let sel_corners: Vec<[DVec3; 3]> = sel_tris
+        .iter()
+        .map(|&t| surface.corners(t as usize))
+        .collect();
+    let tri_target: Vec<f64> = sel_tris
+        .iter()
+        .zip(&sel_corners)
+        .map(|(&t, c)| base_target((c[0] + c[1] + c[2]) / 3.0, surface.patch[t as usize]))
+        .collect();
+    let seg_points: Vec<[DVec3; 2]> = feats.segments.iter().map(|(s, _)| *s).collect();
+    let local = if params.cap_by_feature_size {
+        sizing::LocalSize::build(&sel_corners, &tri_target, &seg_points)
+    } else {
+        sizing::LocalSize::build(&[], &[], &[])
+    };
+    rep.size_sources = local.len();
     let mut r = ops::Remesher::new(
         hm,
         f_patch,
@@ -136,11 +165,13 @@ pub fn remesh_sized(
         size,
         cos_feature,
     );
+    r.local = (!local.is_empty()).then_some(&local);
     let counts = r.run(params.iterations);
     rep.splits = counts.splits;
     rep.collapses = counts.collapses;
     rep.flips = counts.flips;
     rep.moves = counts.moves;
+    rep.rounds = counts.rounds;
 
     // Assemble: untouched triangles on their input vertices, border
     // (frozen) vertices of the remeshed part back onto their input ids.
@@ -195,10 +226,7 @@ pub fn remesh_sized(
     }
     rep.triangles_out = out.triangles.len();
     rep.remeshed_triangles = remeshed.len();
-    let target = |p: DVec3, patch: u32| match size {
-        Some(s) => s(p),
-        None => patch_target[patch as usize],
-    };
+    let target = |p: DVec3, patch: u32| local.at(p, base_target(p, patch));
     report::measure(&mut rep, &out, &remeshed, &is_corner, &target);
     rep.hausdorff_out_to_in = report::one_sided_distance(&out, &remeshed, surface, &sel_tris);
     rep.hausdorff_in_to_out = report::one_sided_distance(surface, &sel_tris, &out, &remeshed);

@@ -9,6 +9,7 @@
 
 use super::features::{face_normal, Kind, Projector};
 use super::halfedge::{HalfEdgeMesh, NONE};
+use super::sizing::LocalSize;
 use crate::geom::triangle::min_angle_deg;
 use glam::DVec3;
 
@@ -35,7 +36,17 @@ pub struct Remesher<'a> {
     /// Target edge length by patch (only read for remeshed patches).
     pub patch_target: &'a [f64],
     pub size_fn: Option<&'a dyn Fn(DVec3) -> f64>,
+    /// Cap on the target from the input's local feature size.
+    pub local: Option<&'a LocalSize>,
     pub cos_feature: f64,
+    /// Number of edges at each vertex, kept up to date by every operation
+    /// (the flips ask for it four times per edge and round).
+    val: Vec<u32>,
+    /// Input triangle each vertex was last projected onto, `NONE` unknown:
+    /// it bounds the next closest-point search to a few BVH nodes.
+    tri_hint: Vec<u32>,
+    /// Input feature segment each vertex was last projected onto.
+    seg_hint: Vec<u32>,
     s1: Vec<u32>,
     s2: Vec<u32>,
 }
@@ -47,6 +58,17 @@ pub struct OpCounts {
     pub collapses: usize,
     pub flips: usize,
     pub moves: usize,
+    /// Rounds of split / collapse / flip / relax run.
+    pub rounds: usize,
+}
+
+/// `a` unless it is `NONE`, else `b`.
+fn either(a: u32, b: u32) -> u32 {
+    if a == NONE {
+        b
+    } else {
+        a
+    }
 }
 
 /// True when triangle `abc` is not degenerate and, if `nref` is not zero,
@@ -87,12 +109,25 @@ impl<'a> Remesher<'a> {
             proj,
             patch_target,
             size_fn,
+            local: None,
             cos_feature,
+            val: Vec::new(),
+            tri_hint: Vec::new(),
+            seg_hint: Vec::new(),
             s1: Vec::new(),
             s2: Vec::new(),
         };
+        let nv = r.m.pos.len();
         let mut ring = Vec::new();
-        for v in 0..r.m.pos.len() {
+        r.val = (0..nv as u32)
+            .map(|v| {
+                r.m.outgoing(v, &mut ring);
+                ring.len() as u32
+            })
+            .collect();
+        r.tri_hint = vec![NONE; nv];
+        r.seg_hint = vec![NONE; nv];
+        for v in 0..nv {
             if r.m.v_dead[v] || r.kind[v] != Kind::Corner {
                 continue;
             }
@@ -117,17 +152,22 @@ impl<'a> Remesher<'a> {
 
     /// Target edge length for an edge through `p` between faces of `h`.
     fn target(&self, p: DVec3, h: u32) -> f64 {
-        if let Some(f) = self.size_fn {
-            return f(p);
-        }
-        let mut t = f64::INFINITY;
-        for g in [h, h ^ 1] {
-            let f = self.m.face(g);
-            if f != NONE {
-                t = t.min(self.patch_target[self.f_patch[f as usize] as usize]);
+        let t = if let Some(f) = self.size_fn {
+            f(p)
+        } else {
+            let mut t = f64::INFINITY;
+            for g in [h, h ^ 1] {
+                let f = self.m.face(g);
+                if f != NONE {
+                    t = t.min(self.patch_target[self.f_patch[f as usize] as usize]);
+                }
             }
+            t
+        };
+        match self.local {
+            Some(l) => l.at(p, t),
+            None => t,
         }
-        t
     }
 
     fn ends(&self, h: u32) -> (DVec3, DVec3) {
@@ -144,7 +184,8 @@ impl<'a> Remesher<'a> {
     /// Runs rounds of split, collapse, flip and relaxation: at least
     /// `iterations`, and more while edges are still being split (each round
     /// halves the longest edges once, so coarse input needs about
-    /// log2(length / target) rounds), then a few rounds that only improve
+    /// log2(length / target) rounds) and while more than a trickle of
+    /// edges changes, at most 40 more, then a few rounds that only improve
     /// angles. Starts with angle-improving flips, which turn fans of input
     /// slivers on flat faces into fatter triangles before anything is split.
     pub fn run(&mut self, iterations: usize) -> OpCounts {
@@ -155,13 +196,23 @@ impl<'a> Remesher<'a> {
         let max_rounds = iterations + 40;
         for round in 0..max_rounds {
             let splits = self.split_long();
-            c.splits += splits;
-            c.collapses += self.collapse_short();
-            c.flips += self.flip_valence();
+            let collapses = self.collapse_short();
+            let flips = self.flip_valence();
+            let mut moves = 0;
             for _ in 0..2 {
-                c.moves += self.relax(0.5);
+                moves += self.relax(0.5);
             }
-            if round + 1 >= iterations && splits == 0 {
+            tracing::debug!(round, splits, collapses, flips, moves, "remesh round");
+            c.splits += splits;
+            c.collapses += collapses;
+            c.flips += flips;
+            c.moves += moves;
+            c.rounds += 1;
+            // Past the asked rounds, stop once the sizes have settled: a
+            // trickle of splits undone by collapses (under 0.5% of the
+            // faces) only moves a few vertices back and forth.
+            let faces = self.m.f_dead.iter().filter(|d| !**d).count();
+            if round + 1 >= iterations && (splits == 0 || 200 * (splits + collapses) < faces) {
                 break;
             }
         }
@@ -197,14 +248,18 @@ impl<'a> Remesher<'a> {
     /// the edge's own curve for a feature edge, else to its patch.
     fn chord_error(&self, h: u32, mid: DVec3) -> f64 {
         let curve = self.e_curve[(h >> 1) as usize];
+        let (a, b) = (self.m.from(h) as usize, self.m.to(h) as usize);
         let q = if curve == NONE {
             let f = match self.m.face(h) {
                 NONE => self.m.face(h ^ 1),
                 f => f,
             };
-            self.proj.onto_patch(mid, self.f_patch[f as usize])
+            let mut hint = either(self.tri_hint[a], self.tri_hint[b]);
+            self.proj
+                .onto_patch(mid, self.f_patch[f as usize], &mut hint)
         } else {
-            self.proj.onto_curve(mid, curve)
+            let mut hint = either(self.seg_hint[a], self.seg_hint[b]);
+            self.proj.onto_curve(mid, curve, &mut hint)
         };
         q.map_or(0.0, |q| q.distance(mid))
     }
@@ -213,8 +268,14 @@ impl<'a> Remesher<'a> {
         let curve = self.e_curve[(h >> 1) as usize];
         let (f0, f1) = (self.m.face(h), self.m.face(h ^ 1));
         let (p0, p1) = (self.f_patch[f0 as usize], self.f_patch[f1 as usize]);
-        let (n0, n1) = (face_normal(&self.m, f0), face_normal(&self.m, f1));
-        let (v, e2, _, _) = self.m.split(h, mid);
+        let (a, b) = (self.m.from(h) as usize, self.m.to(h) as usize);
+        let mut tri_hint = either(self.tri_hint[a], self.tri_hint[b]);
+        let mut seg_hint = either(self.seg_hint[a], self.seg_hint[b]);
+        let (v, e2, e1, e3) = self.m.split(h, mid);
+        self.val.push(4);
+        for w in [self.m.to(e1), self.m.from(e3)] {
+            self.val[w as usize] += 1;
+        }
         self.e_curve.resize(self.m.n_edges(), NONE);
         self.e_curve[(e2 >> 1) as usize] = curve;
         self.f_patch.resize(self.m.f_he.len(), 0);
@@ -227,14 +288,15 @@ impl<'a> Remesher<'a> {
         });
         self.corner_valence.push(6.0);
         let q = if curve == NONE {
-            self.proj.onto_patch(mid, p0)
+            self.proj.onto_patch(mid, p0, &mut tri_hint)
         } else {
-            self.proj.onto_curve(mid, curve)
+            self.proj.onto_curve(mid, curve, &mut seg_hint)
         };
+        self.tri_hint.push(tri_hint);
+        self.seg_hint.push(seg_hint);
         if let Some(q) = q {
             // The midpoint itself is always valid; the projection only if
             // it keeps the four faces unfolded.
-            let _ = (n0, n1);
             if self.move_ok(v, q) {
                 self.m.pos[v as usize] = q;
             }
@@ -297,12 +359,17 @@ impl<'a> Remesher<'a> {
             s1.iter().all(|&o| {
                 let x = self.m.to(o);
                 let px = self.m.pos[x as usize];
-                if x != b && px.distance(pb) > 4.0 / 3.0 * l {
-                    return false;
-                }
-                // The edge b–x replaces a–x: it must stay close to the input.
-                if x != b && self.chord_error(o, 0.5 * (px + pb)) > CHORD * l {
-                    return false;
+                if x != b {
+                    // The edge b–x replaces a–x: it must not be long for
+                    // its own target (in a graded size field that may be
+                    // below `l`, and the next round would split it again)
+                    // and must stay close to the input.
+                    let mid = 0.5 * (px + pb);
+                    let lx = self.target(mid, o).min(l);
+                    let len = px.distance(pb);
+                    if len > 4.0 / 3.0 * lx || self.chord_error(o, mid) > CHORD * lx {
+                        return false;
+                    }
                 }
                 let f = self.m.face(o);
                 if f == NONE || f == fh || f == ft {
@@ -317,6 +384,11 @@ impl<'a> Remesher<'a> {
         if !ok {
             return false;
         }
+        let c = self.m.to(self.m.next(h));
+        let d = self.m.to(self.m.next(h ^ 1));
+        self.val[b as usize] = self.val[a as usize] + self.val[b as usize] - 4;
+        self.val[c as usize] -= 1;
+        self.val[d as usize] -= 1;
         for (keep, gone) in self.m.collapse(h) {
             let (k, g) = (keep as usize, gone as usize);
             if self.e_curve[k] == NONE {
@@ -326,9 +398,20 @@ impl<'a> Remesher<'a> {
         true
     }
 
-    fn valence(&self, v: u32, ring: &mut Vec<u32>) -> f64 {
-        self.m.outgoing(v, ring);
-        ring.len() as f64
+    fn valence(&self, v: u32) -> f64 {
+        self.val[v as usize] as f64
+    }
+
+    /// Flips the edge of `h`, keeping the valences.
+    fn do_flip(&mut self, h: u32) {
+        let (a, b) = (self.m.from(h), self.m.to(h));
+        let c = self.m.to(self.m.next(h));
+        let d = self.m.to(self.m.next(h ^ 1));
+        self.m.flip(h);
+        self.val[a as usize] -= 1;
+        self.val[b as usize] -= 1;
+        self.val[c as usize] += 1;
+        self.val[d as usize] += 1;
     }
 
     fn ideal(&self, v: u32) -> f64 {
@@ -347,12 +430,13 @@ impl<'a> Remesher<'a> {
         if c == d {
             return false;
         }
+        if self.valence(a) <= 3.0 || self.valence(b) <= 3.0 {
+            return false;
+        }
         let mut s = std::mem::take(&mut self.s1);
         let exists = self.m.find(c, d, &mut s).is_some();
-        let va = self.valence(a, &mut s);
-        let vb = self.valence(b, &mut s);
         self.s1 = s;
-        if exists || va <= 3.0 || vb <= 3.0 {
+        if exists {
             return false;
         }
         let p = |v: u32| self.m.pos[v as usize];
@@ -373,7 +457,6 @@ impl<'a> Remesher<'a> {
     /// vertices' valences closer (in squares) to their ideals.
     pub fn flip_valence(&mut self) -> usize {
         let mut n = 0;
-        let mut s = Vec::new();
         for e in 0..self.m.n_edges() {
             if !self.live_interior(e) || self.e_curve[e] != NONE {
                 continue;
@@ -382,20 +465,14 @@ impl<'a> Remesher<'a> {
             let (a, b) = (self.m.from(h), self.m.to(h));
             let c = self.m.to(self.m.next(h));
             let d = self.m.to(self.m.next(h ^ 1));
-            let dev = |v: u32, k: f64, r: &Self, s: &mut Vec<u32>| {
-                let x = r.valence(v, s) + k - r.ideal(v);
+            let dev = |v: u32, k: f64| {
+                let x = self.valence(v) + k - self.ideal(v);
                 x * x
             };
-            let before = dev(a, 0.0, self, &mut s)
-                + dev(b, 0.0, self, &mut s)
-                + dev(c, 0.0, self, &mut s)
-                + dev(d, 0.0, self, &mut s);
-            let after = dev(a, -1.0, self, &mut s)
-                + dev(b, -1.0, self, &mut s)
-                + dev(c, 1.0, self, &mut s)
-                + dev(d, 1.0, self, &mut s);
+            let before = dev(a, 0.0) + dev(b, 0.0) + dev(c, 0.0) + dev(d, 0.0);
+            let after = dev(a, -1.0) + dev(b, -1.0) + dev(c, 1.0) + dev(d, 1.0);
             if after + 1e-9 < before && self.flip_geometry_ok(h) {
-                self.m.flip(h);
+                self.do_flip(h);
                 n += 1;
             }
         }
@@ -421,7 +498,7 @@ impl<'a> Remesher<'a> {
             }
             let after = min_angle_deg(p(c), p(a), p(d)).min(min_angle_deg(p(d), p(b), p(c)));
             if after > before + 1.0 && self.flip_geometry_ok(h) {
-                self.m.flip(h);
+                self.do_flip(h);
                 n += 1;
             }
         }
@@ -461,19 +538,23 @@ impl<'a> Remesher<'a> {
                     d -= nrm * nrm.dot(d);
                     let q = p + lambda * d;
                     let patch = self.f_patch[self.m.face(ring[0]) as usize];
-                    self.proj.onto_patch(q, patch).unwrap_or(q)
+                    let hint = &mut self.tri_hint[v as usize];
+                    self.proj.onto_patch(q, patch, hint).unwrap_or(q)
                 }
                 Kind::Curve(k) => {
-                    let nb: Vec<DVec3> = ring
-                        .iter()
-                        .filter(|&&h| self.e_curve[(h >> 1) as usize] == k)
-                        .map(|&h| self.m.pos[self.m.to(h) as usize])
-                        .collect();
-                    if nb.len() != 2 {
+                    let (mut nb, mut count) = (DVec3::ZERO, 0);
+                    for &h in &ring {
+                        if self.e_curve[(h >> 1) as usize] == k {
+                            nb += self.m.pos[self.m.to(h) as usize];
+                            count += 1;
+                        }
+                    }
+                    if count != 2 {
                         continue;
                     }
-                    let q = p + lambda * (0.5 * (nb[0] + nb[1]) - p);
-                    self.proj.onto_curve(q, k).unwrap_or(q)
+                    let q = p + lambda * (0.5 * nb - p);
+                    let hint = &mut self.seg_hint[v as usize];
+                    self.proj.onto_curve(q, k, hint).unwrap_or(q)
                 }
             };
             if q != p && self.move_ok(v, q) {
@@ -482,5 +563,44 @@ impl<'a> Remesher<'a> {
             }
         }
         n
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::remesh::features::detect;
+    use crate::surface::shapes::box_surface;
+
+    /// After a full run the kept valences equal the fans' lengths and every
+    /// live face is valid.
+    #[test]
+    fn valences_stay_in_step_with_the_fans() {
+        let s = box_surface(DVec3::ZERO, DVec3::new(1.0, 0.7, 0.5), 0.25, "box").unwrap();
+        let m = HalfEdgeMesh::from_triangles(s.points.clone(), &s.triangles);
+        let feats = detect(&m, &s.patch, 30f64.to_radians().cos());
+        let tris = (0..s.triangles.len()).map(|t| s.corners(t)).collect();
+        let proj = Projector::new(tris, s.patch.clone(), feats.segments.clone());
+        let targets = [0.1];
+        let mut r = Remesher::new(
+            m,
+            s.patch.clone(),
+            feats.edge_curve,
+            feats.kind,
+            &proj,
+            &targets,
+            None,
+            30f64.to_radians().cos(),
+        );
+        let c = r.run(5);
+        assert!(c.splits > 0 && c.collapses > 0 && c.flips > 0);
+        let mut ring = Vec::new();
+        for v in 0..r.m.pos.len() {
+            if r.m.v_dead[v] {
+                continue;
+            }
+            r.m.outgoing(v as u32, &mut ring);
+            assert_eq!(r.val[v] as usize, ring.len(), "vertex {v}");
+        }
     }
 }

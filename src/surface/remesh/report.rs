@@ -17,10 +17,15 @@ pub struct RemeshReport {
     pub remeshed_triangles: usize,
     pub feature_edges_in: usize,
     pub corners: usize,
+    /// Point sources of the local-feature-size cap on the target (0: the
+    /// target applied everywhere).
+    pub size_sources: usize,
     pub splits: usize,
     pub collapses: usize,
     pub flips: usize,
     pub moves: usize,
+    /// Rounds of split / collapse / flip / relax.
+    pub rounds: usize,
     /// Smallest angle of any remeshed triangle, degrees.
     pub min_angle_deg: f64,
     /// Smallest angle of remeshed triangles not touching a corner.
@@ -142,13 +147,13 @@ impl fmt::Display for RemeshReport {
         )?;
         writeln!(
             f,
-            "  features: {} sharp/boundary edges in, {} corners kept",
-            self.feature_edges_in, self.corners
+            "  features: {} sharp/boundary edges in, {} corners kept, {} local size sources",
+            self.feature_edges_in, self.corners, self.size_sources
         )?;
         writeln!(
             f,
-            "  operations: {} splits, {} collapses, {} flips, {} moves",
-            self.splits, self.collapses, self.flips, self.moves
+            "  operations: {} rounds, {} splits, {} collapses, {} flips, {} moves",
+            self.rounds, self.splits, self.collapses, self.flips, self.moves
         )?;
         writeln!(
             f,
