@@ -1,7 +1,10 @@
-//! Benchmark of the surface remesher: remeshes the blob (and a box) to a
-//! fine target and prints output triangles per minute on one thread.
-//! Run: `cargo bench --bench remesh` (`REMESH_BENCH_TRIS` sets the
-//! approximate output size, default 500 000).
+//! Benchmark of the surface remesher: remeshes the blob and a box to a
+//! fine target, and the building to its case's 0.01 (with and without the
+//! feature-size cap), and prints output triangles per minute on one
+//! thread, by wall clock and by the process's CPU time (the fair figure on
+//! a shared machine). Run: `cargo bench --bench remesh`
+//! (`REMESH_BENCH_TRIS` sets the approximate output size of the blob and
+//! the box, default 500 000).
 
 use glam::DVec3;
 use hexdom::surface::read::read_surface;
@@ -20,19 +23,39 @@ fn area(s: &Surface) -> f64 {
         .sum()
 }
 
-fn run(name: &str, s: &Surface, n_tris: f64) {
+/// CPU seconds used by this process so far (user + system, all threads),
+/// from /proc/self/stat; `None` where that is not available.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command name (which is in parentheses).
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    // Linux reports in USER_HZ, 100 on every mainstream configuration.
+    Some(ticks / 100.0)
+}
+
+fn run(name: &str, s: &Surface, params: &RemeshParams) {
+    let (t0, c0) = (Instant::now(), cpu_seconds());
+    let (out, rep) = remesh(s, params).expect("remesh");
+    let secs = t0.elapsed().as_secs_f64();
+    let cpu = cpu_seconds().zip(c0).map(|(c1, c0)| c1 - c0);
+    println!("{name}:\n{rep}");
+    let per_min = |t: f64| out.triangles.len() as f64 / t * 60.0 / 1e6;
+    println!(
+        "{name}: {} output triangles in {secs:.2} s wall (with report): {:.2} M triangles/minute by wall clock, {} by CPU time, one thread",
+        out.triangles.len(),
+        per_min(secs),
+        cpu.map_or("n/a".into(), |c| format!("{:.2} M/min ({c:.2} s)", per_min(c)))
+    );
+}
+
+/// Uniform parameters giving about `n_tris` equilateral output triangles.
+fn sized(s: &Surface, n_tris: f64) -> RemeshParams {
     // An equilateral triangle of side L has area √3/4·L².
     let target = (area(s) / n_tris / (3f64.sqrt() / 4.0)).sqrt();
-    let params = RemeshParams::uniform(s, target);
-    let t0 = Instant::now();
-    let (out, rep) = remesh(s, &params).expect("remesh");
-    let secs = t0.elapsed().as_secs_f64();
-    println!("{name}: target {target:.4e}\n{rep}");
-    println!(
-        "{name}: {} output triangles in {secs:.2} s (with report): {:.2} M triangles/minute on one thread",
-        out.triangles.len(),
-        out.triangles.len() as f64 / secs * 60.0 / 1e6
-    );
+    println!("target {target:.4e} for about {n_tris} triangles");
+    RemeshParams::uniform(s, target)
 }
 
 fn main() {
@@ -49,7 +72,18 @@ fn main() {
     let blob = read_surface(Path::new("/work/shared/geometry/blob.stl.gz"))
         .expect("blob")
         .0;
-    run("blob", &blob, n);
+    run("blob", &blob, &sized(&blob, n));
     let bx = box_surface(DVec3::ZERO, DVec3::new(1.0, 0.7, 0.5), 0.25, "box").expect("box");
-    run("box", &bx, n);
+    run("box", &bx, &sized(&bx, n));
+    let building = read_surface(Path::new("/work/shared/geometry/building_wtc2.obj.gz"))
+        .expect("building")
+        .0;
+    let mut params = RemeshParams::uniform(&building, 0.01);
+    run("building (target 0.01)", &building, &params);
+    params.cap_by_feature_size = true;
+    run(
+        "building (target 0.01, feature-size cap)",
+        &building,
+        &params,
+    );
 }

@@ -196,12 +196,16 @@ impl Projector {
             closest_point(p, a, b, c).distance_squared(p)
         };
         let h = *hint;
-        let valid = h != NONE && (h as usize) < self.tris.len() && d2(h).is_finite();
-        let radius = if valid { bound(d2(h)) } else { FAR };
+        let dh = if (h as usize) < self.tris.len() {
+            d2(h)
+        } else {
+            f64::INFINITY
+        };
+        let radius = if dh.is_finite() { bound(dh) } else { FAR };
         let (i, _) = self
             .tri_bvh
             .nearest(p, radius, d2)
-            .or_else(|| valid.then_some((h, 0.0)))?;
+            .or_else(|| dh.is_finite().then_some((h, dh)))?;
         *hint = i;
         let [a, b, c] = self.tris[i as usize];
         Some(closest_point(p, a, b, c))
@@ -218,12 +222,16 @@ impl Projector {
             closest_on_segment(p, s).distance_squared(p)
         };
         let h = *hint;
-        let valid = h != NONE && (h as usize) < self.segs.len() && d2(h).is_finite();
-        let radius = if valid { bound(d2(h)) } else { FAR };
+        let dh = if (h as usize) < self.segs.len() {
+            d2(h)
+        } else {
+            f64::INFINITY
+        };
+        let radius = if dh.is_finite() { bound(dh) } else { FAR };
         let (i, _) = self
             .seg_bvh
             .nearest(p, radius, d2)
-            .or_else(|| valid.then_some((h, 0.0)))?;
+            .or_else(|| dh.is_finite().then_some((h, dh)))?;
         *hint = i;
         Some(closest_on_segment(p, self.segs[i as usize].0))
     }

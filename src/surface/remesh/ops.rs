@@ -47,6 +47,9 @@ pub struct Remesher<'a> {
     tri_hint: Vec<u32>,
     /// Input feature segment each vertex was last projected onto.
     seg_hint: Vec<u32>,
+    /// Size source that last capped the target at an edge from each vertex
+    /// (interior mutability: the target is asked for under `&self`).
+    size_hint: Vec<std::cell::Cell<u32>>,
     s1: Vec<u32>,
     s2: Vec<u32>,
 }
@@ -114,6 +117,7 @@ impl<'a> Remesher<'a> {
             val: Vec::new(),
             tri_hint: Vec::new(),
             seg_hint: Vec::new(),
+            size_hint: Vec::new(),
             s1: Vec::new(),
             s2: Vec::new(),
         };
@@ -127,6 +131,7 @@ impl<'a> Remesher<'a> {
             .collect();
         r.tri_hint = vec![NONE; nv];
         r.seg_hint = vec![NONE; nv];
+        r.size_hint = vec![std::cell::Cell::new(NONE); nv];
         for v in 0..nv {
             if r.m.v_dead[v] || r.kind[v] != Kind::Corner {
                 continue;
@@ -165,7 +170,13 @@ impl<'a> Remesher<'a> {
             t
         };
         match self.local {
-            Some(l) => l.at(p, t),
+            Some(l) => {
+                let hint = &self.size_hint[self.m.from(h) as usize];
+                let mut k = hint.get();
+                let s = l.at_hinted(p, t, &mut k);
+                hint.set(k);
+                s
+            }
             None => t,
         }
     }
@@ -294,6 +305,7 @@ impl<'a> Remesher<'a> {
         };
         self.tri_hint.push(tri_hint);
         self.seg_hint.push(seg_hint);
+        self.size_hint.push(self.size_hint[a].clone());
         if let Some(q) = q {
             // The midpoint itself is always valid; the projection only if
             // it keeps the four faces unfolded.
@@ -307,7 +319,15 @@ impl<'a> Remesher<'a> {
     fn move_ok(&mut self, v: u32, q: DVec3) -> bool {
         let mut ring = std::mem::take(&mut self.s1);
         self.m.outgoing(v, &mut ring);
-        let ok = ring.iter().all(|&h| {
+        let ok = self.ring_ok(&ring, q);
+        self.s1 = ring;
+        ok
+    }
+
+    /// True when moving the vertex of the fan `ring` (its outgoing
+    /// half-edges) to `q` keeps every face of the fan valid.
+    fn ring_ok(&self, ring: &[u32], q: DVec3) -> bool {
+        ring.iter().all(|&h| {
             let f = self.m.face(h);
             if f == NONE {
                 return true;
@@ -315,9 +335,7 @@ impl<'a> Remesher<'a> {
             let b = self.m.pos[self.m.to(h) as usize];
             let c = self.m.pos[self.m.to(self.m.next(h)) as usize];
             face_ok(q, b, c, face_normal(&self.m, f))
-        });
-        self.s1 = ring;
-        ok
+        })
     }
 
     /// Collapses interior edges shorter than 4/5 of their target where
@@ -557,7 +575,7 @@ impl<'a> Remesher<'a> {
                     self.proj.onto_curve(q, k, hint).unwrap_or(q)
                 }
             };
-            if q != p && self.move_ok(v, q) {
+            if q != p && self.ring_ok(&ring, q) {
                 self.m.pos[v as usize] = q;
                 n += 1;
             }

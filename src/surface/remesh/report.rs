@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use std::fmt;
 
 /// Measures of one remeshing run; printed with `Display`, saved as JSON.
-#[derive(Clone, Debug, Default, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RemeshReport {
     pub triangles_in: usize,
     pub triangles_out: usize,

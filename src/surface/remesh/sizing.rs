@@ -1,17 +1,17 @@
 //! The local feature size of the input, as a cap on the target edge length.
 //!
 //! Where two feature curves run closer together than the target (a ledge
-//! narrower than a triangle), or the surface is thinner than the target (a
-//! spire), target-sized triangles cannot keep good angles: they must span
-//! the strip or wrap the needle with one or two edges. The cap measures
-//! both on the input, as point sources `(x, s)`: feature samples with the
-//! distance `s` to the nearest feature roughly across from them, and face
-//! samples with half the thickness `s` found by rays along the normal. The
-//! size at `p` is `min(target, min_i s_i + g·|p − x_i|)`: graded with slope
-//! `g`, so the triangles grow back to the target over a few rings.
+//! narrower than a triangle), target-sized triangles cannot keep good
+//! angles: they must span the strip as slivers. The cap measures this on
+//! the input as point sources `(x, s)`: samples along the feature segments
+//! with the distance `s` to the nearest other feature roughly across from
+//! them. The size at `p` is `min(target, min_i s_i + g·|p − x_i|)`: graded
+//! with slope `g`, so the triangles grow back to the target over a few
+//! rings. Features that meet at a corner never cap each other: at a wide
+//! angle they do not crowd, and a narrow wedge (a spire's ridges at its
+//! apex) has a small angle at the corner whatever the size.
 
 use super::features::closest_on_segment;
-use crate::geom::triangle::ray_hit;
 use crate::geom::{Aabb, Bvh};
 use glam::DVec3;
 
@@ -19,15 +19,9 @@ use glam::DVec3;
 pub const GRADATION: f64 = 0.3;
 /// No feature source asks for less than this fraction of the local target.
 pub const FLOOR: f64 = 0.02;
-/// Whether thin parts cap the size too (see the module doc).
-const THICKNESS: bool = false;
-/// Parts thinner than this fraction of the target (needle tips, where the
-/// thickness goes to zero and no size keeps good angles) are not refined
-/// further: refining them only multiplies bad triangles.
-pub const THIN_FLOOR: f64 = 0.1;
 /// A direction counts as across a feature when its cosine with the
 /// feature's tangent (and with the other feature's) is below this (~70°):
-/// features meeting at a corner at more than ~40° never cap each other.
+/// along a curve, or between curves far from parallel, nothing caps.
 const COS_ACROSS: f64 = 0.35;
 
 /// Point sources of the size cap, with a BVH over them.
@@ -37,10 +31,10 @@ pub struct LocalSize {
 }
 
 impl LocalSize {
-    /// Measures the input: `tris` with the target `tri_target` of each,
-    /// and the feature segments `segs` (any curve ids). Only sources below
-    /// the local target are kept, so an input without narrow features or
-    /// thin parts gives an empty cap.
+    /// Measures the input: `tris` (the surface, whose nearest triangle
+    /// gives the target `tri_target` along a segment) and the feature
+    /// segments `segs` (any curve ids). Only sources below the local target
+    /// are kept, so an input without narrow strips gives an empty cap.
     pub fn build(tris: &[[DVec3; 3]], tri_target: &[f64], segs: &[[DVec3; 2]]) -> LocalSize {
         let mut src = Vec::new();
         let tboxes: Vec<Aabb> = tris.iter().map(Aabb::from_points).collect();
@@ -93,43 +87,6 @@ impl LocalSize {
                 }
             }
         }
-        for (k, tri) in tris.iter().enumerate().filter(|_| THICKNESS) {
-            let [a, b, c] = *tri;
-            let target = tri_target[k];
-            let nrm = (b - a).cross(c - a).normalize_or_zero();
-            if nrm == DVec3::ZERO || !target.is_finite() {
-                continue;
-            }
-            let longest = a.distance(b).max(b.distance(c)).max(c.distance(a));
-            let n = (longest / (0.5 * target)).ceil().max(1.0) as usize;
-            let tmax = 2.0 * target;
-            for i in 0..n {
-                for j in 0..n - i {
-                    let (u, v) = (
-                        (i as f64 + 1.0 / 3.0) / n as f64,
-                        (j as f64 + 1.0 / 3.0) / n as f64,
-                    );
-                    let p = a + u * (b - a) + v * (c - a);
-                    let tiny = 1e-9 * target;
-                    let mut thick = f64::INFINITY;
-                    for dir in [nrm, -nrm] {
-                        let hit = tbvh.ray_cast(p, dir, tmax, |m, tm| {
-                            if m as usize == k {
-                                return None;
-                            }
-                            let [x, y, z] = tris[m as usize];
-                            ray_hit(p, dir, x, y, z, tm).filter(|&t| t > tiny)
-                        });
-                        if let Some((_, t)) = hit {
-                            thick = thick.min(t);
-                        }
-                    }
-                    if 0.5 * thick < target {
-                        src.push((p, (0.5 * thick).max(THIN_FLOOR * target)));
-                    }
-                }
-            }
-        }
         let boxes: Vec<Aabb> = src.iter().map(|(p, _)| Aabb::new(*p, *p)).collect();
         LocalSize {
             bvh: Bvh::build(&boxes),
@@ -150,19 +107,38 @@ impl LocalSize {
     /// The target at `p` capped by the local feature size; `target` is the
     /// uncapped target there.
     pub fn at(&self, p: DVec3, target: f64) -> f64 {
+        let mut hint = u32::MAX;
+        self.at_hinted(p, target, &mut hint)
+    }
+
+    /// Like [`Self::at`]; `hint` is a source that capped a nearby query
+    /// (or `u32::MAX`): its value bounds the search, and it is set to the
+    /// source found.
+    pub fn at_hinted(&self, p: DVec3, target: f64, hint: &mut u32) -> f64 {
         if self.src.is_empty() || GRADATION * self.bvh.bounds().distance_squared(p).sqrt() >= target
         {
             return target;
         }
         // Minimise s_i + g·d_i as the distance (s_i/g + d_i), which is never
         // below the box distance the BVH prunes with.
-        self.bvh
-            .nearest(p, target / GRADATION, |i| {
-                let (x, s) = self.src[i as usize];
-                let d = s / GRADATION + x.distance(p);
-                d * d
-            })
-            .map_or(target, |(_, d2)| (GRADATION * d2.sqrt()).min(target))
+        let dist = |i: u32| {
+            let (x, s) = self.src[i as usize];
+            s / GRADATION + x.distance(p)
+        };
+        let mut radius = target / GRADATION;
+        if (*hint as usize) < self.src.len() {
+            radius = radius.min(dist(*hint) * (1.0 + 1e-9));
+        }
+        match self.bvh.nearest(p, radius, |i| {
+            let d = dist(i);
+            d * d
+        }) {
+            Some((i, d2)) => {
+                *hint = i;
+                (GRADATION * d2.sqrt()).min(target)
+            }
+            None => target,
+        }
     }
 }
 
@@ -195,22 +171,5 @@ mod tests {
         assert_eq!(ls.at(DVec3::new(0.5, 1.0, 0.0), 0.1), 0.1);
         let lone = LocalSize::build(&t, &[0.1, 0.1], &segs[..1]);
         assert!(lone.is_empty());
-    }
-
-    /// Two close parallel plates get half their gap as the size.
-    #[test]
-    fn thin_slab_caps_the_size_to_half_its_thickness() {
-        let mut t = Vec::new();
-        for z in [0.0, 0.02] {
-            t.extend(quad(
-                DVec3::new(0.0, 0.0, z),
-                DVec3::new(1.0, 0.0, z),
-                DVec3::new(1.0, 1.0, z),
-                DVec3::new(0.0, 1.0, z),
-            ));
-        }
-        let ls = LocalSize::build(&t, &[0.1; 4], &[]);
-        let s = ls.at(DVec3::new(0.5, 0.5, 0.0), 0.1);
-        assert!((0.009..0.02).contains(&s), "{s}");
     }
 }
