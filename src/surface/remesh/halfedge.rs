@@ -436,6 +436,38 @@ mod tests {
         v - e + f
     }
 
+    /// On an open fan (a square cut into four triangles round its centre)
+    /// a border vertex's fan starts where no face is behind it and ends
+    /// with its face-less half-edge, from any stored outgoing half-edge.
+    #[test]
+    fn border_fans_are_ordered() {
+        let p = vec![
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::Y,
+            DVec3::new(0.5, 0.5, 0.0),
+        ];
+        let t = [[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]];
+        let mut m = HalfEdgeMesh::from_triangles(p, &t);
+        let mut s = Vec::new();
+        m.outgoing(4, &mut s);
+        assert_eq!(s.len(), 4);
+        for v in 0..4u32 {
+            let mut all = Vec::new();
+            m.outgoing(v, &mut all);
+            for &start in &all.clone() {
+                m.v_out[v as usize] = start;
+                m.outgoing(v, &mut s);
+                assert_eq!(s, all, "vertex {v} from {start}");
+            }
+            assert_eq!(all.len(), 3);
+            assert_ne!(m.face(all[0]), NONE);
+            assert_eq!(m.face(all[0] ^ 1), NONE);
+            assert_eq!(m.face(*all.last().unwrap()), NONE);
+        }
+    }
+
     #[test]
     fn split_flip_collapse_keep_a_sphere() {
         let mut m = octahedron();
