@@ -1,0 +1,175 @@
+//! The local feature size of the input, as a cap on the target edge length.
+//!
+//! Where two feature curves run closer together than the target (a ledge
+//! narrower than a triangle), target-sized triangles cannot keep good
+//! angles: they must span the strip as slivers. The cap measures this on
+//! the input as point sources `(x, s)`: samples along the feature segments
+//! with the distance `s` to the nearest other feature roughly across from
+//! them. The size at `p` is `min(target, min_i s_i + g·|p − x_i|)`: graded
+//! with slope `g`, so the triangles grow back to the target over a few
+//! rings. Features that meet at a corner never cap each other: at a wide
+//! angle they do not crowd, and a narrow wedge (a spire's ridges at its
+//! apex) has a small angle at the corner whatever the size.
+
+use super::features::closest_on_segment;
+use crate::geom::{Aabb, Bvh};
+use glam::DVec3;
+
+/// Growth of the size per unit distance from a source.
+pub const GRADATION: f64 = 0.3;
+/// No feature source asks for less than this fraction of the local target.
+pub const FLOOR: f64 = 0.02;
+/// A direction counts as across a feature when its cosine with the
+/// feature's tangent (and with the other feature's) is below this (~70°):
+/// along a curve, or between curves far from parallel, nothing caps.
+const COS_ACROSS: f64 = 0.35;
+
+/// Point sources of the size cap, with a BVH over them.
+pub struct LocalSize {
+    src: Vec<(DVec3, f64)>,
+    bvh: Bvh,
+}
+
+impl LocalSize {
+    /// Measures the input: `tris` (the surface, whose nearest triangle
+    /// gives the target `tri_target` along a segment) and the feature
+    /// segments `segs` (any curve ids). Only sources below the local target
+    /// are kept, so an input without narrow strips gives an empty cap.
+    pub fn build(tris: &[[DVec3; 3]], tri_target: &[f64], segs: &[[DVec3; 2]]) -> LocalSize {
+        let mut src = Vec::new();
+        let tboxes: Vec<Aabb> = tris.iter().map(Aabb::from_points).collect();
+        let tbvh = Bvh::build(&tboxes);
+        let sboxes: Vec<Aabb> = segs.iter().map(Aabb::from_points).collect();
+        let sbvh = Bvh::build(&sboxes);
+        // The target along a segment: that of the nearest triangle.
+        let target_near = |p: DVec3| {
+            tbvh.nearest(p, 1e150, |i| {
+                let [a, b, c] = tris[i as usize];
+                crate::geom::triangle::closest_point(p, a, b, c).distance_squared(p)
+            })
+            .map_or(f64::INFINITY, |(i, _)| tri_target[i as usize])
+        };
+        for (k, s) in segs.iter().enumerate() {
+            let d = s[1] - s[0];
+            let len = d.length();
+            if len == 0.0 {
+                continue;
+            }
+            let t = d / len;
+            let target = target_near(0.5 * (s[0] + s[1]));
+            let n = (len / (0.25 * target)).ceil().max(1.0) as usize;
+            for i in 0..n {
+                let p = s[0] + d * ((i as f64 + 0.5) / n as f64);
+                let tiny = 1e-9 * target;
+                let hit = sbvh.nearest(p, target, |j| {
+                    let o = segs[j as usize];
+                    // A segment that shares an end with this one meets it
+                    // at a corner: at a wide angle they never crowd each
+                    // other, and the wedge of a narrow angle cannot be
+                    // meshed with good angles at any size.
+                    if j as usize == k || o.iter().any(|e| s.contains(e)) {
+                        return f64::INFINITY;
+                    }
+                    let q = closest_on_segment(p, o);
+                    let dq = q - p;
+                    let dl = dq.length();
+                    let od = (o[1] - o[0]).normalize_or_zero();
+                    if dl < tiny
+                        || dq.dot(t).abs() > COS_ACROSS * dl
+                        || dq.dot(od).abs() > COS_ACROSS * dl
+                    {
+                        return f64::INFINITY;
+                    }
+                    dl * dl
+                });
+                if let Some((_, d2)) = hit {
+                    src.push((p, d2.sqrt().max(FLOOR * target)));
+                }
+            }
+        }
+        let boxes: Vec<Aabb> = src.iter().map(|(p, _)| Aabb::new(*p, *p)).collect();
+        LocalSize {
+            bvh: Bvh::build(&boxes),
+            src,
+        }
+    }
+
+    /// Number of point sources (0: the cap never applies).
+    pub fn len(&self) -> usize {
+        self.src.len()
+    }
+
+    /// True when the cap never applies.
+    pub fn is_empty(&self) -> bool {
+        self.src.is_empty()
+    }
+
+    /// The target at `p` capped by the local feature size; `target` is the
+    /// uncapped target there.
+    pub fn at(&self, p: DVec3, target: f64) -> f64 {
+        let mut hint = u32::MAX;
+        self.at_hinted(p, target, &mut hint)
+    }
+
+    /// Like [`Self::at`]; `hint` is a source that capped a nearby query
+    /// (or `u32::MAX`): its value bounds the search, and it is set to the
+    /// source found.
+    pub fn at_hinted(&self, p: DVec3, target: f64, hint: &mut u32) -> f64 {
+        if self.src.is_empty() || GRADATION * self.bvh.bounds().distance_squared(p).sqrt() >= target
+        {
+            return target;
+        }
+        // Minimise s_i + g·d_i as the distance (s_i/g + d_i), which is never
+        // below the box distance the BVH prunes with.
+        let dist = |i: u32| {
+            let (x, s) = self.src[i as usize];
+            s / GRADATION + x.distance(p)
+        };
+        let mut radius = target / GRADATION;
+        if (*hint as usize) < self.src.len() {
+            radius = radius.min(dist(*hint) * (1.0 + 1e-9));
+        }
+        match self.bvh.nearest(p, radius, |i| {
+            let d = dist(i);
+            d * d
+        }) {
+            Some((i, d2)) => {
+                *hint = i;
+                (GRADATION * d2.sqrt()).min(target)
+            }
+            None => target,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quad(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> [[DVec3; 3]; 2] {
+        [[a, b, c], [a, c, d]]
+    }
+
+    /// Two parallel feature lines 0.01 apart cap the size near them to
+    /// their distance and not far away; a lone line caps nothing.
+    #[test]
+    fn parallel_features_cap_the_size_between_them() {
+        let t = quad(
+            DVec3::ZERO,
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(1.0, 0.01, 0.0),
+            DVec3::new(0.0, 0.01, 0.0),
+        );
+        let segs = [
+            [DVec3::ZERO, DVec3::new(1.0, 0.0, 0.0)],
+            [DVec3::new(0.0, 0.01, 0.0), DVec3::new(1.0, 0.01, 0.0)],
+        ];
+        let ls = LocalSize::build(&t, &[0.1, 0.1], &segs);
+        assert!(!ls.is_empty());
+        let s = ls.at(DVec3::new(0.5, 0.005, 0.0), 0.1);
+        assert!((0.009..0.02).contains(&s), "{s}");
+        assert_eq!(ls.at(DVec3::new(0.5, 1.0, 0.0), 0.1), 0.1);
+        let lone = LocalSize::build(&t, &[0.1, 0.1], &segs[..1]);
+        assert!(lone.is_empty());
+    }
+}
