@@ -28,11 +28,34 @@ fn flat_tet() -> Surface {
 }
 
 #[test]
-fn sharp_wedge_never_inverts() {
+fn sharp_wedge_grows_fans_round_its_edges() {
+    // The base edges (normals 169° apart) fan; all faces keep all layers,
+    // at the requested first height.
     let s = flat_tet();
     let params = LayerParams::all_faces(&s, LayerSpec::geometric(6, 0.002, 1.2));
     let layers = grow(&s, &params).expect("layers");
     check_layers(&layers, NO_PATCH);
+    assert_front_closed(&layers);
+    assert_volume_conserved(&layers, &s);
+    let r = &layers.report[0];
+    println!("{r}\n{} fanned edges, {} fan cells", layers.fan_edges, layers.fan_cells);
+    // Three base edges of 8 segments each.
+    assert_eq!(layers.fan_edges, 24);
+    assert!(layers.fan_cells > 0);
+    assert_eq!(r.faces_extruded, r.faces_requested, "{r}");
+    assert_eq!(r.layers_min, 6, "{r}");
+    assert!((r.first_height_min / 0.002 - 1.0).abs() < 0.01, "{r}");
+    assert!((r.first_height_max / 0.002 - 1.0).abs() < 0.01, "{r}");
+}
+
+#[test]
+fn sharp_wedge_without_fans_never_inverts() {
+    let s = flat_tet();
+    let mut params = LayerParams::all_faces(&s, LayerSpec::geometric(6, 0.002, 1.2));
+    params.fan_angle = 180.0;
+    let layers = grow(&s, &params).expect("layers");
+    check_layers(&layers, NO_PATCH);
+    assert_eq!(layers.fan_edges, 0);
     let r = &layers.report[0];
     println!("{r}");
     // The sharp edges are cut back and reported; the flat middle keeps all.

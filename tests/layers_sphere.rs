@@ -69,6 +69,7 @@ fn cube_gets_all_layers_on_every_face() {
     let params = LayerParams::all_faces(&s, LayerSpec::geometric(8, 0.004, 1.2));
     let layers = grow(&s, &params).expect("layers");
     check_layers(&layers, NO_PATCH);
+    assert_front_closed(&layers);
     let r = &layers.report[0];
     println!("{r}");
     assert_eq!(r.faces_extruded, s.triangles.len());
@@ -78,16 +79,26 @@ fn cube_gets_all_layers_on_every_face() {
         r.cut_by_proximity + r.cut_by_validity + r.cut_by_front + r.cut_by_scale_limit,
         0
     );
+    // Every cube edge fans (12 edges of 4 segments), in three 30° steps;
+    // each corner closes with 3 x 3 corner triangles: fan cells per layer
+    // are 48 x 3 + 8 x 9.
+    assert_eq!(layers.fan_edges, 48);
+    assert_eq!(layers.fan_cells, 8 * (48 * 3 + 8 * 9));
+    assert_eq!(layers.cells.n_cells(), 8 * s.triangles.len() + layers.fan_cells);
     // Uniform thickness along each face normal, corners and edges included.
     let want: f64 = (0..8).map(|k| 0.004 * 1.2f64.powi(k)).sum();
     assert!((r.thickness_min / want - 1.0).abs() < 1e-6, "{r}");
+    // The face rays are the face normals exactly: every layer point over a
+    // face lies at its height above that face's plane; round the edges the
+    // front is a rounded box, every front point at most the thickness from
+    // the cube.
     let cells = &layers.cells;
-    let v_front = enclosed_volume(&cells.points, &layers.front);
-    let v_cells: f64 = (0..cells.n_cells()).map(|c| cell_volume(cells, c)).sum();
-    assert!(
-        ((v_front - 1.0) - v_cells).abs() < 1e-9,
-        "{v_front} {v_cells}"
-    );
+    for &v in &layers.front_points {
+        let p = cells.points[v as usize];
+        let out = (p.abs() - DVec3::splat(0.5)).max(DVec3::ZERO);
+        assert!(out.length() <= want * (1.0 + 1e-9), "{p}");
+    }
+    assert_volume_conserved(&layers, &s);
 }
 
 #[test]

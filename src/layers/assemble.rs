@@ -10,7 +10,7 @@
 
 use super::directions::{Directions, SlidePlane};
 use super::heights::Plan;
-use super::prism::prism_is_valid;
+use super::prism::{polyhedron_is_valid, prism_is_valid};
 use super::proximity::Free;
 use super::topology::{Topology, NONE};
 use super::{LayerParams, LayerReport, Layers};
@@ -23,12 +23,26 @@ use rayon::prelude::*;
 
 /// Shrink factor of a column's thickness per failed validity round.
 const SHRINK: f64 = 0.7;
-/// Validity rounds before a face is cut down to its valid layers.
+/// Validity rounds before an element is cut down to its valid layers.
 const MAX_ROUNDS: usize = 40;
 /// Rounds of the front self-intersection check that shrink columns...
 const FRONT_ROUNDS: usize = 6;
-/// ...and then rounds that take the layers off the faces still crossing.
+/// ...and then rounds that take the layers off the elements still crossing.
 const DROP_ROUNDS: usize = 3;
+
+/// A corner of a cell face: (ray, level).
+type Corner = (u32, u32);
+/// A cell face polygon of 3 or 4 corners.
+type Poly = ([Corner; 4], usize);
+
+/// What a face of a layer cell is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Role {
+    Bottom,
+    Top,
+    /// The side from the element's ray `i` to ray `i + 1`.
+    Side(usize),
+}
 
 /// Column heights under their current thickness limits.
 struct State<'a> {
@@ -41,8 +55,11 @@ struct State<'a> {
     stride: usize,
     cum: Vec<f64>,
     n_col: Vec<u32>,
-    /// Per-face layer cap (lowered when a prism cannot be made valid).
+    /// Per-element layer cap (lowered when a cell cannot be made valid).
     cap: Vec<u32>,
+    /// Elements round each column: `ce[ce_start[c]..ce_start[c + 1]]`.
+    ce_start: Vec<u32>,
+    ce: Vec<u32>,
 }
 
 impl State<'_> {
@@ -52,43 +69,152 @@ impl State<'_> {
         self.cum[c * self.stride..c * self.stride + scratch.len()].copy_from_slice(scratch);
     }
 
-    fn n_face(&self, f: usize) -> u32 {
-        let of = &self.topo.faces[f];
-        of.col
-            .iter()
-            .map(|&c| self.n_col[c as usize])
-            .min()
-            .unwrap()
-            .min(self.cap[f])
+    fn col(&self, ray: u32) -> usize {
+        self.dirs.ray_col[ray as usize] as usize
     }
 
-    /// Position of level `k` of column `c`.
-    fn pos(&self, c: usize, k: usize) -> DVec3 {
+    /// Layers of element `e`: the fewest of its columns, under its cap.
+    fn n_elem(&self, e: usize) -> u32 {
+        self.dirs.elems[e]
+            .rays()
+            .iter()
+            .map(|&r| self.n_col[self.col(r)])
+            .min()
+            .unwrap()
+            .min(self.cap[e])
+    }
+
+    /// Position of level `k` of ray `r`.
+    fn pos(&self, r: u32, k: usize) -> DVec3 {
+        let c = self.col(r);
         let base = self.surface.points[self.topo.col_vertex[c] as usize];
         if k == 0 {
             return base;
         }
-        let h = self.cum[c * self.stride + k] * self.dirs.scale[c];
-        let mut p = base + self.dirs.dir[c] * h;
+        let h = self.cum[c * self.stride + k] * self.dirs.scale[r as usize];
+        let mut p = base + self.dirs.dir[r as usize] * h;
         snap(&self.dirs.slide[c], base, &mut p);
         p
     }
 
-    /// The first layer of face `f` whose prism is not valid, if any.
-    fn first_invalid(&self, f: usize) -> Option<u32> {
-        let of = &self.topo.faces[f];
-        let n = self.n_face(f);
-        let c = of.col.map(|c| c as usize);
-        let mut lo = c.map(|c| self.pos(c, 0));
-        for k in 0..n as usize {
-            let hi = c.map(|c| self.pos(c, k + 1));
-            let p = [lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]];
-            if !prism_is_valid(&p) {
-                return Some(k as u32);
+    /// Point identity: a wall point is its surface id (all rays of a
+    /// column start there); a layer point is (ray, level).
+    fn key(&self, (r, k): Corner) -> u64 {
+        if k == 0 {
+            self.topo.col_vertex[self.col(r)] as u64
+        } else {
+            (1u64 << 63) | ((r as u64) << 24) | k as u64
+        }
+    }
+
+    /// `p` with consecutive corners at one point merged.
+    fn merge(&self, p: Poly) -> Poly {
+        let mut out = [(0, 0); 4];
+        let mut n = 0;
+        for &q in &p.0[..p.1] {
+            if n > 0 && self.key(out[n - 1]) == self.key(q) {
+                continue;
             }
-            lo = hi;
+            out[n] = q;
+            n += 1;
+        }
+        while n > 1 && self.key(out[n - 1]) == self.key(out[0]) {
+            n -= 1;
+        }
+        (out, n)
+    }
+
+    /// Side `i` of element `e` between levels `k` and `k + 1`.
+    fn side(&self, e: usize, i: usize, k: u32) -> Poly {
+        let el = &self.dirs.elems[e];
+        let (r, s) = (el.rays[i], el.rays[(i + 1) % el.n as usize]);
+        self.merge(([(r, k), (s, k), (s, k + 1), (r, k + 1)], 4))
+    }
+
+    /// Top of element `e` at level `k`.
+    fn top(&self, e: usize, k: u32) -> Poly {
+        let el = &self.dirs.elems[e];
+        let mut p = [(0, 0); 4];
+        for (i, &r) in el.rays().iter().enumerate() {
+            p[i] = (r, k);
+        }
+        self.merge((p, el.n as usize))
+    }
+
+    /// The faces of element `e`'s cell between levels `k` and `k + 1`,
+    /// outward: bottom, top, sides; faces merged to fewer than three
+    /// corners (a fan's wall edge or point) are left out.
+    fn cell(&self, e: usize, k: u32, out: &mut Vec<(Poly, Role)>) {
+        out.clear();
+        let (mut b, n) = self.top(e, k);
+        b[1..n].reverse();
+        out.push(((b, n), Role::Bottom));
+        out.push((self.top(e, k + 1), Role::Top));
+        for i in 0..self.dirs.elems[e].n as usize {
+            out.push((self.side(e, i, k), Role::Side(i)));
+        }
+        out.retain(|(p, _)| p.1 >= 3);
+    }
+
+    /// The first layer of element `e` whose cell is not valid, if any.
+    fn first_invalid(&self, e: usize) -> Option<u32> {
+        let n = self.n_elem(e);
+        if e < self.topo.faces.len() {
+            let r = self.dirs.elems[e].rays;
+            let mut lo = [0, 1, 2].map(|i| self.pos(r[i], 0));
+            for k in 0..n as usize {
+                let hi = [0, 1, 2].map(|i| self.pos(r[i], k + 1));
+                let p = [lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]];
+                if !prism_is_valid(&p) {
+                    return Some(k as u32);
+                }
+                lo = hi;
+            }
+            return None;
+        }
+        let mut polys = Vec::with_capacity(6);
+        for k in 0..n {
+            self.cell(e, k, &mut polys);
+            let pts: Vec<Vec<DVec3>> = polys
+                .iter()
+                .map(|(p, _)| p.0[..p.1].iter().map(|&(r, l)| self.pos(r, l as usize)).collect())
+                .collect();
+            let refs: Vec<&[DVec3]> = pts.iter().map(|v| &v[..]).collect();
+            if !polyhedron_is_valid(&refs) {
+                return Some(k);
+            }
         }
         None
+    }
+
+    /// Elements round the columns `cols`.
+    fn elems_around(&self, cols: &[u32]) -> Vec<u32> {
+        let mut es: Vec<u32> = cols
+            .iter()
+            .flat_map(|&c| {
+                self.ce[self.ce_start[c as usize] as usize..self.ce_start[c as usize + 1] as usize]
+                    .iter()
+                    .copied()
+            })
+            .collect();
+        es.sort_unstable();
+        es.dedup();
+        es
+    }
+
+    /// Columns of element `e`.
+    fn cols_of(&self, e: usize) -> impl Iterator<Item = usize> + '_ {
+        self.dirs.elems[e].rays().iter().map(|&r| self.col(r))
+    }
+}
+
+/// The triangles of a polygon of 3 or 4 corners, and how many.
+fn triangles(p: Poly) -> ([[Corner; 3]; 2], usize) {
+    let q = p.0;
+    match p.1 {
+        3 => ([[q[0], q[1], q[2]], [q[0], q[1], q[2]]], 1),
+        4 => (split_quad([q[0], q[1], q[2], q[3]]), 2),
+        _ => ([[q[0]; 3]; 2], 0),
     }
 }
 
@@ -112,8 +238,32 @@ pub fn assemble(
     params: &LayerParams,
 ) -> Layers {
     let nc = topo.n_cols();
-    let nf = topo.faces.len();
+    let ne = dirs.elems.len();
     let stride = plan.layers.iter().copied().max().unwrap_or(0) as usize + 1;
+    // Elements round each column.
+    let mut ce_start = vec![0u32; nc + 1];
+    let cols_of = |e: &super::fans::Elem| {
+        let mut c: Vec<u32> = e.rays().iter().map(|&r| dirs.ray_col[r as usize]).collect();
+        c.sort_unstable();
+        c.dedup();
+        c
+    };
+    for e in &dirs.elems {
+        for c in cols_of(e) {
+            ce_start[c as usize + 1] += 1;
+        }
+    }
+    for c in 0..nc {
+        ce_start[c + 1] += ce_start[c];
+    }
+    let mut fill = ce_start.clone();
+    let mut ce = vec![0u32; ce_start[nc] as usize];
+    for (i, e) in dirs.elems.iter().enumerate() {
+        for c in cols_of(e) {
+            ce[fill[c as usize] as usize] = i as u32;
+            fill[c as usize] += 1;
+        }
+    }
     let mut st = State {
         surface,
         topo,
@@ -123,7 +273,9 @@ pub fn assemble(
         stride,
         cum: vec![0.0; nc * stride],
         n_col: vec![0; nc],
-        cap: vec![u32::MAX; nf],
+        cap: vec![u32::MAX; ne],
+        ce_start,
+        ce,
     };
     let mut scratch = Vec::new();
     for c in 0..nc {
@@ -132,7 +284,7 @@ pub fn assemble(
     let mut cut_valid = vec![false; nc];
     let mut cut_front = vec![false; nc];
 
-    let mut dirty: Vec<u32> = (0..nf as u32).collect();
+    let mut dirty: Vec<u32> = (0..ne as u32).collect();
     let mut crossings = 0;
     for round in 0..FRONT_ROUNDS + DROP_ROUNDS {
         let t0 = std::time::Instant::now();
@@ -158,11 +310,11 @@ pub fn assemble(
                 st.allowed[c as usize] *= SHRINK;
                 st.update_col(c as usize, &mut scratch);
             }
-            dirty = faces_around(topo, &bad);
+            dirty = st.elems_around(&bad);
         } else {
-            // Shrinking did not untangle them: the faces there get no layers.
-            for f in faces_around(topo, &bad) {
-                st.cap[f as usize] = 0;
+            // Shrinking did not untangle them: the elements there get no layers.
+            for e in st.elems_around(&bad) {
+                st.cap[e as usize] = 0;
             }
             dirty.clear();
         }
@@ -178,9 +330,9 @@ pub fn assemble(
     layers
 }
 
-/// Shrinks columns under invalid prisms until all prisms of the `dirty`
-/// faces are valid; faces still invalid after `MAX_ROUNDS` are capped at
-/// their valid layers.
+/// Shrinks columns under invalid cells until all cells of the `dirty`
+/// elements are valid; elements still invalid after `MAX_ROUNDS` are
+/// capped at their valid layers.
 fn validity_loop(st: &mut State, dirty: &mut Vec<u32>, cut: &mut [bool], scratch: &mut Vec<f64>) {
     for round in 0..=MAX_ROUNDS {
         if dirty.is_empty() {
@@ -188,20 +340,31 @@ fn validity_loop(st: &mut State, dirty: &mut Vec<u32>, cut: &mut [bool], scratch
         }
         let bad: Vec<(u32, u32)> = dirty
             .par_iter()
-            .filter_map(|&f| st.first_invalid(f as usize).map(|k| (f, k)))
+            .filter_map(|&e| st.first_invalid(e as usize).map(|k| (e, k)))
             .collect();
         if bad.is_empty() {
             return;
         }
+        if round == 0 && std::env::var("HEXDOM_LAYERS_DEBUG").is_ok() {
+            for &(e, k) in bad.iter().take(12) {
+                let el = &st.dirs.elems[e as usize];
+                let info: Vec<(usize, DVec3, DVec3, f64)> = el
+                    .rays()
+                    .iter()
+                    .map(|&r| (st.col(r), st.pos(r, 0), st.dirs.dir[r as usize], st.dirs.scale[r as usize]))
+                    .collect();
+                eprintln!("invalid elem {e} (n {}) level {k}: {info:?}", el.n);
+            }
+        }
         if round == MAX_ROUNDS {
-            for &(f, k) in &bad {
-                st.cap[f as usize] = k;
+            for &(e, k) in &bad {
+                st.cap[e as usize] = k;
             }
             return;
         }
         let mut cols: Vec<u32> = bad
             .iter()
-            .flat_map(|&(f, _)| st.topo.faces[f as usize].col)
+            .flat_map(|&(e, _)| st.cols_of(e as usize).map(|c| c as u32).collect::<Vec<_>>())
             .collect();
         cols.sort_unstable();
         cols.dedup();
@@ -210,45 +373,42 @@ fn validity_loop(st: &mut State, dirty: &mut Vec<u32>, cut: &mut [bool], scratch
             cut[c as usize] = true;
             st.update_col(c as usize, scratch);
         }
-        *dirty = faces_around(st.topo, &cols);
+        *dirty = st.elems_around(&cols);
     }
 }
 
-fn faces_around(topo: &Topology, cols: &[u32]) -> Vec<u32> {
-    let mut fs: Vec<u32> = cols
-        .iter()
-        .flat_map(|&c| topo.faces_of(c as usize).iter().map(|&(f, _)| f))
-        .collect();
-    fs.sort_unstable();
-    fs.dedup();
-    fs
+/// A front triangle by (ray, level) corners.
+type FrontTri = [Corner; 3];
+
+/// Levels of side `i` of element `e` that are exposed (front or open
+/// side), or `None` when the side is an open side with a patch.
+fn exposed_from(st: &State, params: &LayerParams, e: usize, i: usize) -> Option<u32> {
+    let g = st.dirs.elems[e].nbr[i];
+    if g != NONE {
+        Some(st.n_elem(g as usize))
+    } else if side_patch(st, params, e, i).0 == NO_PATCH {
+        Some(0)
+    } else {
+        None
+    }
 }
 
-/// A front triangle by (column, level) corners.
-type FrontTri = [(u32, u32); 3];
-
-/// The front: each face's top at its layer count, the exposed step quads
-/// (two triangles each), and open side quads when the cavity closes them.
+/// The front: each element's top at its layer count, the exposed step
+/// quads (two triangles each), and open side quads when the cavity closes
+/// them.
 fn build_front(st: &State, params: &LayerParams) -> Vec<FrontTri> {
-    let topo = st.topo;
-    let mut out = Vec::with_capacity(topo.faces.len());
-    for (f, of) in topo.faces.iter().enumerate() {
-        let n = st.n_face(f);
-        out.push(of.col.map(|c| (c, n)));
-        for j in 0..3 {
-            let g = of.nbr[j];
-            let lo = if g != NONE {
-                st.n_face(g as usize)
-            } else if side_patch(st, params, f, j).0 == NO_PATCH {
-                0
-            } else {
+    let mut out = Vec::with_capacity(st.dirs.elems.len());
+    for (e, el) in st.dirs.elems.iter().enumerate() {
+        let n = st.n_elem(e);
+        let (t, m) = triangles(st.top(e, n));
+        out.extend_from_slice(&t[..m]);
+        for i in 0..el.n as usize {
+            let Some(lo) = exposed_from(st, params, e, i) else {
                 continue;
             };
-            let (a, b) = (of.col[j], of.col[(j + 1) % 3]);
             for k in lo..n {
-                let [t1, t2] = split_quad([(a, k), (b, k), (b, k + 1), (a, k + 1)]);
-                out.push(t1);
-                out.push(t2);
+                let (t, m) = triangles(st.side(e, i, k));
+                out.extend_from_slice(&t[..m]);
             }
         }
     }
@@ -259,11 +419,14 @@ fn split_quad<T: Copy>(q: [T; 4]) -> [[T; 3]; 2] {
     [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
 }
 
-/// Patch of the open side faces on edge `j` of face `f`, and whether it is
-/// a slide plane's patch.
-fn side_patch(st: &State, params: &LayerParams, f: usize, j: usize) -> (u32, bool) {
-    let of = &st.topo.faces[f];
-    let (a, b) = (of.col[j] as usize, of.col[(j + 1) % 3] as usize);
+/// Patch of the open side faces on side `i` of element `e`, and whether
+/// it is a slide plane's patch.
+fn side_patch(st: &State, params: &LayerParams, e: usize, i: usize) -> (u32, bool) {
+    let el = &st.dirs.elems[e];
+    let (a, b) = (
+        st.col(el.rays[i]),
+        st.col(el.rays[(i + 1) % el.n as usize]),
+    );
     for p in &st.dirs.slide[a] {
         if st.dirs.slide[b]
             .iter()
@@ -278,20 +441,10 @@ fn side_patch(st: &State, params: &LayerParams, f: usize, j: usize) -> (u32, boo
 /// Columns of front triangles that cross another front triangle or a wall
 /// triangle they share no point with (exact test).
 fn front_conflicts(st: &State, front: &[FrontTri]) -> Vec<u32> {
-    let topo = st.topo;
     let s = st.surface;
-    // Point identity: a wall point is its surface id; a layer point is
-    // (column, level).
-    let key = |(c, k): (u32, u32)| -> u64 {
-        if k == 0 {
-            topo.col_vertex[c as usize] as u64
-        } else {
-            (1u64 << 63) | ((c as u64) << 24) | k as u64
-        }
-    };
     let fpos: Vec<[DVec3; 3]> = front
         .par_iter()
-        .map(|t| t.map(|(c, k)| st.pos(c as usize, k as usize)))
+        .map(|t| t.map(|(r, k)| st.pos(r, k as usize)))
         .collect();
     let nfr = front.len();
     let mut boxes: Vec<Aabb> = fpos.iter().map(|p| Aabb::from_points(p.iter())).collect();
@@ -320,7 +473,7 @@ fn front_conflicts(st: &State, front: &[FrontTri]) -> Vec<u32> {
     let mut bad: Vec<u32> = (0..nfr)
         .into_par_iter()
         .flat_map_iter(|i| {
-            let ki = front[i].map(key);
+            let ki = front[i].map(|q| st.key(q));
             let mut hit = Vec::new();
             bvh.query_box(&boxes[i], |j| {
                 let j = j as usize;
@@ -328,12 +481,17 @@ fn front_conflicts(st: &State, front: &[FrontTri]) -> Vec<u32> {
                     if j <= i {
                         return;
                     }
-                    let kj = front[j].map(key);
+                    let kj = front[j].map(|q| st.key(q));
                     if ki.iter().any(|x| kj.contains(x)) {
                         return;
                     }
                     if triangles_intersect(fpos[i], fpos[j]) {
-                        hit.extend(front[i].iter().chain(front[j].iter()).map(|p| p.0));
+                        hit.extend(
+                            front[i]
+                                .iter()
+                                .chain(front[j].iter())
+                                .map(|p| st.col(p.0) as u32),
+                        );
                     }
                 } else {
                     let t = j - nfr;
@@ -345,7 +503,7 @@ fn front_conflicts(st: &State, front: &[FrontTri]) -> Vec<u32> {
                         return;
                     }
                     if triangles_intersect(fpos[i], s.corners(t)) {
-                        hit.extend(front[i].iter().map(|p| p.0));
+                        hit.extend(front[i].iter().map(|p| st.col(p.0) as u32));
                     }
                 }
             });
@@ -362,90 +520,110 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
     let topo = st.topo;
     let s = st.surface;
     let nf = topo.faces.len();
-    let nc = topo.n_cols();
-    let n_face: Vec<u32> = (0..nf).map(|f| st.n_face(f)).collect();
-    let mut used = vec![0u32; nc];
-    for (f, of) in topo.faces.iter().enumerate() {
-        for &c in &of.col {
-            used[c as usize] = used[c as usize].max(n_face[f]);
+    let ne = st.dirs.elems.len();
+    let nr = st.dirs.dir.len();
+    let n_elem: Vec<u32> = (0..ne).map(|e| st.n_elem(e)).collect();
+    let mut used = vec![0u32; nr];
+    for (e, el) in st.dirs.elems.iter().enumerate() {
+        for &r in el.rays() {
+            used[r as usize] = used[r as usize].max(n_elem[e]);
         }
     }
     let mut cells = CellSoup::new();
     cells.points = s.points.clone();
-    let mut first_id = vec![0u32; nc];
-    for (c, &u) in used.iter().enumerate() {
-        first_id[c] = cells.points.len() as u32;
+    let mut first_id = vec![0u32; nr];
+    for (r, &u) in used.iter().enumerate() {
+        first_id[r] = cells.points.len() as u32;
         for k in 1..=u as usize {
-            cells.points.push(st.pos(c, k));
+            cells.points.push(st.pos(r as u32, k));
         }
     }
-    let id = |c: u32, k: u32| -> u32 {
+    let id = |(r, k): Corner| -> u32 {
         if k == 0 {
-            topo.col_vertex[c as usize]
+            topo.col_vertex[st.col(r)]
         } else {
-            first_id[c as usize] + k - 1
+            first_id[r as usize] + k - 1
         }
     };
 
     let mut front: Vec<[u32; 3]> = Vec::with_capacity(nf);
     let mut plane_side_faces = Vec::new();
     let mut bare_wall = Vec::new();
-    // Faces of one prism as (vertices, count, patch): no allocation per prism.
-    let mut faces: Vec<([u32; 4], usize, u32)> = Vec::with_capacity(8);
-    let n_prisms: usize = n_face.iter().map(|&n| n as usize).sum();
-    cells.face_verts.reserve(n_prisms * 18);
-    cells.face_start.reserve(n_prisms * 5);
-    cells.face_patch.reserve(n_prisms * 5);
-    cells.cell_start.reserve(n_prisms);
-    cells.cell_zone.reserve(n_prisms);
-    for (f, of) in topo.faces.iter().enumerate() {
-        let n = n_face[f];
-        let c = of.col;
+    // Faces of one cell as (vertices, count, patch): no allocation per cell.
+    let mut faces: Vec<([u32; 4], usize, u32)> = Vec::with_capacity(10);
+    let mut polys = Vec::with_capacity(6);
+    let n_cells: usize = n_elem.iter().map(|&n| n as usize).sum();
+    cells.face_verts.reserve(n_cells * 18);
+    cells.face_start.reserve(n_cells * 5);
+    cells.face_patch.reserve(n_cells * 5);
+    cells.cell_start.reserve(n_cells);
+    cells.cell_zone.reserve(n_cells);
+    let ids = |p: Poly| -> [u32; 4] {
+        let mut v = [0u32; 4];
+        for i in 0..p.1 {
+            v[i] = id(p.0[i]);
+        }
+        v
+    };
+    for e in 0..ne {
+        let n = n_elem[e];
         for k in 0..n {
             faces.clear();
-            let b = c.map(|c| id(c, k));
-            let t = c.map(|c| id(c, k + 1));
-            let wall = if k == 0 { of.patch } else { NO_PATCH };
-            faces.push(([b[0], b[2], b[1], 0], 3, wall));
-            let top = if k + 1 == n {
-                params.front_patch
-            } else {
-                NO_PATCH
-            };
-            faces.push(([t[0], t[1], t[2], 0], 3, top));
-            for j in 0..3 {
-                let jn = (j + 1) % 3;
-                let quad = [b[j], b[jn], t[jn], t[j]];
-                let g = of.nbr[j];
-                if g != NONE {
-                    if k < n_face[g as usize] {
-                        faces.push((quad, 4, NO_PATCH));
-                    } else {
-                        for tri in split_quad(quad) {
-                            faces.push(([tri[0], tri[1], tri[2], 0], 3, params.front_patch));
-                            front.push(tri);
+            st.cell(e, k, &mut polys);
+            for &(p, role) in &polys {
+                let front_tris = |faces: &mut Vec<([u32; 4], usize, u32)>,
+                                  front: &mut Vec<[u32; 3]>,
+                                  patch: u32| {
+                    let (t, m) = triangles(p);
+                    for tri in &t[..m] {
+                        let v = tri.map(id);
+                        faces.push(([v[0], v[1], v[2], 0], 3, patch));
+                        front.push(v);
+                    }
+                };
+                match role {
+                    Role::Bottom => {
+                        let wall = if k == 0 && e < nf {
+                            topo.faces[e].patch
+                        } else {
+                            NO_PATCH
+                        };
+                        faces.push((ids(p), p.1, wall));
+                    }
+                    Role::Top => {
+                        if k + 1 == n {
+                            front_tris(&mut faces, &mut front, params.front_patch);
+                        } else {
+                            faces.push((ids(p), p.1, NO_PATCH));
                         }
                     }
-                } else {
-                    let (patch, on_plane) = side_patch(st, params, f, j);
-                    if patch == NO_PATCH {
-                        for tri in split_quad(quad) {
-                            faces.push(([tri[0], tri[1], tri[2], 0], 3, NO_PATCH));
-                            front.push(tri);
+                    Role::Side(i) => {
+                        let g = st.dirs.elems[e].nbr[i];
+                        if g != NONE {
+                            if k < n_elem[g as usize] {
+                                faces.push((ids(p), p.1, NO_PATCH));
+                            } else {
+                                front_tris(&mut faces, &mut front, params.front_patch);
+                            }
+                        } else {
+                            let (patch, on_plane) = side_patch(st, params, e, i);
+                            if patch == NO_PATCH {
+                                front_tris(&mut faces, &mut front, NO_PATCH);
+                            } else {
+                                if on_plane {
+                                    let fid = cells.n_faces() + faces.len();
+                                    plane_side_faces.push((fid as u32, patch));
+                                }
+                                faces.push((ids(p), p.1, patch));
+                            }
                         }
-                    } else {
-                        if on_plane {
-                            let fid = cells.n_faces() + faces.len();
-                            plane_side_faces.push((fid as u32, patch));
-                        }
-                        faces.push((quad, 4, patch));
                     }
                 }
             }
             cells.add_cell(faces.iter().map(|(v, n, p)| (&v[..*n], *p)), params.zone);
         }
-        front.push(c.map(|c| id(c, n)));
-        if n == 0 {
+        if n == 0 && e < nf {
+            front.push(topo.faces[e].col.map(|c| topo.col_vertex[c as usize]));
             bare_wall.push((front.len() - 1) as u32);
         }
     }
@@ -464,10 +642,10 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
         }
     }
     let mut last_h = vec![0.0f64; npts];
-    for (c, &u) in used.iter().enumerate() {
+    for (r, &u) in used.iter().enumerate() {
         for k in 1..=u {
-            let i = id(c as u32, k) as usize;
-            last_h[i] = (cells.points[i] - cells.points[id(c as u32, k - 1) as usize]).length();
+            let i = id((r as u32, k)) as usize;
+            last_h[i] = (cells.points[i] - cells.points[id((r as u32, k - 1)) as usize]).length();
         }
     }
     let front_points: Vec<u32> = (0..npts as u32)
@@ -479,7 +657,8 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
         .collect();
     let front_last_height = front_points.iter().map(|&v| last_h[v as usize]).collect();
 
-    let report = report(st, params, free, cuts, &n_face, &cells, &id);
+    let fan_cells = n_elem[nf..].iter().map(|&n| n as usize).sum();
+    let report = report(st, params, free, cuts, &n_elem, &cells, &id);
     Layers {
         cells,
         front,
@@ -489,6 +668,8 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
         plane_side_faces,
         bare_wall,
         front_crossings: 0,
+        fan_edges: st.dirs.fan_edges,
+        fan_cells,
         report,
     }
 }
@@ -508,7 +689,7 @@ fn report(
     [cut_valid, cut_front]: [&[bool]; 2],
     n_face: &[u32],
     cells: &CellSoup,
-    id: &dyn Fn(u32, u32) -> u32,
+    id: &dyn Fn(Corner) -> u32,
 ) -> Vec<LayerReport> {
     let topo = st.topo;
     let s = st.surface;
@@ -516,7 +697,7 @@ fn report(
     let mut sum_layers = vec![0u64; params.specs.len()];
     let mut sum_thick = vec![0.0f64; params.specs.len()];
     let mut sum_req = vec![0.0f64; params.specs.len()];
-    let at = |c: u32, k: u32| cells.points[id(c, k) as usize];
+    let at = |r: u32, k: u32| cells.points[id((r, k)) as usize];
     for (f, of) in topo.faces.iter().enumerate() {
         let p = of.patch as usize;
         let spec = params.specs[p].as_ref().unwrap();
@@ -551,16 +732,17 @@ fn report(
             (0..spec.layers).map(|k| h0 * g.powi(k as i32)).sum()
         };
         sum_req[p] += req;
-        let w = of.col.map(|c| at(c, 0));
+        let rays = [0, 1, 2].map(|i| st.dirs.elems[f].rays[i]);
+        let w = rays.map(|r| at(r, 0));
         let nrm = st.dirs.face_normal[f];
         let thick = if n == 0 {
             0.0
         } else {
             r.faces_extruded += 1;
-            let h1 = height_over(w, nrm, of.col.map(|c| at(c, 1)));
+            let h1 = height_over(w, nrm, rays.map(|r| at(r, 1)));
             r.first_height_min = r.first_height_min.min(h1);
             r.first_height_max = r.first_height_max.max(h1);
-            height_over(w, nrm, of.col.map(|c| at(c, n)))
+            height_over(w, nrm, rays.map(|r| at(r, n)))
         };
         sum_thick[p] += thick;
         r.thickness_min = r.thickness_min.min(thick);
@@ -568,7 +750,7 @@ fn report(
         let by_prox = cols.iter().any(|&c| free.cut[c]);
         let by_valid = cols.iter().any(|&c| cut_valid[c]) || st.cap[f] != u32::MAX;
         let by_front = cols.iter().any(|&c| cut_front[c]);
-        let by_scale = cols.iter().any(|&c| st.dirs.scale_limited[c]);
+        let by_scale = rays.iter().any(|&r| st.dirs.scale_limited[r as usize]);
         r.cut_by_proximity += by_prox as usize;
         r.cut_by_validity += by_valid as usize;
         r.cut_by_front += by_front as usize;

@@ -10,6 +10,7 @@
 //! an open edge whose unlayered neighbour is planar (or a domain plane)
 //! keep their direction inside that plane, so the layer side faces lie on it.
 
+use super::fans::{self, Elem};
 use super::topology::Topology;
 use super::LayerParams;
 use crate::geom::predicates::orient3d;
@@ -28,22 +29,34 @@ pub struct SlidePlane {
     pub axis: Option<usize>,
 }
 
-/// Per-column extrusion data.
+/// Per-ray extrusion data. Rays `0..n_cols` are the columns' main rays
+/// (their one direction, or at a fanned column its max-min direction, the
+/// centre of its corner triangles); fan rays follow.
 #[derive(Clone, Debug, Default)]
 pub struct Directions {
-    /// Unit direction of each column.
+    /// Unit direction of each ray.
     pub dir: Vec<DVec3>,
     /// Length along `dir` per unit of wall-normal thickness (1/cos, limited).
     pub scale: Vec<f64>,
     /// True where `max_scale` cut the 1/cos scale.
     pub scale_limited: Vec<bool>,
+    /// Column of each ray.
+    pub ray_col: Vec<u32>,
+    /// True for the rays some element grows on.
+    pub ray_used: Vec<bool>,
     /// Planes each column slides in (0, 1 or 2).
     pub slide: Vec<Vec<SlidePlane>>,
     /// Unit normal of each oriented face.
     pub face_normal: Vec<DVec3>,
+    /// The layered sheet: element `f < faces.len()` is face `f`, then the
+    /// fan quads and corner triangles.
+    pub elems: Vec<Elem>,
+    /// Fanned edges.
+    pub fan_edges: usize,
 }
 
-/// Computes the directions of all columns of `topo`.
+/// Computes the rays of all columns of `topo` (fans where edges are sharp)
+/// and the layered sheet over them.
 pub fn compute(
     surface: &crate::surface::Surface,
     topo: &Topology,
@@ -59,22 +72,27 @@ pub fn compute(
         })
         .collect();
     let slide = slide_planes(surface, topo, params);
+    let fannable: Vec<bool> = slide.iter().map(|s| s.is_empty()).collect();
+    let plan = fans::detect(
+        pts,
+        topo,
+        &face_normal,
+        &fannable,
+        params.fan_angle.to_radians(),
+    );
+    let is_fan = |c: usize| plan.n_groups[c] >= 2;
 
     let nc = topo.n_cols();
-    let normals_of = |c: usize| -> Vec<(DVec3, f64)> {
-        topo.faces_of(c)
-            .iter()
-            .map(|&(f, k)| {
-                let of = &topo.faces[f as usize];
-                let k = k as usize;
-                let p = pts[of.v[k] as usize];
-                let e1 = pts[of.v[(k + 1) % 3] as usize] - p;
-                let e2 = pts[of.v[(k + 2) % 3] as usize] - p;
-                let ang = e1.angle_between(e2);
-                (face_normal[f as usize], ang)
-            })
-            .collect()
+    let normal_of = |f: u32, k: u8| -> (DVec3, f64) {
+        let of = &topo.faces[f as usize];
+        let k = k as usize;
+        let p = pts[of.v[k] as usize];
+        let e1 = pts[of.v[(k + 1) % 3] as usize] - p;
+        let e2 = pts[of.v[(k + 2) % 3] as usize] - p;
+        (face_normal[f as usize], e1.angle_between(e2))
     };
+    let normals_of =
+        |c: usize| -> Vec<(DVec3, f64)> { topo.faces_of(c).iter().map(|&(f, k)| normal_of(f, k)).collect() };
     let project = |c: usize, d: DVec3| -> DVec3 { project_to(&slide[c], d) };
 
     let best: Vec<(DVec3, f64)> = (0..nc)
@@ -92,9 +110,17 @@ pub fn compute(
         dir = (0..nc)
             .into_par_iter()
             .map(|c| {
-                let sum: DVec3 = topo.nbrs_of(c).iter().map(|&u| dir[u as usize]).sum();
-                let k = topo.nbrs_of(c).len() as f64;
-                let cand = project(c, dir[c] * k + sum).try_normalize();
+                if is_fan(c) {
+                    return dir[c];
+                }
+                // A fanned neighbour's main ray is not what its faces here
+                // grow on: it does not pull.
+                let (sum, k) = topo
+                    .nbrs_of(c)
+                    .iter()
+                    .filter(|&&u| !is_fan(u as usize))
+                    .fold((DVec3::ZERO, 0.0f64), |(s, k), &u| (s + dir[u as usize], k + 1.0));
+                let cand = project(c, dir[c] * k.max(1.0) + sum).try_normalize();
                 match cand {
                     Some(d) => {
                         let ns = normals_of(c);
@@ -116,100 +142,190 @@ pub fn compute(
             .collect();
     }
 
-    let md: Vec<f64> = (0..nc)
-        .into_par_iter()
-        .map(|c| min_dot(&normals_of(c), dir[c]))
-        .collect();
     let mut scale = Vec::with_capacity(nc);
     let mut scale_limited = Vec::with_capacity(nc);
-    for &m in &md {
+    let limit = |m: f64| {
         let s = if m > 0.0 { 1.0 / m } else { f64::INFINITY };
-        scale_limited.push(s > params.max_scale);
-        scale.push(s.min(params.max_scale));
+        (s.min(params.max_scale), s > params.max_scale)
+    };
+    for c in 0..nc {
+        let (s, l) = limit(min_dot(&normals_of(c), dir[c]));
+        scale.push(s);
+        scale_limited.push(l);
     }
+    let mut ray_col: Vec<u32> = (0..nc as u32).collect();
+
+    // One ray per face group at fanned columns: the group's max-min direction.
+    let mut group_start = vec![u32::MAX; nc];
+    for c in (0..nc).filter(|&c| is_fan(c)) {
+        group_start[c] = dir.len() as u32;
+        for g in 0..plan.n_groups[c] {
+            let ns: Vec<(DVec3, f64)> = topo
+                .faces_of(c)
+                .iter()
+                .filter(|&&(f, k)| plan.corner_group[f as usize * 3 + k as usize] == g)
+                .map(|&(f, k)| normal_of(f, k))
+                .collect();
+            let d0 = ns
+                .iter()
+                .map(|&(n, w)| n * w)
+                .sum::<DVec3>()
+                .try_normalize()
+                .unwrap_or(ns[0].0);
+            let (d, m) = max_min(&ns, d0, |d| d);
+            let (s, l) = limit(m);
+            dir.push(d);
+            scale.push(s);
+            scale_limited.push(l);
+            ray_col.push(c as u32);
+        }
+    }
+    let group_ray = |c: u32, g: u32| -> u32 {
+        match group_start[c as usize] {
+            u32::MAX => c,
+            s => s + g,
+        }
+    };
+    let face_ray: Vec<[u32; 3]> = topo
+        .faces
+        .iter()
+        .enumerate()
+        .map(|(f, of)| std::array::from_fn(|k| group_ray(of.col[k], plan.corner_group[f * 3 + k])))
+        .collect();
     equalize_heights(
-        topo,
+        &face_ray,
         &face_normal,
         &slide,
+        &ray_col,
         &scale_limited,
         &mut dir,
         &mut scale,
     );
+    let elems = fans::sheet(
+        topo,
+        &plan,
+        &face_ray,
+        group_ray,
+        &mut fans::Rays {
+            dir: &mut dir,
+            scale: &mut scale,
+            limited: &mut scale_limited,
+            col: &mut ray_col,
+        },
+    );
+    let mut ray_used = vec![false; dir.len()];
+    for e in &elems {
+        for &r in e.rays() {
+            ray_used[r as usize] = true;
+        }
+    }
+    let fan_columns = (0..nc).filter(|&c| is_fan(c)).count();
+    if fan_columns > 0 {
+        tracing::info!(
+            "layers: {} fanned edges, {} fanned columns, {} fan and corner elements",
+            plan.edges.len(),
+            fan_columns,
+            elems.len() - topo.faces.len()
+        );
+    }
     Directions {
         dir,
         scale,
         scale_limited,
+        ray_col,
+        ray_used,
         slide,
         face_normal,
+        elems,
+        fan_edges: plan.edges.len(),
     }
 }
 
 /// Sweeps of [`equalize_heights`].
 const EQUALIZE_SWEEPS: usize = 100;
-/// Largest relative change of a column's offset vector by equalization.
+/// Largest relative change of a ray's offset vector by equalization.
 const EQUALIZE_LIMIT: f64 = 0.25;
 
-/// Adjusts each column's offset vector `v = scale · dir` so that every face
-/// sees, at its centre, a wall-normal height equal to the requested one:
-/// `mean(v_a, v_b, v_c) · n_f = 1`. One direction per vertex cannot make
-/// `s · d · n_f` equal for all faces round a faceted vertex (a few percent
-/// off on a coarse hull), but with three unknowns per vertex and about two
-/// faces per vertex the face conditions can all hold. Solved by damped
-/// Jacobi sweeps on the least-squares residual, the corrections kept in the
-/// slide planes and within [`EQUALIZE_LIMIT`] of the starting vector, and
-/// never where the 1/cos scale hit its limit.
+/// Adjusts each face ray's offset vector `v = scale · dir` so that every
+/// face sees, at its centre, a wall-normal height equal to the requested
+/// one: `mean(v_a, v_b, v_c) · n_f = 1`. One direction per vertex cannot
+/// make `s · d · n_f` equal for all faces round a faceted vertex (a few
+/// percent off on a coarse hull), but with three unknowns per vertex and
+/// about two faces per vertex the face conditions can all hold. Solved by
+/// damped Jacobi sweeps on the least-squares residual, the corrections
+/// kept in the slide planes and within [`EQUALIZE_LIMIT`] of the starting
+/// vector, and never where the 1/cos scale hit its limit.
 fn equalize_heights(
-    topo: &Topology,
+    face_ray: &[[u32; 3]],
     face_normal: &[DVec3],
     slide: &[Vec<SlidePlane>],
+    ray_col: &[u32],
     limited: &[bool],
     dir: &mut [DVec3],
     scale: &mut [f64],
 ) {
+    let nr = dir.len();
+    // Faces on each ray.
+    let mut start = vec![0u32; nr + 1];
+    for fr in face_ray {
+        for &r in fr {
+            start[r as usize + 1] += 1;
+        }
+    }
+    for r in 0..nr {
+        start[r + 1] += start[r];
+    }
+    let mut fill = start.clone();
+    let mut on = vec![0u32; start[nr] as usize];
+    for (f, fr) in face_ray.iter().enumerate() {
+        for &r in fr {
+            on[fill[r as usize] as usize] = f as u32;
+            fill[r as usize] += 1;
+        }
+    }
+    let faces_on = |r: usize| &on[start[r] as usize..start[r + 1] as usize];
     let v0: Vec<DVec3> = dir.iter().zip(scale.iter()).map(|(d, s)| *d * *s).collect();
     let mut v = v0.clone();
     for _ in 0..EQUALIZE_SWEEPS {
-        let r: Vec<f64> = topo
-            .faces
+        let r: Vec<f64> = face_ray
             .par_iter()
             .zip(face_normal.par_iter())
-            .map(|(of, n)| 1.0 - of.col.iter().map(|&c| v[c as usize]).sum::<DVec3>().dot(*n) / 3.0)
+            .map(|(fr, n)| 1.0 - fr.iter().map(|&c| v[c as usize]).sum::<DVec3>().dot(*n) / 3.0)
             .collect();
         if r.iter().all(|x| x.abs() < 1e-6) {
             break;
         }
-        v = (0..topo.n_cols())
+        v = (0..nr)
             .into_par_iter()
-            .map(|c| {
-                if limited[c] {
-                    return v[c];
+            .map(|ray| {
+                let fs = faces_on(ray);
+                if limited[ray] || fs.is_empty() {
+                    return v[ray];
                 }
-                let fs = topo.faces_of(c);
                 let g: DVec3 = fs
                     .iter()
-                    .map(|&(f, _)| face_normal[f as usize] * r[f as usize])
+                    .map(|&f| face_normal[f as usize] * r[f as usize])
                     .sum();
-                let step = project_to(&slide[c], g * (1.5 / fs.len() as f64));
-                let mut nv = v[c] + step;
-                let dv = nv - v0[c];
-                let lim = EQUALIZE_LIMIT * v0[c].length();
+                let step = project_to(&slide[ray_col[ray] as usize], g * (1.5 / fs.len() as f64));
+                let mut nv = v[ray] + step;
+                let dv = nv - v0[ray];
+                let lim = EQUALIZE_LIMIT * v0[ray].length();
                 if dv.length() > lim {
-                    nv = v0[c] + dv * (lim / dv.length());
+                    nv = v0[ray] + dv * (lim / dv.length());
                 }
                 nv
             })
             .collect();
     }
-    for c in 0..v.len() {
+    for ray in 0..nr {
         // A correction that would lose sight of a face is dropped.
-        let d = v[c].normalize();
-        let seen = topo
-            .faces_of(c)
+        let d = v[ray].normalize();
+        let seen = faces_on(ray)
             .iter()
-            .all(|&(f, _)| face_normal[f as usize].dot(d) > 0.0);
-        if seen && v[c].is_finite() {
-            dir[c] = d;
-            scale[c] = v[c].length();
+            .all(|&f| face_normal[f as usize].dot(d) > 0.0);
+        if seen && v[ray].is_finite() {
+            dir[ray] = d;
+            scale[ray] = v[ray].length();
         }
     }
 }

@@ -21,16 +21,21 @@
 //!   plane's triangles under the layer footprint are not re-triangulated
 //!   here). A curved unlayered neighbour is not slid on: its side faces
 //!   get `open_side_patch`.
-//! - Convex edges too sharp for one direction (a thin trailing edge) are
-//!   not fanned (no multi-normals): the 1/cos scale stops at `max_scale`,
-//!   the layers there are thinner and the report says so
-//!   (`cut_by_scale_limit`). Prisms stay valid.
+//! - Convex edges sharper than `fan_angle` (a box's edges and corners, a
+//!   thin trailing edge) grow fans (`fans`): several rays per vertex, with
+//!   edge prisms, hexahedra, tetrahedra and corner prisms between them, so
+//!   the layers wrap round the edge at full thickness. A sharp edge chain
+//!   that fades into smooth faces (one fanned edge at a vertex), or runs
+//!   along an open edge or a slide plane, is not fanned: there the 1/cos
+//!   scale stops at `max_scale`, the layers are thinner and the report
+//!   says so (`cut_by_scale_limit`).
 //! - Where the layer count changes (shortfall, or patches with different
 //!   counts) the front has stair steps: the exposed side quads are split
 //!   into front triangles, so the front is one closed triangle surface.
 
 mod assemble;
 mod directions;
+mod fans;
 mod heights;
 mod prism;
 mod proximity;
@@ -133,6 +138,11 @@ pub struct LayerParams {
     pub thickness_slope: f64,
     /// Upper bound of the 1/cos height scale at sharp edges and corners.
     pub max_scale: f64,
+    /// A convex edge whose face normals are more than this many degrees
+    /// apart grows a fan (one ray per side, interpolated rays between, and
+    /// corner triangles where three or more such edges meet) instead of
+    /// one shared direction; 180 turns fans off.
+    pub fan_angle: f64,
     /// Laplacian smoothing passes over the directions.
     pub smoothing_passes: u32,
     /// Largest factor `last_layer_to_surface` may raise the last layer by.
@@ -172,6 +182,7 @@ impl Default for LayerParams {
             proximity_fraction: 0.45,
             thickness_slope: 0.5,
             max_scale: 3.0,
+            fan_angle: 60.0,
             smoothing_passes: 5,
             last_layer_max_jump: 2.5,
             zone: 0,
@@ -266,8 +277,9 @@ impl std::fmt::Display for LayerReport {
 /// The layer stage's output.
 #[derive(Clone, Debug, Default)]
 pub struct Layers {
-    /// Prisms (wedges). `cells.points` starts with all surface points at
-    /// their surface ids, then the new layer points.
+    /// Prisms (wedges) over the wall faces, and the fan cells round sharp
+    /// edges (see `fan_cells`). `cells.points` starts with all surface
+    /// points at their surface ids, then the new layer points.
     pub cells: CellSoup,
     /// Outer faces of the layers (and bare wall faces where a face got no
     /// layer), ids into `cells.points`, normals pointing away from the wall
@@ -291,6 +303,10 @@ pub struct Layers {
     /// Columns left on front triangles that cross another front triangle or
     /// the wall (exact test): 0 unless the input surface intersects itself.
     pub front_crossings: usize,
+    /// Convex edges that grew fans, and the fan cells (edge prisms,
+    /// hexahedra, corner tetrahedra and prisms) among `cells`.
+    pub fan_edges: usize,
+    pub fan_cells: usize,
     pub report: Vec<LayerReport>,
 }
 
@@ -382,6 +398,12 @@ fn validate(surface: &Surface, params: &LayerParams) -> Result<(), LayerError> {
         return Err(LayerError::BadParams(format!(
             "thickness_slope {} must be > 0 and max_scale {} >= 1",
             params.thickness_slope, params.max_scale
+        )));
+    }
+    if !(params.fan_angle >= 0.0 && params.fan_angle <= 180.0) {
+        return Err(LayerError::BadParams(format!(
+            "fan_angle {} must lie in [0, 180] degrees",
+            params.fan_angle
         )));
     }
     if params.last_layer_max_jump.is_nan() || params.last_layer_max_jump < 1.0 {

@@ -41,6 +41,27 @@ pub fn prism_is_valid(p: &[DVec3; 6]) -> bool {
         .all(|t| orient3d(p[t[0]], p[t[1]], p[t[2]], p[t[3]]) > 0.0)
 }
 
+/// True when the cell bounded by `faces` (outward polygons of 3 or 4
+/// corners) is star-shaped from its vertex centroid by exact `orient3d`:
+/// every triangle of every face triangulation (both diagonals of a quad)
+/// has the centroid strictly on its inner side. Positive volume follows,
+/// whichever diagonals a later stage picks, as for OpenFOAM's face-pyramid
+/// test. Used for the fan cells, whose shapes vary.
+pub fn polyhedron_is_valid(faces: &[&[DVec3]]) -> bool {
+    let (sum, n) = faces.iter().flat_map(|f| f.iter()).fold((DVec3::ZERO, 0.0), |(s, n), &p| (s + p, n + 1.0));
+    if n == 0.0 {
+        return false;
+    }
+    let x = sum / n;
+    faces.iter().all(|f| match f.len() {
+        3 => orient3d(f[0], f[1], f[2], x) < 0.0,
+        4 => [[0, 1, 2], [0, 2, 3], [0, 1, 3], [1, 2, 3]]
+            .iter()
+            .all(|t| orient3d(f[t[0]], f[t[1]], f[t[2]], x) < 0.0),
+        _ => false,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -68,6 +89,18 @@ mod tests {
             .map(|t| orient3d(t[0], t[1], t[2], t[3]))
             .sum();
         assert!((six_v / 6.0 - 4.0).abs() < 1e-12, "{six_v}");
+    }
+
+    #[test]
+    fn star_test_accepts_a_tet_and_rejects_it_inside_out() {
+        let (a, b, c, d) = (DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z);
+        // Outward faces of the positive tet (a, b, c, d).
+        let faces: [[DVec3; 3]; 4] = [[a, c, b], [a, b, d], [b, c, d], [a, d, c]];
+        let refs: Vec<&[DVec3]> = faces.iter().map(|f| &f[..]).collect();
+        assert!(polyhedron_is_valid(&refs));
+        let rev: Vec<[DVec3; 3]> = faces.iter().map(|f| [f[0], f[2], f[1]]).collect();
+        let refs: Vec<&[DVec3]> = rev.iter().map(|f| &f[..]).collect();
+        assert!(!polyhedron_is_valid(&refs));
     }
 
     #[test]

@@ -42,13 +42,18 @@ pub fn free_thickness(
     let bvh = surface_bvh(surface);
     let pts = &surface.points;
     let frac = params.proximity_fraction;
-    let mut allowed: Vec<f64> = (0..topo.n_cols())
+    // Per ray; a column takes the least of its rays (fans have several).
+    let per_ray: Vec<f64> = (0..dirs.dir.len())
         .into_par_iter()
-        .map(|c| {
+        .map(|r| {
+            if !dirs.ray_used[r] {
+                return f64::INFINITY;
+            }
+            let c = dirs.ray_col[r] as usize;
             let v = topo.col_vertex[c];
             let o = pts[v as usize];
-            let d = dirs.dir[c];
-            let s = dirs.scale[c];
+            let d = dirs.dir[r];
+            let s = dirs.scale[r];
             let want = plan.total(c);
             // Only hits closer than the column could reach matter.
             let tmax = s * want / frac;
@@ -88,6 +93,11 @@ pub fn free_thickness(
             (frac * free / s).min(want)
         })
         .collect();
+    let mut allowed: Vec<f64> = (0..topo.n_cols()).map(|c| plan.total(c)).collect();
+    for (r, &a) in per_ray.iter().enumerate() {
+        let c = dirs.ray_col[r] as usize;
+        allowed[c] = allowed[c].min(a);
+    }
     smooth(surface, topo, params.thickness_slope, &mut allowed);
     let cut = (0..topo.n_cols())
         .map(|c| allowed[c] < plan.total(c) * (1.0 - 1e-12))

@@ -89,6 +89,44 @@ pub fn prism_corners(cells: &CellSoup, c: usize) -> [u32; 6] {
     [b[0], b[2], b[1], t[0], t[1], t[2]]
 }
 
+/// True when cell `c` is a layer prism: bottom and top triangles first,
+/// six distinct corners between them, and no other corner (its sides may
+/// be split into front triangles).
+pub fn is_layer_prism(cells: &CellSoup, c: usize) -> bool {
+    let f = cells.cell_faces(c);
+    if f.len() < 5 || cells.face(f.start).len() != 3 || cells.face(f.start + 1).len() != 3 {
+        return false;
+    }
+    let mut bt: Vec<u32> = [cells.face(f.start), cells.face(f.start + 1)].concat();
+    bt.sort_unstable();
+    bt.dedup();
+    let mut all: Vec<u32> = f.flat_map(|f| cells.face(f).to_vec()).collect();
+    all.sort_unstable();
+    all.dedup();
+    bt.len() == 6 && all == bt
+}
+
+/// True when cell `c` is star-shaped from the mean of its face vertices:
+/// every triangle of every fan triangulation of every face (from each of
+/// its vertices) sees that point on its inner side, exactly.
+pub fn star_positive(cells: &CellSoup, c: usize) -> bool {
+    let fs = cells.cell_faces(c);
+    let mut sum = DVec3::ZERO;
+    let mut n = 0.0;
+    for f in fs.clone() {
+        for &v in cells.face(f) {
+            sum += cells.points[v as usize];
+            n += 1.0;
+        }
+    }
+    let x = sum / n;
+    fs.into_iter().all(|f| {
+        let p: Vec<DVec3> = cells.face(f).iter().map(|&v| cells.points[v as usize]).collect();
+        let m = p.len();
+        (0..m).all(|s| (1..m - 1).all(|i| orient3d(p[s], p[(s + i) % m], p[(s + i + 1) % m], x) < 0.0))
+    })
+}
+
 /// True when all six decompositions of the prism into three tetrahedra are
 /// exactly positive. Written independently of the library's list: each
 /// decomposition is named by the bottom corner `v` whose two side quads
@@ -180,8 +218,23 @@ pub fn check_layers(layers: &Layers, front_patch: u32) {
             }
         }
         assert!(edges.values().all(|&s| s == 0), "cell {c} is not zipped");
-        let p = prism_corners(cells, c).map(|v| cells.points[v as usize]);
-        assert!(prism_positive(p), "cell {c} is not a positive prism");
+        if is_layer_prism(cells, c) {
+            let p = prism_corners(cells, c).map(|v| cells.points[v as usize]);
+            assert!(prism_positive(p), "cell {c} is not a positive prism");
+        } else {
+            assert!(
+                star_positive(cells, c),
+                "fan cell {c} is not star-shaped: {:?}",
+                cells
+                    .cell_faces(c)
+                    .map(|f| cells
+                        .face(f)
+                        .iter()
+                        .map(|&v| (v, cells.points[v as usize]))
+                        .collect::<Vec<_>>())
+                    .collect::<Vec<_>>()
+            );
+        }
         assert!(
             cell_volume(cells, c) > 0.0,
             "cell {c} has non-positive volume"
@@ -217,6 +270,32 @@ pub fn check_layers(layers: &Layers, front_patch: u32) {
     }
     // Front triangles that are bare wall faces have no cell.
     assert!(front_seen <= layers.front.len());
+}
+
+/// The front is a closed, consistently oriented triangle surface: every
+/// front edge is used twice, once each way.
+pub fn assert_front_closed(layers: &Layers) {
+    let mut edges: FxHashMap<(u32, u32), i32> = FxHashMap::default();
+    for t in &layers.front {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *edges.entry((a.min(b), a.max(b))).or_default() += if a < b { 1 } else { -1 };
+        }
+    }
+    let open = edges.values().filter(|&&x| x != 0).count();
+    assert_eq!(open, 0, "front has {open} unpaired edges");
+}
+
+/// Layer cells fill exactly the shell between the wall and the front.
+pub fn assert_volume_conserved(layers: &Layers, wall: &Surface) {
+    let cells = &layers.cells;
+    let v_front = enclosed_volume(&cells.points, &layers.front);
+    let v_wall = enclosed_volume(&wall.points, &wall.triangles);
+    let v_cells: f64 = (0..cells.n_cells()).map(|c| cell_volume(cells, c)).sum();
+    assert!(
+        ((v_front - v_wall) - v_cells).abs() < 1e-9 * v_front.abs().max(1.0),
+        "front {v_front} wall {v_wall} cells {v_cells}"
+    );
 }
 
 /// True when `a` and `b` are the same cyclic sequence.

@@ -1,0 +1,486 @@
+//! Multi-normal fans at sharp convex edges and corners.
+//!
+//! One direction per vertex cannot see both faces of a convex edge well
+//! once the angle between their normals is large (a trailing edge, a fin
+//! tip, a box's edges). There each vertex grows one ray per group of faces
+//! (the faces between two fanned edges round it), and the gap the rays
+//! open along the edge is filled by a fan: a strip of quads between the
+//! rays of the two ends, interpolated from one group's ray to the other's.
+//! Where three or more groups meet (a box corner), the arcs of its edges
+//! bound a spherical patch, filled by triangles round the vertex's single
+//! max-min direction. Layered over, a fan quad gives hexahedra (an edge
+//! prism on the wall edge in the first layer) and a corner triangle gives
+//! prisms (a tetrahedron in the first layer), so the layers and the front
+//! stay continuous round the edge.
+//!
+//! Which edges fan: convex (exact orientation of the neighbour's far vertex
+//! under the face) with normals more than `fan_angle` apart, between two
+//! columns whose faces close round them (no open edge, no slide plane).
+//! An edge chain must not end at a vertex where it fades into smooth faces
+//! (one fanned edge there): such dangling edges are pruned until every
+//! vertex has none or at least two, so the fans close on themselves.
+
+use super::topology::{Topology, NONE};
+use crate::geom::predicates::orient3d;
+use glam::DVec3;
+use rustc_hash::FxHashMap;
+
+/// Largest angle between consecutive rays of a fan.
+pub const FAN_STEP: f64 = std::f64::consts::PI / 6.0;
+
+/// One element of the layered sheet: a face (3 rays, one per corner), a
+/// fan quad along a fanned edge (4 rays, two per end), or a corner
+/// triangle (3 rays of one column). Rays run counter-clockwise seen from
+/// the layered side.
+#[derive(Clone, Copy, Debug)]
+pub struct Elem {
+    pub rays: [u32; 4],
+    pub n: u8,
+    /// Element across side `i` (from ray `i` to ray `i + 1`), or [`NONE`].
+    pub nbr: [u32; 4],
+}
+
+impl Elem {
+    /// The element's rays.
+    #[inline]
+    pub fn rays(&self) -> &[u32] {
+        &self.rays[..self.n as usize]
+    }
+}
+
+/// A fanned edge: side `k` of face `f`, face `g` across it.
+#[derive(Clone, Copy, Debug)]
+pub struct FanEdge {
+    pub f: u32,
+    pub k: u8,
+    pub g: u32,
+    /// Segments of its fan.
+    pub m: u32,
+    /// Unit direction across the edge, away from both its faces: the
+    /// middle of its fan.
+    pub out: DVec3,
+}
+
+/// Where the fans go.
+#[derive(Clone, Debug, Default)]
+pub struct FanPlan {
+    /// Group of each face corner (`3 f + k`) round its column (0 where the
+    /// column does not fan).
+    pub corner_group: Vec<u32>,
+    /// Groups per column: 1 where it does not fan, else its fanned edges.
+    pub n_groups: Vec<u32>,
+    /// Columns whose fanned edges each get their own arc, the patch between
+    /// the arcs closed by corner triangles: three or more groups, or two
+    /// whose edges bend by more than [`BEND_ANGLE`] (a blade's corner).
+    pub corner: Vec<bool>,
+    /// Away from the wall at each fanned column (its edges' `out` summed).
+    pub col_out: Vec<DVec3>,
+    pub edges: Vec<FanEdge>,
+}
+
+/// Two fanned edges through a column whose `out` directions differ by
+/// more than this share no arc there: one arc in each edge's own plane, a
+/// corner patch between.
+pub const BEND_ANGLE: f64 = std::f64::consts::PI / 9.0;
+
+/// The faces round column `c` in rotational order, each with its corner
+/// at `c`; the edge crossed from entry `i` to `i + 1` is side `k_i` of
+/// face `i`. `None` when the faces do not close round the column.
+fn cycle(topo: &Topology, c: usize) -> Option<Vec<(u32, u8)>> {
+    let fs = topo.faces_of(c);
+    let (f0, k0) = fs[0];
+    let mut out = vec![(f0, k0)];
+    let (mut f, mut k) = (f0, k0);
+    loop {
+        let g = topo.faces[f as usize].nbr[k as usize];
+        if g == NONE {
+            return None;
+        }
+        let l = topo.faces[g as usize]
+            .col
+            .iter()
+            .position(|&x| x == c as u32)? as u8;
+        if (g, l) == (f0, k0) {
+            break;
+        }
+        out.push((g, l));
+        if out.len() > fs.len() {
+            return None;
+        }
+        (f, k) = (g, l);
+    }
+    (out.len() == fs.len()).then_some(out)
+}
+
+/// Finds the fanned edges and the face groups round each column.
+/// `fan_angle` in radians; `fannable[c]` false keeps column `c` single.
+pub fn detect(
+    pts: &[DVec3],
+    topo: &Topology,
+    face_normal: &[DVec3],
+    fannable: &[bool],
+    fan_angle: f64,
+) -> FanPlan {
+    let nf = topo.faces.len();
+    let nc = topo.n_cols();
+    let mut plan = FanPlan {
+        corner_group: vec![0; nf * 3],
+        n_groups: vec![1; nc],
+        corner: vec![false; nc],
+        col_out: vec![DVec3::ZERO; nc],
+        edges: Vec::new(),
+    };
+    if fan_angle >= std::f64::consts::PI {
+        return plan;
+    }
+    let cos_fan = fan_angle.cos();
+    // Sharp convex edges, each once (from its lower face), by side id 3f+k.
+    let mut edge_id = vec![NONE; nf * 3];
+    let mut edges: Vec<(u32, u8, u32, u8)> = Vec::new();
+    for (f, of) in topo.faces.iter().enumerate() {
+        for k in 0..3 {
+            let g = of.nbr[k];
+            if g == NONE || (g as usize) < f || face_normal[f].dot(face_normal[g as usize]) >= cos_fan
+            {
+                continue;
+            }
+            let og = &topo.faces[g as usize];
+            let (a, b) = (of.v[k], of.v[(k + 1) % 3]);
+            let Some(l) = (0..3).find(|&l| og.v[l] == b && og.v[(l + 1) % 3] == a) else {
+                continue;
+            };
+            let y = og.v[(l + 2) % 3];
+            let p = |v: u32| pts[v as usize];
+            // Convex: the far vertex of g lies under f.
+            if orient3d(p(a), p(b), p(of.v[(k + 2) % 3]), p(y)) >= 0.0 {
+                continue;
+            }
+            let id = edges.len() as u32;
+            edge_id[f * 3 + k] = id;
+            edge_id[g as usize * 3 + l] = id;
+            edges.push((f as u32, k as u8, g, l as u8));
+        }
+    }
+    if edges.is_empty() {
+        return plan;
+    }
+    // Across each edge, away from its faces: minus their far vertices'
+    // offsets perpendicular to the edge.
+    let outs: Vec<DVec3> = edges
+        .iter()
+        .map(|&(f, k, g, l)| {
+            let (of, og) = (&topo.faces[f as usize], &topo.faces[g as usize]);
+            let a = pts[of.v[k as usize] as usize];
+            let t = (pts[of.v[(k as usize + 1) % 3] as usize] - a).normalize();
+            let perp = |x: DVec3| {
+                let d = x - a;
+                (d - t * t.dot(d)).normalize_or_zero()
+            };
+            let o = -(perp(pts[of.v[(k as usize + 2) % 3] as usize])
+                + perp(pts[og.v[(l as usize + 2) % 3] as usize]));
+            o.try_normalize()
+                .unwrap_or((face_normal[f as usize] + face_normal[g as usize]).normalize_or_zero())
+        })
+        .collect();
+    let ends = |e: &(u32, u8, u32, u8)| {
+        let of = &topo.faces[e.0 as usize];
+        [of.col[e.1 as usize], of.col[(e.1 as usize + 1) % 3]]
+    };
+    // Fanned edges per column, then pruning of dangling ones.
+    let mut alive = vec![true; edges.len()];
+    let mut at: Vec<Vec<u32>> = vec![Vec::new(); nc];
+    for (i, e) in edges.iter().enumerate() {
+        for c in ends(e) {
+            at[c as usize].push(i as u32);
+        }
+    }
+    let mut cycles: Vec<Option<Vec<(u32, u8)>>> = vec![None; nc];
+    for c in 0..nc {
+        if !at[c].is_empty() && fannable[c] {
+            cycles[c] = cycle(topo, c);
+        }
+    }
+    let mut queue: Vec<u32> = (0..nc as u32).filter(|&c| !at[c as usize].is_empty()).collect();
+    while let Some(c) = queue.pop() {
+        let c = c as usize;
+        let live: Vec<u32> = at[c].iter().copied().filter(|&e| alive[e as usize]).collect();
+        if live.is_empty() || (live.len() >= 2 && cycles[c].is_some()) {
+            continue;
+        }
+        for e in live {
+            alive[e as usize] = false;
+            for d in ends(&edges[e as usize]) {
+                if d as usize != c {
+                    queue.push(d);
+                }
+            }
+        }
+    }
+
+    // Groups: the cycle cut at its live fanned edges.
+    let mut uf: Vec<u32> = (0..edges.len() as u32).collect();
+    fn find(uf: &mut [u32], mut x: u32) -> u32 {
+        while uf[x as usize] != x {
+            uf[x as usize] = uf[uf[x as usize] as usize];
+            x = uf[x as usize];
+        }
+        x
+    }
+    for c in 0..nc {
+        let Some(cyc) = &cycles[c] else { continue };
+        let crossed = |i: usize| {
+            let (f, k) = cyc[i];
+            let e = edge_id[f as usize * 3 + k as usize];
+            (e != NONE && alive[e as usize]).then_some(e)
+        };
+        let cuts: Vec<usize> = (0..cyc.len()).filter(|&i| crossed(i).is_some()).collect();
+        if cuts.len() < 2 {
+            continue;
+        }
+        plan.n_groups[c] = cuts.len() as u32;
+        // Start just after a cut so every group is one run of the cycle.
+        let s = cuts[0] + 1;
+        let mut g = 0;
+        for j in 0..cyc.len() {
+            let i = (s + j) % cyc.len();
+            let (f, k) = cyc[i];
+            plan.corner_group[f as usize * 3 + k as usize] = g;
+            if crossed(i).is_some() {
+                g += 1;
+            }
+        }
+        let mine: Vec<u32> = cuts.iter().map(|&i| crossed(i).unwrap()).collect();
+        plan.col_out[c] = mine
+            .iter()
+            .map(|&e| outs[e as usize])
+            .sum::<DVec3>()
+            .normalize_or_zero();
+        let (a, b) = (mine[0] as usize, mine[1] as usize);
+        if mine.len() > 2 || outs[a].angle_between(outs[b]) > BEND_ANGLE {
+            plan.corner[c] = true;
+        } else {
+            // Both edges share this column's one arc: same segment count.
+            let (ra, rb) = (find(&mut uf, a as u32), find(&mut uf, b as u32));
+            uf[ra.max(rb) as usize] = ra.min(rb);
+        }
+    }
+    let mut widest = vec![0.0f64; edges.len()];
+    for (i, e) in edges.iter().enumerate() {
+        if alive[i] {
+            let ang = face_normal[e.0 as usize].angle_between(face_normal[e.2 as usize]);
+            let r = find(&mut uf, i as u32) as usize;
+            widest[r] = widest[r].max(ang);
+        }
+    }
+    for (i, e) in edges.iter().enumerate() {
+        if alive[i] {
+            let r = find(&mut uf, i as u32) as usize;
+            let m = (widest[r] / FAN_STEP).ceil().max(1.0) as u32;
+            plan.edges.push(FanEdge {
+                f: e.0,
+                k: e.1,
+                g: e.2,
+                m,
+                out: outs[i],
+            });
+        }
+    }
+    plan
+}
+
+/// Rays and their directions, as they grow: `dir`, `scale` and `limited`
+/// per ray, `col` its column.
+pub struct Rays<'a> {
+    pub dir: &'a mut Vec<DVec3>,
+    pub scale: &'a mut Vec<f64>,
+    pub limited: &'a mut Vec<bool>,
+    pub col: &'a mut Vec<u32>,
+}
+
+impl Rays<'_> {
+    fn push(&mut self, c: u32, d: DVec3, s: f64, lim: bool) -> u32 {
+        self.dir.push(d);
+        self.scale.push(s);
+        self.limited.push(lim);
+        self.col.push(c);
+        (self.dir.len() - 1) as u32
+    }
+}
+
+/// Direction a fraction `t` of the way from `a` to `b` along the arc
+/// through their mid direction: their bisector while they are less than
+/// 120° apart, turning toward `out` (away from the wall there) as they
+/// near opposite, where the bisector says nothing about which way round
+/// the edge the fan should go.
+fn arc_dir(a: DVec3, b: DVec3, t: f64, out: DVec3) -> DVec3 {
+    let s = a + b;
+    let mid = if s.length() >= 1.0 {
+        s.normalize()
+    } else {
+        // Keep the mid direction equally far from a and b.
+        let u = (a - b).try_normalize().unwrap_or(DVec3::ZERO);
+        let o = out - u * u.dot(out);
+        let w = s - u * u.dot(s);
+        (w + o * (1.0 - s.length())).try_normalize().unwrap_or(s.normalize_or_zero())
+    };
+    let (from, to, u) = if t <= 0.5 {
+        (a, mid, 2.0 * t)
+    } else {
+        (mid, b, 2.0 * t - 1.0)
+    };
+    let th = from.angle_between(to);
+    if th < 1e-12 {
+        return from;
+    }
+    ((from * ((1.0 - u) * th).sin() + to * (u * th).sin()) / th.sin()).normalize()
+}
+
+/// Builds the sheet: the faces as elements with their rays (`face_ray`),
+/// then the fan quads of `plan.edges` with the arc rays between group rays
+/// (`group_ray(c, g)`), then the corner triangles round main ray `c` of
+/// each corner column.
+pub fn sheet(
+    topo: &Topology,
+    plan: &FanPlan,
+    face_ray: &[[u32; 3]],
+    group_ray: impl Fn(u32, u32) -> u32,
+    rays: &mut Rays,
+) -> Vec<Elem> {
+    let nf = topo.faces.len();
+    let mut elems: Vec<Elem> = (0..nf)
+        .map(|f| {
+            let r = face_ray[f];
+            Elem {
+                rays: [r[0], r[1], r[2], NONE],
+                n: 3,
+                nbr: [topo.faces[f].nbr[0], topo.faces[f].nbr[1], topo.faces[f].nbr[2], NONE],
+            }
+        })
+        .collect();
+    if plan.edges.is_empty() {
+        return elems;
+    }
+    // One arc per (column, pair of groups), listed from the lower group; at
+    // a corner column one per edge.
+    let mut arcs: FxHashMap<(u32, u32, u32, u32), Vec<u32>> = FxHashMap::default();
+    let mut arc = |c: u32, gi: u32, gj: u32, e: usize, rays: &mut Rays| -> Vec<u32> {
+        let (lo, hi) = (gi.min(gj), gi.max(gj));
+        let corner = plan.corner[c as usize];
+        let key = (c, lo, hi, if corner { e as u32 } else { NONE });
+        let a = arcs
+            .entry(key)
+            .or_insert_with(|| {
+                let (r0, r1) = (group_ray(c, lo), group_ray(c, hi));
+                let (d0, d1) = (rays.dir[r0 as usize], rays.dir[r1 as usize]);
+                let (s0, s1) = (rays.scale[r0 as usize], rays.scale[r1 as usize]);
+                let out = if corner {
+                    plan.edges[e].out
+                } else {
+                    plan.col_out[c as usize]
+                };
+                let m = plan.edges[e].m;
+                let mut v = vec![r0];
+                for j in 1..m {
+                    let t = j as f64 / m as f64;
+                    let d = arc_dir(d0, d1, t, out);
+                    v.push(rays.push(c, d, s0 + (s1 - s0) * t, false));
+                }
+                v.push(r1);
+                v
+            })
+            .clone();
+        if gi <= gj {
+            a
+        } else {
+            a.into_iter().rev().collect()
+        }
+    };
+    let corner = |f: u32, col: u32| -> u32 {
+        let of = &topo.faces[f as usize];
+        let k = of.col.iter().position(|&x| x == col).unwrap();
+        plan.corner_group[f as usize * 3 + k]
+    };
+    for (ei, e) in plan.edges.iter().enumerate() {
+        let of = &topo.faces[e.f as usize];
+        let k = e.k as usize;
+        let (ca, cb) = (of.col[k], of.col[(k + 1) % 3]);
+        let a = arc(ca, corner(e.f, ca), corner(e.g, ca), ei, rays);
+        let b = arc(cb, corner(e.f, cb), corner(e.g, cb), ei, rays);
+        let first = elems.len() as u32;
+        for j in 0..e.m as usize {
+            let id = elems.len() as u32;
+            elems.push(Elem {
+                rays: [b[j], a[j], a[j + 1], b[j + 1]],
+                n: 4,
+                nbr: [
+                    if j == 0 { e.f } else { id - 1 },
+                    NONE,
+                    if j + 1 == e.m as usize { e.g } else { id + 1 },
+                    NONE,
+                ],
+            });
+        }
+        elems[e.f as usize].nbr[k] = first;
+        let og = &topo.faces[e.g as usize];
+        let l = (0..3).find(|&l| og.nbr[l] == e.f && og.col[l] == cb).unwrap();
+        elems[e.g as usize].nbr[l] = first + e.m - 1;
+    }
+    // Column ends of the fan quads: matched with each other (two-group
+    // columns) or closed by corner triangles round the main ray, which
+    // points away from the wall at the mean height of the group rays.
+    for c in 0..topo.n_cols() {
+        if !plan.corner[c] {
+            continue;
+        }
+        let g = plan.n_groups[c];
+        let s = (0..g).map(|i| rays.scale[group_ray(c as u32, i) as usize]).sum::<f64>() / g as f64;
+        if let Some(o) = plan.col_out[c].try_normalize() {
+            rays.dir[c] = o;
+        }
+        rays.scale[c] = s;
+        rays.limited[c] = false;
+    }
+    let n_quads_end = elems.len();
+    let mut corner_tris = Vec::new();
+    for q in nf..n_quads_end {
+        for i in [1usize, 3] {
+            let (r, s) = (elems[q].rays[i], elems[q].rays[(i + 1) % 4]);
+            let c = rays.col[r as usize];
+            if plan.corner[c as usize] {
+                corner_tris.push([s, r, c]);
+            }
+        }
+    }
+    for t in corner_tris {
+        elems.push(Elem {
+            rays: [t[0], t[1], t[2], NONE],
+            n: 3,
+            nbr: [NONE; 4],
+        });
+    }
+    let mut sides: FxHashMap<(u32, u32), (u32, u8)> = FxHashMap::default();
+    for (e, el) in elems.iter().enumerate().skip(nf) {
+        for i in 0..el.n as usize {
+            if el.nbr[i] == NONE {
+                let (r, s) = (el.rays[i], el.rays[(i + 1) % el.n as usize]);
+                sides.insert((r, s), (e as u32, i as u8));
+            }
+        }
+    }
+    let found: Vec<(u32, u8, u32)> = sides
+        .iter()
+        .filter_map(|(&(r, s), &(e, i))| sides.get(&(s, r)).map(|&(g, _)| (e, i, g)))
+        .collect();
+    for (e, i, g) in found {
+        elems[e as usize].nbr[i as usize] = g;
+    }
+    let open = elems
+        .iter()
+        .skip(nf)
+        .filter(|el| el.nbr[..el.n as usize].contains(&NONE))
+        .count();
+    if open > 0 {
+        tracing::warn!("layers: {open} fan elements with an unmatched side");
+    }
+    elems
+}
