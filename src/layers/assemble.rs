@@ -299,6 +299,9 @@ pub fn assemble(
             bad.len()
         );
         crossings = bad.len();
+        if std::env::var("HEXDOM_LAYERS_DEBUG").is_ok() {
+            eprintln!("round {round}: {} columns on crossings: {:?}", bad.len(), &bad[..bad.len().min(20)]);
+        }
         if bad.is_empty() || round + 1 == FRONT_ROUNDS + DROP_ROUNDS {
             break;
         }
@@ -486,6 +489,9 @@ fn front_conflicts(st: &State, front: &[FrontTri]) -> Vec<u32> {
                         return;
                     }
                     if triangles_intersect(fpos[i], fpos[j]) {
+                        if std::env::var("HEXDOM_LAYERS_DEBUG").is_ok() {
+                            eprintln!("cross {:?} {:?} | {:?} {:?}", front[i], fpos[i], front[j], fpos[j]);
+                        }
                         hit.extend(
                             front[i]
                                 .iter()
@@ -503,6 +509,9 @@ fn front_conflicts(st: &State, front: &[FrontTri]) -> Vec<u32> {
                         return;
                     }
                     if triangles_intersect(fpos[i], s.corners(t)) {
+                        if std::env::var("HEXDOM_LAYERS_DEBUG").is_ok() {
+                            eprintln!("wall {:?} {:?} | {t} {:?}", front[i], fpos[i], s.corners(t));
+                        }
                         hit.extend(front[i].iter().map(|p| st.col(p.0) as u32));
                     }
                 }

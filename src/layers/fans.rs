@@ -16,6 +16,8 @@
 //! Which edges fan: convex (exact orientation of the neighbour's far vertex
 //! under the face) with normals more than `fan_angle` apart, between two
 //! columns whose faces close round them (no open edge, no slide plane).
+//! A vertex with a sharp concave edge (a saddle, like a notch's inner
+//! corner) does not fan.
 //! An edge chain must not end at a vertex where it fades into smooth faces
 //! (one fanned edge there): such dangling edges are pruned until every
 //! vertex has none or at least two, so the fans close on themselves.
@@ -134,6 +136,9 @@ pub fn detect(
         return plan;
     }
     let cos_fan = fan_angle.cos();
+    // A column with a sharp concave edge is a saddle (a notch's inner
+    // corner): its convex edges' fans would fold into the concave side.
+    let mut fannable = fannable.to_vec();
     // Sharp convex edges, each once (from its lower face), by side id 3f+k.
     let mut edge_id = vec![NONE; nf * 3];
     let mut edges: Vec<(u32, u8, u32, u8)> = Vec::new();
@@ -153,6 +158,8 @@ pub fn detect(
             let p = |v: u32| pts[v as usize];
             // Convex: the far vertex of g lies under f.
             if orient3d(p(a), p(b), p(of.v[(k + 2) % 3]), p(y)) >= 0.0 {
+                fannable[of.col[k] as usize] = false;
+                fannable[of.col[(k + 1) % 3] as usize] = false;
                 continue;
             }
             let id = edges.len() as u32;
@@ -308,20 +315,28 @@ impl Rays<'_> {
 }
 
 /// Direction a fraction `t` of the way from `a` to `b` along the arc
-/// through their mid direction: their bisector while they are less than
-/// 120° apart, turning toward `out` (away from the wall there) as they
-/// near opposite, where the bisector says nothing about which way round
-/// the edge the fan should go.
-fn arc_dir(a: DVec3, b: DVec3, t: f64, out: DVec3) -> DVec3 {
+/// through their mid direction. On a shared arc (`corner` false) the mid
+/// is their bisector while they are less than 120° apart, turning toward
+/// `out` (away from the wall there) as they near opposite, where the
+/// bisector says nothing about which way round the edge the fan should go.
+/// On a corner column's arc the mid always leans toward its edge's `out`,
+/// so that two arcs between the same rays (a blade's corner) stay apart.
+fn arc_dir(a: DVec3, b: DVec3, t: f64, out: DVec3, corner: bool) -> DVec3 {
     let s = a + b;
-    let mid = if s.length() >= 1.0 {
+    // Keep the mid direction equally far from a and b.
+    let u = (a - b).try_normalize().unwrap_or(DVec3::ZERO);
+    let o = out - u * u.dot(out);
+    let w = s - u * u.dot(s);
+    let mid = if corner {
+        (w.normalize_or_zero() + o)
+            .try_normalize()
+            .unwrap_or(s.normalize_or_zero())
+    } else if s.length() >= 1.0 {
         s.normalize()
     } else {
-        // Keep the mid direction equally far from a and b.
-        let u = (a - b).try_normalize().unwrap_or(DVec3::ZERO);
-        let o = out - u * u.dot(out);
-        let w = s - u * u.dot(s);
-        (w + o * (1.0 - s.length())).try_normalize().unwrap_or(s.normalize_or_zero())
+        (w + o * (1.0 - s.length()))
+            .try_normalize()
+            .unwrap_or(s.normalize_or_zero())
     };
     let (from, to, u) = if t <= 0.5 {
         (a, mid, 2.0 * t)
@@ -382,7 +397,7 @@ pub fn sheet(
                 let mut v = vec![r0];
                 for j in 1..m {
                     let t = j as f64 / m as f64;
-                    let d = arc_dir(d0, d1, t, out);
+                    let d = arc_dir(d0, d1, t, out, corner);
                     v.push(rays.push(c, d, s0 + (s1 - s0) * t, false));
                 }
                 v.push(r1);
