@@ -166,3 +166,108 @@ fn patches_with_different_specs_meet_with_stair_steps() {
     let v_cells: f64 = (0..cells.n_cells()).map(|c| cell_volume(cells, c)).sum();
     assert!(((v_front - v_wall) - v_cells).abs() < 1e-9 * v_front);
 }
+
+#[test]
+fn first_height_blends_across_a_patch_seam() {
+    // Upper half 0.004, lower half 0.002, same count and growth: the first
+    // height ramps over `blend_rings` rings on each side of the seam.
+    let mut s = icosphere(3, 1.0, DVec3::ZERO, 0);
+    for t in 0..s.triangles.len() {
+        let [a, b, c] = s.corners(t);
+        if a.z + b.z + c.z < 0.0 {
+            s.patch[t] = 1;
+        }
+    }
+    s.patch_names = vec!["upper".into(), "lower".into()];
+    let params = LayerParams {
+        specs: vec![
+            Some(LayerSpec::geometric(6, 0.004, 1.2)),
+            Some(LayerSpec::geometric(6, 0.002, 1.2)),
+        ],
+        ..LayerParams::all_faces(&s, LayerSpec::geometric(1, 1.0, 1.0))
+    };
+    let rings = params.blend_rings as i64;
+    assert!(rings >= 2);
+    let layers = grow(&s, &params).expect("layers");
+    check_layers(&layers, NO_PATCH);
+    assert_front_closed(&layers);
+    assert_volume_conserved(&layers, &s);
+    assert_eq!(layers.cells.n_cells(), 6 * s.triangles.len());
+
+    // First-layer height at each wall vertex, from the cells: the radius of
+    // the point above it in its first prism.
+    let cells = &layers.cells;
+    let np = s.points.len();
+    let mut h1 = vec![f64::NAN; np];
+    for c in 0..cells.n_cells() {
+        let f = cells.cell_faces(c);
+        if cells.face_patch[f.start] == NO_PATCH {
+            continue;
+        }
+        let p = prism_corners(cells, c);
+        for i in 0..3 {
+            h1[p[i] as usize] = cells.points[p[i + 3] as usize].length() - 1.0;
+        }
+    }
+    // Signed ring distance from the seam over the wall's edges.
+    let mut side = vec![0u8; np];
+    for (t, tri) in s.triangles.iter().enumerate() {
+        for &v in tri {
+            side[v as usize] |= 1 << s.patch[t];
+        }
+    }
+    let mut nbrs: Vec<Vec<u32>> = vec![Vec::new(); np];
+    for tri in &s.triangles {
+        for k in 0..3 {
+            nbrs[tri[k] as usize].push(tri[(k + 1) % 3]);
+            nbrs[tri[(k + 1) % 3] as usize].push(tri[k]);
+        }
+    }
+    let mut ring = vec![i64::MAX; np];
+    let mut frontier: Vec<u32> = (0..np as u32).filter(|&v| side[v as usize] == 3).collect();
+    for &v in &frontier {
+        ring[v as usize] = 0;
+    }
+    let mut d = 0;
+    while !frontier.is_empty() {
+        d += 1;
+        let mut next = Vec::new();
+        for &v in &frontier {
+            for &u in &nbrs[v as usize] {
+                if ring[u as usize] == i64::MAX {
+                    ring[u as usize] = d;
+                    next.push(u);
+                }
+            }
+        }
+        frontier = next;
+    }
+    let signed = |v: usize| if side[v] == 2 { -ring[v] } else { ring[v] };
+    // Monotone across the seam: every vertex of a ring is below every
+    // vertex of the next ring up, from `rings` below to `rings` above.
+    let band = |r: i64| -> (f64, f64) {
+        (0..np)
+            .filter(|&v| signed(v) == r)
+            .map(|v| h1[v])
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), h| {
+                (lo.min(h), hi.max(h))
+            })
+    };
+    for r in -rings..rings {
+        let (_, hi) = band(r);
+        let (lo, _) = band(r + 1);
+        println!("ring {r}: up to {hi:.5}; ring {}: from {lo:.5}", r + 1);
+        assert!(hi < lo, "first height not monotone between rings {r} and {}", r + 1);
+    }
+    // At the seam the mean, past the blend each patch's own request.
+    let (lo, hi) = band(0);
+    assert!((lo / 0.003 - 1.0).abs() < 0.01 && (hi / 0.003 - 1.0).abs() < 0.01);
+    for v in 0..np {
+        let r = signed(v);
+        if r >= rings {
+            assert!((h1[v] / 0.004 - 1.0).abs() < 0.01, "{} at ring {r}", h1[v]);
+        } else if r <= -rings {
+            assert!((h1[v] / 0.002 - 1.0).abs() < 0.01, "{} at ring {r}", h1[v]);
+        }
+    }
+}

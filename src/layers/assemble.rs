@@ -299,9 +299,6 @@ pub fn assemble(
             bad.len()
         );
         crossings = bad.len();
-        if std::env::var("HEXDOM_LAYERS_DEBUG").is_ok() {
-            eprintln!("round {round}: {} columns on crossings: {:?}", bad.len(), &bad[..bad.len().min(20)]);
-        }
         if bad.is_empty() || round + 1 == FRONT_ROUNDS + DROP_ROUNDS {
             break;
         }
@@ -347,17 +344,6 @@ fn validity_loop(st: &mut State, dirty: &mut Vec<u32>, cut: &mut [bool], scratch
             .collect();
         if bad.is_empty() {
             return;
-        }
-        if round == 0 && std::env::var("HEXDOM_LAYERS_DEBUG").is_ok() {
-            for &(e, k) in bad.iter().take(12) {
-                let el = &st.dirs.elems[e as usize];
-                let info: Vec<(usize, DVec3, DVec3, f64)> = el
-                    .rays()
-                    .iter()
-                    .map(|&r| (st.col(r), st.pos(r, 0), st.dirs.dir[r as usize], st.dirs.scale[r as usize]))
-                    .collect();
-                eprintln!("invalid elem {e} (n {}) level {k}: {info:?}", el.n);
-            }
         }
         if round == MAX_ROUNDS {
             for &(e, k) in &bad {
@@ -489,9 +475,6 @@ fn front_conflicts(st: &State, front: &[FrontTri]) -> Vec<u32> {
                         return;
                     }
                     if triangles_intersect(fpos[i], fpos[j]) {
-                        if std::env::var("HEXDOM_LAYERS_DEBUG").is_ok() {
-                            eprintln!("cross {:?} {:?} | {:?} {:?}", front[i], fpos[i], front[j], fpos[j]);
-                        }
                         hit.extend(
                             front[i]
                                 .iter()
@@ -509,9 +492,6 @@ fn front_conflicts(st: &State, front: &[FrontTri]) -> Vec<u32> {
                         return;
                     }
                     if triangles_intersect(fpos[i], s.corners(t)) {
-                        if std::env::var("HEXDOM_LAYERS_DEBUG").is_ok() {
-                            eprintln!("wall {:?} {:?} | {t} {:?}", front[i], fpos[i], s.corners(t));
-                        }
                         hit.extend(front[i].iter().map(|p| st.col(p.0) as u32));
                     }
                 }

@@ -1,7 +1,9 @@
 //! Layer spacing: the requested cumulative heights of each column (geometric
 //! from the first height, or with the growth solved from a total thickness,
 //! optionally with the last layer raised toward the local surface size),
-//! blended where patches with different specs meet, and the heights a
+//! blended over `blend_rings` rings of columns where patches with
+//! different specs meet (first height and growth; the layer count steps),
+//! and the heights a
 //! column actually gets once its thickness is limited.
 
 use super::topology::Topology;
@@ -93,6 +95,95 @@ pub fn first_and_growth(s: &LayerSpec) -> (f64, f64) {
     }
 }
 
+/// Ring distance (column graph steps, up to `rings`) from every column to
+/// the nearest column touching each spec group, and each column's spec
+/// groups' first heights and growths blended by weight `1 - d / rings`:
+/// equal at a seam, the column's own spec `rings` rings away, monotone in
+/// between. Returns per column (first height, growth).
+fn blended(topo: &Topology, params: &LayerParams, rings: u32) -> Vec<(f64, f64)> {
+    let nc = topo.n_cols();
+    // Spec groups: patches with equal specs blend as one.
+    let mut groups: Vec<LayerSpec> = Vec::new();
+    let mut group_of = vec![u32::MAX; params.specs.len()];
+    for (p, s) in params.specs.iter().enumerate() {
+        if let Some(s) = s {
+            let g = groups.iter().position(|x| x == s).unwrap_or_else(|| {
+                groups.push(*s);
+                groups.len() - 1
+            });
+            group_of[p] = g as u32;
+        }
+    }
+    let fg: Vec<(f64, f64)> = groups.iter().map(first_and_growth).collect();
+    let touching = |c: usize| -> Vec<u32> {
+        let mut g: Vec<u32> = topo
+            .faces_of(c)
+            .iter()
+            .map(|&(f, _)| group_of[topo.faces[f as usize].patch as usize])
+            .collect();
+        g.sort_unstable();
+        g.dedup();
+        g
+    };
+    let mut out: Vec<(f64, f64)> = (0..nc)
+        .map(|c| {
+            let g = touching(c);
+            let n = g.len() as f64;
+            g.iter().fold((0.0, 0.0), |(h, r), &i| {
+                (h + fg[i as usize].0 / n, r + fg[i as usize].1 / n)
+            })
+        })
+        .collect();
+    if groups.len() < 2 || rings == 0 {
+        return out;
+    }
+    // A breadth-first search per group from the columns touching it,
+    // `rings` deep: only columns near a seam see a second group.
+    let touch: Vec<Vec<u32>> = (0..nc).map(touching).collect();
+    if touch.iter().all(|t| t.len() < 2) {
+        return out;
+    }
+    let mut dist: Vec<Vec<(u32, u32)>> = vec![Vec::new(); nc];
+    for g in 0..groups.len() as u32 {
+        let mut d = rustc_hash::FxHashMap::<u32, u32>::default();
+        let mut frontier: Vec<u32> = (0..nc as u32)
+            .filter(|&c| touch[c as usize].contains(&g))
+            .collect();
+        for &c in &frontier {
+            d.insert(c, 0);
+        }
+        for ring in 1..rings {
+            let mut next = Vec::new();
+            for &c in &frontier {
+                for &u in topo.nbrs_of(c as usize) {
+                    if let std::collections::hash_map::Entry::Vacant(e) = d.entry(u) {
+                        e.insert(ring);
+                        next.push(u);
+                    }
+                }
+            }
+            frontier = next;
+        }
+        for (c, k) in d {
+            dist[c as usize].push((g, k));
+        }
+    }
+    for c in 0..nc {
+        if dist[c].len() < 2 {
+            continue;
+        }
+        let (mut h, mut r, mut w) = (0.0, 0.0, 0.0);
+        for &(g, k) in &dist[c] {
+            let wt = 1.0 - k as f64 / rings as f64;
+            h += wt * fg[g as usize].0;
+            r += wt * fg[g as usize].1;
+            w += wt;
+        }
+        out[c] = (h / w, r / w);
+    }
+    out
+}
+
 /// Requested heights of every column of `topo`. Precondition: specs validated.
 pub fn plan(surface: &Surface, topo: &Topology, params: &LayerParams) -> Plan {
     let pts = &surface.points;
@@ -104,19 +195,17 @@ pub fn plan(surface: &Surface, topo: &Topology, params: &LayerParams) -> Plan {
         shortfall: Vec::with_capacity(nc),
         edge_len: Vec::with_capacity(nc),
     };
+    let blend = blended(topo, params, params.blend_rings);
     p.cum_start.push(0);
     for c in 0..nc {
         let faces = topo.faces_of(c);
-        let (mut n, mut h0, mut r, mut last) = (0u32, 0.0, 0.0, None::<f64>);
+        let (mut n, mut last) = (0u32, None::<f64>);
         let mut shortfall = None;
         let mut elen = 0.0;
         for &(f, k) in faces {
             let of = &topo.faces[f as usize];
             let s = params.specs[of.patch as usize].as_ref().unwrap();
-            let (a, g) = first_and_growth(s);
             n = n.max(s.layers);
-            h0 += a;
-            r += g;
             if let Some(x) = s.last_layer_to_surface {
                 last = Some(last.map_or(x, |y: f64| y.max(x)));
             }
@@ -126,7 +215,7 @@ pub fn plan(surface: &Surface, topo: &Topology, params: &LayerParams) -> Plan {
                 + (pts[of.v[(k as usize + 2) % 3] as usize] - q).length();
         }
         let m = faces.len() as f64;
-        let (h0, r) = (h0 / m, r / m);
+        let (h0, r) = blend[c];
         let elen = elen / (2.0 * m);
         let mut h = h0;
         let mut acc = 0.0;

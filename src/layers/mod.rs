@@ -145,6 +145,10 @@ pub struct LayerParams {
     pub fan_angle: f64,
     /// Laplacian smoothing passes over the directions.
     pub smoothing_passes: u32,
+    /// Rings of columns over which the first height and growth blend where
+    /// patches with different specs meet (0: a one-column average at the
+    /// seam, a step).
+    pub blend_rings: u32,
     /// Largest factor `last_layer_to_surface` may raise the last layer by.
     pub last_layer_max_jump: f64,
     /// Zone of the prism cells.
@@ -185,6 +189,7 @@ impl Default for LayerParams {
             fan_angle: 60.0,
             smoothing_passes: 5,
             last_layer_max_jump: 2.5,
+            blend_rings: 4,
             zone: 0,
         }
     }
