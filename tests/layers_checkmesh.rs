@@ -70,10 +70,29 @@ fn suboff_wall_layer_only_mesh_ok() {
 
 #[test]
 fn cube_layer_only_mesh_ok() {
+    // Fans round every edge and corner: edge prisms, hexahedra, corner
+    // tetrahedra and prisms among the layer prisms.
     let s = layers_common::cube(4, 0.5);
     let (layers, text) = layer_only_check(&s, LayerSpec::geometric(8, 0.004, 1.2), "cube");
     assert_mesh_ok(&text);
-    assert_eq!(layers.report[0].layers_min, 8);
+    let r = &layers.report[0];
+    assert_eq!(r.faces_extruded, s.triangles.len());
+    assert_eq!(r.layers_min, 8);
+    assert!(layers.fan_cells > 0);
+    assert!((r.first_height_min / 0.004 - 1.0).abs() < 1e-6, "{r}");
+    assert!((r.first_height_max / 0.004 - 1.0).abs() < 1e-6, "{r}");
+}
+
+#[test]
+fn sharp_wedge_with_fans_layer_only_mesh_ok() {
+    let s = layers_common::flat_tet();
+    let (layers, text) = layer_only_check(&s, LayerSpec::geometric(6, 0.002, 1.2), "wedge");
+    assert_mesh_ok(&text);
+    let r = &layers.report[0];
+    println!("{r}");
+    assert!(layers.fan_edges > 0);
+    assert_eq!(r.faces_extruded, s.triangles.len());
+    assert_eq!(r.layers_min, 6);
 }
 
 #[test]

@@ -11,22 +11,6 @@ use hexdom::mesh::cells::NO_PATCH;
 use hexdom::surface::Surface;
 use layers_common::*;
 
-/// A flat tetrahedron: its base edges have a dihedral angle of about 11°.
-fn flat_tet() -> Surface {
-    let s = Surface {
-        points: vec![
-            DVec3::ZERO,
-            DVec3::new(1.0, 0.0, 0.0),
-            DVec3::new(0.0, 1.0, 0.0),
-            DVec3::new(0.3, 0.3, 0.06),
-        ],
-        triangles: vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]],
-        patch: vec![0; 4],
-        patch_names: vec!["wedge".into()],
-    };
-    subdivide(&s, 3)
-}
-
 #[test]
 fn sharp_wedge_grows_fans_round_its_edges() {
     // The base edges (normals 169° apart) fan; all faces keep all layers,

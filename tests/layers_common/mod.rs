@@ -464,3 +464,20 @@ pub fn subdivide(s: &Surface, levels: u32) -> Surface {
         patch_names: s.patch_names.clone(),
     }
 }
+
+/// A flat tetrahedron, subdivided three times: its base edges have a
+/// dihedral angle of about 11° (face normals 169° apart).
+pub fn flat_tet() -> Surface {
+    let s = Surface {
+        points: vec![
+            DVec3::ZERO,
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+            DVec3::new(0.3, 0.3, 0.06),
+        ],
+        triangles: vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]],
+        patch: vec![0; 4],
+        patch_names: vec!["wedge".into()],
+    };
+    subdivide(&s, 3)
+}
