@@ -22,7 +22,10 @@ fn sharp_wedge_grows_fans_round_its_edges() {
     assert_front_closed(&layers);
     assert_volume_conserved(&layers, &s);
     let r = &layers.report[0];
-    println!("{r}\n{} fanned edges, {} fan cells", layers.fan_edges, layers.fan_cells);
+    println!(
+        "{r}\n{} fanned edges, {} fan cells",
+        layers.fan_edges, layers.fan_cells
+    );
     // Three base edges of 8 segments each.
     assert_eq!(layers.fan_edges, 24);
     assert!(layers.fan_cells > 0);

@@ -84,7 +84,10 @@ fn cube_gets_all_layers_on_every_face() {
     // are 48 x 3 + 8 x 9.
     assert_eq!(layers.fan_edges, 48);
     assert_eq!(layers.fan_cells, 8 * (48 * 3 + 8 * 9));
-    assert_eq!(layers.cells.n_cells(), 8 * s.triangles.len() + layers.fan_cells);
+    assert_eq!(
+        layers.cells.n_cells(),
+        8 * s.triangles.len() + layers.fan_cells
+    );
     // Uniform thickness along each face normal, corners and edges included.
     let want: f64 = (0..8).map(|k| 0.004 * 1.2f64.powi(k)).sum();
     assert!((r.thickness_min / want - 1.0).abs() < 1e-6, "{r}");
@@ -257,17 +260,21 @@ fn first_height_blends_across_a_patch_seam() {
         let (_, hi) = band(r);
         let (lo, _) = band(r + 1);
         println!("ring {r}: up to {hi:.5}; ring {}: from {lo:.5}", r + 1);
-        assert!(hi < lo, "first height not monotone between rings {r} and {}", r + 1);
+        assert!(
+            hi < lo,
+            "first height not monotone between rings {r} and {}",
+            r + 1
+        );
     }
     // At the seam the mean, past the blend each patch's own request.
     let (lo, hi) = band(0);
     assert!((lo / 0.003 - 1.0).abs() < 0.01 && (hi / 0.003 - 1.0).abs() < 0.01);
-    for v in 0..np {
+    for (v, &h) in h1.iter().enumerate() {
         let r = signed(v);
         if r >= rings {
-            assert!((h1[v] / 0.004 - 1.0).abs() < 0.01, "{} at ring {r}", h1[v]);
+            assert!((h / 0.004 - 1.0).abs() < 0.01, "{h} at ring {r}");
         } else if r <= -rings {
-            assert!((h1[v] / 0.002 - 1.0).abs() < 0.01, "{} at ring {r}", h1[v]);
+            assert!((h / 0.002 - 1.0).abs() < 0.01, "{h} at ring {r}");
         }
     }
 }

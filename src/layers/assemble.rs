@@ -177,7 +177,12 @@ impl State<'_> {
             self.cell(e, k, &mut polys);
             let pts: Vec<Vec<DVec3>> = polys
                 .iter()
-                .map(|(p, _)| p.0[..p.1].iter().map(|&(r, l)| self.pos(r, l as usize)).collect())
+                .map(|(p, _)| {
+                    p.0[..p.1]
+                        .iter()
+                        .map(|&(r, l)| self.pos(r, l as usize))
+                        .collect()
+                })
                 .collect();
             let refs: Vec<&[DVec3]> = pts.iter().map(|v| &v[..]).collect();
             if !polyhedron_is_valid(&refs) {
@@ -412,10 +417,7 @@ fn split_quad<T: Copy>(q: [T; 4]) -> [[T; 3]; 2] {
 /// it is a slide plane's patch.
 fn side_patch(st: &State, params: &LayerParams, e: usize, i: usize) -> (u32, bool) {
     let el = &st.dirs.elems[e];
-    let (a, b) = (
-        st.col(el.rays[i]),
-        st.col(el.rays[(i + 1) % el.n as usize]),
-    );
+    let (a, b) = (st.col(el.rays[i]), st.col(el.rays[(i + 1) % el.n as usize]));
     for p in &st.dirs.slide[a] {
         if st.dirs.slide[b]
             .iter()
@@ -549,8 +551,8 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
     cells.cell_zone.reserve(n_cells);
     let ids = |p: Poly| -> [u32; 4] {
         let mut v = [0u32; 4];
-        for i in 0..p.1 {
-            v[i] = id(p.0[i]);
+        for (x, &q) in v.iter_mut().zip(&p.0[..p.1]) {
+            *x = id(q);
         }
         v
     };

@@ -91,8 +91,12 @@ pub fn compute(
         let e2 = pts[of.v[(k + 2) % 3] as usize] - p;
         (face_normal[f as usize], e1.angle_between(e2))
     };
-    let normals_of =
-        |c: usize| -> Vec<(DVec3, f64)> { topo.faces_of(c).iter().map(|&(f, k)| normal_of(f, k)).collect() };
+    let normals_of = |c: usize| -> Vec<(DVec3, f64)> {
+        topo.faces_of(c)
+            .iter()
+            .map(|&(f, k)| normal_of(f, k))
+            .collect()
+    };
     let project = |c: usize, d: DVec3| -> DVec3 { project_to(&slide[c], d) };
 
     let best: Vec<(DVec3, f64)> = (0..nc)
@@ -119,7 +123,9 @@ pub fn compute(
                     .nbrs_of(c)
                     .iter()
                     .filter(|&&u| !is_fan(u as usize))
-                    .fold((DVec3::ZERO, 0.0f64), |(s, k), &u| (s + dir[u as usize], k + 1.0));
+                    .fold((DVec3::ZERO, 0.0f64), |(s, k), &u| {
+                        (s + dir[u as usize], k + 1.0)
+                    });
                 let cand = project(c, dir[c] * k.max(1.0) + sum).try_normalize();
                 match cand {
                     Some(d) => {
@@ -148,8 +154,8 @@ pub fn compute(
         let s = if m > 0.0 { 1.0 / m } else { f64::INFINITY };
         (s.min(params.max_scale), s > params.max_scale)
     };
-    for c in 0..nc {
-        let (s, l) = limit(min_dot(&normals_of(c), dir[c]));
+    for (c, &d) in dir.iter().enumerate() {
+        let (s, l) = limit(min_dot(&normals_of(c), d));
         scale.push(s);
         scale_limited.push(l);
     }

@@ -145,7 +145,9 @@ pub fn detect(
     for (f, of) in topo.faces.iter().enumerate() {
         for k in 0..3 {
             let g = of.nbr[k];
-            if g == NONE || (g as usize) < f || face_normal[f].dot(face_normal[g as usize]) >= cos_fan
+            if g == NONE
+                || (g as usize) < f
+                || face_normal[f].dot(face_normal[g as usize]) >= cos_fan
             {
                 continue;
             }
@@ -207,10 +209,16 @@ pub fn detect(
             cycles[c] = cycle(topo, c);
         }
     }
-    let mut queue: Vec<u32> = (0..nc as u32).filter(|&c| !at[c as usize].is_empty()).collect();
+    let mut queue: Vec<u32> = (0..nc as u32)
+        .filter(|&c| !at[c as usize].is_empty())
+        .collect();
     while let Some(c) = queue.pop() {
         let c = c as usize;
-        let live: Vec<u32> = at[c].iter().copied().filter(|&e| alive[e as usize]).collect();
+        let live: Vec<u32> = at[c]
+            .iter()
+            .copied()
+            .filter(|&e| alive[e as usize])
+            .collect();
         if live.is_empty() || (live.len() >= 2 && cycles[c].is_some()) {
             continue;
         }
@@ -233,8 +241,8 @@ pub fn detect(
         }
         x
     }
-    for c in 0..nc {
-        let Some(cyc) = &cycles[c] else { continue };
+    for (c, cyc) in cycles.iter().enumerate() {
+        let Some(cyc) = cyc else { continue };
         let crossed = |i: usize| {
             let (f, k) = cyc[i];
             let e = edge_id[f as usize * 3 + k as usize];
@@ -368,7 +376,12 @@ pub fn sheet(
             Elem {
                 rays: [r[0], r[1], r[2], NONE],
                 n: 3,
-                nbr: [topo.faces[f].nbr[0], topo.faces[f].nbr[1], topo.faces[f].nbr[2], NONE],
+                nbr: [
+                    topo.faces[f].nbr[0],
+                    topo.faces[f].nbr[1],
+                    topo.faces[f].nbr[2],
+                    NONE,
+                ],
             }
         })
         .collect();
@@ -437,7 +450,9 @@ pub fn sheet(
         }
         elems[e.f as usize].nbr[k] = first;
         let og = &topo.faces[e.g as usize];
-        let l = (0..3).find(|&l| og.nbr[l] == e.f && og.col[l] == cb).unwrap();
+        let l = (0..3)
+            .find(|&l| og.nbr[l] == e.f && og.col[l] == cb)
+            .unwrap();
         elems[e.g as usize].nbr[l] = first + e.m - 1;
     }
     // Column ends of the fan quads: matched with each other (two-group
@@ -448,7 +463,10 @@ pub fn sheet(
             continue;
         }
         let g = plan.n_groups[c];
-        let s = (0..g).map(|i| rays.scale[group_ray(c as u32, i) as usize]).sum::<f64>() / g as f64;
+        let s = (0..g)
+            .map(|i| rays.scale[group_ray(c as u32, i) as usize])
+            .sum::<f64>()
+            / g as f64;
         if let Some(o) = plan.col_out[c].try_normalize() {
             rays.dir[c] = o;
         }
@@ -457,9 +475,9 @@ pub fn sheet(
     }
     let n_quads_end = elems.len();
     let mut corner_tris = Vec::new();
-    for q in nf..n_quads_end {
+    for q in &elems[nf..n_quads_end] {
         for i in [1usize, 3] {
-            let (r, s) = (elems[q].rays[i], elems[q].rays[(i + 1) % 4]);
+            let (r, s) = (q.rays[i], q.rays[(i + 1) % 4]);
             let c = rays.col[r as usize];
             if plan.corner[c as usize] {
                 corner_tris.push([s, r, c]);

@@ -197,7 +197,7 @@ pub fn plan(surface: &Surface, topo: &Topology, params: &LayerParams) -> Plan {
     };
     let blend = blended(topo, params, params.blend_rings);
     p.cum_start.push(0);
-    for c in 0..nc {
+    for (c, &(h0, r)) in blend.iter().enumerate() {
         let faces = topo.faces_of(c);
         let (mut n, mut last) = (0u32, None::<f64>);
         let mut shortfall = None;
@@ -215,7 +215,6 @@ pub fn plan(surface: &Surface, topo: &Topology, params: &LayerParams) -> Plan {
                 + (pts[of.v[(k as usize + 2) % 3] as usize] - q).length();
         }
         let m = faces.len() as f64;
-        let (h0, r) = blend[c];
         let elen = elen / (2.0 * m);
         let mut h = h0;
         let mut acc = 0.0;

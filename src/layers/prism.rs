@@ -48,7 +48,10 @@ pub fn prism_is_valid(p: &[DVec3; 6]) -> bool {
 /// whichever diagonals a later stage picks, as for OpenFOAM's face-pyramid
 /// test. Used for the fan cells, whose shapes vary.
 pub fn polyhedron_is_valid(faces: &[&[DVec3]]) -> bool {
-    let (sum, n) = faces.iter().flat_map(|f| f.iter()).fold((DVec3::ZERO, 0.0), |(s, n), &p| (s + p, n + 1.0));
+    let (sum, n) = faces
+        .iter()
+        .flat_map(|f| f.iter())
+        .fold((DVec3::ZERO, 0.0), |(s, n), &p| (s + p, n + 1.0));
     if n == 0.0 {
         return false;
     }

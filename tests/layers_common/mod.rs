@@ -121,9 +121,15 @@ pub fn star_positive(cells: &CellSoup, c: usize) -> bool {
     }
     let x = sum / n;
     fs.into_iter().all(|f| {
-        let p: Vec<DVec3> = cells.face(f).iter().map(|&v| cells.points[v as usize]).collect();
+        let p: Vec<DVec3> = cells
+            .face(f)
+            .iter()
+            .map(|&v| cells.points[v as usize])
+            .collect();
         let m = p.len();
-        (0..m).all(|s| (1..m - 1).all(|i| orient3d(p[s], p[(s + i) % m], p[(s + i + 1) % m], x) < 0.0))
+        (0..m).all(|s| {
+            (1..m - 1).all(|i| orient3d(p[s], p[(s + i) % m], p[(s + i + 1) % m], x) < 0.0)
+        })
     })
 }
 
