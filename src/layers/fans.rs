@@ -517,3 +517,119 @@ pub fn sheet(
     }
     elems
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::layers::{LayerParams, LayerSpec};
+    use crate::surface::Surface;
+
+    /// The unit cube, two triangles per side, outward.
+    fn cube() -> Surface {
+        let points: Vec<DVec3> = (0..8)
+            .map(|i| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64))
+            .collect();
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        let triangles: Vec<[u32; 3]> = quads
+            .iter()
+            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+            .collect();
+        Surface {
+            patch: vec![0; 12],
+            points,
+            triangles,
+            patch_names: vec!["cube".into()],
+        }
+    }
+
+    fn normals(s: &Surface, topo: &Topology) -> Vec<DVec3> {
+        topo.faces
+            .iter()
+            .map(|f| {
+                let [a, b, c] = f.v.map(|v| s.points[v as usize]);
+                (b - a).cross(c - a).normalize()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn cube_edges_fan_and_corners_have_three_groups() {
+        let s = cube();
+        let topo = Topology::build(
+            &s,
+            &LayerParams::all_faces(&s, LayerSpec::geometric(2, 0.1, 1.2)),
+        );
+        let n = normals(&s, &topo);
+        let plan = detect(
+            &s.points,
+            &topo,
+            &n,
+            &vec![true; topo.n_cols()],
+            60f64.to_radians(),
+        );
+        // The 12 cube edges, not the 6 face diagonals; 90° in 30° steps.
+        assert_eq!(plan.edges.len(), 12);
+        assert!(plan.edges.iter().all(|e| e.m == 3));
+        assert!(plan.n_groups.iter().all(|&g| g == 3));
+        assert!(plan.corner.iter().all(|&c| c));
+        // Off: no fans at all.
+        let off = detect(
+            &s.points,
+            &topo,
+            &n,
+            &vec![true; topo.n_cols()],
+            std::f64::consts::PI,
+        );
+        assert!(off.edges.is_empty());
+    }
+
+    #[test]
+    fn an_open_fold_does_not_fan() {
+        // Two triangles folded by 120° along one edge, the rest of the
+        // surface absent: every column is open, nothing can fan.
+        let s = Surface {
+            points: vec![
+                DVec3::ZERO,
+                DVec3::X,
+                DVec3::new(0.5, 1.0, 0.0),
+                DVec3::new(0.5, -0.5, -0.87),
+            ],
+            triangles: vec![[0, 1, 2], [1, 0, 3]],
+            patch: vec![0; 2],
+            patch_names: vec!["fold".into()],
+        };
+        let topo = Topology::build(
+            &s,
+            &LayerParams::all_faces(&s, LayerSpec::geometric(2, 0.1, 1.2)),
+        );
+        let n = normals(&s, &topo);
+        let plan = detect(
+            &s.points,
+            &topo,
+            &n,
+            &vec![true; topo.n_cols()],
+            60f64.to_radians(),
+        );
+        assert!(plan.edges.is_empty());
+        assert!(plan.n_groups.iter().all(|&g| g == 1));
+    }
+
+    #[test]
+    fn arcs_run_from_one_ray_to_the_other_and_round_the_outside() {
+        let (a, b) = (DVec3::Z, -DVec3::Z);
+        assert!(arc_dir(a, b, 0.0, DVec3::X, false).distance(a) < 1e-12);
+        assert!(arc_dir(a, b, 1.0, DVec3::X, false).distance(b) < 1e-12);
+        // Opposite rays: the fan goes round through `out`.
+        assert!(arc_dir(a, b, 0.5, DVec3::X, false).distance(DVec3::X) < 1e-9);
+        // A cube edge: through the bisector.
+        let m = arc_dir(DVec3::X, DVec3::Y, 0.5, DVec3::ONE.normalize(), false);
+        assert!(m.distance(DVec3::new(1.0, 1.0, 0.0).normalize()) < 1e-12);
+    }
+}
