@@ -278,3 +278,22 @@ fn first_height_blends_across_a_patch_seam() {
         }
     }
 }
+
+#[test]
+fn suboff_example_gets_all_layers_with_exact_first_height() {
+    // examples/suboff.toml: size 0.04, 10 layers of 1e-4 x 1.3.
+    let s = hexdom::surface::shapes::suboff(0.04, "hull").unwrap();
+    let h0 = 1e-4;
+    let params = LayerParams::all_faces(&s, LayerSpec::geometric(10, h0, 1.3));
+    let layers = grow(&s, &params).expect("layers");
+    check_layers(&layers, NO_PATCH);
+    let r = &layers.report[0];
+    println!("{} triangles\n{r}", s.triangles.len());
+    assert_eq!(r.faces_extruded, s.triangles.len());
+    assert_eq!(r.layers_min, 10);
+    let h = first_heights(&layers.cells);
+    assert_eq!(h.len(), s.triangles.len());
+    for (c, h) in h {
+        assert!((h / h0 - 1.0).abs() < 0.01, "first layer {h} at {c}");
+    }
+}

@@ -487,3 +487,21 @@ pub fn flat_tet() -> Surface {
     };
     subdivide(&s, 3)
 }
+
+/// First-layer height of every wall prism, measured in the cells: from the
+/// wall face centre along its normal to the plane of the prism's top face.
+pub fn first_heights(cells: &CellSoup) -> Vec<(DVec3, f64)> {
+    let mut out = Vec::new();
+    for c in 0..cells.n_cells() {
+        let f = cells.cell_faces(c);
+        if cells.face_patch[f.start] == NO_PATCH || !is_layer_prism(cells, c) {
+            continue;
+        }
+        let p = prism_corners(cells, c).map(|v| cells.points[v as usize]);
+        let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
+        let centre = (p[0] + p[1] + p[2]) / 3.0;
+        let m = (p[4] - p[3]).cross(p[5] - p[3]);
+        out.push((centre, m.dot(p[3] - centre) / m.dot(n)));
+    }
+    out
+}
