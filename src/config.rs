@@ -286,6 +286,12 @@ pub struct LayerStage {
     pub only: bool,
     /// Largest fraction of the free distance along a normal the layers may fill.
     pub max_fill: Option<f64>,
+    /// Convex edges whose face normals are further apart than this (degrees)
+    /// get a fan of directions; 180 turns fans off.
+    pub fan_angle: Option<f64>,
+    /// Rings of vertices over which the first height and growth blend where
+    /// layered patches with different settings meet (0: a step).
+    pub blend_rings: Option<u32>,
 }
 
 /// The octree stage.
@@ -635,6 +641,14 @@ impl Case {
                 ));
             }
         }
+        if let Some(a) = self.layers.fan_angle {
+            if !(0.0..=180.0).contains(&a) {
+                return Err(bad(
+                    "layers.fan_angle".into(),
+                    format!("must be in [0, 180] degrees, got {a}"),
+                ));
+            }
+        }
         if let Some(c) = self.octree.carve_distance {
             positive("octree.carve_distance".into(), c)?;
         }
@@ -730,6 +744,15 @@ max_size = 0.4
         let text = GOOD.replace("sides.xmin", "sides.left");
         let e = load(&text).unwrap_err().to_string();
         assert!(e.contains("domain.sides.left") && e.contains("xmin"), "{e}");
+        let text = format!("{GOOD}\n[layers]\nfan_angle = 200\n");
+        let e = load(&text).unwrap_err().to_string();
+        assert!(e.contains("layers.fan_angle"), "{e}");
+        let text = format!("{GOOD}\n[layers]\nfan_angle = 90\nblend_rings = 2\n");
+        let c = load(&text).unwrap().case;
+        assert_eq!(
+            (c.layers.fan_angle, c.layers.blend_rings),
+            (Some(90.0), Some(2))
+        );
     }
 
     #[test]

@@ -25,3 +25,44 @@ fn sphere_example_report() {
 fn suboff_example_report() {
     report_agrees_with_json_and_checkmesh(include_str!("../examples/suboff.toml"));
 }
+
+/// A CAD-style STL remeshed before layering (issue 8): the blob remeshed
+/// to 0.12 meshes end to end, passes checkMesh, and the remesher's figures
+/// reach the table and report.json.
+#[test]
+fn remeshed_blob_end_to_end() {
+    let text = r#"
+[[geometry]]
+file = "/work/shared/geometry/blob.stl.gz"
+patch = "blob"
+
+[patches.blob]
+type = "wall"
+size = 0.12
+remesh = true
+layers = { count = 3, first_height = 0.01, growth = 1.2 }
+
+[domain]
+min = [-3.0, -2.5, -2.5]
+max = [3.0, 2.5, 2.5]
+
+[sizing]
+max_size = 0.8
+
+[[regions]]
+name = "fluid"
+point = [-2.8, 0.0, 0.0]
+"#;
+    let dir = tempfile::tempdir().unwrap();
+    let s = mesh_case(text, dir.path());
+    let json = assert_report_agrees(&s, &dir.path().join("case"));
+    assert!(s.report.contains("Mesh OK"), "{}", s.report);
+    let r = &json["remesh"];
+    assert_eq!(r["triangles_in"].as_u64(), Some(3072));
+    // The wall the layers grew from is the remeshed surface.
+    let blob = s.mesh.patches.iter().find(|p| p.name == "blob").unwrap();
+    assert_eq!(r["triangles_out"].as_u64(), Some(blob.size as u64));
+    assert!(r["min_angle_deg"].as_f64().unwrap() >= 25.0, "{r}");
+    assert!(r["edges_within_target"].as_f64().unwrap() >= 0.95, "{r}");
+    assert!(s.report.contains("remeshed: 3072 -> "), "{}", s.report);
+}

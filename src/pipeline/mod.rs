@@ -63,6 +63,8 @@ pub struct Summary {
     pub regions: Vec<region::RegionSummary>,
     /// The report printed at the end.
     pub report: String,
+    /// The surface remesher's figures, when patches were remeshed.
+    pub remesh: Option<crate::surface::remesh::RemeshReport>,
 }
 
 /// A region to mesh: its name, where it is in the region set, a seed point.
@@ -154,6 +156,7 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         .unwrap_or_else(|| case.output.directory.clone());
 
     let input = surface_input::assemble_surface(lc)?;
+    let remesh = input.remesh;
     let surface = input.surface;
     clock.done(
         "surface",
@@ -289,6 +292,7 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         stages: clock.stages,
         regions: summaries,
         report: String::new(),
+        remesh,
     };
     let mut rr = crate::report::RunReport::from_summary(&summary);
     rr.total_seconds = clock.start.elapsed().as_secs_f64();

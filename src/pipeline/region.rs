@@ -192,6 +192,12 @@ pub fn mesh_region(
             zone,
             ..LayerParams::default()
         };
+        if let Some(a) = case.layers.fan_angle {
+            lp.fan_angle = a;
+        }
+        if let Some(r) = case.layers.blend_rings {
+            lp.blend_rings = r;
+        }
         if let Some(f) = case.layers.max_fill {
             lp.proximity_fraction = f;
         }

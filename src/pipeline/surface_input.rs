@@ -14,6 +14,8 @@ pub struct SurfaceInput {
     /// One line per source: what it was and how many triangles it gave.
     pub sources: Vec<String>,
     pub vertices_merged: usize,
+    /// The remesher's figures, when patches were remeshed.
+    pub remesh: Option<remesh::RemeshReport>,
 }
 
 /// Reads or builds every geometry source of the case and joins them.
@@ -155,6 +157,7 @@ fn remesh_patches(lc: &LoadedCase, out: &mut SurfaceInput) -> anyhow::Result<()>
     let (s, report) = remesh::remesh(&out.surface, &params)
         .with_context(|| format!("{}: remeshing the surface", lc.path.display()))?;
     out.sources.push(format!("remeshed: {report}"));
+    out.remesh = Some(report);
     out.surface = s;
     Ok(())
 }

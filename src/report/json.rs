@@ -302,6 +302,10 @@ pub struct RunReport {
     pub tet_fallbacks: Vec<(String, usize)>,
     /// The warnings of [`super::warnings`], as printed after the table.
     pub warnings: Vec<String>,
+    /// The surface remesher's figures (angles, edge spread, Hausdorff
+    /// distances), when patches were remeshed.
+    #[serde(default)]
+    pub remesh: Option<crate::surface::remesh::RemeshReport>,
 }
 
 /// Bytes as whole megabytes (MiB), for the table.
@@ -416,6 +420,7 @@ impl RunReport {
             all_tet_estimate: tet_estimate(mesh, &shapes, &volumes),
             tet_fallbacks: vec![],
             warnings: vec![],
+            remesh: None,
         };
         r.warnings = super::warnings(&r);
         r
@@ -454,6 +459,7 @@ impl RunReport {
             .with_stages(&s.stages)
             .with_regions(&s.regions);
         r.case_dir = Some(s.case_dir.display().to_string());
+        r.remesh = s.remesh.clone();
         r
     }
 
@@ -524,6 +530,17 @@ impl fmt::Display for RunReport {
             self.n_patches,
             num(q.total_volume)
         )?;
+        if let Some(r) = &self.remesh {
+            writeln!(
+                f,
+                "remeshed: {} -> {} triangles, min angle {:.1} deg, {:.1}% edges in [0.7, 1.4] x size, Hausdorff {}",
+                r.triangles_in,
+                r.triangles_out,
+                r.min_angle_deg,
+                100.0 * r.edges_within_target,
+                num(r.hausdorff_out_to_in.max(r.hausdorff_in_to_out))
+            )?;
+        }
         writeln!(
             f,
             "{:<22}{:>11}{:>11}{:>11}{:>11}{:>11}",
