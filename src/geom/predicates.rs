@@ -25,6 +25,15 @@ fn c2(p: DVec2) -> robust::Coord<f64> {
 /// Positive when `d` is on the side the normal of triangle `abc` points to.
 #[inline]
 pub fn orient3d(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
+    // Four points with one coordinate exactly equal lie in an axis plane:
+    // the determinant is exactly zero. Octant faces make this common, and
+    // the adaptive predicate would otherwise prove the zero the slow way.
+    if (a.x == b.x && a.x == c.x && a.x == d.x)
+        || (a.y == b.y && a.y == c.y && a.y == d.y)
+        || (a.z == b.z && a.z == c.z && a.z == d.z)
+    {
+        return 0.0;
+    }
     -robust::orient3d(c3(a), c3(b), c3(c), c3(d))
 }
 

@@ -7,14 +7,14 @@
 
 use super::check::{face_conflicts_tet, TET_FACES};
 use super::front::Front;
-use super::quality::mean_ratio;
+use super::quality::{mean_ratio, MIN_QUALITY};
 use super::{TetParams, TetStats, TetraError};
 use crate::geom::triangle::closest_point;
 use glam::DVec3;
 
 /// Minimum candidate quality per escalation class (the last accepts any
-/// positively oriented, non-crossing tet).
-const QMIN: [f64; 8] = [0.3, 0.2, 0.12, 0.06, 0.03, 0.012, 0.004, 0.0];
+/// non-crossing tet above the global floor `MIN_QUALITY`).
+const QMIN: [f64; 8] = [0.3, 0.2, 0.12, 0.06, 0.03, 0.02, 0.015, MIN_QUALITY];
 /// From this class on, a tet below `QCLOSE` is only taken if it closes at
 /// least one other front face: flat tets that close nothing open cracks
 /// that the front then fills with ever flatter tets.
@@ -26,6 +26,11 @@ const CLOSE_BONUS: f64 = 0.08;
 const DFACE: [f64; 8] = [0.45, 0.35, 0.25, 0.18, 0.12, 0.1, 0.08, 0.06];
 /// Minimum distance (in local sizes) of other front points to the new faces.
 const DPT: [f64; 8] = [0.3, 0.22, 0.15, 0.1, 0.06, 0.03, 0.01, 0.0];
+/// Minimum distance (in local sizes) between a new edge to an existing
+/// point and a front edge it does not touch: an edge that skims another
+/// (two diagonals of a nearly planar octant quad) can only be closed later
+/// by a flat tet.
+const DEDGE: [f64; 8] = [0.06, 0.05, 0.04, 0.03, 0.02, 0.01, 0.005, 0.002];
 /// Heights of the new-point candidates, relative to the ideal height.
 const SHRINK: [&[f64]; 8] = [
     &[1.0],
@@ -66,6 +71,8 @@ pub(crate) struct Mesher<'a> {
     pub params: &'a TetParams,
     pub stats: TetStats,
     near: Vec<u32>,
+    /// The part of `near` close to the candidate being checked.
+    local: Vec<u32>,
     cands: Vec<Cand>,
     seen: Vec<u32>,
     stamp: u32,
@@ -103,6 +110,7 @@ impl<'a> Mesher<'a> {
             params,
             stats: TetStats::default(),
             near: Vec::new(),
+            local: Vec::new(),
             cands: Vec::new(),
             seen: vec![0; points.len()],
             stamp: 0,
@@ -406,11 +414,23 @@ impl<'a> Mesher<'a> {
         let dpt = DPT[class] * l;
         let new_id = self.pts.len() as u32;
         let mut chosen = None;
+        let dedge = DEDGE[class] * l;
+        let reach = DVec3::splat(dface.max(dpt).max(dedge));
+        let mut local = std::mem::take(&mut self.local);
         for cand in cands.iter().take(MAX_TRIES[class]) {
             let p = cand.pos;
             let apex = if cand.id == u32::MAX { new_id } else { cand.id };
+            // Every check below looks only within `reach` of the tet's box:
+            // gather those faces once per candidate.
+            let tlo = pa.min(pb).min(pc).min(p) - reach;
+            let thi = pa.max(pb).max(pc).max(p) + reach;
+            local.clear();
+            local.extend(near.iter().copied().filter(|&g| {
+                let fg = &self.front.faces[g as usize];
+                fg.lo.cmple(thi).all() && fg.hi.cmpge(tlo).all()
+            }));
             if cand.id == u32::MAX && dface > 0.0 {
-                let too_close = near.iter().any(|&nf| {
+                let too_close = local.iter().any(|&nf| {
                     let fr = &self.front.faces[nf as usize];
                     if nf == f
                         || (fr.lo - p).max(p - fr.hi).max(DVec3::ZERO).length_squared()
@@ -419,7 +439,11 @@ impl<'a> Mesher<'a> {
                         return false;
                     }
                     let [x, y, z] = fr.v.map(|i| self.pts[i as usize]);
-                    (closest_point(p, x, y, z) - p).length_squared() < dface * dface
+                    let n = (y - x).cross(z - x);
+                    let pd = n.dot(p - x);
+                    // Plane distance first: it bounds the face distance.
+                    pd * pd < dface * dface * n.length_squared()
+                        && (closest_point(p, x, y, z) - p).length_squared() < dface * dface
                 });
                 if too_close {
                     continue;
@@ -427,17 +451,21 @@ impl<'a> Mesher<'a> {
             }
             let tv = [v[0], v[1], v[2], apex];
             let tp = [pa, pb, pc, p];
-            if dpt > 0.0 && self.point_near_new_faces(&near, tv, tp, dpt) {
+            if dpt > 0.0 && self.point_near_new_faces(&local, tv, tp, dpt) {
+                continue;
+            }
+            if cand.id != u32::MAX && self.edge_skims_front(&local, tv, tp, dedge) {
                 continue;
             }
             if WEDGE_MIN[class] > 0.0 && !self.wedges_ok(f, tv, tp, WEDGE_MIN[class]) {
                 continue;
             }
-            if self.tet_is_free(tv, tp, &near, f) {
+            if self.tet_is_free(tv, tp, &local, f) {
                 chosen = Some(*cand);
                 break;
             }
         }
+        self.local = local;
         self.near = near;
         self.cands = cands;
         match chosen {
@@ -502,6 +530,37 @@ impl<'a> Mesher<'a> {
         true
     }
 
+    /// A new edge of tet `tv` (apex `tv[3]` to a base corner, not yet a
+    /// front edge) passes within `d` of a front edge it shares no point with.
+    fn edge_skims_front(&self, near: &[u32], tv: [u32; 4], tp: [DVec3; 4], d: f64) -> bool {
+        let apex = tv[3];
+        for i in 0..3 {
+            if self.front.on_edge(tv[i], apex).next().is_some() {
+                continue;
+            }
+            let (p, q) = (tp[i], tp[3]);
+            let lo = p.min(q) - DVec3::splat(d);
+            let hi = p.max(q) + DVec3::splat(d);
+            for &nf in near {
+                let fr = &self.front.faces[nf as usize];
+                if !(fr.lo.cmple(hi).all() && fr.hi.cmpge(lo).all()) {
+                    continue;
+                }
+                for k in 0..3 {
+                    let (u, w) = (fr.v[k], fr.v[(k + 1) % 3]);
+                    if u == tv[i] || u == apex || w == tv[i] || w == apex {
+                        continue;
+                    }
+                    let (x, y) = (self.pts[u as usize], self.pts[w as usize]);
+                    if segment_distance2(p, q, x, y) < d * d {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
     /// Some front point other than the tet's own lies within `d` of one of
     /// the three new faces (a sliver in the making).
     /// Side faces that close an existing front face are skipped: what lies
@@ -509,15 +568,21 @@ impl<'a> Mesher<'a> {
     fn point_near_new_faces(&self, near: &[u32], tv: [u32; 4], tp: [DVec3; 4], d: f64) -> bool {
         let lo = tp[0].min(tp[1]).min(tp[2]).min(tp[3]) - DVec3::splat(d);
         let hi = tp[0].max(tp[1]).max(tp[2]).max(tp[3]) + DVec3::splat(d);
-        let mut new_faces: Vec<[usize; 3]> = Vec::with_capacity(3);
+        // New faces with their unit normals: a point farther than `d` from
+        // a face's plane is farther than `d` from the face.
+        let mut new_faces: [([usize; 3], DVec3); 3] = [([0; 3], DVec3::ZERO); 3];
+        let mut n_new = 0;
         for fc in [[0usize, 1, 3], [1, 2, 3], [2, 0, 3]] {
             if self.front.find(tv[fc[0]], tv[fc[1]], tv[fc[2]]).is_none() {
-                new_faces.push(fc);
+                let [a, b, c] = fc.map(|i| tp[i]);
+                new_faces[n_new] = (fc, (b - a).cross(c - a).normalize_or_zero());
+                n_new += 1;
             }
         }
-        if new_faces.is_empty() {
+        if n_new == 0 {
             return false;
         }
+        let new_faces = &new_faces[..n_new];
         near.iter().any(|&nf| {
             self.front.faces[nf as usize].v.iter().any(|&x| {
                 if tv.contains(&x) {
@@ -527,11 +592,68 @@ impl<'a> Mesher<'a> {
                 if !(q.cmpge(lo).all() && q.cmple(hi).all()) {
                     return false;
                 }
-                new_faces.iter().any(|fc| {
+                new_faces.iter().any(|&(fc, n)| {
                     let [a, b, c] = fc.map(|i| tp[i]);
-                    (closest_point(q, a, b, c) - q).length_squared() < d * d
+                    n.dot(q - a).abs() < d
+                        && (closest_point(q, a, b, c) - q).length_squared() < d * d
                 })
             })
         })
+    }
+}
+
+/// Squared distance between segments `pq` and `xy`.
+fn segment_distance2(p: DVec3, q: DVec3, x: DVec3, y: DVec3) -> f64 {
+    let (d1, d2, r) = (q - p, y - x, p - x);
+    let (a, e, f) = (d1.length_squared(), d2.length_squared(), d2.dot(r));
+    let (c, b) = (d1.dot(r), d1.dot(d2));
+    let den = a * e - b * b;
+    // Closest parameters on the infinite lines, clamped to the segments
+    // (then re-clamped on the other segment).
+    let mut s = if den > 0.0 {
+        ((b * f - c * e) / den).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let mut t = if e > 0.0 { (b * s + f) / e } else { 0.0 };
+    if t < 0.0 {
+        t = 0.0;
+        s = if a > 0.0 {
+            (-c / a).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+    } else if t > 1.0 {
+        t = 1.0;
+        s = if a > 0.0 {
+            ((b - c) / a).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+    }
+    ((p + d1 * s) - (x + d2 * t)).length_squared()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::segment_distance2;
+    use glam::DVec3;
+
+    #[test]
+    fn segment_distance_of_skew_and_parallel_segments() {
+        let d = segment_distance2(
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::new(0.5, -1.0, 0.2),
+            DVec3::new(0.5, 1.0, 0.2),
+        );
+        assert!((d - 0.04).abs() < 1e-12);
+        let d = segment_distance2(
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::new(2.0, 1.0, 0.0),
+            DVec3::new(3.0, 1.0, 0.0),
+        );
+        assert!((d - 2.0).abs() < 1e-12);
     }
 }

@@ -258,7 +258,7 @@ pub fn fill(
     improve::improve(&mut pts, points.len(), &mut tets, params, &mut stats);
     if params.ortho_repair {
         let os = ortho::repair(&mut pts, points.len(), &mut tets);
-        stats.ortho_flips += os.flips23 + os.flips32;
+        stats.ortho_flips += os.flips23 + os.flips32 + os.edge_removals;
         stats.ortho_moves += os.moves;
         stats.ortho_inserted += os.inserted;
         stats.min_quality_after = improve::min_quality(&pts, &tets);

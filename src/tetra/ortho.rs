@@ -17,7 +17,7 @@
 //! floor (or the worst of the tets it replaces, if that is lower).
 
 use super::check::TET_FACES;
-use super::quality::{mean_ratio, non_orthogonality_deg};
+use super::quality::{mean_ratio, non_orthogonality_cos};
 use crate::geom::intersect::{segment_triangle, SegTri};
 use crate::geom::predicates::orient3d;
 use glam::DVec3;
@@ -36,6 +36,32 @@ const GAIN: f64 = 0.05;
 /// Vertex opposite each face of `TET_FACES`.
 const OPP: [usize; 4] = [3, 2, 0, 1];
 const NONE: u32 = u32::MAX;
+/// Largest ring of tets around an edge that edge removal tries.
+const MAX_RING: usize = 7;
+
+/// All triangulations of a convex `n`-gon with corners `0..n`, as corner
+/// triples (Catalan many: 14 for n = 6, 42 for n = 7).
+fn polygon_triangulations(n: usize) -> Vec<Vec<[usize; 3]>> {
+    fn rec(lo: usize, hi: usize) -> Vec<Vec<[usize; 3]>> {
+        // Triangulations of the sub-polygon lo..=hi (edge lo-hi closes it).
+        if hi < lo + 2 {
+            return vec![Vec::new()];
+        }
+        let mut out = Vec::new();
+        for m in lo + 1..hi {
+            for l in rec(lo, m) {
+                for r in rec(m, hi) {
+                    let mut t = l.clone();
+                    t.extend_from_slice(&r);
+                    t.push([lo, m, hi]);
+                    out.push(t);
+                }
+            }
+        }
+        out
+    }
+    rec(0, n - 1)
+}
 
 /// `(worst, excess)` `a` improves on `b`: a lower excess score without
 /// raising the worst angle (above the target).
@@ -57,6 +83,8 @@ struct Mesh<'a> {
     faces: FxHashMap<[u32; 3], [u32; 2]>,
     /// Tets (alive or not) per point.
     vt: Vec<Vec<u32>>,
+    /// `cos(TARGET_DEG)`.
+    cos_target: f64,
 }
 
 impl<'a> Mesh<'a> {
@@ -68,6 +96,7 @@ impl<'a> Mesh<'a> {
             tets: Vec::with_capacity(tets.len()),
             alive: Vec::with_capacity(tets.len()),
             faces: FxHashMap::default(),
+            cos_target: TARGET_DEG.to_radians().cos(),
         };
         for &t in tets {
             m.add(t);
@@ -125,7 +154,7 @@ impl<'a> Mesh<'a> {
 
     /// Non-orthogonality of face `fc` (local indices) of tet `t` against its
     /// partner: another tet of `set` with that face, else an alive tet
-    /// outside `removed`; `None` on the boundary.
+    /// outside `removed`; `None` on the boundary; 0 when below `TARGET_DEG`.
     fn face_angle(&self, t: [u32; 4], k: usize, set: &[[u32; 4]], removed: &[u32]) -> Option<f64> {
         let fv = TET_FACES[k].map(|j| t[j]);
         let key = key3(fv);
@@ -153,7 +182,13 @@ impl<'a> Mesh<'a> {
         }
         let e = e?;
         let [a, b, c] = fv.map(|i| self.p(i));
-        Some(non_orthogonality_deg(a, b, c, self.p(d), self.p(e)))
+        let cos = non_orthogonality_cos(a, b, c, self.p(d), self.p(e));
+        // Below the target neither the worst angle (compared only above the
+        // target, see `better`) nor the excess depends on the figure.
+        if cos >= self.cos_target {
+            return Some(0.0);
+        }
+        Some(cos.acos().to_degrees())
     }
 
     /// Worst non-orthogonality over the faces of `set`, which replaces the
@@ -222,6 +257,106 @@ impl<'a> Mesh<'a> {
             return false;
         }
         self.try_replace(&[t1, t2], &[[a, b, e, d], [b, c, e, d], [c, a, e, d]])
+    }
+
+    /// Edge removal: replace the closed ring of 4 to `MAX_RING` tets around
+    /// edge `uw` by the tets joining `u` and `w` to a triangulation of the
+    /// ring's equator polygon (4-4, 5-6, 6-8 flips), the best of all such
+    /// triangulations by the local angle score. Every new tet must be
+    /// positive, so the new tets fill exactly the old ring.
+    fn remove_edge(&mut self, u: u32, w: u32) -> bool {
+        let ring: Vec<u32> = self.vt[u as usize]
+            .iter()
+            .copied()
+            .filter(|&t| self.alive[t as usize] && self.tets[t as usize].contains(&w))
+            .collect();
+        let n = ring.len();
+        if !(4..=MAX_RING).contains(&n) {
+            return false;
+        }
+        // Equator: each ring tet contributes the pair of its other corners;
+        // chain the pairs into one cycle (an open chain is a boundary edge).
+        let pairs: Vec<[u32; 2]> = ring
+            .iter()
+            .map(|&t| {
+                let mut o = self.tets[t as usize]
+                    .iter()
+                    .copied()
+                    .filter(|&x| x != u && x != w);
+                [o.next().unwrap_or(NONE), o.next().unwrap_or(NONE)]
+            })
+            .collect();
+        let mut cyc = vec![pairs[0][0], pairs[0][1]];
+        let mut used = vec![false; n];
+        used[0] = true;
+        while cyc.len() < n {
+            let last = cyc[cyc.len() - 1];
+            let Some(j) = (0..n).find(|&j| !used[j] && pairs[j].contains(&last)) else {
+                return false;
+            };
+            used[j] = true;
+            cyc.push(if pairs[j][0] == last {
+                pairs[j][1]
+            } else {
+                pairs[j][0]
+            });
+        }
+        let closes = (0..n)
+            .any(|j| !used[j] && pairs[j].contains(&cyc[n - 1]) && pairs[j].contains(&cyc[0]));
+        if !closes {
+            return false;
+        }
+        let mut uniq = cyc.clone();
+        uniq.sort_unstable();
+        uniq.dedup();
+        if uniq.len() != n {
+            return false;
+        }
+        // Orient the cycle so that u sees it counter-clockwise.
+        let (pu, pw) = (self.p(u), self.p(w));
+        let axis = pw - pu;
+        let c = cyc.iter().map(|&x| self.p(x)).sum::<DVec3>() / n as f64;
+        let turn: f64 = (0..n)
+            .map(|i| {
+                let a = self.p(cyc[i]) - c;
+                let b = self.p(cyc[(i + 1) % n]) - c;
+                a.cross(b).dot(axis)
+            })
+            .sum();
+        if turn > 0.0 {
+            cyc.reverse();
+        }
+        let mut best: Option<(f64, f64, Vec<[u32; 4]>)> = None;
+        let old_set: Vec<[u32; 4]> = ring.iter().map(|&i| self.tets[i as usize]).collect();
+        let (w0, s0, q0) = self.judge(&old_set, &ring);
+        for tri in polygon_triangulations(n) {
+            let mut new = Vec::with_capacity(2 * tri.len());
+            for [i, j, k] in tri {
+                let (a, b, cc) = (cyc[i], cyc[j], cyc[k]);
+                new.push([a, b, cc, u]);
+                new.push([a, cc, b, w]);
+            }
+            if !new.iter().all(|&t| self.positive(t)) {
+                continue;
+            }
+            let (w1, s1, q1) = self.judge(&new, &ring);
+            if q1 > Q_FLOOR.min(q0)
+                && better((w1, s1), (w0, s0))
+                && best.as_ref().is_none_or(|b| better((w1, s1), (b.0, b.1)))
+            {
+                best = Some((w1, s1, new));
+            }
+        }
+        let Some((_, _, new)) = best else {
+            return false;
+        };
+        for &i in &ring {
+            self.kill(i);
+        }
+        for t in new {
+            self.add(t);
+        }
+        true
     }
 
     /// 3-2 flip removing edge `uw` if exactly three tets surround it.
@@ -418,6 +553,7 @@ pub struct OrthoStats {
     pub flips32: usize,
     pub moves: usize,
     pub inserted: usize,
+    pub edge_removals: usize,
 }
 
 /// Lower the worst non-orthogonality of faces between tets in `tets` over
@@ -461,6 +597,28 @@ pub fn repair(pts: &mut Vec<DVec3>, n_fixed: usize, tets: &mut Vec<[u32; 4]>) ->
             let f = TET_FACES[k].map(|j| tv[j]);
             if (0..3).any(|i| m.flip32(f[i], f[(i + 1) % 3])) {
                 st.flips32 += 1;
+                changed += 1;
+                continue;
+            }
+            let d0 = tv[OPP[k]];
+            let e0 = m.tets[t2 as usize]
+                .iter()
+                .copied()
+                .find(|x| !f.contains(x))
+                .unwrap_or(d0);
+            let edges = [
+                (f[0], f[1]),
+                (f[1], f[2]),
+                (f[2], f[0]),
+                (d0, f[0]),
+                (d0, f[1]),
+                (d0, f[2]),
+                (e0, f[0]),
+                (e0, f[1]),
+                (e0, f[2]),
+            ];
+            if edges.iter().any(|&(a, b)| m.remove_edge(a, b)) {
+                st.edge_removals += 1;
                 changed += 1;
                 continue;
             }

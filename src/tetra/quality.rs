@@ -6,6 +6,14 @@
 use crate::geom::predicates::orient3d;
 use glam::DVec3;
 
+/// Smallest mean ratio any tet made by the mesher, its rescues or its
+/// quality pass may have. A tet can be exactly positive and still flat
+/// (four boundary points on one octant plane, positive by a rounding hair):
+/// checkMesh rejects such cells (aspect ratio ~1/q), so they are never made.
+/// checkMesh's aspect ratio of a sliver is about 1/q: at 0.003 it stays
+/// near 350, below checkMesh's limit of 1000.
+pub const MIN_QUALITY: f64 = 0.003;
+
 /// Mean-ratio quality of tet `abcd`: `12 (3V)^(2/3) / Σ l²`; ≤ 0 when the
 /// tet is flat or inverted (sign from the exact `orient3d`).
 pub fn mean_ratio(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
@@ -33,10 +41,15 @@ pub fn tet_quality(pts: &[DVec3], t: [u32; 4]) -> f64 {
 /// with centroids `c1` and `c2`: the angle between the centre-to-centre
 /// line and the face normal.
 pub fn non_orthogonality_deg(a: DVec3, b: DVec3, c: DVec3, c1: DVec3, c2: DVec3) -> f64 {
+    non_orthogonality_cos(a, b, c, c1, c2).acos().to_degrees()
+}
+
+/// Cosine of [`non_orthogonality_deg`] (1 = orthogonal): compare it with a
+/// threshold's cosine to skip the `acos` where only "above or below" matters.
+pub fn non_orthogonality_cos(a: DVec3, b: DVec3, c: DVec3, c1: DVec3, c2: DVec3) -> f64 {
     let n = (b - a).cross(c - a);
     let d = c2 - c1;
-    let cos = (n.dot(d).abs() / (n.length() * d.length())).clamp(0.0, 1.0);
-    cos.acos().to_degrees()
+    (n.dot(d).abs() / (n.length() * d.length())).clamp(0.0, 1.0)
 }
 
 #[cfg(test)]

@@ -9,6 +9,7 @@
 //! tets between their own faces and points.
 
 use super::advance::Mesher;
+use super::quality::{mean_ratio, MIN_QUALITY};
 use crate::geom::predicates::orient3d;
 use glam::DVec3;
 
@@ -65,7 +66,6 @@ impl Mesher<'_> {
     /// and pocket point, retrying a star fill after each. Returns whether
     /// the pocket closed; a partial result is still a valid front.
     fn pocket_greedy(&mut self, comp: &[u32]) -> bool {
-        use super::quality::mean_ratio;
         let mut vset: Vec<u32> = comp
             .iter()
             .flat_map(|&f| self.front.faces[f as usize].v)
@@ -101,7 +101,7 @@ impl Mesher<'_> {
                         continue;
                     }
                     let q = mean_ratio(a, b, c, self.pts[p as usize]);
-                    if q <= 0.0 {
+                    if q < MIN_QUALITY {
                         continue;
                     }
                     let closes = [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])]
@@ -130,7 +130,7 @@ impl Mesher<'_> {
                 for h in [0.5, 0.3, 0.15, 0.07] {
                     let x = g + n * (h * e / nl);
                     let q = mean_ratio(a, b, c, x);
-                    if q > 0.0 {
+                    if q >= MIN_QUALITY {
                         cands.push((q, f, u32::MAX - new_pos.len() as u32));
                         new_pos.push(x);
                     }
@@ -222,10 +222,11 @@ impl Mesher<'_> {
             return false;
         }
         let c = best_x;
-        // Exact: every face must see the centre strictly on its inner side.
+        // Exact: every face must see the centre strictly on its inner side,
+        // and no tet may be flatter than the floor.
         if faces.iter().any(|t| {
             let [a, b, cc] = t.map(|i| self.pts[i as usize]);
-            orient3d(a, b, cc, c) <= 0.0
+            orient3d(a, b, cc, c) <= 0.0 || mean_ratio(a, b, cc, c) < MIN_QUALITY
         }) {
             return false;
         }
