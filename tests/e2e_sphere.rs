@@ -86,10 +86,8 @@ fn full_sphere_mesh_conserves_volume_and_passes_checkmesh() {
     );
 }
 
-/// Issue 6's quality target. Open: the tetrahedra still reach about 85°
-/// (a few sliver faces between two tets); run with `--ignored` to measure.
+/// Issue 6's quality target: max non-orthogonality under 65° (55° measured).
 #[test]
-#[ignore = "open target of issue 6: tet slivers still exceed 65 degrees"]
 fn full_sphere_mesh_max_non_orthogonality_under_65() {
     let dir = tempfile::tempdir().unwrap();
     mesh_case(SPHERE, dir.path());

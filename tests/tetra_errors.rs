@@ -62,10 +62,20 @@ fn stuck_front_is_reported_and_written() {
     // Closing a cube's corners needs tets below the strict quality bound,
     // so with no escalation and no rescue some faces must stay open.
     let e = fill(&s.points, &s.tris, &|_| 0.3, &params).unwrap_err();
-    let TetraError::Stuck { ref faces, .. } = e else {
+    let TetraError::Stuck {
+        ref faces,
+        ref written,
+        ..
+    } = e
+    else {
         panic!("expected Stuck, got {e}");
     };
     assert!(!faces.is_empty());
+    // fill itself wrote the open front and says where.
+    let w = written.as_ref().expect("fill writes the open front");
+    assert!(e.to_string().contains(&w.display().to_string()), "{e}");
+    let text = std::fs::read_to_string(w).unwrap();
+    assert!(text.contains(&format!("POLYGONS {} {}", faces.len(), 4 * faces.len())));
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("front.vtk");
     assert!(e.write_stuck_front(&path).unwrap());

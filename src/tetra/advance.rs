@@ -152,7 +152,11 @@ impl<'a> Mesher<'a> {
         let at = faces
             .first()
             .map_or(DVec3::ZERO, |t| (t[0] + t[1] + t[2]) / 3.0);
-        Err(TetraError::Stuck { at, faces })
+        Err(TetraError::Stuck {
+            at,
+            faces,
+            written: None,
+        })
     }
 
     /// Points and alive tets.

@@ -141,10 +141,22 @@ pub enum TetraError {
     },
     #[error("cavity boundary encloses a non-positive volume ({volume}); normals must point into the cavity")]
     BadVolume { volume: f64 },
-    #[error("frontal mesher stuck: {} front faces remain open, the first near {at}; see TetraError::write_stuck_front", faces.len())]
-    Stuck { at: DVec3, faces: Vec<[DVec3; 3]> },
+    #[error("frontal mesher stuck: {} front faces remain open, the first near {at}; {}", faces.len(), written_note(written))]
+    Stuck {
+        at: DVec3,
+        faces: Vec<[DVec3; 3]>,
+        /// Where `fill` wrote the open front (legacy VTK, for ParaView).
+        written: Option<std::path::PathBuf>,
+    },
     #[error("tetrahedra failed verification: {what}")]
     Verify { what: String },
+}
+
+fn written_note(p: &Option<std::path::PathBuf>) -> String {
+    match p {
+        Some(p) => format!("the open front is written to {}", p.display()),
+        None => "the open front could not be written".into(),
+    }
 }
 
 impl TetraError {
@@ -251,7 +263,21 @@ pub fn fill(
     }
     let t0 = Instant::now();
     let mut m = advance::Mesher::new(points, boundary, size, params);
-    m.run()?;
+    if let Err(mut e) = m.run() {
+        // Say where: the open front goes to a file (the dump directory if
+        // set, else the temp directory) named in the error.
+        if let TetraError::Stuck { faces, written, .. } = &mut e {
+            let dir = std::env::var_os("HEXDOM_TETRA_DUMP")
+                .map(std::path::PathBuf::from)
+                .unwrap_or_else(std::env::temp_dir);
+            let path = dir.join(format!("hexdom_stuck_front_{}.vtk", boundary.len()));
+            match dump::write_vtk_triangles(&path, faces) {
+                Ok(()) => *written = Some(path),
+                Err(err) => tracing::warn!("could not write {}: {err}", path.display()),
+            }
+        }
+        return Err(e);
+    }
     let (mut pts, mut tets, mut stats) = m.finish();
     stats.time_advance = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();

@@ -37,10 +37,10 @@ const GAIN: f64 = 0.05;
 const OPP: [usize; 4] = [3, 2, 0, 1];
 const NONE: u32 = u32::MAX;
 /// Largest ring of tets around an edge that edge removal tries.
-const MAX_RING: usize = 7;
+const MAX_RING: usize = 6;
 
 /// All triangulations of a convex `n`-gon with corners `0..n`, as corner
-/// triples (Catalan many: 14 for n = 6, 42 for n = 7).
+/// triples (Catalan many: 5 for n = 5, 14 for n = 6).
 fn polygon_triangulations(n: usize) -> Vec<Vec<[usize; 3]>> {
     fn rec(lo: usize, hi: usize) -> Vec<Vec<[usize; 3]>> {
         // Triangulations of the sub-polygon lo..=hi (edge lo-hi closes it).
@@ -562,6 +562,10 @@ pub struct OrthoStats {
 pub fn repair(pts: &mut Vec<DVec3>, n_fixed: usize, tets: &mut Vec<[u32; 4]>) -> OrthoStats {
     let mut st = OrthoStats::default();
     let mut m = Mesh::new(pts, n_fixed, tets);
+    // Faces every change failed on, with their two tets: skipped in later
+    // passes while both tets are unchanged (ids are never reused), which
+    // keeps the later passes to the faces whose surroundings changed.
+    let mut hopeless: FxHashMap<[u32; 3], (u32, u32)> = FxHashMap::default();
     for _ in 0..PASSES {
         // Bad faces, worst first: (angle, tet, face index, partner).
         let mut bad: Vec<(f64, u32, usize, u32)> = Vec::new();
@@ -586,6 +590,10 @@ pub fn repair(pts: &mut Vec<DVec3>, n_fixed: usize, tets: &mut Vec<[u32; 4]>) ->
         let mut changed = 0;
         for (_, t1, k, t2) in bad {
             if !m.alive[t1 as usize] || !m.alive[t2 as usize] {
+                continue;
+            }
+            let fkey = key3(TET_FACES[k].map(|j| m.tets[t1 as usize][j]));
+            if hopeless.get(&fkey) == Some(&(t1, t2)) {
                 continue;
             }
             if m.flip23(t1, k, t2) {
@@ -642,6 +650,8 @@ pub fn repair(pts: &mut Vec<DVec3>, n_fixed: usize, tets: &mut Vec<[u32; 4]>) ->
             if m.insert(t1, k, t2) {
                 st.inserted += 1;
                 changed += 1;
+            } else {
+                hopeless.insert(fkey, (t1, t2));
             }
         }
         if changed == 0 {
