@@ -186,12 +186,10 @@ fn plate_as_master_slave_baffle() {
 }
 
 /// A plate bent by 30 degrees along a line across it: the layers on the
-/// two sides meet the bend as a concave and a convex edge. Ignored: three
-/// sliver tetrahedra (aspect up to 1.5e4) join a layer-front edge and a
-/// parallel octant edge 0.16 above it, over the flat part; a tetra-stage
-/// quality problem, reported.
+/// two sides meet the bend as a concave and a convex edge. (Once failed
+/// on sliver tetrahedra joining a layer-front edge and a parallel octant
+/// edge; the frontal mesher's quality floor now keeps them out.)
 #[test]
-#[ignore = "tetra: sliver tetrahedra between parallel front and octant edges"]
 fn bent_plate_layered_both_sides() {
     let dir = tempfile::tempdir().unwrap();
     let (stl, n_tri) = write_bent_plate(dir.path(), 30f64.to_radians().tan());
@@ -227,12 +225,9 @@ fn master_slave_baffle_in_the_regions_layout() {
     assert_mesh_ok(&case, &["-region", "fluid"]);
 }
 
-/// Layers on the front side only, the back side bare. Ignored: the frontal
-/// mesher closes two layer-front triangles of one flat quad (not coplanar
-/// by one ulp of round-off) with a flat tetrahedron (volume 8e-21, aspect
-/// 3e16), which checkMesh rejects. A tetra-stage bug, reported.
+/// Layers on the front side only, the back side bare. (Once failed on a
+/// flat tetrahedron closing two layer-front triangles of one flat quad.)
 #[test]
-#[ignore = "tetra: flat tetrahedron on a flat layer front"]
 fn plate_layered_on_one_side() {
     let dir = tempfile::tempdir().unwrap();
     let (stl, n_tri) = write_plate(dir.path());

@@ -17,11 +17,10 @@ fn sphere_example_report() {
     report_agrees_with_json_and_checkmesh(include_str!("../examples/sphere.toml"));
 }
 
-/// Open until issue 6 removes SUBOFF's near-flat tetrahedra (volume 6e-20):
-/// the centroid of such a cell is round-off noise, so checkMesh's skewness
-/// there (2.537) and hexdom's (1.208) differ on that one cell pair.
+/// (With near-flat tetrahedra, before the frontal mesher's quality floor,
+/// the centroid of such a cell was round-off noise and the skewness there
+/// differed from checkMesh's.)
 #[test]
-#[ignore = "issue 6: near-flat tets make the skewness of one cell round-off noise"]
 fn suboff_example_report() {
     report_agrees_with_json_and_checkmesh(include_str!("../examples/suboff.toml"));
 }

@@ -90,3 +90,37 @@ fn multi_region_layout_passes_checkmesh_all_regions() {
         assert_mesh_ok(&case, &["-region", region]);
     }
 }
+
+/// Issue 7's case as shipped: `examples/sphere_in_ellipsoid.toml` meshes
+/// both regions into one mesh with two cell zones whose volumes are the
+/// regions' enclosed volumes (1e-9), and checkMesh says Mesh OK.
+#[test]
+fn shipped_sphere_in_ellipsoid_example_passes_checkmesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = mesh_case(
+        include_str!("../examples/sphere_in_ellipsoid.toml"),
+        dir.path(),
+    );
+    let m = &s.mesh;
+    assert_eq!(m.cell_zones.len(), 2);
+    let (fc, fa) = face_geometry(m);
+    let (_, vols) = cell_geometry(m, &fc, &fa);
+    let zone_vol = |name: &str| -> f64 {
+        let z = m.cell_zones.iter().find(|z| z.name == name).unwrap();
+        z.cells.iter().map(|&c| vols[c as usize]).sum()
+    };
+    let o = hexdom::geom::DVec3::ZERO;
+    let ell =
+        hexdom::surface::shapes::ellipsoid(o, hexdom::geom::DVec3::new(4.0, 2.0, 2.0), 0.25, "e")
+            .unwrap();
+    let sph = hexdom::surface::shapes::icosphere(o, 0.5, 0.05, "s").unwrap();
+    let (ve, vs) = (signed_volume(&ell), signed_volume(&sph));
+    let (vo, vi) = (zone_vol("outer"), zone_vol("inner"));
+    assert!(((vi - vs) / vs).abs() < 1e-9, "inner {vi} vs {vs}");
+    assert!(
+        ((vo - (ve - vs)) / (ve - vs)).abs() < 1e-9,
+        "outer {vo} vs {}",
+        ve - vs
+    );
+    assert_mesh_ok(&dir.path().join("case"), &[]);
+}

@@ -201,13 +201,10 @@ fn cube_in_box_two_zones_conserve_volume() {
     assert_eq!(s.regions[0].layer_reports[0].faces_extruded, n_tri);
 }
 
-/// The whole single-layout mesh through checkMesh. Ignored: in the solid
-/// the frontal mesher closes pairs of bare cube triangles of one flat quad
-/// (not coplanar by round-off after the turn) with flat tetrahedra (volume
-/// about -2e-20, aspect 2e97), which checkMesh rejects. A tetra-stage bug,
-/// reported; the fluid passes (see the next test).
+/// The whole single-layout mesh through checkMesh, and the solid region
+/// alone in the regions layout (once failed on flat tetrahedra closing
+/// pairs of bare cube triangles of one flat quad).
 #[test]
-#[ignore = "tetra: flat tetrahedra on the cube's flat faces in the solid"]
 fn cube_in_box_passes_checkmesh_in_both_layouts() {
     let dir = tempfile::tempdir().unwrap();
     let (stl, _) = turned_cube(dir.path());
