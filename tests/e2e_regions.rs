@@ -46,6 +46,30 @@ fn signed_volume(s: &hexdom::surface::Surface) -> f64 {
         .sum()
 }
 
+/// Asserts that the zones `outer` and `inner` of `m` hold the volumes
+/// between the ellipsoid (semi-axes `semi`, built at `ell_size`) and the
+/// sphere (radius 0.5, built at `sph_size`), and inside the sphere (1e-9).
+fn assert_zone_volumes(m: &hexdom::mesh::PolyMesh, semi: [f64; 3], ell_size: f64, sph_size: f64) {
+    let (fc, fa) = face_geometry(m);
+    let (_, vols) = cell_geometry(m, &fc, &fa);
+    let zone_vol = |name: &str| -> f64 {
+        let z = m.cell_zones.iter().find(|z| z.name == name).unwrap();
+        z.cells.iter().map(|&c| vols[c as usize]).sum()
+    };
+    let o = hexdom::geom::DVec3::ZERO;
+    let semi = hexdom::geom::DVec3::from_array(semi);
+    let ell = hexdom::surface::shapes::ellipsoid(o, semi, ell_size, "e").unwrap();
+    let sph = hexdom::surface::shapes::icosphere(o, 0.5, sph_size, "s").unwrap();
+    let (ve, vs) = (signed_volume(&ell), signed_volume(&sph));
+    let (vo, vi) = (zone_vol("outer"), zone_vol("inner"));
+    assert!(((vi - vs) / vs).abs() < 1e-9, "inner {vi} vs {vs}");
+    assert!(
+        ((vo - (ve - vs)) / (ve - vs)).abs() < 1e-9,
+        "outer {vo} vs {}",
+        ve - vs
+    );
+}
+
 #[test]
 fn sphere_in_ellipsoid_two_zones_conserve_volume() {
     let dir = tempfile::tempdir().unwrap();
@@ -55,25 +79,7 @@ fn sphere_in_ellipsoid_two_zones_conserve_volume() {
     // The sphere is an interface: internal faces in a face zone, no patch.
     assert!(m.patches.iter().all(|p| p.name != "sphere" || p.size == 0));
     assert_eq!(m.face_zones.len(), 1);
-    let (fc, fa) = face_geometry(m);
-    let (_, vols) = cell_geometry(m, &fc, &fa);
-    let zone_vol = |name: &str| -> f64 {
-        let z = m.cell_zones.iter().find(|z| z.name == name).unwrap();
-        z.cells.iter().map(|&c| vols[c as usize]).sum()
-    };
-    let o = hexdom::geom::DVec3::ZERO;
-    let ell =
-        hexdom::surface::shapes::ellipsoid(o, hexdom::geom::DVec3::new(2.0, 1.0, 1.0), 0.2, "e")
-            .unwrap();
-    let sph = hexdom::surface::shapes::icosphere(o, 0.5, 0.1, "s").unwrap();
-    let (ve, vs) = (signed_volume(&ell), signed_volume(&sph));
-    let (vo, vi) = (zone_vol("outer"), zone_vol("inner"));
-    assert!(((vi - vs) / vs).abs() < 1e-9, "inner {vi} vs {vs}");
-    assert!(
-        ((vo - (ve - vs)) / (ve - vs)).abs() < 1e-9,
-        "outer {vo} vs {}",
-        ve - vs
-    );
+    assert_zone_volumes(m, [2.0, 1.0, 1.0], 0.2, 0.1);
     assert_mesh_ok(&dir.path().join("case"), &[]);
 }
 
@@ -103,24 +109,6 @@ fn shipped_sphere_in_ellipsoid_example_passes_checkmesh() {
     );
     let m = &s.mesh;
     assert_eq!(m.cell_zones.len(), 2);
-    let (fc, fa) = face_geometry(m);
-    let (_, vols) = cell_geometry(m, &fc, &fa);
-    let zone_vol = |name: &str| -> f64 {
-        let z = m.cell_zones.iter().find(|z| z.name == name).unwrap();
-        z.cells.iter().map(|&c| vols[c as usize]).sum()
-    };
-    let o = hexdom::geom::DVec3::ZERO;
-    let ell =
-        hexdom::surface::shapes::ellipsoid(o, hexdom::geom::DVec3::new(4.0, 2.0, 2.0), 0.25, "e")
-            .unwrap();
-    let sph = hexdom::surface::shapes::icosphere(o, 0.5, 0.05, "s").unwrap();
-    let (ve, vs) = (signed_volume(&ell), signed_volume(&sph));
-    let (vo, vi) = (zone_vol("outer"), zone_vol("inner"));
-    assert!(((vi - vs) / vs).abs() < 1e-9, "inner {vi} vs {vs}");
-    assert!(
-        ((vo - (ve - vs)) / (ve - vs)).abs() < 1e-9,
-        "outer {vo} vs {}",
-        ve - vs
-    );
+    assert_zone_volumes(m, [4.0, 2.0, 2.0], 0.25, 0.05);
     assert_mesh_ok(&dir.path().join("case"), &[]);
 }
