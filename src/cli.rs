@@ -82,6 +82,11 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
         include_str!("../examples/sphere_in_ellipsoid.toml"),
     ),
     (
+        "cube_in_box",
+        "conjugate heat transfer: a solid cube in a fluid box, layers fanned round its edges",
+        include_str!("../examples/cube_in_box.toml"),
+    ),
+    (
         "suboff",
         "the DARPA SUBOFF bare hull in a box, 10 layers",
         include_str!("../examples/suboff.toml"),

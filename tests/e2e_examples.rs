@@ -65,3 +65,27 @@ point = [-2.8, 0.0, 0.0]
     assert!(r["edges_within_target"].as_f64().unwrap() >= 0.95, "{r}");
     assert!(s.report.contains("remeshed: 3072 -> "), "{}", s.report);
 }
+
+/// `examples/cube_in_box.toml` as shipped: the solid cube and the fluid
+/// round it, layers fanned round the cube's edges (every cube face gets all
+/// four), the zones' volumes exact, and checkMesh passes.
+#[test]
+fn cube_in_box_example() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = mesh_case(include_str!("../examples/cube_in_box.toml"), dir.path());
+    let m = &s.mesh;
+    let (fc, fa) = hexdom::mesh::quality::face_geometry(m);
+    let (_, vols) = hexdom::mesh::quality::cell_geometry(m, &fc, &fa);
+    let zone_vol = |name: &str| -> f64 {
+        let z = m.cell_zones.iter().find(|z| z.name == name).unwrap();
+        z.cells.iter().map(|&c| vols[c as usize]).sum()
+    };
+    let (solid, fluid) = (0.5f64.powi(3), 4.0 * 2.0 * 2.0 - 0.5f64.powi(3));
+    assert!(((zone_vol("solid") - solid) / solid).abs() < 1e-9);
+    assert!(((zone_vol("fluid") - fluid) / fluid).abs() < 1e-9);
+    let cube = &s.regions[0].layer_reports[0];
+    assert_eq!(cube.faces_extruded, cube.faces_requested, "{cube:?}");
+    assert_eq!(cube.faces_short_of_layers, 0, "{cube:?}");
+    assert_eq!(cube.layers_min, 4, "{cube:?}");
+    common::assert_mesh_ok(&dir.path().join("case"), &[]);
+}
