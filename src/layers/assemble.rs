@@ -57,6 +57,8 @@ struct State<'a> {
     n_col: Vec<u32>,
     /// Per-element layer cap (lowered when a cell cannot be made valid).
     cap: Vec<u32>,
+    /// Per-element layer cap that keeps the front manifold (see [`unpinch`]).
+    pinch: Vec<u32>,
     /// Elements round each column: `ce[ce_start[c]..ce_start[c + 1]]`.
     ce_start: Vec<u32>,
     ce: Vec<u32>,
@@ -82,6 +84,7 @@ impl State<'_> {
             .min()
             .unwrap()
             .min(self.cap[e])
+            .min(self.pinch[e])
     }
 
     /// Position of level `k` of ray `r`.
@@ -279,6 +282,7 @@ pub fn assemble(
         cum: vec![0.0; nc * stride],
         n_col: vec![0; nc],
         cap: vec![u32::MAX; ne],
+        pinch: vec![u32::MAX; ne],
         ce_start,
         ce,
     };
@@ -294,6 +298,7 @@ pub fn assemble(
     for round in 0..FRONT_ROUNDS + DROP_ROUNDS {
         let t0 = std::time::Instant::now();
         validity_loop(&mut st, &mut dirty, &mut cut_valid, &mut scratch);
+        unpinch(&mut st);
         let t1 = std::time::Instant::now();
         let front = build_front(&st, params);
         let bad = front_conflicts(&st, &front);
@@ -368,6 +373,108 @@ fn validity_loop(st: &mut State, dirty: &mut Vec<u32>, cut: &mut [bool], scratch
             st.update_col(c as usize, scratch);
         }
         *dirty = st.elems_around(&cols);
+    }
+}
+
+/// Lowers elements until the front is manifold along every ray.
+///
+/// Between levels `k` and `k + 1` of ray `r`, the elements on `r` taller
+/// than `k` must be one connected run (through neighbours on `r`): two
+/// runs separated by shorter elements on both sides would touch only
+/// along that ray segment, and four exposed step quads would share it (a
+/// non-manifold front edge the cavity cannot be closed over). Every run
+/// but the largest is cut down to `k` layers; cutting changes the runs
+/// elsewhere, so this repeats until nothing changes. Lowering never makes
+/// a valid cell invalid.
+fn unpinch(st: &mut State) {
+    let elems = &st.dirs.elems;
+    let nr = st.dirs.dir.len();
+    // Elements on each ray: `re[re_start[r]..re_start[r + 1]]`.
+    let mut re_start = vec![0u32; nr + 1];
+    for el in elems {
+        for &r in el.rays() {
+            re_start[r as usize + 1] += 1;
+        }
+    }
+    for r in 0..nr {
+        re_start[r + 1] += re_start[r];
+    }
+    let mut fill = re_start.clone();
+    let mut re = vec![0u32; re_start[nr] as usize];
+    for (e, el) in elems.iter().enumerate() {
+        for &r in el.rays() {
+            re[fill[r as usize] as usize] = e as u32;
+            fill[r as usize] += 1;
+        }
+    }
+    let mut comp: Vec<u32> = Vec::new();
+    let mut stack: Vec<u32> = Vec::new();
+    loop {
+        let mut changed = false;
+        for r in 0..nr {
+            let on = &re[re_start[r] as usize..re_start[r + 1] as usize];
+            if on.len() < 2 {
+                continue;
+            }
+            let top = on.iter().map(|&e| st.n_elem(e as usize)).max().unwrap();
+            for k in 0..top {
+                // Runs of the elements on `r` taller than `k`: a
+                // component label per element of `on`.
+                comp.clear();
+                comp.resize(on.len(), u32::MAX);
+                let mut sizes: Vec<(usize, u32)> = Vec::new();
+                for start in 0..on.len() {
+                    if comp[start] != u32::MAX || st.n_elem(on[start] as usize) <= k {
+                        continue;
+                    }
+                    let label = sizes.len() as u32;
+                    comp[start] = label;
+                    let mut size = 0;
+                    stack.clear();
+                    stack.push(start as u32);
+                    while let Some(i) = stack.pop() {
+                        size += 1;
+                        let el = &elems[on[i as usize] as usize];
+                        let m = el.n as usize;
+                        for s in 0..m {
+                            // Only sides through ray `r` join runs round it.
+                            if el.rays[s] != r as u32 && el.rays[(s + 1) % m] != r as u32 {
+                                continue;
+                            }
+                            let g = el.nbr[s];
+                            if g == NONE || st.n_elem(g as usize) <= k {
+                                continue;
+                            }
+                            if let Some(j) = on.iter().position(|&x| x == g) {
+                                if comp[j] == u32::MAX {
+                                    comp[j] = label;
+                                    stack.push(j as u32);
+                                }
+                            }
+                        }
+                    }
+                    sizes.push((size, label));
+                }
+                if sizes.len() < 2 {
+                    continue;
+                }
+                // Keep the largest run (the first found on a tie).
+                let keep = sizes
+                    .iter()
+                    .max_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(&a.1)))
+                    .unwrap()
+                    .1;
+                for (i, &e) in on.iter().enumerate() {
+                    if comp[i] != u32::MAX && comp[i] != keep {
+                        st.pinch[e as usize] = k;
+                        changed = true;
+                    }
+                }
+            }
+        }
+        if !changed {
+            return;
+        }
     }
 }
 
