@@ -92,72 +92,15 @@ impl Shell {
     }
 }
 
-/// Unit icosphere subdivided `levels` times, scaled by `r` about `c`, with
-/// normals pointing out of the sphere.
+/// Icosphere subdivided `levels` times (`surface::shapes::icosphere_levels`),
+/// radius `r` about `c`, with normals pointing out of the sphere.
 pub fn icosphere(shell: &mut Shell, c: DVec3, r: f64, levels: u32) {
-    let t = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut v: Vec<DVec3> = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
-    .collect();
-    let mut f: Vec<[usize; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..levels {
-        let mut mid: HashMap<(usize, usize), usize> = HashMap::new();
-        let mut nf = Vec::new();
-        for [a, b, cc] in f {
-            let mut m = |x: usize, y: usize| {
-                *mid.entry((x.min(y), x.max(y))).or_insert_with(|| {
-                    v.push(((v[x] + v[y]) / 2.0).normalize());
-                    v.len() - 1
-                })
-            };
-            let (ab, bc, ca) = (m(a, b), m(b, cc), m(cc, a));
-            nf.extend([[a, ab, ca], [b, bc, ab], [cc, ca, bc], [ab, bc, ca]]);
-        }
-        f = nf;
-    }
-    // Orientation: make each normal point away from the centre.
-    for [a, b, cc] in f {
-        let (pa, pb, pc) = (v[a], v[b], v[cc]);
-        if (pb - pa).cross(pc - pa).dot(pa + pb + pc) > 0.0 {
-            shell.tri(c + pa * r, c + pb * r, c + pc * r);
-        } else {
-            shell.tri(c + pa * r, c + pc * r, c + pb * r);
-        }
+    let s = hexdom::surface::shapes::icosphere_levels(c, r, levels, "sphere");
+    for t in 0..s.triangles.len() {
+        let [a, b, cc] = s.corners(t);
+        // The outward normal points away from the centre.
+        assert!((b - a).cross(cc - a).dot(a + b + cc - 3.0 * c) > 0.0);
+        shell.tri(a, b, cc);
     }
 }
 
