@@ -415,9 +415,29 @@ impl<'a> Mesh<'a> {
             }
         }
         let (w0, s0, q0) = self.judge(&set, &ring);
-        let mut best = (w0, s0);
         let floor = Q_FLOOR.min(q0);
-        let mut x_best = x0;
+        let steps = [0.15, 0.06, 0.025, 0.01];
+        let best = self.pattern_search(v, &set, &ring, steps, l, floor, (w0, s0));
+        best != (w0, s0)
+    }
+
+    /// Compass search on the position of point `v`: steps of `steps[i] · l`
+    /// along ±x, ±y, ±z, each size repeated while it helps (at most six
+    /// times), keeping a move when `set` (the tets round `v`, judged with
+    /// partners outside `ring`) gets `better` and every tet stays above
+    /// `floor`. `best` is the score to beat (infinite: take the first valid
+    /// place). Leaves `v` at the best place; returns its score.
+    #[allow(clippy::too_many_arguments)]
+    fn pattern_search(
+        &mut self,
+        v: u32,
+        set: &[[u32; 4]],
+        ring: &[u32],
+        steps: [f64; 4],
+        l: f64,
+        floor: f64,
+        mut best: (f64, f64),
+    ) -> (f64, f64) {
         let dirs = [
             DVec3::X,
             -DVec3::X,
@@ -426,7 +446,8 @@ impl<'a> Mesh<'a> {
             DVec3::Z,
             -DVec3::Z,
         ];
-        for step in [0.15, 0.06, 0.025, 0.01] {
+        let mut x_best = self.p(v);
+        for step in steps {
             let mut improved = true;
             let mut iters = 0;
             while improved && iters < 6 {
@@ -435,10 +456,11 @@ impl<'a> Mesh<'a> {
                 for dir in dirs {
                     let x = x_best + dir * (step * l);
                     self.pts[v as usize] = x;
-                    let (w, sc, q) = self.judge(&set, &ring);
+                    let (w, sc, q) = self.judge(set, ring);
                     // mean_ratio ≤ 0 for a tet that is not exactly positive,
                     // so q > floor ≥ 0 keeps every tet positive.
-                    if better((w, sc), best) && q > floor && q > 0.0 {
+                    let start = best.0 == f64::INFINITY;
+                    if (start || better((w, sc), best)) && q > floor && q > 0.0 {
                         best = (w, sc);
                         x_best = x;
                         improved = true;
@@ -447,7 +469,7 @@ impl<'a> Mesh<'a> {
             }
         }
         self.pts[v as usize] = x_best;
-        best != (w0, s0)
+        best
     }
 
     /// Split the bipyramid of `t1` and `t2` (sharing face `k` of `t1`) at a
@@ -495,40 +517,13 @@ impl<'a> Mesh<'a> {
             l = l.max((self.p(x) - c0).length());
         }
         let floor = Q_FLOOR.min(q0);
-        let mut x_best = c0;
         let (w, sc, q) = self.judge(&new, &[t1, t2]);
         let mut best = (w, sc);
         if !(q > 0.0 && new.iter().all(|&t| self.positive(t))) {
             best = (f64::INFINITY, f64::INFINITY);
         }
-        let dirs = [
-            DVec3::X,
-            -DVec3::X,
-            DVec3::Y,
-            -DVec3::Y,
-            DVec3::Z,
-            -DVec3::Z,
-        ];
-        for step in [0.2, 0.08, 0.03, 0.01] {
-            let mut improved = true;
-            let mut iters = 0;
-            while improved && iters < 6 {
-                improved = false;
-                iters += 1;
-                for dir in dirs {
-                    let x = x_best + dir * (step * l);
-                    self.pts[np as usize] = x;
-                    let (w, sc, q) = self.judge(&new, &[t1, t2]);
-                    let start = best.0 == f64::INFINITY;
-                    if (start || better((w, sc), best)) && q > floor && q > 0.0 {
-                        best = (w, sc);
-                        x_best = x;
-                        improved = true;
-                    }
-                }
-            }
-        }
-        self.pts[np as usize] = x_best;
+        let best =
+            self.pattern_search(np, &new, &[t1, t2], [0.2, 0.08, 0.03, 0.01], l, floor, best);
         let ok = better(best, (w0, s0)) && new.iter().all(|&t| self.positive(t));
         if ok {
             let (_, _, q) = self.judge(&new, &[t1, t2]);
