@@ -127,9 +127,9 @@ fn bad_spec_is_a_clear_error() {
     assert!(grow(&s, &params).is_err());
 }
 
-#[test]
-fn patches_with_different_specs_meet_with_stair_steps() {
-    // Upper half: 8 layers of 0.004; lower half: 4 layers of 0.002.
+/// A sphere whose lower half (z < 0) is patch `lower` with `lower`'s
+/// layers, the upper half patch `upper` with `upper`'s.
+fn split_sphere(upper: LayerSpec, lower: LayerSpec) -> (hexdom::surface::Surface, LayerParams) {
     let mut s = icosphere(3, 1.0, DVec3::ZERO, 0);
     for t in 0..s.triangles.len() {
         let [a, b, c] = s.corners(t);
@@ -139,12 +139,19 @@ fn patches_with_different_specs_meet_with_stair_steps() {
     }
     s.patch_names = vec!["upper".into(), "lower".into()];
     let params = LayerParams {
-        specs: vec![
-            Some(LayerSpec::geometric(8, 0.004, 1.2)),
-            Some(LayerSpec::geometric(4, 0.002, 1.2)),
-        ],
+        specs: vec![Some(upper), Some(lower)],
         ..LayerParams::all_faces(&s, LayerSpec::geometric(1, 1.0, 1.0))
     };
+    (s, params)
+}
+
+#[test]
+fn patches_with_different_specs_meet_with_stair_steps() {
+    // Upper half: 8 layers of 0.004; lower half: 4 layers of 0.002.
+    let (s, params) = split_sphere(
+        LayerSpec::geometric(8, 0.004, 1.2),
+        LayerSpec::geometric(4, 0.002, 1.2),
+    );
     let layers = grow(&s, &params).expect("layers");
     check_layers(&layers, NO_PATCH);
     let (up, lo) = (&layers.report[0], &layers.report[1]);
@@ -155,40 +162,18 @@ fn patches_with_different_specs_meet_with_stair_steps() {
     // front: more front triangles than wall faces.
     assert!(layers.front.len() > s.triangles.len());
     // The front is closed: every front edge is used twice, opposite ways.
-    let mut edges: rustc_hash::FxHashMap<(u32, u32), i32> = Default::default();
-    for t in &layers.front {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            *edges.entry((a.min(b), a.max(b))).or_default() += if a < b { 1 } else { -1 };
-        }
-    }
-    assert!(edges.values().all(|&x| x == 0));
-    let cells = &layers.cells;
-    let v_front = enclosed_volume(&cells.points, &layers.front);
-    let v_wall = enclosed_volume(&s.points, &s.triangles);
-    let v_cells: f64 = (0..cells.n_cells()).map(|c| cell_volume(cells, c)).sum();
-    assert!(((v_front - v_wall) - v_cells).abs() < 1e-9 * v_front);
+    assert_front_closed(&layers);
+    assert_volume_conserved(&layers, &s);
 }
 
 #[test]
 fn first_height_blends_across_a_patch_seam() {
     // Upper half 0.004, lower half 0.002, same count and growth: the first
     // height ramps over `blend_rings` rings on each side of the seam.
-    let mut s = icosphere(3, 1.0, DVec3::ZERO, 0);
-    for t in 0..s.triangles.len() {
-        let [a, b, c] = s.corners(t);
-        if a.z + b.z + c.z < 0.0 {
-            s.patch[t] = 1;
-        }
-    }
-    s.patch_names = vec!["upper".into(), "lower".into()];
-    let params = LayerParams {
-        specs: vec![
-            Some(LayerSpec::geometric(6, 0.004, 1.2)),
-            Some(LayerSpec::geometric(6, 0.002, 1.2)),
-        ],
-        ..LayerParams::all_faces(&s, LayerSpec::geometric(1, 1.0, 1.0))
-    };
+    let (s, params) = split_sphere(
+        LayerSpec::geometric(6, 0.004, 1.2),
+        LayerSpec::geometric(6, 0.002, 1.2),
+    );
     let rings = params.blend_rings as i64;
     assert!(rings >= 2);
     let layers = grow(&s, &params).expect("layers");
