@@ -10,7 +10,7 @@
 mod util;
 
 use glam::DVec3;
-use hexdom::tetra::{fill, TetParams};
+use hexdom::tetra::{fill, TetInput, TetParams};
 use std::time::Instant;
 use util::{Rng, Shell};
 
@@ -61,7 +61,15 @@ fn main() {
         let c = hexdom::tetra::dump::read_cavity(std::path::Path::new(&path))
             .expect("readable cavity dump");
         let size = nearest_size(&c.points, &c.sizes);
-        report(&c.points, &c.boundary, &size);
+        let outer = if std::env::var_os("TETRA_BENCH_NO_OUTER").is_some() {
+            &[][..]
+        } else {
+            &c.outer_centres[..]
+        };
+        report(
+            &TetInput::new(&c.points, &c.boundary).with_outer_centres(outer),
+            &size,
+        );
         return;
     }
     let n: usize = std::env::var("TETRA_BENCH_N")
@@ -97,11 +105,12 @@ fn main() {
         }
     }
     let size = move |_p: DVec3| 0.9 * h;
-    report(&s.points, &s.tris, &size);
+    report(&TetInput::new(&s.points, &s.tris), &size);
 }
 
 /// Fill one cavity and print speed and quality.
-fn report(points: &[DVec3], tris: &[[u32; 3]], size: &(dyn Fn(DVec3) -> f64 + Sync)) {
+fn report(input: &TetInput, size: &(dyn Fn(DVec3) -> f64 + Sync)) {
+    let (points, tris) = (input.points, input.boundary);
     let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u32>().ok());
     let mut params = TetParams {
         verify: false,
@@ -114,7 +123,7 @@ fn report(points: &[DVec3], tris: &[[u32; 3]], size: &(dyn Fn(DVec3) -> f64 + Sy
         params.ortho_repair = o != 0;
     }
     let t0 = Instant::now();
-    let f = match fill(points, tris, size, &params) {
+    let f = match fill(input, size, &params) {
         Ok(f) => f,
         Err(e) => {
             let path = std::env::temp_dir().join("tetra_bench_stuck.vtk");
@@ -164,6 +173,7 @@ fn report(points: &[DVec3], tris: &[[u32; 3]], size: &(dyn Fn(DVec3) -> f64 + Sy
     }
     if std::env::var_os("TETRA_BENCH_WORST").is_some() {
         worst_faces(&pts, points.len(), tris, &f.tets);
+        worst_boundary_faces(&pts, input, &f.tets);
     }
     println!("mean ratio histogram <0.05 / <0.1 / <0.2 / <0.4 / rest: {hist:?}");
     println!(
@@ -223,6 +233,52 @@ fn worst_faces(pts: &[DVec3], n_fixed: usize, tris: &[[u32; 3]], tets: &[[u32; 4
             pts[f[0] as usize],
             desc(*t1),
             desc(*t2)
+        );
+    }
+}
+
+/// Print the worst boundary faces against their outer cells: angle, the
+/// tet's mean ratio and how many of its faces are on the boundary.
+fn worst_boundary_faces(pts: &[DVec3], input: &TetInput, tets: &[[u32; 4]]) {
+    use hexdom::tetra::ortho::{boundary_cos, OuterCells};
+    use hexdom::tetra::quality::tet_quality;
+    let key = |mut v: [u32; 3]| {
+        v.sort_unstable();
+        v
+    };
+    let outer = OuterCells::new(input.points, input.boundary, input.outer_centres);
+    let mut tet_of: std::collections::HashMap<[u32; 3], usize> = Default::default();
+    for (i, t) in tets.iter().enumerate() {
+        for k in 0..4 {
+            tet_of.insert(key([t[k], t[(k + 1) % 4], t[(k + 2) % 4]]), i);
+        }
+    }
+    let mut bad = Vec::new();
+    for (k, o, n) in outer.iter() {
+        if let Some(&t) = tet_of.get(&k) {
+            let c = tets[t].iter().map(|&i| pts[i as usize]).sum::<DVec3>() / 4.0;
+            bad.push((boundary_cos(n, o, c).acos().to_degrees(), t, k));
+        }
+    }
+    bad.sort_by(|x, y| y.0.total_cmp(&x.0));
+    let n65 = bad.iter().filter(|b| b.0 > 65.0).count();
+    println!(
+        "boundary faces with an outer cell: {}, > 65 deg: {n65}",
+        bad.len()
+    );
+    for (ang, t, k) in bad.iter().take(10) {
+        let tv = tets[*t];
+        let nb = (0..4)
+            .filter(|&j| {
+                outer
+                    .get(&key([tv[j], tv[(j + 1) % 4], tv[(j + 2) % 4]]))
+                    .is_some()
+            })
+            .count();
+        println!(
+            "boundary face {ang:.1} deg at {:.3}: tet q {:.3}, {nb} faces on the boundary",
+            pts[k[0] as usize],
+            tet_quality(pts, tv)
         );
     }
 }

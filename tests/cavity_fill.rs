@@ -25,8 +25,12 @@ fn fill_and_check(points: &[DVec3], cav: &Cavity, size: f64) {
                     .map(|&t| cav.triangles[t as usize])
             })
             .collect();
-        let fill = tetra::fill(points, &tris, &move |_| size, &TetParams::default())
-            .unwrap_or_else(|e| panic!("region {r}: {e}"));
+        let fill = tetra::fill(
+            &tetra::TetInput::new(points, &tris),
+            &move |_| size,
+            &TetParams::default(),
+        )
+        .unwrap_or_else(|e| panic!("region {r}: {e}"));
         tetra::verify(points, &tris, &fill).unwrap();
         let p = |i: u32| {
             if (i as usize) < points.len() {

@@ -6,7 +6,7 @@
 mod util;
 
 use glam::DVec3;
-use hexdom::tetra::{fill, TetParams, TetraError};
+use hexdom::tetra::{fill, TetInput, TetParams, TetraError};
 use util::Shell;
 
 fn cube(inward: bool) -> Shell {
@@ -21,14 +21,24 @@ fn cube(inward: bool) -> Shell {
 fn open_shell_is_refused() {
     let mut s = cube(true);
     s.tris.pop();
-    let e = fill(&s.points, &s.tris, &|_| 0.3, &TetParams::default()).unwrap_err();
+    let e = fill(
+        &TetInput::new(&s.points, &s.tris),
+        &|_| 0.3,
+        &TetParams::default(),
+    )
+    .unwrap_err();
     assert!(matches!(e, TetraError::NotClosed { .. }), "{e}");
 }
 
 #[test]
 fn outward_normals_are_refused() {
     let s = cube(false);
-    let e = fill(&s.points, &s.tris, &|_| 0.3, &TetParams::default()).unwrap_err();
+    let e = fill(
+        &TetInput::new(&s.points, &s.tris),
+        &|_| 0.3,
+        &TetParams::default(),
+    )
+    .unwrap_err();
     assert!(matches!(e, TetraError::BadVolume { .. }), "{e}");
 }
 
@@ -36,7 +46,12 @@ fn outward_normals_are_refused() {
 fn bad_index_is_refused() {
     let mut s = cube(true);
     s.tris[0][1] = 10_000;
-    let e = fill(&s.points, &s.tris, &|_| 0.3, &TetParams::default()).unwrap_err();
+    let e = fill(
+        &TetInput::new(&s.points, &s.tris),
+        &|_| 0.3,
+        &TetParams::default(),
+    )
+    .unwrap_err();
     assert!(
         matches!(
             e,
@@ -61,7 +76,7 @@ fn stuck_front_is_reported_and_written() {
     };
     // Closing a cube's corners needs tets below the strict quality bound,
     // so with no escalation and no rescue some faces must stay open.
-    let e = fill(&s.points, &s.tris, &|_| 0.3, &params).unwrap_err();
+    let e = fill(&TetInput::new(&s.points, &s.tris), &|_| 0.3, &params).unwrap_err();
     let TetraError::Stuck {
         ref faces,
         ref written,

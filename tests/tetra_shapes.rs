@@ -6,11 +6,15 @@
 mod util;
 
 use glam::DVec3;
-use hexdom::tetra::{fill, TetParams};
+use hexdom::tetra::{fill, TetInput, TetParams};
 use util::{check_fill, icosphere, Shell};
 
 fn run(name: &str, s: &Shell, size: &(dyn Fn(DVec3) -> f64 + Sync)) {
-    let r = fill(&s.points, &s.tris, size, &TetParams::default());
+    let r = fill(
+        &TetInput::new(&s.points, &s.tris),
+        size,
+        &TetParams::default(),
+    );
     let f = match r {
         Ok(f) => f,
         Err(e) => {

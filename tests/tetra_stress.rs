@@ -8,7 +8,7 @@
 mod util;
 
 use glam::DVec3;
-use hexdom::tetra::{fill, TetParams};
+use hexdom::tetra::{fill, TetInput, TetParams};
 use util::{check_fill, Rng, Shell};
 
 /// One random cavity from `seed`; returns the shell and its local size.
@@ -71,7 +71,7 @@ fn thousand_random_slim_cavities() {
         let (s, h_in, h_out) = cavity(seed);
         // Size grades from the inner front's spacing to the octants'.
         let size = move |_p: DVec3| 0.5 * (h_in + h_out);
-        let f = match fill(&s.points, &s.tris, &size, &params) {
+        let f = match fill(&TetInput::new(&s.points, &s.tris), &size, &params) {
             Ok(f) => f,
             Err(e) => {
                 let path = std::env::temp_dir().join(format!("tetra_stress_{seed}.vtk"));

@@ -61,6 +61,13 @@ pub fn face_centre_area(points: &[DVec3], f: &[u32]) -> (DVec3, DVec3) {
     (centre, 0.5 * sum_n)
 }
 
+/// The pyramid of one face on a cell's estimated centre `est`: three times
+/// its volume and that times its centroid. `area` points out of the cell.
+fn face_pyramid(centre: DVec3, area: DVec3, est: DVec3) -> (f64, DVec3) {
+    let v3 = area.dot(centre - est);
+    (v3, v3 * (0.75 * centre + 0.25 * est))
+}
+
 /// Cell centres and volumes from the face pyramids (OpenFOAM's method).
 pub fn cell_geometry(
     mesh: &PolyMesh,
@@ -85,14 +92,14 @@ pub fn cell_geometry(
     let mut vol = vec![0.0; nc];
     for (f, &o) in mesh.owner.iter().enumerate() {
         let o = o as usize;
-        let v3 = face_areas[f].dot(face_centres[f] - est[o]);
-        ctr[o] += v3 * (0.75 * face_centres[f] + 0.25 * est[o]);
+        let (v3, m) = face_pyramid(face_centres[f], face_areas[f], est[o]);
+        ctr[o] += m;
         vol[o] += v3;
     }
     for (f, &n) in mesh.neighbour.iter().enumerate() {
         let n = n as usize;
-        let v3 = face_areas[f].dot(est[n] - face_centres[f]);
-        ctr[n] += v3 * (0.75 * face_centres[f] + 0.25 * est[n]);
+        let (v3, m) = face_pyramid(face_centres[f], -face_areas[f], est[n]);
+        ctr[n] += m;
         vol[n] += v3;
     }
     for c in 0..nc {
@@ -104,6 +111,26 @@ pub fn cell_geometry(
         vol[c] /= 3.0;
     }
     (ctr, vol)
+}
+
+/// Centre of one cell given by its faces over `points`, each ordered so
+/// that its normal points out of the cell (a `CellSoup` cell): the same
+/// face-pyramid decomposition as [`cell_geometry`], so it is the centre
+/// checkMesh will see.
+pub fn cell_centre<'a>(points: &[DVec3], faces: impl Iterator<Item = &'a [u32]>) -> DVec3 {
+    let fg: Vec<(DVec3, DVec3)> = faces.map(|f| face_centre_area(points, f)).collect();
+    let est = fg.iter().map(|g| g.0).sum::<DVec3>() / fg.len().max(1) as f64;
+    let (mut vol, mut ctr) = (0.0, DVec3::ZERO);
+    for &(c, a) in &fg {
+        let (v3, m) = face_pyramid(c, a, est);
+        vol += v3;
+        ctr += m;
+    }
+    if vol.abs() > VSMALL {
+        ctr / vol
+    } else {
+        est
+    }
 }
 
 /// OpenFOAM's cell shapes, as checkMesh counts them.

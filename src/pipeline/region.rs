@@ -458,6 +458,7 @@ pub fn mesh_region(
         tp.flip_passes = s;
     }
     let size_fn = |p: DVec3| field.size_at(p);
+    let outer = outer_centres(&soup, &cav.triangles);
     // Each separate cavity (an enclosing shell and the bodies inside it) is
     // filled on its own, in parallel; interior point ids are renumbered
     // after the soup's points.
@@ -466,13 +467,15 @@ pub fn mesh_region(
         .regions
         .par_iter()
         .map(|r| {
-            let tris: Vec<[u32; 3]> = r
+            let ids: Vec<u32> = r
                 .shells
                 .iter()
-                .flat_map(|&sh| cav.shells[sh as usize].triangles.iter())
-                .map(|&t| cav.triangles[t as usize])
+                .flat_map(|&sh| cav.shells[sh as usize].triangles.iter().copied())
                 .collect();
-            tetra::fill(&soup.points, &tris, &size_fn, &tp)
+            let tris: Vec<[u32; 3]> = ids.iter().map(|&t| cav.triangles[t as usize]).collect();
+            let centres: Vec<DVec3> = ids.iter().map(|&t| outer[t as usize]).collect();
+            let input = tetra::TetInput::new(&soup.points, &tris).with_outer_centres(&centres);
+            tetra::fill(&input, &size_fn, &tp)
         })
         .collect::<Result<_, _>>()
         .context("filling the cavity with tetrahedra")?;
@@ -533,6 +536,45 @@ pub fn mesh_region(
         cells: soup,
         summary,
     })
+}
+
+/// Per cavity triangle: the centre of the cell beyond it (the last prism of
+/// a layer stack, a kept octant whose face it splits), computed as checkMesh
+/// will (`mesh::quality::cell_centre`); NaN where no cell has it as a
+/// face (a bare wall, a cap on a domain plane). The tetrahedral mesher
+/// judges the non-orthogonality of the cavity's boundary faces with these.
+fn outer_centres(soup: &CellSoup, triangles: &[[u32; 3]]) -> Vec<DVec3> {
+    let key = |f: &[u32]| {
+        let mut k = [f[0], f[1], f[2]];
+        k.sort_unstable();
+        k
+    };
+    // Cavity triangle -> the one cell with it as an unmatched face.
+    let mut owner: FxHashMap<[u32; 3], Option<u32>> =
+        triangles.iter().map(|t| (key(t), None)).collect();
+    for c in 0..soup.n_cells() {
+        for f in soup.cell_faces(c) {
+            let v = soup.face(f);
+            if v.len() == 3 && soup.face_patch[f] == NO_PATCH {
+                if let Some(o) = owner.get_mut(&key(v)) {
+                    *o = Some(c as u32);
+                }
+            }
+        }
+    }
+    let mut centres: FxHashMap<u32, DVec3> = FxHashMap::default();
+    triangles
+        .iter()
+        .map(|t| match owner[&key(t)] {
+            Some(c) => *centres.entry(c).or_insert_with(|| {
+                crate::mesh::quality::cell_centre(
+                    &soup.points,
+                    soup.cell_faces(c as usize).map(|f| soup.face(f)),
+                )
+            }),
+            None => DVec3::NAN,
+        })
+        .collect()
 }
 
 /// A baffle (a triangle with this region on both sides) bare on both sides

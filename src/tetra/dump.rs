@@ -62,13 +62,15 @@ pub fn write_vtk_tets(path: &Path, points: &[DVec3], tets: &[[u32; 4]]) -> std::
 }
 
 /// Write a cavity (only the points its triangles use, renumbered), with the
-/// size field sampled at those points, as a little-endian binary file that
-/// [`read_cavity`] loads: a fill problem from the pipeline, replayable in a
-/// test or the benchmark without the stages before it.
+/// size field sampled at those points and the outer cell centres of its
+/// triangles (empty or one per triangle), as a little-endian binary file
+/// that [`read_cavity`] loads: a fill problem from the pipeline, replayable
+/// in a test or the benchmark without the stages before it.
 pub fn write_cavity(
     path: &Path,
     points: &[DVec3],
     boundary: &[[u32; 3]],
+    outer_centres: &[DVec3],
     size: &dyn Fn(DVec3) -> f64,
 ) -> std::io::Result<()> {
     let mut remap = vec![u32::MAX; points.len()];
@@ -94,15 +96,24 @@ pub fn write_cavity(
             w.write_all(&remap[p as usize].to_le_bytes())?;
         }
     }
+    // Appended section (older dumps end before it): the outer centres.
+    w.write_all(&(outer_centres.len() as u64).to_le_bytes())?;
+    for c in outer_centres {
+        for x in [c.x, c.y, c.z] {
+            w.write_all(&x.to_le_bytes())?;
+        }
+    }
     w.flush()
 }
 
 /// A cavity read back by [`read_cavity`]: points, the size at each point,
-/// and the boundary triangles.
+/// the boundary triangles, and the outer cell centres (empty or one per
+/// triangle, NaN where no cell).
 pub struct CavityDump {
     pub points: Vec<DVec3>,
     pub sizes: Vec<f64>,
     pub boundary: Vec<[u32; 3]>,
+    pub outer_centres: Vec<DVec3>,
 }
 
 /// Read a cavity written by [`write_cavity`]; fails on a short or
@@ -110,10 +121,13 @@ pub struct CavityDump {
 pub fn read_cavity(path: &Path) -> std::io::Result<CavityDump> {
     let bytes = std::fs::read(path)?;
     let bad = || std::io::Error::new(std::io::ErrorKind::InvalidData, "truncated cavity dump");
-    let mut at = 0usize;
+    let mut rest: &[u8] = &bytes;
     let mut take = |n: usize| -> std::io::Result<&[u8]> {
-        let s = bytes.get(at..at + n).ok_or_else(bad)?;
-        at += n;
+        if rest.len() < n {
+            return Err(bad());
+        }
+        let (s, r) = rest.split_at(n);
+        rest = r;
         Ok(s)
     };
     let np = u64::from_le_bytes(take(8)?.try_into().unwrap()) as usize;
@@ -139,9 +153,25 @@ pub fn read_cavity(path: &Path) -> std::io::Result<CavityDump> {
         }
         boundary.push(t);
     }
+    let mut outer_centres = Vec::new();
+    // Older dumps end here; a newer one has the outer-centre count next.
+    if let Ok(n) = take(8) {
+        let n = u64::from_le_bytes(n.try_into().unwrap()) as usize;
+        if n != 0 && n != nt {
+            return Err(bad());
+        }
+        for _ in 0..n {
+            let mut v = [0.0; 3];
+            for x in v.iter_mut() {
+                *x = f64::from_le_bytes(take(8)?.try_into().unwrap());
+            }
+            outer_centres.push(DVec3::from_array(v));
+        }
+    }
     Ok(CavityDump {
         points,
         sizes,
         boundary,
+        outer_centres,
     })
 }

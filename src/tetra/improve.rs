@@ -7,6 +7,7 @@
 //! closed ring of tets, so the boundary triangles are never touched.
 
 use super::check::TET_FACES;
+use super::ortho::{boundary_cos, OuterCells};
 use super::quality::{mean_ratio, non_orthogonality_deg, tet_quality};
 use super::{TetParams, TetStats};
 use crate::geom::intersect::{segment_triangle, SegTri};
@@ -37,7 +38,6 @@ pub fn improve(
         }
     }
     stats.min_quality_after = min_quality(pts, tets);
-    stats.max_non_orthogonality = max_non_orthogonality(pts, tets);
 }
 
 /// Worst mean ratio over `tets` (1 when empty).
@@ -52,8 +52,10 @@ fn sorted3(mut v: [u32; 3]) -> [u32; 3] {
     v
 }
 
-/// Largest non-orthogonality (degrees) across faces shared by two tets.
-pub fn max_non_orthogonality(pts: &[DVec3], tets: &[[u32; 4]]) -> f64 {
+/// Largest non-orthogonality (degrees) across faces shared by two tets and
+/// across the boundary faces of `outer` (between the outer cell's centre
+/// and the centroid of the tet on the face).
+pub fn max_non_orthogonality(pts: &[DVec3], tets: &[[u32; 4]], outer: &OuterCells) -> f64 {
     let mut faces: Vec<([u32; 3], u32)> = Vec::with_capacity(4 * tets.len());
     for (i, t) in tets.iter().enumerate() {
         for fc in TET_FACES {
@@ -69,6 +71,15 @@ pub fn max_non_orthogonality(pts: &[DVec3], tets: &[[u32; 4]]) -> f64 {
             let c1 = centroid(tets[w[0].1 as usize]);
             let c2 = centroid(tets[w[1].1 as usize]);
             worst = worst.max(non_orthogonality_deg(a, b, c, c1, c2));
+        }
+    }
+    for (key, o, n) in outer.iter() {
+        let i = faces.partition_point(|f| f.0 < key);
+        if let Some(&(k, t)) = faces.get(i) {
+            if k == key {
+                let c = centroid(tets[t as usize]);
+                worst = worst.max(boundary_cos(n, o, c).acos().to_degrees());
+            }
         }
     }
     worst

@@ -90,7 +90,8 @@ pub struct TetStats {
     /// Worst mean-ratio quality before and after the quality pass.
     pub min_quality_before: f64,
     pub min_quality_after: f64,
-    /// Largest non-orthogonality (degrees) across internal tet faces.
+    /// Largest non-orthogonality (degrees) across faces shared by two tets
+    /// and boundary faces with a known outer cell centre.
     pub max_non_orthogonality: f64,
     /// Wall time of the front advance (with rescues) and of the quality pass, s.
     pub time_advance: f64,
@@ -141,6 +142,8 @@ pub enum TetraError {
     },
     #[error("cavity boundary encloses a non-positive volume ({volume}); normals must point into the cavity")]
     BadVolume { volume: f64 },
+    #[error("cavity boundary: {given} outer cell centres given for {triangles} triangles (give none or one per triangle)")]
+    OuterCentres { given: usize, triangles: usize },
     #[error("frontal mesher stuck: {} front faces remain open, the first near {at}; {}", faces.len(), written_note(written))]
     Stuck {
         at: DVec3,
@@ -183,6 +186,40 @@ pub fn enclosed_volume(points: &[DVec3], boundary: &[[u32; 3]]) -> f64 {
         })
         .sum::<f64>()
         / 6.0
+}
+
+/// A fill problem: the cavity boundary and, where known, the centre of the
+/// cell on the far side of each boundary triangle (the last prism of a
+/// layer stack, an octant), so that the mesher can judge and lower the
+/// non-orthogonality of the boundary faces too.
+#[derive(Clone, Copy, Debug)]
+pub struct TetInput<'a> {
+    /// Boundary points (never moved).
+    pub points: &'a [DVec3],
+    /// Closed, consistently oriented shells, normals into the cavity.
+    pub boundary: &'a [[u32; 3]],
+    /// Empty, or one per boundary triangle: the centre of the cell outside
+    /// it, NaN where there is none (a bare wall, a domain-plane cap).
+    pub outer_centres: &'a [DVec3],
+}
+
+impl<'a> TetInput<'a> {
+    /// A cavity with no outer cells known.
+    pub fn new(points: &'a [DVec3], boundary: &'a [[u32; 3]]) -> Self {
+        TetInput {
+            points,
+            boundary,
+            outer_centres: &[],
+        }
+    }
+
+    /// The same cavity with the outer cell centre of each boundary triangle.
+    pub fn with_outer_centres(self, outer_centres: &'a [DVec3]) -> Self {
+        TetInput {
+            outer_centres,
+            ..self
+        }
+    }
 }
 
 fn validate(points: &[DVec3], boundary: &[[u32; 3]]) -> Result<(), TetraError> {
@@ -238,26 +275,38 @@ fn validate(points: &[DVec3], boundary: &[[u32; 3]]) -> Result<(), TetraError> {
     Ok(())
 }
 
-/// Fill the cavity bounded by `boundary` with tetrahedra.
+/// Fill the cavity of `input` with tetrahedra.
 ///
-/// `points` are the boundary points (never moved); `boundary` triangles form
-/// closed, 2-manifold, consistently oriented shells with every normal
-/// pointing into the region to fill; `size` gives the wanted edge length at
-/// a point. Returns new interior points (ids from `points.len()`) and
+/// `input.points` are the boundary points (never moved); `input.boundary`
+/// triangles form closed, 2-manifold, consistently oriented shells with
+/// every normal pointing into the region to fill; `input.outer_centres`
+/// (optional) lets the non-orthogonality repair judge the boundary faces
+/// against the cells beyond them; `size` gives the wanted edge length at a
+/// point. Returns new interior points (ids from `points.len()`) and
 /// positively oriented tets in which every boundary triangle is exactly one
 /// tet face and every other face is shared by two tets. Fails with a
 /// `TetraError` saying where, if the input is malformed or the front stuck.
 pub fn fill(
-    points: &[DVec3],
-    boundary: &[[u32; 3]],
+    input: &TetInput,
     size: &(dyn Fn(DVec3) -> f64 + Sync),
     params: &TetParams,
 ) -> Result<TetFill, TetraError> {
+    let TetInput {
+        points,
+        boundary,
+        outer_centres,
+    } = *input;
     validate(points, boundary)?;
+    if !outer_centres.is_empty() && outer_centres.len() != boundary.len() {
+        return Err(TetraError::OuterCentres {
+            given: outer_centres.len(),
+            triangles: boundary.len(),
+        });
+    }
     // Debug hook: replayable dump of the fill problem (see dump::read_cavity).
     if let Some(dir) = std::env::var_os("HEXDOM_TETRA_DUMP") {
         let path = Path::new(&dir).join(format!("cavity_{}.bin", boundary.len()));
-        if let Err(e) = dump::write_cavity(&path, points, boundary, size) {
+        if let Err(e) = dump::write_cavity(&path, points, boundary, outer_centres, size) {
             tracing::warn!("could not write {}: {e}", path.display());
         }
     }
@@ -282,14 +331,15 @@ pub fn fill(
     stats.time_advance = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     improve::improve(&mut pts, points.len(), &mut tets, params, &mut stats);
+    let outer = ortho::OuterCells::new(points, boundary, outer_centres);
     if params.ortho_repair {
-        let os = ortho::repair(&mut pts, points.len(), &mut tets);
+        let os = ortho::repair(&mut pts, points.len(), &mut tets, &outer);
         stats.ortho_flips += os.flips23 + os.flips32 + os.edge_removals;
         stats.ortho_moves += os.moves;
         stats.ortho_inserted += os.inserted;
         stats.min_quality_after = improve::min_quality(&pts, &tets);
-        stats.max_non_orthogonality = improve::max_non_orthogonality(&pts, &tets);
     }
+    stats.max_non_orthogonality = improve::max_non_orthogonality(&pts, &tets, &outer);
     stats.time_improve = t1.elapsed().as_secs_f64();
     // Drop interior points no tet uses (left behind by deleted tets).
     let n0 = points.len();

@@ -1,16 +1,21 @@
 //! Non-orthogonality repair, after the mean-ratio quality pass: goes after
-//! the worst faces shared by two tets, worst first, and tries local changes
-//! that lower the excess non-orthogonality of the faces they touch (sum of
-//! squared degrees above a threshold) without raising the largest.
+//! the worst faces, worst first, and tries local changes that lower the
+//! excess non-orthogonality of the faces they touch (sum of squared degrees
+//! above a threshold) without raising the largest.
 //!
 //! Across a face shared by tets `abcd` and `abce` the centroids differ by
 //! `(e - d) / 4`, so the face's non-orthogonality is the angle between its
-//! normal and the segment joining the two apexes: every change is judged on
-//! that, over all faces of the tets it makes (partners outside the change
-//! included). The changes, in order: a 2-3 flip of the face, a 3-2 flip of
-//! one of its edges, moving an interior corner (pattern search), and as a
-//! last resort inserting an interior point in the bipyramid of the two tets
-//! (2 tets → 6 around the new point). Boundary points never move and
+//! normal and the segment joining the two apexes. A boundary face with a
+//! known cell beyond it (`OuterCells`: the last prism of a layer stack, an
+//! octant) is judged the same way, against the segment from that cell's
+//! centre to the tet's centroid. Every change is judged on that, over all
+//! faces of the tets it makes (partners outside the change included). The
+//! changes, in order: a 2-3 flip of the face (of a boundary face: of the
+//! tet's other faces), a 3-2 flip or an edge removal of one of the tets'
+//! edges, moving an interior corner (pattern search), and as a last resort
+//! inserting an interior point in the bipyramid of the two tets (2 tets → 6
+//! around the new point; a boundary face's tet alone is split 1 → 4).
+//! Boundary points never move and
 //! boundary faces are never removed (flips remove interior faces only;
 //! the bipyramid keeps its six outer faces). Every tet made is positive by
 //! the exact `orient3d`, and none is allowed to fall below a mean-ratio
@@ -74,6 +79,64 @@ fn key3(mut v: [u32; 3]) -> [u32; 3] {
     v
 }
 
+/// Boundary faces with a known cell beyond them, by sorted corner ids:
+/// the outer cell's centre and the face's normal into the cavity
+/// (unnormalised).
+#[derive(Clone, Debug, Default)]
+pub struct OuterCells {
+    map: FxHashMap<[u32; 3], (DVec3, DVec3)>,
+}
+
+impl OuterCells {
+    /// From the boundary triangles (normals into the cavity) and the outer
+    /// centre of each (`outer_centres` empty, or one per triangle; entries
+    /// that are not finite mean no cell and are left out).
+    pub fn new(points: &[DVec3], boundary: &[[u32; 3]], outer_centres: &[DVec3]) -> Self {
+        let mut map = FxHashMap::default();
+        for (t, o) in boundary.iter().zip(outer_centres) {
+            if o.is_finite() {
+                let [a, b, c] = t.map(|i| points[i as usize]);
+                map.insert(key3(*t), (*o, (b - a).cross(c - a)));
+            }
+        }
+        OuterCells { map }
+    }
+
+    /// Outer centre and inward normal of the boundary face with corners `key`
+    /// (sorted), if it has an outer cell.
+    pub fn get(&self, key: &[u32; 3]) -> Option<(DVec3, DVec3)> {
+        self.map.get(key).copied()
+    }
+
+    /// Boundary faces with an outer cell.
+    pub fn len(&self) -> usize {
+        self.map.len()
+    }
+
+    /// Whether no boundary face has an outer cell.
+    pub fn is_empty(&self) -> bool {
+        self.map.is_empty()
+    }
+
+    /// The faces, as `(sorted corners, outer centre, inward normal)`.
+    pub fn iter(&self) -> impl Iterator<Item = ([u32; 3], DVec3, DVec3)> + '_ {
+        self.map.iter().map(|(k, &(o, n))| (*k, o, n))
+    }
+}
+
+/// Cosine of the non-orthogonality of a boundary face with inward normal
+/// `n` between the outer cell centre `outer` and the centroid `inner` of the
+/// tet on it. Signed: below 0 (past 90 degrees) when the tet's centroid is
+/// behind the outer centre, as OpenFOAM counts it.
+pub fn boundary_cos(n: DVec3, outer: DVec3, inner: DVec3) -> f64 {
+    let d = inner - outer;
+    let l = n.length() * d.length();
+    if l == 0.0 {
+        return -1.0;
+    }
+    (n.dot(d) / l).clamp(-1.0, 1.0)
+}
+
 /// Tets with face adjacency, edited in place.
 struct Mesh<'a> {
     pts: &'a mut Vec<DVec3>,
@@ -85,11 +148,18 @@ struct Mesh<'a> {
     vt: Vec<Vec<u32>>,
     /// `cos(TARGET_DEG)`.
     cos_target: f64,
+    outer: &'a OuterCells,
 }
 
 impl<'a> Mesh<'a> {
-    fn new(pts: &'a mut Vec<DVec3>, n_fixed: usize, tets: &[[u32; 4]]) -> Self {
+    fn new(
+        pts: &'a mut Vec<DVec3>,
+        n_fixed: usize,
+        tets: &[[u32; 4]],
+        outer: &'a OuterCells,
+    ) -> Self {
         let mut m = Mesh {
+            outer,
             vt: vec![Vec::new(); pts.len()],
             pts,
             n_fixed,
@@ -154,7 +224,8 @@ impl<'a> Mesh<'a> {
 
     /// Non-orthogonality of face `fc` (local indices) of tet `t` against its
     /// partner: another tet of `set` with that face, else an alive tet
-    /// outside `removed`; `None` on the boundary; 0 when below `TARGET_DEG`.
+    /// outside `removed`, else the outer cell of a boundary face; `None` on
+    /// the boundary with no outer cell; 0 when below `TARGET_DEG`.
     fn face_angle(&self, t: [u32; 4], k: usize, set: &[[u32; 4]], removed: &[u32]) -> Option<f64> {
         let fv = TET_FACES[k].map(|j| t[j]);
         let key = key3(fv);
@@ -168,8 +239,8 @@ impl<'a> Mesh<'a> {
             }
         }
         if e.is_none() {
-            let s = self.faces.get(&key)?;
-            for &o in s {
+            let s = self.faces.get(&key).copied().unwrap_or([NONE; 2]);
+            for o in s {
                 if o != NONE
                     && !removed.contains(&o)
                     && self.alive[o as usize]
@@ -180,9 +251,17 @@ impl<'a> Mesh<'a> {
                 }
             }
         }
-        let e = e?;
-        let [a, b, c] = fv.map(|i| self.p(i));
-        let cos = non_orthogonality_cos(a, b, c, self.p(d), self.p(e));
+        let cos = match e {
+            Some(e) => {
+                let [a, b, c] = fv.map(|i| self.p(i));
+                non_orthogonality_cos(a, b, c, self.p(d), self.p(e))
+            }
+            None => {
+                let (o, n) = self.outer.get(&key)?;
+                let centroid = t.iter().map(|&i| self.p(i)).sum::<DVec3>() / 4.0;
+                boundary_cos(n, o, centroid)
+            }
+        };
         // Below the target neither the worst angle (compared only above the
         // target, see `better`) nor the excess depends on the figure.
         if cos >= self.cos_target {
@@ -472,64 +551,72 @@ impl<'a> Mesh<'a> {
         best
     }
 
-    /// Split the bipyramid of `t1` and `t2` (sharing face `k` of `t1`) at a
-    /// new interior point, placed by pattern search.
-    fn insert(&mut self, t1: u32, k: usize, t2: u32) -> bool {
-        let tv = self.tets[t1 as usize];
-        let [a, b, c] = TET_FACES[k].map(|j| tv[j]);
-        let d = tv[OPP[k]];
-        let Some(&e) = self.tets[t2 as usize]
-            .iter()
-            .find(|&&x| x != a && x != b && x != c)
-        else {
-            return false;
-        };
-        let old_set = [tv, self.tets[t2 as usize]];
-        let (w0, s0, q0) = self.judge(&old_set, &[t1, t2]);
-        // Outer faces oriented into the bipyramid: (a,b,c) faces d, so
-        // t1's side faces with d replaced by the new point, and t2's.
+    /// Split the union of tets `old` (one tet, or the bipyramid of two
+    /// sharing a face) at a new interior point placed by pattern search:
+    /// every face of `old` not shared inside it gets a tet to the point.
+    fn insert(&mut self, old: &[u32]) -> bool {
+        let old_set: Vec<[u32; 4]> = old.iter().map(|&i| self.tets[i as usize]).collect();
+        let (w0, s0, q0) = self.judge(&old_set, old);
         let np = self.pts.len() as u32;
         let mut new = Vec::with_capacity(6);
-        for t in old_set {
-            let apex_k = if t == tv { d } else { e };
-            for fc in TET_FACES {
-                let f = fc.map(|j| t[j]);
-                if !f.contains(&apex_k) {
+        let mut corners: Vec<u32> = Vec::with_capacity(5);
+        for &t in &old_set {
+            for (k, fc) in TET_FACES.iter().enumerate() {
+                let key = key3(fc.map(|j| t[j]));
+                let inner = old_set
+                    .iter()
+                    .any(|o| *o != t && key.iter().all(|x| o.contains(x)));
+                if inner {
                     continue;
                 }
-                // The side face keeps its corners; the new point takes the
-                // place of the base corner opposite it, which keeps the tet
-                // positive while the point is on the inner side of the face.
-                let opp = t.iter().copied().find(|x| !f.contains(x)).unwrap();
+                // The face keeps its corners; the new point takes the place
+                // of the corner opposite it, which keeps the tet positive
+                // while the point is on the inner side of the face.
                 let mut nt = t;
-                for x in nt.iter_mut() {
-                    if *x == opp {
-                        *x = np;
-                    }
-                }
+                nt[OPP[k]] = np;
                 new.push(nt);
             }
+            for &v in &t {
+                if !corners.contains(&v) {
+                    corners.push(v);
+                }
+            }
         }
-        let c0 = (self.p(a) + self.p(b) + self.p(c) + self.p(d) + self.p(e)) / 5.0;
+        // The new tets tile the union exactly when all are positive (the
+        // cone over its closed boundary), but each of their faces must also
+        // be shared by two: every boundary edge of the union in two faces.
+        if old.len() > 2 {
+            let mut edges: FxHashMap<(u32, u32), u32> = FxHashMap::default();
+            for t in &new {
+                let f: Vec<u32> = t.iter().copied().filter(|&x| x != np).collect();
+                for (u, w) in [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])] {
+                    *edges.entry((u.min(w), u.max(w))).or_default() += 1;
+                }
+            }
+            if edges.values().any(|&n| n != 2) {
+                return false;
+            }
+        }
+        let c0 = corners.iter().map(|&x| self.p(x)).sum::<DVec3>() / corners.len() as f64;
         self.pts.push(c0);
         let mut l: f64 = 0.0;
-        for x in [a, b, c, d, e] {
+        for &x in &corners {
             l = l.max((self.p(x) - c0).length());
         }
         let floor = Q_FLOOR.min(q0);
-        let (w, sc, q) = self.judge(&new, &[t1, t2]);
+        let (w, sc, q) = self.judge(&new, old);
         let mut best = (w, sc);
         if !(q > 0.0 && new.iter().all(|&t| self.positive(t))) {
             best = (f64::INFINITY, f64::INFINITY);
         }
-        let best =
-            self.pattern_search(np, &new, &[t1, t2], [0.2, 0.08, 0.03, 0.01], l, floor, best);
+        let best = self.pattern_search(np, &new, old, [0.2, 0.08, 0.03, 0.01], l, floor, best);
         let ok = better(best, (w0, s0)) && new.iter().all(|&t| self.positive(t));
         if ok {
-            let (_, _, q) = self.judge(&new, &[t1, t2]);
+            let (_, _, q) = self.judge(&new, old);
             if q > floor {
-                self.kill(t1);
-                self.kill(t2);
+                for &t in old {
+                    self.kill(t);
+                }
                 for t in new {
                     self.add(t);
                 }
@@ -539,6 +626,135 @@ impl<'a> Mesh<'a> {
         self.pts.pop();
         false
     }
+
+    /// The alive tet other than `t` on face `key`, if any.
+    fn partner(&self, key: &[u32; 3], t: u32) -> Option<u32> {
+        let s = self.faces.get(key)?;
+        s.iter()
+            .copied()
+            .find(|&o| o != NONE && o != t && self.alive[o as usize])
+    }
+
+    /// Every change for the bad boundary face `k` of tet `t1`, in order;
+    /// returns the kind of change made.
+    fn fix_boundary(&mut self, t1: u32, k: usize) -> Option<Change> {
+        let tv = self.tets[t1 as usize];
+        // 2-3 flips of the tet's other faces: the boundary face stays, on a
+        // new tet with the neighbour's apex.
+        for j in (0..4).filter(|&j| j != k) {
+            let key = key3(TET_FACES[j].map(|i| tv[i]));
+            if let Some(t2) = self.partner(&key, t1) {
+                if self.flip23(t1, j, t2) {
+                    return Some(Change::Flip23);
+                }
+            }
+        }
+        let edges: Vec<(u32, u32)> = (0..4)
+            .flat_map(|a| (a + 1..4).map(move |b| (a, b)))
+            .map(|(a, b)| (tv[a], tv[b]))
+            .collect();
+        if edges.iter().any(|&(a, b)| self.flip32(a, b)) {
+            return Some(Change::Flip32);
+        }
+        if edges.iter().any(|&(a, b)| self.remove_edge(a, b)) {
+            return Some(Change::EdgeRemoval);
+        }
+        let mut moved = false;
+        for v in tv {
+            if self.smooth(v) {
+                moved = true;
+            }
+        }
+        if moved {
+            return Some(Change::Move);
+        }
+        if self.insert(&[t1]) {
+            return Some(Change::Insert);
+        }
+        for j in (0..4).filter(|&j| j != k) {
+            let key = key3(TET_FACES[j].map(|i| tv[i]));
+            if let Some(t2) = self.partner(&key, t1) {
+                if self.insert(&[t1, t2]) {
+                    return Some(Change::Insert);
+                }
+            }
+        }
+        if self.insert(&self.with_neighbours(&[t1])) {
+            return Some(Change::Insert);
+        }
+        None
+    }
+
+    /// `set` and the tets across the faces of its tets.
+    fn with_neighbours(&self, set: &[u32]) -> Vec<u32> {
+        let mut out = set.to_vec();
+        for &t in set {
+            let tv = self.tets[t as usize];
+            for fc in TET_FACES {
+                if let Some(o) = self.partner(&key3(fc.map(|i| tv[i])), t) {
+                    if !out.contains(&o) {
+                        out.push(o);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Every change for the bad face `k` of tet `t1` shared with `t2`, in
+    /// order; returns the kind of change made.
+    fn fix_interior(&mut self, t1: u32, k: usize, t2: u32) -> Option<Change> {
+        if self.flip23(t1, k, t2) {
+            return Some(Change::Flip23);
+        }
+        let tv = self.tets[t1 as usize];
+        let f = TET_FACES[k].map(|j| tv[j]);
+        if (0..3).any(|i| self.flip32(f[i], f[(i + 1) % 3])) {
+            return Some(Change::Flip32);
+        }
+        let d = tv[OPP[k]];
+        let e = self.tets[t2 as usize]
+            .iter()
+            .copied()
+            .find(|x| !f.contains(x))
+            .unwrap_or(d);
+        let edges = [
+            (f[0], f[1]),
+            (f[1], f[2]),
+            (f[2], f[0]),
+            (d, f[0]),
+            (d, f[1]),
+            (d, f[2]),
+            (e, f[0]),
+            (e, f[1]),
+            (e, f[2]),
+        ];
+        if edges.iter().any(|&(a, b)| self.remove_edge(a, b)) {
+            return Some(Change::EdgeRemoval);
+        }
+        let mut moved = false;
+        for v in [d, e, f[0], f[1], f[2]] {
+            if self.smooth(v) {
+                moved = true;
+            }
+        }
+        if moved {
+            return Some(Change::Move);
+        }
+        if self.insert(&[t1, t2]) || self.insert(&self.with_neighbours(&[t1, t2])) {
+            return Some(Change::Insert);
+        }
+        None
+    }
+}
+
+/// The kinds of change the pass makes.
+enum Change {
+    Flip23,
+    Flip32,
+    EdgeRemoval,
+    Move,
+    Insert,
 }
 
 /// What the pass did.
@@ -552,20 +768,27 @@ pub struct OrthoStats {
 }
 
 /// Lower the worst non-orthogonality of faces between tets in `tets` over
-/// `pts` (points below `n_fixed` never move; new interior points are
-/// appended to `pts`). Keeps every tet positive and every boundary face.
-pub fn repair(pts: &mut Vec<DVec3>, n_fixed: usize, tets: &mut Vec<[u32; 4]>) -> OrthoStats {
+/// `pts`, and of the boundary faces in `outer` against their outer cells
+/// (points below `n_fixed` never move; new interior points are appended to
+/// `pts`). Keeps every tet positive and every boundary face.
+pub fn repair(
+    pts: &mut Vec<DVec3>,
+    n_fixed: usize,
+    tets: &mut Vec<[u32; 4]>,
+    outer: &OuterCells,
+) -> OrthoStats {
     let mut st = OrthoStats::default();
-    let mut m = Mesh::new(pts, n_fixed, tets);
+    let mut m = Mesh::new(pts, n_fixed, tets, outer);
     // Faces every change failed on, with their two tets: skipped in later
     // passes while both tets are unchanged (ids are never reused), which
     // keeps the later passes to the faces whose surroundings changed.
     let mut hopeless: FxHashMap<[u32; 3], (u32, u32)> = FxHashMap::default();
     for _ in 0..PASSES {
-        // Bad faces, worst first: (angle, tet, face index, partner).
+        // Bad faces, worst first: (angle, tet, face index, partner or NONE
+        // for a boundary face with an outer cell).
         let mut bad: Vec<(f64, u32, usize, u32)> = Vec::new();
         for (key, s) in &m.faces {
-            if s[1] == NONE {
+            if s[1] == NONE && m.outer.get(key).is_none() {
                 continue;
             }
             let t = m.tets[s[0] as usize];
@@ -584,73 +807,72 @@ pub fn repair(pts: &mut Vec<DVec3>, n_fixed: usize, tets: &mut Vec<[u32; 4]>) ->
         bad.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
         let mut changed = 0;
         for (_, t1, k, t2) in bad {
-            if !m.alive[t1 as usize] || !m.alive[t2 as usize] {
+            if !m.alive[t1 as usize] || (t2 != NONE && !m.alive[t2 as usize]) {
                 continue;
             }
             let fkey = key3(TET_FACES[k].map(|j| m.tets[t1 as usize][j]));
             if hopeless.get(&fkey) == Some(&(t1, t2)) {
                 continue;
             }
-            if m.flip23(t1, k, t2) {
-                st.flips23 += 1;
-                changed += 1;
-                continue;
-            }
-            let tv = m.tets[t1 as usize];
-            let f = TET_FACES[k].map(|j| tv[j]);
-            if (0..3).any(|i| m.flip32(f[i], f[(i + 1) % 3])) {
-                st.flips32 += 1;
-                changed += 1;
-                continue;
-            }
-            let d0 = tv[OPP[k]];
-            let e0 = m.tets[t2 as usize]
-                .iter()
-                .copied()
-                .find(|x| !f.contains(x))
-                .unwrap_or(d0);
-            let edges = [
-                (f[0], f[1]),
-                (f[1], f[2]),
-                (f[2], f[0]),
-                (d0, f[0]),
-                (d0, f[1]),
-                (d0, f[2]),
-                (e0, f[0]),
-                (e0, f[1]),
-                (e0, f[2]),
-            ];
-            if edges.iter().any(|&(a, b)| m.remove_edge(a, b)) {
-                st.edge_removals += 1;
-                changed += 1;
-                continue;
-            }
-            let d = tv[OPP[k]];
-            let e = m.tets[t2 as usize]
-                .iter()
-                .copied()
-                .find(|x| !f.contains(x))
-                .unwrap_or(d);
-            let mut moved = false;
-            for v in [d, e, f[0], f[1], f[2]] {
-                if m.smooth(v) {
-                    moved = true;
+            let change = if t2 == NONE {
+                m.fix_boundary(t1, k)
+            } else {
+                m.fix_interior(t1, k, t2)
+            };
+            match change {
+                Some(Change::Flip23) => st.flips23 += 1,
+                Some(Change::Flip32) => st.flips32 += 1,
+                Some(Change::EdgeRemoval) => st.edge_removals += 1,
+                Some(Change::Move) => st.moves += 1,
+                Some(Change::Insert) => st.inserted += 1,
+                None => {
+                    hopeless.insert(fkey, (t1, t2));
+                    continue;
                 }
             }
-            if moved {
-                st.moves += 1;
-                changed += 1;
-                continue;
-            }
-            if m.insert(t1, k, t2) {
-                st.inserted += 1;
-                changed += 1;
-            } else {
-                hopeless.insert(fkey, (t1, t2));
-            }
+            changed += 1;
         }
         if changed == 0 {
             break;
+        }
+    }
+    if std::env::var_os("PORTHO_DEBUG").is_some() {
+        for (key, s) in &m.faces {
+            let t = m.tets[s[0] as usize];
+            let k = (0..4)
+                .find(|&k| key3(TET_FACES[k].map(|j| t[j])) == *key)
+                .unwrap_or(0);
+            if let Some(a) = m.face_angle(t, k, &[], &[]) {
+                if a > 64.0 {
+                    let t2 = s[1];
+                    let desc = |id: u32| {
+                        if id == NONE {
+                            return "boundary".to_string();
+                        }
+                        let tv = m.tets[id as usize];
+                        let nf = tv.iter().filter(|&&v| (v as usize) < m.n_fixed).count();
+                        let nb = (0..4)
+                            .filter(|&j| {
+                                m.faces
+                                    .get(&key3(TET_FACES[j].map(|i| tv[i])))
+                                    .is_some_and(|s| s[1] == NONE)
+                            })
+                            .count();
+                        format!(
+                            "q {:.3} fixed {nf} bfaces {nb}",
+                            mean_ratio(m.p(tv[0]), m.p(tv[1]), m.p(tv[2]), m.p(tv[3]))
+                        )
+                    };
+                    let nfix = key.iter().filter(|&&v| (v as usize) < m.n_fixed).count();
+                    eprintln!(
+                        "PORTHO {a:.1} at {:.4} face fixed {nfix}: [{}] [{}] hopeless {}",
+                        m.p(key[0]),
+                        desc(s[0]),
+                        desc(t2),
+                        hopeless.contains_key(key)
+                    );
+                }
+            }
         }
     }
     let out: Vec<[u32; 4]> = m
