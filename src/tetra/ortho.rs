@@ -38,6 +38,10 @@ const Q_FLOOR: f64 = 0.08;
 const EXCESS_FROM: f64 = 55.0;
 /// Required drop of the excess score (degrees squared).
 const GAIN: f64 = 0.05;
+/// Above this worst angle (degrees), a drop of the worst by `WORST_GAIN`
+/// counts as an improvement even if the excess score rises.
+const HIGH_DEG: f64 = 62.0;
+const WORST_GAIN: f64 = 0.5;
 /// Vertex opposite each face of `TET_FACES`.
 const OPP: [usize; 4] = [3, 2, 0, 1];
 const NONE: u32 = u32::MAX;
@@ -69,9 +73,11 @@ fn polygon_triangulations(n: usize) -> Vec<Vec<[usize; 3]>> {
 }
 
 /// `(worst, excess)` `a` improves on `b`: a lower excess score without
-/// raising the worst angle (above the target).
+/// raising the worst angle (above the target), or, where the worst is high,
+/// a clearly lower worst whatever the excess (the worst face is what a
+/// solver feels; more faces a little over the target are the lesser harm).
 fn better(a: (f64, f64), b: (f64, f64)) -> bool {
-    a.1 < b.1 - GAIN && a.0 <= b.0.max(TARGET_DEG)
+    (a.1 < b.1 - GAIN && a.0 <= b.0.max(TARGET_DEG)) || (b.0 > HIGH_DEG && a.0 < b.0 - WORST_GAIN)
 }
 
 fn key3(mut v: [u32; 3]) -> [u32; 3] {
@@ -517,14 +523,17 @@ impl<'a> Mesh<'a> {
         floor: f64,
         mut best: (f64, f64),
     ) -> (f64, f64) {
-        let dirs = [
-            DVec3::X,
-            -DVec3::X,
-            DVec3::Y,
-            -DVec3::Y,
-            DVec3::Z,
-            -DVec3::Z,
-        ];
+        // The axes and the cube diagonals: a move along a diagonal is often
+        // the one that helps a face without hurting its neighbours.
+        let mut dirs = [DVec3::ZERO; 14];
+        for k in 0..3 {
+            dirs[2 * k] = DVec3::AXES[k];
+            dirs[2 * k + 1] = -DVec3::AXES[k];
+        }
+        for (i, d) in dirs[6..].iter_mut().enumerate() {
+            let s = |b: usize| if i >> b & 1 == 0 { 1.0 } else { -1.0 };
+            *d = DVec3::new(s(0), s(1), s(2)) / 3f64.sqrt();
+        }
         let mut x_best = self.p(v);
         for step in steps {
             let mut improved = true;
@@ -597,18 +606,43 @@ impl<'a> Mesh<'a> {
                 return false;
             }
         }
-        let c0 = corners.iter().map(|&x| self.p(x)).sum::<DVec3>() / corners.len() as f64;
+        let centroid =
+            |m: &Self, vs: &[u32]| vs.iter().map(|&x| m.p(x)).sum::<DVec3>() / vs.len() as f64;
+        let c0 = centroid(self, &corners);
+        // Start from the best valid one of: the centroid of all corners, of
+        // the first two tets' corners, of each of those two tets (a wider
+        // union need not be star-shaped from its centroid, but is from
+        // places near the two tets it grew from).
+        let mut starts = vec![c0];
+        if old.len() > 2 {
+            let mut two: Vec<u32> = old_set[0].to_vec();
+            two.extend(old_set[1].iter().filter(|x| !old_set[0].contains(x)));
+            starts.push(centroid(self, &two));
+        }
+        if old.len() > 1 {
+            starts.push(centroid(self, &old_set[0]));
+            starts.push(centroid(self, &old_set[1]));
+        }
         self.pts.push(c0);
         let mut l: f64 = 0.0;
         for &x in &corners {
             l = l.max((self.p(x) - c0).length());
         }
         let floor = Q_FLOOR.min(q0);
-        let (w, sc, q) = self.judge(&new, old);
-        let mut best = (w, sc);
-        if !(q > 0.0 && new.iter().all(|&t| self.positive(t))) {
-            best = (f64::INFINITY, f64::INFINITY);
+        let mut best = (f64::INFINITY, f64::INFINITY);
+        let mut x0 = c0;
+        for x in starts {
+            let Some(x) = self.into_kernel(np, &new, x, l) else {
+                continue;
+            };
+            self.pts[np as usize] = x;
+            let (w, sc, q) = self.judge(&new, old);
+            if q > 0.0 && (sc, w) < (best.1, best.0) {
+                best = (w, sc);
+                x0 = x;
+            }
         }
+        self.pts[np as usize] = x0;
         let best = self.pattern_search(np, &new, old, [0.2, 0.08, 0.03, 0.01], l, floor, best);
         let ok = better(best, (w0, s0)) && new.iter().all(|&t| self.positive(t));
         if ok {
@@ -625,6 +659,47 @@ impl<'a> Mesh<'a> {
         }
         self.pts.pop();
         false
+    }
+
+    /// A place for point `v` from which every tet of `set` (all having `v`
+    /// as a corner) is positive with some room: `x` moved by cyclic
+    /// projections onto the half-spaces the tets' other faces bound, keeping
+    /// a margin of a few hundredths of `l` where it can. `None` if the
+    /// projections do not settle (the union is not star-shaped).
+    fn into_kernel(&self, v: u32, set: &[[u32; 4]], x: DVec3, l: f64) -> Option<DVec3> {
+        // Each tet's orientation is linear in the place of `v`: `g · x + h`.
+        let planes: Vec<(DVec3, f64)> = set
+            .iter()
+            .map(|t| {
+                let j = t.iter().position(|&u| u == v).unwrap_or(0);
+                let mut p = t.map(|u| self.p(u));
+                let vol = |p: &[DVec3; 4]| (p[1] - p[0]).cross(p[2] - p[0]).dot(p[3] - p[0]);
+                p[j] = DVec3::ZERO;
+                let h = vol(&p);
+                let mut g = DVec3::ZERO;
+                for k in 0..3 {
+                    p[j] = DVec3::AXES[k];
+                    g[k] = vol(&p) - h;
+                }
+                let gl = g.length();
+                (g / gl.max(f64::MIN_POSITIVE), h / gl.max(f64::MIN_POSITIVE))
+            })
+            .collect();
+        for margin in [0.05 * l, 0.01 * l] {
+            let mut x = x;
+            for _ in 0..100 {
+                let (d, k) = planes
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &(g, h))| (g.dot(x) + h, k))
+                    .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
+                if d >= margin {
+                    return Some(x);
+                }
+                x += planes[k].0 * (1.5 * margin - d);
+            }
+        }
+        None
     }
 
     /// The alive tet other than `t` on face `key`, if any.
@@ -679,7 +754,8 @@ impl<'a> Mesh<'a> {
                 }
             }
         }
-        if self.insert(&self.with_neighbours(&[t1])) {
+        let ring1 = self.with_neighbours(&[t1]);
+        if self.insert(&ring1) || self.insert(&self.with_neighbours(&ring1)) {
             return Some(Change::Insert);
         }
         None
@@ -741,7 +817,11 @@ impl<'a> Mesh<'a> {
         if moved {
             return Some(Change::Move);
         }
-        if self.insert(&[t1, t2]) || self.insert(&self.with_neighbours(&[t1, t2])) {
+        let ring1 = self.with_neighbours(&[t1, t2]);
+        if self.insert(&[t1, t2])
+            || self.insert(&ring1)
+            || self.insert(&self.with_neighbours(&ring1))
+        {
             return Some(Change::Insert);
         }
         None
@@ -834,45 +914,6 @@ pub fn repair(
         }
         if changed == 0 {
             break;
-        }
-    }
-    if std::env::var_os("PORTHO_DEBUG").is_some() {
-        for (key, s) in &m.faces {
-            let t = m.tets[s[0] as usize];
-            let k = (0..4)
-                .find(|&k| key3(TET_FACES[k].map(|j| t[j])) == *key)
-                .unwrap_or(0);
-            if let Some(a) = m.face_angle(t, k, &[], &[]) {
-                if a > 64.0 {
-                    let t2 = s[1];
-                    let desc = |id: u32| {
-                        if id == NONE {
-                            return "boundary".to_string();
-                        }
-                        let tv = m.tets[id as usize];
-                        let nf = tv.iter().filter(|&&v| (v as usize) < m.n_fixed).count();
-                        let nb = (0..4)
-                            .filter(|&j| {
-                                m.faces
-                                    .get(&key3(TET_FACES[j].map(|i| tv[i])))
-                                    .is_some_and(|s| s[1] == NONE)
-                            })
-                            .count();
-                        format!(
-                            "q {:.3} fixed {nf} bfaces {nb}",
-                            mean_ratio(m.p(tv[0]), m.p(tv[1]), m.p(tv[2]), m.p(tv[3]))
-                        )
-                    };
-                    let nfix = key.iter().filter(|&&v| (v as usize) < m.n_fixed).count();
-                    eprintln!(
-                        "PORTHO {a:.1} at {:.4} face fixed {nfix}: [{}] [{}] hopeless {}",
-                        m.p(key[0]),
-                        desc(s[0]),
-                        desc(t2),
-                        hopeless.contains_key(key)
-                    );
-                }
-            }
         }
     }
     let out: Vec<[u32; 4]> = m
