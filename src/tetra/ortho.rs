@@ -632,7 +632,7 @@ impl<'a> Mesh<'a> {
         let mut best = (f64::INFINITY, f64::INFINITY);
         let mut x0 = c0;
         for x in starts {
-            let Some(x) = self.into_kernel(np, &new, x, l) else {
+            let Some(x) = self.kernel_point(np, &new, x, l) else {
                 continue;
             };
             self.pts[np as usize] = x;
@@ -666,7 +666,7 @@ impl<'a> Mesh<'a> {
     /// projections onto the half-spaces the tets' other faces bound, keeping
     /// a margin of a few hundredths of `l` where it can. `None` if the
     /// projections do not settle (the union is not star-shaped).
-    fn into_kernel(&self, v: u32, set: &[[u32; 4]], x: DVec3, l: f64) -> Option<DVec3> {
+    fn kernel_point(&self, v: u32, set: &[[u32; 4]], x: DVec3, l: f64) -> Option<DVec3> {
         // Each tet's orientation is linear in the place of `v`: `g · x + h`.
         let planes: Vec<(DVec3, f64)> = set
             .iter()
