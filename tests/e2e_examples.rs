@@ -20,9 +20,17 @@ fn sphere_example_report() {
 /// (With near-flat tetrahedra, before the frontal mesher's quality floor,
 /// the centroid of such a cell was round-off noise and the skewness there
 /// differed from checkMesh's.)
+///
+/// Issue 6's quality target: max non-orthogonality under 65°, as checkMesh
+/// measures it (the tetrahedral mesher judges the cavity's boundary faces
+/// against the prisms and octants beyond them).
 #[test]
 fn suboff_example_report() {
-    report_agrees_with_json_and_checkmesh(include_str!("../examples/suboff.toml"));
+    let dir = tempfile::tempdir().unwrap();
+    let s = mesh_case(include_str!("../examples/suboff.toml"), dir.path());
+    let json = assert_report_agrees(&s, &dir.path().join("case"));
+    let non_ortho = json["quality"]["max_non_ortho"].as_f64().unwrap();
+    assert!(non_ortho < 65.0, "max non-orthogonality {non_ortho}");
 }
 
 /// A CAD-style STL remeshed before layering (issue 8): the blob remeshed
