@@ -226,6 +226,12 @@ pub struct Sizing {
     pub curvature_cells_per_radian: Option<f64>,
     /// At least this many cells across narrow gaps (off when absent).
     pub gap_cells: Option<f64>,
+    /// Remeshed patches: cap the wall size by the local feature size (the
+    /// width of a narrow ledge, the gap between two feature curves), so
+    /// that a ledge narrower than the size gets triangles that fit it
+    /// instead of slivers.
+    #[serde(default)]
+    pub feature_size: bool,
 }
 
 impl Default for Sizing {
@@ -236,6 +242,7 @@ impl Default for Sizing {
             default_size: None,
             curvature_cells_per_radian: None,
             gap_cells: None,
+            feature_size: false,
         }
     }
 }

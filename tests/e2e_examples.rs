@@ -89,3 +89,33 @@ fn cube_in_box_example() {
     assert_eq!(cube.layers_min, 4, "{cube:?}");
     common::assert_mesh_ok(&dir.path().join("case"), &[]);
 }
+
+/// `examples/building.toml` as shipped (issue 8): the CAD-style building,
+/// remeshed to 0.01, with five layers, in a wind box whose ground is a
+/// little below the building's base. It meshes end to end: every face gets
+/// layers, the ground's cap under the base closes the cavity there, the
+/// mesh volume is the box's less the building's, and checkMesh passes.
+#[test]
+fn building_example_end_to_end() {
+    let text = include_str!("../examples/building.toml")
+        .replace("../../shared/geometry/", "/work/shared/geometry/");
+    let dir = tempfile::tempdir().unwrap();
+    let s = mesh_case(&text, dir.path());
+    let json = assert_report_agrees(&s, &dir.path().join("case"));
+    assert!(s.report.contains("Mesh OK"), "{}", s.report);
+    let b = &s.regions[0].layer_reports[0];
+    assert_eq!(b.faces_extruded, b.faces_requested, "{b:?}");
+    // The remeshed wall is what the layers grew from.
+    let wall = s
+        .mesh
+        .patches
+        .iter()
+        .find(|p| p.name == "building")
+        .unwrap();
+    assert_eq!(
+        json["remesh"]["triangles_out"].as_u64(),
+        Some(wall.size as u64)
+    );
+    let ground = s.mesh.patches.iter().find(|p| p.name == "ground").unwrap();
+    assert!(ground.size > 0);
+}

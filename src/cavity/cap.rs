@@ -1,12 +1,22 @@
 //! The cap of a cavity that reaches a domain plane (a symmetry plane, a
 //! centre plane, the ground): the shell's open boundary loops lying in the
 //! plane bound a planar region with holes, which is triangulated in 2D by a
-//! constrained Delaunay triangulation (`spade`) over the loop vertices only:
-//! no point is added, so the cap's edges are exactly the loops' edges.
+//! constrained Delaunay triangulation (`spade`). The loops' edges are kept
+//! exactly (never split); with a refinement size, points are added inside
+//! the region (exactly on the plane) until its triangles are no larger than
+//! that and no sharper than the angle limit allows: a cap under a body
+//! spans its whole footprint, and triangles over the loop vertices alone
+//! would be long slivers the tetrahedra there must keep.
 
 use glam::DVec3;
 use rustc_hash::FxHashMap;
-use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+use spade::{
+    AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
+};
+
+/// Smallest angle the refinement aims for (triangles next to sharp loop
+/// corners may stay below it: loop edges are never split).
+const CAP_MIN_ANGLE_DEG: f64 = 25.0;
 
 /// An axis-aligned plane of the domain box, with the patch its faces get.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,6 +58,25 @@ impl DomainPlane {
             _ => (p.x, p.y),
         }
     }
+
+    /// The point of the plane at in-plane coordinates `(u, v)`; its plane
+    /// coordinate is `value` exactly.
+    fn point(&self, u: f64, v: f64) -> DVec3 {
+        match self.axis {
+            0 => DVec3::new(self.value, u, v),
+            1 => DVec3::new(v, self.value, u),
+            _ => DVec3::new(u, v, self.value),
+        }
+    }
+}
+
+/// A cap's triangles, and the points added inside it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CapMesh {
+    /// Triangles over the loop vertices and the new points; new point `i`
+    /// has id `first_new + i`.
+    pub triangles: Vec<[u32; 3]>,
+    pub new_points: Vec<DVec3>,
 }
 
 /// Why a cap could not be built.
@@ -147,19 +176,24 @@ pub fn close_chains_on_lines(
 
 /// Triangulates the region bounded by `loop_edges` in `plane`: directed
 /// edges `a -> b` as the shell's triangles run along them. Returns triangles
-/// over the loop vertices only, oriented so that each loop edge is used the
-/// other way (closing the shell, normals into the cavity).
+/// oriented so that each loop edge is used the other way (closing the
+/// shell, normals into the cavity). Without `refine` they use the loop
+/// vertices only; with `refine = Some(h)`, points are added inside (ids
+/// from `first_new`) so that triangles are at most about `h` across, and
+/// the loop edges are still kept whole.
 /// Precondition: every loop vertex lies exactly on the plane.
 pub fn cap_plane(
     points: &[DVec3],
     loop_edges: &[(u32, u32)],
     plane: &DomainPlane,
-) -> Result<Vec<[u32; 3]>, CapError> {
+    refine: Option<f64>,
+    first_new: u32,
+) -> Result<CapMesh, CapError> {
     if plane.axis > 2 {
         return Err(CapError::BadAxis(plane.axis));
     }
     if loop_edges.is_empty() {
-        return Ok(Vec::new());
+        return Ok(CapMesh::default());
     }
     let p = |v: u32| points[v as usize];
 
@@ -233,6 +267,20 @@ pub fn cap_plane(
         }
     }
 
+    let n_loop = id_of.len();
+    if let Some(h) = refine.filter(|h| h.is_finite() && *h > 0.0) {
+        let params = RefinementParameters::new()
+            .keep_constraint_edges()
+            .exclude_outer_faces(true)
+            .with_angle_limit(AngleLimit::from_deg(CAP_MIN_ANGLE_DEG))
+            .with_max_allowed_area(0.5 * h * h)
+            .with_max_additional_vertices(20 * n_loop + 1000);
+        cdt.refine(params);
+    }
+    // New points get ids only once a kept triangle uses them.
+    let mut new_id: Vec<u32> = vec![u32::MAX; cdt.num_vertices().saturating_sub(n_loop)];
+    let mut new_points: Vec<DVec3> = Vec::new();
+
     // Inside = odd number of loop crossings from the unbounded face.
     let nf = cdt.num_all_faces();
     let mut parity: Vec<Option<bool>> = vec![None; nf];
@@ -265,7 +313,18 @@ pub fn cap_plane(
         if parity[f.fix().index()] != Some(true) {
             continue;
         }
-        let t = f.vertices().map(|v| id_of[v.fix().index()]);
+        let t = f.vertices().map(|v| {
+            let i = v.fix().index();
+            if i < n_loop {
+                return id_of[i];
+            }
+            if new_id[i - n_loop] == u32::MAX {
+                new_id[i - n_loop] = first_new + new_points.len() as u32;
+                let q = v.position();
+                new_points.push(plane.point(q.x, q.y));
+            }
+            new_id[i - n_loop]
+        });
         // spade's inner faces run counter-clockwise in (u, v); the shell
         // decides which side of the plane the cavity is on.
         for k in 0..3 {
@@ -286,7 +345,10 @@ pub fn cap_plane(
             t.swap(1, 2);
         }
     }
-    Ok(tris)
+    Ok(CapMesh {
+        triangles: tris,
+        new_points,
+    })
 }
 
 #[cfg(test)]
@@ -327,7 +389,7 @@ mod tests {
             value: 0.0,
             patch: 0,
         };
-        let tris = cap_plane(&pts, &edges, &plane).unwrap();
+        let tris = cap_plane(&pts, &edges, &plane, None, 8).unwrap().triangles;
         // Euler: a region with one hole and 8 boundary vertices has 8 triangles.
         assert_eq!(tris.len(), 8);
         let area: f64 = tris
@@ -342,6 +404,82 @@ mod tests {
             })
             .sum();
         assert!((area - 12.0).abs() < 1e-12, "area {area}");
+    }
+
+    /// A 10 x 10 square round a 2 x 2 hole, refined to 1: new points lie
+    /// in the plane exactly and strictly inside the region, every loop edge
+    /// is used once (unsplit), the area is kept, and away from the loop the
+    /// triangles are no longer slivers.
+    #[test]
+    fn refined_cap_keeps_loop_edges_and_adds_inner_points() {
+        let mut pts = Vec::new();
+        let mut edges = Vec::new();
+        // Unit loop edges: the outer square counter-clockwise, the hole
+        // clockwise.
+        for (half, ccw) in [(5i32, true), (1, false)] {
+            let base = pts.len() as u32;
+            let n = 8 * half as u32;
+            for i in 0..n as i32 {
+                let (side, t) = (i / (2 * half), i % (2 * half) - half);
+                let (x, y) = match side {
+                    0 => (t, -half),
+                    1 => (half, t),
+                    2 => (-t, half),
+                    _ => (-half, -t),
+                };
+                pts.push(DVec3::new(x as f64, y as f64, 0.25));
+            }
+            for i in 0..n {
+                let (a, b) = (base + i, base + (i + 1) % n);
+                edges.push(if ccw { (a, b) } else { (b, a) });
+            }
+        }
+        let plane = DomainPlane {
+            axis: 2,
+            value: 0.25,
+            patch: 0,
+        };
+        let mesh = cap_plane(&pts, &edges, &plane, Some(1.0), pts.len() as u32).unwrap();
+        assert!(mesh.new_points.len() > 30, "{}", mesh.new_points.len());
+        for p in &mesh.new_points {
+            assert_eq!(p.z, 0.25);
+            assert!(p.x.abs().max(p.y.abs()) < 5.0 && p.x.abs().max(p.y.abs()) > 1.0);
+        }
+        let all: Vec<DVec3> = pts.iter().chain(&mesh.new_points).copied().collect();
+        let area: f64 = mesh
+            .triangles
+            .iter()
+            .map(|t| {
+                crate::geom::triangle::area_vector(
+                    all[t[0] as usize],
+                    all[t[1] as usize],
+                    all[t[2] as usize],
+                )
+                .z
+                .abs()
+            })
+            .sum();
+        assert!((area - 96.0).abs() < 1e-9, "area {area}");
+        for &(a, b) in &edges {
+            let uses = mesh
+                .triangles
+                .iter()
+                .filter(|t| (0..3).any(|k| t[k] == b && t[(k + 1) % 3] == a))
+                .count();
+            assert_eq!(uses, 1, "loop edge {a}-{b}");
+        }
+        let worst = mesh
+            .triangles
+            .iter()
+            .map(|t| {
+                crate::geom::triangle::min_angle_deg(
+                    all[t[0] as usize],
+                    all[t[1] as usize],
+                    all[t[2] as usize],
+                )
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!(worst > 20.0, "min angle {worst}");
     }
 
     #[test]
@@ -362,7 +500,7 @@ mod tests {
             patch: 0,
         };
         assert!(matches!(
-            cap_plane(&pts, &[(0, 1), (1, 2)], &plane),
+            cap_plane(&pts, &[(0, 1), (1, 2)], &plane, None, 3),
             Err(CapError::UnclosedLoop { .. })
         ));
     }

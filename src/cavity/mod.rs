@@ -100,6 +100,9 @@ pub struct Cavity {
     pub caps: Vec<Cap>,
     /// Volume enclosed by all shells together (for mass conservation).
     pub volume: f64,
+    /// Points added inside the caps, with ids from `CavityInput::points.len()`
+    /// on: the caller appends them to its points in this order.
+    pub new_points: Vec<DVec3>,
 }
 
 impl Cavity {
@@ -142,6 +145,9 @@ pub struct CavityParams {
     pub dump: Option<PathBuf>,
     /// Which boundary triangles to test exactly for intersection.
     pub intersections: IntersectionCheck,
+    /// Refine the caps on domain planes with interior points to about the
+    /// median length of their loop edges (see `cap::cap_plane`).
+    pub cap_refine: bool,
 }
 
 /// How much of the cavity boundary to test for self-intersection.
@@ -161,6 +167,7 @@ impl Default for CavityParams {
         CavityParams {
             dump: None,
             intersections: IntersectionCheck::BetweenSources,
+            cap_refine: true,
         }
     }
 }
@@ -302,6 +309,8 @@ pub fn extract(input: &CavityInput, params: &CavityParams) -> Result<Cavity, Cav
         });
     }
 
+    // The input points, then the caps' new points.
+    let mut all_points: std::borrow::Cow<[DVec3]> = std::borrow::Cow::Borrowed(input.points);
     let mut caps = Vec::new();
     for (k, plane) in input.planes.iter().enumerate() {
         let cap_err = |source| CavityError::Cap {
@@ -319,15 +328,26 @@ pub fn extract(input: &CavityInput, params: &CavityParams) -> Result<Cavity, Cav
         let mut on: Vec<(u32, u32)> = open_edges(&triangles)
             .into_iter()
             .filter(|&(a, b)| {
-                plane.contains(input.points[a as usize]) && plane.contains(input.points[b as usize])
+                plane.contains(all_points[a as usize]) && plane.contains(all_points[b as usize])
             })
             .collect();
         if on.is_empty() {
             continue;
         }
-        close_chains_on_lines(input.points, &mut on, plane, &input.planes[k + 1..])
+        close_chains_on_lines(&all_points, &mut on, plane, &input.planes[k + 1..])
             .map_err(cap_err)?;
-        let cap = cap_plane(input.points, &on, plane).map_err(cap_err)?;
+        let refine = params.cap_refine.then(|| {
+            let mut lens: Vec<f64> = on
+                .iter()
+                .map(|&(a, b)| all_points[a as usize].distance(all_points[b as usize]))
+                .collect();
+            lens.sort_by(f64::total_cmp);
+            lens[lens.len() / 2]
+        });
+        let mesh =
+            cap_plane(&all_points, &on, plane, refine, all_points.len() as u32).map_err(cap_err)?;
+        all_points.to_mut().extend_from_slice(&mesh.new_points);
+        let cap = mesh.triangles;
         triangles.extend_from_slice(&cap);
         origin.extend(std::iter::repeat_n(TriOrigin::Cap(k as u32), cap.len()));
         caps.push(Cap {
@@ -337,7 +357,7 @@ pub fn extract(input: &CavityInput, params: &CavityParams) -> Result<Cavity, Cav
         });
     }
 
-    match check_shells(input.points, &triangles) {
+    match check_shells(&all_points[..], &triangles) {
         Ok(shells) => {
             if params.intersections != IntersectionCheck::Off {
                 let group: Vec<u8> = origin
@@ -350,9 +370,9 @@ pub fn extract(input: &CavityInput, params: &CavityParams) -> Result<Cavity, Cav
                     .collect();
                 let group = (params.intersections == IntersectionCheck::BetweenSources)
                     .then_some(group.as_slice());
-                let pairs = overlap::find_clashes(input.points, &triangles, group, 100);
+                let pairs = overlap::find_clashes(&all_points[..], &triangles, group, 100);
                 if !pairs.is_empty() {
-                    let corners = |t: u32| triangles[t as usize].map(|v| input.points[v as usize]);
+                    let corners = |t: u32| triangles[t as usize].map(|v| all_points[v as usize]);
                     let clashes: Vec<Clash> = pairs
                         .iter()
                         .map(|&(a, b)| Clash {
@@ -362,7 +382,7 @@ pub fn extract(input: &CavityInput, params: &CavityParams) -> Result<Cavity, Cav
                         })
                         .collect();
                     let offending: Vec<u32> = pairs.iter().flat_map(|&(a, b)| [a, b]).collect();
-                    let dump = write_dump(&params.dump, input.points, &triangles, &offending);
+                    let dump = write_dump(&params.dump, &all_points[..], &triangles, &offending);
                     let cells = owning_cells(&offending, &origin, input.octant_faces);
                     return Err(CavityError::SelfIntersection {
                         clashes,
@@ -372,7 +392,7 @@ pub fn extract(input: &CavityInput, params: &CavityParams) -> Result<Cavity, Cav
                 }
             }
             let volume = shells.iter().map(|s| s.volume).sum();
-            let regions = group_regions(input.points, &triangles, &shells)?;
+            let regions = group_regions(&all_points[..], &triangles, &shells)?;
             Ok(Cavity {
                 triangles,
                 origin,
@@ -381,12 +401,13 @@ pub fn extract(input: &CavityInput, params: &CavityParams) -> Result<Cavity, Cav
                 splits,
                 caps,
                 volume,
+                new_points: all_points[np..].to_vec(),
             })
         }
         Err(faults) => {
             let dump = write_dump(
                 &params.dump,
-                input.points,
+                &all_points[..],
                 &triangles,
                 &faults.offending_triangles(),
             );

@@ -337,7 +337,52 @@ pub fn assemble(
 
     let mut layers = emit(&st, params, free, [&cut_valid, &cut_front]);
     layers.front_crossings = crossings;
+    layers.thin_fan_columns = thin_fans(&st);
     layers
+}
+
+/// Shortest over longest edge of a fan element's outer face below which
+/// its fan is dropped (see [`thin_fans`]).
+const THIN_FAN: f64 = 0.2;
+
+/// Columns of fan elements cut below their planned layers whose outer
+/// face came out as a sliver: the layers there were cut so thin (a narrow
+/// ledge, layers meeting across a gap) that the fan's arc steps are far
+/// shorter than the wall edge. The frontal mesher cannot close a front of
+/// such strips with good tetrahedra, so the caller regrows the layers with
+/// those columns unfanned (one averaged ray, as on a smooth edge). Fans
+/// that got all their layers stay, however thin: that is what was asked.
+fn thin_fans(st: &State) -> Vec<u32> {
+    let nf = st.topo.faces.len();
+    let mut cols: Vec<u32> = (nf..st.dirs.elems.len())
+        .filter(|&e| {
+            let k = st.n_elem(e) as usize;
+            let planned = st
+                .cols_of(e)
+                .map(|c| st.plan.layers[c] as usize)
+                .min()
+                .unwrap_or(0);
+            if k == 0 || k >= planned {
+                return false;
+            }
+            let rays = st.dirs.elems[e].rays();
+            let p: Vec<DVec3> = rays.iter().map(|&r| st.pos(r, k)).collect();
+            // Sides between two distinct rays (a side on one ray twice has
+            // no length by construction).
+            let lens: Vec<f64> = (0..p.len())
+                .filter(|&i| rays[i] != rays[(i + 1) % p.len()])
+                .map(|i| p[i].distance(p[(i + 1) % p.len()]))
+                .collect();
+            let (lo, hi) = lens
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(a, b), &l| (a.min(l), b.max(l)));
+            lo < THIN_FAN * hi
+        })
+        .flat_map(|e| st.cols_of(e).map(|c| c as u32).collect::<Vec<_>>())
+        .collect();
+    cols.sort_unstable();
+    cols.dedup();
+    cols
 }
 
 /// Shrinks columns under invalid cells until all cells of the `dirty`
@@ -768,6 +813,7 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
         front_crossings: 0,
         fan_edges: st.dirs.fan_edges,
         fan_cells,
+        thin_fan_columns: Vec::new(),
         report,
     }
 }

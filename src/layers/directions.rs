@@ -56,11 +56,12 @@ pub struct Directions {
 }
 
 /// Computes the rays of all columns of `topo` (fans where edges are sharp)
-/// and the layered sheet over them.
+/// and the layered sheet over them; columns marked in `unfan` never fan.
 pub fn compute(
     surface: &crate::surface::Surface,
     topo: &Topology,
     params: &LayerParams,
+    unfan: &[bool],
 ) -> Directions {
     let pts = &surface.points;
     let face_normal: Vec<DVec3> = topo
@@ -72,7 +73,11 @@ pub fn compute(
         })
         .collect();
     let slide = slide_planes(surface, topo, params);
-    let fannable: Vec<bool> = slide.iter().map(|s| s.is_empty()).collect();
+    let fannable: Vec<bool> = slide
+        .iter()
+        .zip(unfan)
+        .map(|(s, &u)| s.is_empty() && !u)
+        .collect();
     let plan = fans::detect(
         pts,
         topo,

@@ -312,6 +312,9 @@ pub struct Layers {
     /// hexahedra, corner tetrahedra and prisms) among `cells`.
     pub fan_edges: usize,
     pub fan_cells: usize,
+    /// Columns whose fans were dropped because the layers over them came
+    /// out too thin for the fan (its outer faces would be slivers).
+    pub thin_fan_columns: Vec<u32>,
     pub report: Vec<LayerReport>,
 }
 
@@ -354,12 +357,29 @@ pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerErro
     let t0 = std::time::Instant::now();
     let topo = topology::Topology::build(surface, params);
     let t1 = std::time::Instant::now();
-    let dirs = directions::compute(surface, &topo, params);
+    let mut unfan = vec![false; topo.n_cols()];
+    let mut dirs = directions::compute(surface, &topo, params, &unfan);
     let t2 = std::time::Instant::now();
     let plan = heights::plan(surface, &topo, params);
-    let free = proximity::free_thickness(surface, &topo, &dirs, params, &plan);
+    let mut free = proximity::free_thickness(surface, &topo, &dirs, params, &plan);
     let t3 = std::time::Instant::now();
-    let layers = assemble::assemble(surface, &topo, &dirs, &plan, &free, params);
+    let mut layers = assemble::assemble(surface, &topo, &dirs, &plan, &free, params);
+    // Fans over layers cut too thin make sliver fronts: regrow once with
+    // those columns unfanned (their fans' edge chains drop with them).
+    if !layers.thin_fan_columns.is_empty() {
+        let thin = std::mem::take(&mut layers.thin_fan_columns);
+        for &c in &thin {
+            unfan[c as usize] = true;
+        }
+        dirs = directions::compute(surface, &topo, params, &unfan);
+        free = proximity::free_thickness(surface, &topo, &dirs, params, &plan);
+        layers = assemble::assemble(surface, &topo, &dirs, &plan, &free, params);
+        tracing::info!(
+            "layers: fans dropped at {} columns where the layers came out too thin for them",
+            thin.len()
+        );
+        layers.thin_fan_columns = thin;
+    }
     let t4 = std::time::Instant::now();
     tracing::info!(
         "layers: topology {:.2} s, directions {:.2} s, heights and proximity {:.2} s, validity and cells {:.2} s; {} prisms",

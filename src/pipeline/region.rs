@@ -423,6 +423,10 @@ pub fn mesh_region(
             ..Default::default()
         },
     )?;
+    // Points the caps added inside themselves: their ids follow the soup's.
+    for &p in &cav.new_points {
+        soup.add_point(p);
+    }
     let replacements: Vec<(u32, Vec<[u32; 3]>)> = cav
         .splits
         .iter()

@@ -152,7 +152,7 @@ fn remesh_patches(lc: &LoadedCase, out: &mut SurfaceInput) -> anyhow::Result<()>
         target_size_per_patch: targets,
         feature_angle_deg: 30.0,
         iterations: 10,
-        cap_by_feature_size: false,
+        cap_by_feature_size: lc.case.sizing.feature_size,
     };
     let (s, report) = remesh::remesh(&out.surface, &params)
         .with_context(|| format!("{}: remeshing the surface", lc.path.display()))?;
