@@ -5,7 +5,7 @@
 //! first that passes the metric distance checks (epsilons are fine there)
 //! and the exact front-crossing checks (`check`) is taken.
 
-use super::check::{face_conflicts_tet, TET_FACES};
+use super::check::{face_conflicts_tet, Tet, TET_FACES};
 use super::front::Front;
 use super::quality::{mean_ratio, MIN_QUALITY};
 use super::{TetParams, TetStats, TetraError};
@@ -284,8 +284,8 @@ impl<'a> Mesher<'a> {
         near: &[u32],
         skip: u32,
     ) -> bool {
-        let lo = tp[0].min(tp[1]).min(tp[2]).min(tp[3]);
-        let hi = tp[0].max(tp[1]).max(tp[2]).max(tp[3]);
+        let tet = Tet::new(tv, tp);
+        let (lo, hi) = (tet.lo, tet.hi);
         near.iter().all(|&g| {
             if g == skip {
                 return true;
@@ -294,7 +294,7 @@ impl<'a> Mesher<'a> {
             if !(fg.alive && fg.lo.cmple(hi).all() && fg.hi.cmpge(lo).all()) {
                 return true;
             }
-            !face_conflicts_tet(fg.v, fg.v.map(|i| self.pts[i as usize]), tv, tp)
+            !face_conflicts_tet(fg.v, fg.v.map(|i| self.pts[i as usize]), &tet)
         })
     }
 

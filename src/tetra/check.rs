@@ -4,7 +4,9 @@
 //! segment–triangle test, with shared vertices and edges handled
 //! combinatorially (a shared vertex reduces the question to cones at that
 //! vertex, a shared edge to the dihedral wedge at that edge). No epsilon
-//! decides any of these signs.
+//! decides any of these signs: plane sides go through a floating-point
+//! filter with a proven error bound ([`Plane::side`]) and fall back to the
+//! exact `orient3d` whenever the filter cannot certify the sign.
 
 use crate::geom::intersect::{segment_triangle, SegTri};
 use crate::geom::predicates::{orient2d_dropped, orient3d, sign};
@@ -14,25 +16,103 @@ use glam::DVec3;
 /// pointing into the tet (towards the opposite vertex `TET_OPP[i]`).
 pub(crate) const TET_FACES: [[usize; 3]; 4] = [[0, 1, 2], [0, 3, 1], [1, 3, 2], [0, 2, 3]];
 
+/// Relative error bound of the floating-point orientation determinant
+/// `n · (x - a)` with `n = (b - a) × (c - a)`, times its permanent: the
+/// bound of Shewchuk's first orient3d filter, (7 + 56ε)ε with ε = 2⁻⁵³
+/// (the same three rounded differences, two-by-two minors and sum), taken
+/// twice over for margin.
+const ORIENT_ERR: f64 = 2.0 * (7.0 + 56.0 * f64::EPSILON / 2.0) * (f64::EPSILON / 2.0);
+
+/// The plane of triangle `abc`, set up for many side tests: its normal and
+/// the absolute minors that bound the rounding error of each test.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Plane {
+    a: DVec3,
+    b: DVec3,
+    c: DVec3,
+    n: DVec3,
+    nabs: DVec3,
+}
+
+impl Plane {
+    /// Plane through `a`, `b`, `c` (normal `(b - a) × (c - a)`).
+    #[inline]
+    pub(crate) fn new(a: DVec3, b: DVec3, c: DVec3) -> Self {
+        let (u, v) = (b - a, c - a);
+        let n = DVec3::new(
+            u.y * v.z - u.z * v.y,
+            u.z * v.x - u.x * v.z,
+            u.x * v.y - u.y * v.x,
+        );
+        let nabs = DVec3::new(
+            (u.y * v.z).abs() + (u.z * v.y).abs(),
+            (u.z * v.x).abs() + (u.x * v.z).abs(),
+            (u.x * v.y).abs() + (u.y * v.x).abs(),
+        );
+        Plane { a, b, c, n, nabs }
+    }
+
+    /// Exact sign of `orient3d(a, b, c, x)`: the filter decides when the
+    /// determinant clears its error bound, else the exact predicate does.
+    #[inline]
+    pub(crate) fn side(&self, x: DVec3) -> i32 {
+        let w = x - self.a;
+        let det = self.n.x * w.x + self.n.y * w.y + self.n.z * w.z;
+        let perm = self.nabs.x * w.x.abs() + self.nabs.y * w.y.abs() + self.nabs.z * w.z.abs();
+        let bound = ORIENT_ERR * perm;
+        if det > bound {
+            1
+        } else if det < -bound {
+            -1
+        } else {
+            sign(orient3d(self.a, self.b, self.c, x))
+        }
+    }
+}
+
+/// A candidate tetrahedron (positively oriented) with the planes of its
+/// faces in `TET_FACES` order, each with its normal into the tet.
+pub(crate) struct Tet {
+    pub v: [u32; 4],
+    pub p: [DVec3; 4],
+    pub lo: DVec3,
+    pub hi: DVec3,
+    planes: [Plane; 4],
+}
+
+impl Tet {
+    /// Tet with corner ids `v` at `p`; `orient3d(p) > 0` is assumed.
+    pub(crate) fn new(v: [u32; 4], p: [DVec3; 4]) -> Self {
+        let planes = TET_FACES.map(|[i, j, k]| Plane::new(p[i], p[j], p[k]));
+        Tet {
+            v,
+            p,
+            lo: p[0].min(p[1]).min(p[2]).min(p[3]),
+            hi: p[0].max(p[1]).max(p[2]).max(p[3]),
+            planes,
+        }
+    }
+}
+
 /// Closed tet–triangle intersection, no shared vertices.
-fn tri_tet_closed(f: [DVec3; 3], t: [DVec3; 4]) -> bool {
-    for fc in TET_FACES {
-        let [a, b, c] = fc.map(|i| t[i]);
-        if f.iter().all(|&x| orient3d(a, b, c, x) < 0.0) {
+fn tri_tet_closed(f: [DVec3; 3], tet: &Tet) -> bool {
+    let t = tet.p;
+    let mut sf = [[0i32; 3]; 4];
+    for (i, pl) in tet.planes.iter().enumerate() {
+        for j in 0..3 {
+            sf[i][j] = pl.side(f[j]);
+        }
+        if sf[i].iter().all(|&x| x < 0) {
             return false;
         }
     }
-    let s: [i32; 4] = std::array::from_fn(|i| sign(orient3d(f[0], f[1], f[2], t[i])));
+    let fpl = Plane::new(f[0], f[1], f[2]);
+    let s: [i32; 4] = std::array::from_fn(|i| fpl.side(t[i]));
     if s.iter().all(|&x| x > 0) || s.iter().all(|&x| x < 0) {
         return false;
     }
-    for &x in &f {
-        if TET_FACES.iter().all(|fc| {
-            let [a, b, c] = fc.map(|i| t[i]);
-            orient3d(a, b, c, x) >= 0.0
-        }) {
-            return true;
-        }
+    if (0..3).any(|j| (0..4).all(|i| sf[i][j] >= 0)) {
+        return true;
     }
     for i in 0..3 {
         let (p, q) = (f[i], f[(i + 1) % 3]);
@@ -95,16 +175,12 @@ fn tri_tri_share1(v: DVec3, x: DVec3, y: DVec3, g: DVec3, h: DVec3) -> bool {
     false
 }
 
-/// True when front face `fv` (coordinates `fp`) meets the closed tet `tv`
-/// (coordinates `tp`, positively oriented) in more than the simplex spanned
-/// by their shared vertices, or when it is a face of the tet whose normal
-/// points away from the tet (the tet would lie on the filled side).
-pub(crate) fn face_conflicts_tet(
-    fv: [u32; 3],
-    fp: [DVec3; 3],
-    tv: [u32; 4],
-    tp: [DVec3; 4],
-) -> bool {
+/// True when front face `fv` (coordinates `fp`) meets the closed tet `tet`
+/// in more than the simplex spanned by their shared vertices, or when it is
+/// a face of the tet whose normal points away from the tet (the tet would
+/// lie on the filled side).
+pub(crate) fn face_conflicts_tet(fv: [u32; 3], fp: [DVec3; 3], tet: &Tet) -> bool {
+    let (tv, tp) = (tet.v, tet.p);
     let mut loc = [usize::MAX; 3];
     let mut k = 0;
     for i in 0..3 {
@@ -114,24 +190,47 @@ pub(crate) fn face_conflicts_tet(
         }
     }
     match k {
-        0 => tri_tet_closed(fp, tp),
+        0 => tri_tet_closed(fp, tet),
         1 => {
             let i = (0..3).find(|&i| loc[i] != usize::MAX).unwrap_or(0);
             let j = loc[i];
             let v = fp[i];
             let x = fp[(i + 1) % 3];
             let y = fp[(i + 2) % 3];
-            // A ray of F from v inside the closed cone of T at v.
-            for q in [x, y] {
-                if TET_FACES.iter().filter(|fc| fc.contains(&j)).all(|fc| {
-                    let [a, b, c] = fc.map(|i| tp[i]);
-                    orient3d(a, b, c, q) >= 0.0
-                }) {
-                    return true;
+            // Sides of x and y against the three tet faces at v.
+            let mut at_v = [(0usize, 0i32, 0i32); 3];
+            let mut n = 0;
+            for (fi, fc) in TET_FACES.iter().enumerate() {
+                if fc.contains(&j) {
+                    let pl = &tet.planes[fi];
+                    at_v[n] = (fi, pl.side(x), pl.side(y));
+                    n += 1;
                 }
             }
+            // A ray of F from v inside the closed cone of T at v.
+            if at_v.iter().all(|s| s.1 >= 0) || at_v.iter().all(|s| s.2 >= 0) {
+                return true;
+            }
+            // F strictly outside one face plane through v, or T strictly on
+            // one side of F's plane: they meet in v alone.
+            if at_v.iter().any(|s| s.1 < 0 && s.2 < 0) {
+                return false;
+            }
+            let fpl = Plane::new(v, x, y);
+            let mut side = [0i32; 3];
+            let mut m = 0;
+            for (q, &p) in tp.iter().enumerate() {
+                if q != j {
+                    side[m] = fpl.side(p);
+                    m += 1;
+                }
+            }
+            if side.iter().all(|&s| s > 0) || side.iter().all(|&s| s < 0) {
+                return false;
+            }
             // F against the three tet faces at v.
-            for fc in TET_FACES.iter().filter(|fc| fc.contains(&j)) {
+            for &(fi, _, _) in &at_v {
+                let fc = TET_FACES[fi];
                 let r = fc.iter().position(|&m| m == j).unwrap_or(0);
                 let g = tp[fc[(r + 1) % 3]];
                 let h = tp[fc[(r + 2) % 3]];
@@ -149,11 +248,9 @@ pub(crate) fn face_conflicts_tet(
             // wedge of T at that edge.
             TET_FACES
                 .iter()
-                .filter(|fc| fc.contains(&j1) && fc.contains(&j2))
-                .all(|fc| {
-                    let [a, b, c] = fc.map(|i| tp[i]);
-                    orient3d(a, b, c, x) >= 0.0
-                })
+                .zip(&tet.planes)
+                .filter(|(fc, _)| fc.contains(&j1) && fc.contains(&j2))
+                .all(|(_, pl)| pl.side(x) >= 0)
         }
         _ => {
             let w = (0..4).find(|j| !loc.contains(j)).unwrap_or(0);
@@ -171,6 +268,38 @@ mod tests {
     }
 
     #[test]
+    fn filtered_side_matches_exact_orient3d() {
+        // Random points, points on the plane, and points a rounding hair
+        // off it (where only the exact fallback can tell).
+        let mut z = 0x2545_f491_4f6c_dd1du64;
+        let mut r = || {
+            z ^= z << 13;
+            z ^= z >> 7;
+            z ^= z << 17;
+            (z >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..2000 {
+            let a = DVec3::new(r(), r(), r());
+            let b = DVec3::new(r(), r(), r());
+            let c = DVec3::new(r(), r(), r());
+            let pl = Plane::new(a, b, c);
+            let (s, t) = (r(), r());
+            let on = a + (b - a) * s + (c - a) * t;
+            let n = (b - a).cross(c - a);
+            for x in [
+                DVec3::new(r(), r(), r()),
+                on,
+                on + n * 1e-17,
+                on - n * 1e-17,
+                a,
+                (a + b) * 0.5,
+            ] {
+                assert_eq!(pl.side(x), sign(orient3d(a, b, c, x)));
+            }
+        }
+    }
+
+    #[test]
     fn disjoint_and_piercing_faces() {
         let (tv, tp) = tet();
         let far = [
@@ -178,13 +307,13 @@ mod tests {
             DVec3::new(3.0, 2.0, 2.0),
             DVec3::new(2.0, 3.0, 2.0),
         ];
-        assert!(!face_conflicts_tet([10, 11, 12], far, tv, tp));
+        assert!(!face_conflicts_tet([10, 11, 12], far, &Tet::new(tv, tp)));
         let pierce = [
             DVec3::new(0.1, 0.1, -1.0),
             DVec3::new(0.1, 0.1, 1.0),
             DVec3::new(-1.0, -1.0, 0.0),
         ];
-        assert!(face_conflicts_tet([10, 11, 12], pierce, tv, tp));
+        assert!(face_conflicts_tet([10, 11, 12], pierce, &Tet::new(tv, tp)));
     }
 
     #[test]
@@ -196,21 +325,21 @@ mod tests {
             DVec3::new(-1.0, 0.0, 0.0),
             DVec3::new(0.0, -1.0, 0.0),
         ];
-        assert!(!face_conflicts_tet([0, 10, 11], out, tv, tp));
+        assert!(!face_conflicts_tet([0, 10, 11], out, &Tet::new(tv, tp)));
         // Face at the origin reaching into the tet's cone: conflict.
         let inn = [
             DVec3::ZERO,
             DVec3::new(2.0, 0.2, 0.2),
             DVec3::new(0.2, 2.0, 0.2),
         ];
-        assert!(face_conflicts_tet([0, 10, 11], inn, tv, tp));
+        assert!(face_conflicts_tet([0, 10, 11], inn, &Tet::new(tv, tp)));
         // Coplanar with face z=0 and overlapping it: conflict.
         let cop = [
             DVec3::ZERO,
             DVec3::new(0.5, 0.1, 0.0),
             DVec3::new(0.1, 0.5, 0.0),
         ];
-        assert!(face_conflicts_tet([0, 10, 11], cop, tv, tp));
+        assert!(face_conflicts_tet([0, 10, 11], cop, &Tet::new(tv, tp)));
     }
 
     #[test]
@@ -218,21 +347,17 @@ mod tests {
         let (tv, tp) = tet();
         // Edge 0-1 with a third point below the z=0 face: outside the wedge.
         let below = [DVec3::ZERO, DVec3::X, DVec3::new(0.5, 0.5, -0.5)];
-        assert!(!face_conflicts_tet([0, 1, 10], below, tv, tp));
+        assert!(!face_conflicts_tet([0, 1, 10], below, &Tet::new(tv, tp)));
         let inside = [DVec3::ZERO, DVec3::X, DVec3::new(0.3, 0.3, 0.3)];
-        assert!(face_conflicts_tet([0, 1, 10], inside, tv, tp));
+        assert!(face_conflicts_tet([0, 1, 10], inside, &Tet::new(tv, tp)));
     }
 
     #[test]
     fn matching_face_orientation() {
         let (tv, tp) = tet();
         // Base face (0,1,2) with normal into the tet is fine; reversed is not.
-        assert!(!face_conflicts_tet(
-            [0, 1, 2],
-            [tp[0], tp[1], tp[2]],
-            tv,
-            tp
-        ));
-        assert!(face_conflicts_tet([0, 2, 1], [tp[0], tp[2], tp[1]], tv, tp));
+        let t = Tet::new(tv, tp);
+        assert!(!face_conflicts_tet([0, 1, 2], [tp[0], tp[1], tp[2]], &t));
+        assert!(face_conflicts_tet([0, 2, 1], [tp[0], tp[2], tp[1]], &t));
     }
 }
