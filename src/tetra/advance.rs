@@ -7,6 +7,7 @@
 
 use super::check::{face_conflicts_tet, Tet, TET_FACES};
 use super::front::Front;
+use super::grid::GridFace;
 use super::quality::{mean_ratio, MIN_QUALITY};
 use super::{TetParams, TetStats, TetraError};
 use crate::geom::triangle::closest_point;
@@ -53,6 +54,17 @@ const MAX_TRIES: [usize; 8] = [10, 14, 20, 28, 40, 64, 128, usize::MAX];
 /// reusing front points closes the front and keeps the point count down.
 const NEW_POINT_FACTOR: f64 = 0.8;
 
+/// A front edge near the face being closed, with its ends and box.
+#[derive(Clone, Copy)]
+struct NearEdge {
+    u: u32,
+    w: u32,
+    pu: DVec3,
+    pw: DVec3,
+    lo: DVec3,
+    hi: DVec3,
+}
+
 #[derive(Clone, Copy)]
 struct Cand {
     score: f64,
@@ -70,9 +82,13 @@ pub(crate) struct Mesher<'a> {
     size: &'a (dyn Fn(DVec3) -> f64 + Sync),
     pub params: &'a TetParams,
     pub stats: TetStats,
-    near: Vec<u32>,
+    /// Front faces, points and edges that a candidate tet of the face being
+    /// closed could meet, gathered once per face.
+    near: Vec<GridFace>,
+    near_pts: Vec<(u32, DVec3)>,
+    near_edges: Vec<NearEdge>,
     /// The part of `near` close to the candidate being checked.
-    local: Vec<u32>,
+    local: Vec<GridFace>,
     cands: Vec<Cand>,
     seen: Vec<u32>,
     stamp: u32,
@@ -110,6 +126,8 @@ impl<'a> Mesher<'a> {
             params,
             stats: TetStats::default(),
             near: Vec::new(),
+            near_pts: Vec::new(),
+            near_edges: Vec::new(),
             local: Vec::new(),
             cands: Vec::new(),
             seen: vec![0; points.len()],
@@ -267,12 +285,9 @@ impl<'a> Mesher<'a> {
 
     /// Alive front faces whose boxes overlap `[lo, hi]`, into `out`.
     pub(crate) fn faces_in_box(&self, lo: DVec3, hi: DVec3, out: &mut Vec<u32>) {
+        // The grid holds alive faces only and filters by box itself.
         out.clear();
         self.front.grid.query(lo, hi, out);
-        out.retain(|&g| {
-            let fg = &self.front.faces[g as usize];
-            fg.alive && fg.lo.cmple(hi).all() && fg.hi.cmpge(lo).all()
-        });
     }
 
     /// Exact check of tet `tv` (coordinates `tp`) against the front faces in
@@ -296,6 +311,36 @@ impl<'a> Mesher<'a> {
             }
             !face_conflicts_tet(fg.v, fg.v.map(|i| self.pts[i as usize]), &tet)
         })
+    }
+
+    /// [`Self::tet_is_free`] over gathered near faces (all alive).
+    fn tet_is_free_near(&self, tet: &Tet, near: &[GridFace], skip: u32) -> bool {
+        let (lo, hi) = (tet.lo, tet.hi);
+        near.iter().all(|fg| {
+            fg.id == skip
+                || !(fg.lo.cmple(hi).all() && fg.hi.cmpge(lo).all())
+                || !face_conflicts_tet(fg.v, fg.v.map(|i| self.pts[i as usize]), tet)
+        })
+    }
+
+    /// Gather `near_edges`, the edges of the faces in `near` (an edge
+    /// shared by two near faces comes twice: cheaper than sorting them out).
+    fn gather_near_edges(&mut self) {
+        self.near_edges.clear();
+        for fg in &self.near {
+            for k in 0..3 {
+                let (u, w) = (fg.v[k], fg.v[(k + 1) % 3]);
+                let (pu, pw) = (self.pts[u as usize], self.pts[w as usize]);
+                self.near_edges.push(NearEdge {
+                    u,
+                    w,
+                    pu,
+                    pw,
+                    lo: pu.min(pw),
+                    hi: pu.max(pw),
+                });
+            }
+        }
     }
 
     fn mean_edge(&self, v: [u32; 3]) -> f64 {
@@ -360,7 +405,10 @@ impl<'a> Mesher<'a> {
             .max(g + nh * (1.3 * h))
             + DVec3::splat(margin);
         let mut near = std::mem::take(&mut self.near);
-        self.faces_in_box(qlo, qhi, &mut near);
+        near.clear();
+        self.front.grid.query_faces(qlo, qhi, &mut near);
+        let mut near_pts = std::mem::take(&mut self.near_pts);
+        near_pts.clear();
 
         // Candidates.
         let mut cands = std::mem::take(&mut self.cands);
@@ -374,13 +422,14 @@ impl<'a> Mesher<'a> {
             self.seen[i as usize] = self.stamp;
         }
         let qmin = QMIN[class];
-        for &nf in &near {
-            for &p in &self.front.faces[nf as usize].v {
+        for nf in &near {
+            for &p in &nf.v {
                 if self.seen[p as usize] == self.stamp {
                     continue;
                 }
                 self.seen[p as usize] = self.stamp;
                 let x = self.pts[p as usize];
+                near_pts.push((p, x));
                 if (x - ideal).length_squared() > radius * radius {
                     continue;
                 }
@@ -420,6 +469,16 @@ impl<'a> Mesher<'a> {
         let mut chosen = None;
         let dedge = DEDGE[class] * l;
         let reach = DVec3::splat(dface.max(dpt).max(dedge));
+        self.near = near;
+        self.near_pts = near_pts;
+        if cands
+            .iter()
+            .take(MAX_TRIES[class])
+            .any(|c| c.id != u32::MAX)
+        {
+            self.gather_near_edges();
+        }
+        let near = std::mem::take(&mut self.near);
         let mut local = std::mem::take(&mut self.local);
         for cand in cands.iter().take(MAX_TRIES[class]) {
             let p = cand.pos;
@@ -429,14 +488,13 @@ impl<'a> Mesher<'a> {
             let tlo = pa.min(pb).min(pc).min(p) - reach;
             let thi = pa.max(pb).max(pc).max(p) + reach;
             local.clear();
-            local.extend(near.iter().copied().filter(|&g| {
-                let fg = &self.front.faces[g as usize];
-                fg.lo.cmple(thi).all() && fg.hi.cmpge(tlo).all()
-            }));
+            local.extend(
+                near.iter()
+                    .filter(|fg| fg.lo.cmple(thi).all() && fg.hi.cmpge(tlo).all()),
+            );
             if cand.id == u32::MAX && dface > 0.0 {
-                let too_close = local.iter().any(|&nf| {
-                    let fr = &self.front.faces[nf as usize];
-                    if nf == f
+                let too_close = local.iter().any(|fr| {
+                    if fr.id == f
                         || (fr.lo - p).max(p - fr.hi).max(DVec3::ZERO).length_squared()
                             >= dface * dface
                     {
@@ -455,16 +513,16 @@ impl<'a> Mesher<'a> {
             }
             let tv = [v[0], v[1], v[2], apex];
             let tp = [pa, pb, pc, p];
-            if dpt > 0.0 && self.point_near_new_faces(&local, tv, tp, dpt) {
+            if dpt > 0.0 && self.point_near_new_faces(tv, tp, dpt) {
                 continue;
             }
-            if cand.id != u32::MAX && self.edge_skims_front(&local, tv, tp, dedge) {
+            if cand.id != u32::MAX && self.edge_skims_front(tv, tp, dedge) {
                 continue;
             }
             if WEDGE_MIN[class] > 0.0 && !self.wedges_ok(f, tv, tp, WEDGE_MIN[class]) {
                 continue;
             }
-            if self.tet_is_free(tv, tp, &local, f) {
+            if self.tet_is_free_near(&Tet::new(tv, tp), &local, f) {
                 chosen = Some(*cand);
                 break;
             }
@@ -535,8 +593,9 @@ impl<'a> Mesher<'a> {
     }
 
     /// A new edge of tet `tv` (apex `tv[3]` to a base corner, not yet a
-    /// front edge) passes within `d` of a front edge it shares no point with.
-    fn edge_skims_front(&self, near: &[u32], tv: [u32; 4], tp: [DVec3; 4], d: f64) -> bool {
+    /// front edge) passes within `d` of a near front edge it shares no
+    /// point with.
+    fn edge_skims_front(&self, tv: [u32; 4], tp: [DVec3; 4], d: f64) -> bool {
         let apex = tv[3];
         for i in 0..3 {
             if self.front.on_edge(tv[i], apex).next().is_some() {
@@ -545,20 +604,17 @@ impl<'a> Mesher<'a> {
             let (p, q) = (tp[i], tp[3]);
             let lo = p.min(q) - DVec3::splat(d);
             let hi = p.max(q) + DVec3::splat(d);
-            for &nf in near {
-                let fr = &self.front.faces[nf as usize];
-                if !(fr.lo.cmple(hi).all() && fr.hi.cmpge(lo).all()) {
+            for e in &self.near_edges {
+                if !(e.lo.cmple(hi).all() && e.hi.cmpge(lo).all())
+                    || e.u == tv[i]
+                    || e.u == apex
+                    || e.w == tv[i]
+                    || e.w == apex
+                {
                     continue;
                 }
-                for k in 0..3 {
-                    let (u, w) = (fr.v[k], fr.v[(k + 1) % 3]);
-                    if u == tv[i] || u == apex || w == tv[i] || w == apex {
-                        continue;
-                    }
-                    let (x, y) = (self.pts[u as usize], self.pts[w as usize]);
-                    if segment_distance2(p, q, x, y) < d * d {
-                        return true;
-                    }
+                if segment_distance2(p, q, e.pu, e.pw) < d * d {
+                    return true;
                 }
             }
         }
@@ -569,7 +625,7 @@ impl<'a> Mesher<'a> {
     /// the three new faces (a sliver in the making).
     /// Side faces that close an existing front face are skipped: what lies
     /// behind them is already filled.
-    fn point_near_new_faces(&self, near: &[u32], tv: [u32; 4], tp: [DVec3; 4], d: f64) -> bool {
+    fn point_near_new_faces(&self, tv: [u32; 4], tp: [DVec3; 4], d: f64) -> bool {
         let lo = tp[0].min(tp[1]).min(tp[2]).min(tp[3]) - DVec3::splat(d);
         let hi = tp[0].max(tp[1]).max(tp[2]).max(tp[3]) + DVec3::splat(d);
         // New faces with their unit normals: a point farther than `d` from
@@ -587,20 +643,13 @@ impl<'a> Mesher<'a> {
             return false;
         }
         let new_faces = &new_faces[..n_new];
-        near.iter().any(|&nf| {
-            self.front.faces[nf as usize].v.iter().any(|&x| {
-                if tv.contains(&x) {
-                    return false;
-                }
-                let q = self.pts[x as usize];
-                if !(q.cmpge(lo).all() && q.cmple(hi).all()) {
-                    return false;
-                }
-                new_faces.iter().any(|&(fc, n)| {
-                    let [a, b, c] = fc.map(|i| tp[i]);
-                    n.dot(q - a).abs() < d
-                        && (closest_point(q, a, b, c) - q).length_squared() < d * d
-                })
+        self.near_pts.iter().any(|&(x, q)| {
+            if !(q.cmpge(lo).all() && q.cmple(hi).all()) || tv.contains(&x) {
+                return false;
+            }
+            new_faces.iter().any(|&(fc, n)| {
+                let [a, b, c] = fc.map(|i| tp[i]);
+                n.dot(q - a).abs() < d && (closest_point(q, a, b, c) - q).length_squared() < d * d
             })
         })
     }

@@ -88,7 +88,7 @@ impl Front {
         for &p in &v {
             self.star[p as usize].push(id);
         }
-        self.grid.insert(id, lo, hi);
+        self.grid.insert(id, v, lo, hi);
         self.heap.push(Reverse((class, self.key(pts, v), id)));
         self.n_alive += 1;
         id

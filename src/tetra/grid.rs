@@ -4,23 +4,46 @@
 //! so a box query visits a few cells per level whatever the local size.
 //! Insertion and removal are O(1); memory grows with the faces, never with
 //! the domain, so it scales to millions of faces with graded sizes.
+//!
+//! Each cell keeps copies of its faces (ids, corners, boxes), so a query
+//! filters by box and hands the faces out without touching the front. Each
+//! level has its own hash map: a level whose cells in the query range
+//! outnumber its occupied cells (a fine level populated only far away, say
+//! by a few tiny faces at a sharp tail) is scanned cell by cell instead.
 
 use glam::DVec3;
 use rustc_hash::FxHashMap;
 
-type Key = (u8, i32, i32, i32);
+type Cell = (i32, i32, i32);
+
+/// A face as the grid stores it: id, corners and box.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct GridFace {
+    pub id: u32,
+    pub v: [u32; 3],
+    pub lo: DVec3,
+    pub hi: DVec3,
+}
+
+impl GridFace {
+    /// The face's box meets the closed box `[lo, hi]`.
+    #[inline]
+    pub(crate) fn overlaps(&self, lo: DVec3, hi: DVec3) -> bool {
+        self.lo.cmple(hi).all() && self.hi.cmpge(lo).all()
+    }
+}
 
 /// Number of levels; cell size doubles per level.
 const LEVELS: usize = 40;
 
-/// Loose multi-level grid of face ids with their boxes.
+/// Loose multi-level grid of front faces.
 pub(crate) struct FaceGrid {
     s0: f64,
     origin: DVec3,
-    cells: FxHashMap<Key, Vec<u32>>,
-    per_level: [u32; LEVELS],
-    /// Cell key of each inserted face id (index = face id).
-    key_of: Vec<Option<Key>>,
+    /// Occupied cells of each level.
+    cells: Vec<FxHashMap<Cell, Vec<GridFace>>>,
+    /// Level and cell of each inserted face id (index = face id).
+    key_of: Vec<Option<(u8, Cell)>>,
 }
 
 impl FaceGrid {
@@ -29,8 +52,7 @@ impl FaceGrid {
         FaceGrid {
             s0: s0.max(1e-300),
             origin,
-            cells: FxHashMap::default(),
-            per_level: [0; LEVELS],
+            cells: (0..LEVELS).map(|_| FxHashMap::default()).collect(),
             key_of: Vec::new(),
         }
     }
@@ -51,50 +73,54 @@ impl FaceGrid {
         (x / s).floor().clamp(i32::MIN as f64, i32::MAX as f64) as i32
     }
 
-    /// Insert face `id` with box `[lo, hi]`.
-    pub(crate) fn insert(&mut self, id: u32, lo: DVec3, hi: DVec3) {
+    /// Insert face `id` with corners `v` and box `[lo, hi]`.
+    pub(crate) fn insert(&mut self, id: u32, v: [u32; 3], lo: DVec3, hi: DVec3) {
         let ext = (hi - lo).max_element();
         let l = self.level_for(ext);
         let s = self.cell_size(l);
         let r = lo - self.origin;
-        let key = (
-            l as u8,
+        let cell = (
             self.cell_coord(r.x, s),
             self.cell_coord(r.y, s),
             self.cell_coord(r.z, s),
         );
-        self.cells.entry(key).or_default().push(id);
-        self.per_level[l] += 1;
+        self.cells[l]
+            .entry(cell)
+            .or_default()
+            .push(GridFace { id, v, lo, hi });
         let i = id as usize;
         if self.key_of.len() <= i {
             self.key_of.resize(i + 1, None);
         }
-        self.key_of[i] = Some(key);
+        self.key_of[i] = Some((l as u8, cell));
     }
 
     /// Remove face `id` (no-op when absent).
     pub(crate) fn remove(&mut self, id: u32) {
-        let Some(key) = self.key_of.get_mut(id as usize).and_then(|k| k.take()) else {
+        let Some((l, cell)) = self.key_of.get_mut(id as usize).and_then(|k| k.take()) else {
             return;
         };
-        if let Some(v) = self.cells.get_mut(&key) {
-            if let Some(pos) = v.iter().position(|&x| x == id) {
+        let map = &mut self.cells[l as usize];
+        if let Some(v) = map.get_mut(&cell) {
+            if let Some(pos) = v.iter().position(|e| e.id == id) {
                 v.swap_remove(pos);
             }
             if v.is_empty() {
-                self.cells.remove(&key);
+                map.remove(&cell);
             }
         }
-        self.per_level[key.0 as usize] -= 1;
     }
 
-    /// Append to `out` every face whose cell may overlap box `[lo, hi]`
-    /// (a superset: the caller filters by the exact box).
-    pub(crate) fn query(&self, lo: DVec3, hi: DVec3, out: &mut Vec<u32>) {
-        let lo = lo - self.origin;
-        let hi = hi - self.origin;
-        for l in 0..LEVELS {
-            if self.per_level[l] == 0 {
+    /// Append to `out` every face whose box meets box `[lo, hi]` (closed),
+    /// in an order fixed by the grid's history (so runs repeat exactly).
+    pub(crate) fn query_faces(&self, qlo: DVec3, qhi: DVec3, out: &mut Vec<GridFace>) {
+        let lo = qlo - self.origin;
+        let hi = qhi - self.origin;
+        let mut take = |v: &[GridFace]| {
+            out.extend(v.iter().filter(|e| e.overlaps(qlo, qhi)));
+        };
+        for (l, map) in self.cells.iter().enumerate() {
+            if map.is_empty() {
                 continue;
             }
             let s = self.cell_size(l);
@@ -113,15 +139,14 @@ impl FaceGrid {
             let n = (x1 as i64 - x0 as i64 + 1)
                 * (y1 as i64 - y0 as i64 + 1)
                 * (z1 as i64 - z0 as i64 + 1);
-            if n > 4 * self.cells.len() as i64 {
-                // Query far larger than the occupied cells: scan them instead.
-                for (k, v) in &self.cells {
-                    if k.0 as usize == l
-                        && (x0..=x1).contains(&k.1)
-                        && (y0..=y1).contains(&k.2)
-                        && (z0..=z1).contains(&k.3)
+            if n > map.len() as i64 {
+                // More cells in range than occupied: scan the occupied ones.
+                for (k, v) in map {
+                    if (x0..=x1).contains(&k.0)
+                        && (y0..=y1).contains(&k.1)
+                        && (z0..=z1).contains(&k.2)
                     {
-                        out.extend_from_slice(v);
+                        take(v);
                     }
                 }
                 continue;
@@ -129,13 +154,20 @@ impl FaceGrid {
             for x in x0..=x1 {
                 for y in y0..=y1 {
                     for z in z0..=z1 {
-                        if let Some(v) = self.cells.get(&(l as u8, x, y, z)) {
-                            out.extend_from_slice(v);
+                        if let Some(v) = map.get(&(x, y, z)) {
+                            take(v);
                         }
                     }
                 }
             }
         }
+    }
+
+    /// Ids of the faces whose boxes meet box `[lo, hi]`, appended to `out`.
+    pub(crate) fn query(&self, lo: DVec3, hi: DVec3, out: &mut Vec<u32>) {
+        let mut faces = Vec::new();
+        self.query_faces(lo, hi, &mut faces);
+        out.extend(faces.iter().map(|f| f.id));
     }
 }
 
@@ -146,9 +178,9 @@ mod tests {
     #[test]
     fn query_finds_overlapping_faces_at_all_levels() {
         let mut g = FaceGrid::new(0.1, DVec3::ZERO);
-        g.insert(0, DVec3::ZERO, DVec3::splat(0.05));
-        g.insert(1, DVec3::splat(3.0), DVec3::splat(5.0));
-        g.insert(2, DVec3::splat(-9.0), DVec3::splat(-8.9));
+        g.insert(0, [0, 1, 2], DVec3::ZERO, DVec3::splat(0.05));
+        g.insert(1, [3, 4, 5], DVec3::splat(3.0), DVec3::splat(5.0));
+        g.insert(2, [6, 7, 8], DVec3::splat(-9.0), DVec3::splat(-8.9));
         let mut out = Vec::new();
         g.query(DVec3::splat(0.04), DVec3::splat(3.5), &mut out);
         assert!(out.contains(&0) && out.contains(&1) && !out.contains(&2));
@@ -156,5 +188,21 @@ mod tests {
         out.clear();
         g.query(DVec3::splat(0.04), DVec3::splat(3.5), &mut out);
         assert!(out.contains(&0) && !out.contains(&1));
+    }
+
+    #[test]
+    fn sparse_fine_level_is_scanned_and_still_found() {
+        // Many coarse faces and one tiny one: a large query must find the
+        // tiny face whichever way its level is walked.
+        let mut g = FaceGrid::new(0.001, DVec3::ZERO);
+        for i in 0..50 {
+            let lo = DVec3::new(i as f64, 10.0, 10.0);
+            g.insert(i, [0, 1, 2], lo, lo + DVec3::splat(0.9));
+        }
+        g.insert(99, [3, 4, 5], DVec3::splat(10.2), DVec3::splat(10.2005));
+        let mut out = Vec::new();
+        g.query(DVec3::splat(9.0), DVec3::splat(12.0), &mut out);
+        assert!(out.contains(&99));
+        assert!(!out.contains(&0) && out.contains(&10));
     }
 }
