@@ -597,28 +597,38 @@ impl<'a> Mesher<'a> {
     /// point with.
     fn edge_skims_front(&self, tv: [u32; 4], tp: [DVec3; 4], d: f64) -> bool {
         let apex = tv[3];
+        // The new edges (base corner to apex) not yet on the front.
+        let mut segs = [(0u32, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO); 3];
+        let mut n = 0;
         for i in 0..3 {
-            if self.front.on_edge(tv[i], apex).next().is_some() {
-                continue;
-            }
-            let (p, q) = (tp[i], tp[3]);
-            let lo = p.min(q) - DVec3::splat(d);
-            let hi = p.max(q) + DVec3::splat(d);
-            for e in &self.near_edges {
-                if !(e.lo.cmple(hi).all() && e.hi.cmpge(lo).all())
-                    || e.u == tv[i]
-                    || e.u == apex
-                    || e.w == tv[i]
-                    || e.w == apex
-                {
-                    continue;
-                }
-                if segment_distance2(p, q, e.pu, e.pw) < d * d {
-                    return true;
-                }
+            if self.front.on_edge(tv[i], apex).next().is_none() {
+                let lo = tp[i].min(tp[3]) - DVec3::splat(d);
+                segs[n] = (tv[i], tp[i], lo, tp[i].max(tp[3]) + DVec3::splat(d));
+                n += 1;
             }
         }
-        false
+        if n == 0 {
+            return false;
+        }
+        let segs = &segs[..n];
+        let (mut lo, mut hi) = (segs[0].2, segs[0].3);
+        for sg in segs {
+            lo = lo.min(sg.2);
+            hi = hi.max(sg.3);
+        }
+        let q = tp[3];
+        self.near_edges.iter().any(|e| {
+            if !(e.lo.cmple(hi).all() && e.hi.cmpge(lo).all()) || e.u == apex || e.w == apex {
+                return false;
+            }
+            segs.iter().any(|&(c, p, slo, shi)| {
+                e.lo.cmple(shi).all()
+                    && e.hi.cmpge(slo).all()
+                    && e.u != c
+                    && e.w != c
+                    && segment_distance2(p, q, e.pu, e.pw) < d * d
+            })
+        })
     }
 
     /// Some front point other than the tet's own lies within `d` of one of

@@ -163,54 +163,69 @@ fn flip_pass(pts: &[DVec3], tets: &mut Vec<[u32; 4]>, stats: &mut TetStats) {
         }
     }
 
-    // 2-3: a face shared by two tets whose apexes see through it.
-    let mut faces: Vec<([u32; 3], u32, u8)> = Vec::with_capacity(4 * n);
+    // 2-3: a face shared by two tets whose apexes see through it. Only
+    // faces of poor tets qualify: gather those, then their other tet.
+    let mut poor_faces: Vec<[u32; 3]> = Vec::new();
+    for (i, t) in tets.iter().enumerate() {
+        if !dirty[i] && q[i] < TRY_BELOW {
+            for fc in TET_FACES {
+                poor_faces.push(sorted3(fc.map(|m| t[m])));
+            }
+        }
+    }
+    poor_faces.sort_unstable();
+    poor_faces.dedup();
+    // Uses of each such face, (tet, face index), in tet order.
+    let mut uses: rustc_hash::FxHashMap<[u32; 3], Vec<(u32, u8)>> = Default::default();
+    for &f in &poor_faces {
+        uses.insert(f, Vec::new());
+    }
     for (i, t) in tets.iter().enumerate() {
         if dirty[i] {
             continue;
         }
         for (k, fc) in TET_FACES.iter().enumerate() {
-            faces.push((sorted3(fc.map(|m| t[m])), i as u32, k as u8));
+            if let Some(u) = uses.get_mut(&sorted3(fc.map(|m| t[m]))) {
+                u.push((i as u32, k as u8));
+            }
         }
     }
-    faces.sort_unstable();
-    for w in faces.windows(2) {
-        if w[0].0 != w[1].0 {
-            continue;
-        }
-        let (t1, t2) = (w[0].1 as usize, w[1].1 as usize);
-        if dirty[t1] || dirty[t2] {
-            continue;
-        }
-        let q_old = q[t1].min(q[t2]);
-        if q_old >= TRY_BELOW {
-            continue;
-        }
-        // Face (a,b,c) oriented towards t1's apex d; e is t2's apex.
-        let k = w[0].2 as usize;
-        let [a, b, c] = TET_FACES[k].map(|m| tets[t1][m]);
-        let d = tets[t1][[3, 2, 0, 1][k]];
-        let e = match tets[t2].iter().find(|&&x| x != a && x != b && x != c) {
-            Some(&e) => e,
-            None => continue,
-        };
-        let p = |i: u32| pts[i as usize];
-        if segment_triangle(p(d), p(e), p(a), p(b), p(c)) != SegTri::Proper {
-            continue;
-        }
-        let new = [[a, b, e, d], [b, c, e, d], [c, a, e, d]];
-        if new
-            .iter()
-            .any(|t| orient3d(p(t[0]), p(t[1]), p(t[2]), p(t[3])) <= 0.0)
-        {
-            continue;
-        }
-        let q_new = min_q(pts, &new);
-        if q_new > q_old + GAIN {
-            dirty[t1] = true;
-            dirty[t2] = true;
-            added.extend_from_slice(&new);
-            stats.flips23 += 1;
+    for key in &poor_faces {
+        for w in uses[key].windows(2) {
+            let (t1, t2) = (w[0].0 as usize, w[1].0 as usize);
+            if dirty[t1] || dirty[t2] {
+                continue;
+            }
+            let q_old = q[t1].min(q[t2]);
+            if q_old >= TRY_BELOW {
+                continue;
+            }
+            // Face (a,b,c) oriented towards t1's apex d; e is t2's apex.
+            let k = w[0].1 as usize;
+            let [a, b, c] = TET_FACES[k].map(|m| tets[t1][m]);
+            let d = tets[t1][[3, 2, 0, 1][k]];
+            let e = match tets[t2].iter().find(|&&x| x != a && x != b && x != c) {
+                Some(&e) => e,
+                None => continue,
+            };
+            let p = |i: u32| pts[i as usize];
+            if segment_triangle(p(d), p(e), p(a), p(b), p(c)) != SegTri::Proper {
+                continue;
+            }
+            let new = [[a, b, e, d], [b, c, e, d], [c, a, e, d]];
+            if new
+                .iter()
+                .any(|t| orient3d(p(t[0]), p(t[1]), p(t[2]), p(t[3])) <= 0.0)
+            {
+                continue;
+            }
+            let q_new = min_q(pts, &new);
+            if q_new > q_old + GAIN {
+                dirty[t1] = true;
+                dirty[t2] = true;
+                added.extend_from_slice(&new);
+                stats.flips23 += 1;
+            }
         }
     }
     let mut out: Vec<[u32; 4]> = tets
