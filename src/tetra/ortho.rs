@@ -155,14 +155,24 @@ impl<'a> Mesh<'a> {
     /// Non-orthogonality of face `fc` (local indices) of tet `t` against its
     /// partner: another tet of `set` with that face, else an alive tet
     /// outside `removed`; `None` on the boundary; 0 when below `TARGET_DEG`.
-    fn face_angle(&self, t: [u32; 4], k: usize, set: &[[u32; 4]], removed: &[u32]) -> Option<f64> {
+    /// `set_faces` is `set`'s faces as sorted (key, tet index) pairs.
+    fn face_angle(
+        &self,
+        t: [u32; 4],
+        k: usize,
+        set: &[[u32; 4]],
+        set_faces: &[([u32; 3], u32)],
+        removed: &[u32],
+    ) -> Option<f64> {
         let fv = TET_FACES[k].map(|j| t[j]);
         let key = key3(fv);
         let d = t[OPP[k]];
         let apex_of = |o: &[u32; 4]| o.iter().copied().find(|x| !fv.contains(x));
         let mut e = None;
-        for o in set {
-            if *o != t && key.iter().all(|x| o.contains(x)) {
+        let from = set_faces.partition_point(|f| f.0 < key);
+        for f in set_faces[from..].iter().take_while(|f| f.0 == key) {
+            let o = &set[f.1 as usize];
+            if *o != t {
                 e = apex_of(o);
                 break;
             }
@@ -198,6 +208,15 @@ impl<'a> Mesh<'a> {
         let mut worst: f64 = 0.0;
         let mut excess = 0.0;
         let mut q = f64::INFINITY;
+        // The faces of `set`, sorted, so that a partner inside the set is
+        // found by bisection rather than a scan of the set per face.
+        let mut set_faces: Vec<([u32; 3], u32)> = Vec::with_capacity(4 * set.len());
+        for (i, t) in set.iter().enumerate() {
+            for fc in TET_FACES {
+                set_faces.push((key3(fc.map(|j| t[j])), i as u32));
+            }
+        }
+        set_faces.sort_unstable();
         for &t in set {
             q = q.min(mean_ratio(
                 self.p(t[0]),
@@ -206,7 +225,7 @@ impl<'a> Mesh<'a> {
                 self.p(t[3]),
             ));
             for k in 0..4 {
-                if let Some(a) = self.face_angle(t, k, set, removed) {
+                if let Some(a) = self.face_angle(t, k, set, &set_faces, removed) {
                     worst = worst.max(a);
                     excess += (a - EXCESS_FROM).max(0.0).powi(2);
                 }
@@ -572,7 +591,7 @@ pub fn repair(pts: &mut Vec<DVec3>, n_fixed: usize, tets: &mut Vec<[u32; 4]>) ->
             let k = (0..4)
                 .find(|&k| key3(TET_FACES[k].map(|j| t[j])) == *key)
                 .unwrap_or(0);
-            if let Some(a) = m.face_angle(t, k, &[], &[]) {
+            if let Some(a) = m.face_angle(t, k, &[], &[], &[]) {
                 if a > TARGET_DEG {
                     bad.push((a, s[0], k, s[1]));
                 }
