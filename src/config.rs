@@ -754,6 +754,9 @@ max_size = 0.4
         let text = format!("{GOOD}\n[layers]\nfan_angle = 200\n");
         let e = load(&text).unwrap_err().to_string();
         assert!(e.contains("layers.fan_angle"), "{e}");
+        assert!(!load(GOOD).unwrap().case.sizing.feature_size);
+        let text = GOOD.replace("max_size = 0.4", "max_size = 0.4\nfeature_size = true");
+        assert!(load(&text).unwrap().case.sizing.feature_size);
         let text = format!("{GOOD}\n[layers]\nfan_angle = 90\nblend_rings = 2\n");
         let c = load(&text).unwrap().case;
         assert_eq!(

@@ -101,8 +101,8 @@ fn cube_in_box_example() {
 /// `examples/building.toml` as shipped (issue 8): the CAD-style building,
 /// remeshed to 0.01, with five layers, in a wind box whose ground is a
 /// little below the building's base. It meshes end to end: every face gets
-/// layers, the ground's cap under the base closes the cavity there, the
-/// mesh volume is the box's less the building's, and checkMesh passes.
+/// layers, the ground patch covers the box's whole bottom (the cavity's cap
+/// under the base included, with no gap or overlap), and checkMesh passes.
 #[test]
 fn building_example_end_to_end() {
     let text = include_str!("../examples/building.toml")
@@ -125,5 +125,16 @@ fn building_example_end_to_end() {
         Some(wall.size as u64)
     );
     let ground = s.mesh.patches.iter().find(|p| p.name == "ground").unwrap();
-    assert!(ground.size > 0);
+    let (_, fa) = hexdom::mesh::quality::face_geometry(&s.mesh);
+    let down: f64 = (ground.start..ground.start + ground.size)
+        .map(|f| -fa[f].z)
+        .sum();
+    let bottom = (2.0 - -0.7) * (0.8 - -0.5);
+    assert!(
+        (down - bottom).abs() < 1e-9 * bottom,
+        "ground area {down} vs {bottom}"
+    );
+    assert!(fa[ground.start..ground.start + ground.size]
+        .iter()
+        .all(|a| a.z < 0.0 && a.x.abs().max(a.y.abs()) <= 1e-12 * a.z.abs()));
 }

@@ -355,6 +355,17 @@ pub fn cap_plane(
 mod tests {
     use super::*;
 
+    /// Signed area of triangles in the z = const plane (positive when they
+    /// run counter-clockwise seen from +z).
+    fn z_area(pts: &[DVec3], tris: &[[u32; 3]]) -> f64 {
+        tris.iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| pts[i as usize]);
+                crate::geom::triangle::area_vector(a, b, c).z
+            })
+            .sum()
+    }
+
     #[test]
     fn square_annulus_is_capped_without_new_points() {
         // Outer square 4x4 (counter-clockwise seen from +z), inner square 2x2
@@ -392,17 +403,7 @@ mod tests {
         let tris = cap_plane(&pts, &edges, &plane, None, 8).unwrap().triangles;
         // Euler: a region with one hole and 8 boundary vertices has 8 triangles.
         assert_eq!(tris.len(), 8);
-        let area: f64 = tris
-            .iter()
-            .map(|t| {
-                crate::geom::triangle::area_vector(
-                    pts[t[0] as usize],
-                    pts[t[1] as usize],
-                    pts[t[2] as usize],
-                )
-                .z
-            })
-            .sum();
+        let area = z_area(&pts, &tris);
         assert!((area - 12.0).abs() < 1e-12, "area {area}");
     }
 
@@ -446,19 +447,7 @@ mod tests {
             assert!(p.x.abs().max(p.y.abs()) < 5.0 && p.x.abs().max(p.y.abs()) > 1.0);
         }
         let all: Vec<DVec3> = pts.iter().chain(&mesh.new_points).copied().collect();
-        let area: f64 = mesh
-            .triangles
-            .iter()
-            .map(|t| {
-                crate::geom::triangle::area_vector(
-                    all[t[0] as usize],
-                    all[t[1] as usize],
-                    all[t[2] as usize],
-                )
-                .z
-                .abs()
-            })
-            .sum();
+        let area = z_area(&all, &mesh.triangles).abs();
         assert!((area - 96.0).abs() < 1e-9, "area {area}");
         for &(a, b) in &edges {
             let uses = mesh
