@@ -27,9 +27,18 @@ pub enum Command {
     Mesh {
         /// The case file (TOML); see docs/config.md.
         case: PathBuf,
-        /// Output directory (overrides the case's `output.directory`).
+        /// Output directory (overrides the case's `output.directory`). An
+        /// existing OpenFOAM case keeps everything but hexdom's own files.
         #[arg(short, long)]
         output: Option<PathBuf>,
+        /// Write into an existing folder that is neither empty nor an
+        /// OpenFOAM case (its other files are still left as they are).
+        #[arg(long)]
+        force: bool,
+        /// The most cells a region's octree may come to (overrides
+        /// `octree.max_cells`; default from the machine's memory).
+        #[arg(long, value_name = "N")]
+        max_cells: Option<u64>,
     },
     /// Check an OpenFOAM case's mesh and print a checkMesh-style report;
     /// exits with 1 when a hard check fails.
@@ -130,11 +139,23 @@ pub fn run() -> anyhow::Result<i32> {
     let cli = Cli::parse();
     init_logging(cli.verbose, cli.quiet);
     match cli.command {
-        Command::Mesh { case, output } => {
-            let loaded = crate::config::LoadedCase::load(&case)?;
+        Command::Mesh {
+            case,
+            output,
+            force,
+            max_cells,
+        } => {
+            let mut loaded = crate::config::LoadedCase::load(&case)?;
+            if let Some(m) = max_cells {
+                if m == 0 {
+                    anyhow::bail!("--max-cells must be at least 1");
+                }
+                loaded.case.octree.max_cells = Some(m);
+            }
             let opts = crate::pipeline::RunOptions {
                 output_dir: output,
                 quiet: cli.quiet,
+                force,
             };
             let summary = crate::pipeline::run(&loaded, &opts)?;
             println!("{}", summary.report);

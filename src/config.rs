@@ -310,6 +310,10 @@ pub struct OctreeStage {
     pub only: bool,
     /// Leaves closer to the front than this many leaf sizes are carved.
     pub carve_distance: Option<f64>,
+    /// The most cells a region's octree (or the remeshed surface's
+    /// triangles) may come to; the run stops before refining when the
+    /// estimate is over. Default: from the machine's available memory.
+    pub max_cells: Option<u64>,
 }
 
 /// The tetrahedral stage.
@@ -658,6 +662,12 @@ impl Case {
         }
         if let Some(c) = self.octree.carve_distance {
             positive("octree.carve_distance".into(), c)?;
+        }
+        if self.octree.max_cells == Some(0) {
+            return Err(bad(
+                "octree.max_cells".into(),
+                "must be at least 1".into(),
+            ));
         }
         if self.output.formats.is_empty() {
             return Err(bad(

@@ -73,6 +73,15 @@ pub enum ZoneShape {
     },
 }
 
+/// The source that sets the size field at a point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SizeSource {
+    MaxSize,
+    /// Refinement zone, by index.
+    Zone(usize),
+    Wall,
+}
+
 /// A region of space with its own target size (which also grades out).
 #[derive(Clone, Debug, PartialEq)]
 pub struct RefinementZone {
@@ -337,6 +346,23 @@ impl SizeField {
     #[inline]
     pub fn size_at(&self, p: DVec3) -> f64 {
         self.min_in_ball(p, 0.0, self.max_size)
+    }
+
+    /// What sets the field at `p`: `max_size`, a refinement zone (its
+    /// index), or the walls (for reports that say which setting drives
+    /// the cell count).
+    pub fn source_at(&self, p: DVec3) -> SizeSource {
+        let v = self.size_at(p);
+        if v >= self.max_size {
+            return SizeSource::MaxSize;
+        }
+        let k = self.slope;
+        for (i, z) in self.zones.iter().enumerate() {
+            if z.size + k * zone_distance(&z.shape, p) <= v {
+                return SizeSource::Zone(i);
+            }
+        }
+        SizeSource::Wall
     }
 
     /// The largest size anywhere.

@@ -252,6 +252,7 @@ fn bare_baffle_is_refused_with_a_clear_error() {
     let opts = hexdom::pipeline::RunOptions {
         output_dir: Some(dir.path().join("case")),
         quiet: true,
+        ..Default::default()
     };
     let e = format!("{:#}", hexdom::pipeline::run(&lc, &opts).unwrap_err());
     assert!(e.contains("no layers on either side"), "{e}");

@@ -17,6 +17,7 @@ fn fails(text: &str, dir: &Path) -> String {
                 &RunOptions {
                     output_dir: Some(out.clone()),
                     quiet: true,
+                    ..Default::default()
                 },
             )
         });

@@ -1,5 +1,6 @@
 //! Writers and readers: OpenFOAM polyMesh, VTU for ParaView, JSON report.
 
+pub mod case_dir;
 pub mod openfoam;
 pub mod openfoam_read;
 pub mod vtu;

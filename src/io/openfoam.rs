@@ -3,9 +3,11 @@
 //! layout (`constant/<region>/polyMesh`, `constant/regionProperties`,
 //! `system/<region>/`) that chtMultiRegionFoam expects.
 //!
-//! A case is written into a temporary sibling directory and renamed into
-//! place at the end, so a failure never leaves a half-written case.
+//! A case is written into a staging folder beside the target and swapped
+//! in at the end (`case_dir`), so a failure never leaves a half-written
+//! case, and only hexdom's own entries of an existing case are replaced.
 
+use super::case_dir::{OutputTarget, Staging};
 use super::IoError;
 use crate::mesh::polymesh::{PatchKind, PolyMesh};
 use std::fmt::Write as _;
@@ -25,27 +27,63 @@ pub enum Format {
 #[derive(Clone, Debug, Default)]
 pub struct WriteOptions {
     pub format: Format,
-    /// Replace `dir` when it already exists (it is removed entirely).
+    /// Write into `dir` when it already exists (only hexdom's own entries
+    /// of it are replaced).
     pub overwrite: bool,
     /// Regions written as `solid` in `regionProperties` (the others are fluid).
     pub solid_regions: Vec<String>,
 }
 
-/// Writes a single-region case to `dir` (`constant/polyMesh`, `system/`,
-/// `<name>.foam`). Errors when `dir` exists and `opts.overwrite` is off.
+/// Writes a single-region case to `dir` (`constant/polyMesh`, the
+/// `system/` files that are absent, `<name>.foam`), staged beside it and
+/// swapped in at the end (see [`super::case_dir`]). Errors when `dir`
+/// exists and `opts.overwrite` is off; with it, only hexdom's own entries
+/// of `dir` are replaced.
 pub fn write_case(dir: &Path, mesh: &PolyMesh, opts: &WriteOptions) -> Result<(), IoError> {
-    in_temp_dir(dir, opts, |tmp| {
-        write_polymesh(&tmp.join("constant/polyMesh"), mesh, opts.format)?;
-        write_system(&tmp.join("system"), true)?;
-        Ok(())
-    })
+    let staging = begin(dir, opts)?;
+    stage_case(staging.root(), staging.target(), mesh, opts)?;
+    staging.commit()
 }
 
 /// Writes a multi-region case: `constant/<region>/polyMesh` per region,
-/// `constant/regionProperties`, `system/<region>/{fvSchemes,fvSolution}`.
-/// Region names must be distinct, non-empty words.
+/// `constant/regionProperties`, `system/<region>/{fvSchemes,fvSolution}`
+/// where absent, staged and swapped in as [`write_case`] does. Region
+/// names must be distinct, non-empty words.
 pub fn write_case_regions(
     dir: &Path,
+    regions: &[(String, PolyMesh)],
+    opts: &WriteOptions,
+) -> Result<(), IoError> {
+    let staging = begin(dir, opts)?;
+    stage_case_regions(staging.root(), staging.target(), regions, opts)?;
+    staging.commit()
+}
+
+fn begin(dir: &Path, opts: &WriteOptions) -> Result<Staging, IoError> {
+    if dir.exists() && !opts.overwrite {
+        return Err(IoError::Exists(dir.to_path_buf()));
+    }
+    OutputTarget::prepare(dir, true)?.stage()
+}
+
+/// Writes the single-region case files into the staging folder `root`:
+/// `constant/polyMesh`, and the `system/` files and `<name>.foam` that
+/// `target` does not have yet.
+pub fn stage_case(
+    root: &Path,
+    target: &OutputTarget,
+    mesh: &PolyMesh,
+    opts: &WriteOptions,
+) -> Result<(), IoError> {
+    write_polymesh(&root.join("constant/polyMesh"), mesh, opts.format)?;
+    write_system(&root.join("system"), &target.dir().join("system"), true)?;
+    write_foam_file(root, target)
+}
+
+/// [`stage_case`] for the multi-region layout.
+pub fn stage_case_regions(
+    root: &Path,
+    target: &OutputTarget,
     regions: &[(String, PolyMesh)],
     opts: &WriteOptions,
 ) -> Result<(), IoError> {
@@ -59,82 +97,51 @@ pub fn write_case_regions(
             return Err(IoError::Invalid(format!("region '{name}' given twice")));
         }
     }
-    in_temp_dir(dir, opts, |tmp| {
-        for (name, mesh) in regions {
-            write_polymesh(
-                &tmp.join("constant").join(name).join("polyMesh"),
-                mesh,
-                opts.format,
-            )?;
-            write_system(&tmp.join("system").join(name), false)?;
-        }
-        write_system(&tmp.join("system"), true)?;
-        let mut s = header(
-            "dictionary",
-            "constant",
-            "regionProperties",
-            Format::Ascii,
-            None,
-        );
-        s.push_str("regions\n(\n");
-        let (solid, fluid): (Vec<&String>, Vec<&String>) = regions
-            .iter()
-            .map(|(n, _)| n)
-            .partition(|n| opts.solid_regions.contains(n));
-        for (kind, list) in [("fluid", fluid), ("solid", solid)] {
-            let names: Vec<&str> = list.iter().map(|s| s.as_str()).collect();
-            let _ = writeln!(s, "    {kind:<8} ({})", names.join(" "));
-        }
-        s.push_str(");\n\n// ************************************************************************* //\n");
-        write_file(&tmp.join("constant/regionProperties"), s.as_bytes())
-    })
+    let system = target.dir().join("system");
+    for (name, mesh) in regions {
+        write_polymesh(
+            &root.join("constant").join(name).join("polyMesh"),
+            mesh,
+            opts.format,
+        )?;
+        write_system(&root.join("system").join(name), &system.join(name), false)?;
+    }
+    write_system(&root.join("system"), &system, true)?;
+    let mut s = header(
+        "dictionary",
+        "constant",
+        "regionProperties",
+        Format::Ascii,
+        None,
+    );
+    s.push_str("regions\n(\n");
+    let (solid, fluid): (Vec<&String>, Vec<&String>) = regions
+        .iter()
+        .map(|(n, _)| n)
+        .partition(|n| opts.solid_regions.contains(n));
+    for (kind, list) in [("fluid", fluid), ("solid", solid)] {
+        let names: Vec<&str> = list.iter().map(|s| s.as_str()).collect();
+        let _ = writeln!(s, "    {kind:<8} ({})", names.join(" "));
+    }
+    s.push_str(");\n\n// ************************************************************************* //\n");
+    write_file(&root.join("constant/regionProperties"), s.as_bytes())?;
+    write_foam_file(root, target)
+}
+
+/// `<name>.foam` (empty; ParaView opens the case by it), unless the target
+/// has one.
+fn write_foam_file(root: &Path, target: &OutputTarget) -> Result<(), IoError> {
+    let name = format!("{}.foam", target.name());
+    if target.dir().join(&name).exists() {
+        return Ok(());
+    }
+    write_file(&root.join(name), b"")
 }
 
 fn is_word(s: &str) -> bool {
     !s.is_empty()
         && s.chars()
             .all(|c| !c.is_whitespace() && !"\"'/;{}()[]#$\\".contains(c))
-}
-
-/// Runs `body` on a fresh temporary sibling of `dir`, then renames it to
-/// `dir` (replacing it when allowed). The temporary is removed on error.
-fn in_temp_dir(
-    dir: &Path,
-    opts: &WriteOptions,
-    body: impl FnOnce(&Path) -> Result<(), IoError>,
-) -> Result<(), IoError> {
-    let name = dir
-        .file_name()
-        .ok_or_else(|| IoError::Invalid(format!("case path {} has no name", dir.display())))?
-        .to_string_lossy()
-        .to_string();
-    let parent = match dir.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if dir.exists() && !opts.overwrite {
-        return Err(IoError::Exists(dir.to_path_buf()));
-    }
-    fs::create_dir_all(&parent).map_err(|e| IoError::io(&parent, e))?;
-    let tmp = parent.join(format!(".{name}.hexdom-tmp-{}", std::process::id()));
-    if tmp.exists() {
-        fs::remove_dir_all(&tmp).map_err(|e| IoError::io(&tmp, e))?;
-    }
-    fs::create_dir_all(&tmp).map_err(|e| IoError::io(&tmp, e))?;
-    let result = body(&tmp).and_then(|_| write_file(&tmp.join(format!("{name}.foam")), b""));
-    if let Err(e) = result {
-        let _ = fs::remove_dir_all(&tmp);
-        return Err(e);
-    }
-    if dir.exists() {
-        let old = parent.join(format!(".{name}.hexdom-old-{}", std::process::id()));
-        fs::rename(dir, &old).map_err(|e| IoError::io(dir, e))?;
-        fs::rename(&tmp, dir).map_err(|e| IoError::io(dir, e))?;
-        fs::remove_dir_all(&old).map_err(|e| IoError::io(&old, e))?;
-    } else {
-        fs::rename(&tmp, dir).map_err(|e| IoError::io(dir, e))?;
-    }
-    Ok(())
 }
 
 fn write_file(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
@@ -422,8 +429,13 @@ fn label_list_inline(s: &mut String, labels: &[u32]) {
     s.push(')');
 }
 
-/// Writes `controlDict` (when `control`), `fvSchemes` and `fvSolution`.
-fn write_system(dir: &Path, control: bool) -> Result<(), IoError> {
+/// Writes `controlDict` (when `control`), `fvSchemes` and `fvSolution`
+/// into `dir`, each only when `existing` (the target's folder) lacks it:
+/// a user's own dictionaries are never replaced. The files are ready for
+/// `potentialFoam` and `simpleFoam`: schemes for the usual steady
+/// incompressible terms, solvers for `p`, `U`, `Phi` and the turbulence
+/// fields, and a `potentialFlow` dictionary.
+fn write_system(dir: &Path, existing: &Path, control: bool) -> Result<(), IoError> {
     let loc = if control {
         "system".to_string()
     } else {
@@ -434,7 +446,8 @@ fn write_system(dir: &Path, control: bool) -> Result<(), IoError> {
                 .unwrap_or_default()
         )
     };
-    if control {
+    let absent = |name: &str| !existing.join(name).exists();
+    if control && absent("controlDict") {
         let mut s = header("dictionary", &loc, "controlDict", Format::Ascii, None);
         s.push_str(
             "application     simpleFoam;\nstartFrom       startTime;\nstartTime       0;\n\
@@ -446,22 +459,130 @@ fn write_system(dir: &Path, control: bool) -> Result<(), IoError> {
         s.push_str(FOOTER);
         write_file(&dir.join("controlDict"), s.as_bytes())?;
     }
-    let mut s = header("dictionary", &loc, "fvSchemes", Format::Ascii, None);
-    s.push_str(
-        "ddtSchemes\n{\n    default         steadyState;\n}\n\n\
-         gradSchemes\n{\n    default         Gauss linear;\n}\n\n\
-         divSchemes\n{\n    default         none;\n}\n\n\
-         laplacianSchemes\n{\n    default         Gauss linear corrected;\n}\n\n\
-         interpolationSchemes\n{\n    default         linear;\n}\n\n\
-         snGradSchemes\n{\n    default         corrected;\n}",
-    );
-    s.push_str(FOOTER);
-    write_file(&dir.join("fvSchemes"), s.as_bytes())?;
-    let mut s = header("dictionary", &loc, "fvSolution", Format::Ascii, None);
-    s.push_str(
-        "solvers\n{\n}\n\nSIMPLE\n{\n    nNonOrthogonalCorrectors 0;\n}\n\n\
-         PIMPLE\n{\n    nOuterCorrectors 1;\n}",
-    );
-    s.push_str(FOOTER);
-    write_file(&dir.join("fvSolution"), s.as_bytes())
+    if absent("fvSchemes") {
+        let mut s = header("dictionary", &loc, "fvSchemes", Format::Ascii, None);
+        s.push_str(FV_SCHEMES);
+        s.push_str(FOOTER);
+        write_file(&dir.join("fvSchemes"), s.as_bytes())?;
+    }
+    if absent("fvSolution") {
+        let mut s = header("dictionary", &loc, "fvSolution", Format::Ascii, None);
+        s.push_str(FV_SOLUTION);
+        s.push_str(FOOTER);
+        write_file(&dir.join("fvSolution"), s.as_bytes())?;
+    }
+    Ok(())
 }
+
+/// Steady incompressible schemes: second order where it is safe on a
+/// hex-dominant mesh with tetrahedra (limited gradients and corrected
+/// normal gradients for the non-orthogonal faces of the tet band).
+const FV_SCHEMES: &str = "\
+ddtSchemes
+{
+    default         steadyState;
+}
+
+gradSchemes
+{
+    default         Gauss linear;
+    limited         cellLimited Gauss linear 1;
+    grad(U)         $limited;
+    grad(k)         $limited;
+    grad(epsilon)   $limited;
+    grad(omega)     $limited;
+    grad(nuTilda)   $limited;
+}
+
+divSchemes
+{
+    default         none;
+    div(phi,U)      bounded Gauss linearUpwind grad(U);
+    turbulence      bounded Gauss upwind;
+    div(phi,k)      $turbulence;
+    div(phi,epsilon) $turbulence;
+    div(phi,omega)  $turbulence;
+    div(phi,nuTilda) $turbulence;
+    div(div(phi,U)) Gauss linear;
+    div((nuEff*dev2(T(grad(U))))) Gauss linear;
+}
+
+laplacianSchemes
+{
+    default         Gauss linear limited corrected 0.5;
+}
+
+interpolationSchemes
+{
+    default         linear;
+}
+
+snGradSchemes
+{
+    default         limited corrected 0.5;
+}
+
+wallDist
+{
+    method          meshWave;
+}";
+
+/// Solvers for the pressure-like fields (`p`, `Phi`) and the transported
+/// ones; `potentialFlow` for potentialFoam, `SIMPLE` for simpleFoam.
+const FV_SOLUTION: &str = "\
+solvers
+{
+    p
+    {
+        solver          GAMG;
+        smoother        GaussSeidel;
+        tolerance       1e-7;
+        relTol          0.01;
+    }
+
+    Phi
+    {
+        $p;
+        relTol          0;
+    }
+
+    \"(U|k|epsilon|omega|nuTilda)\"
+    {
+        solver          smoothSolver;
+        smoother        symGaussSeidel;
+        tolerance       1e-6;
+        relTol          0.1;
+    }
+}
+
+potentialFlow
+{
+    nNonOrthogonalCorrectors 3;
+}
+
+SIMPLE
+{
+    nNonOrthogonalCorrectors 1;
+    consistent      yes;
+
+    residualControl
+    {
+        p               1e-4;
+        U               1e-5;
+        \"(k|epsilon|omega|nuTilda)\" 1e-5;
+    }
+}
+
+PIMPLE
+{
+    nOuterCorrectors 1;
+}
+
+relaxationFactors
+{
+    equations
+    {
+        U               0.9;
+        \".*\"            0.7;
+    }
+}";

@@ -11,6 +11,7 @@ pub mod carve;
 pub mod castellated;
 pub mod classify;
 pub mod emit;
+pub mod estimate;
 pub mod morton;
 pub mod refine;
 pub mod tree;

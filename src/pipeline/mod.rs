@@ -2,18 +2,21 @@
 //!
 //! surface → regions → per region (layers, size field, octree, cavity,
 //! tetrahedra) → one `CellSoup` → zip → `PolyMesh` → quality → writers.
-//! Nothing is written until the whole mesh is built and checked, and the
-//! writers themselves write to a temporary folder renamed at the end, so an
-//! error never leaves a half-written case.
+//! The output folder is checked before any meshing; nothing is written
+//! until the whole mesh is built and checked, and then everything (mesh,
+//! system files, VTU, reports) is staged beside the target and swapped in
+//! at the end (`io::case_dir`), so an error or a kill never leaves a
+//! half-written case and only hexdom's own files are replaced.
 
 pub mod baffles;
+pub mod budget;
 pub mod memory;
 pub mod patches;
 pub mod region;
 pub mod surface_input;
 
 use crate::config::{Format, Layout, LoadedCase};
-use crate::io::{openfoam, vtu};
+use crate::io::{case_dir, openfoam, vtu};
 use crate::mesh::{builder, quality::QualityReport, zip, CellSoup, PolyMesh};
 use crate::surface::regions::{self, RegionSet};
 use crate::surface::Surface;
@@ -27,6 +30,8 @@ pub struct RunOptions {
     /// Overrides the case's `output.directory`.
     pub output_dir: Option<PathBuf>,
     pub quiet: bool,
+    /// Write into an existing folder that is not an OpenFOAM case.
+    pub force: bool,
 }
 
 /// One stage's figures for the report.
@@ -154,6 +159,9 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         .output_dir
         .clone()
         .unwrap_or_else(|| case.output.directory.clone());
+    // The output folder is checked before any work, so a refusal costs
+    // nothing and a stray staging folder of a killed run is cleaned.
+    let target = case_dir::OutputTarget::prepare(&out_dir, opts.force)?;
 
     let input = surface_input::assemble_surface(lc)?;
     let remesh = input.remesh;
@@ -281,7 +289,11 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         );
     }
 
-    write_outputs(lc, &out_dir, &mesh)?;
+    // Everything is staged beside the target and swapped in at the end:
+    // a run that fails or is killed before then leaves the target as it was.
+    let staging = target.stage()?;
+    write_outputs(lc, &staging, &mesh)?;
+    case_dir::debug_stall("writing");
     clock.done("writing", format!("{}", out_dir.display()));
 
     clock.progress.finish();
@@ -297,12 +309,13 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     let mut rr = crate::report::RunReport::from_summary(&summary);
     rr.total_seconds = clock.start.elapsed().as_secs_f64();
     rr.warnings = crate::report::warnings(&rr);
-    // The report files go into the finished case; a failure to draw the
+    // The report files are staged with the mesh; a failure to draw the
     // picture is a warning, not a failed mesh.
-    rr.write_json(&summary.case_dir.join("report.json"))?;
-    if let Err(e) = write_picture(&summary.mesh, &summary.case_dir.join("report.png")) {
+    if let Err(e) = write_picture(&summary.mesh, &staging.root().join("report.png")) {
         rr.warnings.push(format!("report.png not written: {e}"));
     }
+    rr.write_json(&staging.root().join("report.json"))?;
+    staging.commit()?;
     let mut text = rr.to_string();
     for w in &rr.warnings {
         text.push_str(&format!("\n{w}"));
@@ -524,8 +537,13 @@ fn drop_unused_points(soup: &mut CellSoup) {
     soup.points = points;
 }
 
-fn write_outputs(lc: &LoadedCase, dir: &std::path::Path, mesh: &PolyMesh) -> anyhow::Result<()> {
+fn write_outputs(
+    lc: &LoadedCase,
+    staging: &case_dir::Staging,
+    mesh: &PolyMesh,
+) -> anyhow::Result<()> {
     let out = &lc.case.output;
+    let root = staging.root();
     let opts = openfoam::WriteOptions {
         format: if out.binary {
             openfoam::Format::Binary
@@ -543,18 +561,16 @@ fn write_outputs(lc: &LoadedCase, dir: &std::path::Path, mesh: &PolyMesh) -> any
     };
     if out.formats.contains(&Format::Openfoam) {
         match out.layout {
-            Layout::Single => openfoam::write_case(dir, mesh, &opts)?,
+            Layout::Single => openfoam::stage_case(root, staging.target(), mesh, &opts)?,
             Layout::Regions => {
                 let parts = crate::mesh::split::split_regions(mesh)?;
-                openfoam::write_case_regions(dir, &parts, &opts)?
+                openfoam::stage_case_regions(root, staging.target(), &parts, &opts)?
             }
         }
-    } else {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     if out.formats.contains(&Format::Vtu) {
         let arrays = vtu::standard_cell_arrays(mesh);
-        vtu::write_vtu(&dir.join("mesh.vtu"), mesh, &arrays, vtu::Encoding::Base64)?;
+        vtu::write_vtu(&root.join("mesh.vtu"), mesh, &arrays, vtu::Encoding::Base64)?;
     }
     Ok(())
 }

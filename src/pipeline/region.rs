@@ -301,6 +301,7 @@ pub fn mesh_region(
         Some(b) => RootGrid::fit_box(b, max_size)?,
         None => RootGrid::cube_around(region_box, 0.05)?,
     };
+    super::budget::check_octree(lc, &target.name, grid, &field, &sizes, 20)?;
     let tree = octree::build(grid, &field, 20);
     let class = octree::classify(
         &tree,

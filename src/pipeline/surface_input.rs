@@ -148,6 +148,7 @@ fn remesh_patches(lc: &LoadedCase, out: &mut SurfaceInput) -> anyhow::Result<()>
     if targets.iter().all(Option::is_none) {
         return Ok(());
     }
+    super::budget::check_remesh(lc, &out.surface, &targets)?;
     let params = remesh::RemeshParams {
         target_size_per_patch: targets,
         feature_angle_deg: 30.0,

@@ -15,6 +15,7 @@ pub fn mesh_case(text: &str, dir: &Path) -> Summary {
     let opts = RunOptions {
         output_dir: Some(dir.join("case")),
         quiet: true,
+        ..Default::default()
     };
     pipeline::run(&lc, &opts).unwrap_or_else(|e| panic!("meshing failed: {e:#}"))
 }
