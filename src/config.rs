@@ -592,6 +592,29 @@ impl Case {
                 }
             }
         }
+        let name_ok = |key: String, name: &str| {
+            if valid_name(name) {
+                Ok(())
+            } else {
+                Err(bad(key, format!("`{name}` is not a valid name: {NAME_RULE}")))
+            }
+        };
+        for (i, g) in self.geometry.iter().enumerate() {
+            if let Some(p) = &g.patch {
+                name_ok(format!("geometry[{i}].patch"), p)?;
+            }
+        }
+        for name in self.patches.keys() {
+            name_ok(format!("patches.{name}"), name)?;
+        }
+        if let Some(d) = &self.domain {
+            for (side, p) in &d.sides {
+                name_ok(format!("domain.sides.{side}.name"), &p.name)?;
+            }
+            if let Some(p) = &d.default {
+                name_ok("domain.default.name".into(), &p.name)?;
+            }
+        }
         if let Some(d) = &self.domain {
             check_box(&bad, "domain.max", d.min, d.max)?;
             for side in d.sides.keys() {
@@ -640,7 +663,7 @@ impl Case {
             if !valid_name(&r.name) {
                 return Err(bad(
                     format!("regions[{i}].name"),
-                    "use letters, digits and _ only".into(),
+                    format!("`{}` is not a valid name: {NAME_RULE}", r.name),
                 ));
             }
         }
@@ -697,9 +720,38 @@ fn check_box(
     Ok(())
 }
 
-/// OpenFOAM-safe names: letters, digits, underscore.
+/// The one rule for every name hexdom writes into OpenFOAM's files (patch,
+/// domain side, region and zone names, whatever their source): ASCII
+/// letters, digits and `_`, not starting with a digit (OpenFOAM would read
+/// a leading digit as a number).
 pub fn valid_name(s: &str) -> bool {
-    !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+    s.chars().next().is_some_and(|c| !c.is_ascii_digit())
+        && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+/// What [`valid_name`] allows, for error messages.
+pub const NAME_RULE: &str = "use ASCII letters, digits and _ only, not starting with a digit (no spaces, quotes, `;`, braces or accented letters), so that OpenFOAM can read it";
+
+/// A name from a surface file (an STL solid, an OBJ group) made valid by
+/// [`valid_name`]'s rule: every other character becomes `_`, a leading
+/// digit gets a `_` before it, an empty name becomes `patch`.
+pub fn clean_name(name: &str) -> String {
+    let mut s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if s.is_empty() {
+        s = "patch".into();
+    } else if s.starts_with(|c: char| c.is_ascii_digit()) {
+        s.insert(0, '_');
+    }
+    s
 }
 
 #[cfg(test)]

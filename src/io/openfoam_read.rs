@@ -23,7 +23,12 @@ pub fn read_polymesh_region(case_dir: &Path, region: &str) -> Result<PolyMesh, I
 pub fn read_polymesh_dir(dir: &Path) -> Result<PolyMesh, IoError> {
     let points = {
         let mut f = FoamFile::open(&dir.join("points"))?;
-        let n = f.lex.count()?;
+        // A point takes at least `(0 0 0)` in ascii, three scalars in binary.
+        let n = if f.binary {
+            f.lex.count_within(3 * f.scalar_bytes, "points")?
+        } else {
+            f.lex.count_within(7, "points")?
+        };
         let mut pts = Vec::with_capacity(n);
         if f.binary {
             let r = f.lex.raw_list(n * 3 * f.scalar_bytes)?;
@@ -52,17 +57,21 @@ pub fn read_polymesh_dir(dir: &Path) -> Result<PolyMesh, IoError> {
     let (face_offsets, face_verts) = {
         let mut f = FoamFile::open(&dir.join("faces"))?;
         if f.class == "faceCompactList" {
-            let offsets = f.labels()?;
-            let verts = f.labels()?;
+            let offsets = f.labels(usize::MAX)?;
+            let verts = f.labels(usize::MAX)?;
+            if offsets.first().is_some_and(|&o| o != 0) {
+                return Err(f.lex.error("the first face offset is not 0"));
+            }
             (offsets, verts)
         } else {
-            let n = f.lex.count()?;
+            // A face takes at least `3(0 0 0)`; a vertex label two bytes.
+            let n = f.lex.count_within(8, "faces")?;
             let mut offsets = Vec::with_capacity(n + 1);
-            let mut verts = Vec::with_capacity(4 * n);
+            let mut verts = Vec::with_capacity(3 * n);
             offsets.push(0u32);
             f.lex.expect(b'(')?;
             for _ in 0..n {
-                let k = f.lex.count()?;
+                let k = f.lex.count_within(2, "face vertices")?;
                 f.lex.expect(b'(')?;
                 for _ in 0..k {
                     verts.push(f.lex.label()?);
@@ -74,9 +83,11 @@ pub fn read_polymesh_dir(dir: &Path) -> Result<PolyMesh, IoError> {
             (offsets, verts)
         }
     };
-    let owner = FoamFile::open(&dir.join("owner"))?.labels()?;
-    let neighbour = FoamFile::open(&dir.join("neighbour"))?.labels()?;
     let n_faces = face_offsets.len().saturating_sub(1);
+    // Owner and neighbour lists are no longer than the face list (a
+    // uniform `N{v}` list costs nothing in the file but N in memory).
+    let owner = FoamFile::open(&dir.join("owner"))?.labels(n_faces)?;
+    let neighbour = FoamFile::open(&dir.join("neighbour"))?.labels(n_faces)?;
     let err = |file: &str, msg: String| IoError::Parse {
         path: dir.join(file),
         msg,
@@ -110,13 +121,32 @@ pub fn read_polymesh_dir(dir: &Path) -> Result<PolyMesh, IoError> {
         .map(|&c| c as usize + 1)
         .max()
         .unwrap_or(0);
+    // Every cell has at least four faces, each face one owner and at most
+    // one neighbour: a larger cell label is a corrupt file, not a mesh.
+    let most = (owner.len() + neighbour.len()) / 4;
+    if n_cells > most {
+        let file = if owner.iter().any(|&c| c as usize + 1 == n_cells) {
+            "owner"
+        } else {
+            "neighbour"
+        };
+        return Err(err(
+            file,
+            format!(
+                "cell label {} is out of range: {n_faces} faces ({} internal) bound at most {most} cells",
+                n_cells - 1,
+                neighbour.len()
+            ),
+        ));
+    }
 
     let patches = read_boundary(&dir.join("boundary"))?;
-    let cell_zones = read_zones(&dir.join("cellZones"), "cellLabels")?
+    check_patch_ranges(&dir.join("boundary"), &patches, neighbour.len(), n_faces)?;
+    let cell_zones = read_zones(&dir.join("cellZones"), "cellLabels", n_cells)?
         .into_iter()
         .map(|(name, cells, _)| CellZone { name, cells })
         .collect();
-    let face_zones = read_zones(&dir.join("faceZones"), "faceLabels")?
+    let face_zones = read_zones(&dir.join("faceZones"), "faceLabels", n_faces)?
         .into_iter()
         .map(|(name, faces, flip)| {
             let flip = flip.unwrap_or_else(|| vec![false; faces.len()]);
@@ -146,9 +176,57 @@ fn raw_scalars(raw: &[u8], width: usize) -> impl Iterator<Item = f64> + '_ {
     })
 }
 
+/// The patches must follow the internal faces in order, each starting where
+/// the one before ends, the last ending at the last face (OpenFOAM's own
+/// layout; checkMesh crashes on a `boundary` that claims more faces).
+fn check_patch_ranges(
+    path: &Path,
+    patches: &[Patch],
+    n_internal: usize,
+    n_faces: usize,
+) -> Result<(), IoError> {
+    let err = |msg: String| IoError::Parse {
+        path: path.to_path_buf(),
+        msg,
+    };
+    let mut next = n_internal;
+    for p in patches {
+        if p.start != next {
+            return Err(err(format!(
+                "patch {}: startFace {} should be {next} (where the {} before it end)",
+                p.name,
+                p.start,
+                if next == n_internal {
+                    "internal faces"
+                } else {
+                    "patches"
+                }
+            )));
+        }
+        next = p
+            .start
+            .checked_add(p.size)
+            .filter(|&e| e <= n_faces)
+            .ok_or_else(|| {
+                err(format!(
+                    "patch {}: startFace {} + nFaces {} runs past the {n_faces} faces the mesh has",
+                    p.name, p.start, p.size
+                ))
+            })?;
+    }
+    if next != n_faces {
+        return Err(err(format!(
+            "the patches cover faces {n_internal}..{next}, but the mesh has {n_faces} faces ({} boundary faces in no patch)",
+            n_faces - next
+        )));
+    }
+    Ok(())
+}
+
 fn read_boundary(path: &Path) -> Result<Vec<Patch>, IoError> {
     let mut f = FoamFile::open(path)?;
-    let n = f.lex.count()?;
+    // A patch entry takes at least `a{}` in the file.
+    let n = f.lex.count_within(3, "patches")?;
     f.lex.expect(b'(')?;
     let mut patches = Vec::with_capacity(n);
     for _ in 0..n {
@@ -204,19 +282,20 @@ fn read_boundary(path: &Path) -> Result<Vec<Patch>, IoError> {
 type Zone = (String, Vec<u32>, Option<Vec<bool>>);
 
 /// Reads a cellZones or faceZones file; a missing file means no zones.
-fn read_zones(path: &Path, labels_key: &str) -> Result<Vec<Zone>, IoError> {
+/// Labels must be below `n_items` (cells or faces).
+fn read_zones(path: &Path, labels_key: &str, n_items: usize) -> Result<Vec<Zone>, IoError> {
     if !path.exists() {
         return Ok(Vec::new());
     }
     let mut f = FoamFile::open(path)?;
-    let n = f.lex.count()?;
+    let n = f.lex.count_within(3, "zones")?;
     f.lex.expect(b'(')?;
     let mut zones = Vec::with_capacity(n);
     for _ in 0..n {
         let name = f.lex.word()?;
         f.lex.expect(b'{')?;
         let mut labels = Vec::new();
-        let mut flip = None;
+        let mut flip: Option<Vec<bool>> = None;
         loop {
             if f.lex.peek() == Some(b'}') {
                 f.lex.expect(b'}')?;
@@ -228,8 +307,20 @@ fn read_zones(path: &Path, labels_key: &str) -> Result<Vec<Zone>, IoError> {
                     f.lex.word()?; // List<label> / List<bool>
                 }
                 let w = if key == "flipMap" { 1 } else { f.label_bytes };
-                let v = f.labels_of_width(w)?;
+                let v = f.labels_of_width(w, n_items)?;
                 f.lex.expect(b';')?;
+                if key != "flipMap" {
+                    if let Some(&bad) = v.iter().find(|&&x| x as usize >= n_items) {
+                        return Err(f.lex.error(&format!(
+                            "zone {name}: label {bad} out of range ({n_items} {})",
+                            if labels_key == "cellLabels" {
+                                "cells"
+                            } else {
+                                "faces"
+                            }
+                        )));
+                    }
+                }
                 if key == "flipMap" {
                     flip = Some(v.into_iter().map(|x| x != 0).collect());
                 } else {
@@ -238,6 +329,13 @@ fn read_zones(path: &Path, labels_key: &str) -> Result<Vec<Zone>, IoError> {
             } else {
                 f.lex.skip_entry()?;
             }
+        }
+        if flip.as_ref().is_some_and(|f| f.len() != labels.len()) {
+            return Err(f.lex.error(&format!(
+                "zone {name}: flipMap has {} entries for {} faces",
+                flip.map_or(0, |f| f.len()),
+                labels.len()
+            )));
         }
         zones.push((name, labels, flip));
     }
@@ -295,15 +393,22 @@ impl FoamFile {
         })
     }
 
-    /// Reads a label list: ascii `N(...)`, uniform `N{v}`, or binary.
-    fn labels(&mut self) -> Result<Vec<u32>, IoError> {
-        self.labels_of_width(self.label_bytes)
+    /// Reads a label list: ascii `N(...)`, uniform `N{v}`, or binary; a
+    /// uniform list may hold at most `max` items (lists written out in full
+    /// are bounded by the file's size).
+    fn labels(&mut self, max: usize) -> Result<Vec<u32>, IoError> {
+        self.labels_of_width(self.label_bytes, max)
     }
 
     /// [`Self::labels`] with binary items `w` bytes wide (1 for bools).
-    fn labels_of_width(&mut self, w: usize) -> Result<Vec<u32>, IoError> {
+    fn labels_of_width(&mut self, w: usize, max: usize) -> Result<Vec<u32>, IoError> {
         let n = self.lex.count()?;
         if self.lex.peek() == Some(b'{') {
+            if n > max {
+                return Err(self.lex.error(&format!(
+                    "uniform list of {n} items, but at most {max} are possible here"
+                )));
+            }
             self.lex.expect(b'{')?;
             let v = self.lex.label()?;
             self.lex.expect(b'}')?;
@@ -319,7 +424,10 @@ impl FoamFile {
                 }
                 return Ok(Vec::new());
             }
-            let r = self.lex.raw_list(n * w)?;
+            let bytes = n
+                .checked_mul(w)
+                .ok_or_else(|| self.lex.error(&format!("list of {n} items is too long")))?;
+            let r = self.lex.raw_list(bytes)?;
             let mut out = Vec::with_capacity(n);
             for c in self.lex.buf[r].chunks_exact(w) {
                 let v = match w {
@@ -334,6 +442,7 @@ impl FoamFile {
             }
             Ok(out)
         } else {
+            self.lex.check_room(n, 2, "labels")?;
             self.lex.expect(b'(')?;
             let mut out = Vec::with_capacity(n);
             for _ in 0..n {
@@ -459,11 +568,30 @@ impl Lexer {
         Ok(self.label()? as usize)
     }
 
+    /// A list's count, refused when the rest of the file cannot hold that
+    /// many items of at least `min_bytes` each (so a corrupt count never
+    /// turns into a huge allocation).
+    fn count_within(&mut self, min_bytes: usize, what: &str) -> Result<usize, IoError> {
+        let n = self.count()?;
+        self.check_room(n, min_bytes, what)?;
+        Ok(n)
+    }
+
+    fn check_room(&self, n: usize, min_bytes: usize, what: &str) -> Result<(), IoError> {
+        let left = self.buf.len().saturating_sub(self.pos);
+        if n.checked_mul(min_bytes).is_none_or(|b| b > left) {
+            return Err(self.error(&format!(
+                "a list of {n} {what} cannot fit in the {left} bytes left in the file (a wrong count?)"
+            )));
+        }
+        Ok(())
+    }
+
     /// After a binary list's count: `(` then `n` raw bytes then `)`.
     fn raw_list(&mut self, n: usize) -> Result<std::ops::Range<usize>, IoError> {
         self.expect(b'(')?;
         let start = self.pos;
-        if start + n >= self.buf.len() || self.buf[start + n] != b')' {
+        if n >= self.buf.len().saturating_sub(start) || self.buf[start + n] != b')' {
             return Err(self.error(&format!("binary list of {n} bytes is truncated")));
         }
         self.pos = start + n + 1;

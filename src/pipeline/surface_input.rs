@@ -186,23 +186,14 @@ fn append(acc: &mut Surface, s: &Surface) {
     acc.patch.extend(s.patch.iter().map(|&p| map[p as usize]));
 }
 
-/// OpenFOAM patch names: letters, digits and `_`; anything else becomes `_`.
+/// OpenFOAM patch names by the one rule of [`crate::config::valid_name`]
+/// (cleaned by [`crate::config::clean_name`]), with a warning when changed.
 fn sanitize(name: &str) -> String {
-    let s: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    if s.is_empty() {
-        "patch".into()
-    } else {
-        s
+    let s = crate::config::clean_name(name);
+    if s != name {
+        tracing::warn!("patch name `{name}` from a surface file is written as `{s}` ({})", crate::config::NAME_RULE);
     }
+    s
 }
 
 /// Every `[patches.NAME]` must name a surface patch or a domain side.

@@ -62,6 +62,16 @@ pub enum SurfaceError {
         at: Location,
     },
     #[error(
+        "{file}: binary STL with more data than its header says: the header declares {declared} triangles ({expected} bytes) but the file has {actual} bytes, room for {whole} more whole triangles that would be left unread (a hole in the surface); fix the count in bytes 80-83 (or re-export the file)"
+    )]
+    ExtraBinary {
+        file: String,
+        declared: u64,
+        expected: u64,
+        actual: u64,
+        whole: u64,
+    },
+    #[error(
         "{file}: not an STL file: {actual} bytes is too short for a binary STL (84-byte header) and it does not start with \"solid\""
     )]
     NotStl { file: String, actual: u64 },

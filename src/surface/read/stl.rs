@@ -327,8 +327,19 @@ fn read_binary(data: &[u8], file: &str, stem: &str) -> Result<Surface, SurfaceEr
             },
         });
     }
-    // Trailing bytes past the declared triangles are ignored: some
-    // exporters pad the file.
+    // Some exporters pad the file with a few bytes, which are ignored; a
+    // whole triangle record or more past the declared count is data the
+    // count leaves out, and reading on would leave a hole.
+    let extra = actual - expected;
+    if extra >= 50 {
+        return Err(SurfaceError::ExtraBinary {
+            file: file.to_string(),
+            declared: n,
+            expected,
+            actual,
+            whole: extra / 50,
+        });
+    }
     let n = n as usize;
     let mut surface = Surface {
         points: Vec::with_capacity(3 * n),
