@@ -596,7 +596,10 @@ impl Case {
             if valid_name(name) {
                 Ok(())
             } else {
-                Err(bad(key, format!("`{name}` is not a valid name: {NAME_RULE}")))
+                Err(bad(
+                    key,
+                    format!("`{name}` is not a valid name: {NAME_RULE}"),
+                ))
             }
         };
         for (i, g) in self.geometry.iter().enumerate() {
@@ -687,10 +690,7 @@ impl Case {
             positive("octree.carve_distance".into(), c)?;
         }
         if self.octree.max_cells == Some(0) {
-            return Err(bad(
-                "octree.max_cells".into(),
-                "must be at least 1".into(),
-            ));
+            return Err(bad("octree.max_cells".into(), "must be at least 1".into()));
         }
         if self.output.formats.is_empty() {
             return Err(bad(

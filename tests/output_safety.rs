@@ -122,7 +122,12 @@ fn meshing_into_an_openfoam_case_keeps_the_users_files() {
     }
     write(&out.join("constant/polyMesh/points"), "an old mesh");
     write(&out.join("constant/polyMesh/sets/old"), "an old set");
-    let (code, text) = run(hexdom().arg("-q").arg("mesh").arg(&case_file).arg("-o").arg(&out));
+    let (code, text) = run(hexdom()
+        .arg("-q")
+        .arg("mesh")
+        .arg(&case_file)
+        .arg("-o")
+        .arg(&out));
     assert_eq!(code, 0, "{text}");
     for (f, t) in user {
         assert_eq!(fs::read_to_string(out.join(f)).unwrap(), t, "{f} changed");
@@ -195,9 +200,10 @@ fn meshing_into_the_current_folder_never_deletes_the_case_file() {
     assert!(out.contains("not an OpenFOAM case"), "{out}");
     assert_eq!(names(&here), vec!["case.toml", "wing.stl.txt"]);
 
-    let (code, out) = run(hexdom()
-        .current_dir(&here)
-        .args(["-q", "mesh", "case.toml", "-o", ".", "--force"]));
+    let (code, out) =
+        run(hexdom()
+            .current_dir(&here)
+            .args(["-q", "mesh", "case.toml", "-o", ".", "--force"]));
     assert_eq!(code, 0, "{out}");
     assert_eq!(fs::read_to_string(here.join("case.toml")).unwrap(), text);
     assert_eq!(
@@ -263,9 +269,17 @@ fn a_run_killed_while_writing_leaves_the_earlier_case_and_is_cleaned_next_time()
     let first = d.path().join("first.toml");
     write(&first, &sphere_case(0.25, ""));
     let second = d.path().join("second.toml");
-    write(&second, &sphere_case(0.2, "[output]\nformats = [\"openfoam\", \"vtu\"]\n"));
+    write(
+        &second,
+        &sphere_case(0.2, "[output]\nformats = [\"openfoam\", \"vtu\"]\n"),
+    );
     let out = d.path().join("case");
-    let (code, text) = run(hexdom().arg("-q").arg("mesh").arg(&first).arg("-o").arg(&out));
+    let (code, text) = run(hexdom()
+        .arg("-q")
+        .arg("mesh")
+        .arg(&first)
+        .arg("-o")
+        .arg(&out));
     assert_eq!(code, 0, "{text}");
     let before: Vec<(String, Vec<u8>)> = [
         "constant/polyMesh/points",
@@ -313,7 +327,12 @@ fn a_run_killed_while_swapping_in_is_finished_by_the_next_run() {
     let second = d.path().join("second.toml");
     write(&second, &sphere_case(0.2, ""));
     let out = d.path().join("case");
-    let (code, text) = run(hexdom().arg("-q").arg("mesh").arg(&first).arg("-o").arg(&out));
+    let (code, text) = run(hexdom()
+        .arg("-q")
+        .arg("mesh")
+        .arg(&first)
+        .arg("-o")
+        .arg(&out));
     assert_eq!(code, 0, "{text}");
     write(&out.join("0/U"), "user U");
 
@@ -327,7 +346,10 @@ fn a_run_killed_while_swapping_in_is_finished_by_the_next_run() {
     write(&bad, &sphere_case(0.2, "[octree]\nmax_cells = 10\n"));
     let (code, text) = run(hexdom().arg("mesh").arg(&bad).arg("-o").arg(&out));
     assert_eq!(code, 1, "{text}");
-    assert!(text.contains("finishing the output of an interrupted run"), "{text}");
+    assert!(
+        text.contains("finishing the output of an interrupted run"),
+        "{text}"
+    );
     assert!(staging_dirs(d.path()).is_empty(), "{:?}", names(d.path()));
     assert_eq!(fs::read_to_string(out.join("0/U")).unwrap(), "user U");
     // The finished case is the second run's whole mesh: it reads back and
@@ -337,11 +359,20 @@ fn a_run_killed_while_swapping_in_is_finished_by_the_next_run() {
     assert!(text.contains("Mesh OK"), "{text}");
     // It is the second run's mesh, as a run of it into a fresh folder writes.
     let fresh = d.path().join("fresh");
-    let (code, text) = run(hexdom().arg("-q").arg("mesh").arg(&second).arg("-o").arg(&fresh));
+    let (code, text) = run(hexdom()
+        .arg("-q")
+        .arg("mesh")
+        .arg(&second)
+        .arg("-o")
+        .arg(&fresh));
     assert_eq!(code, 0, "{text}");
     for f in ["points", "faces", "owner", "neighbour", "boundary"] {
         let f = format!("constant/polyMesh/{f}");
-        assert_eq!(fs::read(out.join(&f)).unwrap(), fs::read(fresh.join(&f)).unwrap(), "{f}");
+        assert_eq!(
+            fs::read(out.join(&f)).unwrap(),
+            fs::read(fresh.join(&f)).unwrap(),
+            "{f}"
+        );
     }
 }
 
@@ -351,7 +382,12 @@ fn potential_foam_runs_on_the_written_case_unchanged() {
     let case_file = d.path().join("case.toml");
     write(&case_file, &sphere_case(0.2, ""));
     let out = d.path().join("sphere");
-    let (code, text) = run(hexdom().arg("-q").arg("mesh").arg(&case_file).arg("-o").arg(&out));
+    let (code, text) = run(hexdom()
+        .arg("-q")
+        .arg("mesh")
+        .arg(&case_file)
+        .arg("-o")
+        .arg(&out));
     assert_eq!(code, 0, "{text}");
     write(
         &out.join("0/U"),
@@ -381,8 +417,7 @@ fn potential_foam_runs_on_the_written_case_unchanged() {
     // The last solve of the potential reaches the solver's tolerance.
     let last_phi = log
         .lines()
-        .filter(|l| l.contains("Solving for Phi"))
-        .next_back()
+        .rfind(|l| l.contains("Solving for Phi"))
         .expect("Phi was solved");
     let final_res: f64 = last_phi
         .split("Final residual = ")
@@ -471,7 +506,10 @@ fn cell_counts_the_machine_cannot_hold_stop_the_run_at_once() {
             .arg(&out)
             .args(&args));
         assert_eq!(code, 1, "{driver}: {msg}");
-        assert!(msg.contains("the octree of region `fluid` would have about"), "{msg}");
+        assert!(
+            msg.contains("the octree of region `fluid` would have about"),
+            "{msg}"
+        );
         assert!(msg.contains(driver), "{msg}");
         assert!(t.elapsed().as_secs_f64() < 20.0, "not at once: {msg}");
         assert!(!out.exists());
@@ -484,7 +522,12 @@ fn box_mesh(dir: &Path) -> PathBuf {
     let case_file = dir.join("box.toml");
     write(&case_file, &box_case());
     let out = dir.join("case");
-    let (code, text) = run(hexdom().arg("-q").arg("mesh").arg(&case_file).arg("-o").arg(&out));
+    let (code, text) = run(hexdom()
+        .arg("-q")
+        .arg("mesh")
+        .arg(&case_file)
+        .arg("-o")
+        .arg(&out));
     assert_eq!(code, 0, "{text}");
     out
 }
@@ -503,7 +546,11 @@ fn check_refuses_a_boundary_claiming_more_faces_than_there_are() {
         .and_then(|s| s.trim().split(';').next())
         .and_then(|s| s.trim().parse().ok())
         .unwrap();
-    let bad = b.replacen(&format!("nFaces          {n};"), &format!("nFaces          {};", n + 1000), 1);
+    let bad = b.replacen(
+        &format!("nFaces          {n};"),
+        &format!("nFaces          {};", n + 1000),
+        1,
+    );
     assert_ne!(bad, b);
     fs::write(&path, &bad).unwrap();
     let (code, text) = run(hexdom().arg("check").arg(&case));
@@ -511,7 +558,11 @@ fn check_refuses_a_boundary_claiming_more_faces_than_there_are() {
     assert!(text.contains("patch walls"), "{text}");
     assert!(text.contains("runs past"), "{text}");
     assert!(!text.contains("Mesh OK"), "{text}");
-    assert_eq!(fs::read_to_string(&path).unwrap(), bad, "check changed the file");
+    assert_eq!(
+        fs::read_to_string(&path).unwrap(),
+        bad,
+        "check changed the file"
+    );
 }
 
 #[test]
@@ -524,7 +575,10 @@ fn check_refuses_huge_counts_and_labels_without_allocating_them() {
     let count_line = |text: &str| -> String {
         // The list's count is the first line that is a bare number after the header.
         let body = text.split("* //").nth(1).unwrap();
-        body.lines().find(|l| l.trim().parse::<u64>().is_ok()).unwrap().to_string()
+        body.lines()
+            .find(|l| l.trim().parse::<u64>().is_ok())
+            .unwrap()
+            .to_string()
     };
     let n_faces = count_line(&faces);
     let first_owner = owner
@@ -586,7 +640,12 @@ fn check_refuses_huge_counts_and_labels_without_allocating_them() {
 /// A binary STL of the unit tetrahedron's four triangles, with `declared`
 /// in the header's count.
 fn tetra_stl(declared: u32) -> Vec<u8> {
-    let p = [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let p = [
+        [0.0f32, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+    ];
     let tris = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
     let mut d = vec![0u8; 80];
     d.extend_from_slice(&declared.to_le_bytes());

@@ -29,7 +29,13 @@ const MARKER_TAG: &str = "hexdom staging folder";
 /// Inside a staging folder being swapped in: the target's old entries.
 const OLD: &str = ".hexdom-old";
 /// Top-level names of a folder that only hexdom wrote into.
-const OWN_TOP: &[&str] = &["constant", "system", "mesh.vtu", "report.json", "report.png"];
+const OWN_TOP: &[&str] = &[
+    "constant",
+    "system",
+    "mesh.vtu",
+    "report.json",
+    "report.png",
+];
 
 /// A checked output folder: absolute path, not yet written.
 #[derive(Clone, Debug)]

@@ -123,7 +123,9 @@ pub fn stage_case_regions(
         let names: Vec<&str> = list.iter().map(|s| s.as_str()).collect();
         let _ = writeln!(s, "    {kind:<8} ({})", names.join(" "));
     }
-    s.push_str(");\n\n// ************************************************************************* //\n");
+    s.push_str(
+        ");\n\n// ************************************************************************* //\n",
+    );
     write_file(&root.join("constant/regionProperties"), s.as_bytes())?;
     write_foam_file(root, target)
 }

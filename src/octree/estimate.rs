@@ -70,7 +70,10 @@ pub fn estimate_leaves(
                 .map(|(a, l)| {
                     let b = tree.cube_box(a, tree.level_units(l));
                     let c = b.center();
-                    (c, uniform_leaves(b.size().max_element(), field.size_at(c), deepest - l))
+                    (
+                        c,
+                        uniform_leaves(b.size().max_element(), field.size_at(c), deepest - l),
+                    )
                 })
                 .collect();
             return out;
@@ -96,9 +99,7 @@ fn sample_roots(grid: RootGrid, field: &SizeField, max_level: u8, budget: usize)
     let (cx, cy, cz) = (count(d[0]), count(d[1]), count(d[2]));
     let pending = (0..cz)
         .into_par_iter()
-        .flat_map_iter(|k| {
-            (0..cy).flat_map(move |j| (0..cx).map(move |i| [i, j, k]))
-        })
+        .flat_map_iter(|k| (0..cy).flat_map(move |j| (0..cx).map(move |i| [i, j, k])))
         .map(|ijk| {
             // The block of roots this sample stands for (cut at the grid's end).
             let mut w = 1.0;
@@ -136,7 +137,7 @@ fn children(tree: &Octree, a: [u32; 3], l: u8) -> impl Iterator<Item = ([u32; 3]
 /// Leaves of a cube of edge `edge` refined to a uniform size `size`, at
 /// most `levels` levels down: halved until the edge is at most the size.
 fn uniform_leaves(edge: f64, size: f64, levels: u8) -> f64 {
-    if !(size > 0.0) || edge <= size {
+    if size.is_nan() || size <= 0.0 || edge <= size {
         return 1.0;
     }
     let k = ((edge / size).log2().ceil() as i32).clamp(0, levels as i32);

@@ -16,7 +16,13 @@ use rayon::prelude::*;
 const PAR_LEVELS: u8 = 3;
 
 /// True when the cube at unit anchor `a` and level `l` must be split.
-pub(super) fn needs_split(tree: &Octree, field: &SizeField, max_level: u8, a: [u32; 3], l: u8) -> bool {
+pub(super) fn needs_split(
+    tree: &Octree,
+    field: &SizeField,
+    max_level: u8,
+    a: [u32; 3],
+    l: u8,
+) -> bool {
     if l >= max_level.min(tree.depth) {
         return false;
     }

@@ -191,7 +191,10 @@ fn append(acc: &mut Surface, s: &Surface) {
 fn sanitize(name: &str) -> String {
     let s = crate::config::clean_name(name);
     if s != name {
-        tracing::warn!("patch name `{name}` from a surface file is written as `{s}` ({})", crate::config::NAME_RULE);
+        tracing::warn!(
+            "patch name `{name}` from a surface file is written as `{s}` ({})",
+            crate::config::NAME_RULE
+        );
     }
     s
 }
