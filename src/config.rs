@@ -803,6 +803,27 @@ max_size = 0.4
     }
 
     #[test]
+    fn one_name_rule_for_config_and_surface_names() {
+        for bad in ["my inlet", "a;b", "a\"b", "{x}", "düse", "1st", ""] {
+            assert!(!valid_name(bad), "{bad}");
+            let c = clean_name(bad);
+            assert!(valid_name(&c), "{bad} -> {c}");
+        }
+        assert_eq!(clean_name("wing tip"), "wing_tip");
+        assert_eq!(clean_name("1st"), "_1st");
+        assert_eq!(clean_name("ok_Name2"), "ok_Name2");
+        let text = GOOD.replace("name = \"inlet\"", "name = \"in let\"");
+        let e = load(&text).unwrap_err().to_string();
+        assert!(
+            e.contains("domain.sides.xmin.name") && e.contains("letters, digits"),
+            "{e}"
+        );
+        let text = GOOD.replace("name = \"sides\"", "name = \"sides;\"");
+        let e = load(&text).unwrap_err().to_string();
+        assert!(e.contains("domain.default.name"), "{e}");
+    }
+
+    #[test]
     fn bad_values_name_the_key() {
         let text = GOOD.replace("growth = 1.2", "growth = 0.5");
         let e = load(&text).unwrap_err().to_string();

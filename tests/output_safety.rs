@@ -478,8 +478,8 @@ fn cell_counts_the_machine_cannot_hold_stop_the_run_at_once() {
         // max_size below the wall size: every cell is tiny.
         (
             sphere_case(0.25, "").replace("max_size = 0.5", "max_size = 0.0005"),
-            "sizing.max_size",
-            vec![],
+            "octree of region `fluid` would have about 2.16e11 cells, over the limit of 10000000 (from octree.max_cells (or --max-cells)); 100% of them come from sizing.max_size = 0.0005",
+            vec!["--max-cells", "10000000"],
         ),
         // A refinement box asking for about 6e13 cells.
         (
@@ -487,11 +487,21 @@ fn cell_counts_the_machine_cannot_hold_stop_the_run_at_once() {
                 0.25,
                 "[[refinement]]\nshape = \"box\"\nmin = [-1.0, -1.0, -1.0]\nmax = [1.0, 1.0, 1.0]\nsize = 0.00005\n",
             ),
-            "refinement[0]",
+            "of them come from refinement[0] (size 0.00005 over its box",
+            vec![],
+        ),
+        // A built-in shape at a triangle size of 1e-5: about 1e10 triangles.
+        (
+            sphere_case(0.25, "").replace("size = 0.25", "size = 0.00001"),
+            "geometry[0]: the Sphere (area 3.1416) at triangle size 0.00001 would have about",
             vec![],
         ),
         // A sane case over a limit given on the command line.
-        (sphere_case(0.25, ""), "--max-cells", vec!["--max-cells", "100"]),
+        (
+            sphere_case(0.25, ""),
+            "over the limit of 100 (from octree.max_cells (or --max-cells))",
+            vec!["--max-cells", "100"],
+        ),
     ];
     for (text, driver, args) in cases {
         let d = tempfile::tempdir().unwrap();
@@ -506,10 +516,8 @@ fn cell_counts_the_machine_cannot_hold_stop_the_run_at_once() {
             .arg(&out)
             .args(&args));
         assert_eq!(code, 1, "{driver}: {msg}");
-        assert!(
-            msg.contains("the octree of region `fluid` would have about"),
-            "{msg}"
-        );
+        assert!(msg.contains("would have about"), "{msg}");
+        assert!(msg.contains("over the limit"), "{msg}");
         assert!(msg.contains(driver), "{msg}");
         assert!(t.elapsed().as_secs_f64() < 20.0, "not at once: {msg}");
         assert!(!out.exists());

@@ -1,6 +1,7 @@
 //! The cell budget: before the octree is refined (and the surface
-//! remeshed), the counts they would make are estimated from the size field
-//! and checked against a limit, so a setting that asks for 10¹³ cells stops
+//! remeshed, and a built-in shape triangulated), the counts they would make
+//! are estimated from the size field (or the shape's area) and checked
+//! against a limit, so a setting that asks for 10¹³ cells stops
 //! the run at once with the estimate and the setting that drives it,
 //! instead of growing until the allocator aborts.
 //!
@@ -8,7 +9,7 @@
 //! default it is what the machine's available memory holds at
 //! [`BYTES_PER_CELL`].
 
-use crate::config::LoadedCase;
+use crate::config::{GeometrySource, LoadedCase, ShapeKind};
 use crate::octree::estimate::{estimate_leaves, DEFAULT_BUDGET};
 use crate::octree::RootGrid;
 use crate::sizing::{SizeField, SizeSource};
@@ -198,5 +199,48 @@ pub fn check_remesh(
         100.0 * n / total,
         area[p],
         targets[p].unwrap_or(0.0)
+    )
+}
+
+/// Stops the run when built-in shape `geometry[i]` at triangle size `size`
+/// would have more triangles than the limit (its area over `√3/4 · size²`).
+pub fn check_shape(lc: &LoadedCase, i: usize, g: &GeometrySource, size: f64) -> anyhow::Result<()> {
+    use std::f64::consts::PI;
+    let Some(shape) = g.shape else {
+        return Ok(());
+    };
+    let v = |a: Option<[f64; 3]>| a.unwrap_or([0.0; 3]);
+    let area = match shape {
+        ShapeKind::Sphere => 4.0 * PI * g.radius.unwrap_or(0.0).powi(2),
+        ShapeKind::Ellipsoid => {
+            // Thomsen's approximation (within about 1%).
+            let [a, b, c] = v(g.semi_axes).map(f64::abs);
+            let p = 1.6075;
+            let m = ((a * b).powf(p) + (a * c).powf(p) + (b * c).powf(p)) / 3.0;
+            4.0 * PI * m.powf(1.0 / p)
+        }
+        ShapeKind::Box => {
+            let (lo, hi) = (v(g.min), v(g.max));
+            let [x, y, z] = [0, 1, 2].map(|k| (hi[k] - lo[k]).abs());
+            2.0 * (x * y + y * z + z * x)
+        }
+        ShapeKind::Cylinder => {
+            let (a, b) = (v(g.p0), v(g.p1));
+            let len = ((0..3).map(|k| (b[k] - a[k]).powi(2)).sum::<f64>()).sqrt();
+            let r = g.radius.unwrap_or(0.0);
+            2.0 * PI * r * (r + len)
+        }
+        // The model-scale hull (4.356 m long, 0.508 m across): about 6 m².
+        ShapeKind::Suboff => 6.0,
+    };
+    let n = area / (0.25 * 3f64.sqrt() * size * size);
+    let (max, why) = limit(lc);
+    if n <= max as f64 {
+        return Ok(());
+    }
+    bail!(
+        "{}: geometry[{i}]: the {shape:?} (area {area:.4}) at triangle size {size} would have about {n:.2e} triangles, over the limit of {max} (from {why}). \
+         Nothing was meshed; raise its size (geometry[{i}].size or its patch's size), or raise the limit with --max-cells if the machine can hold it",
+        lc.path.display()
     )
 }

@@ -105,6 +105,7 @@ fn source_surface(
         .with_context(|| {
             format!("{key}: the {shape:?} needs a triangle size: give `size`, or `size` in [patches.{patch}], or sizing.default_size")
         })?;
+    super::budget::check_shape(lc, i, g, size)?;
     let v = |a: Option<[f64; 3]>| DVec3::from_array(a.unwrap_or([0.0; 3]));
     let built = match shape {
         ShapeKind::Sphere => shapes::icosphere(v(g.center), g.radius.unwrap_or(0.0), size, &patch),
