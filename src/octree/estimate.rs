@@ -1,10 +1,10 @@
 //! How many leaves the refinement would make, found before it runs and
-//! without holding them: the refinement's own split test is applied level
-//! by level, counting the leaves it settles, until the next level would
-//! hold more than a budget of cubes; each cube still to split is then
-//! counted as if the field were uniform over each of its eight children
-//! (at the value at the child's centre). So a size field asking for 10¹³
-//! cells is found out in well under a second, and a case within budget is
+//! without holding them: the refinement's own split test is applied to a
+//! budget of cubes, always to the open cubes that could hold the most
+//! leaves (by the field's lower bound over them) first, counting the leaves
+//! it settles; each cube still open at the end is counted as if the field
+//! were uniform over it at its centre value. So a size field asking for
+//! 10¹³ cells is found out in well under a second, and a small case is
 //! counted exactly (before the 2:1 balance, which adds a few percent).
 
 use super::morton;
@@ -14,8 +14,9 @@ use crate::geom::DVec3;
 use crate::sizing::SizeField;
 use rayon::prelude::*;
 
-/// Cubes a level may hold before the count turns into an estimate.
-pub const DEFAULT_BUDGET: usize = 1 << 17;
+/// Cubes the split test is applied to before the count turns into an
+/// estimate.
+pub const DEFAULT_BUDGET: usize = 1 << 19;
 
 /// The outcome of [`estimate_leaves`].
 #[derive(Clone, Debug, Default)]
@@ -34,9 +35,43 @@ impl LeafEstimate {
     }
 }
 
+/// A cube still to split: where it is, and its leaves bounded above (the
+/// field's lower bound over it everywhere) and estimated (the field's
+/// value at its centre everywhere).
+#[derive(Clone, Copy, Debug)]
+struct Open {
+    a: [u32; 3],
+    l: u8,
+    upper: f64,
+    mid: f64,
+    centre: DVec3,
+}
+
+impl PartialEq for Open {
+    fn eq(&self, o: &Self) -> bool {
+        self.upper.total_cmp(&o.upper).is_eq()
+    }
+}
+impl Eq for Open {}
+impl PartialOrd for Open {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Open {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.upper.total_cmp(&o.upper)
+    }
+}
+
+/// Cubes split at once from the top of the queue (in parallel).
+const BATCH: usize = 512;
+
 /// Estimates the leaves [`super::refine::refine`] makes on the roots of
-/// `grid` for `field` down to `max_level`, visiting at most about
-/// `budget` cubes per level.
+/// `grid` for `field` down to `max_level`, applying its split test to at
+/// most about `budget` cubes: always splitting next the open cubes that
+/// could hold the most leaves, so the count is exact where it is cheap and
+/// the estimate is spent where the uncertainty is largest.
 pub fn estimate_leaves(
     grid: RootGrid,
     field: &SizeField,
@@ -44,47 +79,64 @@ pub fn estimate_leaves(
     budget: usize,
 ) -> LeafEstimate {
     let n_roots: f64 = grid.dims.iter().map(|&d| d as f64).product();
-    if n_roots > budget as f64 {
+    if n_roots > (budget as f64).max(MAX_HELD_ROOTS) {
         return sample_roots(grid, field, max_level, budget);
     }
     let tree = Octree::roots(grid);
     let deepest = max_level.min(tree.depth);
-    let mut frontier: Vec<([u32; 3], u8)> = tree
+    let mut out = LeafEstimate::default();
+    // Classifies cubes: settled leaves are counted, the others queued.
+    let open = |cubes: Vec<([u32; 3], u8)>| -> (u64, Vec<Open>) {
+        let v: Vec<Option<Open>> = cubes
+            .into_par_iter()
+            .map(|(a, l)| {
+                if !needs_split(&tree, field, max_level, a, l) {
+                    return None;
+                }
+                let b = tree.cube_box(a, tree.level_units(l));
+                let (c, h, r) = (b.center(), b.size().max_element(), 0.5 * b.diagonal());
+                let levels = deepest - l;
+                let upper = uniform_leaves(h, field.min_in_ball(c, r, h), levels).max(8.0);
+                let mid = uniform_leaves(h, field.size_at(c), levels).clamp(8.0, upper);
+                Some(Open {
+                    a,
+                    l,
+                    upper,
+                    mid,
+                    centre: c,
+                })
+            })
+            .collect();
+        let settled = v.iter().filter(|o| o.is_none()).count() as u64;
+        (settled, v.into_iter().flatten().collect())
+    };
+    let roots: Vec<([u32; 3], u8)> = tree
         .keys
         .iter()
         .zip(&tree.levels)
         .map(|(&k, &l)| (morton::decode(k), l))
         .collect();
-    let mut out = LeafEstimate::default();
-    while !frontier.is_empty() {
-        let split: Vec<([u32; 3], u8)> = frontier
-            .par_iter()
-            .copied()
-            .filter(|&(a, l)| needs_split(&tree, field, max_level, a, l))
-            .collect();
-        out.counted += (frontier.len() - split.len()) as u64;
-        if split.len().saturating_mul(8) > budget.max(8) {
-            out.pending = split
-                .par_iter()
-                .flat_map_iter(|&(a, l)| children(&tree, a, l))
-                .map(|(a, l)| {
-                    let b = tree.cube_box(a, tree.level_units(l));
-                    let c = b.center();
-                    (
-                        c,
-                        uniform_leaves(b.size().max_element(), field.size_at(c), deepest - l),
-                    )
-                })
-                .collect();
-            return out;
+    let mut visited = roots.len();
+    let (settled, first) = open(roots);
+    out.counted += settled;
+    let mut queue: std::collections::BinaryHeap<Open> = first.into();
+    while visited < budget && !queue.is_empty() {
+        let mut batch = Vec::with_capacity(8 * BATCH);
+        while batch.len() < 8 * BATCH {
+            let Some(o) = queue.pop() else { break };
+            batch.extend(children(&tree, o.a, o.l));
         }
-        frontier = split
-            .iter()
-            .flat_map(|&(a, l)| children(&tree, a, l))
-            .collect();
+        visited += batch.len();
+        let (settled, more) = open(batch);
+        out.counted += settled;
+        queue.extend(more);
     }
+    out.pending = queue.into_iter().map(|o| (o.centre, o.mid)).collect();
     out
 }
+
+/// Root grids with more roots than this are sampled, not held.
+const MAX_HELD_ROOTS: f64 = 4.0e6;
 
 /// A root grid too large to hold: every `stride`-th root per axis stands
 /// for the `stride³` around it, each counted as uniform at its centre.
@@ -184,6 +236,35 @@ mod tests {
         let est = estimate_leaves(grid, &field(h), 20, DEFAULT_BUDGET);
         let want = 8.0 * 4.0 * 4.0 / (h * h * h);
         assert!((est.total() / want - 1.0).abs() < 1e-9, "{}", est.total());
+    }
+
+    #[test]
+    fn a_graded_field_is_estimated_close_to_the_refinement() {
+        let sphere =
+            crate::surface::shapes::icosphere(DVec3::ZERO, 0.5, 0.02, "s").expect("sphere");
+        let params = SizingParams {
+            wall_size: vec![0.02],
+            gradation: 1.2,
+            max_size: 0.5,
+            ..Default::default()
+        };
+        let f = SizeField::new(&sphere, &params).unwrap();
+        let b = Aabb::new(DVec3::splat(-2.0), DVec3::splat(2.0));
+        let grid = RootGrid::fit_box(b, 0.5).unwrap();
+        let mut t = Octree::roots(grid);
+        super::super::refine::refine(&mut t, &f, 20);
+        let exact = estimate_leaves(grid, &f, 20, usize::MAX);
+        assert_eq!(exact.counted as usize, t.len());
+        // A budget of a tenth of the leaves lands within 25% (0.87 here).
+        let est = estimate_leaves(grid, &f, 20, t.len() / 10);
+        assert!(!est.pending.is_empty());
+        let ratio = est.total() / t.len() as f64;
+        assert!(
+            (0.75..1.25).contains(&ratio),
+            "{} vs {}",
+            est.total(),
+            t.len()
+        );
     }
 
     #[test]
