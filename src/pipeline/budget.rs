@@ -16,9 +16,11 @@ use crate::sizing::{SizeField, SizeSource};
 use crate::surface::Surface;
 use anyhow::bail;
 
-/// Peak resident bytes per octree leaf of a whole run (measured on the
-/// sphere and SUBOFF examples: the layers, tetrahedra, assembly and
-/// writers that the octree's cells bring with them), rounded up.
+/// Peak resident bytes per octree leaf of a whole run, with the layers,
+/// tetrahedra, assembly and writers that come with the leaves: measured
+/// 1.1 KB on the sphere example (90 MB, 84 814 leaves) and 1.6 KB on SUBOFF
+/// (218 MB, 135 658 leaves); 0.65 KB for 3.3 M leaves alone (octree.only).
+/// Rounded up.
 pub const BYTES_PER_CELL: u64 = 2048;
 
 /// When the machine's memory cannot be read.
