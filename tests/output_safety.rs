@@ -440,6 +440,62 @@ fn potential_foam_runs_on_the_written_case_unchanged() {
 }
 
 #[test]
+fn simple_foam_runs_on_the_written_case_unchanged() {
+    let d = tempfile::tempdir().unwrap();
+    let case_file = d.path().join("case.toml");
+    write(&case_file, &sphere_case(0.25, ""));
+    let out = d.path().join("sphere");
+    let (code, text) = run(hexdom()
+        .arg("-q")
+        .arg("mesh")
+        .arg(&case_file)
+        .arg("-o")
+        .arg(&out));
+    assert_eq!(code, 0, "{text}");
+    // The physics is the user's: laminar, nu = 0.01 (Re 100 on the sphere).
+    write(
+        &out.join("constant/transportProperties"),
+        "FoamFile { version 2.0; format ascii; class dictionary; object transportProperties; }\n\
+         transportModel Newtonian;\nnu 0.01;\n",
+    );
+    write(
+        &out.join("constant/turbulenceProperties"),
+        "FoamFile { version 2.0; format ascii; class dictionary; object turbulenceProperties; }\n\
+         simulationType laminar;\n",
+    );
+    write(
+        &out.join("0/U"),
+        "FoamFile { version 2.0; format ascii; class volVectorField; object U; }\n\
+         dimensions [0 1 -1 0 0 0 0];\ninternalField uniform (1 0 0);\n\
+         boundaryField\n{\n    inlet { type fixedValue; value uniform (1 0 0); }\n\
+         outlet { type zeroGradient; }\n    sides { type symmetry; }\n\
+         sphere { type noSlip; }\n}\n",
+    );
+    write(
+        &out.join("0/p"),
+        "FoamFile { version 2.0; format ascii; class volScalarField; object p; }\n\
+         dimensions [0 2 -2 0 0 0 0];\ninternalField uniform 0;\n\
+         boundaryField\n{\n    inlet { type zeroGradient; }\n\
+         outlet { type fixedValue; value uniform 0; }\n    sides { type symmetry; }\n\
+         sphere { type zeroGradient; }\n}\n",
+    );
+    let o = Command::new("simpleFoam")
+        .current_dir(&out)
+        .env("WM_PROJECT_DIR", "/usr/share/openfoam")
+        .output()
+        .expect("simpleFoam is installed (Debian package openfoam)");
+    let log = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "simpleFoam failed:\n{log}");
+    assert!(
+        log.contains("Solving for Ux") && log.contains("Solving for p"),
+        "{log}"
+    );
+    assert!(log.contains("\nEnd"), "{log}");
+    // The one iteration the written controlDict asks for wrote time 1.
+    assert!(out.join("1/U").is_file() && out.join("1/p").is_file());
+}
+
+#[test]
 fn names_openfoam_cannot_read_are_refused_with_the_key() {
     let bad_names = ["my inlet", "in;let", "in\\\"let", "{inlet}", "düse", "1st"];
     for name in bad_names {

@@ -530,7 +530,9 @@ wallDist
 }";
 
 /// Solvers for the pressure-like fields (`p`, `Phi`) and the transported
-/// ones; `potentialFlow` for potentialFoam, `SIMPLE` for simpleFoam.
+/// ones; `potentialFlow` for potentialFoam, `SIMPLE` for simpleFoam with
+/// the classic under-relaxation (p 0.3, U 0.7), which stays stable on the
+/// tetrahedra of the cavity band where SIMPLEC's larger steps did not.
 const FV_SOLUTION: &str = "\
 solvers
 {
@@ -565,7 +567,6 @@ potentialFlow
 SIMPLE
 {
     nNonOrthogonalCorrectors 1;
-    consistent      yes;
 
     residualControl
     {
@@ -582,9 +583,13 @@ PIMPLE
 
 relaxationFactors
 {
+    fields
+    {
+        p               0.3;
+    }
     equations
     {
-        U               0.9;
+        U               0.7;
         \".*\"            0.7;
     }
 }";
