@@ -552,6 +552,14 @@ fn cell_counts_the_machine_cannot_hold_stop_the_run_at_once() {
             "geometry[0]: the Sphere (area 3.1416) at triangle size 0.00001 would have about",
             vec![],
         ),
+        // Remeshing a patch at a size of 1e-5: about 7e10 triangles.
+        (
+            sphere_case(0.00001, "")
+                .replacen("patch = \"sphere\"\n", "patch = \"sphere\"\nsize = 0.25\n", 1)
+                .replace("type = \"wall\"\n", "type = \"wall\"\nremesh = true\n"),
+            "remeshing would make about 7.02e10 triangles",
+            vec![],
+        ),
         // A sane case over a limit given on the command line.
         (
             sphere_case(0.25, ""),
@@ -572,7 +580,6 @@ fn cell_counts_the_machine_cannot_hold_stop_the_run_at_once() {
             .arg(&out)
             .args(&args));
         assert_eq!(code, 1, "{driver}: {msg}");
-        assert!(msg.contains("would have about"), "{msg}");
         assert!(msg.contains("over the limit"), "{msg}");
         assert!(msg.contains(driver), "{msg}");
         assert!(t.elapsed().as_secs_f64() < 20.0, "not at once: {msg}");
