@@ -11,6 +11,7 @@
 //! writes the offending faces as legacy VTK ([`dump`]) when asked to.
 
 pub mod cap;
+pub mod close;
 pub mod dump;
 pub mod nest;
 pub mod overlap;
@@ -23,10 +24,13 @@ use std::path::PathBuf;
 use glam::DVec3;
 
 pub use cap::{cap_plane, close_chains_on_lines, CapError, DomainPlane};
+pub use close::{close_points, ClosePair};
 pub use nest::{group_regions, NestError, Region};
 pub use polygon::{triangulate_polygon, PolygonError};
 pub use shell::{check_shells, EdgeFault, Shell, ShellFaults};
 pub use soup::{apply_splits, octant_faces_from_soup, replace_faces, split_soup_faces, SoupError};
+
+use rustc_hash::FxHashMap;
 
 use crate::surface::edges::EdgeMap;
 
@@ -148,7 +152,14 @@ pub struct CavityParams {
     /// Refine the caps on domain planes with interior points to about the
     /// median length of their loop edges (see `cap::cap_plane`).
     pub cap_refine: bool,
+    /// Two cavity points closer than this times their local size (the
+    /// longest cavity edge at them) are an error; 0 turns the check off.
+    pub close_ratio: f64,
 }
+
+/// Default of `CavityParams::close_ratio`: points a thousandth of the local
+/// size apart can only be joined by slivers.
+pub const CLOSE_RATIO: f64 = 1e-3;
 
 /// How much of the cavity boundary to test for self-intersection.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -156,9 +167,10 @@ pub enum IntersectionCheck {
     /// No test.
     Off,
     /// Front against octant faces and caps, octant faces against caps: what
-    /// a carving too close to the front breaks. The default.
+    /// a carving too close to the front breaks (cheaper than `All`).
     BetweenSources,
-    /// Every pair, the front against itself too (slower).
+    /// Every pair, the front against itself too: layer fronts that cross
+    /// each other are caught here too. The default.
     All,
 }
 
@@ -166,8 +178,9 @@ impl Default for CavityParams {
     fn default() -> Self {
         CavityParams {
             dump: None,
-            intersections: IntersectionCheck::BetweenSources,
+            intersections: IntersectionCheck::All,
             cap_refine: true,
+            close_ratio: CLOSE_RATIO,
         }
     }
 }
@@ -216,6 +229,15 @@ pub enum CavityError {
         cells: Vec<u32>,
         dump: Option<Result<PathBuf, String>>,
     },
+    #[error("cavity boundary has points that nearly coincide: {}{}", close_list(.pairs, .points, *.ratio), dump_note(.dump))]
+    ClosePoints {
+        /// The first pairs found (at most 100), with the origin of a
+        /// triangle at each point.
+        pairs: Vec<(ClosePair, TriOrigin, TriOrigin)>,
+        points: Vec<(DVec3, DVec3)>,
+        ratio: f64,
+        dump: Option<Result<PathBuf, String>>,
+    },
     #[error("cavity boundary is not a set of closed, oriented, manifold shells: {faults}{}", dump_note(.dump))]
     Shells {
         faults: Box<ShellFaults>,
@@ -231,11 +253,48 @@ fn clash_list(c: &[Clash]) -> String {
     let mut s = format!("{} intersecting pairs (first ones listed)", c.len());
     for k in c.iter().take(10) {
         s += &format!(
-            "\n  triangle {} ({:?}, corners {:?}) meets triangle {} ({:?}, corners {:?})",
-            k.triangles.0, k.origins.0, k.corners.0, k.triangles.1, k.origins.1, k.corners.1
+            "\n  triangle {} ({}, corners {:?}) meets triangle {} ({}, corners {:?})",
+            k.triangles.0,
+            origin_name(k.origins.0),
+            k.corners.0,
+            k.triangles.1,
+            origin_name(k.origins.1),
+            k.corners.1
         );
     }
     s
+}
+
+fn close_list(
+    pairs: &[(ClosePair, TriOrigin, TriOrigin)],
+    at: &[(DVec3, DVec3)],
+    ratio: f64,
+) -> String {
+    let mut s = format!(
+        "{} pairs of points closer than {ratio:e} of the local size (first ones listed)",
+        pairs.len()
+    );
+    for ((c, oa, ob), (pa, _)) in pairs.iter().zip(at).take(10) {
+        s += &format!(
+            "\n  at {pa:?}: point {} ({}) and point {} ({}) are {:.3e} apart, local size {:.3e}",
+            c.points.0,
+            origin_name(*oa),
+            c.points.1,
+            origin_name(*ob),
+            c.distance,
+            c.local_size
+        );
+    }
+    s
+}
+
+/// The stage that made a cavity triangle, in words.
+fn origin_name(o: TriOrigin) -> String {
+    match o {
+        TriOrigin::Front(i) => format!("layer front triangle {i}"),
+        TriOrigin::Octant(i) => format!("octant face {i}"),
+        TriOrigin::Cap(i) => format!("cap on domain plane {i}"),
+    }
 }
 
 fn write_dump(
@@ -359,38 +418,13 @@ pub fn extract(input: &CavityInput, params: &CavityParams) -> Result<Cavity, Cav
 
     match check_shells(&all_points[..], &triangles) {
         Ok(shells) => {
-            if params.intersections != IntersectionCheck::Off {
-                let group: Vec<u8> = origin
-                    .iter()
-                    .map(|o| match o {
-                        TriOrigin::Front(_) => 0,
-                        TriOrigin::Octant(_) => 1,
-                        TriOrigin::Cap(_) => 2,
-                    })
-                    .collect();
-                let group = (params.intersections == IntersectionCheck::BetweenSources)
-                    .then_some(group.as_slice());
-                let pairs = overlap::find_clashes(&all_points[..], &triangles, group, 100);
-                if !pairs.is_empty() {
-                    let corners = |t: u32| triangles[t as usize].map(|v| all_points[v as usize]);
-                    let clashes: Vec<Clash> = pairs
-                        .iter()
-                        .map(|&(a, b)| Clash {
-                            triangles: (a, b),
-                            origins: (origin[a as usize], origin[b as usize]),
-                            corners: (corners(a), corners(b)),
-                        })
-                        .collect();
-                    let offending: Vec<u32> = pairs.iter().flat_map(|&(a, b)| [a, b]).collect();
-                    let dump = write_dump(&params.dump, &all_points[..], &triangles, &offending);
-                    let cells = owning_cells(&offending, &origin, input.octant_faces);
-                    return Err(CavityError::SelfIntersection {
-                        clashes,
-                        cells,
-                        dump,
-                    });
-                }
-            }
+            verify_embedding(
+                &all_points[..],
+                &triangles,
+                &origin,
+                input.octant_faces,
+                params,
+            )?;
             let volume = shells.iter().map(|s| s.volume).sum();
             let regions = group_regions(&all_points[..], &triangles, &shells)?;
             Ok(Cavity {
@@ -419,6 +453,90 @@ pub fn extract(input: &CavityInput, params: &CavityParams) -> Result<Cavity, Cav
             })
         }
     }
+}
+
+/// The geometric half of the cavity check, after the topological one
+/// (`check_shells`): no two triangles meet except in shared vertices and
+/// edges (exact), and no two points nearly coincide. Either fault is an
+/// error naming the stages whose faces are involved, with a dump.
+fn verify_embedding(
+    points: &[DVec3],
+    triangles: &[[u32; 3]],
+    origin: &[TriOrigin],
+    octant_faces: &[OctantFace],
+    params: &CavityParams,
+) -> Result<(), CavityError> {
+    if params.intersections != IntersectionCheck::Off {
+        let group: Vec<u8> = origin
+            .iter()
+            .map(|o| match o {
+                TriOrigin::Front(_) => 0,
+                TriOrigin::Octant(_) => 1,
+                TriOrigin::Cap(_) => 2,
+            })
+            .collect();
+        let group =
+            (params.intersections == IntersectionCheck::BetweenSources).then_some(group.as_slice());
+        let pairs = overlap::find_clashes(points, triangles, group, 100);
+        if !pairs.is_empty() {
+            let corners = |t: u32| triangles[t as usize].map(|v| points[v as usize]);
+            let clashes: Vec<Clash> = pairs
+                .iter()
+                .map(|&(a, b)| Clash {
+                    triangles: (a, b),
+                    origins: (origin[a as usize], origin[b as usize]),
+                    corners: (corners(a), corners(b)),
+                })
+                .collect();
+            let offending: Vec<u32> = pairs.iter().flat_map(|&(a, b)| [a, b]).collect();
+            let dump = write_dump(&params.dump, points, triangles, &offending);
+            let cells = owning_cells(&offending, origin, octant_faces);
+            return Err(CavityError::SelfIntersection {
+                clashes,
+                cells,
+                dump,
+            });
+        }
+    }
+    if params.close_ratio > 0.0 {
+        let close = close_points(points, triangles, params.close_ratio, 100);
+        if !close.is_empty() {
+            // A triangle at each point says which stage made it.
+            let mut at: FxHashMap<u32, u32> = FxHashMap::default();
+            for c in &close {
+                at.insert(c.points.0, u32::MAX);
+                at.insert(c.points.1, u32::MAX);
+            }
+            for (ti, t) in triangles.iter().enumerate() {
+                for v in t {
+                    if let Some(slot) = at.get_mut(v) {
+                        *slot = (*slot).min(ti as u32);
+                    }
+                }
+            }
+            let offending: Vec<u32> = at.values().copied().collect();
+            let dump = write_dump(&params.dump, points, triangles, &offending);
+            return Err(CavityError::ClosePoints {
+                pairs: close
+                    .iter()
+                    .map(|c| {
+                        (
+                            *c,
+                            origin[at[&c.points.0] as usize],
+                            origin[at[&c.points.1] as usize],
+                        )
+                    })
+                    .collect(),
+                points: close
+                    .iter()
+                    .map(|c| (points[c.points.0 as usize], points[c.points.1 as usize]))
+                    .collect(),
+                ratio: params.close_ratio,
+                dump,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Hex cells owning the octant faces among `tris` (ascending, unique).
