@@ -170,8 +170,12 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     );
 
     check_closed(lc, &surface)?;
-    let set = regions::find_regions(&surface)
-        .with_context(|| "finding the regions the surface bounds")?;
+    let set = match &case.domain {
+        // The box closes sheets whose open edges lie on its planes.
+        Some(d) => regions::find_regions_in_box(&surface, d.min.into(), d.max.into()),
+        None => regions::find_regions(&surface),
+    }
+    .with_context(|| "finding the regions the surface bounds")?;
     let targets = select_regions(lc, &surface, &set)?;
     clock.done(
         "regions",

@@ -141,17 +141,6 @@ pub fn mesh_region(
             sides[p] = Some(side);
         }
     }
-    let closed_by_box = sheets_closed_by_box(lc, surface);
-    let region_sides: Vec<(u32, Side)> = region
-        .sides
-        .iter()
-        .copied()
-        .filter(|&(t, side)| !(side == Side::Back && closed_by_box[t as usize]))
-        .collect();
-    let region = &crate::surface::regions::Region {
-        sides: region_sides,
-        ..region.clone()
-    };
     let wants_layers = |p: usize, side: Side| {
         matches!(
             (sides[p], side),
@@ -615,35 +604,6 @@ fn check_bare_baffles(
         }
     }
     Ok(())
-}
-
-/// Per triangle: whether it belongs to an open sheet whose every open edge
-/// lies on a plane of the domain box (a hemisphere on the ground, a half
-/// hull on its centre plane). Such a sheet is closed by the box; its
-/// normals must point into the fluid, and only that side is meshed.
-fn sheets_closed_by_box(lc: &LoadedCase, surface: &Surface) -> Vec<bool> {
-    let mut out = vec![false; surface.triangles.len()];
-    let Some(d) = &lc.case.domain else {
-        return out;
-    };
-    let topo = crate::surface::topology::Topology::build(surface);
-    let on_box = |p: DVec3| (0..3).any(|k| p[k] == d.min[k] || p[k] == d.max[k]);
-    let mut open_ok = vec![true; topo.shells.len()];
-    let mut has_open = vec![false; topo.shells.len()];
-    for &e in &topo.open_edges {
-        let u = topo.edges.uses_of(e as usize)[0];
-        let sh = topo.shell_of[u.triangle as usize] as usize;
-        has_open[sh] = true;
-        let [a, b] = topo.edge_points(surface, e);
-        if !(on_box(a) && on_box(b)) {
-            open_ok[sh] = false;
-        }
-    }
-    for (t, o) in out.iter_mut().enumerate() {
-        let sh = topo.shell_of[t] as usize;
-        *o = has_open[sh] && open_ok[sh];
-    }
-    out
 }
 
 /// Keeps only the largest face-connected set of kept leaves: small islands

@@ -2,6 +2,7 @@
 //! readers, repair, topology, regions and built-in shapes.
 
 pub mod clip;
+pub mod closure;
 pub mod edges;
 pub mod error;
 pub mod info;

@@ -107,6 +107,33 @@ pub struct RegionSet {
     pub side_region: Vec<u32>,
     /// Boundary shell of each triangle side, indexed like `side_region`.
     pub side_shell: Vec<u32>,
+    /// For regions closed by a domain box ([`find_regions_in_box`]): the
+    /// surface with the box's triangles and the regions found on it, which
+    /// point location needs (the sides above leave the box out).
+    pub closure: Option<Box<BoxClosure>>,
+}
+
+/// The closed surface behind a [`RegionSet`] found inside a box.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BoxClosure {
+    /// The input's points, then box corners that are not input vertices.
+    pub points: Vec<DVec3>,
+    /// The input's triangles, then the box's (oriented out of the box).
+    pub triangles: Vec<[u32; 3]>,
+    /// The regions of the closed surface (same region numbers).
+    pub set: RegionSet,
+}
+
+impl BoxClosure {
+    fn surface(&self) -> Surface {
+        let n = self.triangles.len();
+        Surface {
+            points: self.points.clone(),
+            triangles: self.triangles.clone(),
+            patch: vec![0; n],
+            patch_names: vec!["closed".into()],
+        }
+    }
 }
 
 impl RegionSet {
@@ -153,6 +180,8 @@ pub enum RegionError {
     BadWinding { shell: usize, winding: i32 },
     #[error(transparent)]
     Inside(#[from] InsideError),
+    #[error("closing the surface by the domain box: {0}")]
+    Closure(#[from] super::closure::ClosureError),
 }
 
 /// Signed volume of the tetrahedron from the origin to triangle `abc`,
@@ -325,7 +354,68 @@ pub fn find_regions(surface: &Surface) -> Result<RegionSet, RegionError> {
         shells: out_shells,
         side_region,
         side_shell,
+        closure: None,
     })
+}
+
+/// Splits the closed box `[lo, hi]` into the regions `surface` bounds
+/// inside it, the box's faces closing every sheet whose open edges lie on
+/// them (interface sheets between layers of a multi-region case, a
+/// hemisphere on the ground). The surface must lie in the closed box.
+///
+/// The regions are those of the surface closed by the box's triangles
+/// ([`super::closure::close_by_box`]); the sides, shells and triangle
+/// indices returned refer to `surface` alone (the box's sides are left
+/// out), volumes are those of the closed regions. The outside, last, is
+/// the space outside the box; every region inside the box is bounded.
+pub fn find_regions_in_box(
+    surface: &Surface,
+    lo: DVec3,
+    hi: DVec3,
+) -> Result<RegionSet, RegionError> {
+    validate(surface)?;
+    let closed = super::closure::close_by_box(surface, lo, hi)?;
+    let full = find_regions(&closed)?;
+    let n = surface.triangles.len();
+    let keep = |sides: &[(u32, Side)]| -> Vec<(u32, Side)> {
+        sides.iter().copied().filter(|&(t, _)| (t as usize) < n).collect()
+    };
+    let mut set = RegionSet {
+        regions: full
+            .regions
+            .iter()
+            .map(|r| {
+                let sides = keep(&r.sides);
+                Region {
+                    baffle_triangles: r
+                        .baffle_triangles
+                        .iter()
+                        .copied()
+                        .filter(|&t| (t as usize) < n)
+                        .collect(),
+                    sides,
+                    ..r.clone()
+                }
+            })
+            .collect(),
+        shells: full
+            .shells
+            .iter()
+            .map(|sh| BoundaryShell {
+                sides: keep(&sh.sides),
+                ..sh.clone()
+            })
+            .collect(),
+        side_region: full.side_region[..2 * n].to_vec(),
+        side_shell: full.side_shell[..2 * n].to_vec(),
+        closure: None,
+    };
+    set.closure = Some(Box::new(BoxClosure {
+        points: closed.points,
+        triangles: closed.triangles,
+        set: full,
+    }));
+    Ok(set)
 }
 
 /// Triangle `t` as a member of shell `sh`, oriented away from the shell's
@@ -369,11 +459,19 @@ pub struct RegionLocator {
     /// (region, its outer shell, depth, the shell's bounds).
     outer: Vec<(usize, u32, u32, Aabb)>,
     outside: usize,
+    /// The surface closed by the box, located in instead of the caller's.
+    closed: Option<Surface>,
 }
 
 impl RegionLocator {
     /// Prepares point location in `set`, which must come from `surface`.
     pub fn new(set: &RegionSet, surface: &Surface) -> RegionLocator {
+        if let Some(c) = &set.closure {
+            let closed = c.surface();
+            let mut l = RegionLocator::new(&c.set, &closed);
+            l.closed = Some(closed);
+            return l;
+        }
         let boxes: Vec<Aabb> = (0..surface.triangles.len())
             .map(|t| Aabb::from_points(&surface.corners(t)))
             .collect();
@@ -395,11 +493,13 @@ impl RegionLocator {
             side_shell: set.side_shell.clone(),
             outer,
             outside: set.outside(),
+            closed: None,
         }
     }
 
     /// The region containing `p`, exactly; `None` when `p` is on the surface.
     pub fn locate(&self, surface: &Surface, p: DVec3) -> Result<Option<usize>, RegionError> {
+        let surface = self.closed.as_ref().unwrap_or(surface);
         if on_surface_in(surface, &self.all, p, |t| Some((t, 1))) {
             return Ok(None);
         }
