@@ -95,6 +95,22 @@ pub struct GeometrySource {
     /// Translation applied after scaling.
     #[serde(default)]
     pub translate: [f64; 3],
+    /// Who orients the triangles: `auto` makes every closed body's normals
+    /// point out of it; `keep` takes them as given.
+    #[serde(default)]
+    pub orient: Orient,
+}
+
+/// How a geometry source's triangles are oriented.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Orient {
+    /// Closed manifold bodies are made consistent and outward; other
+    /// sheets are checked for consistency.
+    #[default]
+    Auto,
+    /// As given in the file.
+    Keep,
 }
 
 /// Built-in shapes.

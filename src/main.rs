@@ -4,7 +4,7 @@ fn main() {
     match hexdom::cli::run() {
         Ok(code) => std::process::exit(code),
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", hexdom::error_text(&e));
             std::process::exit(1);
         }
     }

@@ -15,7 +15,15 @@ const H: f64 = 0.25;
 /// Appends the rectangle `p[axis] = value`, `(p[u], p[v])` in `lo..hi`
 /// (u, v the axes after `axis`, cyclically), as a grid of `H` squares cut
 /// into triangles, normal along `+axis` when `up`, else `-axis`.
-fn rect(s: &mut Surface, patch: &str, axis: usize, value: f64, lo: [f64; 2], hi: [f64; 2], up: bool) {
+fn rect(
+    s: &mut Surface,
+    patch: &str,
+    axis: usize,
+    value: f64,
+    lo: [f64; 2],
+    hi: [f64; 2],
+    up: bool,
+) {
     let pid = match s.patch_names.iter().position(|n| n == patch) {
         Some(i) => i as u32,
         None => {
@@ -37,7 +45,12 @@ fn rect(s: &mut Surface, patch: &str, axis: usize, value: f64, lo: [f64; 2], hi:
     let mut tris = Vec::new();
     for i in 0..nu {
         for j in 0..nv {
-            let (a, b, c, d) = (point(i, j), point(i + 1, j), point(i + 1, j + 1), point(i, j + 1));
+            let (a, b, c, d) = (
+                point(i, j),
+                point(i + 1, j),
+                point(i + 1, j + 1),
+                point(i, j + 1),
+            );
             if up {
                 tris.extend([[a, b, c], [a, c, d]]);
             } else {
@@ -151,15 +164,24 @@ fn interface_sheets_closed_by_the_box_mesh_five_regions() {
     };
     assert_eq!(layered("airBelow"), vec![("lowIface".into(), 64, 64)]);
     let above = layered("airAbove");
-    assert!(above.iter().any(|l| *l == ("heater".into(), 64, 64)), "{above:?}");
-    assert!(above.iter().any(|l| *l == ("topIface".into(), 48, 48)), "{above:?}");
+    assert!(
+        above.iter().any(|l| *l == ("heater".into(), 64, 64)),
+        "{above:?}"
+    );
+    assert!(
+        above.iter().any(|l| *l == ("topIface".into(), 48, 48)),
+        "{above:?}"
+    );
     for solid in ["leftSolid", "rightSolid", "heater"] {
         assert!(layered(solid).is_empty(), "{solid}: {:?}", layered(solid));
     }
 
     let case = dir.path().join("case");
     let props = std::fs::read_to_string(case.join("constant/regionProperties")).unwrap();
-    assert!(props.contains("fluid") && props.contains("(airBelow airAbove)"), "{props}");
+    assert!(
+        props.contains("fluid") && props.contains("(airBelow airAbove)"),
+        "{props}"
+    );
     assert!(props.contains("(leftSolid rightSolid heater)"), "{props}");
     for (name, _, _, _) in REGIONS {
         let boundary =

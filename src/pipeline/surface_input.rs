@@ -2,9 +2,9 @@
 //! transformed, patch-named, and joined into one `Surface` with coincident
 //! vertices merged (so surfaces that share edges are topologically joined).
 
-use crate::config::{GeometrySource, LoadedCase, ShapeKind};
+use crate::config::{GeometrySource, LoadedCase, Orient, ShapeKind};
 use crate::geom::DVec3;
-use crate::surface::{clip, read, remesh, repair, shapes, Surface};
+use crate::surface::{clip, intersections, orient, read, remesh, repair, shapes, Surface};
 use anyhow::{bail, Context};
 
 /// What assembling the surface did, for the log.
@@ -22,7 +22,8 @@ pub struct SurfaceInput {
 pub fn assemble_surface(lc: &LoadedCase) -> anyhow::Result<SurfaceInput> {
     let mut out = SurfaceInput::default();
     for (i, g) in lc.case.geometry.iter().enumerate() {
-        let (s, what) = source_surface(lc, i, g)?;
+        let (mut s, what) = source_surface(lc, i, g)?;
+        tidy_source(lc, i, g, &mut s)?;
         out.sources.push(format!(
             "{what}: {} triangles, patches {}",
             s.triangles.len(),
@@ -54,9 +55,141 @@ pub fn assemble_surface(lc: &LoadedCase) -> anyhow::Result<SurfaceInput> {
             out.surface = r.surface;
         }
     }
+    check_intersections(lc, &out.surface)?;
+    warn_open_sheets(lc, &out.surface);
     remesh_patches(lc, &mut out)?;
     check_patch_names(lc, &out.surface)?;
     Ok(out)
+}
+
+/// One source as the region finder needs it: back-to-back duplicate
+/// triangle pairs removed (with a warning saying how many and where), and
+/// with `orient = "auto"` every closed body turned outward and made
+/// consistent; an open sheet whose triangles disagree is refused.
+fn tidy_source(
+    lc: &LoadedCase,
+    i: usize,
+    g: &GeometrySource,
+    s: &mut Surface,
+) -> anyhow::Result<()> {
+    let key = format!("{}: geometry[{i}]", lc.path.display());
+    let b2b = repair::remove_back_to_back_pairs(s);
+    if b2b.pairs > 0 {
+        let at: Vec<String> = b2b
+            .at
+            .iter()
+            .take(3)
+            .map(|p| format!("({:.6}, {:.6}, {:.6})", p.x, p.y, p.z))
+            .collect();
+        tracing::warn!(
+            "{key}: removed {} back-to-back duplicate triangle pairs (the same triangle twice, opposite normals) at {}{}",
+            b2b.pairs,
+            at.join(", "),
+            if b2b.pairs > at.len() { ", ..." } else { "" }
+        );
+    }
+    if g.orient == Orient::Auto {
+        let r = orient::orient(s).with_context(|| format!("{key}: orienting the triangles"))?;
+        if r.bodies_reversed + r.triangles_repaired > 0 {
+            let p = r.first_at.unwrap_or_default();
+            tracing::warn!(
+                "{key}: re-oriented the normals out of the bodies: {} bodies had inward normals, {} triangles disagreed with their neighbours (first at ({:.6}, {:.6}, {:.6}))",
+                r.bodies_reversed,
+                r.triangles_repaired,
+                p.x,
+                p.y,
+                p.z
+            );
+        }
+    }
+    Ok(())
+}
+
+/// An open sheet inside the domain box that the box does not close (some
+/// open edge off its planes) is a zero-thickness baffle with the same
+/// region on both sides: fine for a plate declared `baffle = true`, but an
+/// open body (a sphere with a hole) is meshed as one too. Warn, naming it.
+fn warn_open_sheets(lc: &LoadedCase, surface: &Surface) {
+    let Some(d) = &lc.case.domain else {
+        return;
+    };
+    let topo = crate::surface::topology::Topology::build(surface);
+    let on_one_plane = |a: DVec3, b: DVec3| {
+        (0..3).any(|k| {
+            (a[k] == d.min[k] && b[k] == d.min[k]) || (a[k] == d.max[k] && b[k] == d.max[k])
+        })
+    };
+    // Per shell: open edges off the box planes, and one of them.
+    let mut leaks: Vec<(usize, Option<[DVec3; 2]>)> = vec![(0, None); topo.shells.len()];
+    for &e in &topo.open_edges {
+        let [a, b] = topo.edge_points(surface, e);
+        if on_one_plane(a, b) {
+            continue;
+        }
+        let t = topo.edges.uses_of(e as usize)[0].triangle;
+        let l = &mut leaks[topo.shell_of[t as usize] as usize];
+        l.0 += 1;
+        l.1.get_or_insert([a, b]);
+    }
+    for (sh, (n, at)) in leaks.into_iter().enumerate() {
+        let Some([a, _]) = at else { continue };
+        let names: Vec<&str> = topo.shells[sh]
+            .patches
+            .iter()
+            .map(|&p| surface.patch_names[p as usize].as_str())
+            .collect();
+        let declared = names
+            .iter()
+            .all(|n| lc.case.patches.get(*n).is_some_and(|p| p.baffle));
+        if !declared {
+            tracing::warn!(
+                "{}: patch {} is an open surface ({n} open edges inside the domain box, e.g. at ({:.6}, {:.6}, {:.6})) that the box does not close: it is meshed as a zero-thickness baffle with the fluid on both sides; close it, or declare it with patches.{}.baffle = true",
+                lc.path.display(),
+                names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", "),
+                a.x,
+                a.y,
+                a.z,
+                names[0]
+            );
+        }
+    }
+}
+
+/// Bodies that overlap or cut through each other (or a surface through
+/// itself) bound no regions the mesher can trust: refused, naming the two
+/// patches and a point where they meet. Decided exactly.
+fn check_intersections(lc: &LoadedCase, surface: &Surface) -> anyhow::Result<()> {
+    // Exact duplicates (the same three vertices) are the region finder's
+    // to report.
+    let pairs: Vec<(u32, u32)> = intersections::self_intersections(surface)
+        .into_iter()
+        .filter(|&(a, b)| {
+            let mut x = surface.triangles[a as usize];
+            let mut y = surface.triangles[b as usize];
+            x.sort_unstable();
+            y.sort_unstable();
+            x != y
+        })
+        .collect();
+    let Some(&(a, b)) = pairs.first() else {
+        return Ok(());
+    };
+    let name = |t: u32| surface.patch_names[surface.patch[t as usize] as usize].clone();
+    let p = intersections::meeting_point(surface, a as usize, b as usize);
+    let (pa, pb) = (name(a), name(b));
+    let what = if pa == pb {
+        format!("patch `{pa}` intersects itself")
+    } else {
+        format!("patches `{pa}` and `{pb}` intersect")
+    };
+    bail!(
+        "{}: {what} ({} pairs of triangles cross, e.g. triangles {a} and {b} near ({:.6}, {:.6}, {:.6})); overlapping or intersecting bodies bound no regions: separate them, or join them into one closed surface",
+        lc.path.display(),
+        pairs.len(),
+        p.x,
+        p.y,
+        p.z
+    );
 }
 
 /// One source as a surface, and a short description of it.

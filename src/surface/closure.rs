@@ -110,12 +110,12 @@ pub fn close_by_box(surface: &Surface, lo: DVec3, hi: DVec3) -> Result<Surface, 
         let mut handle: FxHashMap<u32, spade::handles::FixedVertexHandle> = FxHashMap::default();
         for &i in &verts {
             let p = out.points[i as usize];
-            let h = cdt
-                .insert(Point2::new(p[u], p[v]))
-                .map_err(|e| ClosureError::Triangulation {
-                    face: name,
-                    reason: format!("{e:?}"),
-                })?;
+            let h =
+                cdt.insert(Point2::new(p[u], p[v]))
+                    .map_err(|e| ClosureError::Triangulation {
+                        face: name,
+                        reason: format!("{e:?}"),
+                    })?;
             if h.index() != id_of.len() {
                 return Err(ClosureError::Coincident {
                     a: id_of[h.index()],

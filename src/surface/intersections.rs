@@ -81,6 +81,35 @@ pub fn pair_intersects(surface: &Surface, i: usize, j: usize) -> bool {
     }
 }
 
+/// A point where triangles `i` and `j` meet, for messages (the crossing
+/// of an edge of one with the other, in floating point; the pair must
+/// intersect, as [`pair_intersects`] says). Edges through a shared vertex
+/// are tried last: they meet the other triangle there anyway.
+pub fn meeting_point(surface: &Surface, i: usize, j: usize) -> DVec3 {
+    let (ti, tj) = (surface.triangles[i], surface.triangles[j]);
+    let (pi, pj) = (surface.corners(i), surface.corners(j));
+    let mut tries: Vec<(bool, [DVec3; 2], [DVec3; 3])> = Vec::with_capacity(6);
+    for (t, p, other, po) in [(ti, pi, tj, pj), (tj, pj, ti, pi)] {
+        for k in 0..3 {
+            let shared = other.contains(&t[k]) || other.contains(&t[(k + 1) % 3]);
+            tries.push((shared, [p[k], p[(k + 1) % 3]], po));
+        }
+    }
+    tries.sort_by_key(|x| x.0);
+    for (_, [p, q], [a, b, c]) in tries {
+        if segment_triangle(p, q, a, b, c) == SegTri::Disjoint {
+            continue;
+        }
+        let n = (b - a).cross(c - a);
+        let (d0, d1) = (n.dot(p - a), n.dot(q - a));
+        if d0 != d1 {
+            return p + (q - p) * (d0 / (d0 - d1)).clamp(0.0, 1.0);
+        }
+        return 0.5 * (p + q);
+    }
+    (pi[0] + pi[1] + pi[2]) / 3.0
+}
+
 fn dominant_axis(n: DVec3) -> usize {
     let a = n.abs();
     if a.x >= a.y && a.x >= a.z {

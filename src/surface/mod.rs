@@ -8,6 +8,7 @@ pub mod error;
 pub mod info;
 pub mod inside;
 pub mod intersections;
+pub mod orient;
 pub mod read;
 pub mod regions;
 pub mod remesh;

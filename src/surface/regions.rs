@@ -378,7 +378,11 @@ pub fn find_regions_in_box(
     let full = find_regions(&closed)?;
     let n = surface.triangles.len();
     let keep = |sides: &[(u32, Side)]| -> Vec<(u32, Side)> {
-        sides.iter().copied().filter(|&(t, _)| (t as usize) < n).collect()
+        sides
+            .iter()
+            .copied()
+            .filter(|&(t, _)| (t as usize) < n)
+            .collect()
     };
     let mut set = RegionSet {
         regions: full

@@ -197,6 +197,65 @@ pub fn remove_unused_vertices(surface: &mut Surface) -> usize {
     removed
 }
 
+/// Back-to-back pairs removed by [`remove_back_to_back_pairs`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BackToBack {
+    pub pairs: usize,
+    /// The centroid of each pair's triangle (at most the first ten).
+    pub at: Vec<DVec3>,
+}
+
+/// Removes every pair of triangles over the same three vertices with
+/// opposite orientations (the same triangle twice, back to back): the two
+/// bound no volume between them and would make their edges non-manifold.
+/// Both are dropped. Same-direction copies and triples are left for the
+/// region finder to report.
+pub fn remove_back_to_back_pairs(surface: &mut Surface) -> BackToBack {
+    let mut by_key: FxHashMap<[u32; 3], Vec<usize>> = FxHashMap::default();
+    for (t, tri) in surface.triangles.iter().enumerate() {
+        let mut k = *tri;
+        k.sort_unstable();
+        by_key.entry(k).or_default().push(t);
+    }
+    // Even permutations of the sorted corners are one orientation.
+    let parity = |tri: [u32; 3]| {
+        let m = (0..3).min_by_key(|&k| tri[k]).unwrap();
+        tri[(m + 1) % 3] < tri[(m + 2) % 3]
+    };
+    let mut drop = vec![false; surface.triangles.len()];
+    let mut out = BackToBack::default();
+    let mut pairs: Vec<[usize; 2]> = by_key
+        .values()
+        .filter(|v| v.len() == 2)
+        .filter(|v| parity(surface.triangles[v[0]]) != parity(surface.triangles[v[1]]))
+        .map(|v| [v[0], v[1]])
+        .collect();
+    pairs.sort_unstable();
+    for [a, b] in pairs {
+        drop[a] = true;
+        drop[b] = true;
+        out.pairs += 1;
+        if out.at.len() < 10 {
+            let [p, q, r] = surface.corners(a);
+            out.at.push((p + q + r) / 3.0);
+        }
+    }
+    if out.pairs > 0 {
+        let mut k = 0;
+        surface.triangles.retain(|_| {
+            k += 1;
+            !drop[k - 1]
+        });
+        let mut k = 0;
+        surface.patch.retain(|_| {
+            k += 1;
+            !drop[k - 1]
+        });
+        remove_unused_vertices(surface);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -253,5 +312,20 @@ mod tests {
         // Off the line by one unit in the last place: not collinear.
         let off = DVec3::new(2.0, 2.0, f64::from_bits(2.0f64.to_bits() + 1));
         assert!(!collinear(DVec3::ZERO, DVec3::ONE, off));
+    }
+
+    #[test]
+    fn back_to_back_pair_is_removed_and_same_direction_copy_kept() {
+        let mut s = Surface {
+            points: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z],
+            triangles: vec![[0, 1, 2], [1, 0, 2], [0, 1, 3], [1, 3, 0]],
+            patch: vec![0, 1, 0, 0],
+            patch_names: vec!["a".into(), "b".into()],
+        };
+        let r = remove_back_to_back_pairs(&mut s);
+        assert_eq!(r.pairs, 1);
+        assert!((r.at[0] - DVec3::new(1.0, 1.0, 0.0) / 3.0).length() < 1e-15);
+        assert_eq!(s.triangles, vec![[0, 1, 2], [1, 2, 0]]);
+        assert_eq!(s.patch, vec![0, 0]);
     }
 }
