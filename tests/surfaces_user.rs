@@ -154,7 +154,7 @@ point = [-0.9, -0.9, -0.9]
     assert_eq!(code, 1, "{err}");
     assert!(
         err.contains("patch `plate`: 2 of the 8 triangles")
-            && err.contains("triangle 3 at (0.250000, 0.000000, 0.100000)"),
+            && err.contains("triangle 3 at (0.000000, 0.250000, 0.100000)"),
         "{err}"
     );
     assert!(!dir.path().join("hexdom_case").exists());

@@ -157,7 +157,7 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
 
     let input = surface_input::assemble_surface(lc)?;
     let remesh = input.remesh;
-    let surface = input.surface;
+    let mut surface = input.surface;
     clock.done(
         "surface",
         format!(
@@ -170,13 +170,34 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     );
 
     check_closed(lc, &surface)?;
-    let set = match &case.domain {
-        // The box closes sheets whose open edges lie on its planes.
-        Some(d) => regions::find_regions_in_box(&surface, d.min.into(), d.max.into()),
-        None => regions::find_regions(&surface),
+    let find = |surface: &Surface| {
+        match &case.domain {
+            // The box closes sheets whose open edges lie on its planes.
+            Some(d) => regions::find_regions_in_box(surface, d.min.into(), d.max.into()),
+            None => regions::find_regions(surface),
+        }
+        .with_context(|| "finding the regions the surface bounds")
+    };
+    let mut set = find(&surface)?;
+    let mut targets = select_regions(lc, &surface, &set)?;
+    if case
+        .geometry
+        .iter()
+        .all(|g| g.orient == crate::config::Orient::Auto)
+    {
+        // Open sheets closed by the box face the region meshed beside them.
+        let flipped = crate::surface::orient::face_sheets_to_meshed(&mut surface, &set, |r| {
+            targets.iter().any(|t| t.region == r)
+        });
+        if flipped > 0 {
+            tracing::warn!(
+                "{}: turned {flipped} triangles of sheets closed by the domain box to face the meshed region beside them",
+                lc.path.display()
+            );
+            set = find(&surface)?;
+            targets = select_regions(lc, &surface, &set)?;
+        }
     }
-    .with_context(|| "finding the regions the surface bounds")?;
-    let targets = select_regions(lc, &surface, &set)?;
     clock.done(
         "regions",
         format!(

@@ -143,6 +143,41 @@ pub fn orient(surface: &mut Surface) -> Result<OrientReport, OrientError> {
     Ok(report)
 }
 
+/// Turns every open sheet that has an unmeshed region on its front and a
+/// meshed one on its back (a hemisphere on the ground, a half hull closed
+/// by the domain box, its normals pointing into the body) so that its
+/// normals point into the meshed region, as a closed body's point out of
+/// it. Sheets between two meshed regions (interfaces) or two unmeshed ones
+/// are left as given. Returns the number of triangles flipped; `set` must
+/// be the regions of `surface` and is stale afterwards when that is not 0.
+pub fn face_sheets_to_meshed(
+    surface: &mut Surface,
+    set: &super::regions::RegionSet,
+    meshed: impl Fn(usize) -> bool,
+) -> usize {
+    use super::regions::Side;
+    let topo = super::topology::Topology::build(surface);
+    let mut flipped = 0;
+    for shell in topo.shells.iter().filter(|s| !s.closed) {
+        let t0 = shell.triangles[0];
+        let (f, b) = (
+            set.region_of(t0, Side::Front),
+            set.region_of(t0, Side::Back),
+        );
+        let uniform = shell
+            .triangles
+            .iter()
+            .all(|&t| set.region_of(t, Side::Front) == f && set.region_of(t, Side::Back) == b);
+        if uniform && f != b && !meshed(f) && meshed(b) {
+            for &t in &shell.triangles {
+                surface.triangles[t as usize].swap(1, 2);
+            }
+            flipped += shell.triangles.len();
+        }
+    }
+    flipped
+}
+
 fn patch_name(surface: &Surface, t: usize) -> String {
     surface
         .patch
