@@ -262,3 +262,55 @@ fn each_reason_is_said_once() {
     assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
     assert!(err.contains("missing.stl: cannot read"), "{err}");
 }
+
+/// Item 2 for a sheet closed by the box: a dome on the ground given with
+/// its normals pointing into it is turned to face the fluid (the meshed
+/// region beside it) and meshes as the outward one.
+#[test]
+fn inward_dome_on_the_ground_meshes_as_the_outward_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let ball = icosphere(DVec3::ZERO, 0.5, 0.2, "dome").unwrap();
+    let lo = DVec3::new(-1.5, -1.2, 0.0);
+    let hi = DVec3::new(1.5, 1.2, 1.2);
+    let good = hexdom::surface::clip::clip_to_box(&ball, lo, hi)
+        .unwrap()
+        .surface;
+    let mut inward = good.clone();
+    for t in &mut inward.triangles {
+        t.swap(1, 2);
+    }
+    let mut results = Vec::new();
+    for (name, s) in [("good", &good), ("inward", &inward)] {
+        let stl = dir.path().join(format!("{name}.stl"));
+        write_stl_ascii(s, &stl).unwrap();
+        let case = format!(
+            r#"
+[[geometry]]
+file = "{}"
+[patches.dome]
+size = 0.2
+layers = {{ count = 2, first_height = 0.03, growth = 1.2 }}
+[domain]
+min = [-1.5, -1.2, 0.0]
+max = [1.5, 1.2, 1.2]
+sides.zmin = {{ name = "ground", type = "symmetryPlane" }}
+[sizing]
+max_size = 0.5
+[[regions]]
+name = "fluid"
+point = [-1.2, -1.1, 0.9]
+"#,
+            stl.display()
+        );
+        let sub = dir.path().join(name);
+        std::fs::create_dir_all(&sub).unwrap();
+        results.push(cells_and_volume(&mesh_case(&case, &sub)));
+    }
+    assert_eq!(results[0].2, good.triangles.len(), "{results:?}");
+    assert_eq!(results[0].0, results[1].0, "{results:?}");
+    assert_eq!(results[0].2, results[1].2, "{results:?}");
+    assert!(
+        ((results[0].1 - results[1].1) / results[0].1).abs() < 1e-12,
+        "{results:?}"
+    );
+}
