@@ -89,11 +89,10 @@ pub fn close_by_box(surface: &Surface, lo: DVec3, hi: DVec3) -> Result<Surface, 
             k
         })
         .collect();
-    for face in 0..6 {
+    for (face, &name) in FACE_NAMES.iter().enumerate() {
         let axis = face / 2;
         let max_side = face % 2 == 1;
         let value = if max_side { hi[axis] } else { lo[axis] };
-        let name = FACE_NAMES[face];
         let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
         let mut verts: Vec<u32> = (0..surface.points.len() as u32)
             .filter(|&i| surface.points[i as usize][axis] == value)
