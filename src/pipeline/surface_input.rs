@@ -23,7 +23,12 @@ pub fn assemble_surface(lc: &LoadedCase) -> anyhow::Result<SurfaceInput> {
     let mut out = SurfaceInput::default();
     for (i, g) in lc.case.geometry.iter().enumerate() {
         let (mut s, what) = source_surface(lc, i, g)?;
+        let t0 = std::time::Instant::now();
         tidy_source(lc, i, g, &mut s)?;
+        tracing::debug!(
+            "geometry[{i}]: duplicates and orientation {:.2} s",
+            t0.elapsed().as_secs_f64()
+        );
         out.sources.push(format!(
             "{what}: {} triangles, patches {}",
             s.triangles.len(),
@@ -55,8 +60,15 @@ pub fn assemble_surface(lc: &LoadedCase) -> anyhow::Result<SurfaceInput> {
             out.surface = r.surface;
         }
     }
+    let t0 = std::time::Instant::now();
     check_intersections(lc, &out.surface)?;
+    let t1 = std::time::Instant::now();
     warn_open_sheets(lc, &out.surface);
+    tracing::debug!(
+        "intersection check {:.2} s, open sheets {:.2} s",
+        (t1 - t0).as_secs_f64(),
+        t1.elapsed().as_secs_f64()
+    );
     remesh_patches(lc, &mut out)?;
     check_patch_names(lc, &out.surface)?;
     Ok(out)

@@ -43,13 +43,15 @@ pub fn pair_intersects(surface: &Surface, i: usize, j: usize) -> bool {
     let pi = surface.corners(i);
     let pj = surface.corners(j);
     // Which corners of i appear in j (and where).
-    let mut shared: Vec<(usize, usize)> = Vec::with_capacity(3);
+    let mut shared = [(0usize, 0usize); 3];
+    let mut n_shared = 0;
     for (a, va) in ti.iter().enumerate() {
         if let Some(b) = tj.iter().position(|vb| vb == va) {
-            shared.push((a, b));
+            shared[n_shared] = (a, b);
+            n_shared += 1;
         }
     }
-    match shared.len() {
+    match n_shared {
         0 => triangles_intersect(pi, pj),
         1 => {
             // Sharing vertex v: they meet elsewhere iff the edge opposite v
@@ -57,6 +59,17 @@ pub fn pair_intersects(surface: &Surface, i: usize, j: usize) -> bool {
             let (a, b) = shared[0];
             let (i1, i2) = ((a + 1) % 3, (a + 2) % 3);
             let (j1, j2) = ((b + 1) % 3, (b + 2) % 3);
+            // Quick exact reject: the far edge of one strictly on one side
+            // of the other's plane touches that plane only at v.
+            let side = |t: &[DVec3; 3], p: DVec3| sign(orient3d(t[0], t[1], t[2], p));
+            let (s1, s2) = (side(&pi, pj[j1]), side(&pi, pj[j2]));
+            if s1 != 0 && s1 == s2 {
+                return false;
+            }
+            let (s1, s2) = (side(&pj, pi[i1]), side(&pj, pi[i2]));
+            if s1 != 0 && s1 == s2 {
+                return false;
+            }
             segment_triangle(pi[i1], pi[i2], pj[0], pj[1], pj[2]) != SegTri::Disjoint
                 || segment_triangle(pj[j1], pj[j2], pi[0], pi[1], pi[2]) != SegTri::Disjoint
         }

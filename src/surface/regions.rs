@@ -199,6 +199,11 @@ pub fn tet_volume(a: DVec3, b: DVec3, c: DVec3) -> f64 {
 /// self-intersections (triangles meet only at shared edges and vertices).
 pub fn find_regions(surface: &Surface) -> Result<RegionSet, RegionError> {
     validate(surface)?;
+    regions_of_valid(surface)
+}
+
+/// [`find_regions`] on a surface already validated.
+fn regions_of_valid(surface: &Surface) -> Result<RegionSet, RegionError> {
     let n_tri = surface.triangles.len();
     let edges = EdgeMap::build(&surface.triangles);
     let mut uf = UnionFind::new(2 * n_tri);
@@ -375,7 +380,9 @@ pub fn find_regions_in_box(
 ) -> Result<RegionSet, RegionError> {
     validate(surface)?;
     let closed = super::closure::close_by_box(surface, lo, hi)?;
-    let full = find_regions(&closed)?;
+    // The box's triangles are non-degenerate (spade's faces) and none
+    // repeats a surface triangle (those are left out).
+    let full = regions_of_valid(&closed)?;
     let n = surface.triangles.len();
     let keep = |sides: &[(u32, Side)]| -> Vec<(u32, Side)> {
         sides

@@ -211,12 +211,18 @@ pub struct BackToBack {
 /// Both are dropped. Same-direction copies and triples are left for the
 /// region finder to report.
 pub fn remove_back_to_back_pairs(surface: &mut Surface) -> BackToBack {
-    let mut by_key: FxHashMap<[u32; 3], Vec<usize>> = FxHashMap::default();
-    for (t, tri) in surface.triangles.iter().enumerate() {
-        let mut k = *tri;
-        k.sort_unstable();
-        by_key.entry(k).or_default().push(t);
-    }
+    // Triangles sorted by vertex set: copies are neighbours.
+    let mut keyed: Vec<([u32; 3], usize)> = surface
+        .triangles
+        .iter()
+        .enumerate()
+        .map(|(t, tri)| {
+            let mut k = *tri;
+            k.sort_unstable();
+            (k, t)
+        })
+        .collect();
+    keyed.sort_unstable();
     // Even permutations of the sorted corners are one orientation.
     let parity = |tri: [u32; 3]| {
         let m = (0..3).min_by_key(|&k| tri[k]).unwrap();
@@ -224,12 +230,14 @@ pub fn remove_back_to_back_pairs(surface: &mut Surface) -> BackToBack {
     };
     let mut drop = vec![false; surface.triangles.len()];
     let mut out = BackToBack::default();
-    let mut pairs: Vec<[usize; 2]> = by_key
-        .values()
-        .filter(|v| v.len() == 2)
-        .filter(|v| parity(surface.triangles[v[0]]) != parity(surface.triangles[v[1]]))
-        .map(|v| [v[0], v[1]])
-        .collect();
+    let mut pairs: Vec<[usize; 2]> = Vec::new();
+    for group in keyed.chunk_by(|x, y| x.0 == y.0) {
+        if let [(_, a), (_, b)] = group {
+            if parity(surface.triangles[*a]) != parity(surface.triangles[*b]) {
+                pairs.push([*a, *b]);
+            }
+        }
+    }
     pairs.sort_unstable();
     for [a, b] in pairs {
         drop[a] = true;
