@@ -2,11 +2,13 @@
 //! readers, repair, topology, regions and built-in shapes.
 
 pub mod clip;
+pub mod closure;
 pub mod edges;
 pub mod error;
 pub mod info;
 pub mod inside;
 pub mod intersections;
+pub mod orient;
 pub mod read;
 pub mod regions;
 pub mod remesh;
