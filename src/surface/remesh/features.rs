@@ -3,11 +3,12 @@
 //!
 //! An edge is a feature when its dihedral angle exceeds the feature angle,
 //! when its two faces are in different patches, or when it lies on the
-//! border of the half-edge mesh (an open edge of the input, a non-manifold
-//! edge, or the seam with a patch left untouched; these are also frozen).
-//! Feature edges are grouped into curves that end at corners: vertices with
-//! other than two feature edges, vertices on the border, and vertices where
-//! the curve turns by more than the feature angle. Corners never move;
+//! border of the half-edge mesh: an open edge of the input (remeshed as a
+//! curve like any other), or a frozen one (a non-manifold edge, or the
+//! seam with a patch left untouched). Feature edges are grouped into curves
+//! that end at corners: vertices with other than two feature edges,
+//! vertices on a frozen edge, and vertices where the curve turns by more
+//! than the feature angle. Corners never move;
 //! other feature vertices slide along the original segments of their own
 //! curve, free vertices along the original triangles of their own patch.
 
@@ -54,8 +55,9 @@ pub fn face_normal(m: &HalfEdgeMesh, f: u32) -> DVec3 {
 }
 
 /// Finds feature edges, curves and corners. `face_patch` gives each face's
-/// patch; `cos_feature` is the cosine of the feature angle.
-pub fn detect(m: &HalfEdgeMesh, face_patch: &[u32], cos_feature: f64) -> Features {
+/// patch; `cos_feature` is the cosine of the feature angle; `frozen` flags
+/// the border edges that must stay as they are (empty: none).
+pub fn detect(m: &HalfEdgeMesh, face_patch: &[u32], cos_feature: f64, frozen: &[bool]) -> Features {
     let ne = m.n_edges();
     let mut is_feature = vec![false; ne];
     for (e, feat) in is_feature.iter_mut().enumerate() {
@@ -77,9 +79,9 @@ pub fn detect(m: &HalfEdgeMesh, face_patch: &[u32], cos_feature: f64) -> Feature
             continue;
         }
         m.outgoing(v as u32, &mut ring);
-        let border = ring
-            .iter()
-            .any(|&h| m.face(h) == NONE || m.face(h ^ 1) == NONE);
+        let border = ring.iter().any(|&h| {
+            m.is_border_edge(h) && frozen.get((h >> 1) as usize).copied().unwrap_or(false)
+        });
         let feats: Vec<u32> = ring
             .iter()
             .copied()

@@ -3,9 +3,9 @@
 //! Half-edges come in pairs: `h ^ 1` is the twin of `h`, and `h >> 1` is the
 //! undirected edge both belong to, so per-edge data lives in one `Vec`
 //! indexed by edge. Every face is a triangle, so `prev(h) = next(next(h))`.
-//! A half-edge on the border of the mesh has no face (`NONE`) and no `next`;
-//! the remesher never splits, flips or collapses such an edge, so the border
-//! loops need no upkeep. Deleted elements are only flagged; `compact`-free
+//! A half-edge on the border of the mesh has no face (`NONE`) and no `next`,
+//! so the border loops need no upkeep: a border edge can be split and
+//! collapsed (never flipped) with only its one face rewired. Deleted elements are only flagged; `compact`-free
 //! output is produced by the caller walking live faces.
 //!
 //! This file is connectivity only: the three local operations (split, flip,
@@ -215,12 +215,16 @@ impl HalfEdgeMesh {
         self.f_he[f as usize] = a;
     }
 
-    /// Splits the interior edge of `h` (a → b) at a new vertex placed at `p`.
+    /// Splits the edge of `h` (a → b) at a new vertex placed at `p`.
     /// Returns the new vertex; afterwards `h` runs a → m and the new edge
     /// `m → b` is returned second (it should inherit `h`'s edge data). The
-    /// two edges to the opposite corners are the third and fourth returns.
+    /// two edges to the opposite corners are the third and fourth returns
+    /// (the fourth `NONE` on a border edge). Precondition: `h` has a face.
     pub fn split(&mut self, h: u32, p: DVec3) -> (u32, u32, u32, u32) {
         let t = h ^ 1;
+        if self.face(t) == NONE {
+            return self.split_border(h, p);
+        }
         let (hn, hp) = (self.next(h), self.prev(h));
         let (tn, tp) = (self.next(t), self.prev(t));
         let (a, b) = (self.from(h), self.to(h));
@@ -255,6 +259,35 @@ impl HalfEdgeMesh {
         (m, e2, e1, e3)
     }
 
+    /// [`Self::split`] of a border edge: only the face of `h` is cut in two.
+    fn split_border(&mut self, h: u32, p: DVec3) -> (u32, u32, u32, u32) {
+        let t = h ^ 1;
+        let (hn, hp) = (self.next(h), self.prev(h));
+        let (a, b) = (self.from(h), self.to(h));
+        let c = self.to(hn);
+        let m = self.pos.len() as u32;
+        self.pos.push(p);
+        self.v_dead.push(false);
+        self.v_out.push(NONE);
+        let e1 = self.new_edge(); // m → c
+        let e2 = self.new_edge(); // m → b
+        self.he_to[h as usize] = m;
+        self.he_to[t as usize] = a;
+        self.he_to[e1 as usize] = c;
+        self.he_to[(e1 ^ 1) as usize] = m;
+        self.he_to[e2 as usize] = b;
+        self.he_to[(e2 ^ 1) as usize] = m;
+        let f0 = self.face(h);
+        let f2 = self.new_face(e2);
+        self.set_face(f0, h, e1, hp);
+        self.set_face(f2, e2, hn, e1 ^ 1);
+        // t (m → a) and e2 ^ 1 (b → m) stay on the border: no face, no next.
+        self.v_out[m as usize] = e2;
+        self.v_out[b as usize] = hn;
+        self.v_out[a as usize] = h;
+        (m, e2, e1, NONE)
+    }
+
     /// Flips the interior edge of `h` between faces (a, b, c) and (b, a, d)
     /// so it joins c and d. Precondition: c and d are not yet joined.
     pub fn flip(&mut self, h: u32) {
@@ -272,13 +305,17 @@ impl HalfEdgeMesh {
         self.v_out[b as usize] = hn;
     }
 
-    /// Collapses the interior edge of `h` (a → b): `a` is removed and its
-    /// edges move to `b`; the two faces of the edge disappear. Precondition:
+    /// Collapses the edge of `h` (a → b): `a` is removed and its edges
+    /// move to `b`; the faces of the edge (two, or one on the border)
+    /// disappear. Precondition:
     /// the link condition holds (checked by [`Self::collapse_ok`]). Returns
     /// the pairs `(kept, removed)` of edges merged at the two opposite
     /// corners, so the caller can merge their data into `kept`.
     pub fn collapse(&mut self, h: u32) -> [(u32, u32); 2] {
         let t = h ^ 1;
+        if self.is_border_edge(h) {
+            return self.collapse_border(h);
+        }
         let (hn, hp) = (self.next(h), self.prev(h));
         let (tn, tp) = (self.next(t), self.prev(t));
         let (a, b) = (self.from(h), self.to(h));
@@ -313,6 +350,53 @@ impl HalfEdgeMesh {
         [(hn >> 1, hp >> 1), (tp >> 1, tn >> 1)]
     }
 
+    /// [`Self::collapse`] of a border edge (its one face on either side):
+    /// that face disappears, `a`'s edges move to `b`, and of the face's
+    /// two other edges the one at `b` is kept. The second pair returned
+    /// repeats the first.
+    fn collapse_border(&mut self, h: u32) -> [(u32, u32); 2] {
+        let (a, b) = (self.from(h), self.to(h));
+        let mut ring = Vec::new();
+        self.outgoing(a, &mut ring);
+        for &o in &ring {
+            self.he_to[(o ^ 1) as usize] = b;
+        }
+        // `g` is the side with the face; `at_b` its edge at b (kept, as
+        // the half-edge inside the face), `at_a` the one at a (removed).
+        let g = if self.face(h) != NONE { h } else { h ^ 1 };
+        let (at_b, at_a) = if g == h {
+            (self.next(g), self.prev(g))
+        } else {
+            (self.prev(g), self.next(g))
+        };
+        let c = if g == h {
+            self.to(at_b)
+        } else {
+            self.from(at_b)
+        };
+        self.absorb(at_b, at_a ^ 1);
+        let f = self.face(g);
+        self.f_dead[f as usize] = true;
+        for e in [g >> 1, at_a >> 1] {
+            self.e_dead[e as usize] = true;
+            for k in [2 * e, 2 * e + 1] {
+                self.he_face[k as usize] = NONE;
+                self.he_next[k as usize] = NONE;
+            }
+        }
+        self.v_dead[a as usize] = true;
+        self.v_out[a as usize] = NONE;
+        // The kept edge's two half-edges, one from b and one from c.
+        let (from_b, from_c) = if g == h {
+            (at_b, at_b ^ 1)
+        } else {
+            (at_b ^ 1, at_b)
+        };
+        self.v_out[b as usize] = from_b;
+        self.v_out[c as usize] = from_c;
+        [(at_b >> 1, at_a >> 1), (at_b >> 1, at_a >> 1)]
+    }
+
     /// Makes `keep` take the place of `gone` in `gone`'s face (same ends
     /// once the collapse has renamed a to b); `gone`'s pair is then unused.
     fn absorb(&mut self, keep: u32, gone: u32) {
@@ -336,12 +420,14 @@ impl HalfEdgeMesh {
         }
     }
 
-    /// Link condition for collapsing the interior edge of `h`: the only
-    /// vertices adjacent to both ends are the two opposite corners, and the
+    /// Link condition for collapsing the edge of `h`: the only vertices
+    /// adjacent to both ends are the opposite corners, and an interior
     /// edge does not join two border vertices.
     pub fn collapse_ok(&self, h: u32, s1: &mut Vec<u32>, s2: &mut Vec<u32>) -> bool {
-        if self.is_border_edge(h) {
-            return false;
+        match (self.face(h) == NONE, self.face(h ^ 1) == NONE) {
+            (true, true) => return false,
+            (false, false) => {}
+            _ => return self.collapse_border_ok(h, s1, s2),
         }
         let (a, b) = (self.from(h), self.to(h));
         let c = self.to(self.next(h));
@@ -370,6 +456,37 @@ impl HalfEdgeMesh {
         for v in [c, d] {
             self.outgoing(v, s2);
             if s2.len() <= 3 {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// Link condition for collapsing the border edge of `h` (a → b, its
+    /// face on either side): `a` and `b` share no neighbour but the face's
+    /// third corner `c`, the face's two other edges are not both on the
+    /// border, and `c` keeps a face. Leaves `a`'s fan in `s1`.
+    fn collapse_border_ok(&self, h: u32, s1: &mut Vec<u32>, s2: &mut Vec<u32>) -> bool {
+        let (a, b) = (self.from(h), self.to(h));
+        let g = if self.face(h) != NONE { h } else { h ^ 1 };
+        let (gn, gp) = (self.next(g), self.prev(g));
+        let c = self.to(gn);
+        if self.is_border_edge(gn) && self.is_border_edge(gp) {
+            return false;
+        }
+        self.outgoing(c, s2);
+        let c_border = s2.iter().any(|&o| self.face(o) == NONE);
+        if s2.len() <= if c_border { 2 } else { 3 } {
+            return false;
+        }
+        self.outgoing(b, s2);
+        self.outgoing(a, s1);
+        for &oa in s1.iter() {
+            let x = self.to(oa);
+            if x == b || x == c {
+                continue;
+            }
+            if s2.iter().any(|&ob| self.to(ob) == x) {
                 return false;
             }
         }
@@ -465,6 +582,46 @@ mod tests {
             assert_ne!(m.face(all[0]), NONE);
             assert_eq!(m.face(all[0] ^ 1), NONE);
             assert_eq!(m.face(*all.last().unwrap()), NONE);
+        }
+    }
+
+    /// A border edge splits into two border edges with one new face, and
+    /// collapses back from either side, the mesh staying a valid disk.
+    #[test]
+    fn border_edges_split_and_collapse() {
+        let p = vec![
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::Y,
+            DVec3::new(0.5, 0.5, 0.0),
+        ];
+        let t = [[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]];
+        let mut m = HalfEdgeMesh::from_triangles(p, &t);
+        let mut s = Vec::new();
+        let faces = |m: &HalfEdgeMesh| m.f_dead.iter().filter(|d| !**d).count();
+        for from_face_side in [true, false] {
+            let h = m.find(0, 1, &mut s).unwrap();
+            assert_ne!(m.face(h), NONE);
+            let (v, e2, _, e3) = m.split(h, DVec3::new(0.5, 0.0, 0.0));
+            assert_eq!(e3, NONE);
+            check(&m);
+            assert_eq!(euler(&m), 1);
+            assert_eq!(faces(&m), 5);
+            m.outgoing(v, &mut s);
+            assert_eq!(s.len(), 3);
+            // Collapse v into 1 along the face side (e2 runs v → 1), or
+            // 1 into v from the side with no face (e2's twin).
+            let g = if from_face_side { e2 } else { e2 ^ 1 };
+            let (mut s1, mut s2) = (Vec::new(), Vec::new());
+            assert!(m.collapse_ok(g, &mut s1, &mut s2));
+            m.collapse(g);
+            check(&m);
+            assert_eq!(euler(&m), 1);
+            assert_eq!(faces(&m), 4);
+            if !from_face_side {
+                assert!(m.v_dead[1] && !m.v_dead[v as usize]);
+            }
         }
     }
 

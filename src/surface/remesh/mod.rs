@@ -4,9 +4,12 @@
 //! (cut also along non-manifold and inconsistently oriented edges, so the
 //! structure stays manifold); the cut edges become its border, frozen
 //! together with their vertices, so the remeshed part still meets the
-//! untouched triangles vertex for vertex. Sharp edges, patch boundaries and
-//! the border are feature curves, remeshed as curves; corners stay fixed.
-//! The loop itself is in `ops`, the measures in `report`.
+//! untouched triangles vertex for vertex. Open edges of the input (a
+//! baffle's rim) are border edges too, but free: remeshed as curves like
+//! sharp edges and patch boundaries; corners stay fixed. The loop itself
+//! is in `ops`, the measures in `report`. The run is bounded: it stops
+//! with an error before it would make more than [`MAX_GROWTH`] times the
+//! triangles the input's area and the target predict.
 
 pub mod features;
 pub mod halfedge;
@@ -21,6 +24,11 @@ use crate::surface::Surface;
 use features::{Kind, Projector};
 use glam::DVec3;
 use halfedge::{HalfEdgeMesh, NONE};
+
+/// The remesher refuses to make more than this many times the triangles
+/// its estimate (the area over that of a target-sized equilateral
+/// triangle, summed over the input) predicts.
+pub const MAX_GROWTH: f64 = 5.0;
 
 /// What to remesh and how.
 #[derive(Clone, Debug)]
@@ -67,6 +75,17 @@ pub enum RemeshError {
     BadTriangle { triangle: usize, what: String },
     #[error("remesh: point {0} is not finite")]
     BadPoint(usize),
+    #[error(
+        "remesh: stopped at {faces} triangles, the limit of {limit:.0} ({growth}x the {estimate:.0} that the area and target size predict), refining near ({:.6}, {:.6}, {:.6}); the input has features the target size cannot follow there",
+        at[0], at[1], at[2]
+    )]
+    Runaway {
+        faces: usize,
+        limit: f64,
+        growth: f64,
+        estimate: f64,
+        at: [f64; 3],
+    },
 }
 
 /// Remeshes the patches of `surface` that have a target size to that
@@ -88,6 +107,16 @@ pub fn remesh_sized(
     params: &RemeshParams,
     size: Option<&dyn Fn(DVec3) -> f64>,
 ) -> Result<(Surface, RemeshReport), RemeshError> {
+    remesh_bounded(surface, params, size, MAX_GROWTH)
+}
+
+/// [`remesh_sized`] stopping at `growth` times the estimated count.
+fn remesh_bounded(
+    surface: &Surface,
+    params: &RemeshParams,
+    size: Option<&dyn Fn(DVec3) -> f64>,
+    growth: f64,
+) -> Result<(Surface, RemeshReport), RemeshError> {
     let start = std::time::Instant::now();
     validate(surface, params)?;
     let np = surface.patch_names.len();
@@ -103,14 +132,28 @@ pub fn remesh_sized(
 
     // Cut the selected triangles into a manifold half-edge mesh.
     let (hm, orig_of, f_patch, sel_tris) = cut(surface, &selected);
-    let mut feats = features::detect(&hm, &f_patch, cos_feature);
-    // An input vertex split into several mesh vertices (a pinch point)
-    // must stay one point: all its copies are corners, mapped back to it.
+    let e_frozen = frozen_edges(surface, &hm, &sel_tris);
+    let mut feats = features::detect(&hm, &f_patch, cos_feature, &e_frozen);
+    // Vertices that must stay where they are and keep their input id: an
+    // input vertex split into several mesh vertices (a pinch point), one
+    // on a frozen edge, one that an untouched triangle uses too.
     let mut copies = vec![0u32; surface.points.len()];
     for &o in &orig_of {
         copies[o as usize] += 1;
     }
-    let pinned: Vec<bool> = orig_of.iter().map(|&o| copies[o as usize] > 1).collect();
+    for (t, tri) in surface.triangles.iter().enumerate() {
+        if !selected[t] {
+            for &v in tri {
+                copies[v as usize] += 2;
+            }
+        }
+    }
+    let mut pinned: Vec<bool> = orig_of.iter().map(|&o| copies[o as usize] > 1).collect();
+    for (e, _) in e_frozen.iter().enumerate().filter(|(_, f)| **f) {
+        let h = 2 * e as u32;
+        pinned[hm.from(h) as usize] = true;
+        pinned[hm.to(h) as usize] = true;
+    }
     for (k, &p) in feats.kind.iter_mut().zip(&pinned) {
         if p {
             *k = Kind::Corner;
@@ -164,9 +207,21 @@ pub fn remesh_sized(
         &patch_target,
         size,
         cos_feature,
+        e_frozen,
     );
     r.local = (!local.is_empty()).then_some(&local);
-    let counts = r.run(params.iterations);
+    let target = |p: DVec3, patch: u32| local.at(p, base_target(p, patch));
+    let estimate = estimate_triangles(&sel_corners, &sel_tris, &surface.patch, &target);
+    rep.estimated_triangles = estimate;
+    let limit = growth * estimate + sel_tris.len() as f64;
+    r.max_faces = limit.min(u32::MAX as f64 / 4.0) as usize;
+    let counts = r.run(params.iterations).map_err(|e| RemeshError::Runaway {
+        faces: e.faces,
+        limit,
+        growth,
+        estimate,
+        at: e.at.to_array(),
+    })?;
     rep.splits = counts.splits;
     rep.collapses = counts.collapses;
     rep.flips = counts.flips;
@@ -197,16 +252,13 @@ pub fn remesh_sized(
         }
     }
     let m = &r.m;
-    let mut scratch = Vec::new();
     let mut hv_map = vec![NONE; m.pos.len()];
     for v in 0..m.pos.len() {
         if m.v_dead[v] {
             continue;
         }
         let corner = r.kind[v] == Kind::Corner;
-        hv_map[v] = if pinned.get(v).copied().unwrap_or(false)
-            || m.is_border_vertex(v as u32, &mut scratch)
-        {
+        hv_map[v] = if pinned.get(v).copied().unwrap_or(false) {
             input_id(orig_of[v], &mut out, &mut is_corner, true)
         } else {
             out.points.push(m.pos[v]);
@@ -226,7 +278,6 @@ pub fn remesh_sized(
     }
     rep.triangles_out = out.triangles.len();
     rep.remeshed_triangles = remeshed.len();
-    let target = |p: DVec3, patch: u32| local.at(p, base_target(p, patch));
     report::measure(&mut rep, &out, &remeshed, &is_corner, &target);
     rep.hausdorff_out_to_in = report::one_sided_distance(&out, &remeshed, surface, &sel_tris);
     rep.hausdorff_in_to_out = report::one_sided_distance(surface, &sel_tris, &out, &remeshed);
@@ -292,6 +343,61 @@ fn validate(surface: &Surface, params: &RemeshParams) -> Result<(), RemeshError>
         }
     }
     Ok(())
+}
+
+/// Flags the border edges of `hm` (the cut of the triangles `sel` of
+/// `surface`) that must stay as they are: all but the open edges of the
+/// input (used by one triangle of the whole surface).
+fn frozen_edges(surface: &Surface, hm: &HalfEdgeMesh, sel: &[u32]) -> Vec<bool> {
+    let em = EdgeMap::build(&surface.triangles);
+    let mut frozen = vec![false; hm.n_edges()];
+    for (f, &t) in sel.iter().enumerate() {
+        // Half-edge k of face f runs along edge k of its triangle.
+        let mut h = hm.f_he[f];
+        for k in 0..3 {
+            let open = em.uses_of(em.tri_edges[t as usize][k] as usize).len() == 1;
+            if hm.is_border_edge(h) && !open {
+                frozen[(h >> 1) as usize] = true;
+            }
+            h = hm.next(h);
+        }
+    }
+    frozen
+}
+
+/// The triangle count a remesh to `target` should give: the area of each
+/// input triangle over that of an equilateral triangle of the target there,
+/// summed, with the triangles bisected on their longest edges until they
+/// are no longer than twice the target at their centre (so a graded
+/// target is followed).
+fn estimate_triangles(
+    tris: &[[DVec3; 3]],
+    sel: &[u32],
+    patch: &[u32],
+    target: &dyn Fn(DVec3, u32) -> f64,
+) -> f64 {
+    let eq = 3f64.sqrt() / 4.0;
+    let mut sum = 0.0;
+    let mut stack = Vec::new();
+    for (c, &t) in tris.iter().zip(sel) {
+        let p = patch[t as usize];
+        stack.push((*c, 0u32));
+        while let Some((c, depth)) = stack.pop() {
+            let l = target((c[0] + c[1] + c[2]) / 3.0, p);
+            let e = [c[1] - c[0], c[2] - c[1], c[0] - c[2]].map(|d| d.length_squared());
+            let k = (0..3).fold(0, |k, i| if e[i] > e[k] { i } else { k });
+            if e[k] > 4.0 * l * l && depth < 40 {
+                let (a, b, o) = (c[k], c[(k + 1) % 3], c[(k + 2) % 3]);
+                let m = 0.5 * (a + b);
+                stack.push(([a, m, o], depth + 1));
+                stack.push(([m, b, o], depth + 1));
+            } else {
+                let area = 0.5 * (c[1] - c[0]).cross(c[2] - c[0]).length();
+                sum += area / (eq * l * l);
+            }
+        }
+    }
+    sum
 }
 
 /// Builds the half-edge mesh of the selected triangles, gluing corners only

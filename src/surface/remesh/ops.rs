@@ -39,6 +39,14 @@ pub struct Remesher<'a> {
     /// Cap on the target from the input's local feature size.
     pub local: Option<&'a LocalSize>,
     pub cos_feature: f64,
+    /// Border edges that must stay as they are (seams with untouched
+    /// triangles, non-manifold edges), by edge; open edges of the input
+    /// are border edges too but are remeshed as curves.
+    pub e_frozen: Vec<bool>,
+    /// The run stops with [`Runaway`] before it would make more faces.
+    pub max_faces: usize,
+    /// Live faces now.
+    faces: usize,
     /// Number of edges at each vertex, kept up to date by every operation
     /// (the flips ask for it four times per edge and round).
     val: Vec<u32>,
@@ -52,6 +60,16 @@ pub struct Remesher<'a> {
     size_hint: Vec<std::cell::Cell<u32>>,
     s1: Vec<u32>,
     s2: Vec<u32>,
+}
+
+/// The run stopped before making more faces than it was allowed.
+#[derive(Clone, Copy, Debug)]
+pub struct Runaway {
+    /// Live faces when it stopped.
+    pub faces: usize,
+    pub max_faces: usize,
+    /// Where the last refused split was.
+    pub at: DVec3,
 }
 
 /// Counts of the operations applied, summed over the run.
@@ -102,7 +120,9 @@ impl<'a> Remesher<'a> {
         patch_target: &'a [f64],
         size_fn: Option<&'a dyn Fn(DVec3) -> f64>,
         cos_feature: f64,
+        e_frozen: Vec<bool>,
     ) -> Self {
+        let faces = m.f_dead.iter().filter(|d| !**d).count();
         let mut r = Remesher {
             corner_valence: vec![6.0; m.pos.len()],
             m,
@@ -114,6 +134,9 @@ impl<'a> Remesher<'a> {
             size_fn,
             local: None,
             cos_feature,
+            e_frozen,
+            max_faces: usize::MAX,
+            faces,
             val: Vec::new(),
             tri_hint: Vec::new(),
             seg_hint: Vec::new(),
@@ -132,8 +155,16 @@ impl<'a> Remesher<'a> {
         r.tri_hint = vec![NONE; nv];
         r.seg_hint = vec![NONE; nv];
         r.size_hint = vec![std::cell::Cell::new(NONE); nv];
+        r.e_frozen.resize(r.m.n_edges(), false);
         for v in 0..nv {
-            if r.m.v_dead[v] || r.kind[v] != Kind::Corner {
+            if r.m.v_dead[v] {
+                continue;
+            }
+            if r.kind[v] != Kind::Corner {
+                // A vertex inside an open border curve: a half disk.
+                if r.m.is_border_vertex(v as u32, &mut ring) {
+                    r.corner_valence[v] = 4.0;
+                }
                 continue;
             }
             r.m.outgoing(v as u32, &mut ring);
@@ -188,8 +219,9 @@ impl<'a> Remesher<'a> {
         )
     }
 
-    fn live_interior(&self, e: usize) -> bool {
-        !self.m.e_dead[e] && !self.m.is_border_edge(2 * e as u32)
+    /// Live and free to change: not frozen (open border edges are free).
+    fn live_free(&self, e: usize) -> bool {
+        !self.m.e_dead[e] && !self.e_frozen[e]
     }
 
     /// Runs rounds of split, collapse, flip and relaxation: at least
@@ -199,16 +231,21 @@ impl<'a> Remesher<'a> {
     /// edges changes, at most 40 more, then a few rounds that only improve
     /// angles. Starts with angle-improving flips, which turn fans of input
     /// slivers on flat faces into fatter triangles before anything is split.
-    pub fn run(&mut self, iterations: usize) -> OpCounts {
+    /// Stops with [`Runaway`] before a split would take the live faces
+    /// past `max_faces`.
+    pub fn run(&mut self, iterations: usize) -> Result<OpCounts, Runaway> {
         let mut c = OpCounts::default();
         for _ in 0..3 {
             c.flips += self.flip_angles();
         }
         let max_rounds = iterations + 40;
         for round in 0..max_rounds {
-            let splits = self.split_long();
+            let splits = self.split_long()?;
+            // Splits inside a fan of slivers leave slivers: flip them
+            // fatter before the collapses judge the edges they would make.
+            let mut flips = self.flip_angles();
             let collapses = self.collapse_short();
-            let flips = self.flip_valence();
+            flips += self.flip_valence();
             let mut moves = 0;
             for _ in 0..2 {
                 moves += self.relax(0.5);
@@ -222,7 +259,7 @@ impl<'a> Remesher<'a> {
             // Past the asked rounds, stop once the sizes have settled: a
             // trickle of splits undone by collapses (under 0.5% of the
             // faces) only moves a few vertices back and forth.
-            let faces = self.m.f_dead.iter().filter(|d| !**d).count();
+            let faces = self.faces;
             if round + 1 >= iterations && (splits == 0 || 200 * (splits + collapses) < faces) {
                 break;
             }
@@ -231,28 +268,191 @@ impl<'a> Remesher<'a> {
             c.flips += self.flip_angles();
             c.moves += self.relax(0.5);
         }
-        c
+        for _ in 0..4 {
+            c.collapses += self.collapse_for_angles();
+            c.flips += self.flip_angles();
+            c.moves += self.smooth_angles();
+        }
+        Ok(c)
+    }
+
+    /// Collapses edges shorter than the target of faces under 27° where
+    /// that raises the smallest angle round the collapsed vertex by more
+    /// than a degree: a free vertex left just beside a feature curve, on
+    /// which no smoothing can make both faces between them good. The new
+    /// edges may reach 1.6 × target. Returns the number of collapses.
+    pub fn collapse_for_angles(&mut self) -> usize {
+        let mut n = 0;
+        for e in 0..self.m.n_edges() {
+            if !self.live_free(e) {
+                continue;
+            }
+            let h = 2 * e as u32;
+            let (pa, pb) = self.ends(h);
+            let l = self.target(0.5 * (pa + pb), h);
+            if pa.distance(pb) >= l {
+                continue;
+            }
+            let bad = [h, h ^ 1].iter().any(|&g| {
+                let f = self.m.face(g);
+                f != NONE && {
+                    let [x, y, z] = self.m.face_vertices(f).map(|v| self.m.pos[v as usize]);
+                    min_angle_deg(x, y, z) < 27.0
+                }
+            });
+            if bad && (self.collapse_improving(h, l) || self.collapse_improving(h ^ 1, l)) {
+                n += 1;
+            }
+        }
+        n
+    }
+
+    /// [`Self::try_collapse`] allowed only when it raises the smallest
+    /// angle of the faces round the removed vertex.
+    fn collapse_improving(&mut self, h: u32, l: f64) -> bool {
+        let (a, b) = (self.m.from(h), self.m.to(h));
+        let ec = self.e_curve[(h >> 1) as usize];
+        match self.kind[a as usize] {
+            Kind::Corner => return false,
+            Kind::Curve(k) if ec != k => return false,
+            Kind::Free if ec != NONE => return false,
+            _ => {}
+        }
+        let mut ring = std::mem::take(&mut self.s1);
+        self.m.outgoing(a, &mut ring);
+        let (pa, pb) = (self.m.pos[a as usize], self.m.pos[b as usize]);
+        let before = self.ring_min_angle(&ring, pa);
+        let (fh, ft) = (self.m.face(h), self.m.face(h ^ 1));
+        let mut after = 180f64;
+        let mut long = false;
+        for &o in &ring {
+            let f = self.m.face(o);
+            let x = self.m.to(o);
+            let px = self.m.pos[x as usize];
+            if x != b && px.distance(pb) > 1.6 * self.target(0.5 * (px + pb), o).min(l) {
+                long = true;
+            }
+            if f == NONE || f == fh || f == ft {
+                continue;
+            }
+            let c = self.m.pos[self.m.to(self.m.next(o)) as usize];
+            after = after.min(min_angle_deg(pb, px, c));
+        }
+        self.s1 = ring;
+        if long || after <= before + 1.0 {
+            return false;
+        }
+        self.try_collapse_bounded(h, l, 1.6)
+    }
+
+    /// Smallest angle of the faces of the fan `ring` with its vertex at `q`.
+    fn ring_min_angle(&self, ring: &[u32], q: DVec3) -> f64 {
+        ring.iter()
+            .filter(|&&h| self.m.face(h) != NONE)
+            .map(|&h| {
+                let b = self.m.pos[self.m.to(h) as usize];
+                let c = self.m.pos[self.m.to(self.m.next(h)) as usize];
+                min_angle_deg(q, b, c)
+            })
+            .fold(180.0, f64::min)
+    }
+
+    /// Moves each vertex with a face under 30° to the centre of its
+    /// neighbours (free vertices: the area-weighted centre of its faces'
+    /// centroids, then the plain centroid of its neighbours, projected onto
+    /// the patch; curve vertices: the middle of their two curve neighbours,
+    /// projected onto the curve) when that raises its fan's smallest angle
+    /// and keeps every face valid. Returns the number of vertices moved.
+    pub fn smooth_angles(&mut self) -> usize {
+        let mut n = 0;
+        let mut ring = Vec::new();
+        for v in 0..self.m.pos.len() as u32 {
+            if self.m.v_dead[v as usize] || self.kind[v as usize] == Kind::Corner {
+                continue;
+            }
+            let p = self.m.pos[v as usize];
+            self.m.outgoing(v, &mut ring);
+            let now = self.ring_min_angle(&ring, p);
+            if now >= 30.0 {
+                continue;
+            }
+            let mut cands = [None, None];
+            match self.kind[v as usize] {
+                Kind::Free => {
+                    let (mut wc, mut w, mut c) = (DVec3::ZERO, 0.0, DVec3::ZERO);
+                    for &h in &ring {
+                        let b = self.m.pos[self.m.to(h) as usize];
+                        c += b;
+                        if self.m.face(h) != NONE {
+                            let d = self.m.pos[self.m.to(self.m.next(h)) as usize];
+                            let a = (b - p).cross(d - p).length();
+                            wc += a * (p + b + d) / 3.0;
+                            w += a;
+                        }
+                    }
+                    let patch = self.f_patch[self.m.face(ring[0]) as usize];
+                    let mut hint = self.tri_hint[v as usize];
+                    if w > 0.0 {
+                        cands[0] = self.proj.onto_patch(wc / w, patch, &mut hint);
+                    }
+                    cands[1] = self
+                        .proj
+                        .onto_patch(c / ring.len() as f64, patch, &mut hint);
+                }
+                Kind::Curve(k) => {
+                    let (mut nb, mut count) = (DVec3::ZERO, 0);
+                    for &h in &ring {
+                        if self.e_curve[(h >> 1) as usize] == k {
+                            nb += self.m.pos[self.m.to(h) as usize];
+                            count += 1;
+                        }
+                    }
+                    if count == 2 {
+                        let mut hint = self.seg_hint[v as usize];
+                        cands[0] = self.proj.onto_curve(0.5 * nb, k, &mut hint);
+                    }
+                }
+                Kind::Corner => {}
+            }
+            let best = cands
+                .into_iter()
+                .flatten()
+                .map(|q| (self.ring_min_angle(&ring, q), q))
+                .fold((now, p), |b, x| if x.0 > b.0 { x } else { b });
+            if best.0 > now + 0.1 && self.ring_ok(&ring, best.1) {
+                self.m.pos[v as usize] = best.1;
+                n += 1;
+            }
+        }
+        n
     }
 
     /// Splits, once, every interior edge longer than 4/3 of its target.
     /// Edges made by these splits wait for the next round: splitting to
     /// completion at once inside a fan of slivers makes a swarm of points
     /// that only the flips and collapses in between would have prevented.
-    pub fn split_long(&mut self) -> usize {
+    pub fn split_long(&mut self) -> Result<usize, Runaway> {
         let mut n = 0;
         for e in 0..self.m.n_edges() {
-            if self.live_interior(e) {
+            if self.live_free(e) {
                 let h = 2 * e as u32;
                 let (pa, pb) = self.ends(h);
                 let mid = 0.5 * (pa + pb);
                 let (len, l) = (pa.distance(pb), self.target(mid, h));
                 if len > 4.0 / 3.0 * l || (len > 0.5 * l && self.chord_error(h, mid) > CHORD * l) {
+                    if self.faces + 2 > self.max_faces {
+                        return Err(Runaway {
+                            faces: self.faces,
+                            max_faces: self.max_faces,
+                            at: mid,
+                        });
+                    }
                     self.split_edge(h, mid);
                     n += 1;
                 }
             }
         }
-        n
+        Ok(n)
     }
 
     /// Distance from `mid` (a point on the edge of `h`) to the input: to
@@ -276,28 +476,36 @@ impl<'a> Remesher<'a> {
     }
 
     fn split_edge(&mut self, h: u32, mid: DVec3) {
+        // Split from the side with a face (a border edge has one).
+        let h = if self.m.face(h) == NONE { h ^ 1 } else { h };
         let curve = self.e_curve[(h >> 1) as usize];
         let (f0, f1) = (self.m.face(h), self.m.face(h ^ 1));
-        let (p0, p1) = (self.f_patch[f0 as usize], self.f_patch[f1 as usize]);
+        let border = f1 == NONE;
+        let p0 = self.f_patch[f0 as usize];
         let (a, b) = (self.m.from(h) as usize, self.m.to(h) as usize);
         let mut tri_hint = either(self.tri_hint[a], self.tri_hint[b]);
         let mut seg_hint = either(self.seg_hint[a], self.seg_hint[b]);
         let (v, e2, e1, e3) = self.m.split(h, mid);
-        self.val.push(4);
-        for w in [self.m.to(e1), self.m.from(e3)] {
-            self.val[w as usize] += 1;
+        self.faces += if border { 1 } else { 2 };
+        self.val.push(if border { 3 } else { 4 });
+        self.val[self.m.to(e1) as usize] += 1;
+        if !border {
+            self.val[self.m.from(e3) as usize] += 1;
         }
         self.e_curve.resize(self.m.n_edges(), NONE);
         self.e_curve[(e2 >> 1) as usize] = curve;
+        self.e_frozen.resize(self.m.n_edges(), false);
         self.f_patch.resize(self.m.f_he.len(), 0);
         self.f_patch[self.m.face(e2) as usize] = p0;
-        self.f_patch[self.m.face(e2 ^ 1) as usize] = p1;
+        if !border {
+            self.f_patch[self.m.face(e2 ^ 1) as usize] = self.f_patch[f1 as usize];
+        }
         self.kind.push(if curve == NONE {
             Kind::Free
         } else {
             Kind::Curve(curve)
         });
-        self.corner_valence.push(6.0);
+        self.corner_valence.push(if border { 4.0 } else { 6.0 });
         let q = if curve == NONE {
             self.proj.onto_patch(mid, p0, &mut tri_hint)
         } else {
@@ -343,7 +551,7 @@ impl<'a> Remesher<'a> {
     pub fn collapse_short(&mut self) -> usize {
         let mut n = 0;
         for e in 0..self.m.n_edges() {
-            if !self.live_interior(e) {
+            if !self.live_free(e) {
                 continue;
             }
             let h = 2 * e as u32;
@@ -361,6 +569,12 @@ impl<'a> Remesher<'a> {
 
     /// Collapses `h` moving its source onto its target, if allowed.
     fn try_collapse(&mut self, h: u32, l: f64) -> bool {
+        self.try_collapse_bounded(h, l, 4.0 / 3.0)
+    }
+
+    /// [`Self::try_collapse`] with new edges allowed up to `max_ratio` ×
+    /// their target.
+    fn try_collapse_bounded(&mut self, h: u32, l: f64, max_ratio: f64) -> bool {
         let (a, b) = (self.m.from(h), self.m.to(h));
         let ec = self.e_curve[(h >> 1) as usize];
         match self.kind[a as usize] {
@@ -373,6 +587,11 @@ impl<'a> Remesher<'a> {
         let ok = self.m.collapse_ok(h, &mut s1, &mut s2) && {
             // s1 holds a's fan now.
             let pb = self.m.pos[b as usize];
+            let pa = self.m.pos[a as usize];
+            let longest = s1
+                .iter()
+                .map(|&o| self.m.pos[self.m.to(o) as usize].distance(pa))
+                .fold(0.0, f64::max);
             let (fh, ft) = (self.m.face(h), self.m.face(h ^ 1));
             s1.iter().all(|&o| {
                 let x = self.m.to(o);
@@ -381,11 +600,18 @@ impl<'a> Remesher<'a> {
                     // The edge b–x replaces a–x: it must not be long for
                     // its own target (in a graded size field that may be
                     // below `l`, and the next round would split it again)
-                    // and must stay close to the input.
+                    // unless a already had an edge as long (while a coarse
+                    // or slivered input is still being refined, short
+                    // edges across long ones must still go, or the points
+                    // crowd), and a short one must stay close to the input.
                     let mid = 0.5 * (px + pb);
                     let lx = self.target(mid, o).min(l);
                     let len = px.distance(pb);
-                    if len > 4.0 / 3.0 * lx || self.chord_error(o, mid) > CHORD * lx {
+                    if len > max_ratio * lx {
+                        if len > longest {
+                            return false;
+                        }
+                    } else if self.chord_error(o, mid) > CHORD * lx {
                         return false;
                     }
                 }
@@ -402,11 +628,15 @@ impl<'a> Remesher<'a> {
         if !ok {
             return false;
         }
-        let c = self.m.to(self.m.next(h));
-        let d = self.m.to(self.m.next(h ^ 1));
-        self.val[b as usize] = self.val[a as usize] + self.val[b as usize] - 4;
-        self.val[c as usize] -= 1;
-        self.val[d as usize] -= 1;
+        // The corners opposite the edge: one on each side with a face.
+        let opposite =
+            [h, h ^ 1].map(|g| (self.m.face(g) != NONE).then(|| self.m.to(self.m.next(g))));
+        let sides = opposite.iter().flatten().count() as u32;
+        self.val[b as usize] = self.val[a as usize] + self.val[b as usize] - 2 - sides;
+        for c in opposite.into_iter().flatten() {
+            self.val[c as usize] -= 1;
+        }
+        self.faces -= sides as usize;
         for (keep, gone) in self.m.collapse(h) {
             let (k, g) = (keep as usize, gone as usize);
             if self.e_curve[k] == NONE {
@@ -476,7 +706,7 @@ impl<'a> Remesher<'a> {
     pub fn flip_valence(&mut self) -> usize {
         let mut n = 0;
         for e in 0..self.m.n_edges() {
-            if !self.live_interior(e) || self.e_curve[e] != NONE {
+            if !self.live_free(e) || self.e_curve[e] != NONE {
                 continue;
             }
             let h = 2 * e as u32;
@@ -502,7 +732,7 @@ impl<'a> Remesher<'a> {
     pub fn flip_angles(&mut self) -> usize {
         let mut n = 0;
         for e in 0..self.m.n_edges() {
-            if !self.live_interior(e) || self.e_curve[e] != NONE {
+            if !self.live_free(e) || self.e_curve[e] != NONE {
                 continue;
             }
             let h = 2 * e as u32;
@@ -596,7 +826,7 @@ mod tests {
     fn valences_stay_in_step_with_the_fans() {
         let s = box_surface(DVec3::ZERO, DVec3::new(1.0, 0.7, 0.5), 0.25, "box").unwrap();
         let m = HalfEdgeMesh::from_triangles(s.points.clone(), &s.triangles);
-        let feats = detect(&m, &s.patch, 30f64.to_radians().cos());
+        let feats = detect(&m, &s.patch, 30f64.to_radians().cos(), &[]);
         let tris = (0..s.triangles.len()).map(|t| s.corners(t)).collect();
         let proj = Projector::new(tris, s.patch.clone(), feats.segments.clone());
         let targets = [0.1];
@@ -609,8 +839,9 @@ mod tests {
             &targets,
             None,
             30f64.to_radians().cos(),
+            Vec::new(),
         );
-        let c = r.run(5);
+        let c = r.run(5).unwrap();
         assert!(c.splits > 0 && c.collapses > 0 && c.flips > 0);
         let mut ring = Vec::new();
         for v in 0..r.m.pos.len() {

@@ -15,6 +15,9 @@ pub struct RemeshReport {
     pub triangles_in: usize,
     pub triangles_out: usize,
     pub remeshed_triangles: usize,
+    /// Triangles the area and the target predicted for the remeshed part.
+    #[serde(default)]
+    pub estimated_triangles: f64,
     pub feature_edges_in: usize,
     pub corners: usize,
     /// Point sources of the local-feature-size cap on the target (0: the
@@ -142,8 +145,12 @@ impl fmt::Display for RemeshReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "remesh: {} -> {} triangles ({} remeshed) in {:.2} s",
-            self.triangles_in, self.triangles_out, self.remeshed_triangles, self.seconds
+            "remesh: {} -> {} triangles ({} remeshed, {:.0} estimated) in {:.2} s",
+            self.triangles_in,
+            self.triangles_out,
+            self.remeshed_triangles,
+            self.estimated_triangles,
+            self.seconds
         )?;
         writeln!(
             f,
