@@ -477,3 +477,67 @@ fn cut(surface: &Surface, selected: &[bool]) -> (HalfEdgeMesh, Vec<u32>, Vec<u32
         sel,
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An open 0.2 × 0.1 rectangle of two triangles.
+    fn plate() -> Surface {
+        Surface {
+            points: vec![
+                DVec3::ZERO,
+                DVec3::new(0.2, 0.0, 0.0),
+                DVec3::new(0.2, 0.1, 0.0),
+                DVec3::new(0.0, 0.1, 0.0),
+            ],
+            triangles: vec![[0, 1, 2], [0, 2, 3]],
+            patch: vec![0, 0],
+            patch_names: vec!["plate".into()],
+        }
+    }
+
+    /// The estimate is the area over a target-sized equilateral triangle;
+    /// a run allowed fewer triangles than it must make stops with an error
+    /// that says how many, the limit and where, instead of running on.
+    #[test]
+    fn a_run_past_its_bound_stops_with_an_error() {
+        let s = plate();
+        let params = RemeshParams::uniform(&s, 0.004);
+        let (out, rep) = remesh(&s, &params).unwrap();
+        let area_estimate = 0.02 / (3f64.sqrt() / 4.0 * 0.004 * 0.004);
+        assert!((rep.estimated_triangles / area_estimate - 1.0).abs() < 1e-9);
+        assert!((out.triangles.len() as f64) < MAX_GROWTH * rep.estimated_triangles);
+        let err = remesh_bounded(&s, &params, None, 0.5).unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            matches!(err, RemeshError::Runaway { faces, limit, .. } if faces as f64 <= limit),
+            "{msg}"
+        );
+        assert!(msg.contains("stopped at") && msg.contains("0.5x"), "{msg}");
+    }
+
+    /// Splitting the long open edges of a coarse plate as curves keeps the
+    /// rim on the input's edges and the corners where they were.
+    #[test]
+    fn open_edges_are_remeshed_as_curves() {
+        let s = plate();
+        let (out, _) = remesh(&s, &RemeshParams::uniform(&s, 0.02)).unwrap();
+        let em = EdgeMap::build(&out.triangles);
+        let rim: Vec<usize> = (0..em.n_edges())
+            .filter(|&e| em.uses_of(e).len() == 1)
+            .collect();
+        // 0.6 of perimeter at about 0.02 a piece.
+        assert!((20..=45).contains(&rim.len()), "{} rim edges", rim.len());
+        for &e in &rim {
+            let (a, b) = em.ends[e];
+            let (pa, pb) = (out.points[a as usize], out.points[b as usize]);
+            assert!(pa.distance(pb) <= 4.0 / 3.0 * 0.02 + 1e-12);
+            let on_rim = |p: DVec3| p.x == 0.0 || p.x == 0.2 || p.y == 0.0 || p.y == 0.1;
+            assert!(on_rim(pa) && on_rim(pb), "{pa} {pb}");
+        }
+        for p in &s.points {
+            assert!(out.points.contains(p), "corner {p} lost");
+        }
+    }
+}
