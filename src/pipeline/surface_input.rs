@@ -89,7 +89,7 @@ fn source_surface(
             s.patch_names[0] = name.clone();
         }
         for n in &mut s.patch_names {
-            *n = sanitize(n);
+            *n = read::patch_name(n);
         }
         return Ok((s, format!("{}", path.display())));
     }
@@ -183,25 +183,6 @@ fn append(acc: &mut Surface, s: &Surface) {
             .map(|t| [t[0] + off, t[1] + off, t[2] + off]),
     );
     acc.patch.extend(s.patch.iter().map(|&p| map[p as usize]));
-}
-
-/// OpenFOAM patch names: letters, digits and `_`; anything else becomes `_`.
-fn sanitize(name: &str) -> String {
-    let s: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    if s.is_empty() {
-        "patch".into()
-    } else {
-        s
-    }
 }
 
 /// Every `[patches.NAME]` must name a surface patch or a domain side.

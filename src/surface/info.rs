@@ -5,7 +5,7 @@
 
 use super::error::SurfaceError;
 use super::intersections::self_intersections;
-use super::read::{read_surface, ReadReport};
+use super::read::{patch_name, read_surface, ReadReport};
 use super::topology::Topology;
 use super::Surface;
 use crate::geom::triangle::{min_angle_deg, quality};
@@ -87,10 +87,28 @@ pub fn describe(surface: &Surface, report: Option<&ReadReport>, name: &str) -> S
             area[p as usize] += 0.5 * (b - a).cross(c - a).length();
         }
     }
-    for (p, name) in surface.patch_names.iter().enumerate() {
+    // The names `hexdom mesh` and the config use, the file's own beside
+    // them where cleaning changed it.
+    let clean: Vec<String> = surface.patch_names.iter().map(|n| patch_name(n)).collect();
+    for (p, raw) in surface.patch_names.iter().enumerate() {
+        let name = &clean[p];
+        let shown = if name == raw {
+            name.clone()
+        } else {
+            format!("{name} (in the file: {raw})")
+        };
+        let shared = clean
+            .iter()
+            .enumerate()
+            .filter(|&(q, n)| q != p && n == name)
+            .map(|(_, n)| n.as_str())
+            .next()
+            .map_or(String::new(), |_| {
+                ", shares its name with another patch once cleaned".into()
+            });
         let _ = writeln!(
             o,
-            "  {p:>3} {name}: {} triangles, area {}",
+            "  {p:>3} {shown}: {} triangles, area {}{shared}",
             count[p],
             sig(area[p])
         );
@@ -101,7 +119,7 @@ pub fn describe(surface: &Surface, report: Option<&ReadReport>, name: &str) -> S
         let names: Vec<&str> = s
             .patches
             .iter()
-            .filter_map(|&p| surface.patch_names.get(p as usize).map(|n| n.as_str()))
+            .filter_map(|&p| clean.get(p as usize).map(|n| n.as_str()))
             .collect();
         let state = match (s.closed, s.consistently_oriented) {
             (true, true) => format!("closed, volume {}", sig(s.volume)),

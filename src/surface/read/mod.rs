@@ -198,6 +198,29 @@ fn split_name(name: &str) -> (String, String) {
     )
 }
 
+/// The patch name hexdom meshes under for a name as read from a file
+/// (STL solid, OBJ group): OpenFOAM patch names take letters, digits and
+/// `_`, so anything else becomes `_` (`chain%40` → `chain_40`); an empty
+/// name becomes `patch`. `hexdom info` shows these beside the originals,
+/// and the config's `[patches.NAME]` takes them.
+pub fn patch_name(raw: &str) -> String {
+    let s: String = raw
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if s.is_empty() {
+        "patch".into()
+    } else {
+        s
+    }
+}
+
 /// Patch table used while reading: names to indices, first come first served.
 pub(super) struct PatchTable {
     pub names: Vec<String>,
@@ -230,5 +253,13 @@ mod tests {
         );
         assert_eq!(split_name("x.obj"), ("x".to_string(), "obj".to_string()));
         assert_eq!(split_name("noext"), ("noext".to_string(), String::new()));
+    }
+
+    #[test]
+    fn patch_names_are_cleaned_for_openfoam() {
+        assert_eq!(patch_name("chain%40"), "chain_40");
+        assert_eq!(patch_name("wall_1"), "wall_1");
+        assert_eq!(patch_name("a b.c-d"), "a_b_c_d");
+        assert_eq!(patch_name(""), "patch");
     }
 }
