@@ -1,10 +1,13 @@
 //! Benchmark of the surface remesher: remeshes the blob and a box to a
-//! fine target, and the building to its case's 0.01 (with and without the
-//! feature-size cap), and prints output triangles per minute on one
-//! thread, by wall clock and by the process's CPU time (the fair figure on
-//! a shared machine). Run: `cargo bench --bench remesh`
+//! fine target, the building to its case's 0.01 (with and without the
+//! feature-size cap), and an open plate of two triangles at three sizes
+//! (each 4× the triangles of the last, to show the work grows as
+//! n log n, not faster); prints output triangles per second and per
+//! minute on one thread, by wall clock and by the process's CPU time (the
+//! fair figure on a shared machine). Run: `cargo bench --bench remesh`
 //! (`REMESH_BENCH_TRIS` sets the approximate output size of the blob and
-//! the box, default 500 000).
+//! the box, default 500 000; `REMESH_BENCH_PLATE` the largest plate's,
+//! default 200 000).
 
 use glam::DVec3;
 use hexdom::surface::read::read_surface;
@@ -41,13 +44,46 @@ fn run(name: &str, s: &Surface, params: &RemeshParams) {
     let secs = t0.elapsed().as_secs_f64();
     let cpu = cpu_seconds().zip(c0).map(|(c1, c0)| c1 - c0);
     println!("{name}:\n{rep}");
-    let per_min = |t: f64| out.triangles.len() as f64 / t * 60.0 / 1e6;
+    let n = out.triangles.len() as f64;
+    let per_min = |t: f64| n / t * 60.0 / 1e6;
     println!(
-        "{name}: {} output triangles in {secs:.2} s wall (with report): {:.2} M triangles/minute by wall clock, {} by CPU time, one thread",
+        "{name}: {} output triangles ({:.2}x the {:.0} estimated) in {secs:.2} s wall (with report): {:.0} triangles/s, {:.2} M triangles/minute by wall clock, {} by CPU time, one thread",
         out.triangles.len(),
+        n / rep.estimated_triangles,
+        rep.estimated_triangles,
+        n / secs,
         per_min(secs),
-        cpu.map_or("n/a".into(), |c| format!("{:.2} M/min ({c:.2} s)", per_min(c)))
+        cpu.map_or("n/a".into(), |c| format!(
+            "{:.0} triangles/s, {:.2} M/min ({c:.2} s)",
+            n / c,
+            per_min(c)
+        ))
     );
+    // The work itself: operations per output triangle stay flat as n
+    // grows (the rounds grow as log n); time per operation grows with
+    // the cache misses of a larger mesh.
+    let ops = (rep.splits + rep.collapses + rep.flips + rep.moves) as f64;
+    println!(
+        "{name}: {} rounds, {:.2} operations per output triangle, {:.2} µs CPU per operation",
+        rep.rounds,
+        ops / n,
+        cpu.map_or(f64::NAN, |c| c / ops * 1e6)
+    );
+}
+
+/// An open flat plate `w × h` (a baffle) of two triangles.
+fn plate(w: f64, h: f64) -> Surface {
+    Surface {
+        points: vec![
+            DVec3::ZERO,
+            DVec3::new(w, 0.0, 0.0),
+            DVec3::new(w, h, 0.0),
+            DVec3::new(0.0, h, 0.0),
+        ],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        patch: vec![0, 0],
+        patch_names: vec!["plate".into()],
+    }
 }
 
 /// Uniform parameters giving about `n_tris` equilateral output triangles.
@@ -69,6 +105,18 @@ fn main() {
         .num_threads(1)
         .build_global()
         .ok();
+    let plate_n: f64 = std::env::var("REMESH_BENCH_PLATE")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(200_000.0);
+    let pl = plate(0.2, 0.1);
+    for k in [16.0, 4.0, 1.0] {
+        run(
+            &format!("plate, 2 triangles, about {:.0}", plate_n / k),
+            &pl,
+            &sized(&pl, plate_n / k),
+        );
+    }
     let blob = read_surface(Path::new("/work/shared/geometry/blob.stl.gz"))
         .expect("blob")
         .0;

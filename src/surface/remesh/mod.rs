@@ -213,6 +213,7 @@ fn remesh_bounded(
     let target = |p: DVec3, patch: u32| local.at(p, base_target(p, patch));
     let estimate = estimate_triangles(&sel_corners, &sel_tris, &surface.patch, &target);
     rep.estimated_triangles = estimate;
+    r.estimate = estimate;
     let limit = growth * estimate + sel_tris.len() as f64;
     r.max_faces = limit.min(u32::MAX as f64 / 4.0) as usize;
     let counts = r.run(params.iterations).map_err(|e| RemeshError::Runaway {

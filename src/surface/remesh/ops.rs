@@ -45,6 +45,14 @@ pub struct Remesher<'a> {
     pub e_frozen: Vec<bool>,
     /// The run stops with [`Runaway`] before it would make more faces.
     pub max_faces: usize,
+    /// The triangle count the area and the target predict (0: unknown).
+    pub estimate: f64,
+    /// Set once a round starts with more faces than `estimate`: the
+    /// points crowd (splits inside long slivers, whose short edges across
+    /// cannot collapse while the long ones are still there), so from then
+    /// on a collapse may make an edge too long for its target as long as
+    /// no longer than the longest the removed vertex had.
+    crowded: bool,
     /// Live faces now.
     faces: usize,
     /// Number of edges at each vertex, kept up to date by every operation
@@ -136,6 +144,8 @@ impl<'a> Remesher<'a> {
             cos_feature,
             e_frozen,
             max_faces: usize::MAX,
+            estimate: 0.0,
+            crowded: false,
             faces,
             val: Vec::new(),
             tri_hint: Vec::new(),
@@ -240,6 +250,9 @@ impl<'a> Remesher<'a> {
         }
         let max_rounds = iterations + 40;
         for round in 0..max_rounds {
+            if self.estimate > 0.0 && self.faces as f64 > self.estimate {
+                self.crowded = true;
+            }
             let splits = self.split_long()?;
             // Splits inside a fan of slivers leave slivers: flip them
             // fatter before the collapses judge the edges they would make.
@@ -600,15 +613,13 @@ impl<'a> Remesher<'a> {
                     // The edge b–x replaces a–x: it must not be long for
                     // its own target (in a graded size field that may be
                     // below `l`, and the next round would split it again)
-                    // unless a already had an edge as long (while a coarse
-                    // or slivered input is still being refined, short
-                    // edges across long ones must still go, or the points
-                    // crowd), and a short one must stay close to the input.
+                    // unless the points crowd and a already had an edge as
+                    // long, and a short one must stay close to the input.
                     let mid = 0.5 * (px + pb);
                     let lx = self.target(mid, o).min(l);
                     let len = px.distance(pb);
                     if len > max_ratio * lx {
-                        if len > longest {
+                        if !self.crowded || len > longest {
                             return false;
                         }
                     } else if self.chord_error(o, mid) > CHORD * lx {
@@ -730,6 +741,12 @@ impl<'a> Remesher<'a> {
     /// Flips interior non-feature edges where that raises the smaller
     /// minimum angle of the two faces by more than a degree.
     pub fn flip_angles(&mut self) -> usize {
+        self.flip_angles_below(30.0)
+    }
+
+    /// [`Self::flip_angles`] on pairs of faces whose smaller minimum angle
+    /// is under `below` degrees.
+    pub fn flip_angles_below(&mut self, below: f64) -> usize {
         let mut n = 0;
         for e in 0..self.m.n_edges() {
             if !self.live_free(e) || self.e_curve[e] != NONE {
@@ -741,7 +758,7 @@ impl<'a> Remesher<'a> {
             let c = self.m.to(self.m.next(h));
             let d = self.m.to(self.m.next(h ^ 1));
             let before = min_angle_deg(p(a), p(b), p(c)).min(min_angle_deg(p(b), p(a), p(d)));
-            if before >= 30.0 {
+            if before >= below {
                 continue;
             }
             let after = min_angle_deg(p(c), p(a), p(d)).min(min_angle_deg(p(d), p(b), p(c)));
