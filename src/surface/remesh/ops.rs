@@ -6,6 +6,14 @@
 //! applied: the faces it creates must be non-degenerate and must not turn
 //! by more than 60° from the faces they replace (no folds, no inversions),
 //! feature curves are never crossed or collapsed across, and corners stay.
+//! Open edges of the input are border edges split and collapsed along
+//! their curve like any other feature. Inputs of long slivers need two
+//! more things: angle-improving flips after every round of splits, and,
+//! once the points crowd (more faces than the area estimate), collapses
+//! that may cross the long edges still there. A last pass collapses and
+//! moves vertices only where that raises the smallest angle. The number
+//! of faces is bounded: the run stops with [`Runaway`] before it exceeds
+//! `max_faces`.
 
 use super::features::{face_normal, Kind, Projector};
 use super::halfedge::{HalfEdgeMesh, NONE};
