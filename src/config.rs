@@ -752,22 +752,7 @@ pub const NAME_RULE: &str = "use ASCII letters, digits and _ only, not starting 
 /// [`valid_name`]'s rule: every other character becomes `_`, a leading
 /// digit gets a `_` before it, an empty name becomes `patch`.
 pub fn clean_name(name: &str) -> String {
-    let mut s: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    if s.is_empty() {
-        s = "patch".into();
-    } else if s.starts_with(|c: char| c.is_ascii_digit()) {
-        s.insert(0, '_');
-    }
-    s
+    crate::surface::read::patch_name(name)
 }
 
 #[cfg(test)]
