@@ -614,7 +614,10 @@ impl Case {
             } else {
                 Err(bad(
                     key,
-                    format!("`{name}` is not a valid name: {NAME_RULE}"),
+                    format!(
+                        "`{name}` is not a valid name: {NAME_RULE}; a surface file's `{name}` is meshed as `{}`",
+                        clean_name(name)
+                    ),
                 ))
             }
         };

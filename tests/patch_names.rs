@@ -93,12 +93,13 @@ fn info_and_mesh_use_the_cleaned_names() {
         .unwrap_or_default();
     assert!(shell.contains("chain_40, lid"), "{info}");
 
-    // The raw name is refused, and the message lists the cleaned one.
+    // The raw name is refused by the config's one name rule, and the
+    // message gives the cleaned one.
     std::fs::write(dir.path().join("raw.toml"), case("\"chain%40\"")).unwrap();
     let (ok, text) = hexdom(&["mesh", "raw.toml"], dir.path());
     assert!(!ok, "{text}");
     assert!(
-        text.contains("patches.chain%40") && text.contains("chain_40, lid"),
+        text.contains("patches.chain%40") && text.contains("meshed as `chain_40`"),
         "{text}"
     );
 
