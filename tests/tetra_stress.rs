@@ -58,7 +58,7 @@ fn thousand_random_slim_cavities() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(1000);
     let params = TetParams::default();
-    let mut totals = [0usize; 5];
+    let mut totals = vec![0usize; hexdom::tetra::TetStats::default().fallbacks().len()];
     let (mut tets, mut worst_q, mut worst_no) = (0usize, 1.0f64, 0.0f64);
     let only: Option<u64> = std::env::var("TETRA_STRESS_SEED")
         .ok()
@@ -94,7 +94,7 @@ fn thousand_random_slim_cavities() {
         .map(|(n, _)| n);
     let n = if only.is_some() { 1 } else { n };
     println!("{n} cavities, {tets} tets, worst mean ratio {worst_q:.3}, worst non-orthogonality {worst_no:.1} deg");
-    for (name, c) in names.iter().zip(totals) {
+    for (name, c) in names.iter().zip(&totals) {
         println!("fallback {name}: {c}");
     }
     assert!(

@@ -21,6 +21,9 @@ const QMIN: [f64; 8] = [0.3, 0.2, 0.12, 0.06, 0.03, 0.02, 0.015, MIN_QUALITY];
 /// that the front then fills with ever flatter tets.
 const CLOSE_FROM: usize = 4;
 const QCLOSE: f64 = 0.06;
+/// Best mean ratio of a tet on a well-shaped face: the quality thresholds
+/// above are scaled down for faces whose best tet is worse than this.
+const Q_REF: f64 = 0.7;
 /// Bonus per other front face a candidate closes (matches).
 const CLOSE_BONUS: f64 = 0.08;
 /// Minimum distance (in local sizes) of a new point to other front faces.
@@ -31,7 +34,7 @@ const DPT: [f64; 8] = [0.3, 0.22, 0.15, 0.1, 0.06, 0.03, 0.01, 0.0];
 /// point and a front edge it does not touch: an edge that skims another
 /// (two diagonals of a nearly planar octant quad) can only be closed later
 /// by a flat tet.
-const DEDGE: [f64; 8] = [0.06, 0.05, 0.04, 0.03, 0.02, 0.01, 0.005, 0.002];
+const DEDGE: [f64; 8] = [0.06, 0.05, 0.04, 0.03, 0.02, 0.01, 0.005, 0.0];
 /// Heights of the new-point candidates, relative to the ideal height.
 const SHRINK: [&[f64]; 8] = [
     &[1.0],
@@ -47,6 +50,8 @@ const SHRINK: [&[f64]; 8] = [
 /// front face across one of its edges: a thinner wedge can only be closed by
 /// a sliver (two faces folded onto each other make a zero-volume pillow).
 const WEDGE_MIN: [f64; 8] = [25.0, 20.0, 15.0, 12.0, 9.0, 6.0, 3.0, 0.0];
+/// Heights of the new-point candidates in the relaxed last resort.
+const RELAXED_SHRINK: &[f64] = &[1.0, 0.6, 0.35, 0.2, 0.1, 0.05];
 /// Candidates examined per attempt: a face that fails fast at a low class
 /// comes back later with more.
 const MAX_TRIES: [usize; 8] = [10, 14, 20, 28, 40, 64, 128, usize::MAX];
@@ -96,6 +101,12 @@ pub(crate) struct Mesher<'a> {
     /// so that a re-advance does not rebuild the same stuck pocket.
     round: u32,
     n_boundary: usize,
+    /// Quality floor of the last-resort rounds (`rescue::relaxed_rounds`):
+    /// when set, every face is tried at the top class with this floor and
+    /// without the metric distance checks, only the exact ones.
+    pub relaxed: Option<f64>,
+    /// Candidate checks allowed over the whole fill (`stats.candidate_checks`).
+    work_budget: usize,
 }
 
 impl<'a> Mesher<'a> {
@@ -134,6 +145,11 @@ impl<'a> Mesher<'a> {
             stamp: 0,
             round: 0,
             n_boundary: boundary.len(),
+            relaxed: None,
+            work_budget: params
+                .work_per_face
+                .saturating_mul(boundary.len())
+                .saturating_add(1_000_000),
         }
     }
 
@@ -157,6 +173,9 @@ impl<'a> Mesher<'a> {
                 self.front.requeue(&self.pts, f, 0);
             }
             self.advance_all();
+        }
+        if self.front.n_alive > 0 {
+            self.relaxed_rounds();
         }
         if self.front.n_alive == 0 {
             return Ok(());
@@ -196,7 +215,7 @@ impl<'a> Mesher<'a> {
     pub(crate) fn advance_all(&mut self) {
         let budget = 1000 * self.n_boundary + 1_000_000;
         while let Some(f) = self.front.pop() {
-            if self.tets.len() > budget {
+            if self.tets.len() > budget || self.out_of_work() {
                 break;
             }
             if !self.try_face(f) {
@@ -205,7 +224,7 @@ impl<'a> Mesher<'a> {
                     self.stats.escalated_faces += 1;
                 }
                 self.stats.escalations += 1;
-                if class < self.params.max_class.min(QMIN.len() as u8 - 1) {
+                if self.relaxed.is_none() && class < self.params.max_class.min(QMIN.len() as u8 - 1) {
                     self.front.requeue(&self.pts, f, class + 1);
                 } else {
                     // Stuck at the top class: it stays open for the rescues.
@@ -213,6 +232,12 @@ impl<'a> Mesher<'a> {
                 }
             }
         }
+    }
+
+    /// The fill has used up its work budget (`TetParams::work_per_face`):
+    /// every loop stops, and `run` reports the open front as stuck.
+    pub(crate) fn out_of_work(&self) -> bool {
+        self.stats.candidate_checks > self.work_budget
     }
 
     /// Add point `p`, returning its id.
@@ -258,7 +283,7 @@ impl<'a> Mesher<'a> {
     }
 
     /// Delete every tet within `rings` vertex rings of the open front.
-    fn delete_around_open(&mut self, rings: usize) {
+    pub(crate) fn delete_around_open(&mut self, rings: usize) {
         let mut mark = vec![false; self.pts.len()];
         for f in self.front.alive_ids() {
             for &v in &self.front.faces[f as usize].v {
@@ -351,7 +376,12 @@ impl<'a> Mesher<'a> {
     /// Try to close face `f` at its current class.
     fn try_face(&mut self, f: u32) -> bool {
         let face = self.front.faces[f as usize];
-        let class = (face.class as usize).min(QMIN.len() - 1);
+        let relaxed = self.relaxed;
+        let class = if relaxed.is_some() {
+            QMIN.len() - 1
+        } else {
+            (face.class as usize).min(QMIN.len() - 1)
+        };
         let v = face.v;
         let [pa, pb, pc] = v.map(|i| self.pts[i as usize]);
         let n = (pb - pa).cross(pc - pa);
@@ -421,7 +451,18 @@ impl<'a> Mesher<'a> {
         for &i in &v {
             self.seen[i as usize] = self.stamp;
         }
-        let qmin = QMIN[class];
+        // Thresholds relative to what the face allows: a needle face (a
+        // fan strip of a thin layer) has no tet above a few hundredths, and
+        // absolute floors would leave it without a single candidate.
+        let q_best = [0.5, 0.8, 1.1]
+            .iter()
+            .map(|&t| mean_ratio(pa, pb, pc, g + nh * (t * e)))
+            .fold(0.0, f64::max);
+        let rel = (q_best / Q_REF).min(1.0);
+        let (qmin, qclose) = match relaxed {
+            Some(q) => (q, 0.0),
+            None => ((QMIN[class] * rel).max(MIN_QUALITY), QCLOSE * rel),
+        };
         for nf in &near {
             for &p in &nf.v {
                 if self.seen[p as usize] == self.stamp {
@@ -439,7 +480,7 @@ impl<'a> Mesher<'a> {
                         .iter()
                         .filter(|&&(u, w)| self.front.find(u, w, p).is_some())
                         .count();
-                    if class >= CLOSE_FROM && q < QCLOSE && closes == 0 {
+                    if class >= CLOSE_FROM && q < qclose && closes == 0 {
                         continue;
                     }
                     cands.push(Cand {
@@ -450,10 +491,15 @@ impl<'a> Mesher<'a> {
                 }
             }
         }
-        for &sh in SHRINK[class] {
+        let shrink = if relaxed.is_some() {
+            RELAXED_SHRINK
+        } else {
+            SHRINK[class]
+        };
+        for &sh in shrink {
             let x = g + nh * (h * sh);
             let q = mean_ratio(pa, pb, pc, x);
-            if q > qmin.max(if class >= CLOSE_FROM { QCLOSE } else { 0.0 }) {
+            if q > qmin.max(if class >= CLOSE_FROM { qclose } else { 0.0 }) {
                 cands.push(Cand {
                     score: q * new_factor,
                     id: u32::MAX,
@@ -463,11 +509,13 @@ impl<'a> Mesher<'a> {
         }
         cands.sort_by(|a, b| b.score.total_cmp(&a.score));
 
-        let dface = DFACE[class] * l;
-        let dpt = DPT[class] * l;
+        // Relaxed: only the exact checks decide.
+        let metric = if relaxed.is_some() { 0.0 } else { 1.0 };
+        let dface = metric * DFACE[class] * l;
+        let dpt = metric * DPT[class] * l;
         let new_id = self.pts.len() as u32;
         let mut chosen = None;
-        let dedge = DEDGE[class] * l;
+        let dedge = metric * DEDGE[class] * l;
         let reach = DVec3::splat(dface.max(dpt).max(dedge));
         self.near = near;
         self.near_pts = near_pts;
@@ -481,6 +529,7 @@ impl<'a> Mesher<'a> {
         let near = std::mem::take(&mut self.near);
         let mut local = std::mem::take(&mut self.local);
         for cand in cands.iter().take(MAX_TRIES[class]) {
+            self.stats.candidate_checks += 1;
             let p = cand.pos;
             let apex = if cand.id == u32::MAX { new_id } else { cand.id };
             // Every check below looks only within `reach` of the tet's box:
@@ -516,10 +565,13 @@ impl<'a> Mesher<'a> {
             if dpt > 0.0 && self.point_near_new_faces(tv, tp, dpt) {
                 continue;
             }
-            if cand.id != u32::MAX && self.edge_skims_front(tv, tp, dedge) {
+            if cand.id != u32::MAX && dedge > 0.0 && self.edge_skims_front(tv, tp, dedge) {
                 continue;
             }
-            if WEDGE_MIN[class] > 0.0 && !self.wedges_ok(f, tv, tp, WEDGE_MIN[class]) {
+            if metric > 0.0
+                && WEDGE_MIN[class] > 0.0
+                && !self.wedges_ok(f, tv, tp, WEDGE_MIN[class])
+            {
                 continue;
             }
             if self.tet_is_free_near(&Tet::new(tv, tp), &local, f) {

@@ -41,6 +41,10 @@ pub struct TetParams {
     pub ortho_repair: bool,
     /// Check the result (positive tets, faces matched) before returning it.
     pub verify: bool,
+    /// Bound on the whole fill's work: at most this many candidate checks
+    /// per boundary triangle (plus a fixed allowance), after which the
+    /// fill ends with `Stuck` instead of running on.
+    pub work_per_face: usize,
 }
 
 impl Default for TetParams {
@@ -53,6 +57,7 @@ impl Default for TetParams {
             flip_passes: 6,
             ortho_repair: true,
             verify: true,
+            work_per_face: 2000,
         }
     }
 }
@@ -76,6 +81,12 @@ pub struct TetStats {
     pub star_fills: usize,
     /// Pockets (not star-shaped) closed greedily from their own points.
     pub pocket_fills: usize,
+    /// Last-resort rounds: the tets around what stays open after the
+    /// restarts are deleted and the hole re-advanced with only the exact
+    /// validity checks and a lowered quality floor.
+    pub relaxed_rounds: usize,
+    /// Candidate tets examined (the fill's unit of work).
+    pub candidate_checks: usize,
     /// 2-3 flips done by the quality pass.
     pub flips23: usize,
     /// 3-2 flips done by the quality pass.
@@ -100,14 +111,55 @@ pub struct TetStats {
 
 impl TetStats {
     /// Fallbacks used of every kind, as `(name, count)`.
-    pub fn fallbacks(&self) -> [(&'static str, usize); 5] {
+    pub fn fallbacks(&self) -> [(&'static str, usize); 6] {
         [
             ("escalated_faces", self.escalated_faces),
             ("restarts", self.restarts),
             ("tets_deleted", self.tets_deleted),
             ("star_fills", self.star_fills),
             ("pocket_fills", self.pocket_fills),
+            ("relaxed_rounds", self.relaxed_rounds),
         ]
+    }
+}
+
+/// Stats of several fills (one region's cavities) added up: counts and
+/// times add, worst qualities take the worse, the largest angle the larger.
+impl std::ops::AddAssign<&TetStats> for TetStats {
+    fn add_assign(&mut self, b: &TetStats) {
+        let first = self.tets == 0 && self.time_advance == 0.0;
+        self.tets += b.tets;
+        self.new_points += b.new_points;
+        self.escalated_faces += b.escalated_faces;
+        self.escalations += b.escalations;
+        self.restarts += b.restarts;
+        self.tets_deleted += b.tets_deleted;
+        self.star_fills += b.star_fills;
+        self.pocket_fills += b.pocket_fills;
+        self.relaxed_rounds += b.relaxed_rounds;
+        self.candidate_checks += b.candidate_checks;
+        self.flips23 += b.flips23;
+        self.flips32 += b.flips32;
+        self.smooth_moves += b.smooth_moves;
+        self.ortho_flips += b.ortho_flips;
+        self.ortho_moves += b.ortho_moves;
+        self.ortho_inserted += b.ortho_inserted;
+        if first {
+            self.min_quality_before = b.min_quality_before;
+            self.min_quality_after = b.min_quality_after;
+        } else {
+            self.min_quality_before = self.min_quality_before.min(b.min_quality_before);
+            self.min_quality_after = self.min_quality_after.min(b.min_quality_after);
+        }
+        self.max_non_orthogonality = self.max_non_orthogonality.max(b.max_non_orthogonality);
+        self.time_advance += b.time_advance;
+        self.time_improve += b.time_improve;
+    }
+}
+
+impl std::ops::AddAssign for TetStats {
+    fn add_assign(&mut self, b: TetStats) {
+        *self += &b;
     }
 }
 

@@ -7,13 +7,58 @@
 //! and every new tet is checked against the front like any other. Pockets
 //! that are not star-shaped are, after the restarts, closed greedily with
 //! tets between their own faces and points.
+//!
+//! What stays open after all that gets the last resort, `relaxed_rounds`:
+//! the tets within a few vertex rings of the open front are deleted (never
+//! a boundary face: they only toggle back onto the front) and the hole is
+//! re-advanced with every face at the top class, a lowered quality floor
+//! and no metric distance checks, so that only the exact validity checks
+//! can refuse a tet; then the pockets again. Each round widens the ball and
+//! lowers the floor.
 
 use super::advance::Mesher;
 use super::quality::{mean_ratio, MIN_QUALITY};
 use crate::geom::predicates::orient3d;
 use glam::DVec3;
 
+/// Quality floors of the last-resort rounds, one round each.
+const RELAXED_Q: [f64; 3] = [1e-3, 1e-4, 1e-6];
+
 impl Mesher<'_> {
+    /// Smallest mean ratio a tet may have now: the global floor, or the
+    /// relaxed one during the last resort.
+    fn q_floor(&self) -> f64 {
+        self.relaxed.unwrap_or(MIN_QUALITY)
+    }
+
+    /// The last resort after the restarts (see the module comment).
+    pub(crate) fn relaxed_rounds(&mut self) {
+        for (k, &q) in RELAXED_Q.iter().enumerate() {
+            if self.front.n_alive == 0 || self.out_of_work() {
+                break;
+            }
+            self.stats.relaxed_rounds += 1;
+            self.delete_around_open(2 + k);
+            self.relaxed = Some(q);
+            // Re-advance while it makes tets: a face that fails now may
+            // pass once its neighbours have closed.
+            loop {
+                let made = self.tets.len();
+                for f in self.front.alive_ids() {
+                    self.front.requeue(&self.pts, f, 0);
+                }
+                self.advance_all();
+                if self.front.n_alive == 0 || self.tets.len() == made || self.out_of_work() {
+                    break;
+                }
+            }
+            if self.front.n_alive > 0 {
+                self.star_pockets(true);
+            }
+        }
+        self.relaxed = None;
+    }
+
     /// Connected groups (through shared edges) of the open front faces.
     fn open_components(&self) -> Vec<Vec<u32>> {
         let ids = self.front.alive_ids();
@@ -73,7 +118,11 @@ impl Mesher<'_> {
         vset.sort_unstable();
         vset.dedup();
         let mut near = Vec::new();
+        let floor = self.q_floor();
         for _ in 0..4 * comp.len() + 16 {
+            if self.out_of_work() {
+                return false;
+            }
             let mut open: Vec<u32> = vset
                 .iter()
                 .flat_map(|&p| self.front.star[p as usize].iter().copied())
@@ -101,7 +150,7 @@ impl Mesher<'_> {
                         continue;
                     }
                     let q = mean_ratio(a, b, c, self.pts[p as usize]);
-                    if q < MIN_QUALITY {
+                    if q < floor {
                         continue;
                     }
                     let closes = [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])]
@@ -130,7 +179,7 @@ impl Mesher<'_> {
                 for h in [0.5, 0.3, 0.15, 0.07] {
                     let x = g + n * (h * e / nl);
                     let q = mean_ratio(a, b, c, x);
-                    if q >= MIN_QUALITY {
+                    if q >= floor {
                         cands.push((q, f, u32::MAX - new_pos.len() as u32));
                         new_pos.push(x);
                     }
@@ -139,6 +188,7 @@ impl Mesher<'_> {
             cands[n_old..].sort_by(|x, y| y.0.total_cmp(&x.0));
             let mut done = false;
             for &(_, f, p) in &cands {
+                self.stats.candidate_checks += 1;
                 let v = self.front.faces[f as usize].v;
                 let is_new = (p as usize) > u32::MAX as usize - new_pos.len();
                 let (apex, x) = if is_new {
@@ -208,6 +258,7 @@ impl Mesher<'_> {
         let l = lsum / (3 * faces.len()) as f64;
         let (mut best_x, mut best_phi) = (x, phi(x).0);
         let mut step = 0.25 * l;
+        self.stats.candidate_checks += faces.len();
         for _ in 0..600 {
             let (_, i) = phi(x);
             x += planes[i].0 * step;
@@ -222,11 +273,12 @@ impl Mesher<'_> {
             return false;
         }
         let c = best_x;
+        let floor = self.q_floor();
         // Exact: every face must see the centre strictly on its inner side,
         // and no tet may be flatter than the floor.
         if faces.iter().any(|t| {
             let [a, b, cc] = t.map(|i| self.pts[i as usize]);
-            orient3d(a, b, cc, c) <= 0.0 || mean_ratio(a, b, cc, c) < MIN_QUALITY
+            orient3d(a, b, cc, c) <= 0.0 || mean_ratio(a, b, cc, c) < floor
         }) {
             return false;
         }

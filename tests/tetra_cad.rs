@@ -1,0 +1,116 @@
+//! End to end on CAD-like parts (sharp convex and concave edges,
+//! through-holes, chamfers): a flanged ring with four bolt holes and a box
+//! with a through-slot and a groove, each meshed with the default layer
+//! settings (fans at sharp convex edges on) and with a first layer of
+//! 1e-3 of the wall size. The cavity fill must close every cavity: the run
+//! succeeds, conserves the volume, and passes checkMesh.
+
+mod cad_parts;
+mod common;
+
+use cad_parts::Part;
+use common::{assert_mesh_ok, mesh_case};
+use hexdom::mesh::quality::{cell_geometry, face_geometry};
+use std::path::Path;
+
+const SIZE: f64 = 0.1;
+
+fn case_text(stl: &Path, name: &str, first_height: f64, lo: [f64; 3], hi: [f64; 3]) -> String {
+    format!(
+        r#"
+[[geometry]]
+file = "{}"
+
+[patches.{name}]
+type = "wall"
+size = {SIZE}
+layers = {{ count = 3, first_height = {first_height}, growth = 1.2 }}
+
+[domain]
+min = {lo:?}
+max = {hi:?}
+default = {{ name = "box", type = "patch" }}
+
+[sizing]
+max_size = 0.4
+
+[[regions]]
+name = "fluid"
+point = [{}, {}, {}]
+"#,
+        stl.display(),
+        lo[0] + 0.05,
+        lo[1] + 0.05,
+        lo[2] + 0.05,
+    )
+}
+
+/// Mesh `part` in the box `[lo, hi]` and check the result.
+fn mesh_part(part: &Part, name: &str, first_height: f64, lo: [f64; 3], hi: [f64; 3]) {
+    assert!(part.is_closed_and_oriented(), "{name}: generated surface");
+    let v_part = part.volume();
+    assert!(v_part > 0.0);
+    let dir = tempfile::tempdir().unwrap();
+    let stl = part.write_stl(dir.path(), name);
+    let t0 = std::time::Instant::now();
+    let s = mesh_case(&case_text(&stl, name, first_height, lo, hi), dir.path());
+    eprintln!(
+        "{name} (first height {first_height}): {} cells in {:.1} s; {}",
+        s.mesh.n_cells,
+        t0.elapsed().as_secs_f64(),
+        s.regions
+            .iter()
+            .flat_map(|r| r.lines.iter())
+            .filter(|l| l.contains("tetra"))
+            .cloned()
+            .collect::<Vec<_>>()
+            .join("; ")
+    );
+    let (fc, fa) = face_geometry(&s.mesh);
+    let (_, vols) = cell_geometry(&s.mesh, &fc, &fa);
+    let total: f64 = vols.iter().sum();
+    let want = (0..3).map(|k| hi[k] - lo[k]).product::<f64>() - v_part;
+    assert!(
+        ((total - want) / want).abs() < 1e-9,
+        "{name}: volume {total} vs {want}"
+    );
+    assert!(s.quality.shapes.tet > 0, "{name}: no tetrahedra");
+    assert_mesh_ok(&dir.path().join("case"), &[]);
+}
+
+const RING_LO: [f64; 3] = [-1.5, -1.5, -0.5];
+const RING_HI: [f64; 3] = [1.5, 1.5, 1.1];
+const BOX_LO: [f64; 3] = [-0.5, -0.5, -0.4];
+const BOX_HI: [f64; 3] = [1.7, 1.3, 0.8];
+
+#[test]
+fn flanged_ring_with_bolt_holes_fills() {
+    mesh_part(&cad_parts::flanged_ring(), "ring", 0.01, RING_LO, RING_HI);
+}
+
+#[test]
+fn flanged_ring_with_thin_first_layer_fills() {
+    mesh_part(
+        &cad_parts::flanged_ring(),
+        "ring",
+        1e-3 * SIZE,
+        RING_LO,
+        RING_HI,
+    );
+}
+
+#[test]
+fn slotted_box_fills() {
+    mesh_part(&cad_parts::slotted_box(), "slotbox", 0.01, BOX_LO, BOX_HI);
+}
+
+#[test]
+fn slotted_box_with_thin_first_layer_fills() {
+    mesh_part(
+        &cad_parts::slotted_box(),
+        "slotbox",
+        1e-3 * SIZE,
+        BOX_LO,
+        BOX_HI,
+    );
+}
