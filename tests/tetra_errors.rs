@@ -72,6 +72,7 @@ fn stuck_front_is_reported_and_written() {
         max_class: 0,
         max_restarts: 0,
         star_max_faces: 0,
+        relaxed_rounds: 0,
         ..TetParams::default()
     };
     // Closing a cube's corners needs tets below the strict quality bound,
@@ -96,4 +97,23 @@ fn stuck_front_is_reported_and_written() {
     assert!(e.write_stuck_front(&path).unwrap());
     let text = std::fs::read_to_string(&path).unwrap();
     assert!(text.contains(&format!("POLYGONS {} {}", faces.len(), 4 * faces.len())));
+}
+
+#[test]
+fn fill_out_of_work_ends_stuck_at_once() {
+    // A bound on the fill's total work: with none allowed, the fill stops
+    // before its first tet and reports the whole front as open, at once.
+    let s = cube(true);
+    let params = TetParams {
+        work_per_face: 0,
+        ..TetParams::default()
+    };
+    let t0 = std::time::Instant::now();
+    let e = fill(&TetInput::new(&s.points, &s.tris), &|_| 0.3, &params).unwrap_err();
+    assert!(t0.elapsed().as_secs_f64() < 1.0);
+    let TetraError::Stuck { ref faces, .. } = e else {
+        panic!("expected Stuck, got {e}");
+    };
+    assert_eq!(faces.len(), s.tris.len());
+    assert!(e.to_string().contains("front faces remain open"), "{e}");
 }

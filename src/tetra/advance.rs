@@ -21,9 +21,11 @@ const QMIN: [f64; 8] = [0.3, 0.2, 0.12, 0.06, 0.03, 0.02, 0.015, MIN_QUALITY];
 /// that the front then fills with ever flatter tets.
 const CLOSE_FROM: usize = 4;
 const QCLOSE: f64 = 0.06;
-/// Best mean ratio of a tet on a well-shaped face: the quality thresholds
-/// above are scaled down for faces whose best tet is worse than this.
-const Q_REF: f64 = 0.7;
+/// The quality thresholds above are scaled down for boundary faces whose
+/// best tet is worse than this (needles: no tet on them can reach them).
+const Q_REF: f64 = 0.25;
+/// Candidates examined per face in the relaxed last resort.
+const RELAXED_TRIES: usize = 256;
 /// Bonus per other front face a candidate closes (matches).
 const CLOSE_BONUS: f64 = 0.08;
 /// Minimum distance (in local sizes) of a new point to other front faces.
@@ -34,7 +36,7 @@ const DPT: [f64; 8] = [0.3, 0.22, 0.15, 0.1, 0.06, 0.03, 0.01, 0.0];
 /// point and a front edge it does not touch: an edge that skims another
 /// (two diagonals of a nearly planar octant quad) can only be closed later
 /// by a flat tet.
-const DEDGE: [f64; 8] = [0.06, 0.05, 0.04, 0.03, 0.02, 0.01, 0.005, 0.0];
+const DEDGE: [f64; 8] = [0.06, 0.05, 0.04, 0.03, 0.02, 0.01, 0.005, 0.002];
 /// Heights of the new-point candidates, relative to the ideal height.
 const SHRINK: [&[f64]; 8] = [
     &[1.0],
@@ -51,7 +53,7 @@ const SHRINK: [&[f64]; 8] = [
 /// a sliver (two faces folded onto each other make a zero-volume pillow).
 const WEDGE_MIN: [f64; 8] = [25.0, 20.0, 15.0, 12.0, 9.0, 6.0, 3.0, 0.0];
 /// Heights of the new-point candidates in the relaxed last resort.
-const RELAXED_SHRINK: &[f64] = &[1.0, 0.6, 0.35, 0.2, 0.1, 0.05];
+const RELAXED_SHRINK: &[f64] = &[1.0, 0.6, 0.4, 0.25];
 /// Candidates examined per attempt: a face that fails fast at a low class
 /// comes back later with more.
 const MAX_TRIES: [usize; 8] = [10, 14, 20, 28, 40, 64, 128, usize::MAX];
@@ -146,10 +148,7 @@ impl<'a> Mesher<'a> {
             round: 0,
             n_boundary: boundary.len(),
             relaxed: None,
-            work_budget: params
-                .work_per_face
-                .saturating_mul(boundary.len())
-                .saturating_add(1_000_000),
+            work_budget: params.work_per_face.saturating_mul(boundary.len() + 2000),
         }
     }
 
@@ -162,7 +161,12 @@ impl<'a> Mesher<'a> {
                 return Ok(());
             }
             self.star_pockets(round >= 2);
-            if self.front.n_alive == 0 || round == self.params.max_restarts {
+            // Half the work budget at most for the restarts: the rest is
+            // the last resort's.
+            if self.front.n_alive == 0
+                || round == self.params.max_restarts
+                || 2 * self.stats.candidate_checks > self.work_budget
+            {
                 break;
             }
             self.delete_around_open(1 + round as usize / 3);
@@ -224,7 +228,8 @@ impl<'a> Mesher<'a> {
                     self.stats.escalated_faces += 1;
                 }
                 self.stats.escalations += 1;
-                if self.relaxed.is_none() && class < self.params.max_class.min(QMIN.len() as u8 - 1) {
+                if self.relaxed.is_none() && class < self.params.max_class.min(QMIN.len() as u8 - 1)
+                {
                     self.front.requeue(&self.pts, f, class + 1);
                 } else {
                     // Stuck at the top class: it stays open for the rescues.
@@ -237,7 +242,7 @@ impl<'a> Mesher<'a> {
     /// The fill has used up its work budget (`TetParams::work_per_face`):
     /// every loop stops, and `run` reports the open front as stuck.
     pub(crate) fn out_of_work(&self) -> bool {
-        self.stats.candidate_checks > self.work_budget
+        self.stats.candidate_checks >= self.work_budget
     }
 
     /// Add point `p`, returning its id.
@@ -451,14 +456,20 @@ impl<'a> Mesher<'a> {
         for &i in &v {
             self.seen[i as usize] = self.stamp;
         }
-        // Thresholds relative to what the face allows: a needle face (a
-        // fan strip of a thin layer) has no tet above a few hundredths, and
-        // absolute floors would leave it without a single candidate.
-        let q_best = [0.5, 0.8, 1.1]
-            .iter()
-            .map(|&t| mean_ratio(pa, pb, pc, g + nh * (t * e)))
-            .fold(0.0, f64::max);
-        let rel = (q_best / Q_REF).min(1.0);
+        // Thresholds relative to what the face allows, for boundary faces
+        // only: a needle boundary face (beside a fan of a thin layer) has
+        // no tet above a few hundredths, and absolute floors would leave it
+        // without a single candidate. Faces the advance made keep the
+        // absolute floors, or needles would beget needles.
+        let rel = if (f as usize) < self.n_boundary {
+            let q_best = [0.5, 0.8, 1.1]
+                .iter()
+                .map(|&t| mean_ratio(pa, pb, pc, g + nh * (t * e)))
+                .fold(0.0, f64::max);
+            (q_best / Q_REF).min(1.0)
+        } else {
+            1.0
+        };
         let (qmin, qclose) = match relaxed {
             Some(q) => (q, 0.0),
             None => ((QMIN[class] * rel).max(MIN_QUALITY), QCLOSE * rel),
@@ -509,10 +520,12 @@ impl<'a> Mesher<'a> {
         }
         cands.sort_by(|a, b| b.score.total_cmp(&a.score));
 
-        // Relaxed: only the exact checks decide.
+        // Relaxed: only the exact checks decide for existing points; a new
+        // point keeps the top class's distances, so the front cannot keep
+        // refining into ever smaller tets.
         let metric = if relaxed.is_some() { 0.0 } else { 1.0 };
-        let dface = metric * DFACE[class] * l;
-        let dpt = metric * DPT[class] * l;
+        let dface = DFACE[class] * l;
+        let dpt = DPT[class] * l;
         let new_id = self.pts.len() as u32;
         let mut chosen = None;
         let dedge = metric * DEDGE[class] * l;
@@ -528,7 +541,12 @@ impl<'a> Mesher<'a> {
         }
         let near = std::mem::take(&mut self.near);
         let mut local = std::mem::take(&mut self.local);
-        for cand in cands.iter().take(MAX_TRIES[class]) {
+        let tries = if relaxed.is_some() {
+            RELAXED_TRIES
+        } else {
+            MAX_TRIES[class]
+        };
+        for cand in cands.iter().take(tries) {
             self.stats.candidate_checks += 1;
             let p = cand.pos;
             let apex = if cand.id == u32::MAX { new_id } else { cand.id };
@@ -562,7 +580,10 @@ impl<'a> Mesher<'a> {
             }
             let tv = [v[0], v[1], v[2], apex];
             let tp = [pa, pb, pc, p];
-            if dpt > 0.0 && self.point_near_new_faces(tv, tp, dpt) {
+            if dpt > 0.0
+                && (metric > 0.0 || cand.id == u32::MAX)
+                && self.point_near_new_faces(tv, tp, dpt)
+            {
                 continue;
             }
             if cand.id != u32::MAX && dedge > 0.0 && self.edge_skims_front(tv, tp, dedge) {

@@ -7,8 +7,10 @@
 //! point or an existing front point, accepted only when exact predicates
 //! show it meets the front nowhere but in shared vertices, edges and faces.
 //! Failing faces escalate (`advance`); stuck regions are emptied and
-//! re-advanced, and small pockets get a star-shaped fill (`rescue`); the
-//! result is improved by smoothing and flips (`improve`).
+//! re-advanced, small pockets get a star-shaped fill, and what stays open
+//! gets relaxed rounds that only the exact checks can refuse (`rescue`);
+//! the whole fill is bounded in work, ending in `Stuck` rather than running
+//! on. The result is improved by smoothing and flips (`improve`).
 
 mod advance;
 mod check;
@@ -41,9 +43,12 @@ pub struct TetParams {
     pub ortho_repair: bool,
     /// Check the result (positive tets, faces matched) before returning it.
     pub verify: bool,
+    /// Last-resort rounds after the restarts (`rescue::relaxed_rounds`,
+    /// at most 3); 0 = none.
+    pub relaxed_rounds: u32,
     /// Bound on the whole fill's work: at most this many candidate checks
-    /// per boundary triangle (plus a fixed allowance), after which the
-    /// fill ends with `Stuck` instead of running on.
+    /// per boundary triangle (counted as 2000 more triangles than it has),
+    /// after which the fill ends with `Stuck` instead of running on.
     pub work_per_face: usize,
 }
 
@@ -57,6 +62,7 @@ impl Default for TetParams {
             flip_passes: 6,
             ortho_repair: true,
             verify: true,
+            relaxed_rounds: 3,
             work_per_face: 2000,
         }
     }

@@ -33,7 +33,8 @@ impl Mesher<'_> {
 
     /// The last resort after the restarts (see the module comment).
     pub(crate) fn relaxed_rounds(&mut self) {
-        for (k, &q) in RELAXED_Q.iter().enumerate() {
+        let n = (self.params.relaxed_rounds as usize).min(RELAXED_Q.len());
+        for (k, &q) in RELAXED_Q[..n].iter().enumerate() {
             if self.front.n_alive == 0 || self.out_of_work() {
                 break;
             }
@@ -94,6 +95,9 @@ impl Mesher<'_> {
     /// pockets that are not star-shaped by `pocket_greedy`.
     pub(crate) fn star_pockets(&mut self, greedy: bool) {
         for comp in self.open_components() {
+            if self.out_of_work() {
+                return;
+            }
             if comp.len() > self.params.star_max_faces {
                 continue;
             }
@@ -142,6 +146,8 @@ impl Mesher<'_> {
                 return true;
             }
             let mut cands: Vec<(f64, u32, u32)> = Vec::new();
+            // Ranking every pair costs about a tenth of a checked candidate.
+            self.stats.candidate_checks += open.len() * vset.len() / 10;
             for &f in &open {
                 let v = self.front.faces[f as usize].v;
                 let [a, b, c] = v.map(|i| self.pts[i as usize]);

@@ -121,8 +121,8 @@ fn cell_surface(
                             x[v] += dv;
                             x
                         };
-                        let mut q = [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)]
-                            .map(&mut vid);
+                        let mut q =
+                            [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)].map(&mut vid);
                         if !hi {
                             q.reverse();
                         }
@@ -148,7 +148,7 @@ pub fn flanged_ring() -> Part {
         let [i, j, k] = c;
         let hub = i < 2; // r < 0.5
         let flange = k < 2; // z < 0.2
-        // Chamfer notches: hub top outer row, flange rim top row.
+                            // Chamfer notches: hub top outer row, flange rim top row.
         if hub && i == 1 && k == nz - 1 {
             return false;
         }
