@@ -157,7 +157,7 @@ pub fn flanged_ring() -> Part {
         }
         // Bolt holes: r 0.6..0.8, two angle cells at 0°, 90°, 180°, 270°.
         let bolt = (3..5).contains(&i) && (j % 12 == 0 || j % 12 == 1);
-        (hub || flange) && !(flange && !hub && bolt)
+        hub || (flange && !bolt)
     };
     let pos = |v: [usize; 3]| {
         let [i, j, k] = v;
