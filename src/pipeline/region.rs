@@ -487,11 +487,7 @@ pub fn mesh_region(
                 .map(|t| t.map(|v| if v < base { v } else { v + off })),
         );
         fill.new_points.extend_from_slice(&f.new_points);
-        let (a, b) = (&mut fill.stats, &f.stats);
-        a.escalated_faces += b.escalated_faces;
-        a.restarts += b.restarts;
-        a.tets_deleted += b.tets_deleted;
-        a.star_fills += b.star_fills;
+        fill.stats += &f.stats;
     }
     for &p in &fill.new_points {
         soup.add_point(p);
@@ -509,7 +505,10 @@ pub fn mesh_region(
             .collect();
         soup.add_cell(labelled.iter().map(|(f, p)| (&f[..], *p)), zone);
     }
-    let fallbacks = fill.stats.restarts + fill.stats.star_fills;
+    let fallbacks = fill.stats.restarts
+        + fill.stats.star_fills
+        + fill.stats.pocket_fills
+        + fill.stats.relaxed_rounds;
     st.done(
         "tetra",
         format!(
@@ -520,7 +519,7 @@ pub fn mesh_region(
         ),
     );
     st.summary.lines.push(format!(
-        "tetrahedra: {} in the cavity ({} restarts or star fills)",
+        "tetrahedra: {} in the cavity ({} restarts, star, pocket or relaxed fills)",
         fill.tets.len(),
         fallbacks
     ));
