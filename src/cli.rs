@@ -6,6 +6,35 @@ use clap::{Parser, Subcommand};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
+/// Prints a line of the command's output on stdout. A reader that went
+/// away (`hexdom mesh case.toml | head`) ends the command quietly: the
+/// files are written by then, and a broken pipe is not a meshing error.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::cli::write_out(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
+/// [`say!`] without the newline.
+macro_rules! say_raw {
+    ($($arg:tt)*) => {
+        $crate::cli::write_out(format_args!($($arg)*))
+    };
+}
+
+/// Writes to stdout; on a broken pipe, exits with status 0 at once.
+pub fn write_out(args: std::fmt::Arguments) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_fmt(args).and_then(|_| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: writing to stdout: {e}");
+        std::process::exit(1);
+    }
+}
+
 /// hexdom — hex-dominant meshes for CFD: boundary-layer prisms, octree
 /// hexahedra, and frontal tetrahedra in between, written for OpenFOAM.
 #[derive(Parser, Debug)]
@@ -158,16 +187,16 @@ pub fn run() -> anyhow::Result<i32> {
                 force,
             };
             let summary = crate::pipeline::run(&loaded, &opts)?;
-            println!("{}", summary.report);
+            say!("{}", summary.report);
             Ok(0)
         }
         Command::Check { case } => {
             let mesh = crate::io::openfoam_read::read_polymesh(&case)
                 .with_context(|| format!("reading the mesh of case {}", case.display()))?;
             let report = crate::mesh::quality::QualityReport::new(&mesh);
-            println!("{report}");
+            say!("{report}");
             let metrics = crate::mesh::quality::Metrics::compute(&mesh);
-            print!("{}", crate::mesh::hotspots::hotspots(&mesh, &metrics, 8));
+            say_raw!("{}", crate::mesh::hotspots::hotspots(&mesh, &metrics, 8));
             Ok(if report.failed_hard_checks().is_empty() {
                 0
             } else {
@@ -176,7 +205,7 @@ pub fn run() -> anyhow::Result<i32> {
         }
         Command::Info { file } => {
             let text = crate::surface::info::info_report(&file)?;
-            println!("{text}");
+            say!("{text}");
             Ok(0)
         }
         Command::Slice {
@@ -195,7 +224,7 @@ pub fn run() -> anyhow::Result<i32> {
                 None
             };
             let stats = crate::report::render_slice(&mesh, plane, window, width, &output)?;
-            println!(
+            say!(
                 "wrote {}: {} cells cut ({} hex, {} prism, {} tet, {} pyramid, {} polyhedra drawn)",
                 output.display(),
                 stats.cells_cut,
@@ -213,9 +242,9 @@ pub fn run() -> anyhow::Result<i32> {
 
 fn example(name: Option<&str>, dir: &Path) -> anyhow::Result<i32> {
     let Some(name) = name else {
-        println!("Examples (write one with `hexdom example NAME`):");
+        say!("Examples (write one with `hexdom example NAME`):");
         for (n, what, _) in EXAMPLES {
-            println!("  {n:<22} {what}");
+            say!("  {n:<22} {what}");
         }
         return Ok(0);
     };
@@ -231,7 +260,7 @@ fn example(name: Option<&str>, dir: &Path) -> anyhow::Result<i32> {
         );
     }
     std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
-    println!(
+    say!(
         "wrote {}; mesh it with: hexdom mesh {}",
         path.display(),
         path.display()

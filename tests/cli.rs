@@ -68,3 +68,22 @@ fn bad_case_file_exits_nonzero_with_the_line() {
     assert!(!ok);
     assert!(text.contains("c.toml:2") && text.contains("shap"), "{text}");
 }
+
+/// A reader that is gone (`hexdom example | head -0`) is not an error: the
+/// command ends quietly instead of panicking on the broken pipe.
+#[test]
+fn a_closed_stdout_ends_the_command_quietly() {
+    let dir = tempfile::tempdir().unwrap();
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader); // every write now fails with a broken pipe
+    let out = Command::new(env!("CARGO_BIN_EXE_hexdom"))
+        .arg("example")
+        .current_dir(dir.path())
+        .stdout(writer)
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .expect("the hexdom binary runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(out.status.success(), "{:?}: {err}", out.status);
+}
