@@ -195,7 +195,15 @@ impl OutputTarget {
         let root = self
             .parent
             .join(format!("{}{}", self.staging_prefix(), std::process::id()));
-        if root.exists() {
+        if fs::symlink_metadata(&root).is_ok() {
+            // Our own pid's name: a folder of an earlier process with the
+            // same pid. Removed only when its marker says it is hexdom's.
+            if read_marker(&root, &self.name).is_none() {
+                return Err(IoError::Invalid(format!(
+                    "{} is in the way of hexdom's temporary folder and is not one of hexdom's; move it away",
+                    root.display()
+                )));
+            }
             fs::remove_dir_all(&root).map_err(|e| IoError::io(&root, e))?;
         }
         fs::create_dir(&root).map_err(|e| IoError::io(&root, e))?;
@@ -394,6 +402,30 @@ mod tests {
         assert_eq!(t.name, cwd.file_name().unwrap().to_string_lossy());
         let t = OutputTarget::resolve(Path::new("a/../b/./c")).unwrap();
         assert_eq!(t.dir, cwd.join("b/c"));
+    }
+
+    #[test]
+    fn an_unmarked_folder_in_the_staging_place_is_never_removed() {
+        let d = tempfile::tempdir().unwrap();
+        let case = d.path().join("case");
+        let t = OutputTarget::prepare(&case, false).unwrap();
+        let squatter = d
+            .path()
+            .join(format!(".case.hexdom-tmp-{}", std::process::id()));
+        fs::create_dir_all(&squatter).unwrap();
+        fs::write(squatter.join("notes.txt"), "mine").unwrap();
+        let err = t.stage().unwrap_err().to_string();
+        assert!(err.contains("not one of hexdom's"), "{err}");
+        assert_eq!(
+            fs::read_to_string(squatter.join("notes.txt")).unwrap(),
+            "mine"
+        );
+        // A marked one of ours is replaced by a fresh staging folder.
+        fs::remove_file(squatter.join("notes.txt")).unwrap();
+        write_marker(&squatter, "case", Phase::Writing).unwrap();
+        let s = t.stage().unwrap();
+        assert_eq!(s.root(), squatter.as_path());
+        assert!(!squatter.join("notes.txt").exists());
     }
 
     #[test]
