@@ -20,6 +20,20 @@ fn block_with_hole() -> (Vec<DVec3>, Vec<cavity::OctantFace>) {
     (block.points.clone(), faces)
 }
 
+/// A cavity of front triangles inside the block's hole (no domain planes).
+fn inside_block<'a>(
+    points: &'a [DVec3],
+    front: &'a [[u32; 3]],
+    faces: &'a [cavity::OctantFace],
+) -> CavityInput<'a> {
+    CavityInput {
+        points,
+        front,
+        octant_faces: faces,
+        planes: &[],
+    }
+}
+
 fn params(dir: &std::path::Path) -> CavityParams {
     CavityParams {
         dump: Some(dir.join("offending.vtk")),
@@ -35,12 +49,7 @@ fn crossing_layer_fronts_are_refused_naming_the_front() {
     // self-test (the default) sees it.
     let mut front = octahedron(&mut points, DVec3::new(1.8, 2.0, 2.0), 0.5);
     front.extend(octahedron(&mut points, DVec3::new(2.2, 2.0, 2.0), 0.5));
-    let input = CavityInput {
-        points: &points,
-        front: &front,
-        octant_faces: &faces,
-        planes: &[],
-    };
+    let input = inside_block(&points, &front, &faces);
     let dir = tempfile::tempdir().unwrap();
     let err = cavity::extract(&input, &params(dir.path())).unwrap_err();
     let CavityError::SelfIntersection { clashes, dump, .. } = &err else {
@@ -65,12 +74,7 @@ fn crossing_layer_fronts_are_refused_naming_the_front() {
     let mut points = points[..points.len() - 12].to_vec();
     let mut front = octahedron(&mut points, DVec3::new(1.5, 2.0, 2.0), 0.4);
     front.extend(octahedron(&mut points, DVec3::new(2.5, 2.0, 2.0), 0.4));
-    let input = CavityInput {
-        points: &points,
-        front: &front,
-        octant_faces: &faces,
-        planes: &[],
-    };
+    let input = inside_block(&points, &front, &faces);
     let cav = cavity::extract(&input, &params(dir.path())).unwrap();
     assert_eq!(cav.shells.len(), 3);
 }
@@ -83,12 +87,7 @@ fn nearly_coincident_front_points_are_refused_with_the_distance() {
     let r = 0.4 - 0.5e-9;
     let mut front = octahedron(&mut points, DVec3::new(1.6, 2.0, 2.0), r);
     front.extend(octahedron(&mut points, DVec3::new(2.4, 2.0, 2.0), r));
-    let input = CavityInput {
-        points: &points,
-        front: &front,
-        octant_faces: &faces,
-        planes: &[],
-    };
+    let input = inside_block(&points, &front, &faces);
     let dir = tempfile::tempdir().unwrap();
     let err = cavity::extract(&input, &params(dir.path())).unwrap_err();
     let CavityError::ClosePoints {
@@ -124,12 +123,7 @@ fn nearly_coincident_front_points_are_refused_with_the_distance() {
 fn large_cavity_check_is_complete() {
     let (mut points, faces) = block_with_hole();
     let front = geosphere(&mut points, DVec3::splat(2.0), 0.8, 158, false);
-    let input = CavityInput {
-        points: &points,
-        front: &front,
-        octant_faces: &faces,
-        planes: &[],
-    };
+    let input = inside_block(&points, &front, &faces);
     let t = std::time::Instant::now();
     let cav = cavity::extract(&input, &CavityParams::default()).unwrap();
     println!(
