@@ -195,8 +195,10 @@ pub fn run() -> anyhow::Result<i32> {
                 .with_context(|| format!("reading the mesh of case {}", case.display()))?;
             let report = crate::mesh::quality::QualityReport::new(&mesh);
             say!("{report}");
-            let metrics = crate::mesh::quality::Metrics::compute(&mesh);
-            say_raw!("{}", crate::mesh::hotspots::hotspots(&mesh, &metrics, 8));
+            say_raw!(
+                "{}",
+                crate::mesh::hotspots::hotspots(&mesh, &report.metrics, 8)
+            );
             Ok(if report.failed_hard_checks().is_empty() {
                 0
             } else {

@@ -16,6 +16,7 @@ pub mod octree;
 pub mod pipeline;
 pub mod report;
 pub mod sizing;
+pub mod summary;
 pub mod surface;
 pub mod tetra;
 

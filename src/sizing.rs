@@ -147,8 +147,6 @@ struct SizeBin {
     /// Wall band of the bin's largest size (a lower bound of the field
     /// uses the widest band in the bin).
     band: f64,
-    /// Global triangle id of each primitive of `bvh`.
-    tris: Vec<u32>,
     /// Wall size of each primitive, by primitive index.
     sizes: Vec<f64>,
     corners: Vec<[DVec3; 3]>,
@@ -325,7 +323,6 @@ impl SizeField {
                 SizeBin {
                     s_min: sizes.iter().copied().fold(f64::INFINITY, f64::min),
                     band: params.wall_band * sizes.iter().copied().fold(0.0, f64::max),
-                    tris,
                     sizes,
                     corners: cs,
                     bvh: Bvh::build(&boxes),
@@ -460,24 +457,6 @@ impl SizeField {
             }
         }
         false
-    }
-
-    /// Global id of the nearest wall triangle to `p` within `max_dist`,
-    /// with its distance (a convenience for callers measuring gaps).
-    pub fn nearest_wall(&self, p: DVec3, max_dist: f64) -> Option<(u32, f64)> {
-        let mut best: Option<(u32, f64)> = None;
-        let mut reach = max_dist;
-        for bin in &self.bins {
-            if let Some((i, d2)) = bin.bvh.nearest(p, reach, |i| {
-                let [a, b, c] = bin.corners[i as usize];
-                triangle::closest_point(p, a, b, c).distance_squared(p)
-            }) {
-                let d = d2.sqrt();
-                reach = d;
-                best = Some((bin.tris[i as usize], d));
-            }
-        }
-        best
     }
 }
 

@@ -109,7 +109,13 @@ fn run_case(
     }
     for enc in [Encoding::Raw, Encoding::Base64] {
         let path = dir.path().join(format!("{name}_{enc:?}.vtu"));
-        write_vtu(&path, &mesh, &standard_cell_arrays(&mesh), enc).unwrap();
+        write_vtu(
+            &path,
+            &mesh,
+            &standard_cell_arrays(&mesh, &hexdom::mesh::quality::QualityReport::new(&mesh)),
+            enc,
+        )
+        .unwrap();
         let text = String::from_utf8_lossy(&std::fs::read(&path).unwrap()).into_owned();
         assert!(text.contains(&format!("NumberOfCells=\"{}\"", mesh.n_cells)));
         assert_eq!(

@@ -39,7 +39,13 @@ fn check(name: &str, mut soup: CellSoup, patches: &[PatchSpec]) {
     let mesh = build_polymesh(&soup, patches, &[]).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("m.vtu");
-    write_vtu(&path, &mesh, &standard_cell_arrays(&mesh), Encoding::Base64).unwrap();
+    write_vtu(
+        &path,
+        &mesh,
+        &standard_cell_arrays(&mesh, &hexdom::mesh::quality::QualityReport::new(&mesh)),
+        Encoding::Base64,
+    )
+    .unwrap();
     let xml = std::fs::read_to_string(&path).unwrap();
     let pts: Vec<DVec3> = array(&xml, "Points")
         .chunks_exact(24)

@@ -2,7 +2,7 @@
 //! after it does not. Its own test binary, with one test, so no other test
 //! allocates while it measures.
 
-use hexdom::pipeline::memory::{run_peak, stage_peak};
+use hexdom::summary::memory::{run_peak, stage_peak};
 
 #[test]
 fn a_stage_that_allocates_shows_its_peak_and_the_next_does_not() {

@@ -6,11 +6,11 @@
 mod report_support;
 
 use glam::DVec3;
-use hexdom::layers::LayerReport;
+use hexdom::layers::{LayerReport, WorstCut};
 use hexdom::mesh::quality::QualityReport;
-use hexdom::pipeline::region::RegionSummary;
 use hexdom::report::slice::{cut_cells, ShapeClass};
 use hexdom::report::{render_slice, warnings, Plane, ReportError, RunReport};
+use hexdom::summary::RegionSummary;
 use report_support::mixed_mesh;
 use std::path::Path;
 use tiny_skia::Pixmap;
@@ -320,6 +320,7 @@ fn tet_estimate_of_cubes_is_six_root_two_each() {
 
 fn layer_report(name: &str, cut: usize) -> LayerReport {
     LayerReport {
+        region: String::new(),
         patch: 0,
         name: name.into(),
         faces_requested: 1000,
@@ -338,7 +339,11 @@ fn layer_report(name: &str, cut: usize) -> LayerReport {
         cut_by_validity: 0,
         cut_by_front: 0,
         cut_by_scale_limit: 0,
-        worst_cut: (cut > 0).then_some((DVec3::new(0.1, 0.0, 0.0), 0.4, "proximity")),
+        worst_cut: (cut > 0).then(|| WorstCut {
+            point: [0.1, 0.0, 0.0],
+            ratio: 0.4,
+            why: "proximity".into(),
+        }),
     }
 }
 
@@ -356,12 +361,12 @@ fn table_fits_a_screen_and_warnings_name_the_patch() {
             ..Default::default()
         })
         .collect();
-    let stages: Vec<hexdom::pipeline::StageTime> = [
+    let stages: Vec<hexdom::summary::StageTime> = [
         "surface", "regions", "layers", "octree", "cavity", "tetra", "assembly", "quality",
         "writing",
     ]
     .iter()
-    .map(|s| hexdom::pipeline::StageTime {
+    .map(|s| hexdom::summary::StageTime {
         stage: s.to_string(),
         seconds: 0.5,
         what: String::new(),
@@ -370,7 +375,8 @@ fn table_fits_a_screen_and_warnings_name_the_patch() {
     .collect();
     let r = RunReport::from_mesh(&m, &q)
         .with_stages(&stages)
-        .with_regions(&regions);
+        .with_regions(&regions)
+        .with_warnings();
     let table = r.to_string();
     let w = warnings(&r);
     let lines = table.lines().count() + w.len();

@@ -43,7 +43,7 @@ point = [-1.2, -1.1, -1.3]
     )
 }
 
-fn cells_and_volume(s: &hexdom::pipeline::Summary) -> (usize, f64, usize) {
+fn cells_and_volume(s: &hexdom::summary::Summary) -> (usize, f64, usize) {
     let m = &s.mesh;
     let (fc, fa) = face_geometry(m);
     let (_, vols) = cell_geometry(m, &fc, &fa);

@@ -8,7 +8,7 @@
 
 use super::IoError;
 use crate::mesh::polymesh::PolyMesh;
-use crate::mesh::quality::{cell_shapes, CellShape, Metrics};
+use crate::mesh::quality::QualityReport;
 use std::io::Write;
 use std::path::Path;
 
@@ -70,19 +70,12 @@ const TET_FACES: &[&[usize]] = &[&[0, 1, 3], &[1, 2, 3], &[2, 0, 3], &[0, 2, 1]]
 /// The usual cell data: OpenFOAM shape code (0 hex, 1 prism, 2 wedge,
 /// 3 pyramid, 4 tet-wedge, 5 tet, 6 polyhedron), region (cell zone index
 /// or -1), volume, non-orthogonality (max over the cell's faces, degrees),
-/// skewness (max) and aspect ratio.
-pub fn standard_cell_arrays(mesh: &PolyMesh) -> Vec<CellArray> {
-    let shapes: Vec<i32> = cell_shapes(mesh)
-        .into_iter()
-        .map(|s| match s {
-            CellShape::Hex => 0,
-            CellShape::Prism => 1,
-            CellShape::Wedge => 2,
-            CellShape::Pyramid => 3,
-            CellShape::TetWedge => 4,
-            CellShape::Tet => 5,
-            CellShape::Polyhedron => 6,
-        })
+/// skewness (max) and aspect ratio; from `quality`, the report of `mesh`.
+pub fn standard_cell_arrays(mesh: &PolyMesh, quality: &QualityReport) -> Vec<CellArray> {
+    let shapes: Vec<i32> = quality
+        .cell_shapes
+        .iter()
+        .map(|s| s.code() as i32)
         .collect();
     let mut region = vec![-1i32; mesh.n_cells];
     for (z, zone) in mesh.cell_zones.iter().enumerate() {
@@ -90,7 +83,7 @@ pub fn standard_cell_arrays(mesh: &PolyMesh) -> Vec<CellArray> {
             region[c as usize] = z as i32;
         }
     }
-    let m = Metrics::compute(mesh);
+    let m = &quality.metrics;
     vec![
         CellArray {
             name: "cellShape".into(),
@@ -114,7 +107,7 @@ pub fn standard_cell_arrays(mesh: &PolyMesh) -> Vec<CellArray> {
         },
         CellArray {
             name: "aspectRatio".into(),
-            values: CellValues::F64(m.aspect_ratio),
+            values: CellValues::F64(m.aspect_ratio.clone()),
         },
     ]
 }

@@ -910,8 +910,12 @@ fn report(
         .map(|w| w.1);
         if let Some(why) = why {
             let ratio = thick / req;
-            if r.worst_cut.is_none_or(|w| ratio < w.1) {
-                r.worst_cut = Some(((w[0] + w[1] + w[2]) / 3.0, ratio, why));
+            if r.worst_cut.as_ref().is_none_or(|w| ratio < w.ratio) {
+                r.worst_cut = Some(super::WorstCut {
+                    point: ((w[0] + w[1] + w[2]) / 3.0).to_array(),
+                    ratio,
+                    why: why.to_string(),
+                });
             }
         }
     }

@@ -195,9 +195,13 @@ impl Default for LayerParams {
     }
 }
 
-/// What the layers achieved on one patch, as a user wants to read it.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// What the layers achieved on one patch, as a user wants to read it (and
+/// as `report.json` holds it).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LayerReport {
+    /// The region the layers were grown in (set by the pipeline; empty
+    /// until then).
+    pub region: String,
     pub patch: u32,
     pub name: String,
     /// Faces of the patch asked to be extruded, and those that got at least
@@ -228,7 +232,28 @@ pub struct LayerReport {
     pub cut_by_front: usize,
     pub cut_by_scale_limit: usize,
     /// A face centre where the thickness was cut the most, and why.
-    pub worst_cut: Option<(DVec3, f64, &'static str)>,
+    pub worst_cut: Option<WorstCut>,
+}
+
+/// Where a patch's layers were cut back the most.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WorstCut {
+    pub point: [f64; 3],
+    /// Achieved thickness over requested there.
+    pub ratio: f64,
+    pub why: String,
+}
+
+impl LayerReport {
+    /// Percent of the requested faces that got at least one layer (100
+    /// when none were requested).
+    pub fn pct_extruded(&self) -> f64 {
+        if self.faces_requested == 0 {
+            100.0
+        } else {
+            100.0 * self.faces_extruded as f64 / self.faces_requested as f64
+        }
+    }
 }
 
 impl std::fmt::Display for LayerReport {
@@ -236,7 +261,7 @@ impl std::fmt::Display for LayerReport {
         let pct = if self.faces_requested == 0 {
             0.0
         } else {
-            100.0 * self.faces_extruded as f64 / self.faces_requested as f64
+            self.pct_extruded()
         };
         writeln!(
             f,
@@ -265,14 +290,15 @@ impl std::fmt::Display for LayerReport {
             "  cut back: {} faces by proximity, {} by prism validity, {} by front crossing, {} by the edge scale limit",
             self.cut_by_proximity, self.cut_by_validity, self.cut_by_front, self.cut_by_scale_limit
         )?;
-        if let Some((p, r, why)) = self.worst_cut {
+        if let Some(w) = &self.worst_cut {
             write!(
                 f,
-                "; worst at ({:.4}, {:.4}, {:.4}): {:.0}% of requested ({why})",
-                p.x,
-                p.y,
-                p.z,
-                100.0 * r
+                "; worst at ({:.4}, {:.4}, {:.4}): {:.0}% of requested ({})",
+                w.point[0],
+                w.point[1],
+                w.point[2],
+                100.0 * w.ratio,
+                w.why
             )?;
         }
         Ok(())

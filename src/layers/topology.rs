@@ -8,6 +8,7 @@
 //! sides, two bodies touching at a point), each fan gets its own column.
 
 use super::{LayerParams, Side};
+use crate::geom::UnionFind;
 use crate::surface::edges::EdgeMap;
 use crate::surface::Surface;
 
@@ -247,32 +248,6 @@ impl Topology {
     #[inline]
     pub fn nbrs_of(&self, c: usize) -> &[u32] {
         &self.nbrs[self.nbr_start[c] as usize..self.nbr_start[c + 1] as usize]
-    }
-}
-
-struct UnionFind {
-    parent: Vec<u32>,
-}
-
-impl UnionFind {
-    fn new(n: usize) -> Self {
-        UnionFind {
-            parent: (0..n as u32).collect(),
-        }
-    }
-    fn find(&mut self, mut x: usize) -> usize {
-        while self.parent[x] as usize != x {
-            let p = self.parent[x] as usize;
-            self.parent[x] = self.parent[p];
-            x = p;
-        }
-        x
-    }
-    fn union(&mut self, a: usize, b: usize) {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra != rb {
-            self.parent[ra.max(rb)] = ra.min(rb) as u32;
-        }
     }
 }
 

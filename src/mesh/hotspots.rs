@@ -37,30 +37,6 @@ pub struct Hotspots {
     pub worst: Vec<BadFace>,
 }
 
-fn rank(s: CellShape) -> u8 {
-    match s {
-        CellShape::Hex => 0,
-        CellShape::Prism => 1,
-        CellShape::Wedge => 2,
-        CellShape::Pyramid => 3,
-        CellShape::TetWedge => 4,
-        CellShape::Tet => 5,
-        CellShape::Polyhedron => 6,
-    }
-}
-
-fn name(s: CellShape) -> &'static str {
-    match s {
-        CellShape::Hex => "hex",
-        CellShape::Prism => "prism",
-        CellShape::Wedge => "wedge",
-        CellShape::Pyramid => "pyramid",
-        CellShape::TetWedge => "tet-wedge",
-        CellShape::Tet => "tet",
-        CellShape::Polyhedron => "polyhedron",
-    }
-}
-
 /// Finds the hotspots of `mesh` from its metrics.
 pub fn hotspots(mesh: &PolyMesh, metrics: &Metrics, n_worst: usize) -> Hotspots {
     let shapes = cell_shapes(mesh);
@@ -75,7 +51,7 @@ pub fn hotspots(mesh: &PolyMesh, metrics: &Metrics, n_worst: usize) -> Hotspots 
             shapes[mesh.owner[f] as usize],
             shapes[mesh.neighbour[f] as usize],
         );
-        let pair = if rank(a) <= rank(b) { (a, b) } else { (b, a) };
+        let pair = if a <= b { (a, b) } else { (b, a) };
         let i = match pairs.iter().position(|p| p.shapes == pair) {
             Some(i) => i,
             None => {
@@ -115,7 +91,7 @@ impl fmt::Display for Hotspots {
             THRESHOLDS[0], THRESHOLDS[1], THRESHOLDS[2], THRESHOLDS[3]
         )?;
         for p in &self.pairs {
-            let label = format!("{}-{}", name(p.shapes.0), name(p.shapes.1));
+            let label = format!("{}-{}", p.shapes.0.name(), p.shapes.1.name());
             writeln!(
                 f,
                 "  {label:<44} {:>7} {:>7} {:>7} {:>7}",
@@ -129,8 +105,8 @@ impl fmt::Display for Hotspots {
                 "  face {:>9}  {:6.2} deg  {}-{}  at ({:.4}, {:.4}, {:.4})",
                 b.face,
                 b.degrees,
-                name(b.shapes.0),
-                name(b.shapes.1),
+                b.shapes.0.name(),
+                b.shapes.1.name(),
                 b.centre.x,
                 b.centre.y,
                 b.centre.z

@@ -156,11 +156,4 @@ impl PolyMesh {
         }
         (count, faces)
     }
-
-    /// Index of the patch holding boundary face `f`, if `f` is a boundary face.
-    pub fn patch_of_face(&self, f: usize) -> Option<usize> {
-        self.patches
-            .iter()
-            .position(|p| f >= p.start && f < p.start + p.size)
-    }
 }

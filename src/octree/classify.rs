@@ -69,24 +69,6 @@ impl TriangleSet {
         TriangleSet { corners, ids, bvh }
     }
 
-    /// True when some triangle of the set overlaps the closed box `b` (exact).
-    pub fn overlaps_box(&self, b: &Aabb) -> bool {
-        let mut hit = false;
-        self.bvh.walk(
-            |nb| nb.overlaps(b),
-            |i| {
-                if self.bvh.primitive_box(i).overlaps(b)
-                    && triangle_box_overlap(&self.corners[i as usize], b)
-                {
-                    hit = true;
-                    return false;
-                }
-                true
-            },
-        );
-        hit
-    }
-
     /// Distance from `p` to the nearest triangle, if within `max_dist`.
     pub fn distance(&self, p: DVec3, max_dist: f64) -> Option<f64> {
         self.bvh

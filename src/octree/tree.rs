@@ -257,15 +257,6 @@ impl Octree {
         (i > 0).then(|| i - 1)
     }
 
-    /// Like [`find`](Self::find) with signed coordinates (negative = outside).
-    #[inline]
-    pub fn find_signed(&self, p: [i64; 3]) -> Option<usize> {
-        if p.iter().any(|&c| c < 0 || c > u32::MAX as i64) {
-            return None;
-        }
-        self.find([p[0] as u32, p[1] as u32, p[2] as u32])
-    }
-
     /// Unit cell holding the world point `x`, if inside the grid.
     pub fn unit_of(&self, x: DVec3) -> Option<[u32; 3]> {
         let mut p = [0u32; 3];

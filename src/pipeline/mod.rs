@@ -10,7 +10,6 @@
 
 pub mod baffles;
 pub mod budget;
-pub mod memory;
 pub mod patches;
 pub mod region;
 pub mod surface_input;
@@ -18,6 +17,7 @@ pub mod surface_input;
 use crate::config::{Format, Layout, LoadedCase};
 use crate::io::{case_dir, openfoam, vtu};
 use crate::mesh::{builder, quality::QualityReport, zip, CellSoup, PolyMesh};
+use crate::summary::{StageTime, Summary};
 use crate::surface::regions::{self, RegionSet};
 use crate::surface::Surface;
 use anyhow::{bail, Context};
@@ -32,44 +32,6 @@ pub struct RunOptions {
     pub quiet: bool,
     /// Write into an existing folder that is not an OpenFOAM case.
     pub force: bool,
-}
-
-/// One stage's figures for the report.
-#[derive(Debug, Clone)]
-pub struct StageTime {
-    pub stage: String,
-    pub seconds: f64,
-    pub what: String,
-    /// Peak resident memory while the stage ran (bytes), where known.
-    pub peak_bytes: Option<u64>,
-}
-
-impl StageTime {
-    /// A stage that just ended: its figures and the memory it peaked at
-    /// (which also starts the next stage's measurement).
-    pub fn ended(stage: &str, seconds: f64, what: String) -> StageTime {
-        StageTime {
-            stage: stage.into(),
-            seconds,
-            what,
-            peak_bytes: memory::stage_peak(),
-        }
-    }
-}
-
-/// What a run produced.
-#[derive(Debug)]
-pub struct Summary {
-    pub case_dir: PathBuf,
-    pub mesh: PolyMesh,
-    pub quality: QualityReport,
-    pub stages: Vec<StageTime>,
-    /// Per region: name, and lines about what each stage did there.
-    pub regions: Vec<region::RegionSummary>,
-    /// The report printed at the end.
-    pub report: String,
-    /// The surface remesher's figures, when patches were remeshed.
-    pub remesh: Option<crate::surface::remesh::RemeshReport>,
 }
 
 /// A region to mesh: its name, where it is in the region set, a seed point.
@@ -317,7 +279,7 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     // Everything is staged beside the target and swapped in at the end:
     // a run that fails or is killed before then leaves the target as it was.
     let staging = target.stage()?;
-    write_outputs(lc, &staging, &mesh)?;
+    write_outputs(lc, &staging, &mesh, &quality)?;
     case_dir::debug_stall("writing");
     clock.done("writing", format!("{}", out_dir.display()));
 
@@ -566,6 +528,7 @@ fn write_outputs(
     lc: &LoadedCase,
     staging: &case_dir::Staging,
     mesh: &PolyMesh,
+    quality: &QualityReport,
 ) -> anyhow::Result<()> {
     let out = &lc.case.output;
     let root = staging.root();
@@ -594,7 +557,7 @@ fn write_outputs(
         }
     }
     if out.formats.contains(&Format::Vtu) {
-        let arrays = vtu::standard_cell_arrays(mesh);
+        let arrays = vtu::standard_cell_arrays(mesh, quality);
         vtu::write_vtu(&root.join("mesh.vtu"), mesh, &arrays, vtu::Encoding::Base64)?;
     }
     Ok(())

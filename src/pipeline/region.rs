@@ -4,7 +4,7 @@
 //! region's cells as one `CellSoup` whose first points are the surface's.
 
 use super::patches::PatchTable;
-use super::{StageTime, Target};
+use super::Target;
 use crate::cavity::{self, CavityInput, CavityParams, OctantFace};
 use crate::config::{LayerSide, LoadedCase, Shortfall};
 use crate::geom::{Aabb, DVec3};
@@ -12,6 +12,7 @@ use crate::layers::{self, LayerParams, LayerSpec};
 use crate::mesh::{CellSoup, NO_PATCH};
 use crate::octree::{self, classify::TriangleSet, EmitParams, LeafClass, RootGrid};
 use crate::sizing::{self, SizeField, SizingParams};
+use crate::summary::{RegionSummary, StageTime};
 use crate::surface::regions::{RegionSet, Side};
 use crate::surface::Surface;
 use crate::tetra::{self, TetParams};
@@ -22,17 +23,6 @@ use std::time::Instant;
 /// Temporary patch label of exposed octant faces until the cavity replaces
 /// them; never reaches the builder.
 const EXPOSED: u32 = u32::MAX - 1;
-
-/// What happened in one region, for the report.
-#[derive(Debug, Clone, Default)]
-pub struct RegionSummary {
-    pub name: String,
-    /// Short lines for the end-of-run report.
-    pub lines: Vec<String>,
-    pub stages: Vec<StageTime>,
-    pub layer_reports: Vec<layers::LayerReport>,
-    pub tet_fallbacks: usize,
-}
 
 /// The cells of one region.
 #[derive(Debug)]

@@ -6,42 +6,19 @@
 
 use super::ReportError;
 use crate::layers::LayerReport;
-use crate::mesh::quality::{cell_geometry, cell_shapes, face_geometry, CellShape, QualityReport};
+use crate::mesh::quality::{CellShape, QualityReport};
 use crate::mesh::PolyMesh;
-use crate::pipeline::region::RegionSummary;
-use crate::pipeline::{StageTime, Summary};
+use crate::summary::RegionSummary;
+use crate::summary::{StageTime, Summary};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::Path;
 
-/// checkMesh's shape names, in the order the report lists them.
-pub const SHAPES: [&str; 7] = [
-    "hex",
-    "prism",
-    "wedge",
-    "pyramid",
-    "tetWedge",
-    "tet",
-    "polyhedron",
-];
-
-fn shape_slot(s: CellShape) -> usize {
-    match s {
-        CellShape::Hex => 0,
-        CellShape::Prism => 1,
-        CellShape::Wedge => 2,
-        CellShape::Pyramid => 3,
-        CellShape::TetWedge => 4,
-        CellShape::Tet => 5,
-        CellShape::Polyhedron => 6,
-    }
-}
-
 /// One shape's share of a region.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ShapeShare {
-    /// checkMesh's name of the shape (see [`SHAPES`]).
+    /// checkMesh's name of the shape (see [`CellShape::name`]).
     pub shape: String,
     pub count: usize,
     pub volume: f64,
@@ -56,7 +33,7 @@ pub struct RegionShapes {
     pub name: String,
     pub n_cells: usize,
     pub volume: f64,
-    /// One entry per shape of [`SHAPES`], in that order.
+    /// One entry per shape of [`CellShape::ALL`], in that order.
     pub shapes: Vec<ShapeShare>,
 }
 
@@ -71,7 +48,7 @@ impl RegionShapes {
             volume: v,
             shapes: (0..7)
                 .map(|i| ShapeShare {
-                    shape: SHAPES[i].to_string(),
+                    shape: CellShape::ALL[i].name().to_string(),
                     count: counts[i],
                     volume: volumes[i],
                     pct_count: pct(counts[i] as f64, n as f64),
@@ -87,83 +64,6 @@ impl RegionShapes {
             .iter()
             .find(|s| s.shape == shape)
             .map_or(0, |s| s.count)
-    }
-}
-
-/// Where a patch's layers were cut the most.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct WorstCut {
-    pub point: [f64; 3],
-    /// Achieved thickness over requested there.
-    pub ratio: f64,
-    pub why: String,
-}
-
-/// Layer coverage of one patch: the fields of [`LayerReport`], serializable.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LayerCoverage {
-    /// The region the layers were grown in.
-    pub region: String,
-    pub patch: u32,
-    pub name: String,
-    pub faces_requested: usize,
-    pub faces_extruded: usize,
-    pub layers_requested: u32,
-    pub layers_mean: f64,
-    pub layers_min: u32,
-    pub faces_short_of_layers: usize,
-    pub thickness_requested: f64,
-    pub thickness_mean: f64,
-    pub thickness_min: f64,
-    pub first_height_requested: f64,
-    pub first_height_min: f64,
-    pub first_height_max: f64,
-    pub cut_by_proximity: usize,
-    pub cut_by_validity: usize,
-    pub cut_by_front: usize,
-    pub cut_by_scale_limit: usize,
-    pub worst_cut: Option<WorstCut>,
-}
-
-impl From<&LayerReport> for LayerCoverage {
-    fn from(r: &LayerReport) -> LayerCoverage {
-        LayerCoverage {
-            region: String::new(),
-            patch: r.patch,
-            name: r.name.clone(),
-            faces_requested: r.faces_requested,
-            faces_extruded: r.faces_extruded,
-            layers_requested: r.layers_requested,
-            layers_mean: r.layers_mean,
-            layers_min: r.layers_min,
-            faces_short_of_layers: r.faces_short_of_layers,
-            thickness_requested: r.thickness_requested,
-            thickness_mean: r.thickness_mean,
-            thickness_min: r.thickness_min,
-            first_height_requested: r.first_height_requested,
-            first_height_min: r.first_height_min,
-            first_height_max: r.first_height_max,
-            cut_by_proximity: r.cut_by_proximity,
-            cut_by_validity: r.cut_by_validity,
-            cut_by_front: r.cut_by_front,
-            cut_by_scale_limit: r.cut_by_scale_limit,
-            worst_cut: r.worst_cut.map(|(p, ratio, why)| WorstCut {
-                point: p.to_array(),
-                ratio,
-                why: why.to_string(),
-            }),
-        }
-    }
-}
-
-impl LayerCoverage {
-    /// Percent of the requested faces that got at least one layer.
-    pub fn pct_extruded(&self) -> f64 {
-        if self.faces_requested == 0 {
-            100.0
-        } else {
-            100.0 * self.faces_extruded as f64 / self.faces_requested as f64
-        }
     }
 }
 
@@ -291,7 +191,7 @@ pub struct RunReport {
     pub regions: Vec<RegionShapes>,
     /// The whole mesh.
     pub all: RegionShapes,
-    pub layers: Vec<LayerCoverage>,
+    pub layers: Vec<LayerReport>,
     pub quality: QualityFigures,
     pub stages: Vec<StageFigure>,
     pub total_seconds: f64,
@@ -377,14 +277,13 @@ impl RunReport {
     /// estimate, peak memory so far. Stages and layers start empty; add
     /// them with [`RunReport::with_stages`] and [`RunReport::with_regions`].
     pub fn from_mesh(mesh: &PolyMesh, quality: &QualityReport) -> RunReport {
-        let shapes = cell_shapes(mesh);
-        let (fc, fa) = face_geometry(mesh);
-        let (_, volumes) = cell_geometry(mesh, &fc, &fa);
+        let shapes = &quality.cell_shapes;
+        let volumes = &quality.metrics.cell_volumes;
         let tally = |cells: &mut dyn Iterator<Item = usize>| {
             let mut n = [0usize; 7];
             let mut v = [0.0f64; 7];
             for c in cells {
-                let k = shape_slot(shapes[c]);
+                let k = shapes[c].code();
                 n[k] += 1;
                 v[k] += volumes[c];
             }
@@ -403,7 +302,7 @@ impl RunReport {
                 })
                 .collect()
         };
-        let mut r = RunReport {
+        RunReport {
             case_dir: None,
             n_points: mesh.points.len(),
             n_faces: mesh.n_faces(),
@@ -416,21 +315,19 @@ impl RunReport {
             quality: QualityFigures::from(quality),
             stages: vec![],
             total_seconds: 0.0,
-            peak_memory_bytes: crate::pipeline::memory::run_peak([]),
-            all_tet_estimate: tet_estimate(mesh, &shapes, &volumes),
+            peak_memory_bytes: crate::summary::memory::run_peak([]),
+            all_tet_estimate: tet_estimate(mesh, shapes, volumes),
             tet_fallbacks: vec![],
             warnings: vec![],
             remesh: None,
-        };
-        r.warnings = super::warnings(&r);
-        r
+        }
     }
 
     /// Adds the stage times; the total is their sum.
     pub fn with_stages(mut self, stages: &[StageTime]) -> RunReport {
         self.stages = stages.iter().map(StageFigure::from).collect();
         self.total_seconds = self.stages.iter().map(|s| s.seconds).sum();
-        self.peak_memory_bytes = crate::pipeline::memory::run_peak(
+        self.peak_memory_bytes = crate::summary::memory::run_peak(
             self.stages
                 .iter()
                 .map(|s| s.peak_memory_bytes)
@@ -443,13 +340,13 @@ impl RunReport {
     pub fn with_regions(mut self, regions: &[RegionSummary]) -> RunReport {
         for r in regions {
             for l in &r.layer_reports {
-                let mut c = LayerCoverage::from(l);
-                c.region = r.name.clone();
-                self.layers.push(c);
+                self.layers.push(LayerReport {
+                    region: r.name.clone(),
+                    ..l.clone()
+                });
             }
             self.tet_fallbacks.push((r.name.clone(), r.tet_fallbacks));
         }
-        self.warnings = super::warnings(&self);
         self
     }
 
@@ -587,7 +484,7 @@ impl fmt::Display for RunReport {
             )?;
             // Patches whose layers were cut back first, so they are never
             // among those left to report.json.
-            let mut order: Vec<&LayerCoverage> = self.layers.iter().collect();
+            let mut order: Vec<&LayerReport> = self.layers.iter().collect();
             order.sort_by_key(|l| {
                 !(l.faces_short_of_layers > 0 || l.faces_extruded < l.faces_requested)
             });

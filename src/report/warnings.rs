@@ -3,8 +3,18 @@
 //! faces over checkMesh's limits, and fallbacks the tetrahedral mesher
 //! needed.
 
-use super::json::{LayerCoverage, RunReport};
+use super::json::RunReport;
+use crate::layers::LayerReport;
 use crate::mesh::quality::g;
+
+impl RunReport {
+    /// The report with its warnings filled in (the constructors leave them
+    /// empty: they are worked out from the finished figures).
+    pub fn with_warnings(mut self) -> RunReport {
+        self.warnings = warnings(&self);
+        self
+    }
+}
 
 /// One line per warning, most serious first (failed checks, then limits,
 /// then layers, then tetrahedral fallbacks); empty when there is nothing
@@ -65,7 +75,7 @@ pub fn warnings(r: &RunReport) -> Vec<String> {
 
 /// The warning for one patch whose layers were cut back or dropped, if
 /// any: how many faces, by how much, and why.
-fn layer_warning(l: &LayerCoverage) -> Option<String> {
+fn layer_warning(l: &LayerReport) -> Option<String> {
     let dropped = l.faces_requested - l.faces_extruded.min(l.faces_requested);
     let cut = l.cut_by_proximity + l.cut_by_validity + l.cut_by_front + l.cut_by_scale_limit;
     if dropped == 0 && l.faces_short_of_layers == 0 && cut == 0 {

@@ -26,15 +26,15 @@ use rustc_hash::FxHashMap;
 /// Snapping tolerance, relative to the largest box extent.
 const SNAP_REL: f64 = 1e-12;
 
-/// The box planes in clipping order, as (axis, is the max side), with the
-/// names used in messages.
-const PLANES: [(usize, bool, &str); 6] = [
-    (0, false, "x-min"),
-    (0, true, "x-max"),
-    (1, false, "y-min"),
-    (1, true, "y-max"),
-    (2, false, "z-min"),
-    (2, true, "z-max"),
+/// The box planes in clipping order (x-min, x-max, y-min, …), as (axis, is
+/// the max side).
+const PLANES: [(usize, bool); 6] = [
+    (0, false),
+    (0, true),
+    (1, false),
+    (1, true),
+    (2, false),
+    (2, true),
 ];
 
 /// What can go wrong when clipping a surface to a box.
@@ -119,7 +119,7 @@ pub fn clip_to_box(surface: &Surface, min: DVec3, max: DVec3) -> Result<ClipResu
     let mut split = vec![false; surface.triangles.len()];
     let mut snapped = vec![false; surface.points.len()];
     let mut degenerate = 0;
-    for &(axis, is_max, _) in &PLANES {
+    for &(axis, is_max) in &PLANES {
         let value = if is_max { max[axis] } else { min[axis] };
         let sign = if is_max { -1.0 } else { 1.0 };
         degenerate += clip_plane(&mut work, axis, value, sign, tol, &mut split, &mut snapped);
@@ -419,7 +419,7 @@ fn rim(surface: &Surface, min: DVec3, max: DVec3) -> (usize, usize, [bool; 6]) {
         let (a, b) = edges.ends[e];
         let (p, q) = (surface.points[a as usize], surface.points[b as usize]);
         let mut found = false;
-        for (f, &(axis, is_max, _)) in PLANES.iter().enumerate() {
+        for (f, &(axis, is_max)) in PLANES.iter().enumerate() {
             let v = if is_max { max[axis] } else { min[axis] };
             if p[axis] == v && q[axis] == v {
                 faces[f] = true;
@@ -433,11 +433,6 @@ fn rim(surface: &Surface, min: DVec3, max: DVec3) -> (usize, usize, [bool; 6]) {
         }
     }
     (on, off, faces)
-}
-
-/// The name of box face `f` (0..6, order x-min, x-max, y-min, …).
-pub fn face_name(f: usize) -> &'static str {
-    PLANES[f].2
 }
 
 #[cfg(test)]

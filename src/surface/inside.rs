@@ -217,7 +217,7 @@ fn count_crossings(
 /// The `k`-th direction of a fixed, well-spread sequence on the unit sphere
 /// (a spherical Fibonacci walk with irrational offsets, so that no direction
 /// is axis-aligned: axis-aligned rays hit the edges of structured grids).
-pub fn ray_direction(k: usize) -> DVec3 {
+fn ray_direction(k: usize) -> DVec3 {
     const G1: f64 = 0.618_033_988_749_894_9;
     const G2: f64 = 0.754_877_666_246_692_7;
     let kf = k as f64;
@@ -225,17 +225,6 @@ pub fn ray_direction(k: usize) -> DVec3 {
     let phi = std::f64::consts::TAU * (0.141_592_65 + kf * G2).fract();
     let s = (1.0 - z * z).max(0.0).sqrt();
     DVec3::new(s * phi.cos(), s * phi.sin(), z)
-}
-
-/// Exact winding number of the triangles `members` (triangle, flipped) of
-/// `surface` around `p`. Builds a BVH each call; use [`Shell`] for many
-/// points.
-pub fn winding_number(
-    surface: &Surface,
-    members: &[(u32, bool)],
-    p: DVec3,
-) -> Result<Winding, InsideError> {
-    Shell::new(surface, members.iter().copied()).winding(surface, p)
 }
 
 #[cfg(test)]

@@ -26,6 +26,7 @@ use super::inside::{on_surface_in, winding_in, InsideError, Winding};
 use super::Surface;
 use crate::geom::intersect::{segment_triangle, SegTri};
 use crate::geom::predicates::{orient2d_dropped, orient3d, sign};
+use crate::geom::UnionFind;
 use crate::geom::{Aabb, Bvh, DVec3};
 use rustc_hash::FxHashMap;
 use std::cmp::Ordering;
@@ -719,36 +720,6 @@ fn inradius(a: DVec3, b: DVec3, c: DVec3) -> f64 {
     let area2 = (b - a).cross(c - a).length();
     let perimeter = (b - a).length() + (c - b).length() + (a - c).length();
     area2 / perimeter
-}
-
-/// Disjoint sets over side ids with path halving.
-struct UnionFind {
-    parent: Vec<u32>,
-}
-
-impl UnionFind {
-    fn new(n: usize) -> Self {
-        UnionFind {
-            parent: (0..n as u32).collect(),
-        }
-    }
-
-    fn find(&mut self, mut x: usize) -> usize {
-        while self.parent[x] as usize != x {
-            let g = self.parent[self.parent[x] as usize];
-            self.parent[x] = g;
-            x = g as usize;
-        }
-        x
-    }
-
-    fn union(&mut self, a: usize, b: usize) {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra != rb {
-            let (lo, hi) = (ra.min(rb), ra.max(rb));
-            self.parent[hi] = lo as u32;
-        }
-    }
 }
 
 #[cfg(test)]

@@ -3,7 +3,8 @@
 #![allow(dead_code)]
 
 use hexdom::config::LoadedCase;
-use hexdom::pipeline::{self, RunOptions, Summary};
+use hexdom::pipeline::{self, RunOptions};
+use hexdom::summary::Summary;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

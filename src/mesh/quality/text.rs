@@ -1,0 +1,271 @@
+//! checkMesh's text: the report printed as checkMesh prints it, figures
+//! formatted as C++ streams format them.
+
+use super::report::QualityReport;
+use glam::DVec3;
+use std::fmt;
+
+/// Formats like C++'s default stream output (`%g`, 6 significant digits),
+/// which is how checkMesh prints its figures.
+pub fn g(x: f64) -> String {
+    if x == 0.0 {
+        return "0".into();
+    }
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let e = x.abs().log10().floor() as i32;
+    // Rounding may bump the exponent (9.999995 -> 10).
+    let s = format!("{:.5e}", x);
+    let (mant, exp) = s.split_once('e').unwrap();
+    let exp: i32 = exp.parse().unwrap();
+    let _ = e;
+    if !(-4..6).contains(&exp) {
+        let mant = strip_zeros(mant);
+        format!(
+            "{}e{}{:02}",
+            mant,
+            if exp < 0 { '-' } else { '+' },
+            exp.abs()
+        )
+    } else {
+        let decimals = (5 - exp).max(0) as usize;
+        strip_zeros(&format!("{:.*}", decimals, x)).to_string()
+    }
+}
+
+fn strip_zeros(s: &str) -> &str {
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        s
+    }
+}
+
+pub(super) fn vec_g(v: DVec3) -> String {
+    format!("({} {} {})", g(v.x), g(v.y), g(v.z))
+}
+
+impl fmt::Display for QualityReport {
+    fn fmt(&self, out: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let s = &self.shapes;
+        writeln!(out, "Mesh stats")?;
+        writeln!(out, "    points:           {}", self.n_points)?;
+        writeln!(out, "    faces:            {}", self.n_faces)?;
+        writeln!(out, "    internal faces:   {}", self.n_internal_faces)?;
+        writeln!(out, "    cells:            {}", self.n_cells)?;
+        if self.n_cells > 0 {
+            writeln!(
+                out,
+                "    faces per cell:   {}",
+                g((self.n_faces + self.n_internal_faces) as f64 / self.n_cells as f64)
+            )?;
+        }
+        writeln!(out, "    boundary patches: {}", self.n_patches)?;
+        writeln!(out, "    face zones:       {}", self.n_face_zones)?;
+        writeln!(out, "    cell zones:       {}", self.n_cell_zones)?;
+        writeln!(out)?;
+        writeln!(out, "Overall number of cells of each type:")?;
+        writeln!(out, "    hexahedra:     {}", s.hex)?;
+        writeln!(out, "    prisms:        {}", s.prism)?;
+        writeln!(out, "    wedges:        {}", s.wedge)?;
+        writeln!(out, "    pyramids:      {}", s.pyramid)?;
+        writeln!(out, "    tet wedges:    {}", s.tet_wedge)?;
+        writeln!(out, "    tetrahedra:    {}", s.tet)?;
+        writeln!(out, "    polyhedra:     {}", s.polyhedron)?;
+        if !self.polyhedra_by_faces.is_empty() {
+            writeln!(out, "    Breakdown of polyhedra by number of faces:")?;
+            writeln!(out, "        faces   number of cells")?;
+            for (f, n) in &self.polyhedra_by_faces {
+                writeln!(out, "{f:>13}   {n}")?;
+            }
+        }
+        writeln!(out)?;
+        writeln!(out, "Checking topology...")?;
+        let ok = |b: bool| if b { "OK" } else { "FAILED" };
+        writeln!(out, "    Point usage {}.", ok(self.n_unused_points == 0))?;
+        writeln!(
+            out,
+            "    Upper triangular ordering {}.",
+            ok(self.upper_triangular)
+        )?;
+        writeln!(
+            out,
+            "    Face vertices {}.",
+            ok(self.n_bad_face_vertices == 0)
+        )?;
+        writeln!(out, "    Number of regions: {}", self.n_regions)?;
+        writeln!(out)?;
+        writeln!(out, "Checking geometry...")?;
+        writeln!(
+            out,
+            "    Overall domain bounding box {} {}",
+            vec_g(self.bbox.0),
+            vec_g(self.bbox.1)
+        )?;
+        let t = &self.thresholds;
+        let bo_ok = self.boundary_openness.abs().max_element() <= t.closedness;
+        writeln!(
+            out,
+            "    {}Boundary openness {} {}",
+            if bo_ok { "" } else { "***" },
+            vec_g(self.boundary_openness),
+            if bo_ok {
+                "OK."
+            } else {
+                "possible hole in boundary description."
+            }
+        )?;
+        if self.n_open_cells > 0 {
+            writeln!(
+                out,
+                "   ***Open cells found, max cell openness: {}, number of open cells {}",
+                g(self.max_openness),
+                self.n_open_cells
+            )?;
+        } else {
+            writeln!(out, "    Max cell openness = {} OK.", g(self.max_openness))?;
+        }
+        if self.n_high_aspect > 0 {
+            writeln!(
+                out,
+                "   ***High aspect ratio cells found, Max aspect ratio: {}, number of cells {}",
+                g(self.max_aspect_ratio),
+                self.n_high_aspect
+            )?;
+        } else {
+            writeln!(
+                out,
+                "    Max aspect ratio = {} OK.",
+                g(self.max_aspect_ratio)
+            )?;
+        }
+        writeln!(
+            out,
+            "    {}Minimum face area = {}. Maximum face area = {}.  Face area magnitudes {}",
+            if self.n_zero_area > 0 { "***" } else { "" },
+            g(self.min_face_area),
+            g(self.max_face_area),
+            if self.n_zero_area > 0 {
+                "zero or negative."
+            } else {
+                "OK."
+            }
+        )?;
+        writeln!(
+            out,
+            "    {}Min volume = {}. Max volume = {}.  Total volume = {}.  Cell volumes {}",
+            if self.n_zero_volume > 0 { "***" } else { "" },
+            g(self.min_volume),
+            g(self.max_volume),
+            g(self.total_volume),
+            if self.n_zero_volume > 0 {
+                "zero or negative."
+            } else {
+                "OK."
+            }
+        )?;
+        if let (Some(mx), Some(av)) = (self.max_non_ortho, self.avg_non_ortho) {
+            writeln!(
+                out,
+                "    Mesh non-orthogonality Max: {} average: {}",
+                g(mx),
+                g(av)
+            )?;
+        }
+        if self.n_severe_non_ortho > 0 {
+            writeln!(
+                out,
+                "   *Number of severely non-orthogonal (> {} degrees) faces: {}.",
+                g(t.non_ortho_deg),
+                self.n_severe_non_ortho
+            )?;
+        }
+        if self.n_non_ortho_errors > 0 {
+            writeln!(
+                out,
+                " ***Number of non-orthogonality errors: {}.",
+                self.n_non_ortho_errors
+            )?;
+        } else {
+            writeln!(out, "    Non-orthogonality check OK.")?;
+        }
+        if self.n_pyramid_errors > 0 {
+            writeln!(
+                out,
+                " ***Error in face pyramids: {} faces are incorrectly oriented.",
+                self.n_pyramid_errors
+            )?;
+        } else {
+            writeln!(out, "    Face pyramids OK.")?;
+        }
+        if self.n_high_skew > 0 {
+            writeln!(
+                out,
+                " ***Max skewness = {}, {} highly skew faces detected which may impair the quality of the results",
+                g(self.max_skewness),
+                self.n_high_skew
+            )?;
+        } else {
+            writeln!(out, "    Max skewness = {} OK.", g(self.max_skewness))?;
+        }
+        writeln!(
+            out,
+            "    {}Minimum face weight = {}{}",
+            if self.n_small_weights > 0 { "  *" } else { "" },
+            g(self.min_face_weight),
+            if self.n_small_weights > 0 {
+                format!(", {} faces with small weights.", self.n_small_weights)
+            } else {
+                ". OK.".into()
+            }
+        )?;
+        writeln!(
+            out,
+            "    {}Minimum volume ratio = {}{}",
+            if self.n_small_vol_ratio > 0 {
+                "  *"
+            } else {
+                ""
+            },
+            g(self.min_vol_ratio),
+            if self.n_small_vol_ratio > 0 {
+                format!(
+                    ", {} faces with small volume ratio.",
+                    self.n_small_vol_ratio
+                )
+            } else {
+                ". OK.".into()
+            }
+        )?;
+        writeln!(out)?;
+        let failed = self.failed_hard_checks();
+        if failed.is_empty() {
+            writeln!(out, "Mesh OK.")
+        } else {
+            writeln!(out, "Failed {} mesh checks:", failed.len())?;
+            for f in failed {
+                writeln!(out, "    {f}")?;
+            }
+            Ok(())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn g_formats_like_cpp() {
+        assert_eq!(g(1.0), "1");
+        assert_eq!(g(0.5), "0.5");
+        assert_eq!(g(123456.0), "123456");
+        assert_eq!(g(1234567.0), "1.23457e+06");
+        assert_eq!(g(0.0001234567), "0.000123457");
+        assert_eq!(g(0.00001234567), "1.23457e-05");
+        assert_eq!(g(-2.5e-17), "-2.5e-17");
+        assert_eq!(g(9.9999996), "10");
+        assert_eq!(g(45.0000004), "45");
+    }
+}

@@ -1,0 +1,58 @@
+//! What a run produced, as plain data: the stage times, each region's
+//! figures, the mesh and its quality report. The pipeline fills it and the
+//! report reads it, so neither depends on the other.
+
+pub mod memory;
+
+use crate::layers::LayerReport;
+use crate::mesh::{quality::QualityReport, PolyMesh};
+use std::path::PathBuf;
+
+/// One stage's figures for the report.
+#[derive(Debug, Clone)]
+pub struct StageTime {
+    pub stage: String,
+    pub seconds: f64,
+    pub what: String,
+    /// Peak resident memory while the stage ran (bytes), where known.
+    pub peak_bytes: Option<u64>,
+}
+
+impl StageTime {
+    /// A stage that just ended: its figures and the memory it peaked at
+    /// (which also starts the next stage's measurement).
+    pub fn ended(stage: &str, seconds: f64, what: String) -> StageTime {
+        StageTime {
+            stage: stage.into(),
+            seconds,
+            what,
+            peak_bytes: memory::stage_peak(),
+        }
+    }
+}
+
+/// What a run produced.
+#[derive(Debug)]
+pub struct Summary {
+    pub case_dir: PathBuf,
+    pub mesh: PolyMesh,
+    pub quality: QualityReport,
+    pub stages: Vec<StageTime>,
+    /// Per region: name, and lines about what each stage did there.
+    pub regions: Vec<RegionSummary>,
+    /// The report printed at the end.
+    pub report: String,
+    /// The surface remesher's figures, when patches were remeshed.
+    pub remesh: Option<crate::surface::remesh::RemeshReport>,
+}
+
+/// What happened in one region, for the report.
+#[derive(Debug, Clone, Default)]
+pub struct RegionSummary {
+    pub name: String,
+    /// Short lines for the end-of-run report.
+    pub lines: Vec<String>,
+    pub stages: Vec<StageTime>,
+    pub layer_reports: Vec<LayerReport>,
+    pub tet_fallbacks: usize,
+}
