@@ -5,7 +5,6 @@
 
 mod report_support;
 
-use glam::DVec3;
 use hexdom::layers::{LayerReport, WorstCut};
 use hexdom::mesh::quality::QualityReport;
 use hexdom::report::slice::{cut_cells, ShapeClass};
