@@ -7,7 +7,7 @@ mod octree_util;
 use hexdom::geom::{Aabb, DVec3};
 use hexdom::io::openfoam::{write_case, WriteOptions};
 use hexdom::mesh::{build_polymesh, PatchKind, PatchSpec};
-use hexdom::octree::castellated::{run, OctreeStageParams};
+use hexdom::octree::stage::{run, OctreeStageParams};
 use hexdom::octree::{EmitParams, Region, RootGrid};
 use hexdom::sizing::{SizeField, SizingParams};
 use hexdom::surface::Surface;
@@ -94,6 +94,7 @@ fn castellate_and_check(
     let params = OctreeStageParams {
         max_level: 30,
         clearance: 1.0,
+        keep_inside: false,
         emit: EmitParams {
             domain_patches: [0, 1, 2, 3, 4, 5],
             exposed_patch: 6,

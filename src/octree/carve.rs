@@ -364,6 +364,53 @@ fn gap_stats(tree: &Octree, kept: &[bool], front: &TriangleSet) -> GapStats {
     g
 }
 
+/// Keeps only the largest face-connected set of kept leaves: small islands
+/// of octants cut off by the carving (in a layer band, between close
+/// walls) would be bodies inside the cavity that the tetrahedra must wrap
+/// in a thin shell; the cavity is better off without them. Returns the
+/// number of leaves removed.
+pub fn drop_islands(tree: &Octree, kept: &mut [bool]) -> usize {
+    let n = tree.len();
+    let mut comp = vec![u32::MAX; n];
+    let mut sizes: Vec<usize> = Vec::new();
+    let mut stack = Vec::new();
+    let mut nb = Vec::new();
+    for start in 0..n {
+        if !kept[start] || comp[start] != u32::MAX {
+            continue;
+        }
+        let c = sizes.len() as u32;
+        let mut size = 0;
+        comp[start] = c;
+        stack.push(start);
+        while let Some(i) = stack.pop() {
+            size += 1;
+            for d in FACE_DIRS {
+                nb.clear();
+                tree.neighbours(i, d, &mut nb);
+                for &j in &nb {
+                    if kept[j] && comp[j] == u32::MAX {
+                        comp[j] = c;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        sizes.push(size);
+    }
+    let Some(big) = (0..sizes.len()).max_by_key(|&c| sizes[c]) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for i in 0..n {
+        if kept[i] && comp[i] != big as u32 {
+            kept[i] = false;
+            removed += 1;
+        }
+    }
+    removed
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

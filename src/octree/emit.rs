@@ -32,6 +32,8 @@ pub struct EmitParams {
 /// the cavity), with its hanging points.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ExposedFace {
+    /// The face in the emitted soup.
+    pub face: u32,
     pub cell: u32,
     pub leaf: u32,
     pub verts: Vec<u32>,
@@ -292,6 +294,7 @@ pub fn emit(tree: &Octree, kept: &[bool], params: &EmitParams) -> Emitted {
                 soup.face_patch.push(ch.face_patch[f]);
                 if ch.face_exposed[f] {
                     exposed.push(ExposedFace {
+                        face: soup.face_patch.len() as u32 - 1,
                         cell,
                         leaf,
                         verts: soup.face_verts[v0..].to_vec(),

@@ -4,16 +4,16 @@
 //! Stages are plain functions over the plain [`Octree`] value:
 //! [`build`] (roots → [`refine::refine`] → [`balance::balance`]),
 //! [`classify::classify`], [`carve::carve`], [`emit::emit`]; all of them
-//! for one region by [`castellated::run`].
+//! for one region by [`stage::run`].
 
 pub mod balance;
 pub mod carve;
-pub mod castellated;
 pub mod classify;
 pub mod emit;
 pub mod estimate;
 pub mod morton;
 pub mod refine;
+pub mod stage;
 pub mod tree;
 
 pub use carve::{carve, Carved, GapStats};

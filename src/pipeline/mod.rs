@@ -10,6 +10,7 @@
 
 pub mod baffles;
 pub mod budget;
+pub mod params;
 pub mod patches;
 pub mod region;
 pub mod surface_input;
@@ -21,6 +22,7 @@ use crate::summary::{StageTime, Summary};
 use crate::surface::regions::{self, RegionSet};
 use crate::surface::Surface;
 use anyhow::{bail, Context};
+use region::StopAfter;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -82,32 +84,49 @@ impl Progress {
     }
 }
 
-/// Records stage times as they finish and logs a line for each.
-struct Clock {
-    start: Instant,
+/// Times stages as they end and prints a line for each: the one stage
+/// timer, of the whole run and of each region (whose lines and spinner
+/// name the region).
+pub struct StageClock<'a> {
     last: Instant,
-    stages: Vec<StageTime>,
-    progress: Progress,
+    region: Option<String>,
+    progress: &'a Progress,
+    pub stages: Vec<StageTime>,
 }
 
-impl Clock {
-    fn new(quiet: bool) -> Clock {
-        let now = Instant::now();
-        Clock {
-            start: now,
-            last: now,
+impl<'a> StageClock<'a> {
+    pub fn new(progress: &'a Progress, region: Option<&str>) -> StageClock<'a> {
+        StageClock {
+            last: Instant::now(),
+            region: region.map(str::to_string),
+            progress,
             stages: vec![],
-            progress: Progress::new(quiet),
         }
     }
 
-    fn done(&mut self, stage: &str, what: String) {
+    /// The stage `stage` ended now, having done `what`.
+    pub fn done(&mut self, stage: &str, what: String) {
         let now = Instant::now();
         let seconds = (now - self.last).as_secs_f64();
         self.last = now;
-        self.progress
-            .line(&format!("{stage:<10} {seconds:7.2} s  {what}"));
+        match &self.region {
+            None => self
+                .progress
+                .line(&format!("{stage:<10} {seconds:7.2} s  {what}")),
+            Some(r) => {
+                self.progress
+                    .line(&format!("{stage:<10} {seconds:7.2} s  [{r}] {what}"));
+                self.progress.running(&format!("[{r}] after {stage}"));
+            }
+        }
         self.stages.push(StageTime::ended(stage, seconds, what));
+    }
+
+    /// Takes in stages timed elsewhere (the regions'); the next stage
+    /// starts now.
+    fn absorb(&mut self, stages: &[StageTime]) {
+        self.stages.extend_from_slice(stages);
+        self.last = Instant::now();
     }
 }
 
@@ -115,8 +134,10 @@ impl Clock {
 /// is written.
 pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     let case = &lc.case;
-    let mut clock = Clock::new(opts.quiet);
-    clock.progress.running("reading the surface");
+    let start = Instant::now();
+    let progress = Progress::new(opts.quiet);
+    let mut clock = StageClock::new(&progress, None);
+    progress.running("reading the surface");
     let out_dir = opts
         .output_dir
         .clone()
@@ -182,12 +203,19 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     );
 
     let mut table = patches::PatchTable::new(lc, &surface)?;
+    // The stage-only modes show their faces on a patch of their own.
+    let mut stop = None;
     if case.octree.only {
-        table.extra("octree_exposed");
+        stop = Some(StopAfter::Octree {
+            exposed_patch: table.extra("octree_exposed"),
+        });
     }
     if case.layers.only {
-        table.extra("layer_front");
+        stop = Some(StopAfter::Layers {
+            front_patch: table.extra("layer_front"),
+        });
     }
+    let planes = params::DomainPlanes::of(case, &table);
     let mut soup = CellSoup::new();
     soup.points = surface.points.clone();
     let n_surface = surface.points.len() as u32;
@@ -196,22 +224,27 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     // (so the output does not depend on which finishes first).
     let meshed: Vec<anyhow::Result<region::RegionCells>> = {
         use rayon::prelude::*;
-        let progress = &clock.progress;
+        let job = region::RegionJob {
+            lc,
+            surface: &surface,
+            set: &set,
+            table: &table,
+            planes: &planes,
+            stop,
+        };
+        let progress = &progress;
         targets
             .par_iter()
             .enumerate()
             .map(|(zone, t)| {
-                region::mesh_region(lc, &surface, &set, t, &table, zone as u32, progress)
+                region::mesh_region(&job, t, zone as u32, progress)
                     .with_context(|| format!("meshing region `{}`", t.name))
             })
             .collect()
     };
     for rc in meshed {
         let rc = rc?;
-        for st in &rc.summary.stages {
-            clock.stages.push(st.clone());
-        }
-        clock.last = Instant::now();
+        clock.absorb(&rc.summary.stages);
         let off = soup.points.len() as u32 - n_surface;
         soup.points
             .extend_from_slice(&rc.cells.points[n_surface as usize..]);
@@ -283,7 +316,7 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     case_dir::debug_stall("writing");
     clock.done("writing", format!("{}", out_dir.display()));
 
-    clock.progress.finish();
+    progress.finish();
     let mut summary = Summary {
         case_dir: out_dir,
         mesh,
@@ -294,7 +327,7 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         remesh,
     };
     let mut rr = crate::report::RunReport::from_summary(&summary);
-    rr.total_seconds = clock.start.elapsed().as_secs_f64();
+    rr.total_seconds = start.elapsed().as_secs_f64();
     rr.warnings = crate::report::warnings(&rr);
     // The report files are staged with the mesh; a failure to draw the
     // picture is a warning, not a failed mesh.
