@@ -20,7 +20,7 @@
 //! removed leaves until none is bad (the kept set shrinks, so it ends).
 
 use super::classify::{LeafClass, TriangleSet};
-use super::tree::{all_dirs, Octree, OctreeError, FACE_DIRS};
+use super::tree::{all_dirs, pack, unpack, Octree, OctreeError, FACE_DIRS};
 use rayon::prelude::*;
 
 /// How thick the carved gap is, in units of the local leaf edge, measured
@@ -190,18 +190,6 @@ fn fix_at(tree: &Octree, kept: &[bool], v: [u32; 3], hint: usize) -> Option<usiz
         .copied()
         .filter(|&j| kept[j])
         .max_by_key(|&j| (tree.levels[j], std::cmp::Reverse(j)))
-}
-
-/// Packs a unit position (each coordinate at most `2^21`) in one integer.
-#[inline]
-fn pack(p: [u32; 3]) -> u128 {
-    p[0] as u128 | (p[1] as u128) << 22 | (p[2] as u128) << 44
-}
-
-#[inline]
-fn unpack(k: u128) -> [u32; 3] {
-    let m = (1u128 << 22) - 1;
-    [(k & m) as u32, ((k >> 22) & m) as u32, (k >> 44) as u32]
 }
 
 /// Kept leaves touching a non-kept leaf or the grid's boundary: only

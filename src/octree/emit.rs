@@ -11,7 +11,7 @@
 //! same vertices; and every edge of a cell is split the same way in the
 //! two faces of the cell that use it, so each cell is edge-closed.
 
-use super::tree::{Octree, FACE_DIRS};
+use super::tree::{pack, unpack, Octree, FACE_DIRS};
 use crate::mesh::cells::{CellSoup, NO_PATCH};
 use rayon::prelude::*;
 use rustc_hash::{FxHashMap, FxHashSet};
@@ -51,19 +51,6 @@ struct Emitter<'a> {
     tree: &'a Octree,
     /// Packed unit positions of every leaf corner (all leaves, kept or not).
     corners: &'a FxHashSet<u128>,
-}
-
-/// A unit position packed in one integer (22 bits per axis: positions run
-/// up to and including `n_units`, which may be `2^21`, so 66 bits).
-#[inline]
-fn pack(p: [u32; 3]) -> u128 {
-    p[0] as u128 | (p[1] as u128) << 22 | (p[2] as u128) << 44
-}
-
-#[inline]
-fn unpack(k: u128) -> [u32; 3] {
-    let m = (1u128 << 22) - 1;
-    [(k & m) as u32, ((k >> 22) & m) as u32, (k >> 44) as u32]
 }
 
 /// The packed corners of every leaf of `tree`.

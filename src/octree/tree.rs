@@ -106,6 +106,21 @@ pub struct Octree {
     pub unit: DVec3,
 }
 
+/// A unit position packed in one integer (22 bits per axis: positions run
+/// up to and including `n_units`, which may be `2^21`, so 66 bits), the key
+/// of leaf corners in hash sets.
+#[inline]
+pub(crate) fn pack(p: [u32; 3]) -> u128 {
+    p[0] as u128 | (p[1] as u128) << 22 | (p[2] as u128) << 44
+}
+
+/// The unit position [`pack`] packed.
+#[inline]
+pub(crate) fn unpack(k: u128) -> [u32; 3] {
+    let m = (1u128 << 22) - 1;
+    [(k & m) as u32, ((k >> 22) & m) as u32, (k >> 44) as u32]
+}
+
 /// The 6 face directions in the order -x, +x, -y, +y, -z, +z.
 pub const FACE_DIRS: [[i32; 3]; 6] = [
     [-1, 0, 0],

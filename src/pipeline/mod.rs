@@ -18,7 +18,7 @@ pub mod surface_input;
 use crate::config::{Format, Layout, LoadedCase};
 use crate::io::{case_dir, openfoam, vtu};
 use crate::mesh::{builder, quality::QualityReport, zip, CellSoup, PolyMesh};
-use crate::summary::{StageTime, Summary};
+use crate::summary::{RegionSummary, StageTime, Summary};
 use crate::surface::regions::{self, RegionSet};
 use crate::surface::Surface;
 use anyhow::{bail, Context};
@@ -133,7 +133,6 @@ impl<'a> StageClock<'a> {
 /// Meshes the case and writes it. Returns the summary; on any error nothing
 /// is written.
 pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
-    let case = &lc.case;
     let start = Instant::now();
     let progress = Progress::new(opts.quiet);
     let mut clock = StageClock::new(&progress, None);
@@ -141,7 +140,7 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     let out_dir = opts
         .output_dir
         .clone()
-        .unwrap_or_else(|| case.output.directory.clone());
+        .unwrap_or_else(|| lc.case.output.directory.clone());
     // The output folder is checked before any work, so a refusal costs
     // nothing and a stray staging folder of a killed run is cleaned.
     let target = case_dir::OutputTarget::prepare(&out_dir, opts.force)?;
@@ -159,8 +158,56 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
             input.vertices_merged
         ),
     );
-
     check_closed(lc, &surface)?;
+    let (set, targets) = regions_to_mesh(lc, &mut surface, &mut clock)?;
+    let (soup, table, summaries) = mesh_regions(lc, &surface, &set, &targets, &mut clock)?;
+    let mesh = assemble(lc, &surface, &set, &targets, &table, soup, &mut clock)?;
+    let quality = check_quality(&mesh, &mut clock);
+
+    // Everything is staged beside the target and swapped in at the end:
+    // a run that fails or is killed before then leaves the target as it was.
+    let staging = target.stage()?;
+    write_outputs(lc, &staging, &mesh, &quality)?;
+    case_dir::debug_stall("writing");
+    clock.done("writing", format!("{}", out_dir.display()));
+
+    progress.finish();
+    let mut summary = Summary {
+        case_dir: out_dir,
+        mesh,
+        quality,
+        stages: clock.stages,
+        regions: summaries,
+        report: String::new(),
+        remesh,
+    };
+    let mut rr = crate::report::RunReport::from_summary(&summary);
+    rr.total_seconds = start.elapsed().as_secs_f64();
+    rr.warnings = crate::report::warnings(&rr);
+    // The report files are staged with the mesh; a failure to draw the
+    // picture is a warning, not a failed mesh.
+    if let Err(e) = write_picture(&summary.mesh, &staging.root().join("report.png")) {
+        rr.warnings.push(format!("report.png not written: {e}"));
+    }
+    rr.write_json(&staging.root().join("report.json"))?;
+    staging.commit()?;
+    let mut text = rr.to_string();
+    for w in &rr.warnings {
+        text.push_str(&format!("\n{w}"));
+    }
+    summary.report = text;
+    Ok(summary)
+}
+
+/// The regions the surface bounds and the ones to mesh. With every
+/// geometry's `orient = "auto"`, open sheets closed by the box are first
+/// turned to face the region meshed beside them.
+fn regions_to_mesh(
+    lc: &LoadedCase,
+    surface: &mut Surface,
+    clock: &mut StageClock,
+) -> anyhow::Result<(RegionSet, Vec<Target>)> {
+    let case = &lc.case;
     let find = |surface: &Surface| {
         match &case.domain {
             // The box closes sheets whose open edges lie on its planes.
@@ -169,15 +216,14 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         }
         .with_context(|| "finding the regions the surface bounds")
     };
-    let mut set = find(&surface)?;
-    let mut targets = select_regions(lc, &surface, &set)?;
+    let mut set = find(surface)?;
+    let mut targets = select_regions(lc, surface, &set)?;
     if case
         .geometry
         .iter()
         .all(|g| g.orient == crate::config::Orient::Auto)
     {
-        // Open sheets closed by the box face the region meshed beside them.
-        let flipped = crate::surface::orient::face_sheets_to_meshed(&mut surface, &set, |r| {
+        let flipped = crate::surface::orient::face_sheets_to_meshed(surface, &set, |r| {
             targets.iter().any(|t| t.region == r)
         });
         if flipped > 0 {
@@ -185,8 +231,8 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
                 "{}: turned {flipped} triangles of sheets closed by the domain box to face the meshed region beside them",
                 lc.path.display()
             );
-            set = find(&surface)?;
-            targets = select_regions(lc, &surface, &set)?;
+            set = find(surface)?;
+            targets = select_regions(lc, surface, &set)?;
         }
     }
     clock.done(
@@ -201,8 +247,21 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
                 .join(", ")
         ),
     );
+    Ok((set, targets))
+}
 
-    let mut table = patches::PatchTable::new(lc, &surface)?;
+/// Meshes every target region and joins their cells into one soup over the
+/// surface's points. Regions are independent: meshed in parallel, merged
+/// in their order (so the output does not depend on which finishes first).
+fn mesh_regions(
+    lc: &LoadedCase,
+    surface: &Surface,
+    set: &RegionSet,
+    targets: &[Target],
+    clock: &mut StageClock,
+) -> anyhow::Result<(CellSoup, patches::PatchTable, Vec<RegionSummary>)> {
+    let case = &lc.case;
+    let mut table = patches::PatchTable::new(lc, surface)?;
     // The stage-only modes show their faces on a patch of their own.
     let mut stop = None;
     if case.octree.only {
@@ -216,23 +275,17 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         });
     }
     let planes = params::DomainPlanes::of(case, &table);
-    let mut soup = CellSoup::new();
-    soup.points = surface.points.clone();
-    let n_surface = surface.points.len() as u32;
-    let mut summaries = Vec::new();
-    // Regions are independent: meshed in parallel, merged in their order
-    // (so the output does not depend on which finishes first).
+    let job = region::RegionJob {
+        lc,
+        surface,
+        set,
+        table: &table,
+        planes: &planes,
+        stop,
+    };
     let meshed: Vec<anyhow::Result<region::RegionCells>> = {
         use rayon::prelude::*;
-        let job = region::RegionJob {
-            lc,
-            surface: &surface,
-            set: &set,
-            table: &table,
-            planes: &planes,
-            stop,
-        };
-        let progress = &progress;
+        let progress = clock.progress;
         targets
             .par_iter()
             .enumerate()
@@ -242,6 +295,10 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
             })
             .collect()
     };
+    let mut soup = CellSoup::new();
+    soup.points = surface.points.clone();
+    let n_surface = surface.points.len() as u32;
+    let mut summaries = Vec::new();
     for rc in meshed {
         let rc = rc?;
         clock.absorb(&rc.summary.stages);
@@ -251,8 +308,23 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         soup.append_sharing_points(&rc.cells, |v| if v < n_surface { v } else { v + off }, 0);
         summaries.push(rc.summary);
     }
-    let mut zones = join_interfaces(&surface, &set, &targets, &mut soup);
-    for b in baffles::label_baffles(lc, &surface, &set, &targets, &table, &mut soup, &mut zones)? {
+    Ok((soup, table, summaries))
+}
+
+/// The regions' cells joined into one `PolyMesh`: interfaces between
+/// regions and baffles labelled, unused points dropped, hanging points
+/// zipped, faces matched.
+fn assemble(
+    lc: &LoadedCase,
+    surface: &Surface,
+    set: &RegionSet,
+    targets: &[Target],
+    table: &patches::PatchTable,
+    mut soup: CellSoup,
+    clock: &mut StageClock,
+) -> anyhow::Result<PolyMesh> {
+    let mut zones = join_interfaces(surface, set, targets, &mut soup);
+    for b in baffles::label_baffles(lc, surface, set, targets, table, &mut soup, &mut zones)? {
         tracing::info!(
             "baffle {}: {} triangles, {}",
             b.patch,
@@ -290,8 +362,13 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
             zipped
         ),
     );
+    Ok(mesh)
+}
 
-    let quality = QualityReport::new(&mesh);
+/// checkMesh's checks of the mesh; a failed hard check is a warning (the
+/// mesh is still written, for the user to look at).
+fn check_quality(mesh: &PolyMesh, clock: &mut StageClock) -> QualityReport {
+    let quality = QualityReport::new(mesh);
     let failed = quality.failed_hard_checks();
     clock.done(
         "quality",
@@ -308,40 +385,7 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
             failed.join("; ")
         );
     }
-
-    // Everything is staged beside the target and swapped in at the end:
-    // a run that fails or is killed before then leaves the target as it was.
-    let staging = target.stage()?;
-    write_outputs(lc, &staging, &mesh, &quality)?;
-    case_dir::debug_stall("writing");
-    clock.done("writing", format!("{}", out_dir.display()));
-
-    progress.finish();
-    let mut summary = Summary {
-        case_dir: out_dir,
-        mesh,
-        quality,
-        stages: clock.stages,
-        regions: summaries,
-        report: String::new(),
-        remesh,
-    };
-    let mut rr = crate::report::RunReport::from_summary(&summary);
-    rr.total_seconds = start.elapsed().as_secs_f64();
-    rr.warnings = crate::report::warnings(&rr);
-    // The report files are staged with the mesh; a failure to draw the
-    // picture is a warning, not a failed mesh.
-    if let Err(e) = write_picture(&summary.mesh, &staging.root().join("report.png")) {
-        rr.warnings.push(format!("report.png not written: {e}"));
-    }
-    rr.write_json(&staging.root().join("report.json"))?;
-    staging.commit()?;
-    let mut text = rr.to_string();
-    for w in &rr.warnings {
-        text.push_str(&format!("\n{w}"));
-    }
-    summary.report = text;
-    Ok(summary)
+    quality
 }
 
 /// `report.png`: the mesh cut by the plane through the middle of the walls
