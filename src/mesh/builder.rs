@@ -12,6 +12,7 @@
 
 use super::cells::{CellSoup, NO_PATCH};
 use super::polymesh::{CellZone, FaceZone, Patch, PatchSpec, PolyMesh};
+use crate::geom::Incidence;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -507,23 +508,11 @@ fn match_faces(
     let n_points = soup.points.len();
     let min_vert = |f: usize| *soup.face(f).iter().min().unwrap();
 
-    // Counting sort of faces by smallest vertex.
-    let mut bucket_start = vec![0u32; n_points + 1];
-    for f in 0..n_faces {
-        bucket_start[min_vert(f) as usize + 1] += 1;
-    }
-    for i in 0..n_points {
-        bucket_start[i + 1] += bucket_start[i];
-    }
-    let mut by_min = vec![0u32; n_faces];
-    {
-        let mut fill = bucket_start.clone();
-        for f in 0..n_faces {
-            let m = min_vert(f) as usize;
-            by_min[fill[m] as usize] = f as u32;
-            fill[m] += 1;
-        }
-    }
+    // Faces grouped by smallest vertex.
+    let Incidence {
+        start: bucket_start,
+        items: by_min,
+    } = Incidence::from_pairs(n_points, || (0..n_faces).map(|f| (min_vert(f), f as u32)));
 
     let partner: Vec<AtomicU32> = (0..n_faces).map(|_| AtomicU32::new(u32::MAX)).collect();
 

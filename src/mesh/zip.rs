@@ -16,6 +16,7 @@
 
 use super::cells::CellSoup;
 use crate::geom::predicates::orient2d_dropped;
+use crate::geom::Incidence;
 use glam::DVec3;
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
@@ -130,49 +131,16 @@ pub fn zip_soup(soup: &mut CellSoup) -> usize {
 
 /// Undirected point adjacency (CSR) from the edges of all faces.
 fn adjacency(soup: &CellSoup) -> (Vec<u32>, Vec<u32>) {
-    let n = soup.points.len();
-    let mut count = vec![0u32; n + 1];
     // Every edge of a closed cell appears in both directions within the
     // cell, so recording a -> b for each directed face edge covers both.
-    for f in 0..soup.n_faces() {
-        let v = soup.face(f);
-        for &a in v {
-            count[a as usize + 1] += 1;
-        }
-    }
-    for i in 0..n {
-        count[i + 1] += count[i];
-    }
-    let mut fill = count.clone();
-    let mut nbr = vec![0u32; count[n] as usize];
-    for f in 0..soup.n_faces() {
-        let v = soup.face(f);
-        for i in 0..v.len() {
-            let (a, b) = (v[i], v[(i + 1) % v.len()]);
-            nbr[fill[a as usize] as usize] = b;
-            fill[a as usize] += 1;
-        }
-    }
-    // Deduplicate each point's list in place, compacting the CSR.
-    let mut out_start = vec![0u32; n + 1];
-    let mut w = 0usize;
-    for p in 0..n {
-        let (s, e) = (count[p] as usize, count[p + 1] as usize);
-        // Compacting in place is safe: the write cursor never passes `s`.
-        nbr[s..e].sort_unstable();
-        let mut last = u32::MAX;
-        for i in s..e {
-            let x = nbr[i];
-            if x != last {
-                nbr[w] = x;
-                w += 1;
-                last = x;
-            }
-        }
-        out_start[p + 1] = w as u32;
-    }
-    nbr.truncate(w);
-    (out_start, nbr)
+    let mut adj = Incidence::from_pairs(soup.points.len(), || {
+        (0..soup.n_faces()).flat_map(|f| {
+            let v = soup.face(f);
+            (0..v.len()).map(move |i| (v[i], v[(i + 1) % v.len()]))
+        })
+    });
+    adj.sort_dedup_rows();
+    (adj.start, adj.items)
 }
 
 fn dominant_axis(d: DVec3) -> usize {
