@@ -116,26 +116,8 @@ fn check(
         "{name}: {} of edges within [0.7, 1.4] of the capped target",
         rep.edges_within_target
     );
-    // Sharp edges: every output sharp edge lies on input sharp edges, and
-    // every input sharp edge is covered by output sharp edges.
-    let tol = 1e-3 * target;
-    let sharp_in = sharp_edges(input);
-    let sharp_out = sharp_edges(&out);
-    for s in sharp_out.iter().filter(|_| strict) {
-        for p in s {
-            let d = dist_to_segments(*p, &sharp_in);
-            assert!(d <= tol, "{name}: output feature vertex {p} is {d} off");
-        }
-    }
-    for s in sharp_in.iter().filter(|_| strict) {
-        for k in 0..=4 {
-            let p = s[0].lerp(s[1], k as f64 / 4.0);
-            let d = dist_to_segments(p, &sharp_out);
-            assert!(
-                d <= tol,
-                "{name}: input sharp edge point {p} is {d} from output features"
-            );
-        }
+    if strict {
+        check_sharp_edges(name, input, &out, target, 1e-3 * target, &|_| false);
     }
     // Hausdorff, recomputed both ways over all triangles.
     let all_in: Vec<u32> = (0..input.triangles.len() as u32).collect();
@@ -160,6 +142,39 @@ fn check(
         hits.len()
     );
     (out, rep)
+}
+
+/// Every output sharp edge lies on input sharp edges (except those for
+/// which `exempt` says yes), and every input sharp edge is covered by
+/// output sharp edges to within `cover` (a chord's error where a
+/// polygonal input curve is resampled).
+fn check_sharp_edges(
+    name: &str,
+    input: &Surface,
+    out: &Surface,
+    target: f64,
+    cover: f64,
+    exempt: &dyn Fn(&[DVec3; 2]) -> bool,
+) {
+    let tol = 1e-3 * target;
+    let sharp_in = sharp_edges(input);
+    let sharp_out = sharp_edges(out);
+    for s in sharp_out.iter().filter(|s| !exempt(s)) {
+        for p in s {
+            let d = dist_to_segments(*p, &sharp_in);
+            assert!(d <= tol, "{name}: output feature vertex {p} is {d} off");
+        }
+    }
+    for s in &sharp_in {
+        for k in 0..=4 {
+            let p = s[0].lerp(s[1], k as f64 / 4.0);
+            let d = dist_to_segments(p, &sharp_out);
+            assert!(
+                d <= cover,
+                "{name}: input sharp edge point {p} is {d} from output features"
+            );
+        }
+    }
 }
 
 fn geometry(file: &str) -> Surface {
@@ -202,18 +217,106 @@ fn building_slivers_to_a_hundredth() {
     check("building", &input, 0.01, 0.01, false);
 }
 
-/// Known failure, and not only of this remesher: six of the spire's
-/// twelve ridges are sharp (dihedral just over 30°) and meet at its apex,
-/// where the whole spire's angle sum is 6.9°; every face between two of
-/// them is a ~1.2° wedge at the apex, so any mesh that keeps all sharp
-/// edges has a triangle of at most ~1.2° there. Off the spire the ledge
-/// round the podium top (0.00075 wide, 0.075 × target) leaves ~4° slivers,
-/// which the feature-size cap raises (see `building_ledge_with_size_cap`).
+/// True when two input sharp edges run closer than `target` to each
+/// other roughly across from each other within `target` of `c`: the
+/// triangle there sits on a feature narrower than the size. Checked here
+/// on its own terms, not with the remesher's measure: the closest points
+/// of the two segments to `c` are within `target` of each other, and the
+/// line between them crosses the first segment at over 60°.
+fn on_narrow_feature(c: DVec3, sharp: &[[DVec3; 2]], target: f64) -> bool {
+    let near: Vec<(DVec3, DVec3)> = sharp
+        .iter()
+        .filter_map(|&s| {
+            let q = closest_on_segment(c, s);
+            (q.distance(c) < target).then(|| (q, (s[1] - s[0]).normalize()))
+        })
+        .collect();
+    near.iter().any(|&(qa, ta)| {
+        near.iter().any(|&(qb, _)| {
+            let d = qb - qa;
+            let l = d.length();
+            l > 1e-12 && l < target && d.dot(ta).abs() < 0.5 * l
+        })
+    })
+}
+
+/// The building under issue 18's decision. Six of the spire's twelve
+/// ridges are sharp (dihedral just over 30°) and meet at its apex, where
+/// the whole spire's angle sum is 6.9°: every face between two of them is
+/// a ~1.2° wedge at the apex, so any mesh that keeps all sharp edges has a
+/// triangle of at most ~1.2° there; the ledge round the podium top is
+/// 0.00075 wide and the tower's walls taper between sharp chamfer edges to
+/// under 0.002 at the roof. Triangles under 25° are owed only on such
+/// features narrower than the size: the report counts them by feature,
+/// and they are checked here against the input's sharp edges directly.
 #[test]
-#[ignore = "known failure: 1.2° wedges between sharp spire ridges at the apex"]
 fn building_angles() {
     let input = geometry("building_wtc2.obj.gz");
-    check("building", &input, 0.01, 0.01, true);
+    let target = 0.01;
+    let (out, rep) = check("building", &input, target, 0.01, false);
+    // On the spire the triangles span its soft ridges (dihedral just under
+    // 30°) and fold by more than 30° across them: creases off the input's
+    // sharp edges are allowed there, on narrow features only.
+    let sharp = sharp_edges(&input);
+    let exempted = std::cell::Cell::new(0);
+    // Its polygonal curves (the crown's rim) are resampled: the chords
+    // cut the input's vertices, by under the remesher's chord bound.
+    check_sharp_edges("building", &input, &out, target, 0.05 * target, &|s| {
+        let narrow = on_narrow_feature(0.5 * (s[0] + s[1]), &sharp, target);
+        exempted.set(exempted.get() + narrow as usize);
+        narrow
+    });
+    println!(
+        "building: {} output creases on narrow features",
+        exempted.get()
+    );
+    // The report: every triangle under 25° is on a narrow feature, and
+    // the triangles off them keep 25°.
+    assert!(rep.triangles_under_25 > 0, "{rep}");
+    assert_eq!(rep.triangles_under_25_off_narrow, 0, "{rep}");
+    assert!(rep.min_angle_off_narrow_deg >= 25.0, "{rep}");
+    let listed: usize = rep
+        .narrow_features
+        .iter()
+        .map(|n| n.triangles_under_25)
+        .sum();
+    assert_eq!(listed, rep.triangles_under_25, "{rep}");
+    for n in &rep.narrow_features {
+        assert!(n.width_min <= n.width_max && n.width_min < target, "{n:?}");
+    }
+    // The spire is listed as a wedge narrower than the size at its apex.
+    let apex = DVec3::new(0.3, 0.153713, 0.95784);
+    assert!(
+        rep.narrow_features.iter().any(|n| n.kind == "wedge"
+            && DVec3::from_array(n.at).distance(apex) < 0.02
+            && n.triangles_under_25 > 0),
+        "{rep}"
+    );
+    // Checked independently: each triangle under 25° has two sharp input
+    // edges closer than the size across it.
+    let mut under = 0;
+    let mut corner_min = 180f64;
+    for t in 0..out.triangles.len() {
+        let [a, b, c] = out.corners(t);
+        let ang = min_angle_deg(a, b, c);
+        let centre = (a + b + c) / 3.0;
+        let narrow = on_narrow_feature(centre, &sharp, target);
+        if ang < 25.0 {
+            under += 1;
+            assert!(
+                narrow,
+                "{ang}° triangle at {centre} is on no narrow feature"
+            );
+        }
+        // At feature corners (input vertices kept) off narrow features,
+        // where the geometry leaves room for it: at least 15°.
+        if !narrow && [a, b, c].iter().any(|p| input.points.contains(p)) {
+            corner_min = corner_min.min(ang);
+        }
+    }
+    assert_eq!(under, rep.triangles_under_25);
+    println!("building: {under} triangles under 25°, min angle at corners off narrow features {corner_min:.1}°");
+    assert!(corner_min >= 15.0, "{corner_min}");
 }
 
 /// Smallest angle of the output triangles with every vertex within `dz`

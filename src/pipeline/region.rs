@@ -86,7 +86,7 @@ pub fn wall_sizes(lc: &LoadedCase, surface: &Surface) -> Vec<f64> {
 }
 
 /// The layer spec of a patch, when it has layers.
-fn layer_spec(lc: &LoadedCase, name: &str) -> Option<(LayerSpec, LayerSide)> {
+pub(crate) fn layer_spec(lc: &LoadedCase, name: &str) -> Option<(LayerSpec, LayerSide)> {
     let l = lc.case.patches.get(name)?.layers.as_ref()?;
     let first = match (l.first_height, l.total_thickness) {
         (Some(h), _) => h,

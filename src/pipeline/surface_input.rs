@@ -300,6 +300,15 @@ fn remesh_patches(lc: &LoadedCase, out: &mut SurfaceInput) -> anyhow::Result<()>
         feature_angle_deg: 30.0,
         iterations: 10,
         cap_by_feature_size: lc.case.sizing.feature_size,
+        min_size_per_patch: out
+            .surface
+            .patch_names
+            .iter()
+            .map(|n| {
+                super::region::layer_spec(lc, n)
+                    .map_or(0.0, |(l, _)| remesh::LAYER_FIT * stack_thickness(&l))
+            })
+            .collect(),
     };
     let (s, report) = remesh::remesh(&out.surface, &params)
         .with_context(|| format!("{}: remeshing the surface", lc.path.display()))?;
@@ -307,6 +316,20 @@ fn remesh_patches(lc: &LoadedCase, out: &mut SurfaceInput) -> anyhow::Result<()>
     out.remesh = Some(report);
     out.surface = s;
     Ok(())
+}
+
+/// Total thickness of a layer stack as requested (before any thinning).
+fn stack_thickness(l: &crate::layers::LayerSpec) -> f64 {
+    if let Some(t) = l.total_thickness {
+        return t;
+    }
+    let r = l.growth;
+    let n = l.layers as i32;
+    if (r - 1.0).abs() < 1e-12 {
+        l.first_height * n as f64
+    } else {
+        l.first_height * (r.powi(n) - 1.0) / (r - 1.0)
+    }
 }
 
 /// Appends `s` to `acc`, joining patches of the same name.

@@ -540,6 +540,29 @@ impl fmt::Display for RunReport {
                 100.0 * r.edges_within_target,
                 num(r.hausdorff_out_to_in.max(r.hausdorff_in_to_out))
             )?;
+            if r.triangles_under_25 > 0 {
+                let on = r.triangles_under_25 - r.triangles_under_25_off_narrow;
+                let mut line = format!(
+                    "  {} triangles under 25 deg: {on} on {} features narrower than the size",
+                    r.triangles_under_25,
+                    r.narrow_features.len()
+                );
+                if let Some(n) = r.narrow_features.first() {
+                    line += &format!(
+                        " (most on a {} at ({:.4}, {:.4}, {:.4}), {} to {} wide)",
+                        n.kind,
+                        n.at[0],
+                        n.at[1],
+                        n.at[2],
+                        num(n.width_min),
+                        num(n.width_max)
+                    );
+                }
+                if r.triangles_under_25_off_narrow > 0 {
+                    line += &format!(", {} elsewhere", r.triangles_under_25_off_narrow);
+                }
+                writeln!(f, "{line}")?;
+            }
         }
         writeln!(
             f,

@@ -13,6 +13,7 @@
 
 pub mod features;
 pub mod halfedge;
+pub mod narrow;
 pub mod ops;
 pub mod report;
 pub mod sizing;
@@ -30,6 +31,14 @@ use halfedge::{HalfEdgeMesh, NONE};
 /// triangle, summed over the input) predicts.
 pub const MAX_GROWTH: f64 = 5.0;
 
+/// On a feature narrower than the target, the size grades down toward
+/// the feature's width but not below this fraction of the patch's layer
+/// stack thickness: smaller triangles under a stack many times taller
+/// than they are wide make layer columns that cross at the feature's
+/// concave edges (measured on the building's ledge: at a quarter of the
+/// stack the layers still grow everywhere).
+pub const LAYER_FIT: f64 = 0.25;
+
 /// What to remesh and how.
 #[derive(Clone, Debug)]
 pub struct RemeshParams {
@@ -45,6 +54,12 @@ pub struct RemeshParams {
     /// closer together than the target, see `sizing`): keeps good angles
     /// in narrow strips at the price of many more, smaller triangles there.
     pub cap_by_feature_size: bool,
+    /// The least size the feature-size cap may ask for on each patch (by
+    /// patch index; missing entries: no floor but [`sizing::FLOOR`] of the
+    /// target). The pipeline sets it from the patch's layer stack, so
+    /// that the triangles on a narrow feature stay wide enough for the
+    /// layers grown on them.
+    pub min_size_per_patch: Vec<f64>,
 }
 
 impl RemeshParams {
@@ -56,6 +71,7 @@ impl RemeshParams {
             feature_angle_deg: 30.0,
             iterations: 10,
             cap_by_feature_size: false,
+            min_size_per_patch: Vec::new(),
         }
     }
 }
@@ -191,11 +207,17 @@ fn remesh_bounded(
         .zip(&sel_corners)
         .map(|(&t, c)| base_target((c[0] + c[1] + c[2]) / 3.0, surface.patch[t as usize]))
         .collect();
-    let seg_points: Vec<[DVec3; 2]> = feats.segments.iter().map(|(s, _)| *s).collect();
     let local = if params.cap_by_feature_size {
-        sizing::LocalSize::build(&sel_corners, &tri_target, &seg_points)
+        let tri_floor: Vec<f64> = sel_tris
+            .iter()
+            .map(|&t| {
+                let p = surface.patch[t as usize] as usize;
+                params.min_size_per_patch.get(p).copied().unwrap_or(0.0)
+            })
+            .collect();
+        sizing::LocalSize::build(&sel_corners, &tri_target, &tri_floor, &feats.segments)
     } else {
-        sizing::LocalSize::build(&[], &[], &[])
+        sizing::LocalSize::build(&[], &[], &[], &[])
     };
     rep.size_sources = local.len();
     let mut r = ops::Remesher::new(
@@ -280,6 +302,22 @@ fn remesh_bounded(
     rep.triangles_out = out.triangles.len();
     rep.remeshed_triangles = remeshed.len();
     report::measure(&mut rep, &out, &remeshed, &is_corner, &target);
+    let mut nar = narrow::Narrow::new(sizing::across(
+        &sel_corners,
+        &tri_target,
+        &feats.segments,
+        true,
+    ));
+    let (under, off, off_min) = narrow::count_small_angles(&mut nar, &out, &remeshed, &base_target);
+    rep.triangles_under_25 = under;
+    rep.triangles_under_25_off_narrow = off;
+    rep.min_angle_off_narrow_deg = off_min;
+    nar.features.sort_by(|a, b| {
+        b.triangles_under_25
+            .cmp(&a.triangles_under_25)
+            .then(a.width_min.total_cmp(&b.width_min))
+    });
+    rep.narrow_features = nar.features;
     rep.hausdorff_out_to_in = report::one_sided_distance(&out, &remeshed, surface, &sel_tris);
     rep.hausdorff_in_to_out = report::one_sided_distance(surface, &sel_tris, &out, &remeshed);
     rep.volume_in = report::signed_volume(surface);

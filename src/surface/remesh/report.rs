@@ -48,7 +48,23 @@ pub struct RemeshReport {
     pub volume_in: f64,
     pub volume_out: f64,
     pub seconds: f64,
+    /// Remeshed triangles with an angle under 25°, and how many of them
+    /// are not on a feature narrower than the target (see `narrow`).
+    #[serde(default)]
+    pub triangles_under_25: usize,
+    #[serde(default)]
+    pub triangles_under_25_off_narrow: usize,
+    /// Smallest angle of the remeshed triangles off narrow features.
+    #[serde(default)]
+    pub min_angle_off_narrow_deg: f64,
+    /// The input's features narrower than the target, most small angles
+    /// first.
+    #[serde(default)]
+    pub narrow_features: Vec<super::narrow::NarrowFeature>,
 }
+
+/// Narrow features listed by `Display` (all are in the JSON).
+const MAX_NARROW_SHOWN: usize = 6;
 
 /// Signed volume Σ a·(b×c)/6 of `s`, about its box centre.
 pub fn signed_volume(s: &Surface) -> f64 {
@@ -185,6 +201,40 @@ impl fmt::Display for RemeshReport {
             "  Hausdorff (sampled): remeshed->input {:.3e}, input->remeshed {:.3e}",
             self.hausdorff_out_to_in, self.hausdorff_in_to_out
         )?;
+        writeln!(
+            f,
+            "  {} triangles under 25°, {} of them off the {} features narrower than the size (min angle off them {:.1}°)",
+            self.triangles_under_25,
+            self.triangles_under_25_off_narrow,
+            self.narrow_features.len(),
+            self.min_angle_off_narrow_deg
+        )?;
+        for n in self.narrow_features.iter().take(MAX_NARROW_SHOWN) {
+            write!(
+                f,
+                "    {} of {} curves at ({:.4}, {:.4}, {:.4}): {:.2e} to {:.2e} wide (size {:.2e}), {} triangles under 25°",
+                n.kind,
+                n.curves,
+                n.at[0],
+                n.at[1],
+                n.at[2],
+                n.width_min,
+                n.width_max,
+                n.target,
+                n.triangles_under_25,
+            )?;
+            if n.triangles_under_25 > 0 {
+                write!(f, " (min {:.1}°)", n.min_angle_deg)?;
+            }
+            writeln!(f)?;
+        }
+        if self.narrow_features.len() > MAX_NARROW_SHOWN {
+            writeln!(
+                f,
+                "    ... {} more in report.json",
+                self.narrow_features.len() - MAX_NARROW_SHOWN
+            )?;
+        }
         write!(
             f,
             "  volume {:.6e} -> {:.6e} ({:+.3e} relative)",

@@ -24,6 +24,94 @@ pub const FLOOR: f64 = 0.02;
 /// along a curve, or between curves far from parallel, nothing caps.
 const COS_ACROSS: f64 = 0.35;
 
+/// A place where a feature curve runs closer than its target to another
+/// one, roughly across from it: the sample `at` on a segment of curve
+/// `curves[0]`, the distance `width` to curve `curves[1]`, the target
+/// there and the input triangle nearest to it.
+#[derive(Clone, Copy, Debug)]
+pub struct Across {
+    pub at: DVec3,
+    pub width: f64,
+    pub target: f64,
+    pub tri: u32,
+    pub curves: [u32; 2],
+    /// The two segments share an end: a narrow wedge (a spire's ridges
+    /// at its apex), not a strip.
+    pub wedge: bool,
+}
+
+/// Samples the feature segments `segs` (with their curve ids) every
+/// quarter target and keeps the samples whose nearest other segment
+/// roughly across (see `COS_ACROSS`) is closer than the target; `tris`
+/// with `tri_target` give the target (that of the nearest triangle).
+/// With `wedges`, segments sharing an end count too (at a wide angle
+/// they are never across each other; at a narrow one they make a wedge).
+pub fn across(
+    tris: &[[DVec3; 3]],
+    tri_target: &[f64],
+    segs: &[([DVec3; 2], u32)],
+    wedges: bool,
+) -> Vec<Across> {
+    let mut out = Vec::new();
+    let tboxes: Vec<Aabb> = tris.iter().map(Aabb::from_points).collect();
+    let tbvh = Bvh::build(&tboxes);
+    let sboxes: Vec<Aabb> = segs.iter().map(|(s, _)| Aabb::from_points(s)).collect();
+    let sbvh = Bvh::build(&sboxes);
+    // The target along a segment: that of the nearest triangle.
+    let target_near = |p: DVec3| {
+        tbvh.nearest(p, 1e150, |i| {
+            let [a, b, c] = tris[i as usize];
+            crate::geom::triangle::closest_point(p, a, b, c).distance_squared(p)
+        })
+        .map(|(i, _)| (tri_target[i as usize], i))
+    };
+    for (k, &(s, curve)) in segs.iter().enumerate() {
+        let d = s[1] - s[0];
+        let len = d.length();
+        if len == 0.0 {
+            continue;
+        }
+        let t = d / len;
+        let Some((target, tri)) = target_near(0.5 * (s[0] + s[1])) else {
+            continue;
+        };
+        let n = (len / (0.25 * target)).ceil().max(1.0) as usize;
+        for i in 0..n {
+            let p = s[0] + d * ((i as f64 + 0.5) / n as f64);
+            let tiny = 1e-9 * target;
+            let hit = sbvh.nearest(p, target, |j| {
+                let o = segs[j as usize].0;
+                if j as usize == k || (!wedges && o.iter().any(|e| s.contains(e))) {
+                    return f64::INFINITY;
+                }
+                let q = closest_on_segment(p, o);
+                let dq = q - p;
+                let dl = dq.length();
+                let od = (o[1] - o[0]).normalize_or_zero();
+                if dl < tiny
+                    || dq.dot(t).abs() > COS_ACROSS * dl
+                    || dq.dot(od).abs() > COS_ACROSS * dl
+                {
+                    return f64::INFINITY;
+                }
+                dl * dl
+            });
+            if let Some((j, d2)) = hit {
+                let (o, other) = segs[j as usize];
+                out.push(Across {
+                    at: p,
+                    width: d2.sqrt(),
+                    target,
+                    tri,
+                    curves: [curve, other],
+                    wedge: o.iter().any(|e| s.contains(e)),
+                });
+            }
+        }
+    }
+    out
+}
+
 /// Point sources of the size cap, with a BVH over them.
 pub struct LocalSize {
     src: Vec<(DVec3, f64)>,
@@ -32,61 +120,26 @@ pub struct LocalSize {
 
 impl LocalSize {
     /// Measures the input: `tris` (the surface, whose nearest triangle
-    /// gives the target `tri_target` along a segment) and the feature
-    /// segments `segs` (any curve ids). Only sources below the local target
-    /// are kept, so an input without narrow strips gives an empty cap.
-    pub fn build(tris: &[[DVec3; 3]], tri_target: &[f64], segs: &[[DVec3; 2]]) -> LocalSize {
-        let mut src = Vec::new();
-        let tboxes: Vec<Aabb> = tris.iter().map(Aabb::from_points).collect();
-        let tbvh = Bvh::build(&tboxes);
-        let sboxes: Vec<Aabb> = segs.iter().map(Aabb::from_points).collect();
-        let sbvh = Bvh::build(&sboxes);
-        // The target along a segment: that of the nearest triangle.
-        let target_near = |p: DVec3| {
-            tbvh.nearest(p, 1e150, |i| {
-                let [a, b, c] = tris[i as usize];
-                crate::geom::triangle::closest_point(p, a, b, c).distance_squared(p)
+    /// gives the target `tri_target` and the floor `tri_floor` along a
+    /// segment; a missing floor is 0) and the feature segments `segs`.
+    /// Only strips narrower than the local target make sources (wedges
+    /// between curves that meet do not: their corner angle is small at any
+    /// size), each asking for the strip's width but not less than the
+    /// floor nor [`FLOOR`] of the target; an input without narrow strips
+    /// gives an empty cap.
+    pub fn build(
+        tris: &[[DVec3; 3]],
+        tri_target: &[f64],
+        tri_floor: &[f64],
+        segs: &[([DVec3; 2], u32)],
+    ) -> LocalSize {
+        let src: Vec<(DVec3, f64)> = across(tris, tri_target, segs, false)
+            .iter()
+            .map(|a| {
+                let floor = tri_floor.get(a.tri as usize).copied().unwrap_or(0.0);
+                (a.at, a.width.max(floor).max(FLOOR * a.target))
             })
-            .map_or(f64::INFINITY, |(i, _)| tri_target[i as usize])
-        };
-        for (k, s) in segs.iter().enumerate() {
-            let d = s[1] - s[0];
-            let len = d.length();
-            if len == 0.0 {
-                continue;
-            }
-            let t = d / len;
-            let target = target_near(0.5 * (s[0] + s[1]));
-            let n = (len / (0.25 * target)).ceil().max(1.0) as usize;
-            for i in 0..n {
-                let p = s[0] + d * ((i as f64 + 0.5) / n as f64);
-                let tiny = 1e-9 * target;
-                let hit = sbvh.nearest(p, target, |j| {
-                    let o = segs[j as usize];
-                    // A segment that shares an end with this one meets it
-                    // at a corner: at a wide angle they never crowd each
-                    // other, and the wedge of a narrow angle cannot be
-                    // meshed with good angles at any size.
-                    if j as usize == k || o.iter().any(|e| s.contains(e)) {
-                        return f64::INFINITY;
-                    }
-                    let q = closest_on_segment(p, o);
-                    let dq = q - p;
-                    let dl = dq.length();
-                    let od = (o[1] - o[0]).normalize_or_zero();
-                    if dl < tiny
-                        || dq.dot(t).abs() > COS_ACROSS * dl
-                        || dq.dot(od).abs() > COS_ACROSS * dl
-                    {
-                        return f64::INFINITY;
-                    }
-                    dl * dl
-                });
-                if let Some((_, d2)) = hit {
-                    src.push((p, d2.sqrt().max(FLOOR * target)));
-                }
-            }
-        }
+            .collect();
         let boxes: Vec<Aabb> = src.iter().map(|(p, _)| Aabb::new(*p, *p)).collect();
         LocalSize {
             bvh: Bvh::build(&boxes),
@@ -161,15 +214,15 @@ mod tests {
             DVec3::new(0.0, 0.01, 0.0),
         );
         let segs = [
-            [DVec3::ZERO, DVec3::new(1.0, 0.0, 0.0)],
-            [DVec3::new(0.0, 0.01, 0.0), DVec3::new(1.0, 0.01, 0.0)],
+            ([DVec3::ZERO, DVec3::new(1.0, 0.0, 0.0)], 0),
+            ([DVec3::new(0.0, 0.01, 0.0), DVec3::new(1.0, 0.01, 0.0)], 1),
         ];
-        let ls = LocalSize::build(&t, &[0.1, 0.1], &segs);
+        let ls = LocalSize::build(&t, &[0.1, 0.1], &[], &segs);
         assert!(!ls.is_empty());
         let s = ls.at(DVec3::new(0.5, 0.005, 0.0), 0.1);
         assert!((0.009..0.02).contains(&s), "{s}");
         assert_eq!(ls.at(DVec3::new(0.5, 1.0, 0.0), 0.1), 0.1);
-        let lone = LocalSize::build(&t, &[0.1, 0.1], &segs[..1]);
+        let lone = LocalSize::build(&t, &[0.1, 0.1], &[], &segs[..1]);
         assert!(lone.is_empty());
     }
 }

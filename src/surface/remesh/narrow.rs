@@ -1,0 +1,173 @@
+//! Features narrower than the target: where the 25° minimum angle is not
+//! owed, and the report says so.
+//!
+//! A narrow feature is a group of feature curves that run closer to each
+//! other than the target (`sizing::across`, wedges included): a ledge
+//! between two parallel edges, a wall tapering between two sharp edges, a
+//! spire whose ridges meet at its apex. The curves are grouped by
+//! union–find over the pairs found. The local width at `p` is
+//! `w(p) = min_i (s_i + |p − x_i|)` over the samples `(x_i, s_i)`: the
+//! width of the narrowest place within reach, 1-Lipschitz like a local
+//! feature size. A triangle is on a narrow feature when `w` at its centre
+//! is below the target there: it lies within one target of a place
+//! narrower than the target, so target-sized triangles cannot all keep
+//! good angles there.
+
+use super::sizing::Across;
+use crate::geom::triangle::min_angle_deg;
+use crate::geom::{Aabb, Bvh};
+use crate::surface::Surface;
+use glam::DVec3;
+
+/// Angles below this are counted (the remesher's goal away from narrow
+/// features).
+pub const GOOD_ANGLE: f64 = 25.0;
+
+/// One narrow feature of the input and what the remesh left on it.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct NarrowFeature {
+    /// "strip" (curves side by side) or "wedge" (curves that meet at a
+    /// narrow corner, such as a spire's ridges at its apex).
+    pub kind: String,
+    /// Feature curves in the group.
+    pub curves: usize,
+    /// The narrowest place found.
+    pub at: [f64; 3],
+    /// Smallest and largest distance across, over the samples.
+    pub width_min: f64,
+    pub width_max: f64,
+    /// The target size there (uncapped).
+    pub target: f64,
+    /// Remeshed triangles on this feature with an angle under 25°.
+    pub triangles_under_25: usize,
+    /// Their smallest angle (180 when there are none).
+    pub min_angle_deg: f64,
+}
+
+/// The narrow features of an input and a lookup of the one nearest a point.
+pub struct Narrow {
+    samples: Vec<Across>,
+    group: Vec<u32>,
+    bvh: Bvh,
+    pub features: Vec<NarrowFeature>,
+}
+
+impl Narrow {
+    /// Groups the samples `samples` (all narrower than their target).
+    pub fn new(samples: Vec<Across>) -> Narrow {
+        let n_curves = samples
+            .iter()
+            .map(|a| a.curves[0].max(a.curves[1]) as usize + 1)
+            .max()
+            .unwrap_or(0);
+        let mut parent: Vec<u32> = (0..n_curves as u32).collect();
+        fn root(p: &mut [u32], mut x: u32) -> u32 {
+            while p[x as usize] != x {
+                let g = p[p[x as usize] as usize];
+                p[x as usize] = g;
+                x = g;
+            }
+            x
+        }
+        for a in &samples {
+            let (r0, r1) = (
+                root(&mut parent, a.curves[0]),
+                root(&mut parent, a.curves[1]),
+            );
+            if r0 != r1 {
+                parent[r0.max(r1) as usize] = r0.min(r1);
+            }
+        }
+        let mut id_of_root = vec![u32::MAX; n_curves];
+        let mut features: Vec<NarrowFeature> = Vec::new();
+        let mut curves_in: Vec<Vec<u32>> = Vec::new();
+        let mut group = Vec::with_capacity(samples.len());
+        for a in &samples {
+            let r = root(&mut parent, a.curves[0]) as usize;
+            if id_of_root[r] == u32::MAX {
+                id_of_root[r] = features.len() as u32;
+                features.push(NarrowFeature {
+                    kind: "strip".into(),
+                    width_min: f64::INFINITY,
+                    min_angle_deg: 180.0,
+                    ..Default::default()
+                });
+                curves_in.push(Vec::new());
+            }
+            let g = id_of_root[r];
+            group.push(g);
+            let f = &mut features[g as usize];
+            if a.wedge {
+                f.kind = "wedge".into();
+            }
+            if a.width < f.width_min {
+                f.width_min = a.width;
+                f.at = a.at.to_array();
+                f.target = a.target;
+            }
+            f.width_max = f.width_max.max(a.width);
+            curves_in[g as usize].extend(a.curves);
+        }
+        for (f, c) in features.iter_mut().zip(&mut curves_in) {
+            c.sort_unstable();
+            c.dedup();
+            f.curves = c.len();
+        }
+        let boxes: Vec<Aabb> = samples.iter().map(|a| Aabb::new(a.at, a.at)).collect();
+        Narrow {
+            bvh: Bvh::build(&boxes),
+            samples,
+            group,
+            features,
+        }
+    }
+
+    /// The narrow feature `p` lies on when the target there is `target`
+    /// (see the module doc), with the local width `w(p)`.
+    pub fn on(&self, p: DVec3, target: f64) -> Option<(usize, f64)> {
+        // s_i + |p − x_i| is never below the box distance the BVH prunes by.
+        self.bvh
+            .nearest(p, target, |i| {
+                let a = &self.samples[i as usize];
+                let w = a.width + a.at.distance(p);
+                w * w
+            })
+            .map(|(i, w2)| (self.group[i as usize] as usize, w2.sqrt()))
+            .filter(|&(_, w)| w < target)
+    }
+}
+
+/// Counts the triangles `tris` of `out` under [`GOOD_ANGLE`]: on each
+/// narrow feature of `narrow` (filling its counts), and off them (the
+/// returned count and the smallest angle there). `target` gives the
+/// uncapped target at a point of a patch.
+pub fn count_small_angles(
+    narrow: &mut Narrow,
+    out: &Surface,
+    tris: &[u32],
+    target: &dyn Fn(DVec3, u32) -> f64,
+) -> (usize, usize, f64) {
+    let (mut under, mut off, mut off_min) = (0, 0, 180f64);
+    for &t in tris {
+        let [a, b, c] = out.corners(t as usize);
+        let ang = min_angle_deg(a, b, c);
+        let centre = (a + b + c) / 3.0;
+        let on = narrow.on(centre, target(centre, out.patch[t as usize]));
+        if on.is_none() {
+            off_min = off_min.min(ang);
+        }
+        if ang >= GOOD_ANGLE {
+            continue;
+        }
+        under += 1;
+        match on {
+            Some((g, _)) => {
+                let f = &mut narrow.features[g];
+                f.triangles_under_25 += 1;
+                f.min_angle_deg = f.min_angle_deg.min(ang);
+            }
+            None => off += 1,
+        }
+    }
+    (under, off, off_min)
+}
