@@ -1,13 +1,12 @@
-//! Benchmark of the surface remesher: remeshes the blob and a box to a
-//! fine target, the building to its case's 0.01 (with and without the
-//! feature-size cap), and an open plate of two triangles at three sizes
-//! (each 4× the triangles of the last, to show the work grows as
-//! n log n, not faster); prints output triangles per second and per
-//! minute on one thread, by wall clock and by the process's CPU time (the
-//! fair figure on a shared machine). Run: `cargo bench --bench remesh`
-//! (`REMESH_BENCH_TRIS` sets the approximate output size of the blob and
-//! the box, default 500 000; `REMESH_BENCH_PLATE` the largest plate's,
-//! default 200 000).
+//! Benchmark of the surface remesher: an open plate of two triangles, the
+//! blob and the building, each at three sizes (about n/16, n/4 and n
+//! output triangles, to show the work grows as n log n, not faster), a
+//! box at n, and the building at its case's 0.01 with the feature-size
+//! cap; prints output triangles per second and per minute on one thread,
+//! by wall clock and by the process's CPU time (the fair figure on a
+//! shared machine), and per shape how the time per triangle grows from
+//! size to size. Run: `cargo bench --bench remesh` (`REMESH_BENCH_TRIS`
+//! sets n, default 400 000).
 
 use glam::DVec3;
 use hexdom::surface::read::read_surface;
@@ -38,7 +37,9 @@ fn cpu_seconds() -> Option<f64> {
     Some(ticks / 100.0)
 }
 
-fn run(name: &str, s: &Surface, params: &RemeshParams) {
+/// Remeshes `s`, prints the figures; returns the output triangle count
+/// and the CPU seconds (wall seconds where CPU time is unavailable).
+fn run(name: &str, s: &Surface, params: &RemeshParams) -> (f64, f64) {
     let (t0, c0) = (Instant::now(), cpu_seconds());
     let (out, rep) = remesh(s, params).expect("remesh");
     let secs = t0.elapsed().as_secs_f64();
@@ -69,6 +70,7 @@ fn run(name: &str, s: &Surface, params: &RemeshParams) {
         ops / n,
         cpu.map_or(f64::NAN, |c| c / ops * 1e6)
     );
+    (n, cpu.unwrap_or(secs))
 }
 
 /// An open flat plate `w × h` (a baffle) of two triangles.
@@ -94,40 +96,61 @@ fn sized(s: &Surface, n_tris: f64) -> RemeshParams {
     RemeshParams::uniform(s, target)
 }
 
+/// Runs `s` at three uniform targets, each giving about 4× the triangles
+/// of the last (`n / 16`, `n / 4`, `n`), and prints the scaling: the CPU
+/// time per output triangle grows by about log 4 / log n per step for
+/// O(n log n) work, by 4× for O(n²).
+fn three_sizes(name: &str, s: &Surface, n: f64, cap: bool) {
+    let mut rows = Vec::new();
+    for k in [16.0, 4.0, 1.0] {
+        let mut p = sized(s, n / k);
+        p.cap_by_feature_size = cap;
+        rows.push(run(&format!("{name}, about {:.0}", n / k), s, &p));
+    }
+    println!("{name}: scaling (output triangles, triangles/s by CPU time, µs per triangle):");
+    for (i, &(tris, secs)) in rows.iter().enumerate() {
+        let growth = if i == 0 {
+            String::new()
+        } else {
+            let (t0, s0) = rows[i - 1];
+            format!(
+                ", time per triangle {:.2}x the last's for {:.2}x the triangles",
+                (secs / tris) / (s0 / t0),
+                tris / t0
+            )
+        };
+        println!(
+            "  {tris:>9.0} triangles: {:>9.0} triangles/s, {:.2} µs per triangle{growth}",
+            tris / secs,
+            secs / tris * 1e6
+        );
+    }
+}
+
 fn main() {
     let n: f64 = std::env::var("REMESH_BENCH_TRIS")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(500_000.0);
+        .unwrap_or(400_000.0);
     // The remesher is sequential; the report's distances use rayon, so pin
     // the pool to one thread for a per-core figure.
     rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build_global()
         .ok();
-    let plate_n: f64 = std::env::var("REMESH_BENCH_PLATE")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(200_000.0);
     let pl = plate(0.2, 0.1);
-    for k in [16.0, 4.0, 1.0] {
-        run(
-            &format!("plate, 2 triangles, about {:.0}", plate_n / k),
-            &pl,
-            &sized(&pl, plate_n / k),
-        );
-    }
+    three_sizes("plate of 2 triangles", &pl, n, false);
     let blob = read_surface(Path::new("/work/shared/geometry/blob.stl.gz"))
         .expect("blob")
         .0;
-    run("blob", &blob, &sized(&blob, n));
-    let bx = box_surface(DVec3::ZERO, DVec3::new(1.0, 0.7, 0.5), 0.25, "box").expect("box");
-    run("box", &bx, &sized(&bx, n));
+    three_sizes("blob", &blob, n, false);
     let building = read_surface(Path::new("/work/shared/geometry/building_wtc2.obj.gz"))
         .expect("building")
         .0;
+    three_sizes("building", &building, n, false);
+    let bx = box_surface(DVec3::ZERO, DVec3::new(1.0, 0.7, 0.5), 0.25, "box").expect("box");
+    run("box", &bx, &sized(&bx, n));
     let mut params = RemeshParams::uniform(&building, 0.01);
-    run("building (target 0.01)", &building, &params);
     params.cap_by_feature_size = true;
     run(
         "building (target 0.01, feature-size cap)",

@@ -7,7 +7,9 @@
 //! untouched triangles vertex for vertex. Open edges of the input (a
 //! baffle's rim) are border edges too, but free: remeshed as curves like
 //! sharp edges and patch boundaries; corners stay fixed. The loop itself
-//! is in `ops`, the measures in `report`. The run is bounded: it stops
+//! is in `ops`, the measures in `report`, the features narrower than the
+//! target (where the 25° minimum angle is not owed, and the report counts
+//! the triangles under it) in `narrow`. The run is bounded: it stops
 //! with an error before it would make more than [`MAX_GROWTH`] times the
 //! triangles the input's area and the target predict.
 

@@ -171,3 +171,56 @@ pub fn count_small_angles(
     }
     (under, off, off_min)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::sizing::across;
+    use super::*;
+
+    fn square() -> Vec<[DVec3; 3]> {
+        let (a, b) = (DVec3::new(-1.0, -1.0, 0.0), DVec3::new(2.0, -1.0, 0.0));
+        let (c, d) = (DVec3::new(2.0, 2.0, 0.0), DVec3::new(-1.0, 2.0, 0.0));
+        vec![[a, b, c], [a, c, d]]
+    }
+
+    /// Two parallel curves 0.01 apart make one strip 0.01 wide; a point
+    /// between them is on it, one far away is not; a third curve far off
+    /// makes no feature.
+    #[test]
+    fn a_strip_between_parallel_curves() {
+        let segs = [
+            ([DVec3::ZERO, DVec3::new(1.0, 0.0, 0.0)], 0),
+            ([DVec3::new(0.0, 0.01, 0.0), DVec3::new(1.0, 0.01, 0.0)], 1),
+            ([DVec3::new(0.0, 1.0, 0.0), DVec3::new(1.0, 1.0, 0.0)], 2),
+        ];
+        let n = Narrow::new(across(&square(), &[0.1, 0.1], &segs, true));
+        assert_eq!(n.features.len(), 1);
+        let f = &n.features[0];
+        assert_eq!((f.kind.as_str(), f.curves), ("strip", 2));
+        assert!((f.width_min - 0.01).abs() < 1e-12 && (f.width_max - 0.01).abs() < 1e-12);
+        let (g, w) = n
+            .on(DVec3::new(0.5, 0.005, 0.0), 0.1)
+            .expect("on the strip");
+        assert_eq!(g, 0);
+        assert!(w < 0.02, "{w}");
+        assert!(n.on(DVec3::new(0.5, 0.5, 0.0), 0.1).is_none());
+    }
+
+    /// Two curves meeting at 10° make a wedge only when wedges count;
+    /// at 90° they never do.
+    #[test]
+    fn a_narrow_corner_is_a_wedge() {
+        let o = DVec3::ZERO;
+        let a = DVec3::new(1.0, 0.0, 0.0);
+        let b = DVec3::new(10f64.to_radians().cos(), 10f64.to_radians().sin(), 0.0);
+        let segs = [([o, a], 0), ([o, b], 1)];
+        let tris = square();
+        let n = Narrow::new(across(&tris, &[0.1, 0.1], &segs, true));
+        assert_eq!(n.features.len(), 1);
+        assert_eq!(n.features[0].kind, "wedge");
+        assert!(n.features[0].width_min < 0.01);
+        assert!(across(&tris, &[0.1, 0.1], &segs, false).is_empty());
+        let right = [([o, a], 0), ([o, DVec3::new(0.0, 1.0, 0.0)], 1)];
+        assert!(across(&tris, &[0.1, 0.1], &right, true).is_empty());
+    }
+}

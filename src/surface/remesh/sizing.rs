@@ -7,9 +7,12 @@
 //! with the distance `s` to the nearest other feature roughly across from
 //! them. The size at `p` is `min(target, min_i s_i + g·|p − x_i|)`: graded
 //! with slope `g`, so the triangles grow back to the target over a few
-//! rings. Features that meet at a corner never cap each other: at a wide
-//! angle they do not crowd, and a narrow wedge (a spire's ridges at its
-//! apex) has a small angle at the corner whatever the size.
+//! rings, and never below a floor (the pipeline's: a quarter of the
+//! patch's layer stack, which the layers still fit on). Features that
+//! meet at a corner never cap each other: at a wide angle they do not
+//! crowd, and a narrow wedge (a spire's ridges at its apex) has a small
+//! angle at the corner whatever the size. The same samples, wedges
+//! included, tell `narrow` where the features narrower than the target are.
 
 use super::features::closest_on_segment;
 use crate::geom::{Aabb, Bvh};
