@@ -315,6 +315,21 @@ fn building_angles() {
         }
     }
     assert_eq!(under, rep.triangles_under_25);
+    // The counts reach report.json and the printed report.
+    let json = serde_json::to_value(&rep).expect("json");
+    assert_eq!(
+        json["triangles_under_25"].as_u64(),
+        Some(rep.triangles_under_25 as u64)
+    );
+    assert_eq!(
+        json["narrow_features"].as_array().map(Vec::len),
+        Some(rep.narrow_features.len())
+    );
+    assert!(rep.to_string().contains(&format!(
+        "{} triangles under 25°, 0 of them off the {} features narrower than the size",
+        rep.triangles_under_25,
+        rep.narrow_features.len()
+    )));
     println!("building: {under} triangles under 25°, min angle at corners off narrow features {corner_min:.1}°");
     assert!(corner_min >= 15.0, "{corner_min}");
 }

@@ -202,7 +202,9 @@ mod tests {
             .on(DVec3::new(0.5, 0.005, 0.0), 0.1)
             .expect("on the strip");
         assert_eq!(g, 0);
-        assert!(w < 0.02, "{w}");
+        // The width plus the distance to the nearest sample (every
+        // quarter target along the curve): at most 0.01 + √(0.0125² + 0.005²).
+        assert!((0.01..0.0235).contains(&w), "{w}");
         assert!(n.on(DVec3::new(0.5, 0.5, 0.0), 0.1).is_none());
     }
 
