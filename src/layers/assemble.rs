@@ -62,6 +62,10 @@ struct State<'a> {
     /// Elements round each column: `ce[ce_start[c]..ce_start[c + 1]]`.
     ce_start: Vec<u32>,
     ce: Vec<u32>,
+    /// The face each face makes a quad with, or [`NONE`] (fans: always).
+    mate: Vec<u32>,
+    /// Side of each paired face along its quad's dropped edge.
+    mate_side: Vec<u8>,
 }
 
 impl State<'_> {
@@ -75,8 +79,20 @@ impl State<'_> {
         self.dirs.ray_col[ray as usize] as usize
     }
 
-    /// Layers of element `e`: the fewest of its columns, under its cap.
+    /// Layers of element `e`: the fewest of its columns, under its caps,
+    /// and no more than its quad partner's (a quad's two faces make one
+    /// column of hexahedra, so they rise together).
     fn n_elem(&self, e: usize) -> u32 {
+        let n = self.n_own(e);
+        match self.mate[e] {
+            NONE => n,
+            g => n.min(self.n_own(g as usize)),
+        }
+    }
+
+    /// Layers of element `e` on its own: the fewest of its columns, under
+    /// its caps.
+    fn n_own(&self, e: usize) -> u32 {
         self.dirs.elems[e]
             .rays()
             .iter()
@@ -159,6 +175,52 @@ impl State<'_> {
         out.retain(|(p, _)| p.1 >= 3);
     }
 
+    /// The faces of the hexahedron of quad face `f` (and its partner)
+    /// between levels `k` and `k + 1`, outward, each with the element whose
+    /// side (or top and bottom) it is: the quad's bottom and top (corners
+    /// a, d, b, c with a-b the dropped edge, so a split of the top along
+    /// corners 0-2 gives the two faces' own tops) and the four sides.
+    fn hex_cell(&self, f: usize, k: u32, out: &mut Vec<(usize, Poly, Role)>) {
+        out.clear();
+        let g = self.mate[f] as usize;
+        let (i, j) = (self.mate_side[f] as usize, self.mate_side[g] as usize);
+        let (ef, eg) = (&self.dirs.elems[f], &self.dirs.elems[g]);
+        let (a, b, c) = (ef.rays[i], ef.rays[(i + 1) % 3], ef.rays[(i + 2) % 3]);
+        let d = eg.rays[(j + 2) % 3];
+        let quad = |l: u32| -> Poly { ([(a, l), (d, l), (b, l), (c, l)], 4) };
+        let (mut bottom, _) = quad(k);
+        bottom[1..4].reverse();
+        out.push((f, (bottom, 4), Role::Bottom));
+        out.push((f, quad(k + 1), Role::Top));
+        for s in (0..3).filter(|&s| s != i) {
+            out.push((f, self.side(f, s, k), Role::Side(s)));
+        }
+        for s in (0..3).filter(|&s| s != j) {
+            out.push((g, self.side(g, s, k), Role::Side(s)));
+        }
+    }
+
+    /// True when every layer of the quad of face `f` makes a valid
+    /// hexahedron (exact star test from its vertex centroid, both
+    /// diagonals of every face; see `polyhedron_is_valid`).
+    fn hex_is_valid(&self, f: usize) -> bool {
+        let mut polys = Vec::with_capacity(6);
+        (0..self.n_elem(f)).all(|k| {
+            self.hex_cell(f, k, &mut polys);
+            let pts: Vec<Vec<DVec3>> = polys
+                .iter()
+                .map(|(_, p, _)| {
+                    p.0[..p.1]
+                        .iter()
+                        .map(|&(r, l)| self.pos(r, l as usize))
+                        .collect()
+                })
+                .collect();
+            let refs: Vec<&[DVec3]> = pts.iter().map(|v| &v[..]).collect();
+            polyhedron_is_valid(&refs)
+        })
+    }
+
     /// The first layer of element `e` whose cell is not valid, if any.
     fn first_invalid(&self, e: usize) -> Option<u32> {
         let n = self.n_elem(e);
@@ -236,7 +298,9 @@ fn snap(planes: &[SlidePlane], base: DVec3, p: &mut DVec3) {
     }
 }
 
-/// Runs the validity loop and emits the cells, front and report.
+/// Runs the validity loop and emits the cells, front and report. `mate`
+/// pairs faces into quads (see `quads`; empty for none): a pair gets one
+/// layer count and, where its hexahedra are valid, hexahedra.
 pub fn assemble(
     surface: &Surface,
     topo: &Topology,
@@ -244,9 +308,11 @@ pub fn assemble(
     plan: &Plan,
     free: &Free,
     params: &LayerParams,
+    mate: &[u32],
 ) -> Layers {
     let nc = topo.n_cols();
     let ne = dirs.elems.len();
+    let (mate, mate_side) = pair_elements(dirs, topo.faces.len(), mate);
     let stride = plan.layers.iter().copied().max().unwrap_or(0) as usize + 1;
     // Elements round each column.
     let mut ce_start = vec![0u32; nc + 1];
@@ -285,6 +351,8 @@ pub fn assemble(
         pinch: vec![u32::MAX; ne],
         ce_start,
         ce,
+        mate,
+        mate_side,
     };
     let mut scratch = Vec::new();
     for c in 0..nc {
@@ -339,6 +407,37 @@ pub fn assemble(
     layers.front_crossings = crossings;
     layers.thin_fan_columns = thin_fans(&st);
     layers
+}
+
+/// The quad pairing of the faces as elements: a pair is kept only where
+/// the two faces are still neighbours across the dropped edge after the
+/// fans (a fanned edge puts fan elements between them) and use the same
+/// two rays there. Returns the partner and the shared side of each element.
+fn pair_elements(dirs: &Directions, nf: usize, mate: &[u32]) -> (Vec<u32>, Vec<u8>) {
+    let ne = dirs.elems.len();
+    let mut out = vec![NONE; ne];
+    let mut side = vec![0u8; ne];
+    for (f, &g) in mate.iter().enumerate().take(nf) {
+        if g == NONE || (g as usize) < f {
+            continue;
+        }
+        let (ef, eg) = (&dirs.elems[f], &dirs.elems[g as usize]);
+        let Some(i) = (0..3).find(|&i| ef.nbr[i] == g) else {
+            continue;
+        };
+        let Some(j) = (0..3).find(|&j| eg.nbr[j] == f as u32) else {
+            continue;
+        };
+        // Side i of f runs a -> b, side j of g runs b -> a.
+        if ef.rays[i] != eg.rays[(j + 1) % 3] || ef.rays[(i + 1) % 3] != eg.rays[j] {
+            continue;
+        }
+        out[f] = g;
+        out[g as usize] = f as u32;
+        side[f] = i as u8;
+        side[g as usize] = j as u8;
+    }
+    (out, side)
 }
 
 /// Shortest over longest edge of a fan element's outer face below which
@@ -708,12 +807,41 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
         }
         v
     };
+    // Quads whose every layer is a valid hexahedron are emitted as
+    // hexahedra (from their lower-numbered face); the others stay prisms.
+    let hex_first: Vec<bool> = (0..ne)
+        .into_par_iter()
+        .map(|e| {
+            let g = st.mate[e];
+            g != NONE && e < g as usize && n_elem[e] > 0 && st.hex_is_valid(e)
+        })
+        .collect();
+    let mut in_hex = hex_first.clone();
+    for e in 0..ne {
+        if hex_first[e] {
+            in_hex[st.mate[e] as usize] = true;
+        }
+    }
+    let hex_columns = hex_first.iter().filter(|&&h| h).count();
+    let quads_as_prisms = (0..ne)
+        .filter(|&e| st.mate[e] != NONE && e < st.mate[e] as usize && !hex_first[e])
+        .count();
+    let mut cellp: Vec<(usize, Poly, Role)> = Vec::with_capacity(8);
     for e in 0..ne {
         let n = n_elem[e];
+        if in_hex[e] && !hex_first[e] {
+            continue;
+        }
         for k in 0..n {
             faces.clear();
-            st.cell(e, k, &mut polys);
-            for &(p, role) in &polys {
+            if hex_first[e] {
+                st.hex_cell(e, k, &mut cellp);
+            } else {
+                st.cell(e, k, &mut polys);
+                cellp.clear();
+                cellp.extend(polys.iter().map(|&(p, r)| (e, p, r)));
+            }
+            for &(e, p, role) in &cellp {
                 let front_tris = |faces: &mut Vec<([u32; 4], usize, u32)>,
                                   front: &mut Vec<[u32; 3]>,
                                   patch: u32| {
@@ -814,6 +942,8 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
         fan_edges: st.dirs.fan_edges,
         fan_cells,
         thin_fan_columns: Vec::new(),
+        hex_columns,
+        quads_as_prisms,
         report,
     }
 }

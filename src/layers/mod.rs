@@ -39,6 +39,7 @@ mod fans;
 mod heights;
 mod prism;
 mod proximity;
+pub mod quads;
 mod topology;
 
 use crate::mesh::cells::{CellSoup, NO_PATCH};
@@ -47,6 +48,7 @@ use glam::DVec3;
 use thiserror::Error;
 
 pub use prism::{prism_is_valid, prism_tets};
+pub use quads::{recombine, Quad, QuadParams};
 
 /// Which side of a wall triangle the layers grow on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -153,6 +155,10 @@ pub struct LayerParams {
     pub last_layer_max_jump: f64,
     /// Zone of the prism cells.
     pub zone: u32,
+    /// Recombine the layered wall triangles into quads where they make good
+    /// ones (see `quads`) and grow hexahedra over them; `None` keeps every
+    /// triangle (prisms only, besides the fans).
+    pub quads: Option<QuadParams>,
 }
 
 impl LayerParams {
@@ -191,6 +197,7 @@ impl Default for LayerParams {
             last_layer_max_jump: 2.5,
             blend_rings: 4,
             zone: 0,
+            quads: None,
         }
     }
 }
@@ -315,6 +322,11 @@ pub struct Layers {
     /// Columns whose fans were dropped because the layers over them came
     /// out too thin for the fan (its outer faces would be slivers).
     pub thin_fan_columns: Vec<u32>,
+    /// Wall quads (pairs of triangles, see `quads`) whose layers are
+    /// hexahedra, and quads left as two columns of prisms because a
+    /// hexahedron over them would not be valid.
+    pub hex_columns: usize,
+    pub quads_as_prisms: usize,
     pub report: Vec<LayerReport>,
 }
 
@@ -356,6 +368,10 @@ pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerErro
     validate(surface, params)?;
     let t0 = std::time::Instant::now();
     let topo = topology::Topology::build(surface, params);
+    let mate = match &params.quads {
+        Some(qp) => quads::recombine_topology(surface, &topo, qp),
+        None => Vec::new(),
+    };
     let t1 = std::time::Instant::now();
     let mut unfan = vec![false; topo.n_cols()];
     let mut dirs = directions::compute(surface, &topo, params, &unfan);
@@ -363,7 +379,7 @@ pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerErro
     let plan = heights::plan(surface, &topo, params);
     let mut free = proximity::free_thickness(surface, &topo, &dirs, params, &plan);
     let t3 = std::time::Instant::now();
-    let mut layers = assemble::assemble(surface, &topo, &dirs, &plan, &free, params);
+    let mut layers = assemble::assemble(surface, &topo, &dirs, &plan, &free, params, &mate);
     // Fans over layers cut too thin make sliver fronts: regrow once with
     // those columns unfanned (their fans' edge chains drop with them).
     if !layers.thin_fan_columns.is_empty() {
@@ -373,7 +389,7 @@ pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerErro
         }
         dirs = directions::compute(surface, &topo, params, &unfan);
         free = proximity::free_thickness(surface, &topo, &dirs, params, &plan);
-        layers = assemble::assemble(surface, &topo, &dirs, &plan, &free, params);
+        layers = assemble::assemble(surface, &topo, &dirs, &plan, &free, params, &mate);
         tracing::info!(
             "layers: fans dropped at {} columns where the layers came out too thin for them",
             thin.len()
@@ -382,12 +398,14 @@ pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerErro
     }
     let t4 = std::time::Instant::now();
     tracing::info!(
-        "layers: topology {:.2} s, directions {:.2} s, heights and proximity {:.2} s, validity and cells {:.2} s; {} prisms",
+        "layers: topology and quads {:.2} s, directions {:.2} s, heights and proximity {:.2} s, validity and cells {:.2} s; {} cells, {} wall quads under hexahedra ({} left as prisms)",
         (t1 - t0).as_secs_f64(),
         (t2 - t1).as_secs_f64(),
         (t3 - t2).as_secs_f64(),
         (t4 - t3).as_secs_f64(),
-        layers.cells.n_cells()
+        layers.cells.n_cells(),
+        layers.hex_columns,
+        layers.quads_as_prisms
     );
     Ok(layers)
 }

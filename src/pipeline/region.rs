@@ -187,6 +187,9 @@ pub fn mesh_region(
         if let Some(r) = case.layers.blend_rings {
             lp.blend_rings = r;
         }
+        if case.layers.quads {
+            lp.quads = Some(layers::QuadParams::default());
+        }
         if let Some(f) = case.layers.max_fill {
             lp.proximity_fraction = f;
         }
@@ -217,7 +220,13 @@ pub fn mesh_region(
         }
         st.done(
             "layers",
-            format!("{} prisms; {}", grown.cells.n_cells(), line.join("; ")),
+            format!(
+                "{} cells ({} wall quads under hexahedra, {} left as prisms); {}",
+                grown.cells.n_cells(),
+                grown.hex_columns,
+                grown.quads_as_prisms,
+                line.join("; ")
+            ),
         );
         for l in line {
             st.summary.lines.push(format!("layers {l}"));

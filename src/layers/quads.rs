@@ -1,0 +1,377 @@
+//! Quad recombination of the layered wall: pairs of wall triangles that
+//! share an edge are merged into one quad where the quad is well shaped, so
+//! that the layers over it are hexahedra instead of two columns of prisms.
+//!
+//! The pairing is a matching on the dual graph of the layered faces: an edge
+//! is a candidate when the two triangles are layered on the same side, lie
+//! on one patch, meet at a manifold edge of the layered set, and make a quad
+//! whose corner angles, warp (fold across either diagonal), edge aspect and
+//! area ratio are within [`QuadParams`]. A feature edge folds more than the
+//! warp limit allows, so no quad spans one; a size change shows as an area
+//! ratio or aspect over the limit, so triangles stay there. The matching is
+//! greedy by quality, then grown by short augmenting paths (each turns an
+//! alternating chain of k pairs and two unmatched ends into k + 1 pairs), so
+//! that isolated triangles are few. Pure topology plus metrics: no cell is
+//! made here.
+
+use super::topology::{Topology, NONE};
+use super::LayerParams;
+use crate::surface::Surface;
+use glam::DVec3;
+
+/// When two wall triangles make an acceptable quad.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QuadParams {
+    /// Every corner angle of the quad lies in `[min_angle, 180 - min_angle]`
+    /// degrees.
+    pub min_angle: f64,
+    /// Largest angle (degrees) between the normals of the two triangles of
+    /// either diagonal split: how far the quad is from planar.
+    pub max_warp: f64,
+    /// Longest over shortest quad edge.
+    pub max_aspect: f64,
+    /// Larger over smaller area of the two triangles.
+    pub max_area_ratio: f64,
+}
+
+impl Default for QuadParams {
+    fn default() -> Self {
+        QuadParams {
+            min_angle: 45.0,
+            max_warp: 15.0,
+            max_aspect: 3.0,
+            max_area_ratio: 2.0,
+        }
+    }
+}
+
+/// A recombined quad of the wall.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Quad {
+    /// The two surface triangles it replaces.
+    pub triangles: [u32; 2],
+    /// Surface vertex ids, counter-clockwise seen from the layered side;
+    /// corners 0 and 2 are the ends of the shared (dropped) edge.
+    pub v: [u32; 4],
+    /// Quality in (0, 1]: 1 for a square, falling with the largest corner
+    /// angle's distance from 90°.
+    pub quality: f64,
+}
+
+/// Shape of the quad `p` (counter-clockwise corners): its quality in
+/// (0, 1], or `None` when it fails one of `qp`'s limits (or is not convex).
+pub fn quad_quality(p: [DVec3; 4], qp: &QuadParams) -> Option<f64> {
+    let tri_n = |a: DVec3, b: DVec3, c: DVec3| (b - a).cross(c - a);
+    // Both diagonal splits: (0,1,2)+(0,2,3) and (1,2,3)+(1,3,0).
+    let n = [
+        tri_n(p[0], p[1], p[2]),
+        tri_n(p[0], p[2], p[3]),
+        tri_n(p[1], p[2], p[3]),
+        tri_n(p[1], p[3], p[0]),
+    ];
+    if n.iter().any(|m| !(m.length() > 0.0)) {
+        return None;
+    }
+    let warp = n[0].angle_between(n[1]).max(n[2].angle_between(n[3]));
+    if warp.to_degrees() > qp.max_warp {
+        return None;
+    }
+    // Convex: every corner triangle turns the same way as the quad.
+    let mean = n[0] + n[1];
+    if n.iter().any(|m| m.dot(mean) <= 0.0) {
+        return None;
+    }
+    let (a0, a1) = (n[0].length(), n[1].length());
+    if a0.max(a1) > qp.max_area_ratio * a0.min(a1) {
+        return None;
+    }
+    let len: [f64; 4] = std::array::from_fn(|i| p[i].distance(p[(i + 1) % 4]));
+    let (lo, hi) = len
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, h), &x| (l.min(x), h.max(x)));
+    if hi > qp.max_aspect * lo {
+        return None;
+    }
+    let mut worst = 0.0f64;
+    for i in 0..4 {
+        let (prev, next) = (p[(i + 3) % 4] - p[i], p[(i + 1) % 4] - p[i]);
+        let ang = prev.angle_between(next).to_degrees();
+        if ang < qp.min_angle || ang > 180.0 - qp.min_angle {
+            return None;
+        }
+        worst = worst.max((ang - 90.0).abs());
+    }
+    Some(1.0 - worst / 90.0)
+}
+
+/// The quad of faces `f` and `g` of `topo` across side `k` of `f`, as
+/// surface vertices counter-clockwise with the shared edge's ends at 0 and
+/// 2, or `None` when `g` is not `f`'s same-side neighbour there or the four
+/// corners are not four distinct columns.
+pub(super) fn quad_of(topo: &Topology, f: usize, k: usize) -> Option<[u32; 4]> {
+    let of = &topo.faces[f];
+    let g = of.nbr[k];
+    if g == NONE {
+        return None;
+    }
+    let og = &topo.faces[g as usize];
+    let (a, b, c) = (k, (k + 1) % 3, (k + 2) % 3);
+    let l = (0..3).find(|&l| og.col[l] == of.col[b] && og.col[(l + 1) % 3] == of.col[a])?;
+    let d = (l + 2) % 3;
+    if of.col.contains(&og.col[d]) {
+        return None;
+    }
+    Some([of.v[a], og.v[d], of.v[b], of.v[c]])
+}
+
+/// The matching: for each face of `topo`, the face it is paired with, or
+/// [`NONE`].
+pub(super) fn recombine_topology(surface: &Surface, topo: &Topology, qp: &QuadParams) -> Vec<u32> {
+    let nf = topo.faces.len();
+    let pts = &surface.points;
+    // Candidate edges of the dual graph: (quality, f, g), f < g.
+    let mut cand: Vec<(f64, u32, u32)> = Vec::new();
+    // Per face, its acceptable partners.
+    let mut adj: Vec<[u32; 3]> = vec![[NONE; 3]; nf];
+    for f in 0..nf {
+        let of = &topo.faces[f];
+        for k in 0..3 {
+            let g = of.nbr[k];
+            if g == NONE || topo.faces[g as usize].patch != of.patch {
+                continue;
+            }
+            let Some(v) = quad_of(topo, f, k) else {
+                continue;
+            };
+            let Some(q) = quad_quality(v.map(|i| pts[i as usize]), qp) else {
+                continue;
+            };
+            adj[f][k] = g;
+            if (f as u32) < g {
+                cand.push((q, f as u32, g));
+            }
+        }
+    }
+    // Greedy by quality; ties by face index, so the result is reproducible.
+    cand.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+    let mut mate = vec![NONE; nf];
+    for &(_, f, g) in &cand {
+        if mate[f as usize] == NONE && mate[g as usize] == NONE {
+            mate[f as usize] = g;
+            mate[g as usize] = f;
+        }
+    }
+    augment(&adj, &mut mate);
+    mate
+}
+
+/// Longest alternating path (in faces) [`augment`] searches.
+const AUGMENT_DEPTH: usize = 12;
+
+/// Grows the matching `mate` over the graph `adj` by augmenting paths of
+/// bounded length: from an unmatched face, free edge, matched edge, free
+/// edge ... to another unmatched face; flipping the path adds one pair.
+fn augment(adj: &[[u32; 3]], mate: &mut [u32]) {
+    let nf = adj.len();
+    let mut on_path = vec![false; nf];
+    let mut path: Vec<u32> = Vec::new();
+    for _pass in 0..3 {
+        let mut grown = false;
+        for s in 0..nf {
+            if mate[s] != NONE || adj[s].iter().all(|&g| g == NONE) {
+                continue;
+            }
+            path.clear();
+            path.push(s as u32);
+            on_path[s] = true;
+            let found = search(adj, mate, &mut on_path, &mut path);
+            for &p in &path {
+                on_path[p as usize] = false;
+            }
+            if found {
+                // path = s, x1, m1, x2, m2, ..., t: pair (s,x1), (m1,x2), ...
+                for pair in path.chunks(2) {
+                    mate[pair[0] as usize] = pair[1];
+                    mate[pair[1] as usize] = pair[0];
+                }
+                grown = true;
+            }
+        }
+        if !grown {
+            return;
+        }
+    }
+}
+
+/// Depth-first search for an augmenting path continuing `path` (whose last
+/// face is unmatched or reached by a matched edge); true with the full path
+/// in `path`.
+fn search(adj: &[[u32; 3]], mate: &[u32], on_path: &mut [bool], path: &mut Vec<u32>) -> bool {
+    if path.len() >= AUGMENT_DEPTH {
+        return false;
+    }
+    let u = *path.last().unwrap();
+    for &x in &adj[u as usize] {
+        if x == NONE || on_path[x as usize] {
+            continue;
+        }
+        let m = mate[x as usize];
+        if m == NONE {
+            path.push(x);
+            return true;
+        }
+        if on_path[m as usize] {
+            continue;
+        }
+        path.push(x);
+        path.push(m);
+        on_path[x as usize] = true;
+        on_path[m as usize] = true;
+        if search(adj, mate, on_path, path) {
+            return true;
+        }
+        path.truncate(path.len() - 2);
+        on_path[x as usize] = false;
+        on_path[m as usize] = false;
+    }
+    false
+}
+
+/// The quads the layer stage would make over `params.faces` of `surface`
+/// with `qp`: each pair of triangles, its corners and quality. The layers
+/// keep a pair as triangles (prisms) where its hexahedra would not be valid.
+pub fn recombine(surface: &Surface, params: &LayerParams, qp: &QuadParams) -> Vec<Quad> {
+    let topo = Topology::build(surface, params);
+    let mate = recombine_topology(surface, &topo, qp);
+    let mut out = Vec::new();
+    for (f, &g) in mate.iter().enumerate() {
+        if g == NONE || (g as usize) < f {
+            continue;
+        }
+        let k = (0..3).find(|&k| topo.faces[f].nbr[k] == g).unwrap();
+        let v = quad_of(&topo, f, k).unwrap();
+        let quality = quad_quality(v.map(|i| surface.points[i as usize]), qp).unwrap();
+        out.push(Quad {
+            triangles: [topo.faces[f].tri, topo.faces[g as usize].tri],
+            v,
+            quality,
+        });
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::layers::LayerSpec;
+
+    /// An n × n grid of unit squares, each split into two triangles.
+    fn grid(n: usize, skew: f64) -> Surface {
+        let mut points = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                points.push(DVec3::new(i as f64 + skew * j as f64, j as f64, 0.0));
+            }
+        }
+        let id = |i: usize, j: usize| (j * (n + 1) + i) as u32;
+        let mut triangles = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                triangles.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                triangles.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+        let nt = triangles.len();
+        Surface {
+            points,
+            triangles,
+            patch: vec![0; nt],
+            patch_names: vec!["wall".into()],
+        }
+    }
+
+    fn params(s: &Surface) -> LayerParams {
+        LayerParams::all_faces(s, LayerSpec::geometric(2, 0.01, 1.2))
+    }
+
+    #[test]
+    fn split_squares_recombine_into_the_squares() {
+        let s = grid(6, 0.0);
+        let q = recombine(&s, &params(&s), &QuadParams::default());
+        assert_eq!(q.len(), 36);
+        for quad in &q {
+            assert!((quad.quality - 1.0).abs() < 1e-12, "{quad:?}");
+            // The dropped edge is the squares' diagonal.
+            let (a, c) = (s.points[quad.v[0] as usize], s.points[quad.v[2] as usize]);
+            assert!((a.distance(c) - 2f64.sqrt()).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn sheared_grid_pairs_only_across_the_good_diagonal_or_not_at_all() {
+        // Sheared by 1.5: the squares become parallelograms with 34° corners,
+        // under the 45° limit; the other pairing makes worse quads still.
+        let s = grid(4, 1.5);
+        assert!(recombine(&s, &params(&s), &QuadParams::default()).is_empty());
+    }
+
+    #[test]
+    fn no_quad_across_a_patch_seam_or_a_fold() {
+        let mut s = grid(4, 0.0);
+        // Left half one patch, right half another: the seam runs along x = 2.
+        for (t, tri) in s.triangles.iter().enumerate() {
+            let x = tri.iter().map(|&v| s.points[v as usize].x).sum::<f64>() / 3.0;
+            s.patch[t] = (x > 2.0) as u32;
+        }
+        s.patch_names.push("other".into());
+        // Fold the sheet by 40° along y = 2.
+        for p in s.points.iter_mut() {
+            if p.y > 2.0 {
+                let d = p.y - 2.0;
+                let a = 40f64.to_radians();
+                p.y = 2.0 + d * a.cos();
+                p.z = d * a.sin();
+            }
+        }
+        let q = recombine(&s, &params(&s), &QuadParams::default());
+        assert!(!q.is_empty());
+        for quad in &q {
+            let [t, u] = quad.triangles;
+            assert_eq!(s.patch[t as usize], s.patch[u as usize]);
+            let cy = |t: u32| {
+                s.triangles[t as usize]
+                    .iter()
+                    .map(|&v| s.points[v as usize].y)
+                    .sum::<f64>()
+            };
+            assert_eq!(cy(t) > 6.0, cy(u) > 6.0, "quad across the fold: {quad:?}");
+        }
+    }
+
+    #[test]
+    fn augmenting_paths_pair_what_greedy_leaves() {
+        // A strip of 2k triangles alternating up and down: greedy by quality
+        // can strand triangles, augmenting leaves none unpaired.
+        let k = 5;
+        let mut points = Vec::new();
+        for i in 0..=k {
+            points.push(DVec3::new(i as f64, 0.0, 0.0));
+            points.push(DVec3::new(i as f64 + 0.1 * (i % 3) as f64, 1.0, 0.0));
+        }
+        let mut triangles = Vec::new();
+        for i in 0..k as u32 {
+            let (a, b, c, d) = (2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1);
+            triangles.push([a, b, c]);
+            triangles.push([a, c, d]);
+        }
+        let nt = triangles.len();
+        let s = Surface {
+            points,
+            triangles,
+            patch: vec![0; nt],
+            patch_names: vec!["wall".into()],
+        };
+        let q = recombine(&s, &params(&s), &QuadParams::default());
+        assert_eq!(q.len(), k);
+    }
+}
