@@ -10,11 +10,12 @@
 
 use super::directions::{Directions, SlidePlane};
 use super::heights::Plan;
-use super::prism::{polyhedron_is_valid, prism_is_valid};
+use super::prism::{cell_is_valid_from_face_centres, polyhedron_is_valid, prism_is_valid};
 use super::proximity::Free;
 use super::topology::{Topology, NONE};
 use super::{LayerParams, LayerReport, Layers};
 use crate::geom::intersect::triangles_intersect;
+use crate::geom::predicates::orient3d;
 use crate::geom::{Aabb, Bvh};
 use crate::mesh::cells::{CellSoup, NO_PATCH};
 use crate::surface::Surface;
@@ -178,8 +179,10 @@ impl State<'_> {
     /// The faces of the hexahedron of quad face `f` (and its partner)
     /// between levels `k` and `k + 1`, outward, each with the element whose
     /// side (or top and bottom) it is: the quad's bottom and top (corners
-    /// a, d, b, c with a-b the dropped edge, so a split of the top along
-    /// corners 0-2 gives the two faces' own tops) and the four sides.
+    /// a, d, b, c with a-b the dropped edge) and the four sides. The top of
+    /// the outermost layer is front: the caller splits it along its corners
+    /// 0-2 into the two faces' own top triangles, the front they would have
+    /// as prisms.
     fn hex_cell(&self, f: usize, k: u32, out: &mut Vec<(usize, Poly, Role)>) {
         out.clear();
         let g = self.mate[f] as usize;
@@ -200,12 +203,19 @@ impl State<'_> {
         }
     }
 
-    /// True when every layer of the quad of face `f` makes a valid
-    /// hexahedron (exact star test from its vertex centroid, both
-    /// diagonals of every face; see `polyhedron_is_valid`).
+    /// True when the quad of face `f` may carry hexahedra: every layer is
+    /// a valid hexahedron (exactly positive face pyramids from its centre,
+    /// each face fanned from its own centre: see
+    /// `cell_is_valid_from_face_centres`; the two-diagonal star test would
+    /// refuse every first layer thinner than the wall quad's warp), and the
+    /// front split of the outermost top is a ridge or flat seen from the
+    /// cavity (exact). Across a valley the frontal mesher may close the
+    /// fold with one flat tetrahedron on both triangles, two faces shared by
+    /// the same two cells, which OpenFOAM refuses.
     fn hex_is_valid(&self, f: usize) -> bool {
+        let n = self.n_elem(f);
         let mut polys = Vec::with_capacity(6);
-        (0..self.n_elem(f)).all(|k| {
+        (0..n).all(|k| {
             self.hex_cell(f, k, &mut polys);
             let pts: Vec<Vec<DVec3>> = polys
                 .iter()
@@ -217,7 +227,9 @@ impl State<'_> {
                 })
                 .collect();
             let refs: Vec<&[DVec3]> = pts.iter().map(|v| &v[..]).collect();
-            polyhedron_is_valid(&refs)
+            let t = &pts[1];
+            cell_is_valid_from_face_centres(&refs)
+                && (k + 1 < n || orient3d(t[0], t[1], t[2], t[3]) <= 0.0)
         })
     }
 
@@ -827,72 +839,79 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
         .filter(|&e| st.mate[e] != NONE && e < st.mate[e] as usize && !hex_first[e])
         .count();
     let mut cellp: Vec<(usize, Poly, Role)> = Vec::with_capacity(8);
-    for e in 0..ne {
-        let n = n_elem[e];
-        if in_hex[e] && !hex_first[e] {
+    // Cells of one element and level: (element, as a hexahedron?).
+    let mut jobs: Vec<(usize, bool)> = Vec::with_capacity(2);
+    for e0 in 0..ne {
+        let n = n_elem[e0];
+        if in_hex[e0] && !hex_first[e0] {
             continue;
         }
         for k in 0..n {
-            faces.clear();
-            if hex_first[e] {
-                st.hex_cell(e, k, &mut cellp);
-            } else {
-                st.cell(e, k, &mut polys);
-                cellp.clear();
-                cellp.extend(polys.iter().map(|&(p, r)| (e, p, r)));
-            }
-            for &(e, p, role) in &cellp {
-                let front_tris = |faces: &mut Vec<([u32; 4], usize, u32)>,
-                                  front: &mut Vec<[u32; 3]>,
-                                  patch: u32| {
-                    let (t, m) = triangles(p);
-                    for tri in &t[..m] {
-                        let v = tri.map(id);
-                        faces.push(([v[0], v[1], v[2], 0], 3, patch));
-                        front.push(v);
-                    }
-                };
-                match role {
-                    Role::Bottom => {
-                        let wall = if k == 0 && e < nf {
-                            topo.faces[e].patch
-                        } else {
-                            NO_PATCH
-                        };
-                        faces.push((ids(p), p.1, wall));
-                    }
-                    Role::Top => {
-                        if k + 1 == n {
-                            front_tris(&mut faces, &mut front, params.front_patch);
-                        } else {
-                            faces.push((ids(p), p.1, NO_PATCH));
+            jobs.clear();
+            jobs.push((e0, hex_first[e0]));
+            for &(e1, hex) in &jobs {
+                faces.clear();
+                if hex {
+                    st.hex_cell(e1, k, &mut cellp);
+                } else {
+                    st.cell(e1, k, &mut polys);
+                    cellp.clear();
+                    cellp.extend(polys.iter().map(|&(p, r)| (e1, p, r)));
+                }
+                for &(e, p, role) in &cellp {
+                    let front_tris = |faces: &mut Vec<([u32; 4], usize, u32)>,
+                                      front: &mut Vec<[u32; 3]>,
+                                      patch: u32| {
+                        let (t, m) = triangles(p);
+                        for tri in &t[..m] {
+                            let v = tri.map(id);
+                            faces.push(([v[0], v[1], v[2], 0], 3, patch));
+                            front.push(v);
                         }
-                    }
-                    Role::Side(i) => {
-                        let g = st.dirs.elems[e].nbr[i];
-                        if g != NONE {
-                            if k < n_elem[g as usize] {
-                                faces.push((ids(p), p.1, NO_PATCH));
+                    };
+                    match role {
+                        Role::Bottom => {
+                            let wall = if k == 0 && e < nf {
+                                topo.faces[e].patch
                             } else {
+                                NO_PATCH
+                            };
+                            faces.push((ids(p), p.1, wall));
+                        }
+                        Role::Top => {
+                            if k + 1 == n {
                                 front_tris(&mut faces, &mut front, params.front_patch);
-                            }
-                        } else {
-                            let (patch, on_plane) = side_patch(st, params, e, i);
-                            if patch == NO_PATCH {
-                                front_tris(&mut faces, &mut front, NO_PATCH);
                             } else {
-                                if on_plane {
-                                    let fid = cells.n_faces() + faces.len();
-                                    plane_side_faces.push((fid as u32, patch));
+                                faces.push((ids(p), p.1, NO_PATCH));
+                            }
+                        }
+                        Role::Side(i) => {
+                            let g = st.dirs.elems[e].nbr[i];
+                            if g != NONE {
+                                if k < n_elem[g as usize] {
+                                    faces.push((ids(p), p.1, NO_PATCH));
+                                } else {
+                                    front_tris(&mut faces, &mut front, params.front_patch);
                                 }
-                                faces.push((ids(p), p.1, patch));
+                            } else {
+                                let (patch, on_plane) = side_patch(st, params, e, i);
+                                if patch == NO_PATCH {
+                                    front_tris(&mut faces, &mut front, NO_PATCH);
+                                } else {
+                                    if on_plane {
+                                        let fid = cells.n_faces() + faces.len();
+                                        plane_side_faces.push((fid as u32, patch));
+                                    }
+                                    faces.push((ids(p), p.1, patch));
+                                }
                             }
                         }
                     }
                 }
+                cells.add_cell(faces.iter().map(|(v, n, p)| (&v[..*n], *p)), params.zone);
             }
-            cells.add_cell(faces.iter().map(|(v, n, p)| (&v[..*n], *p)), params.zone);
         }
+        let e = e0;
         if n == 0 && e < nf {
             front.push(topo.faces[e].col.map(|c| topo.col_vertex[c as usize]));
             bare_wall.push((front.len() - 1) as u32);

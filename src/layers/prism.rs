@@ -65,6 +65,34 @@ pub fn polyhedron_is_valid(faces: &[&[DVec3]]) -> bool {
     })
 }
 
+/// True when the cell bounded by `faces` (outward polygons) passes
+/// OpenFOAM's face-pyramid test in its strongest form, by exact
+/// `orient3d`: each face fanned from its vertex mean into triangles, every
+/// triangle has the cell's vertex centroid strictly on its inner side, and
+/// so has the mean of the face centres (OpenFOAM's first estimate of the
+/// cell centre). Weaker than [`polyhedron_is_valid`] on warped quads,
+/// which it accepts when the cell is thinner than their warp (a hexahedral
+/// first layer over a wall quad that is not quite planar), as checkMesh
+/// does.
+pub fn cell_is_valid_from_face_centres(faces: &[&[DVec3]]) -> bool {
+    let centre = |f: &[DVec3]| f.iter().copied().sum::<DVec3>() / f.len() as f64;
+    let (sum, n) = faces
+        .iter()
+        .flat_map(|f| f.iter())
+        .fold((DVec3::ZERO, 0.0), |(s, n), &p| (s + p, n + 1.0));
+    if n == 0.0 || faces.is_empty() {
+        return false;
+    }
+    let fc: Vec<DVec3> = faces.iter().map(|f| centre(f)).collect();
+    let xs = [sum / n, fc.iter().copied().sum::<DVec3>() / fc.len() as f64];
+    faces.iter().zip(&fc).all(|(f, &c)| {
+        xs.iter().all(|&x| match f.len() {
+            3 => orient3d(f[0], f[1], f[2], x) < 0.0,
+            m => (0..m).all(|i| orient3d(f[i], f[(i + 1) % m], c, x) < 0.0),
+        })
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -104,6 +132,33 @@ mod tests {
         let rev: Vec<[DVec3; 3]> = faces.iter().map(|f| [f[0], f[2], f[1]]).collect();
         let refs: Vec<&[DVec3]> = rev.iter().map(|f| &f[..]).collect();
         assert!(!polyhedron_is_valid(&refs));
+    }
+
+    #[test]
+    fn face_centre_test_accepts_a_thin_warped_slab_the_diagonal_test_refuses() {
+        // A unit square lifted at one corner by 0.05, under a copy 0.01 above:
+        // thinner than its warp.
+        let w = 0.05;
+        let b = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, w), DVec3::Y];
+        let t = b.map(|p| p + DVec3::Z * 0.01);
+        let faces: Vec<Vec<DVec3>> = vec![
+            vec![b[0], b[3], b[2], b[1]],
+            vec![t[0], t[1], t[2], t[3]],
+            vec![b[0], b[1], t[1], t[0]],
+            vec![b[1], b[2], t[2], t[1]],
+            vec![b[2], b[3], t[3], t[2]],
+            vec![b[3], b[0], t[0], t[3]],
+        ];
+        let refs: Vec<&[DVec3]> = faces.iter().map(|f| &f[..]).collect();
+        assert!(cell_is_valid_from_face_centres(&refs));
+        assert!(!polyhedron_is_valid(&refs));
+        // Turned inside out, it fails.
+        let rev: Vec<Vec<DVec3>> = faces
+            .iter()
+            .map(|f| f.iter().rev().copied().collect())
+            .collect();
+        let refs: Vec<&[DVec3]> = rev.iter().map(|f| &f[..]).collect();
+        assert!(!cell_is_valid_from_face_centres(&refs));
     }
 
     #[test]

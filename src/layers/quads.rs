@@ -6,7 +6,8 @@
 //! is a candidate when the two triangles are layered on the same side, lie
 //! on one patch, meet at a manifold edge of the layered set, and make a quad
 //! whose corner angles, warp (fold across either diagonal), edge aspect and
-//! area ratio are within [`QuadParams`]. A feature edge folds more than the
+//! area ratio are within [`QuadParams`], across an edge that is a ridge (or
+//! flat) seen from the layered side. A feature edge folds more than the
 //! warp limit allows, so no quad spans one; a size change shows as an area
 //! ratio or aspect over the limit, so triangles stay there. The matching is
 //! greedy by quality, then grown by short augmenting paths (each turns an
@@ -16,6 +17,7 @@
 
 use super::topology::{Topology, NONE};
 use super::LayerParams;
+use crate::geom::predicates::orient3d;
 use crate::surface::Surface;
 use glam::DVec3;
 
@@ -70,6 +72,13 @@ pub fn quad_quality(p: [DVec3; 4], qp: &QuadParams) -> Option<f64> {
         tri_n(p[1], p[3], p[0]),
     ];
     if n.iter().any(|m| !(m.length() > 0.0)) {
+        return None;
+    }
+    // The dropped edge 0-2 must be a ridge or flat seen from the layered
+    // side (corner 3 not above the plane of 0, 1, 2; exact): the front
+    // over the quad is split along it, and across a valley the frontal
+    // mesher may lay one flat tetrahedron on both halves.
+    if orient3d(p[0], p[1], p[2], p[3]) > 0.0 {
         return None;
     }
     let warp = n[0].angle_between(n[1]).max(n[2].angle_between(n[3]));
