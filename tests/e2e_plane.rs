@@ -36,15 +36,54 @@ name = "fluid"
 point = [-1.5, 0.0, 0.5]
 "#;
 
+/// Every layered face got all `count` layers (by the layer report: with
+/// wall quads the cell shapes no longer count the faces).
+fn assert_full_layers(s: &hexdom::pipeline::Summary, count: u32) {
+    let reps: Vec<_> = s.regions.iter().flat_map(|r| &r.layer_reports).collect();
+    assert!(!reps.is_empty());
+    for r in reps {
+        assert_eq!(r.faces_extruded, r.faces_requested, "{r}");
+        assert_eq!(r.layers_min, count, "{r}");
+    }
+}
+
+/// Text of `case` with the wall quads on or off.
+fn with_quads(case: &str, quads: bool) -> String {
+    format!("{case}\n[layers]\nquads = {quads}\n")
+}
+
+/// Relative volume tolerance: round-off over triangles; over quads the
+/// wall as OpenFOAM sees it (each quad fanned from its centre) departs from
+/// the pair's two triangles by a fraction of the quad's warp, which on these
+/// coarse spheres (15° folds at most) comes to a few 1e-5 of the volume.
+fn volume_tolerance(quads: bool) -> f64 {
+    if quads {
+        1e-4
+    } else {
+        1e-9
+    }
+}
+
 #[test]
 fn hemisphere_on_a_symmetry_plane() {
+    hemisphere(false);
+}
+
+#[test]
+fn hemisphere_on_a_symmetry_plane_over_quads() {
+    hemisphere(true);
+}
+
+fn hemisphere(quads: bool) {
     let dir = tempfile::tempdir().unwrap();
-    let s = mesh_case(HEMI, dir.path());
+    let s = mesh_case(&with_quads(HEMI, quads), dir.path());
     let m = &s.mesh;
     let dome = m.patches.iter().find(|p| p.name == "dome").unwrap();
     let ground = m.patches.iter().find(|p| p.name == "ground").unwrap();
-    // Full layers on every dome face, right up to the plane.
-    assert_eq!(s.quality.shapes.prism, 4 * dome.size);
+    // Full layers on every dome face (a triangle or a quad), right up to
+    // the plane.
+    assert!(dome.size > 0);
+    assert_full_layers(&s, 4);
     // The ground patch lies exactly on z = 0.
     for f in ground.start..ground.start + ground.size {
         for &v in m.face(f) {
@@ -73,7 +112,10 @@ fn hemisphere_on_a_symmetry_plane() {
     let (fc, fa) = face_geometry(m);
     let (_, vols) = cell_geometry(m, &fc, &fa);
     let v: f64 = vols.iter().sum();
-    assert!(((v - want) / want).abs() < 1e-9, "volume {v} vs {want}");
+    assert!(
+        ((v - want) / want).abs() < volume_tolerance(quads),
+        "volume {v} vs {want}"
+    );
     // checkMesh: a symmetryPlane that is not planar is a fatal error there.
     assert_mesh_ok(&dir.path().join("case"), &[]);
 }
@@ -111,13 +153,22 @@ point = [-4.0, 0.5, 0.0]
 
 #[test]
 fn half_suboff_on_its_centre_plane() {
+    half_suboff(false);
+}
+
+#[test]
+fn half_suboff_on_its_centre_plane_over_quads() {
+    half_suboff(true);
+}
+
+fn half_suboff(quads: bool) {
     let dir = tempfile::tempdir().unwrap();
-    let s = mesh_case(HALF_SUBOFF, dir.path());
+    let s = mesh_case(&with_quads(HALF_SUBOFF, quads), dir.path());
     let m = &s.mesh;
     let hull = m.patches.iter().find(|p| p.name == "hull").unwrap();
     let plane = m.patches.iter().find(|p| p.name == "centreplane").unwrap();
     // Every hull face carries all five layers, up to the plane.
-    assert_eq!(s.quality.shapes.prism, 5 * hull.size);
+    assert_full_layers(&s, 5);
     for f in plane.start..plane.start + plane.size {
         for &v in m.face(f) {
             assert_eq!(m.points[v as usize].y, 0.0, "plane face {f} leaves y = 0");
@@ -152,6 +203,9 @@ fn half_suboff_on_its_centre_plane() {
     let (fc, fa) = face_geometry(m);
     let (_, vols) = cell_geometry(m, &fc, &fa);
     let v: f64 = vols.iter().sum();
-    assert!(((v - want) / want).abs() < 1e-9, "volume {v} vs {want}");
+    assert!(
+        ((v - want) / want).abs() < volume_tolerance(quads),
+        "volume {v} vs {want}"
+    );
     assert_mesh_ok(&dir.path().join("case"), &[]);
 }

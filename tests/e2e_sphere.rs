@@ -54,10 +54,13 @@ fn castellated_sphere_passes_checkmesh() {
     assert_eq!(cells as usize, s.mesh.n_cells);
 }
 
+/// Over triangles (`layers.quads = false`): the wall is exactly the
+/// triangulated sphere, so the volume is exact to round-off and every wall
+/// triangle carries its own prisms (tests/layers_quads.rs covers quads).
 #[test]
 fn full_sphere_mesh_conserves_volume_and_passes_checkmesh() {
     let dir = tempfile::tempdir().unwrap();
-    let s = mesh_case(SPHERE, dir.path());
+    let s = mesh_case(&format!("{SPHERE}\n[layers]\nquads = false\n"), dir.path());
     let q = &s.quality;
     assert!(q.shapes.prism > 0 && q.shapes.tet > 0, "{:?}", q.shapes);
     // Every wall triangle carries the full stack: 4 prisms each.

@@ -1,11 +1,13 @@
-//! Boundary layers: prisms grown from the wall along smoothed normals,
-//! honouring first-layer height, growth ratio and layer count.
+//! Boundary layers: hexahedra over the wall's quads and prisms over the
+//! triangles left, grown from the wall along smoothed normals, honouring
+//! first-layer height, growth ratio and layer count.
 //!
 //! [`grow`] is the stage's one entry: a [`Surface`], the wall triangles to
 //! extrude (each with its side) and a [`LayerSpec`] per patch go in; prisms
 //! as a [`CellSoup`], the outer front for the cavity, and a per-patch
 //! [`LayerReport`] come out. The steps live one per file:
-//! `topology` (which faces share a column), `directions` (extrusion
+//! `topology` (which faces share a column), `quads` (which pairs of faces
+//! make a quad, whose layers are hexahedra), `directions` (extrusion
 //! directions, their 1/cos scale, and the per-face height equalization),
 //! `heights` (layer spacing and shortfall), `proximity` (free distance
 //! along each direction), `prism` (exact validity of each prism) and
