@@ -301,7 +301,7 @@ pub struct RegionSpec {
 }
 
 /// The boundary-layer stage.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct LayerStage {
     /// Stop after the layers and write them alone.
@@ -316,22 +316,11 @@ pub struct LayerStage {
     /// layered patches with different settings meet (0: a step).
     pub blend_rings: Option<u32>,
     /// Recombine the layered wall's triangles into quads where they make
-    /// good ones, with hexahedral layers over them (default true); false
-    /// keeps every triangle (prism layers).
-    #[serde(default = "yes")]
+    /// good ones, with hexahedral layers over them; off by default (over
+    /// near-equilateral walls the quads are 60°/120° rhombi, whose layers
+    /// are far less accurate than prisms).
+    #[serde(default)]
     pub quads: bool,
-}
-
-impl Default for LayerStage {
-    fn default() -> Self {
-        LayerStage {
-            only: false,
-            max_fill: None,
-            fan_angle: None,
-            blend_rings: None,
-            quads: true,
-        }
-    }
 }
 
 /// The octree stage.

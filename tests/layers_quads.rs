@@ -2,7 +2,7 @@
 //! into quads (checked from the coordinates alone: corner angles, warp,
 //! patches, area), the hexahedral layers over them, and the shipped sphere
 //! and SUBOFF examples end to end through checkMesh, with `layers.quads`
-//! on (the default) and off.
+//! on and off (the default).
 
 mod common;
 mod layers_common;
@@ -237,18 +237,18 @@ fn assert_full_layers(s: &hexdom::pipeline::Summary) {
     }
 }
 
-fn example_without_quads(text: &str) -> String {
-    format!("{text}\n[layers]\nquads = false\n")
+fn example_with_quads(text: &str, quads: bool) -> String {
+    format!("{text}\n[layers]\nquads = {quads}\n")
 }
 
-/// The shipped sphere: Mesh OK with quads and without; without, today's
-/// mesh (114,635 cells); with, fewer cells, all layers, no worse
-/// non-orthogonality.
+/// The shipped sphere: Mesh OK with quads and without; without (the
+/// default), today's mesh (114,635 cells); with, fewer cells, all layers,
+/// no worse non-orthogonality.
 #[test]
 fn sphere_example_with_and_without_quads() {
     let text = include_str!("../examples/sphere.toml");
     let dir = tempfile::tempdir().unwrap();
-    let s = mesh_case(text, dir.path());
+    let s = mesh_case(&example_with_quads(text, true), dir.path());
     let out = assert_mesh_ok(&dir.path().join("case"), &[]);
     let q = &s.quality.shapes;
     let n = s.mesh.n_cells;
@@ -262,7 +262,7 @@ fn sphere_example_with_and_without_quads() {
     assert!(q.hex * 2 > n, "hexahedra {} of {n}", q.hex);
 
     let dir2 = tempfile::tempdir().unwrap();
-    let t = mesh_case(&example_without_quads(text), dir2.path());
+    let t = mesh_case(text, dir2.path());
     assert_mesh_ok(&dir2.path().join("case"), &[]);
     assert_eq!(t.mesh.n_cells, 114_635);
     assert_full_layers(&t);
@@ -280,7 +280,7 @@ fn sphere_example_with_and_without_quads() {
 fn suboff_example_with_quads() {
     let text = include_str!("../examples/suboff.toml");
     let dir = tempfile::tempdir().unwrap();
-    let s = mesh_case(text, dir.path());
+    let s = mesh_case(&example_with_quads(text, true), dir.path());
     let out = assert_mesh_ok(&dir.path().join("case"), &[]);
     let q = &s.quality.shapes;
     let n = s.mesh.n_cells;

@@ -839,77 +839,72 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
         .filter(|&e| st.mate[e] != NONE && e < st.mate[e] as usize && !hex_first[e])
         .count();
     let mut cellp: Vec<(usize, Poly, Role)> = Vec::with_capacity(8);
-    // Cells of one element and level: (element, as a hexahedron?).
-    let mut jobs: Vec<(usize, bool)> = Vec::with_capacity(2);
     for e0 in 0..ne {
         let n = n_elem[e0];
         if in_hex[e0] && !hex_first[e0] {
             continue;
         }
         for k in 0..n {
-            jobs.clear();
-            jobs.push((e0, hex_first[e0]));
-            for &(e1, hex) in &jobs {
-                faces.clear();
-                if hex {
-                    st.hex_cell(e1, k, &mut cellp);
-                } else {
-                    st.cell(e1, k, &mut polys);
-                    cellp.clear();
-                    cellp.extend(polys.iter().map(|&(p, r)| (e1, p, r)));
-                }
-                for &(e, p, role) in &cellp {
-                    let front_tris = |faces: &mut Vec<([u32; 4], usize, u32)>,
-                                      front: &mut Vec<[u32; 3]>,
-                                      patch: u32| {
-                        let (t, m) = triangles(p);
-                        for tri in &t[..m] {
-                            let v = tri.map(id);
-                            faces.push(([v[0], v[1], v[2], 0], 3, patch));
-                            front.push(v);
+            let (e1, hex) = (e0, hex_first[e0]);
+            faces.clear();
+            if hex {
+                st.hex_cell(e1, k, &mut cellp);
+            } else {
+                st.cell(e1, k, &mut polys);
+                cellp.clear();
+                cellp.extend(polys.iter().map(|&(p, r)| (e1, p, r)));
+            }
+            for &(e, p, role) in &cellp {
+                let front_tris = |faces: &mut Vec<([u32; 4], usize, u32)>,
+                                  front: &mut Vec<[u32; 3]>,
+                                  patch: u32| {
+                    let (t, m) = triangles(p);
+                    for tri in &t[..m] {
+                        let v = tri.map(id);
+                        faces.push(([v[0], v[1], v[2], 0], 3, patch));
+                        front.push(v);
+                    }
+                };
+                match role {
+                    Role::Bottom => {
+                        let wall = if k == 0 && e < nf {
+                            topo.faces[e].patch
+                        } else {
+                            NO_PATCH
+                        };
+                        faces.push((ids(p), p.1, wall));
+                    }
+                    Role::Top => {
+                        if k + 1 == n {
+                            front_tris(&mut faces, &mut front, params.front_patch);
+                        } else {
+                            faces.push((ids(p), p.1, NO_PATCH));
                         }
-                    };
-                    match role {
-                        Role::Bottom => {
-                            let wall = if k == 0 && e < nf {
-                                topo.faces[e].patch
-                            } else {
-                                NO_PATCH
-                            };
-                            faces.push((ids(p), p.1, wall));
-                        }
-                        Role::Top => {
-                            if k + 1 == n {
-                                front_tris(&mut faces, &mut front, params.front_patch);
-                            } else {
+                    }
+                    Role::Side(i) => {
+                        let g = st.dirs.elems[e].nbr[i];
+                        if g != NONE {
+                            if k < n_elem[g as usize] {
                                 faces.push((ids(p), p.1, NO_PATCH));
-                            }
-                        }
-                        Role::Side(i) => {
-                            let g = st.dirs.elems[e].nbr[i];
-                            if g != NONE {
-                                if k < n_elem[g as usize] {
-                                    faces.push((ids(p), p.1, NO_PATCH));
-                                } else {
-                                    front_tris(&mut faces, &mut front, params.front_patch);
-                                }
                             } else {
-                                let (patch, on_plane) = side_patch(st, params, e, i);
-                                if patch == NO_PATCH {
-                                    front_tris(&mut faces, &mut front, NO_PATCH);
-                                } else {
-                                    if on_plane {
-                                        let fid = cells.n_faces() + faces.len();
-                                        plane_side_faces.push((fid as u32, patch));
-                                    }
-                                    faces.push((ids(p), p.1, patch));
+                                front_tris(&mut faces, &mut front, params.front_patch);
+                            }
+                        } else {
+                            let (patch, on_plane) = side_patch(st, params, e, i);
+                            if patch == NO_PATCH {
+                                front_tris(&mut faces, &mut front, NO_PATCH);
+                            } else {
+                                if on_plane {
+                                    let fid = cells.n_faces() + faces.len();
+                                    plane_side_faces.push((fid as u32, patch));
                                 }
+                                faces.push((ids(p), p.1, patch));
                             }
                         }
                     }
                 }
-                cells.add_cell(faces.iter().map(|(v, n, p)| (&v[..*n], *p)), params.zone);
             }
+            cells.add_cell(faces.iter().map(|(v, n, p)| (&v[..*n], *p)), params.zone);
         }
         let e = e0;
         if n == 0 && e < nf {

@@ -291,8 +291,9 @@ impl std::fmt::Display for LayerReport {
 /// The layer stage's output.
 #[derive(Clone, Debug, Default)]
 pub struct Layers {
-    /// Prisms (wedges) over the wall faces, and the fan cells round sharp
-    /// edges (see `fan_cells`). `cells.points` starts with all surface
+    /// Hexahedra over the wall quads (the outermost with its top split
+    /// into the front's two triangles), prisms (wedges) over the other wall
+    /// faces, and the fan cells round sharp edges (see `fan_cells`). `cells.points` starts with all surface
     /// points at their surface ids, then the new layer points.
     pub cells: CellSoup,
     /// Outer faces of the layers (and bare wall faces where a face got no
