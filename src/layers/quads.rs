@@ -71,7 +71,7 @@ pub fn quad_quality(p: [DVec3; 4], qp: &QuadParams) -> Option<f64> {
         tri_n(p[1], p[2], p[3]),
         tri_n(p[1], p[3], p[0]),
     ];
-    if n.iter().any(|m| !(m.length() > 0.0)) {
+    if n.iter().any(|m| m.length().is_nan() || m.length() <= 0.0) {
         return None;
     }
     // The dropped edge 0-2 must be a ridge or flat seen from the layered
@@ -142,9 +142,8 @@ pub(super) fn recombine_topology(surface: &Surface, topo: &Topology, qp: &QuadPa
     let mut cand: Vec<(f64, u32, u32)> = Vec::new();
     // Per face, its acceptable partners.
     let mut adj: Vec<[u32; 3]> = vec![[NONE; 3]; nf];
-    for f in 0..nf {
-        let of = &topo.faces[f];
-        for k in 0..3 {
+    for (f, (of, partners)) in topo.faces.iter().zip(adj.iter_mut()).enumerate() {
+        for (k, partner) in partners.iter_mut().enumerate() {
             let g = of.nbr[k];
             if g == NONE || topo.faces[g as usize].patch != of.patch {
                 continue;
@@ -155,7 +154,7 @@ pub(super) fn recombine_topology(surface: &Surface, topo: &Topology, qp: &QuadPa
             let Some(q) = quad_quality(v.map(|i| pts[i as usize]), qp) else {
                 continue;
             };
-            adj[f][k] = g;
+            *partner = g;
             if (f as u32) < g {
                 cand.push((q, f as u32, g));
             }
