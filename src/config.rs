@@ -315,6 +315,12 @@ pub struct LayerStage {
     /// Rings of vertices over which the first height and growth blend where
     /// layered patches with different settings meet (0: a step).
     pub blend_rings: Option<u32>,
+    /// Recombine the layered wall's triangles into quads where they make
+    /// good ones, with hexahedral layers over them; off by default (over
+    /// near-equilateral walls the quads are 60°/120° rhombi, whose layers
+    /// are far less accurate than prisms).
+    #[serde(default)]
+    pub quads: bool,
 }
 
 /// The octree stage.

@@ -121,6 +121,9 @@ pub fn layer_params(
     if let Some(r) = case.layers.blend_rings {
         lp.blend_rings = r;
     }
+    if case.layers.quads {
+        lp.quads = Some(layers::QuadParams::default());
+    }
     if let Some(f) = case.layers.max_fill {
         lp.proximity_fraction = f;
     }

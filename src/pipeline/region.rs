@@ -277,7 +277,13 @@ fn grow_layers(
         .collect();
     clock.done(
         "layers",
-        format!("{} prisms; {}", grown.cells.n_cells(), line.join("; ")),
+        format!(
+            "{} cells ({} wall quads under hexahedra, {} left as prisms); {}",
+            grown.cells.n_cells(),
+            grown.hex_columns,
+            grown.quads_as_prisms,
+            line.join("; ")
+        ),
     );
     summary
         .lines
