@@ -53,15 +53,19 @@ pub struct Directions {
     pub elems: Vec<Elem>,
     /// Fanned edges.
     pub fan_edges: usize,
+    /// Face groups (rays on the wall) of each column: 1 unless it fans.
+    pub col_groups: Vec<u32>,
 }
 
 /// Computes the rays of all columns of `topo` (fans where edges are sharp)
 /// and the layered sheet over them; columns marked in `unfan` never fan.
+/// `thick[c]` is the thickness requested at column `c`.
 pub fn compute(
     surface: &crate::surface::Surface,
     topo: &Topology,
     params: &LayerParams,
     unfan: &[bool],
+    thick: &[f64],
 ) -> Directions {
     let pts = &surface.points;
     let face_normal: Vec<DVec3> = topo
@@ -84,6 +88,7 @@ pub fn compute(
         &face_normal,
         &fannable,
         params.fan_angle.to_radians(),
+        thick,
     );
     let is_fan = |c: usize| plan.n_groups[c] >= 2;
 
@@ -249,6 +254,7 @@ pub fn compute(
         face_normal,
         elems,
         fan_edges: plan.edges.len(),
+        col_groups: plan.n_groups,
     }
 }
 

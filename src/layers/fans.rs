@@ -16,6 +16,8 @@
 //! Which edges fan: convex (exact orientation of the neighbour's far vertex
 //! under the face) with normals more than `fan_angle` apart, between two
 //! columns whose faces close round them (no open edge, no slide plane).
+//! A baffle's free edge layered on both sides (a fold) always qualifies:
+//! its fan turns half round the edge, from one side's ray to the other's.
 //! A vertex with a sharp concave edge (a saddle, like a notch's inner
 //! corner) does not fan.
 //! An edge chain must not end at a vertex where it fades into smooth faces
@@ -115,13 +117,16 @@ fn cycle(topo: &Topology, c: usize) -> Option<Vec<(u32, u8)>> {
 }
 
 /// Finds the fanned edges and the face groups round each column.
-/// `fan_angle` in radians; `fannable[c]` false keeps column `c` single.
+/// `fan_angle` in radians; `fannable[c]` false keeps column `c` single;
+/// `thick[c]` is the layer thickness requested at column `c` (it sets the
+/// segments of a fold's fan, see [`fold_segments`]).
 pub fn detect(
     pts: &[DVec3],
     topo: &Topology,
     face_normal: &[DVec3],
     fannable: &[bool],
     fan_angle: f64,
+    thick: &[f64],
 ) -> FanPlan {
     let nf = topo.faces.len();
     let nc = topo.n_cols();
@@ -158,8 +163,11 @@ pub fn detect(
             };
             let y = og.v[(l + 2) % 3];
             let p = |v: u32| pts[v as usize];
-            // Convex: the far vertex of g lies under f.
-            if orient3d(p(a), p(b), p(of.v[(k + 2) % 3]), p(y)) >= 0.0 {
+            // Convex: the far vertex of g lies under f. A fold (the two
+            // sides of one triangle, see `topology`) turns by a half-turn
+            // and is convex by construction.
+            let fold = og.tri == of.tri;
+            if !fold && orient3d(p(a), p(b), p(of.v[(k + 2) % 3]), p(y)) >= 0.0 {
                 fannable[of.col[k] as usize] = false;
                 fannable[of.col[(k + 1) % 3] as usize] = false;
                 continue;
@@ -279,18 +287,28 @@ pub fn detect(
             uf[ra.max(rb) as usize] = ra.min(rb);
         }
     }
-    let mut widest = vec![0.0f64; edges.len()];
+    // Segments: enough for the widest edge sharing the arcs.
+    let mut segs = vec![1u32; edges.len()];
     for (i, e) in edges.iter().enumerate() {
         if alive[i] {
-            let ang = face_normal[e.0 as usize].angle_between(face_normal[e.2 as usize]);
+            let (of, og) = (&topo.faces[e.0 as usize], &topo.faces[e.2 as usize]);
+            let m = if of.tri == og.tri {
+                let [ca, cb] = ends(e);
+                let len = pts[of.v[e.1 as usize] as usize]
+                    .distance(pts[of.v[(e.1 as usize + 1) % 3] as usize]);
+                fold_segments(0.5 * (thick[ca as usize] + thick[cb as usize]), len)
+            } else {
+                let ang = face_normal[e.0 as usize].angle_between(face_normal[e.2 as usize]);
+                (ang / FAN_STEP).ceil().max(1.0) as u32
+            };
             let r = find(&mut uf, i as u32) as usize;
-            widest[r] = widest[r].max(ang);
+            segs[r] = segs[r].max(m);
         }
     }
     for (i, e) in edges.iter().enumerate() {
         if alive[i] {
             let r = find(&mut uf, i as u32) as usize;
-            let m = (widest[r] / FAN_STEP).ceil().max(1.0) as u32;
+            let m = segs[r];
             plan.edges.push(FanEdge {
                 f: e.0,
                 k: e.1,
@@ -301,6 +319,23 @@ pub fn detect(
         }
     }
     plan
+}
+
+/// Segments of a fold's half-turn fan over layers `thick` thick along a
+/// wall edge `len` long: its outer arc (π · thick) is cut into steps about
+/// half the edge long, so the front round the free edge is made of
+/// triangles the cavity's tetrahedra can meet well (thin layers under 30°
+/// steps would give strips a tenth as wide as long); at least 2 (a step
+/// of a half-turn makes a flat cell), at most the 30° steps of
+/// [`FAN_STEP`].
+pub fn fold_segments(thick: f64, len: f64) -> u32 {
+    let most = (std::f64::consts::PI / FAN_STEP).round() as u32;
+    let want = (2.0 * std::f64::consts::PI * thick / len.max(1e-300)).ceil();
+    if want.is_finite() {
+        (want as u32).clamp(2, most)
+    } else {
+        most
+    }
 }
 
 /// Rays and their directions, as they grow: `dir`, `scale` and `limited`
@@ -573,6 +608,7 @@ mod tests {
             &n,
             &vec![true; topo.n_cols()],
             60f64.to_radians(),
+            &vec![0.1; topo.n_cols()],
         );
         // The 12 cube edges, not the 6 face diagonals; 90° in 30° steps.
         assert_eq!(plan.edges.len(), 12);
@@ -586,6 +622,7 @@ mod tests {
             &n,
             &vec![true; topo.n_cols()],
             std::f64::consts::PI,
+            &vec![0.1; topo.n_cols()],
         );
         assert!(off.edges.is_empty());
     }
@@ -616,9 +653,51 @@ mod tests {
             &n,
             &vec![true; topo.n_cols()],
             60f64.to_radians(),
+            &vec![0.1; topo.n_cols()],
         );
         assert!(plan.edges.is_empty());
         assert!(plan.n_groups.iter().all(|&g| g == 1));
+    }
+
+    #[test]
+    fn a_baffle_folds_round_its_free_edges() {
+        // A unit square of two triangles layered on both sides: its four
+        // free edges fan by a half-turn, each corner (two edges at 90°)
+        // closes with corner triangles.
+        let s = Surface {
+            points: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)],
+            triangles: vec![[0, 1, 2], [1, 3, 2]],
+            patch: vec![0; 2],
+            patch_names: vec!["baffle".into()],
+        };
+        let mut p = LayerParams::all_faces(&s, LayerSpec::geometric(2, 0.01, 1.2));
+        p.faces.push((0, crate::layers::Side::Against));
+        p.faces.push((1, crate::layers::Side::Against));
+        let topo = Topology::build(&s, &p);
+        let n = normals(&s, &topo);
+        let fan = |thick: f64| {
+            detect(
+                &s.points,
+                &topo,
+                &n,
+                &vec![true; topo.n_cols()],
+                60f64.to_radians(),
+                &vec![thick; topo.n_cols()],
+            )
+        };
+        let plan = fan(0.1);
+        assert_eq!(plan.edges.len(), 4);
+        assert!(plan.n_groups.iter().all(|&g| g == 2));
+        assert!(plan.corner.iter().all(|&c| c));
+        // Away from the square, in its plane.
+        for e in &plan.edges {
+            assert!(e.out.z.abs() < 1e-12 && (e.out.length() - 1.0).abs() < 1e-12);
+        }
+        // Thin layers: two 90° steps; thick ones: 30° steps.
+        assert!(plan.edges.iter().all(|e| e.m == 2));
+        assert!(fan(1.0).edges.iter().all(|e| e.m == 6));
+        assert_eq!(fold_segments(0.3, 1.0), 2_u32.max((0.6 * std::f64::consts::PI).ceil() as u32));
+        assert_eq!(fold_segments(0.0, 1.0), 2);
     }
 
     #[test]

@@ -354,39 +354,87 @@ pub enum LayerError {
 /// down to none).
 pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerError> {
     validate(surface, params)?;
-    let t0 = std::time::Instant::now();
-    let topo = topology::Topology::build(surface, params);
-    let t1 = std::time::Instant::now();
-    let mut unfan = vec![false; topo.n_cols()];
-    let mut dirs = directions::compute(surface, &topo, params, &unfan);
-    let t2 = std::time::Instant::now();
-    let plan = heights::plan(surface, &topo, params);
-    let mut free = proximity::free_thickness(surface, &topo, &dirs, params, &plan);
-    let t3 = std::time::Instant::now();
-    let mut layers = assemble::assemble(surface, &topo, &dirs, &plan, &free, params);
-    // Fans over layers cut too thin make sliver fronts: regrow once with
-    // those columns unfanned (their fans' edge chains drop with them).
-    if !layers.thin_fan_columns.is_empty() {
-        let thin = std::mem::take(&mut layers.thin_fan_columns);
-        for &c in &thin {
-            unfan[c as usize] = true;
+    // Folds whose columns cannot fan (a free edge running into an open
+    // edge or a slide plane, or a fan dropped as too thin) are split, each
+    // whole chain at once: one direction at a fold column would see both
+    // sides of the plate. Columns to keep unfanned are named by a face
+    // corner (`3 f + k`), which survives a rebuild of the columns.
+    let mut split: Vec<(u32, u32)> = Vec::new();
+    let mut unfan_corners: Vec<u32> = Vec::new();
+    let mut thin: Vec<u32> = Vec::new();
+    let mut times = [0.0f64; 4];
+    let layers = loop {
+        let ta = std::time::Instant::now();
+        let topo = topology::Topology::build_split(surface, params, &split);
+        let mut unfan = vec![false; topo.n_cols()];
+        for &fk in &unfan_corners {
+            unfan[topo.faces[fk as usize / 3].col[fk as usize % 3] as usize] = true;
         }
-        dirs = directions::compute(surface, &topo, params, &unfan);
-        free = proximity::free_thickness(surface, &topo, &dirs, params, &plan);
-        layers = assemble::assemble(surface, &topo, &dirs, &plan, &free, params);
-        tracing::info!(
-            "layers: fans dropped at {} columns where the layers came out too thin for them",
-            thin.len()
-        );
+        let plan = heights::plan(surface, &topo, params);
+        let thick: Vec<f64> = (0..topo.n_cols()).map(|c| plan.total(c)).collect();
+        let tb = std::time::Instant::now();
+        let dirs = directions::compute(surface, &topo, params, &unfan, &thick);
+        let tc = std::time::Instant::now();
+        times[0] += (tb - ta).as_secs_f64();
+        times[1] += (tc - tb).as_secs_f64();
+        let chains = topo.fold_chains();
+        let mut bad: Vec<u32> = Vec::new();
+        for (&(f, k), &(_, chain)) in topo.folds.iter().zip(&chains) {
+            let of = &topo.faces[f as usize];
+            let ends = [of.col[k as usize], of.col[(k as usize + 1) % 3]];
+            if ends.iter().any(|&c| dirs.col_groups[c as usize] < 2) {
+                bad.push(chain);
+            }
+        }
+        if !bad.is_empty() {
+            bad.sort_unstable();
+            bad.dedup();
+            let n0 = split.len();
+            split.extend(
+                chains
+                    .iter()
+                    .filter(|c| bad.binary_search(&c.1).is_ok())
+                    .map(|c| c.0),
+            );
+            split.sort_unstable();
+            split.dedup();
+            tracing::info!(
+                "layers: {} baffle free edges cannot fan (they run into an open edge or a plane, or their fan is too thin): their layer stacks end in side faces",
+                split.len() - n0
+            );
+            continue;
+        }
+        let free = proximity::free_thickness(surface, &topo, &dirs, params, &plan);
+        let td = std::time::Instant::now();
+        let mut layers = assemble::assemble(surface, &topo, &dirs, &plan, &free, params);
+        times[2] += (td - tc).as_secs_f64();
+        times[3] += td.elapsed().as_secs_f64();
+        // Fans over layers cut too thin make sliver fronts: regrow once with
+        // those columns unfanned (their fans' edge chains drop with them).
+        if thin.is_empty() && !layers.thin_fan_columns.is_empty() {
+            thin = std::mem::take(&mut layers.thin_fan_columns);
+            unfan_corners = thin
+                .iter()
+                .map(|&c| {
+                    let (f, k) = topo.faces_of(c as usize)[0];
+                    3 * f + k as u32
+                })
+                .collect();
+            tracing::info!(
+                "layers: fans dropped at {} columns where the layers came out too thin for them",
+                thin.len()
+            );
+            continue;
+        }
         layers.thin_fan_columns = thin;
-    }
-    let t4 = std::time::Instant::now();
+        break layers;
+    };
     tracing::info!(
         "layers: topology {:.2} s, directions {:.2} s, heights and proximity {:.2} s, validity and cells {:.2} s; {} prisms",
-        (t1 - t0).as_secs_f64(),
-        (t2 - t1).as_secs_f64(),
-        (t3 - t2).as_secs_f64(),
-        (t4 - t3).as_secs_f64(),
+        times[0],
+        times[1],
+        times[2],
+        times[3],
         layers.cells.n_cells()
     );
     Ok(layers)

@@ -6,6 +6,13 @@
 //! A column is not a surface vertex: where a vertex is shared by faces that
 //! are not joined edge to edge on the same side (a baffle layered on both
 //! sides, two bodies touching at a point), each fan gets its own column.
+//!
+//! A free edge of a baffle layered on both sides (an edge of the surface
+//! with one triangle, extruded on both its sides) is a *fold*: the two
+//! sides' faces are joined across it, so the layered set wraps round the
+//! edge and `fans` closes the layers round it (a half-turn fan). Folds
+//! listed in the `split` argument of [`Topology::build_split`] stay open
+//! (each side's stack then ends in its side faces).
 
 use super::{LayerParams, Side};
 use crate::surface::edges::EdgeMap;
@@ -44,12 +51,22 @@ pub struct Topology {
     /// For each open edge `(face, k)` of the layered set, the surface
     /// triangles on that edge that are not layered at all.
     pub open_edges: Vec<(u32, u8, Vec<u32>)>,
+    /// The joined folds (see the module doc), as `(face, k)` of the side
+    /// whose edge runs from the lower surface vertex to the higher.
+    pub folds: Vec<(u32, u8)>,
 }
 
 impl Topology {
-    /// Builds the connectivity of `params.faces` on `surface`.
-    /// Precondition: indices validated.
+    /// Builds the connectivity of `params.faces` on `surface`, every fold
+    /// joined. Precondition: indices validated.
+    #[cfg_attr(not(test), allow(dead_code))]
     pub fn build(surface: &Surface, params: &LayerParams) -> Topology {
+        Topology::build_split(surface, params, &[])
+    }
+
+    /// As [`Topology::build`], with the folds on the surface edges in
+    /// `split` (sorted `(low, high)` vertex pairs) left open.
+    pub fn build_split(surface: &Surface, params: &LayerParams, split: &[(u32, u32)]) -> Topology {
         let mut faces: Vec<OFace> = params
             .faces
             .iter()
@@ -78,6 +95,7 @@ impl Topology {
             }
         }
         uses.sort_unstable_by_key(|u| u.0);
+        let mut fold_candidates: Vec<(u32, u8, u32, u8)> = Vec::new();
         let forward = |faces: &[OFace], f: u32, k: u8| {
             let of = &faces[f as usize];
             of.v[k as usize] < of.v[(k as usize + 1) % 3]
@@ -115,11 +133,42 @@ impl Topology {
                     }
                 }
             }
+            // A fold: the edge's only two uses are the two sides of one
+            // triangle (confirmed below to be the surface's only triangle
+            // on the edge).
+            if group.len() == 2
+                && faces[group[0].1 as usize].tri == faces[group[1].1 as usize].tri
+                && split.binary_search(&group[0].0).is_err()
+            {
+                let u = if forward(&faces, group[0].1, group[0].2) {
+                    0
+                } else {
+                    1
+                };
+                fold_candidates.push((group[u].1, group[u].2, group[1 - u].1, group[1 - u].2));
+            }
             for (f, k, g, l) in pairs {
                 faces[f as usize].nbr[k as usize] = g;
                 faces[g as usize].nbr[l as usize] = f;
             }
             i = j;
+        }
+        let mut folds = Vec::new();
+        if !fold_candidates.is_empty() {
+            let em = EdgeMap::build(&surface.triangles);
+            for (f, k, g, l) in fold_candidates {
+                let e = em.tri_edges[faces[f as usize].tri as usize];
+                let (a, b) = (faces[f as usize].v[k as usize], faces[f as usize].v[(k as usize + 1) % 3]);
+                let lone = e.iter().any(|&e| {
+                    let (p, q) = em.ends[e as usize];
+                    (p.min(q), p.max(q)) == (a.min(b), a.max(b)) && em.uses_of(e as usize).len() == 1
+                });
+                if lone {
+                    faces[f as usize].nbr[k as usize] = g;
+                    faces[g as usize].nbr[l as usize] = f;
+                    folds.push((f, k));
+                }
+            }
         }
 
         // Columns: corners joined across shared edges.
@@ -230,7 +279,26 @@ impl Topology {
             nbr_start,
             nbrs,
             open_edges,
+            folds,
         }
+    }
+
+    /// The surface edge `(low, high)` of each fold, grouped into chains
+    /// (folds sharing a column): chain label per entry of `folds`.
+    pub fn fold_chains(&self) -> Vec<((u32, u32), u32)> {
+        let mut uf = UnionFind::new(self.n_cols());
+        for &(f, k) in &self.folds {
+            let c = self.faces[f as usize].col;
+            uf.union(c[k as usize] as usize, c[(k as usize + 1) % 3] as usize);
+        }
+        self.folds
+            .iter()
+            .map(|&(f, k)| {
+                let of = &self.faces[f as usize];
+                let (a, b) = (of.v[k as usize], of.v[(k as usize + 1) % 3]);
+                ((a.min(b), a.max(b)), uf.find(of.col[k as usize] as usize) as u32)
+            })
+            .collect()
     }
 
     pub fn n_cols(&self) -> usize {
@@ -316,11 +384,24 @@ mod tests {
         let mut p = LayerParams::all_faces(&s, LayerSpec::geometric(2, 0.01, 1.2));
         p.faces.push((0, Side::Against));
         p.faces.push((1, Side::Against));
-        let t = Topology::build(&s, &p);
+        // Its four free edges split: each side on its own.
+        let split = [(0, 1), (0, 2), (1, 3), (2, 3)];
+        let t = Topology::build_split(&s, &p, &split);
         assert_eq!(t.n_cols(), 8);
         // Each face is joined only to the face on its own side.
         assert_eq!(t.faces[0].nbr.iter().filter(|&&n| n == 1).count(), 1);
         assert_eq!(t.faces[2].nbr.iter().filter(|&&n| n == 3).count(), 1);
         assert_eq!(t.open_edges.len(), 8);
+        assert!(t.folds.is_empty());
+        // Folds joined: the sheet wraps round its free edges, one column
+        // per vertex, nothing open; the diagonal stays a same-side join.
+        let t = Topology::build(&s, &p);
+        assert_eq!(t.n_cols(), 4);
+        assert!(t.open_edges.is_empty());
+        assert_eq!(t.folds.len(), 4);
+        assert_eq!(t.faces[0].nbr.iter().filter(|&&n| n == 1).count(), 1);
+        assert_eq!(t.faces[0].nbr.iter().filter(|&&n| n == 2).count(), 2);
+        let chains = t.fold_chains();
+        assert!(chains.iter().all(|c| c.1 == chains[0].1));
     }
 }
