@@ -56,7 +56,8 @@ fn sharp_wedge_without_fans_never_inverts() {
 
 #[test]
 fn baffle_layered_on_both_sides() {
-    // A 1 x 1 plate in z = 0, open edges closed by a patch.
+    // A 1 x 1 plate in z = 0, layered on both sides: the layers wrap round
+    // its free edges (a half-turn fan at each), nothing is left open.
     let plate = Surface {
         points: vec![DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y],
         triangles: vec![[0, 1, 2], [0, 2, 3]],
@@ -72,22 +73,28 @@ fn baffle_layered_on_both_sides() {
     params.open_side_patch = 1;
     let layers = grow(&s, &params).expect("layers");
     check_layers(&layers, NO_PATCH);
-    assert_eq!(layers.cells.n_cells(), 2 * nt * 4);
+    let boundary_edges = 4 * 8;
+    assert_eq!(layers.fan_edges, boundary_edges);
+    assert_eq!(layers.cells.n_cells(), 2 * nt * 4 + layers.fan_cells);
     let r = &layers.report[0];
     assert_eq!(r.faces_requested, 2 * nt);
     assert_eq!(r.layers_min, 4);
-    // Both sides: layer points above and below the plate, none in it but
-    // the wall points.
+    // Both sides alike: as many layer points above the plate as below;
+    // those in its plane are the fans' middle rays, outside the plate.
     let p = &layers.cells.points[s.points.len()..];
     assert_eq!(
         p.iter().filter(|q| q.z > 0.0).count(),
         p.iter().filter(|q| q.z < 0.0).count()
     );
-    assert!(p.iter().all(|q| q.z != 0.0));
-    // The open sides: one quad per boundary edge, layer and side.
-    let boundary_edges = 4 * 8;
+    let inside = |x: f64| (0.0..=1.0).contains(&x);
+    assert!(p
+        .iter()
+        .filter(|q| q.z == 0.0)
+        .all(|q| !inside(q.x) || !inside(q.y)));
+    assert!(p.iter().any(|q| q.z == 0.0));
+    // No open side: no face gets the open-side patch.
     let side = layers.cells.face_patch.iter().filter(|&&x| x == 1).count();
-    assert_eq!(side, 2 * boundary_edges * 4);
+    assert_eq!(side, 0);
 }
 
 #[test]

@@ -64,6 +64,15 @@ pub fn free_thickness(
                     return None;
                 }
                 let [a, b, cc] = surface.corners(t as usize);
+                // A ray running inside a triangle's plane from a point of
+                // that plane (a fold fan's middle ray along its baffle)
+                // grazes it: no obstacle, and no hit the ray test could
+                // give reliably.
+                let n = (b - a).cross(cc - a);
+                let scale = n.length() * (a - o).length().max((b - a).length());
+                if (n.dot(d)).abs() <= 1e-9 * n.length() && (n.dot(o - a)).abs() <= 1e-9 * scale {
+                    return None;
+                }
                 if !slide.is_empty() {
                     // A ray inside the plane it slides on grazes that plane's
                     // triangles; they are not obstacles to it.
