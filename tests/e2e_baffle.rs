@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{assert_mesh_ok, mesh_case};
+use common::{assert_mesh_ok, figure_after, mesh_case};
 use hexdom::config::LoadedCase;
 use hexdom::mesh::quality::{cell_geometry, face_geometry};
 use hexdom::mesh::PolyMesh;
@@ -276,4 +276,72 @@ baffle = true
         .expect_err("refused")
         .to_string();
     assert!(e.contains("patches.s.baffle"), "{e}");
+}
+
+/// Issue 16's baffle class: a plate in a channel, five thin layers on both
+/// sides (first height 1/25 of the surface size). The layers wrap round
+/// the free edges (a half-turn fan), so the two sides' fronts never meet
+/// in a flat strip of slivers: every face layered in full, the cavity
+/// passes its own check (no close points, no crossings) and checkMesh has
+/// no face over 70 degrees or skewness 4.
+#[test]
+fn plate_with_thin_layers_in_a_channel_wraps_its_free_edges() {
+    let dir = tempfile::tempdir().unwrap();
+    let (nx, ny, h) = (12, 8, 0.05);
+    let mut stl = String::from("solid plate\n");
+    let p = |i: usize, j: usize| [X0 + i as f64 * h, Y0 + j as f64 * h, Z];
+    for i in 0..nx {
+        for j in 0..ny {
+            let (a, b, c, d) = (p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1));
+            for t in [[a, b, c], [a, c, d]] {
+                stl += " facet normal 0 0 1\n  outer loop\n";
+                for v in t {
+                    stl += &format!("   vertex {:?} {:?} {:?}\n", v[0], v[1], v[2]);
+                }
+                stl += "  endloop\n endfacet\n";
+            }
+        }
+    }
+    stl += "endsolid plate\n";
+    let path = dir.path().join("plate.stl");
+    std::fs::write(&path, stl).unwrap();
+    let text = format!(
+        r#"
+[[geometry]]
+file = "{}"
+
+[patches.plate]
+type = "wall"
+size = {h}
+layers = {{ count = 5, first_height = 0.002, growth = 1.2, side = "both" }}
+
+[domain]
+min = [-1.0, -0.5, -0.5]
+max = [2.0, 0.5, 0.5]
+sides.xmin = {{ name = "inlet", type = "patch" }}
+sides.xmax = {{ name = "outlet", type = "patch" }}
+default = {{ name = "walls", type = "wall" }}
+
+[sizing]
+max_size = 0.2
+
+[[regions]]
+name = "fluid"
+point = [1.5, 0.4, 0.4]
+"#,
+        path.display()
+    );
+    let s = mesh_case(&text, dir.path());
+    let r = &s.regions[0].layer_reports[0];
+    let n_tri = 2 * nx * ny;
+    assert_eq!(r.faces_requested, 2 * n_tri);
+    assert_eq!(r.faces_extruded, 2 * n_tri, "{r}");
+    assert_eq!(r.layers_min, 5, "{r}");
+    let out = assert_mesh_ok(&dir.path().join("case"), &[]);
+    let ortho = figure_after(&out, "Mesh non-orthogonality Max:").unwrap();
+    let skew = figure_after(&out, "Max skewness =").unwrap();
+    assert!(ortho < 70.0, "non-orthogonality {ortho}:\n{out}");
+    assert!(skew < 4.0, "skewness {skew}:\n{out}");
+    let v = total_volume(&s.mesh);
+    assert!(((v - 3.0) / 3.0).abs() < 1e-9, "volume {v}");
 }
