@@ -696,7 +696,10 @@ mod tests {
         // Thin layers: two 90° steps; thick ones: 30° steps.
         assert!(plan.edges.iter().all(|e| e.m == 2));
         assert!(fan(1.0).edges.iter().all(|e| e.m == 6));
-        assert_eq!(fold_segments(0.3, 1.0), 2_u32.max((0.6 * std::f64::consts::PI).ceil() as u32));
+        assert_eq!(
+            fold_segments(0.3, 1.0),
+            2_u32.max((0.6 * std::f64::consts::PI).ceil() as u32)
+        );
         assert_eq!(fold_segments(0.0, 1.0), 2);
     }
 

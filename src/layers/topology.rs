@@ -158,10 +158,14 @@ impl Topology {
             let em = EdgeMap::build(&surface.triangles);
             for (f, k, g, l) in fold_candidates {
                 let e = em.tri_edges[faces[f as usize].tri as usize];
-                let (a, b) = (faces[f as usize].v[k as usize], faces[f as usize].v[(k as usize + 1) % 3]);
+                let (a, b) = (
+                    faces[f as usize].v[k as usize],
+                    faces[f as usize].v[(k as usize + 1) % 3],
+                );
                 let lone = e.iter().any(|&e| {
                     let (p, q) = em.ends[e as usize];
-                    (p.min(q), p.max(q)) == (a.min(b), a.max(b)) && em.uses_of(e as usize).len() == 1
+                    (p.min(q), p.max(q)) == (a.min(b), a.max(b))
+                        && em.uses_of(e as usize).len() == 1
                 });
                 if lone {
                     faces[f as usize].nbr[k as usize] = g;
@@ -296,7 +300,10 @@ impl Topology {
             .map(|&(f, k)| {
                 let of = &self.faces[f as usize];
                 let (a, b) = (of.v[k as usize], of.v[(k as usize + 1) % 3]);
-                ((a.min(b), a.max(b)), uf.find(of.col[k as usize] as usize) as u32)
+                (
+                    (a.min(b), a.max(b)),
+                    uf.find(of.col[k as usize] as usize) as u32,
+                )
             })
             .collect()
     }
