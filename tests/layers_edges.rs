@@ -97,6 +97,42 @@ fn baffle_layered_on_both_sides() {
     assert_eq!(side, 0);
 }
 
+/// The same plate with its edge x = 0 on a domain plane: a fan cannot
+/// slide on the plane, so the free edges' chain (which runs into the
+/// plane) is not folded: each side's stack ends in side faces, those on
+/// the plane get its patch, and no layer point leaves the domain.
+#[test]
+fn baffle_touching_a_domain_plane_does_not_fold() {
+    let plate = Surface {
+        points: vec![DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        patch: vec![0, 0],
+        patch_names: vec!["baffle".into()],
+    };
+    let s = subdivide(&plate, 3);
+    let nt = s.triangles.len();
+    let mut params = LayerParams::all_faces(&s, LayerSpec::geometric(4, 0.01, 1.2));
+    params
+        .faces
+        .extend((0..nt as u32).map(|t| (t, Side::Against)));
+    params.open_side_patch = 1;
+    params.domain.push(DomainPlane {
+        point: DVec3::ZERO,
+        normal: DVec3::X,
+        patch: 2,
+    });
+    let layers = grow(&s, &params).expect("layers");
+    check_layers(&layers, NO_PATCH);
+    assert_eq!(layers.fan_edges, 0);
+    assert_eq!(layers.cells.n_cells(), 2 * nt * 4);
+    assert!(layers.cells.points.iter().all(|p| p.x >= 0.0));
+    // Side quads per boundary edge, layer and side: 8 edges on the plane
+    // (its patch), 24 free ones (the open-side patch).
+    let on = |x: u32| layers.cells.face_patch.iter().filter(|&&p| p == x).count();
+    assert_eq!(on(2), 2 * 8 * 4);
+    assert_eq!(on(1), 2 * 24 * 4);
+}
+
 #[test]
 fn domain_plane_limits_the_layers() {
     let s = icosphere(3, 1.0, DVec3::ZERO, 0);

@@ -29,6 +29,11 @@
 //!   along an open edge or a slide plane, is not fanned: there the 1/cos
 //!   scale stops at `max_scale`, the layers are thinner and the report
 //!   says so (`cut_by_scale_limit`).
+//! - A baffle's free edge layered on both sides is a fold (`topology`):
+//!   the two sides' faces are joined across it and a half-turn fan wraps
+//!   the layers round it, so the two fronts never meet in a flat strip. A
+//!   fold chain that runs into an open edge or a domain plane, or whose
+//!   fan comes out too thin, is split again (its stacks end in side faces).
 //! - Where the layer count changes (shortfall, or patches with different
 //!   counts) the front has stair steps: the exposed side quads are split
 //!   into front triangles, so the front is one closed triangle surface.
@@ -363,6 +368,10 @@ pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerErro
     let mut unfan_corners: Vec<u32> = Vec::new();
     let mut thin: Vec<u32> = Vec::new();
     let mut times = [0.0f64; 4];
+    let plane_tol = 1e-12
+        * crate::geom::Aabb::from_points(surface.points.iter())
+            .diagonal()
+            .max(1e-300);
     let layers = loop {
         let ta = std::time::Instant::now();
         let topo = topology::Topology::build_split(surface, params, &split);
@@ -382,7 +391,19 @@ pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerErro
         for (&(f, k), &(_, chain)) in topo.folds.iter().zip(&chains) {
             let of = &topo.faces[f as usize];
             let ends = [of.col[k as usize], of.col[(k as usize + 1) % 3]];
-            if ends.iter().any(|&c| dirs.col_groups[c as usize] < 2) {
+            // A fold ending on a domain plane would need its fan slid on
+            // the plane, which fans do not do.
+            let on_plane = |v: u32| {
+                let p = surface.points[v as usize];
+                params.domain.iter().any(|d| {
+                    let n = d.normal.normalize();
+                    n.dot(p - d.point).abs() <= plane_tol
+                })
+            };
+            if ends.iter().any(|&c| dirs.col_groups[c as usize] < 2)
+                || on_plane(of.v[k as usize])
+                || on_plane(of.v[(k as usize + 1) % 3])
+            {
                 bad.push(chain);
             }
         }

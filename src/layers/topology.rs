@@ -381,7 +381,7 @@ mod tests {
     }
 
     #[test]
-    fn baffle_on_both_sides_gets_two_columns_per_vertex() {
+    fn baffle_on_both_sides_folds_round_its_free_edges_unless_split() {
         let s = Surface {
             points: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)],
             triangles: vec![[0, 1, 2], [1, 3, 2]],
