@@ -31,6 +31,11 @@
 //!   along an open edge or a slide plane, is not fanned: there the 1/cos
 //!   scale stops at `max_scale`, the layers are thinner and the report
 //!   says so (`cut_by_scale_limit`).
+//! - A baffle's free edge layered on both sides is a fold (`topology`):
+//!   the two sides' faces are joined across it and a half-turn fan wraps
+//!   the layers round it, so the two fronts never meet in a flat strip. A
+//!   fold chain that runs into an open edge or a domain plane, or whose
+//!   fan comes out too thin, is split again (its stacks end in side faces).
 //! - Where the layer count changes (shortfall, or patches with different
 //!   counts) the front has stair steps: the exposed side quads are split
 //!   into front triangles, so the front is one closed triangle surface.
@@ -395,43 +400,107 @@ pub enum LayerError {
 /// down to none).
 pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerError> {
     validate(surface, params)?;
-    let t0 = std::time::Instant::now();
-    let topo = topology::Topology::build(surface, params);
-    let mate = match &params.quads {
-        Some(qp) => quads::recombine_topology(surface, &topo, qp),
-        None => Vec::new(),
-    };
-    let t1 = std::time::Instant::now();
-    let mut unfan = vec![false; topo.n_cols()];
-    let mut dirs = directions::compute(surface, &topo, params, &unfan);
-    let t2 = std::time::Instant::now();
-    let plan = heights::plan(surface, &topo, params);
-    let mut free = proximity::free_thickness(surface, &topo, &dirs, params, &plan);
-    let t3 = std::time::Instant::now();
-    let mut layers = assemble::assemble(surface, &topo, &dirs, &plan, &free, params, &mate);
-    // Fans over layers cut too thin make sliver fronts: regrow once with
-    // those columns unfanned (their fans' edge chains drop with them).
-    if !layers.thin_fan_columns.is_empty() {
-        let thin = std::mem::take(&mut layers.thin_fan_columns);
-        for &c in &thin {
-            unfan[c as usize] = true;
+    // Folds whose columns cannot fan (a free edge running into an open
+    // edge or a slide plane, or a fan dropped as too thin) are split, each
+    // whole chain at once: one direction at a fold column would see both
+    // sides of the plate. Columns to keep unfanned are named by a face
+    // corner (`3 f + k`), which survives a rebuild of the columns.
+    let mut split: Vec<(u32, u32)> = Vec::new();
+    let mut unfan_corners: Vec<u32> = Vec::new();
+    let mut thin: Vec<u32> = Vec::new();
+    let mut times = [0.0f64; 4];
+    let plane_tol = 1e-12
+        * crate::geom::Aabb::from_points(surface.points.iter())
+            .diagonal()
+            .max(1e-300);
+    let layers = loop {
+        let ta = std::time::Instant::now();
+        let topo = topology::Topology::build_split(surface, params, &split);
+        let mate = match &params.quads {
+            Some(qp) => quads::recombine_topology(surface, &topo, qp),
+            None => Vec::new(),
+        };
+        let mut unfan = vec![false; topo.n_cols()];
+        for &fk in &unfan_corners {
+            unfan[topo.faces[fk as usize / 3].col[fk as usize % 3] as usize] = true;
         }
-        dirs = directions::compute(surface, &topo, params, &unfan);
-        free = proximity::free_thickness(surface, &topo, &dirs, params, &plan);
-        layers = assemble::assemble(surface, &topo, &dirs, &plan, &free, params, &mate);
-        tracing::info!(
-            "layers: fans dropped at {} columns where the layers came out too thin for them",
-            thin.len()
-        );
+        let plan = heights::plan(surface, &topo, params);
+        let thick: Vec<f64> = (0..topo.n_cols()).map(|c| plan.total(c)).collect();
+        let tb = std::time::Instant::now();
+        let dirs = directions::compute(surface, &topo, params, &unfan, &thick);
+        let tc = std::time::Instant::now();
+        times[0] += (tb - ta).as_secs_f64();
+        times[1] += (tc - tb).as_secs_f64();
+        let chains = topo.fold_chains();
+        let mut bad: Vec<u32> = Vec::new();
+        for (&(f, k), &(_, chain)) in topo.folds.iter().zip(&chains) {
+            let of = &topo.faces[f as usize];
+            let ends = [of.col[k as usize], of.col[(k as usize + 1) % 3]];
+            // A fold ending on a domain plane would need its fan slid on
+            // the plane, which fans do not do.
+            let on_plane = |v: u32| {
+                let p = surface.points[v as usize];
+                params.domain.iter().any(|d| {
+                    let n = d.normal.normalize();
+                    n.dot(p - d.point).abs() <= plane_tol
+                })
+            };
+            if ends.iter().any(|&c| dirs.col_groups[c as usize] < 2)
+                || on_plane(of.v[k as usize])
+                || on_plane(of.v[(k as usize + 1) % 3])
+            {
+                bad.push(chain);
+            }
+        }
+        if !bad.is_empty() {
+            bad.sort_unstable();
+            bad.dedup();
+            let n0 = split.len();
+            split.extend(
+                chains
+                    .iter()
+                    .filter(|c| bad.binary_search(&c.1).is_ok())
+                    .map(|c| c.0),
+            );
+            split.sort_unstable();
+            split.dedup();
+            tracing::info!(
+                "layers: {} baffle free edges cannot fan (they run into an open edge or a plane, or their fan is too thin): their layer stacks end in side faces",
+                split.len() - n0
+            );
+            continue;
+        }
+        let free = proximity::free_thickness(surface, &topo, &dirs, params, &plan);
+        let td = std::time::Instant::now();
+        let mut layers = assemble::assemble(surface, &topo, &dirs, &plan, &free, params, &mate);
+        times[2] += (td - tc).as_secs_f64();
+        times[3] += td.elapsed().as_secs_f64();
+        // Fans over layers cut too thin make sliver fronts: regrow once with
+        // those columns unfanned (their fans' edge chains drop with them).
+        if thin.is_empty() && !layers.thin_fan_columns.is_empty() {
+            thin = std::mem::take(&mut layers.thin_fan_columns);
+            unfan_corners = thin
+                .iter()
+                .map(|&c| {
+                    let (f, k) = topo.faces_of(c as usize)[0];
+                    3 * f + k as u32
+                })
+                .collect();
+            tracing::info!(
+                "layers: fans dropped at {} columns where the layers came out too thin for them",
+                thin.len()
+            );
+            continue;
+        }
         layers.thin_fan_columns = thin;
-    }
-    let t4 = std::time::Instant::now();
+        break layers;
+    };
     tracing::info!(
         "layers: topology and quads {:.2} s, directions {:.2} s, heights and proximity {:.2} s, validity and cells {:.2} s; {} cells, {} wall quads under hexahedra ({} left as prisms)",
-        (t1 - t0).as_secs_f64(),
-        (t2 - t1).as_secs_f64(),
-        (t3 - t2).as_secs_f64(),
-        (t4 - t3).as_secs_f64(),
+        times[0],
+        times[1],
+        times[2],
+        times[3],
         layers.cells.n_cells(),
         layers.hex_columns,
         layers.quads_as_prisms
