@@ -38,7 +38,7 @@ point = [-1.5, 0.0, 0.5]
 
 /// Every layered face got all `count` layers (by the layer report: with
 /// wall quads the cell shapes no longer count the faces).
-fn assert_full_layers(s: &hexdom::pipeline::Summary, count: u32) {
+fn assert_full_layers(s: &hexdom::summary::Summary, count: u32) {
     let reps: Vec<_> = s.regions.iter().flat_map(|r| &r.layer_reports).collect();
     assert!(!reps.is_empty());
     for r in reps {

@@ -229,7 +229,7 @@ fn sphere_layers_over_quads_conserve_volume() {
 }
 
 /// Every layered patch got every face extruded.
-fn assert_full_layers(s: &hexdom::pipeline::Summary) {
+fn assert_full_layers(s: &hexdom::summary::Summary) {
     let reps: Vec<_> = s.regions.iter().flat_map(|r| &r.layer_reports).collect();
     assert!(!reps.is_empty());
     for r in reps {

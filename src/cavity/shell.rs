@@ -6,6 +6,7 @@
 //! Convention: the triangles' right-hand normals point *into* the cavity, so
 //! the enclosed volume is minus the divergence-theorem sum.
 
+use crate::geom::Incidence;
 use std::fmt;
 
 use glam::DVec3;
@@ -172,23 +173,14 @@ pub fn check_shells(points: &[DVec3], tris: &[[u32; 3]]) -> Result<Vec<Shell>, S
 fn vertex_fans(points: &[DVec3], tris: &[[u32; 3]], em: &EdgeMap) -> Vec<VertexProblem> {
     let nv = points.len();
     // Corners (triangle, k) grouped by vertex.
-    let mut start = vec![0u32; nv + 1];
-    for t in tris {
-        for &v in t {
-            start[v as usize + 1] += 1;
-        }
-    }
-    for i in 0..nv {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut corners = vec![(0u32, 0u8); 3 * tris.len()];
-    for (i, t) in tris.iter().enumerate() {
-        for (k, &v) in t.iter().enumerate() {
-            corners[fill[v as usize] as usize] = (i as u32, k as u8);
-            fill[v as usize] += 1;
-        }
-    }
+    let Incidence {
+        start,
+        items: corners,
+    } = Incidence::from_pairs(nv, || {
+        tris.iter()
+            .enumerate()
+            .flat_map(|(i, t)| (0..3).map(move |k| (t[k], (i as u32, k as u8))))
+    });
     let other = |t: u32, e: u32| {
         let u = &em.uses[em.start[e as usize] as usize..em.start[e as usize + 1] as usize];
         if u[0].triangle == t {

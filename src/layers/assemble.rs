@@ -16,6 +16,7 @@ use super::topology::{Topology, NONE};
 use super::{LayerParams, LayerReport, Layers};
 use crate::geom::intersect::triangles_intersect;
 use crate::geom::predicates::orient3d;
+use crate::geom::Incidence;
 use crate::geom::{Aabb, Bvh};
 use crate::mesh::cells::{CellSoup, NO_PATCH};
 use crate::surface::Surface;
@@ -327,29 +328,21 @@ pub fn assemble(
     let (mate, mate_side) = pair_elements(dirs, topo.faces.len(), mate);
     let stride = plan.layers.iter().copied().max().unwrap_or(0) as usize + 1;
     // Elements round each column.
-    let mut ce_start = vec![0u32; nc + 1];
     let cols_of = |e: &super::fans::Elem| {
         let mut c: Vec<u32> = e.rays().iter().map(|&r| dirs.ray_col[r as usize]).collect();
         c.sort_unstable();
         c.dedup();
         c
     };
-    for e in &dirs.elems {
-        for c in cols_of(e) {
-            ce_start[c as usize + 1] += 1;
-        }
-    }
-    for c in 0..nc {
-        ce_start[c + 1] += ce_start[c];
-    }
-    let mut fill = ce_start.clone();
-    let mut ce = vec![0u32; ce_start[nc] as usize];
-    for (i, e) in dirs.elems.iter().enumerate() {
-        for c in cols_of(e) {
-            ce[fill[c as usize] as usize] = i as u32;
-            fill[c as usize] += 1;
-        }
-    }
+    let Incidence {
+        start: ce_start,
+        items: ce,
+    } = Incidence::from_pairs(nc, || {
+        dirs.elems
+            .iter()
+            .enumerate()
+            .flat_map(|(i, e)| cols_of(e).into_iter().map(move |c| (c, i as u32)))
+    });
     let mut st = State {
         surface,
         topo,
@@ -546,23 +539,15 @@ fn unpinch(st: &mut State) {
     let elems = &st.dirs.elems;
     let nr = st.dirs.dir.len();
     // Elements on each ray: `re[re_start[r]..re_start[r + 1]]`.
-    let mut re_start = vec![0u32; nr + 1];
-    for el in elems {
-        for &r in el.rays() {
-            re_start[r as usize + 1] += 1;
-        }
-    }
-    for r in 0..nr {
-        re_start[r + 1] += re_start[r];
-    }
-    let mut fill = re_start.clone();
-    let mut re = vec![0u32; re_start[nr] as usize];
-    for (e, el) in elems.iter().enumerate() {
-        for &r in el.rays() {
-            re[fill[r as usize] as usize] = e as u32;
-            fill[r as usize] += 1;
-        }
-    }
+    let Incidence {
+        start: re_start,
+        items: re,
+    } = Incidence::from_pairs(nr, || {
+        elems
+            .iter()
+            .enumerate()
+            .flat_map(|(e, el)| el.rays().iter().map(move |&r| (r, e as u32)))
+    });
     let mut comp: Vec<u32> = Vec::new();
     let mut stack: Vec<u32> = Vec::new();
     loop {

@@ -14,6 +14,7 @@ use super::fans::{self, Elem};
 use super::topology::Topology;
 use super::LayerParams;
 use crate::geom::predicates::orient3d;
+use crate::geom::Incidence;
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -283,24 +284,13 @@ fn equalize_heights(
 ) {
     let nr = dir.len();
     // Faces on each ray.
-    let mut start = vec![0u32; nr + 1];
-    for fr in face_ray {
-        for &r in fr {
-            start[r as usize + 1] += 1;
-        }
-    }
-    for r in 0..nr {
-        start[r + 1] += start[r];
-    }
-    let mut fill = start.clone();
-    let mut on = vec![0u32; start[nr] as usize];
-    for (f, fr) in face_ray.iter().enumerate() {
-        for &r in fr {
-            on[fill[r as usize] as usize] = f as u32;
-            fill[r as usize] += 1;
-        }
-    }
-    let faces_on = |r: usize| &on[start[r] as usize..start[r + 1] as usize];
+    let on = Incidence::from_pairs(nr, || {
+        face_ray
+            .iter()
+            .enumerate()
+            .flat_map(|(f, fr)| fr.iter().map(move |&r| (r, f as u32)))
+    });
+    let faces_on = |r: usize| on.row(r);
     let v0: Vec<DVec3> = dir.iter().zip(scale.iter()).map(|(d, s)| *d * *s).collect();
     let mut v = v0.clone();
     for _ in 0..EQUALIZE_SWEEPS {

@@ -26,6 +26,7 @@
 
 use super::topology::{Topology, NONE};
 use crate::geom::predicates::orient3d;
+use crate::geom::UnionFind;
 use glam::DVec3;
 use rustc_hash::FxHashMap;
 
@@ -241,14 +242,7 @@ pub fn detect(
     }
 
     // Groups: the cycle cut at its live fanned edges.
-    let mut uf: Vec<u32> = (0..edges.len() as u32).collect();
-    fn find(uf: &mut [u32], mut x: u32) -> u32 {
-        while uf[x as usize] != x {
-            uf[x as usize] = uf[uf[x as usize] as usize];
-            x = uf[x as usize];
-        }
-        x
-    }
+    let mut uf = UnionFind::new(edges.len());
     for (c, cyc) in cycles.iter().enumerate() {
         let Some(cyc) = cyc else { continue };
         let crossed = |i: usize| {
@@ -283,8 +277,7 @@ pub fn detect(
             plan.corner[c] = true;
         } else {
             // Both edges share this column's one arc: same segment count.
-            let (ra, rb) = (find(&mut uf, a as u32), find(&mut uf, b as u32));
-            uf[ra.max(rb) as usize] = ra.min(rb);
+            uf.union(a, b);
         }
     }
     // Segments: enough for the widest edge sharing the arcs.
@@ -301,13 +294,13 @@ pub fn detect(
                 let ang = face_normal[e.0 as usize].angle_between(face_normal[e.2 as usize]);
                 (ang / FAN_STEP).ceil().max(1.0) as u32
             };
-            let r = find(&mut uf, i as u32) as usize;
+            let r = uf.find(i);
             segs[r] = segs[r].max(m);
         }
     }
     for (i, e) in edges.iter().enumerate() {
         if alive[i] {
-            let r = find(&mut uf, i as u32) as usize;
+            let r = uf.find(i);
             let m = segs[r];
             plan.edges.push(FanEdge {
                 f: e.0,

@@ -15,6 +15,7 @@
 //! (each side's stack then ends in its side faces).
 
 use super::{LayerParams, Side};
+use crate::geom::Incidence;
 use crate::geom::UnionFind;
 use crate::surface::edges::EdgeMap;
 use crate::surface::Surface;
@@ -205,24 +206,15 @@ impl Topology {
             }
         }
         let nc = col_vertex.len();
-        let mut col_start = vec![0u32; nc + 1];
-        for of in &faces {
-            for &c in &of.col {
-                col_start[c as usize + 1] += 1;
-            }
-        }
-        for c in 0..nc {
-            col_start[c + 1] += col_start[c];
-        }
-        let mut fill = col_start.clone();
-        let mut col_faces = vec![(0u32, 0u8); col_start[nc] as usize];
-        for (f, of) in faces.iter().enumerate() {
-            for k in 0..3 {
-                let c = of.col[k] as usize;
-                col_faces[fill[c] as usize] = (f as u32, k as u8);
-                fill[c] += 1;
-            }
-        }
+        let Incidence {
+            start: col_start,
+            items: col_faces,
+        } = Incidence::from_pairs(nc, || {
+            faces
+                .iter()
+                .enumerate()
+                .flat_map(|(f, of)| (0..3).map(move |k| (of.col[k], (f as u32, k as u8))))
+        });
         // Column neighbours: the other two corners of each face, deduplicated.
         let mut nbr_start = vec![0u32; nc + 1];
         let mut nbrs = Vec::with_capacity(col_faces.len() * 2);
