@@ -73,6 +73,7 @@ fn stuck_front_is_reported_and_written() {
         max_restarts: 0,
         star_max_faces: 0,
         relaxed_rounds: 0,
+        seal_rounds: 0,
         ..TetParams::default()
     };
     // Closing a cube's corners needs tets below the strict quality bound,
@@ -106,6 +107,7 @@ fn fill_out_of_work_ends_stuck_at_once() {
     let s = cube(true);
     let params = TetParams {
         work_per_face: 0,
+        seal_rounds: 0,
         ..TetParams::default()
     };
     let t0 = std::time::Instant::now();

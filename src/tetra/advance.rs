@@ -108,7 +108,7 @@ pub(crate) struct Mesher<'a> {
     /// without the metric distance checks, only the exact ones.
     pub relaxed: Option<f64>,
     /// Candidate checks allowed over the whole fill (`stats.candidate_checks`).
-    work_budget: usize,
+    pub(crate) work_budget: usize,
 }
 
 impl<'a> Mesher<'a> {
@@ -180,6 +180,9 @@ impl<'a> Mesher<'a> {
         }
         if self.front.n_alive > 0 {
             self.relaxed_rounds();
+        }
+        if self.front.n_alive > 0 && self.params.seal_rounds > 0 {
+            self.seal();
         }
         if self.front.n_alive == 0 {
             return Ok(());

@@ -18,9 +18,11 @@ pub mod dump;
 mod front;
 mod grid;
 pub mod improve;
+mod kernel;
 pub mod ortho;
 pub mod quality;
 mod rescue;
+mod seal;
 
 use glam::DVec3;
 use std::path::Path;
@@ -46,6 +48,9 @@ pub struct TetParams {
     /// Last-resort rounds after the restarts (`rescue::relaxed_rounds`,
     /// at most 3); 0 = none.
     pub relaxed_rounds: u32,
+    /// Rounds of the final last resort (`seal`: cones from a kernel point
+    /// or a pocket vertex, widening the hole each round); 0 = none.
+    pub seal_rounds: u32,
     /// Bound on the whole fill's work: at most this many candidate checks
     /// per boundary triangle (counted as 2000 more triangles than it has),
     /// after which the fill ends with `Stuck` instead of running on.
@@ -63,6 +68,7 @@ impl Default for TetParams {
             ortho_repair: true,
             verify: true,
             relaxed_rounds: 3,
+            seal_rounds: 6,
             work_per_face: 2000,
         }
     }
@@ -91,6 +97,9 @@ pub struct TetStats {
     /// restarts are deleted and the hole re-advanced with only the exact
     /// validity checks and a lowered quality floor.
     pub relaxed_rounds: usize,
+    /// Pockets still open after the relaxed rounds that the last resort
+    /// (`seal`) closed as one cone from a kernel point or a pocket vertex.
+    pub sealed_pockets: usize,
     /// Candidate tets examined (the fill's unit of work).
     pub candidate_checks: usize,
     /// 2-3 flips done by the quality pass.
@@ -117,7 +126,7 @@ pub struct TetStats {
 
 impl TetStats {
     /// Fallbacks used of every kind, as `(name, count)`.
-    pub fn fallbacks(&self) -> [(&'static str, usize); 6] {
+    pub fn fallbacks(&self) -> [(&'static str, usize); 7] {
         [
             ("escalated_faces", self.escalated_faces),
             ("restarts", self.restarts),
@@ -125,6 +134,7 @@ impl TetStats {
             ("star_fills", self.star_fills),
             ("pocket_fills", self.pocket_fills),
             ("relaxed_rounds", self.relaxed_rounds),
+            ("sealed_pockets", self.sealed_pockets),
         ]
     }
 }
@@ -143,6 +153,7 @@ impl std::ops::AddAssign<&TetStats> for TetStats {
         self.star_fills += b.star_fills;
         self.pocket_fills += b.pocket_fills;
         self.relaxed_rounds += b.relaxed_rounds;
+        self.sealed_pockets += b.sealed_pockets;
         self.candidate_checks += b.candidate_checks;
         self.flips23 += b.flips23;
         self.flips32 += b.flips32;

@@ -61,7 +61,7 @@ impl Mesher<'_> {
     }
 
     /// Connected groups (through shared edges) of the open front faces.
-    fn open_components(&self) -> Vec<Vec<u32>> {
+    pub(crate) fn open_components(&self) -> Vec<Vec<u32>> {
         let ids = self.front.alive_ids();
         let mut comp_of: rustc_hash::FxHashMap<u32, usize> = Default::default();
         let mut comps = Vec::new();
