@@ -12,49 +12,7 @@ mod util;
 use glam::DVec3;
 use hexdom::tetra::{fill, TetInput, TetParams};
 use std::time::Instant;
-use util::{Rng, Shell};
-
-/// Size at the nearest dumped point, from a uniform hash grid.
-fn nearest_size(points: &[DVec3], sizes: &[f64]) -> impl Fn(DVec3) -> f64 + Sync {
-    let cell = sizes
-        .iter()
-        .copied()
-        .fold(f64::INFINITY, f64::min)
-        .max(1e-12)
-        * 2.0;
-    let key = move |p: DVec3| {
-        let q = (p / cell).floor();
-        (q.x as i64, q.y as i64, q.z as i64)
-    };
-    let mut grid: std::collections::HashMap<(i64, i64, i64), Vec<usize>> = Default::default();
-    for (i, p) in points.iter().enumerate() {
-        grid.entry(key(*p)).or_default().push(i);
-    }
-    let points = points.to_vec();
-    let sizes = sizes.to_vec();
-    move |p: DVec3| {
-        let (x, y, z) = key(p);
-        for r in 1..64i64 {
-            let mut best = (f64::INFINITY, 0usize);
-            for i in x - r..=x + r {
-                for j in y - r..=y + r {
-                    for k in z - r..=z + r {
-                        for &n in grid.get(&(i, j, k)).into_iter().flatten() {
-                            let d = (points[n] - p).length_squared();
-                            if d < best.0 {
-                                best = (d, n);
-                            }
-                        }
-                    }
-                }
-            }
-            if best.0.is_finite() {
-                return sizes[best.1];
-            }
-        }
-        sizes[0]
-    }
-}
+use util::{nearest_size, Rng, Shell};
 
 fn main() {
     if let Some(path) = std::env::var_os("TETRA_BENCH_CAVITY") {

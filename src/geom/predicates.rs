@@ -78,6 +78,60 @@ pub fn orient2d_dropped(a: DVec3, b: DVec3, c: DVec3, drop: usize) -> f64 {
     orient2d(p(a), p(b), p(c))
 }
 
+/// Relative error bound of the floating-point orientation determinant
+/// `n · (x - a)` with `n = (b - a) × (c - a)`, times its permanent: the
+/// bound of Shewchuk's first orient3d filter, (7 + 56ε)ε with ε = 2⁻⁵³
+/// (the same three rounded differences, two-by-two minors and sum), taken
+/// twice over for margin.
+const ORIENT_ERR: f64 = 2.0 * (7.0 + 56.0 * f64::EPSILON / 2.0) * (f64::EPSILON / 2.0);
+
+/// The plane of triangle `abc`, set up for many side tests: its normal and
+/// the absolute minors that bound the rounding error of each test.
+#[derive(Clone, Copy, Debug)]
+pub struct Plane {
+    a: DVec3,
+    b: DVec3,
+    c: DVec3,
+    n: DVec3,
+    nabs: DVec3,
+}
+
+impl Plane {
+    /// Plane through `a`, `b`, `c` (normal `(b - a) × (c - a)`).
+    #[inline]
+    pub fn new(a: DVec3, b: DVec3, c: DVec3) -> Self {
+        let (u, v) = (b - a, c - a);
+        let n = DVec3::new(
+            u.y * v.z - u.z * v.y,
+            u.z * v.x - u.x * v.z,
+            u.x * v.y - u.y * v.x,
+        );
+        let nabs = DVec3::new(
+            (u.y * v.z).abs() + (u.z * v.y).abs(),
+            (u.z * v.x).abs() + (u.x * v.z).abs(),
+            (u.x * v.y).abs() + (u.y * v.x).abs(),
+        );
+        Plane { a, b, c, n, nabs }
+    }
+
+    /// Exact sign of `orient3d(a, b, c, x)`: the filter decides when the
+    /// determinant clears its error bound, else the exact predicate does.
+    #[inline]
+    pub fn side(&self, x: DVec3) -> i32 {
+        let w = x - self.a;
+        let det = self.n.x * w.x + self.n.y * w.y + self.n.z * w.z;
+        let perm = self.nabs.x * w.x.abs() + self.nabs.y * w.y.abs() + self.nabs.z * w.z.abs();
+        let bound = ORIENT_ERR * perm;
+        if det > bound {
+            1
+        } else if det < -bound {
+            -1
+        } else {
+            sign(orient3d(self.a, self.b, self.c, x))
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -118,5 +172,37 @@ mod tests {
     #[test]
     fn orient2d_ccw_positive() {
         assert!(orient2d(DVec2::ZERO, DVec2::X, DVec2::Y) > 0.0);
+    }
+
+    #[test]
+    fn filtered_side_matches_exact_orient3d() {
+        // Random points, points on the plane, and points a rounding hair
+        // off it (where only the exact fallback can tell).
+        let mut z = 0x2545_f491_4f6c_dd1du64;
+        let mut r = || {
+            z ^= z << 13;
+            z ^= z >> 7;
+            z ^= z << 17;
+            (z >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..2000 {
+            let a = DVec3::new(r(), r(), r());
+            let b = DVec3::new(r(), r(), r());
+            let c = DVec3::new(r(), r(), r());
+            let pl = Plane::new(a, b, c);
+            let (s, t) = (r(), r());
+            let on = a + (b - a) * s + (c - a) * t;
+            let n = (b - a).cross(c - a);
+            for x in [
+                DVec3::new(r(), r(), r()),
+                on,
+                on + n * 1e-17,
+                on - n * 1e-17,
+                a,
+                (a + b) * 0.5,
+            ] {
+                assert_eq!(pl.side(x), sign(orient3d(a, b, c, x)));
+            }
+        }
     }
 }

@@ -72,6 +72,27 @@ struct NearEdge {
     hi: DVec3,
 }
 
+/// What closing one face needs to know, from [`Mesher::face_setup`].
+#[derive(Clone, Copy)]
+struct FaceSetup {
+    class: usize,
+    v: [u32; 3],
+    p: [DVec3; 3],
+    /// Centroid and unit normal.
+    g: DVec3,
+    nh: DVec3,
+    /// Local length and ideal height.
+    l: f64,
+    h: f64,
+    ideal: DVec3,
+    radius: f64,
+    /// Box of the front faces a candidate could meet.
+    qlo: DVec3,
+    qhi: DVec3,
+    qmin: f64,
+    qclose: f64,
+}
+
 #[derive(Clone, Copy)]
 struct Cand {
     score: f64,
@@ -383,6 +404,32 @@ impl<'a> Mesher<'a> {
 
     /// Try to close face `f` at its current class.
     fn try_face(&mut self, f: u32) -> bool {
+        let Some(fc) = self.face_setup(f) else {
+            return false;
+        };
+        let mut near = std::mem::take(&mut self.near);
+        near.clear();
+        self.front.grid.query_faces(fc.qlo, fc.qhi, &mut near);
+        self.near = near;
+        self.gather_cands(&fc);
+        match self.first_free(f, &fc) {
+            Some(c) => {
+                let apex = if c.id == u32::MAX {
+                    self.add_point(c.pos)
+                } else {
+                    c.id
+                };
+                self.accept(f, apex);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// The geometry and thresholds of closing face `f` at its class: the
+    /// ideal point, the search ball and box, the quality floors. `None`
+    /// for a face of zero area.
+    fn face_setup(&self, f: u32) -> Option<FaceSetup> {
         let face = self.front.faces[f as usize];
         let relaxed = self.relaxed;
         let class = if relaxed.is_some() {
@@ -395,7 +442,7 @@ impl<'a> Mesher<'a> {
         let n = (pb - pa).cross(pc - pa);
         let nl = n.length();
         if nl == 0.0 {
-            return false;
+            return None;
         }
         let nh = n / nl;
         let g = (pa + pb + pc) / 3.0;
@@ -425,11 +472,6 @@ impl<'a> Mesher<'a> {
         let r_mean = (rv[0] + rv[1] + rv[2]) / 3.0;
         let vary = [1.0, 0.85, 1.15, 0.7, 1.0, 0.9, 1.2, 0.8][self.round as usize % 8];
         let h = vary * (l * l - r_mean * r_mean).max(0.1 * e * e).sqrt();
-        let new_factor = if self.round % 2 == 1 {
-            0.6
-        } else {
-            NEW_POINT_FACTOR
-        };
         // Existing points are sought in a ball around the ideal point; the
         // query box covers that ball, the face and the new-point candidates,
         // plus the metric margins, so it holds every face a candidate tet
@@ -442,23 +484,6 @@ impl<'a> Mesher<'a> {
             .max(face.hi)
             .max(g + nh * (1.3 * h))
             + DVec3::splat(margin);
-        let mut near = std::mem::take(&mut self.near);
-        near.clear();
-        self.front.grid.query_faces(qlo, qhi, &mut near);
-        let mut near_pts = std::mem::take(&mut self.near_pts);
-        near_pts.clear();
-
-        // Candidates.
-        let mut cands = std::mem::take(&mut self.cands);
-        cands.clear();
-        self.stamp = self.stamp.wrapping_add(1);
-        if self.stamp == 0 {
-            self.seen.iter_mut().for_each(|s| *s = 0);
-            self.stamp = 1;
-        }
-        for &i in &v {
-            self.seen[i as usize] = self.stamp;
-        }
         // Thresholds relative to what the face allows, for boundary faces
         // only: a needle boundary face (beside a fan of a thin layer) has
         // no tet above a few hundredths, and absolute floors would leave it
@@ -477,6 +502,48 @@ impl<'a> Mesher<'a> {
             Some(q) => (q, 0.0),
             None => ((QMIN[class] * rel).max(MIN_QUALITY), QCLOSE * rel),
         };
+        Some(FaceSetup {
+            class,
+            v,
+            p: [pa, pb, pc],
+            g,
+            nh,
+            l,
+            h,
+            ideal,
+            radius,
+            qlo,
+            qhi,
+            qmin,
+            qclose,
+        })
+    }
+
+    /// Candidate apexes of the face into `self.cands`, best first: front
+    /// points of `self.near` in the ball round the ideal point (into
+    /// `self.near_pts` too), then new points above the face.
+    fn gather_cands(&mut self, fc: &FaceSetup) {
+        let FaceSetup { class, v, p, .. } = *fc;
+        let [pa, pb, pc] = p;
+        let relaxed = self.relaxed.is_some();
+        let new_factor = if self.round % 2 == 1 {
+            0.6
+        } else {
+            NEW_POINT_FACTOR
+        };
+        let near = std::mem::take(&mut self.near);
+        let mut near_pts = std::mem::take(&mut self.near_pts);
+        near_pts.clear();
+        let mut cands = std::mem::take(&mut self.cands);
+        cands.clear();
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.seen.iter_mut().for_each(|s| *s = 0);
+            self.stamp = 1;
+        }
+        for &i in &v {
+            self.seen[i as usize] = self.stamp;
+        }
         for nf in &near {
             for &p in &nf.v {
                 if self.seen[p as usize] == self.stamp {
@@ -485,16 +552,16 @@ impl<'a> Mesher<'a> {
                 self.seen[p as usize] = self.stamp;
                 let x = self.pts[p as usize];
                 near_pts.push((p, x));
-                if (x - ideal).length_squared() > radius * radius {
+                if (x - fc.ideal).length_squared() > fc.radius * fc.radius {
                     continue;
                 }
                 let q = mean_ratio(pa, pb, pc, x);
-                if q > qmin {
+                if q > fc.qmin {
                     let closes = [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])]
                         .iter()
                         .filter(|&&(u, w)| self.front.find(u, w, p).is_some())
                         .count();
-                    if class >= CLOSE_FROM && q < qclose && closes == 0 {
+                    if class >= CLOSE_FROM && q < fc.qclose && closes == 0 {
                         continue;
                     }
                     cands.push(Cand {
@@ -505,15 +572,15 @@ impl<'a> Mesher<'a> {
                 }
             }
         }
-        let shrink = if relaxed.is_some() {
+        let shrink = if relaxed {
             RELAXED_SHRINK
         } else {
             SHRINK[class]
         };
         for &sh in shrink {
-            let x = g + nh * (h * sh);
+            let x = fc.g + fc.nh * (fc.h * sh);
             let q = mean_ratio(pa, pb, pc, x);
-            if q > qmin.max(if class >= CLOSE_FROM { qclose } else { 0.0 }) {
+            if q > fc.qmin.max(if class >= CLOSE_FROM { fc.qclose } else { 0.0 }) {
                 cands.push(Cand {
                     score: q * new_factor,
                     id: u32::MAX,
@@ -522,19 +589,29 @@ impl<'a> Mesher<'a> {
             }
         }
         cands.sort_by(|a, b| b.score.total_cmp(&a.score));
+        self.near = near;
+        self.near_pts = near_pts;
+        self.cands = cands;
+    }
 
+    /// The first candidate of `self.cands` that passes the metric distance
+    /// checks (not in the relaxed rounds, for existing points) and the
+    /// exact front-crossing checks.
+    fn first_free(&mut self, f: u32, fc: &FaceSetup) -> Option<Cand> {
+        let FaceSetup { class, v, p, l, .. } = *fc;
+        let [pa, pb, pc] = p;
+        let relaxed = self.relaxed.is_some();
         // Relaxed: only the exact checks decide for existing points; a new
         // point keeps the top class's distances, so the front cannot keep
         // refining into ever smaller tets.
-        let metric = if relaxed.is_some() { 0.0 } else { 1.0 };
+        let metric = if relaxed { 0.0 } else { 1.0 };
         let dface = DFACE[class] * l;
         let dpt = DPT[class] * l;
         let new_id = self.pts.len() as u32;
         let mut chosen = None;
         let dedge = metric * DEDGE[class] * l;
         let reach = DVec3::splat(dface.max(dpt).max(dedge));
-        self.near = near;
-        self.near_pts = near_pts;
+        let cands = std::mem::take(&mut self.cands);
         if cands
             .iter()
             .take(MAX_TRIES[class])
@@ -544,7 +621,7 @@ impl<'a> Mesher<'a> {
         }
         let near = std::mem::take(&mut self.near);
         let mut local = std::mem::take(&mut self.local);
-        let tries = if relaxed.is_some() {
+        let tries = if relaxed {
             RELAXED_TRIES
         } else {
             MAX_TRIES[class]
@@ -562,24 +639,9 @@ impl<'a> Mesher<'a> {
                 near.iter()
                     .filter(|fg| fg.lo.cmple(thi).all() && fg.hi.cmpge(tlo).all()),
             );
-            if cand.id == u32::MAX && dface > 0.0 {
-                let too_close = local.iter().any(|fr| {
-                    if fr.id == f
-                        || (fr.lo - p).max(p - fr.hi).max(DVec3::ZERO).length_squared()
-                            >= dface * dface
-                    {
-                        return false;
-                    }
-                    let [x, y, z] = fr.v.map(|i| self.pts[i as usize]);
-                    let n = (y - x).cross(z - x);
-                    let pd = n.dot(p - x);
-                    // Plane distance first: it bounds the face distance.
-                    pd * pd < dface * dface * n.length_squared()
-                        && (closest_point(p, x, y, z) - p).length_squared() < dface * dface
-                });
-                if too_close {
-                    continue;
-                }
+            if cand.id == u32::MAX && dface > 0.0 && self.new_point_too_close(f, p, dface, &local)
+            {
+                continue;
             }
             let tv = [v[0], v[1], v[2], apex];
             let tp = [pa, pb, pc, p];
@@ -606,18 +668,25 @@ impl<'a> Mesher<'a> {
         self.local = local;
         self.near = near;
         self.cands = cands;
-        match chosen {
-            Some(c) => {
-                let apex = if c.id == u32::MAX {
-                    self.add_point(c.pos)
-                } else {
-                    c.id
-                };
-                self.accept(f, apex);
-                true
+        chosen
+    }
+
+    /// A new point at `p` lies within `dface` of a front face of `local`
+    /// other than `f`.
+    fn new_point_too_close(&self, f: u32, p: DVec3, dface: f64, local: &[GridFace]) -> bool {
+        local.iter().any(|fr| {
+            if fr.id == f
+                || (fr.lo - p).max(p - fr.hi).max(DVec3::ZERO).length_squared() >= dface * dface
+            {
+                return false;
             }
-            None => false,
-        }
+            let [x, y, z] = fr.v.map(|i| self.pts[i as usize]);
+            let n = (y - x).cross(z - x);
+            let pd = n.dot(p - x);
+            // Plane distance first: it bounds the face distance.
+            pd * pd < dface * dface * n.length_squared()
+                && (closest_point(p, x, y, z) - p).length_squared() < dface * dface
+        })
     }
 
     /// Every side face of tet `tv` that stays on the front leaves an

@@ -5,69 +5,23 @@
 //! combinatorially (a shared vertex reduces the question to cones at that
 //! vertex, a shared edge to the dihedral wedge at that edge). No epsilon
 //! decides any of these signs: plane sides go through a floating-point
-//! filter with a proven error bound ([`Plane::side`]) and fall back to the
+//! filter with a proven error bound (`geom::predicates::Plane::side`) and fall back to the
 //! exact `orient3d` whenever the filter cannot certify the sign.
 
 use crate::geom::intersect::{segment_triangle, SegTri};
-use crate::geom::predicates::{orient2d_dropped, orient3d, sign};
+use crate::geom::predicates::{orient2d_dropped, orient3d, sign, Plane};
 use glam::DVec3;
 
 /// Faces of a positive tet by local index, each oriented with its normal
 /// pointing into the tet (towards the opposite vertex `TET_OPP[i]`).
 pub(crate) const TET_FACES: [[usize; 3]; 4] = [[0, 1, 2], [0, 3, 1], [1, 3, 2], [0, 2, 3]];
 
-/// Relative error bound of the floating-point orientation determinant
-/// `n · (x - a)` with `n = (b - a) × (c - a)`, times its permanent: the
-/// bound of Shewchuk's first orient3d filter, (7 + 56ε)ε with ε = 2⁻⁵³
-/// (the same three rounded differences, two-by-two minors and sum), taken
-/// twice over for margin.
-const ORIENT_ERR: f64 = 2.0 * (7.0 + 56.0 * f64::EPSILON / 2.0) * (f64::EPSILON / 2.0);
-
-/// The plane of triangle `abc`, set up for many side tests: its normal and
-/// the absolute minors that bound the rounding error of each test.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Plane {
-    a: DVec3,
-    b: DVec3,
-    c: DVec3,
-    n: DVec3,
-    nabs: DVec3,
-}
-
-impl Plane {
-    /// Plane through `a`, `b`, `c` (normal `(b - a) × (c - a)`).
-    #[inline]
-    pub(crate) fn new(a: DVec3, b: DVec3, c: DVec3) -> Self {
-        let (u, v) = (b - a, c - a);
-        let n = DVec3::new(
-            u.y * v.z - u.z * v.y,
-            u.z * v.x - u.x * v.z,
-            u.x * v.y - u.y * v.x,
-        );
-        let nabs = DVec3::new(
-            (u.y * v.z).abs() + (u.z * v.y).abs(),
-            (u.z * v.x).abs() + (u.x * v.z).abs(),
-            (u.x * v.y).abs() + (u.y * v.x).abs(),
-        );
-        Plane { a, b, c, n, nabs }
-    }
-
-    /// Exact sign of `orient3d(a, b, c, x)`: the filter decides when the
-    /// determinant clears its error bound, else the exact predicate does.
-    #[inline]
-    pub(crate) fn side(&self, x: DVec3) -> i32 {
-        let w = x - self.a;
-        let det = self.n.x * w.x + self.n.y * w.y + self.n.z * w.z;
-        let perm = self.nabs.x * w.x.abs() + self.nabs.y * w.y.abs() + self.nabs.z * w.z.abs();
-        let bound = ORIENT_ERR * perm;
-        if det > bound {
-            1
-        } else if det < -bound {
-            -1
-        } else {
-            sign(orient3d(self.a, self.b, self.c, x))
-        }
-    }
+/// A triangle's corner ids in ascending order: the key of an unoriented
+/// face, the same for both tets that share it.
+#[inline]
+pub(crate) fn sorted3(mut v: [u32; 3]) -> [u32; 3] {
+    v.sort_unstable();
+    v
 }
 
 /// A candidate tetrahedron (positively oriented) with the planes of its
@@ -265,38 +219,6 @@ mod tests {
 
     fn tet() -> ([u32; 4], [DVec3; 4]) {
         ([0, 1, 2, 3], [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z])
-    }
-
-    #[test]
-    fn filtered_side_matches_exact_orient3d() {
-        // Random points, points on the plane, and points a rounding hair
-        // off it (where only the exact fallback can tell).
-        let mut z = 0x2545_f491_4f6c_dd1du64;
-        let mut r = || {
-            z ^= z << 13;
-            z ^= z >> 7;
-            z ^= z << 17;
-            (z >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        for _ in 0..2000 {
-            let a = DVec3::new(r(), r(), r());
-            let b = DVec3::new(r(), r(), r());
-            let c = DVec3::new(r(), r(), r());
-            let pl = Plane::new(a, b, c);
-            let (s, t) = (r(), r());
-            let on = a + (b - a) * s + (c - a) * t;
-            let n = (b - a).cross(c - a);
-            for x in [
-                DVec3::new(r(), r(), r()),
-                on,
-                on + n * 1e-17,
-                on - n * 1e-17,
-                a,
-                (a + b) * 0.5,
-            ] {
-                assert_eq!(pl.side(x), sign(orient3d(a, b, c, x)));
-            }
-        }
     }
 
     #[test]

@@ -6,7 +6,7 @@
 //! invert. Flips remove only faces shared by two tets and edges with a
 //! closed ring of tets, so the boundary triangles are never touched.
 
-use super::check::TET_FACES;
+use super::check::{sorted3, TET_FACES};
 use super::ortho::{boundary_cos, OuterCells};
 use super::quality::{mean_ratio, non_orthogonality_deg, tet_quality};
 use super::{TetParams, TetStats};
@@ -45,11 +45,6 @@ pub fn min_quality(pts: &[DVec3], tets: &[[u32; 4]]) -> f64 {
     tets.iter()
         .map(|&t| tet_quality(pts, t))
         .fold(1.0, f64::min)
-}
-
-fn sorted3(mut v: [u32; 3]) -> [u32; 3] {
-    v.sort_unstable();
-    v
 }
 
 /// Largest non-orthogonality (degrees) across faces shared by two tets and
@@ -98,6 +93,29 @@ fn flip_pass(pts: &[DVec3], tets: &mut Vec<[u32; 4]>, stats: &mut TetStats) {
     let mut dirty = vec![false; n];
     let mut added: Vec<[u32; 4]> = Vec::new();
 
+    flips32(pts, tets, &q, &mut dirty, &mut added, stats);
+    flips23(pts, tets, &q, &mut dirty, &mut added, stats);
+    let mut out: Vec<[u32; 4]> = tets
+        .iter()
+        .zip(&dirty)
+        .filter(|(_, &d)| !d)
+        .map(|(t, _)| *t)
+        .collect();
+    out.extend(added);
+    *tets = out;
+}
+
+/// The 3-2 flips of a pass (see [`flip_pass`]): marks the tets they
+/// replace in `dirty`, the new tets go to `added`.
+fn flips32(
+    pts: &[DVec3],
+    tets: &[[u32; 4]],
+    q: &[f64],
+    dirty: &mut [bool],
+    added: &mut Vec<[u32; 4]>,
+    stats: &mut TetStats,
+) {
+    let n = tets.len();
     // 3-2: an edge with a closed ring of exactly three tets.
     let mut edges: Vec<(u64, u32)> = Vec::with_capacity(6 * n);
     for (i, t) in tets.iter().enumerate() {
@@ -174,6 +192,17 @@ fn flip_pass(pts: &[DVec3], tets: &mut Vec<[u32; 4]>, stats: &mut TetStats) {
         }
     }
 
+}
+
+/// The 2-3 flips of a pass, over tets no 3-2 flip touched.
+fn flips23(
+    pts: &[DVec3],
+    tets: &[[u32; 4]],
+    q: &[f64],
+    dirty: &mut [bool],
+    added: &mut Vec<[u32; 4]>,
+    stats: &mut TetStats,
+) {
     // 2-3: a face shared by two tets whose apexes see through it. Only
     // faces of poor tets qualify: gather those, then their other tet.
     let mut poor_faces: Vec<[u32; 3]> = Vec::new();
@@ -239,14 +268,6 @@ fn flip_pass(pts: &[DVec3], tets: &mut Vec<[u32; 4]>, stats: &mut TetStats) {
             }
         }
     }
-    let mut out: Vec<[u32; 4]> = tets
-        .iter()
-        .zip(&dirty)
-        .filter(|(_, &d)| !d)
-        .map(|(t, _)| *t)
-        .collect();
-    out.extend(added);
-    *tets = out;
 }
 
 /// One sweep of smoothing: each interior point tries the centroid of its

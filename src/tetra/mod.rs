@@ -458,10 +458,6 @@ pub fn verify(points: &[DVec3], boundary: &[[u32; 3]], fill: &TetFill) -> Result
         }
     };
     let err = |what: String| Err(TetraError::Verify { what });
-    let sorted = |mut v: [u32; 3]| {
-        v.sort_unstable();
-        v
-    };
     // face -> (count, oriented copy of the last use, from the tet's outside)
     let mut faces: FxHashMap<[u32; 3], u32> = FxHashMap::default();
     for (ti, t) in fill.tets.iter().enumerate() {
@@ -473,11 +469,11 @@ pub fn verify(points: &[DVec3], boundary: &[[u32; 3]], fill: &TetFill) -> Result
             ));
         }
         for fc in check::TET_FACES {
-            *faces.entry(sorted(fc.map(|i| t[i]))).or_default() += 1;
+            *faces.entry(check::sorted3(fc.map(|i| t[i]))).or_default() += 1;
         }
     }
     for (bi, b) in boundary.iter().enumerate() {
-        match faces.remove(&sorted(*b)) {
+        match faces.remove(&check::sorted3(*b)) {
             Some(1) => {}
             n => {
                 return err(format!(

@@ -21,7 +21,7 @@
 //! the exact `orient3d`, and none is allowed to fall below a mean-ratio
 //! floor (or the worst of the tets it replaces, if that is lower).
 
-use super::check::TET_FACES;
+use super::check::{sorted3 as key3, TET_FACES};
 use super::quality::{mean_ratio, non_orthogonality_cos};
 use crate::geom::intersect::{segment_triangle, SegTri};
 use crate::geom::predicates::orient3d;
@@ -78,11 +78,6 @@ fn polygon_triangulations(n: usize) -> Vec<Vec<[usize; 3]>> {
 /// solver feels; more faces a little over the target are the lesser harm).
 fn better(a: (f64, f64), b: (f64, f64)) -> bool {
     (a.1 < b.1 - GAIN && a.0 <= b.0.max(TARGET_DEG)) || (b.0 > HIGH_DEG && a.0 < b.0 - WORST_GAIN)
-}
-
-fn key3(mut v: [u32; 3]) -> [u32; 3] {
-    v.sort_unstable();
-    v
 }
 
 /// Boundary faces with a known cell beyond them, by sorted corner ids:

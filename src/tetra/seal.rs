@@ -149,3 +149,143 @@ impl Mesher<'_> {
         false
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{enclosed_volume, verify, TetFill, TetParams};
+    use super::*;
+
+    /// Run the last resort alone on a cavity (the front is its boundary,
+    /// nothing advanced) and check the fill: exact positivity, every
+    /// boundary triangle one tet face, every other face two, the volume.
+    fn seal_alone(points: &[DVec3], boundary: &[[u32; 3]]) -> TetFill {
+        let params = TetParams::default();
+        let size = |_: DVec3| 1.0;
+        let mut m = Mesher::new(points, boundary, &size, &params);
+        assert!(m.seal_pockets(), "the pocket stays open");
+        let (pts, tets, stats) = m.finish();
+        let fill = TetFill {
+            new_points: pts[points.len()..].to_vec(),
+            tets,
+            stats,
+        };
+        verify(points, boundary, &fill).unwrap();
+        let p = |i: u32| pts[i as usize];
+        let vol: f64 = fill
+            .tets
+            .iter()
+            .map(|t| orient3d(p(t[0]), p(t[1]), p(t[2]), p(t[3])) / 6.0)
+            .sum();
+        let want = enclosed_volume(points, boundary);
+        assert!(((vol - want) / want).abs() < 1e-9, "{vol} vs {want}");
+        assert_eq!(fill.stats.sealed_pockets, 1);
+        fill
+    }
+
+    #[test]
+    fn schoenhardt_prism_is_sealed_with_one_interior_point() {
+        let phi = 30f64.to_radians();
+        let ang = |i: usize| std::f64::consts::TAU * i as f64 / 3.0;
+        let mut pts: Vec<DVec3> = (0..3)
+            .map(|i| DVec3::new(ang(i).cos(), ang(i).sin(), 0.0))
+            .collect();
+        pts.extend((0..3).map(|i| DVec3::new((ang(i) + phi).cos(), (ang(i) + phi).sin(), 1.0)));
+        // Normals into the prism; each side quad split on the diagonal
+        // p_i - q_{i+1}, which the twist makes reflex.
+        let mut tris = vec![[0, 1, 2], [3, 5, 4]];
+        for i in 0..3u32 {
+            let j = (i + 1) % 3;
+            tris.push([i, 3 + j, j]);
+            tris.push([i, 3 + i, 3 + j]);
+        }
+        for i in 0..3u32 {
+            let j = (i + 1) % 3;
+            let t = [i, 3 + j, j].map(|k| pts[k as usize]);
+            assert!(orient3d(t[0], t[1], t[2], pts[3 + i as usize]) < 0.0);
+        }
+        // No tet of its own six points lies inside it: each of the 15
+        // meets a boundary face in more than the points they share.
+        use super::super::check::{face_conflicts_tet, Tet};
+        for s in 0u32..64 {
+            if s.count_ones() != 4 {
+                continue;
+            }
+            let mut v: Vec<u32> = (0..6).filter(|&k| s & (1 << k) != 0).collect();
+            let o = |v: &[u32]| {
+                let q = [v[0], v[1], v[2], v[3]].map(|k| pts[k as usize]);
+                orient3d(q[0], q[1], q[2], q[3])
+            };
+            if o(&v) < 0.0 {
+                v.swap(0, 1);
+            }
+            let tv = [v[0], v[1], v[2], v[3]];
+            let tet = Tet::new(tv, tv.map(|k| pts[k as usize]));
+            assert!(
+                tris.iter()
+                    .any(|t| face_conflicts_tet(*t, t.map(|k| pts[k as usize]), &tet)),
+                "tet {tv:?} fits inside"
+            );
+        }
+        let fill = seal_alone(&pts, &tris);
+        assert_eq!(fill.new_points.len(), 1);
+        assert_eq!(fill.tets.len(), 8);
+    }
+
+    #[test]
+    fn random_non_convex_pocket_is_sealed() {
+        // An octahedron refined three times, each vertex pushed to a
+        // random radius: star-shaped from its centre, far from convex.
+        let mut pts = vec![
+            DVec3::X,
+            -DVec3::X,
+            DVec3::Y,
+            -DVec3::Y,
+            DVec3::Z,
+            -DVec3::Z,
+        ];
+        let mut tris: Vec<[u32; 3]> = vec![
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ];
+        for _ in 0..3 {
+            let mut mid: rustc_hash::FxHashMap<(u32, u32), u32> = Default::default();
+            let mut m = |a: u32, b: u32, pts: &mut Vec<DVec3>| {
+                *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                    pts.push((pts[a as usize] + pts[b as usize]).normalize());
+                    (pts.len() - 1) as u32
+                })
+            };
+            let mut next = Vec::new();
+            for [a, b, c] in tris {
+                let (ab, bc, ca) = (m(a, b, &mut pts), m(b, c, &mut pts), m(c, a, &mut pts));
+                next.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+            }
+            tris = next;
+        }
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        for p in pts.iter_mut() {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            *p *= 0.4 + 0.8 * (seed >> 11) as f64 / (1u64 << 53) as f64;
+        }
+        // Outward as built: reverse so the normals point into the pocket.
+        let tris: Vec<[u32; 3]> = tris.into_iter().map(|[a, b, c]| [a, c, b]).collect();
+        let reflex = tris
+            .iter()
+            .filter(|t| {
+                let [a, b, c] = t.map(|i| pts[i as usize]);
+                pts.iter().any(|&x| orient3d(a, b, c, x) < 0.0)
+            })
+            .count();
+        assert!(reflex > 100, "not far from convex: {reflex}");
+        let fill = seal_alone(&pts, &tris);
+        assert_eq!(fill.tets.len(), tris.len());
+    }
+}

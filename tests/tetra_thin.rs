@@ -1,0 +1,44 @@
+//! The stored cavities of the CAD parts meshed with a first layer of 1e-3
+//! of the wall size (`tests/data/cavity_*_thin.bin`, dumped by the
+//! pipeline): needle front triangles beside the layer fans, on which the
+//! frontal advance alone ends stuck. The fill must close them with every
+//! boundary triangle kept as exactly one tet face and the tets' volume
+//! equal to the enclosed volume (1e-9 relative).
+
+#[path = "tetra_util.rs"]
+mod util;
+
+use hexdom::tetra::{dump, fill, TetInput, TetParams};
+use std::path::Path;
+use util::{check_fill, nearest_size};
+
+fn fills(name: &str) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name);
+    let c = dump::read_cavity(&path).expect("readable cavity dump");
+    let size = nearest_size(&c.points, &c.sizes);
+    let input = TetInput::new(&c.points, &c.boundary).with_outer_centres(&c.outer_centres);
+    let t0 = std::time::Instant::now();
+    let f = fill(&input, &size, &TetParams::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+    eprintln!(
+        "{name}: {} boundary triangles, {} tets, {} new points in {:.1} s; fallbacks {:?}; max non-orthogonality {:.1} deg",
+        c.boundary.len(),
+        f.tets.len(),
+        f.new_points.len(),
+        t0.elapsed().as_secs_f64(),
+        f.stats.fallbacks(),
+        f.stats.max_non_orthogonality
+    );
+    check_fill(&c.points, &c.boundary, &f);
+}
+
+#[test]
+fn thin_layer_ring_cavity_fills() {
+    fills("cavity_ring_thin.bin");
+}
+
+#[test]
+fn thin_layer_slotted_box_cavity_fills() {
+    fills("cavity_slotbox_thin.bin");
+}
