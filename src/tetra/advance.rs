@@ -580,7 +580,10 @@ impl<'a> Mesher<'a> {
         for &sh in shrink {
             let x = fc.g + fc.nh * (fc.h * sh);
             let q = mean_ratio(pa, pb, pc, x);
-            if q > fc.qmin.max(if class >= CLOSE_FROM { fc.qclose } else { 0.0 }) {
+            if q > fc
+                .qmin
+                .max(if class >= CLOSE_FROM { fc.qclose } else { 0.0 })
+            {
                 cands.push(Cand {
                     score: q * new_factor,
                     id: u32::MAX,
@@ -639,8 +642,7 @@ impl<'a> Mesher<'a> {
                 near.iter()
                     .filter(|fg| fg.lo.cmple(thi).all() && fg.hi.cmpge(tlo).all()),
             );
-            if cand.id == u32::MAX && dface > 0.0 && self.new_point_too_close(f, p, dface, &local)
-            {
+            if cand.id == u32::MAX && dface > 0.0 && self.new_point_too_close(f, p, dface, &local) {
                 continue;
             }
             let tv = [v[0], v[1], v[2], apex];

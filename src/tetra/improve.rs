@@ -191,7 +191,6 @@ fn flips32(
             stats.flips32 += 1;
         }
     }
-
 }
 
 /// The 2-3 flips of a pass, over tets no 3-2 flip touched.
