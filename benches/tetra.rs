@@ -4,7 +4,8 @@
 //! (`TETRA_BENCH_N` sets the cells per box side, default 60).
 //! `TETRA_BENCH_CAVITY=file` fills a cavity dumped by the pipeline instead
 //! (`HEXDOM_TETRA_DUMP=dir hexdom mesh ...`), its size field taken from the
-//! nearest dumped point.
+//! nearest dumped point. `TETRA_BENCH_TRACE=1` logs the fill's progress
+//! (open faces after each rescue) to stderr.
 
 #[path = "../tests/tetra_util.rs"]
 mod util;
@@ -15,6 +16,13 @@ use std::time::Instant;
 use util::{nearest_size, Rng, Shell};
 
 fn main() {
+    if std::env::var_os("TETRA_BENCH_TRACE").is_some() {
+        // The fill's progress (open faces after each rescue) on stderr.
+        tracing_subscriber::fmt()
+            .with_env_filter("hexdom::tetra=debug")
+            .with_writer(std::io::stderr)
+            .init();
+    }
     if let Some(path) = std::env::var_os("TETRA_BENCH_CAVITY") {
         let c = hexdom::tetra::dump::read_cavity(std::path::Path::new(&path))
             .expect("readable cavity dump");

@@ -199,11 +199,14 @@ impl<'a> Mesher<'a> {
             }
             self.advance_all();
         }
+        self.trace("after the restarts");
         if self.front.n_alive > 0 {
             self.relaxed_rounds();
+            self.trace("after the relaxed rounds");
         }
         if self.front.n_alive > 0 && self.params.seal_rounds > 0 {
             self.seal();
+            self.trace("after the seal");
         }
         if self.front.n_alive == 0 {
             return Ok(());
@@ -222,6 +225,17 @@ impl<'a> Mesher<'a> {
             faces,
             written: None,
         })
+    }
+
+    /// Where the fill stands (a debug log line: open faces, tets, work).
+    pub(crate) fn trace(&self, stage: &str) {
+        tracing::debug!(
+            "tetra {stage}: {} open faces, {} tets made, {} candidate checks of {}",
+            self.front.n_alive,
+            self.tets.len(),
+            self.stats.candidate_checks,
+            self.work_budget
+        );
     }
 
     /// Points and alive tets.

@@ -52,6 +52,7 @@ impl Mesher<'_> {
                 }
             }
             self.relaxed = None;
+            self.trace("seal round");
         }
         self.seal_pockets();
     }
