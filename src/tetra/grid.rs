@@ -44,6 +44,10 @@ pub(crate) struct FaceGrid {
     cells: Vec<FxHashMap<Cell, Vec<GridFace>>>,
     /// Level and cell of each inserted face id (index = face id).
     key_of: Vec<Option<(u8, Cell)>>,
+    /// Position of each inserted face in its cell's list (index = face
+    /// id): removal is O(1) even in a cell crowded with needles (long thin
+    /// faces all stored at a coarse level).
+    slot: Vec<u32>,
 }
 
 impl FaceGrid {
@@ -54,6 +58,7 @@ impl FaceGrid {
             origin,
             cells: (0..LEVELS).map(|_| FxHashMap::default()).collect(),
             key_of: Vec::new(),
+            slot: Vec::new(),
         }
     }
 
@@ -84,15 +89,16 @@ impl FaceGrid {
             self.cell_coord(r.y, s),
             self.cell_coord(r.z, s),
         );
-        self.cells[l]
-            .entry(cell)
-            .or_default()
-            .push(GridFace { id, v, lo, hi });
+        let list = self.cells[l].entry(cell).or_default();
+        let pos = list.len() as u32;
+        list.push(GridFace { id, v, lo, hi });
         let i = id as usize;
         if self.key_of.len() <= i {
             self.key_of.resize(i + 1, None);
+            self.slot.resize(i + 1, 0);
         }
         self.key_of[i] = Some((l as u8, cell));
+        self.slot[i] = pos;
     }
 
     /// Remove face `id` (no-op when absent).
@@ -102,8 +108,15 @@ impl FaceGrid {
         };
         let map = &mut self.cells[l as usize];
         if let Some(v) = map.get_mut(&cell) {
-            if let Some(pos) = v.iter().position(|e| e.id == id) {
+            let pos = self.slot[id as usize] as usize;
+            debug_assert_eq!(v.get(pos).map(|e| e.id), Some(id));
+            if v.get(pos).is_some_and(|e| e.id == id) {
+                // The same swap as before, so the cell's order (and with it
+                // every query's) does not change.
                 v.swap_remove(pos);
+                if let Some(moved) = v.get(pos) {
+                    self.slot[moved.id as usize] = pos as u32;
+                }
             }
             if v.is_empty() {
                 map.remove(&cell);
