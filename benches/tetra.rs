@@ -85,6 +85,9 @@ fn report(input: &TetInput, size: &(dyn Fn(DVec3) -> f64 + Sync)) {
     if let Some(r) = env("TETRA_BENCH_RESTARTS") {
         params.max_restarts = r;
     }
+    if let Some(r) = env("TETRA_BENCH_RELAXED") {
+        params.relaxed_rounds = r;
+    }
     if let Some(o) = env("TETRA_BENCH_ORTHO") {
         params.ortho_repair = o != 0;
     }

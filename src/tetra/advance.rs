@@ -200,13 +200,19 @@ impl<'a> Mesher<'a> {
             self.advance_all();
         }
         self.trace("after the restarts");
-        if self.front.n_alive > 0 {
-            self.relaxed_rounds();
-            self.trace("after the relaxed rounds");
-        }
+        // The cones of `seal` before the relaxed rounds: they cost no
+        // candidate search, and the relaxed re-advance is slow where the
+        // front is crowded with needles.
         if self.front.n_alive > 0 && self.params.seal_rounds > 0 {
             self.seal();
             self.trace("after the seal");
+        }
+        if self.front.n_alive > 0 {
+            self.relaxed_rounds();
+            if self.params.seal_rounds > 0 {
+                self.seal_pockets();
+            }
+            self.trace("after the relaxed rounds");
         }
         if self.front.n_alive == 0 {
             return Ok(());

@@ -1,4 +1,4 @@
-//! The last resort after the relaxed rounds: what is still open is closed
+//! The last resort after the restarts: what is still open is closed
 //! pocket by pocket from one point that sees the whole pocket. The point is
 //! the pocket's Chebyshev kernel centre found by linear programming
 //! (`kernel`), which exists whenever the pocket is star-shaped from an
@@ -13,19 +13,18 @@
 //!
 //! A pocket that is neither is widened: the tets round it are deleted
 //! (never a boundary face), merging it with its neighbours, the merged
-//! hole is tried again, then re-advanced with only the exact checks, and
-//! the rounds repeat with a wider ball. What still stays open is `Stuck`.
+//! hole is tried again, then re-advanced (the ordinary advance, with its
+//! escalation), and the rounds repeat with a wider ball. It runs after the
+//! restarts; what it leaves open gets the relaxed rounds, then the cones
+//! once more, and what stays open after that is `Stuck`.
 
 use super::advance::Mesher;
 use super::kernel::chebyshev_centre;
 use crate::geom::predicates::orient3d;
 use glam::DVec3;
 
-/// Quality floor of the re-advance between the rounds (only the exact
-/// checks and this floor refuse a tet).
-const SEAL_Q: f64 = 1e-7;
 /// Candidate checks allowed per open face and round, beyond the fill's
-/// own work bound (which the relaxed rounds may have used up).
+/// own work bound (which the restarts may have used up).
 const SEAL_WORK: usize = 600;
 
 impl Mesher<'_> {
@@ -39,8 +38,9 @@ impl Mesher<'_> {
             if self.seal_pockets() {
                 return;
             }
-            self.work_budget = self.stats.candidate_checks + SEAL_WORK * (self.front.n_alive + 64);
-            self.relaxed = Some(SEAL_Q);
+            self.work_budget = self
+                .work_budget
+                .max(self.stats.candidate_checks + SEAL_WORK * (self.front.n_alive + 64));
             loop {
                 let made = self.tets.len();
                 for f in self.front.alive_ids() {
@@ -51,14 +51,13 @@ impl Mesher<'_> {
                     break;
                 }
             }
-            self.relaxed = None;
             self.trace("seal round");
         }
         self.seal_pockets();
     }
 
     /// One pass over the open pockets; true when the front is closed.
-    fn seal_pockets(&mut self) -> bool {
+    pub(crate) fn seal_pockets(&mut self) -> bool {
         for comp in self.open_components() {
             if comp.iter().any(|&f| !self.front.faces[f as usize].alive) {
                 continue;
