@@ -34,13 +34,13 @@ fn fills(name: &str) {
 }
 
 #[test]
-#[ignore = "issue 15 open: not yet shown to fill (the frontal advance on this cavity runs for minutes before the rescues)"]
+#[ignore = "issue 15 open: the seal's cones do not close these pockets yet, and the relaxed rounds after it run for many minutes"]
 fn thin_layer_ring_cavity_fills() {
     fills("cavity_ring_thin.bin");
 }
 
 #[test]
-#[ignore = "issue 15 open: not yet shown to fill (the frontal advance on this cavity runs for minutes before the rescues)"]
+#[ignore = "issue 15 open: the seal's cones do not close these pockets yet, and the relaxed rounds after it run for many minutes"]
 fn thin_layer_slotted_box_cavity_fills() {
     fills("cavity_slotbox_thin.bin");
 }
