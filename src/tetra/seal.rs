@@ -30,6 +30,14 @@ const SEAL_WORK: usize = 600;
 impl Mesher<'_> {
     /// Close what is still open (see the module comment).
     pub(crate) fn seal(&mut self) {
+        // The rounds' extra work is theirs only: what follows (the relaxed
+        // rounds) gets what is left of the fill's own bound.
+        let budget = self.work_budget;
+        self.seal_rounds();
+        self.work_budget = budget;
+    }
+
+    fn seal_rounds(&mut self) {
         for round in 0..self.params.seal_rounds as usize {
             if self.seal_pockets() {
                 return;
