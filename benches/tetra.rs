@@ -4,7 +4,8 @@
 //! (`TETRA_BENCH_N` sets the cells per box side, default 60).
 //! `TETRA_BENCH_CAVITY=file` fills a cavity dumped by the pipeline instead
 //! (`HEXDOM_TETRA_DUMP=dir hexdom mesh ...`), its size field taken from the
-//! nearest dumped point.
+//! nearest dumped point. `TETRA_BENCH_TRACE=1` logs the fill's progress
+//! (open faces after each rescue) to stderr.
 
 #[path = "../tests/tetra_util.rs"]
 mod util;
@@ -12,51 +13,16 @@ mod util;
 use glam::DVec3;
 use hexdom::tetra::{fill, TetInput, TetParams};
 use std::time::Instant;
-use util::{Rng, Shell};
-
-/// Size at the nearest dumped point, from a uniform hash grid.
-fn nearest_size(points: &[DVec3], sizes: &[f64]) -> impl Fn(DVec3) -> f64 + Sync {
-    let cell = sizes
-        .iter()
-        .copied()
-        .fold(f64::INFINITY, f64::min)
-        .max(1e-12)
-        * 2.0;
-    let key = move |p: DVec3| {
-        let q = (p / cell).floor();
-        (q.x as i64, q.y as i64, q.z as i64)
-    };
-    let mut grid: std::collections::HashMap<(i64, i64, i64), Vec<usize>> = Default::default();
-    for (i, p) in points.iter().enumerate() {
-        grid.entry(key(*p)).or_default().push(i);
-    }
-    let points = points.to_vec();
-    let sizes = sizes.to_vec();
-    move |p: DVec3| {
-        let (x, y, z) = key(p);
-        for r in 1..64i64 {
-            let mut best = (f64::INFINITY, 0usize);
-            for i in x - r..=x + r {
-                for j in y - r..=y + r {
-                    for k in z - r..=z + r {
-                        for &n in grid.get(&(i, j, k)).into_iter().flatten() {
-                            let d = (points[n] - p).length_squared();
-                            if d < best.0 {
-                                best = (d, n);
-                            }
-                        }
-                    }
-                }
-            }
-            if best.0.is_finite() {
-                return sizes[best.1];
-            }
-        }
-        sizes[0]
-    }
-}
+use util::{nearest_size, Rng, Shell};
 
 fn main() {
+    if std::env::var_os("TETRA_BENCH_TRACE").is_some() {
+        // The fill's progress (open faces after each rescue) on stderr.
+        tracing_subscriber::fmt()
+            .with_env_filter("hexdom::tetra=debug")
+            .with_writer(std::io::stderr)
+            .init();
+    }
     if let Some(path) = std::env::var_os("TETRA_BENCH_CAVITY") {
         let c = hexdom::tetra::dump::read_cavity(std::path::Path::new(&path))
             .expect("readable cavity dump");
@@ -118,6 +84,9 @@ fn report(input: &TetInput, size: &(dyn Fn(DVec3) -> f64 + Sync)) {
     };
     if let Some(r) = env("TETRA_BENCH_RESTARTS") {
         params.max_restarts = r;
+    }
+    if let Some(r) = env("TETRA_BENCH_RELAXED") {
+        params.relaxed_rounds = r;
     }
     if let Some(o) = env("TETRA_BENCH_ORTHO") {
         params.ortho_repair = o != 0;

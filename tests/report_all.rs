@@ -357,6 +357,15 @@ fn table_fits_a_screen_and_warnings_name_the_patch() {
                 .map(|p| layer_report(&format!("wall{p}"), if i == 1 && p == 2 { 120 } else { 0 }))
                 .collect(),
             tet_fallbacks: if i == 3 { 2 } else { 0 },
+            tet_counts: if i == 3 {
+                vec![
+                    ("pocket_fills".into(), 2),
+                    ("ortho_flips".into(), 17),
+                    ("ortho_inserted".into(), 3),
+                ]
+            } else {
+                vec![]
+            },
             ..Default::default()
         })
         .collect();
@@ -402,6 +411,22 @@ fn table_fits_a_screen_and_warnings_name_the_patch() {
     assert_eq!(w.iter().filter(|l| l.contains("tetrahedral")).count(), 1);
     assert_eq!(w.len(), 2, "{w:?}");
     assert_eq!(r.warnings, w);
+    // The fill's counts reach report.json by name, per region.
+    let json: serde_json::Value = serde_json::to_value(&r).unwrap();
+    let counts = &json["tet_counts"];
+    assert_eq!(counts.as_array().unwrap().len(), 6, "{counts}");
+    assert_eq!(counts[3][0], "region3");
+    let named = |k: &str| {
+        counts[3][1]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e[0] == k)
+            .map(|e| e[1].as_u64().unwrap())
+    };
+    assert_eq!(named("pocket_fills"), Some(2));
+    assert_eq!(named("ortho_flips"), Some(17));
+    assert_eq!(named("ortho_inserted"), Some(3));
     println!("{table}\n{}", w.join("\n"));
 }
 

@@ -35,18 +35,18 @@ impl DomainPlanes {
         };
         let (min, max): (DVec3, DVec3) = (d.min.into(), d.max.into());
         let mut out = DomainPlanes::default();
-        for k in 0..6 {
+        for (k, &patch) in ids.iter().enumerate() {
             let (axis, is_max) = (k / 2, k % 2 == 1);
             let e = DVec3::AXES[axis];
             out.layers.push(layers::DomainPlane {
                 point: if is_max { max } else { min },
                 normal: if is_max { -e } else { e },
-                patch: ids[k],
+                patch,
             });
             out.cavity.push(cavity::DomainPlane {
                 axis,
                 value: if is_max { d.max[axis] } else { d.min[axis] },
-                patch: ids[k],
+                patch,
             });
         }
         out

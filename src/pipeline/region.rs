@@ -134,7 +134,7 @@ pub fn mesh_region(
     let fill = fill_cavity(job, &soup, &cav, &field)?;
     add_tets(&mut soup, &fill, &wall_patch, zone);
     let s = &fill.stats;
-    let fallbacks = s.restarts + s.star_fills + s.pocket_fills + s.relaxed_rounds;
+    let fallbacks = s.fallback_total();
     clock.done(
         "tetra",
         format!(
@@ -145,11 +145,16 @@ pub fn mesh_region(
         ),
     );
     summary.lines.push(format!(
-        "tetrahedra: {} in the cavity ({} restarts, star, pocket or relaxed fills)",
+        "tetrahedra: {} in the cavity ({} restarts, star, pocket, relaxed or sealed fills)",
         fill.tets.len(),
         fallbacks
     ));
     summary.tet_fallbacks = fallbacks;
+    summary.tet_counts = s
+        .counts()
+        .into_iter()
+        .map(|(k, n)| (k.to_string(), n))
+        .collect();
     finish(soup, summary, clock)
 }
 

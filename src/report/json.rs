@@ -200,6 +200,9 @@ pub struct RunReport {
     pub all_tet_estimate: TetEstimate,
     /// Restarts and star fills the tetrahedral mesher needed, per region.
     pub tet_fallbacks: Vec<(String, usize)>,
+    /// Per region: the fill's fallbacks and quality-pass work by name.
+    #[serde(default)]
+    pub tet_counts: Vec<(String, Vec<(String, usize)>)>,
     /// The warnings of [`super::warnings`], as printed after the table.
     pub warnings: Vec<String>,
     /// The surface remesher's figures (angles, edge spread, Hausdorff
@@ -318,6 +321,7 @@ impl RunReport {
             peak_memory_bytes: crate::summary::memory::run_peak([]),
             all_tet_estimate: tet_estimate(mesh, shapes, volumes),
             tet_fallbacks: vec![],
+            tet_counts: vec![],
             warnings: vec![],
             remesh: None,
         }
@@ -346,6 +350,7 @@ impl RunReport {
                 });
             }
             self.tet_fallbacks.push((r.name.clone(), r.tet_fallbacks));
+            self.tet_counts.push((r.name.clone(), r.tet_counts.clone()));
         }
         self
     }

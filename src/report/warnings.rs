@@ -66,7 +66,7 @@ pub fn warnings(r: &RunReport) -> Vec<String> {
     for (region, n) in &r.tet_fallbacks {
         if *n > 0 {
             out.push(format!(
-                "warning: region `{region}`: the tetrahedral mesher needed {n} fallbacks (restarts, star, pocket or relaxed fills) to close the cavity"
+                "warning: region `{region}`: the tetrahedral mesher needed {n} fallbacks (restarts, star, pocket, relaxed or sealed fills) to close the cavity"
             ));
         }
     }

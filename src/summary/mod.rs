@@ -54,5 +54,9 @@ pub struct RegionSummary {
     pub lines: Vec<String>,
     pub stages: Vec<StageTime>,
     pub layer_reports: Vec<LayerReport>,
+    /// Restarts, star, pocket, relaxed and sealed fills, added up.
     pub tet_fallbacks: usize,
+    /// The fill's fallbacks and quality-pass work by name
+    /// (`tetra::TetStats::counts`).
+    pub tet_counts: Vec<(String, usize)>,
 }

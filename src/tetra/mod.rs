@@ -18,9 +18,11 @@ pub mod dump;
 mod front;
 mod grid;
 pub mod improve;
+mod kernel;
 pub mod ortho;
 pub mod quality;
 mod rescue;
+mod seal;
 
 use glam::DVec3;
 use std::path::Path;
@@ -46,6 +48,9 @@ pub struct TetParams {
     /// Last-resort rounds after the restarts (`rescue::relaxed_rounds`,
     /// at most 3); 0 = none.
     pub relaxed_rounds: u32,
+    /// Rounds of the final last resort (`seal`: cones from a kernel point
+    /// or a pocket vertex, widening the hole each round); 0 = none.
+    pub seal_rounds: u32,
     /// Bound on the whole fill's work: at most this many candidate checks
     /// per boundary triangle (counted as 2000 more triangles than it has),
     /// after which the fill ends with `Stuck` instead of running on.
@@ -63,6 +68,7 @@ impl Default for TetParams {
             ortho_repair: true,
             verify: true,
             relaxed_rounds: 3,
+            seal_rounds: 6,
             work_per_face: 2000,
         }
     }
@@ -91,6 +97,9 @@ pub struct TetStats {
     /// restarts are deleted and the hole re-advanced with only the exact
     /// validity checks and a lowered quality floor.
     pub relaxed_rounds: usize,
+    /// Pockets still open after the relaxed rounds that the last resort
+    /// (`seal`) closed as one cone from a kernel point or a pocket vertex.
+    pub sealed_pockets: usize,
     /// Candidate tets examined (the fill's unit of work).
     pub candidate_checks: usize,
     /// 2-3 flips done by the quality pass.
@@ -116,8 +125,33 @@ pub struct TetStats {
 }
 
 impl TetStats {
+    /// How many times the fill needed something beyond the plain advance
+    /// to close: restarts, star, pocket and sealed fills, relaxed rounds.
+    pub fn fallback_total(&self) -> usize {
+        self.restarts
+            + self.star_fills
+            + self.pocket_fills
+            + self.relaxed_rounds
+            + self.sealed_pockets
+    }
+
+    /// The fallbacks and the quality pass's work, as `(name, count)`: what
+    /// the report and `report.json` list per region.
+    pub fn counts(&self) -> Vec<(&'static str, usize)> {
+        let mut v = self.fallbacks().to_vec();
+        v.extend([
+            ("flips23", self.flips23),
+            ("flips32", self.flips32),
+            ("smooth_moves", self.smooth_moves),
+            ("ortho_flips", self.ortho_flips),
+            ("ortho_moves", self.ortho_moves),
+            ("ortho_inserted", self.ortho_inserted),
+        ]);
+        v
+    }
+
     /// Fallbacks used of every kind, as `(name, count)`.
-    pub fn fallbacks(&self) -> [(&'static str, usize); 6] {
+    pub fn fallbacks(&self) -> [(&'static str, usize); 7] {
         [
             ("escalated_faces", self.escalated_faces),
             ("restarts", self.restarts),
@@ -125,6 +159,7 @@ impl TetStats {
             ("star_fills", self.star_fills),
             ("pocket_fills", self.pocket_fills),
             ("relaxed_rounds", self.relaxed_rounds),
+            ("sealed_pockets", self.sealed_pockets),
         ]
     }
 }
@@ -143,6 +178,7 @@ impl std::ops::AddAssign<&TetStats> for TetStats {
         self.star_fills += b.star_fills;
         self.pocket_fills += b.pocket_fills;
         self.relaxed_rounds += b.relaxed_rounds;
+        self.sealed_pockets += b.sealed_pockets;
         self.candidate_checks += b.candidate_checks;
         self.flips23 += b.flips23;
         self.flips32 += b.flips32;
@@ -447,10 +483,6 @@ pub fn verify(points: &[DVec3], boundary: &[[u32; 3]], fill: &TetFill) -> Result
         }
     };
     let err = |what: String| Err(TetraError::Verify { what });
-    let sorted = |mut v: [u32; 3]| {
-        v.sort_unstable();
-        v
-    };
     // face -> (count, oriented copy of the last use, from the tet's outside)
     let mut faces: FxHashMap<[u32; 3], u32> = FxHashMap::default();
     for (ti, t) in fill.tets.iter().enumerate() {
@@ -462,11 +494,11 @@ pub fn verify(points: &[DVec3], boundary: &[[u32; 3]], fill: &TetFill) -> Result
             ));
         }
         for fc in check::TET_FACES {
-            *faces.entry(sorted(fc.map(|i| t[i]))).or_default() += 1;
+            *faces.entry(check::sorted3(fc.map(|i| t[i]))).or_default() += 1;
         }
     }
     for (bi, b) in boundary.iter().enumerate() {
-        match faces.remove(&sorted(*b)) {
+        match faces.remove(&check::sorted3(*b)) {
             Some(1) => {}
             n => {
                 return err(format!(
