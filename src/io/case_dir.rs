@@ -212,16 +212,21 @@ impl OutputTarget {
             target: self.clone(),
             root,
             done: false,
+            swapping: false,
         })
     }
 }
 
-/// A staging folder being filled; removed when dropped uncommitted.
+/// A staging folder being filled; removed when dropped uncommitted, unless
+/// its swap into the target had begun: then it holds the target's old
+/// entries and the rest of the new ones, and is left, marked, for the next
+/// run to finish.
 #[derive(Debug)]
 pub struct Staging {
     target: OutputTarget,
     root: PathBuf,
     done: bool,
+    swapping: bool,
 }
 
 impl Staging {
@@ -262,6 +267,7 @@ impl Staging {
             }
         }
         write_marker(&self.root, &self.target.name, Phase::Swap)?;
+        self.swapping = true;
         swap_in(&self.root, &dir)?;
         fs::remove_dir_all(&self.root).map_err(|e| IoError::io(&self.root, e))?;
         self.done = true;
@@ -271,7 +277,18 @@ impl Staging {
 
 impl Drop for Staging {
     fn drop(&mut self) {
-        if !self.done {
+        if self.done {
+            return;
+        }
+        if self.swapping {
+            // Removing it now would lose the target's old entries moved
+            // into it; the next run finishes the swap (`clean_strays`).
+            tracing::warn!(
+                "the output was only partly moved into {}; the rest is kept in {}, and the next run into the same folder finishes it",
+                self.target.dir.display(),
+                self.root.display()
+            );
+        } else {
             let _ = fs::remove_dir_all(&self.root);
         }
     }
@@ -393,6 +410,23 @@ pub fn debug_stall(point: &str) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_staging_folder_dropped_during_its_swap_is_kept_for_the_next_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = OutputTarget::resolve(&dir.path().join("case")).unwrap();
+        let fresh = target.stage().unwrap();
+        let root = fresh.root().to_path_buf();
+        drop(fresh);
+        assert!(!root.exists(), "an unswapped staging folder is removed");
+        let mut swapping = target.stage().unwrap();
+        let root = swapping.root().to_path_buf();
+        write_marker(&root, &target.name, Phase::Swap).unwrap();
+        swapping.swapping = true;
+        drop(swapping);
+        assert!(root.exists(), "a staging folder mid-swap must be kept");
+        assert_eq!(read_marker(&root, &target.name), Some(Phase::Swap));
+    }
 
     #[test]
     fn resolve_names_the_current_folder() {
