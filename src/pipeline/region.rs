@@ -81,10 +81,9 @@ pub fn mesh_region(
     let mut wall_patch = walls.patch_by_key(job.surface, region);
     front.extend_from_slice(&walls.bare);
 
-    let (field, grid, sizes) = size_field(job, region, &mut clock)?;
-    let oct = octree_stage(
-        job, target, region, &field, grid, &sizes, &front, &soup, zone,
-    )?;
+    let tris = region_triangles(region);
+    let (field, grid, sizes) = size_field(job, &tris, &mut clock)?;
+    let oct = octree_stage(job, target, tris, &field, grid, &sizes, &front, &soup, zone)?;
     clock.done(
         "octree",
         format!(
@@ -297,17 +296,16 @@ fn grow_layers(
     Ok(grown)
 }
 
-/// The size field of the region, the octree's root grid, and the wall
-/// sizes; the grid and the field are checked against the cell budget.
+/// The size field of the region (its wall triangles `tris`), the octree's
+/// root grid, and the wall sizes.
 fn size_field(
     job: &RegionJob,
-    region: &Region,
+    tris: &[u32],
     clock: &mut StageClock,
 ) -> anyhow::Result<(SizeField, RootGrid, Vec<f64>)> {
     let case = &job.lc.case;
     let sizes = params::wall_sizes(job.lc, job.surface);
-    let tris = region_triangles(region);
-    let (region_box, domain_box, extent) = params::region_extent(case, job.surface, &tris);
+    let (region_box, domain_box, extent) = params::region_extent(case, job.surface, tris);
     let sp = params::sizing_params(case, sizes.clone(), extent);
     let max_size = sp.max_size;
     let field = SizeField::new(job.surface, &sp).context("building the size field")?;
@@ -326,14 +324,15 @@ fn region_triangles(region: &Region) -> Vec<u32> {
     v
 }
 
-/// The octree stage: checked against the cell budget, then built,
-/// classified, carved against the layer front and the walls under it (so
-/// that no octant survives inside the layers) and emitted.
+/// The octree stage over the region's wall triangles `tris`: checked
+/// against the cell budget, then built, classified, carved against the
+/// layer front and the walls under it (so that no octant survives inside
+/// the layers) and emitted.
 #[allow(clippy::too_many_arguments)]
 fn octree_stage(
     job: &RegionJob,
     target: &Target,
-    region: &Region,
+    tris: Vec<u32>,
     field: &SizeField,
     grid: RootGrid,
     sizes: &[f64],
@@ -343,7 +342,6 @@ fn octree_stage(
 ) -> anyhow::Result<OctreeStage> {
     let case = &job.lc.case;
     super::budget::check_octree(job.lc, &target.name, grid, field, sizes, params::MAX_LEVEL)?;
-    let tris = region_triangles(region);
     let front_corners: Vec<[DVec3; 3]> = front
         .iter()
         .map(|t| t.map(|v| soup.points[v as usize]))
