@@ -278,18 +278,18 @@ baffle = true
     assert!(e.contains("patches.s.baffle"), "{e}");
 }
 
-/// Issue 16's baffle class: a plate in a channel, five thin layers on both
-/// sides (first height 1/25 of the surface size). The layers wrap round
-/// the free edges (a half-turn fan), so the two sides' fronts never meet
-/// in a flat strip of slivers: every face layered in full, the cavity
-/// passes its own check (no close points, no crossings) and checkMesh has
-/// no face over 70 degrees or skewness 4.
-#[test]
-fn plate_with_thin_layers_in_a_channel_wraps_its_free_edges() {
-    let dir = tempfile::tempdir().unwrap();
-    let (nx, ny, h) = (12, 8, 0.05);
+/// A flat plate at z = Z of `nx` x `ny` squares `h` wide from (x0, y0),
+/// two triangles each, written as `plate.stl` in `dir`; returns the file
+/// and the triangle count.
+fn write_grid_plate(
+    dir: &Path,
+    x0: f64,
+    y0: f64,
+    (nx, ny): (usize, usize),
+    h: f64,
+) -> (std::path::PathBuf, usize) {
     let mut stl = String::from("solid plate\n");
-    let p = |i: usize, j: usize| [X0 + i as f64 * h, Y0 + j as f64 * h, Z];
+    let p = |i: usize, j: usize| [x0 + i as f64 * h, y0 + j as f64 * h, Z];
     for i in 0..nx {
         for j in 0..ny {
             let (a, b, c, d) = (p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1));
@@ -303,9 +303,15 @@ fn plate_with_thin_layers_in_a_channel_wraps_its_free_edges() {
         }
     }
     stl += "endsolid plate\n";
-    let path = dir.path().join("plate.stl");
+    let path = dir.join("plate.stl");
     std::fs::write(&path, stl).unwrap();
-    let text = format!(
+    (path, 2 * nx * ny)
+}
+
+/// A channel 3 x 1 x 1 (x from -1, y and z from -0.5) with the plate in
+/// it, surface size `h`, five layers of first height 0.002 on both sides.
+fn channel_case(stl: &Path, h: f64) -> String {
+    format!(
         r#"
 [[geometry]]
 file = "{}"
@@ -329,19 +335,74 @@ max_size = 0.2
 name = "fluid"
 point = [1.5, 0.4, 0.4]
 "#,
-        path.display()
-    );
-    let s = mesh_case(&text, dir.path());
+        stl.display()
+    )
+}
+
+/// Meshes the channel case with the plate, checks every face layered in
+/// full, Mesh OK with no face over 70 degrees or skewness 4, and the
+/// channel's volume; returns checkMesh's output.
+fn assert_channel_plate_meshes(dir: &Path, stl: &Path, n_tri: usize, h: f64) -> String {
+    let s = mesh_case(&channel_case(stl, h), dir);
     let r = &s.regions[0].layer_reports[0];
-    let n_tri = 2 * nx * ny;
+    println!("{r}");
     assert_eq!(r.faces_requested, 2 * n_tri);
     assert_eq!(r.faces_extruded, 2 * n_tri, "{r}");
     assert_eq!(r.layers_min, 5, "{r}");
-    let out = assert_mesh_ok(&dir.path().join("case"), &[]);
+    let out = assert_mesh_ok(&dir.join("case"), &[]);
     let ortho = figure_after(&out, "Mesh non-orthogonality Max:").unwrap();
     let skew = figure_after(&out, "Max skewness =").unwrap();
     assert!(ortho < 70.0, "non-orthogonality {ortho}:\n{out}");
     assert!(skew < 4.0, "skewness {skew}:\n{out}");
     let v = total_volume(&s.mesh);
     assert!(((v - 3.0) / 3.0).abs() < 1e-9, "volume {v}");
+    let inside =
+        |p: &glam::DVec3| (-1.0..=2.0).contains(&p.x) && p.y.abs() <= 0.5 && p.z.abs() <= 0.5;
+    assert!(s.mesh.points.iter().all(inside), "a point left the channel");
+    println!("{} cells", s.mesh.n_cells);
+    out
+}
+
+/// Issue 16's baffle class: a plate in a channel, five thin layers on both
+/// sides (first height 1/25 of the surface size). The layers wrap round
+/// the free edges (a half-turn fan), so the two sides' fronts never meet
+/// in a flat strip of slivers: every face layered in full, the cavity
+/// passes its own check (no close points, no crossings) and checkMesh has
+/// no face over 70 degrees or skewness 4.
+#[test]
+fn plate_with_thin_layers_in_a_channel_wraps_its_free_edges() {
+    let dir = tempfile::tempdir().unwrap();
+    let h = 0.05;
+    let (stl, n_tri) = write_grid_plate(dir.path(), X0, Y0, (12, 8), h);
+    assert_channel_plate_meshes(dir.path(), &stl, n_tri, h);
+}
+
+/// The plate across the channel: its edges y = -0.5 and y = 0.5 lie on the
+/// channel's side walls, its two free edges (x = -0.33 and x = 0.27) run
+/// from wall to wall. Those folds end on the walls, their fans' last arcs
+/// slid on them (once both sides' stacks ended in flat side faces there
+/// and the fill ran for over ten minutes). Every face layered in full,
+/// Mesh OK, and no point of the mesh leaves the channel, in seconds.
+#[test]
+fn plate_across_a_channel_folds_up_to_its_walls() {
+    let dir = tempfile::tempdir().unwrap();
+    let h = 0.05;
+    let (stl, n_tri) = write_grid_plate(dir.path(), X0, -0.5, (12, 20), h);
+    let t = std::time::Instant::now();
+    assert_channel_plate_meshes(dir.path(), &stl, n_tri, h);
+    println!(
+        "plate across the channel in {:.1} s",
+        t.elapsed().as_secs_f64()
+    );
+}
+
+/// The plate from the inlet plane across the channel: three edges on the
+/// domain's sides (the corners on two planes at once), one free edge in
+/// the flow, folded up to the side walls.
+#[test]
+fn plate_from_the_inlet_across_a_channel_folds_its_one_free_edge() {
+    let dir = tempfile::tempdir().unwrap();
+    let h = 0.05;
+    let (stl, n_tri) = write_grid_plate(dir.path(), -1.0, -0.5, (20, 20), h);
+    assert_channel_plate_meshes(dir.path(), &stl, n_tri, h);
 }

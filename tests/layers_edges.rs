@@ -97,12 +97,14 @@ fn baffle_layered_on_both_sides() {
     assert_eq!(side, 0);
 }
 
-/// The same plate with its edge x = 0 on a domain plane: a fan cannot
-/// slide on the plane, so the free edges' chain (which runs into the
-/// plane) is not folded: each side's stack ends in side faces, those on
-/// the plane get its patch, and no layer point leaves the domain.
+/// The same plate with its edge x = 0 on a domain plane: the edge on the
+/// plane is not folded (each side's stack ends in side faces on it, with
+/// its patch), while the three free edges fold, the two that run into the
+/// plane with their fans' last arcs slid on it. No layer point leaves the
+/// domain, and every point grown from a wall point on the plane stays on
+/// it bit for bit.
 #[test]
-fn baffle_touching_a_domain_plane_does_not_fold() {
+fn baffle_touching_a_domain_plane_folds_up_to_it() {
     let plate = Surface {
         points: vec![DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y],
         triangles: vec![[0, 1, 2], [0, 2, 3]],
@@ -123,14 +125,20 @@ fn baffle_touching_a_domain_plane_does_not_fold() {
     });
     let layers = grow(&s, &params).expect("layers");
     check_layers(&layers, NO_PATCH);
-    assert_eq!(layers.fan_edges, 0);
-    assert_eq!(layers.cells.n_cells(), 2 * nt * 4);
+    // The 24 free edges fold; the 8 on the plane do not.
+    assert_eq!(layers.fan_edges, 24);
     assert!(layers.cells.points.iter().all(|p| p.x >= 0.0));
-    // Side quads per boundary edge, layer and side: 8 edges on the plane
-    // (its patch), 24 free ones (the open-side patch).
+    // Side quads on the plane: per plane edge, layer and side, plus each
+    // plane end's fan of m segments per layer. No side is left open.
     let on = |x: u32| layers.cells.face_patch.iter().filter(|&&p| p == x).count();
-    assert_eq!(on(2), 2 * 8 * 4);
-    assert_eq!(on(1), 2 * 24 * 4);
+    assert_eq!(on(1), 0);
+    let ends = on(2) - 2 * 8 * 4;
+    assert!(on(2) > 2 * 8 * 4 && ends % (2 * 4) == 0, "{}", on(2));
+    let m = ends / (2 * 4);
+    // On the plane: its 9 wall points, 4 levels of the two columns at each
+    // of its 7 inner points and of the m + 1 rays at each end.
+    let on_plane = layers.cells.points.iter().filter(|p| p.x == 0.0).count();
+    assert_eq!(on_plane, 9 + 7 * 2 * 4 + 2 * (m + 1) * 4);
 }
 
 #[test]

@@ -83,11 +83,25 @@ pub fn compute(
         .zip(unfan)
         .map(|(s, &u)| s.is_empty() && !u)
         .collect();
+    // Open columns sliding on one domain plane alone (no unlayered wall
+    // across their open edges): a fold may end there, its fan in the plane.
+    let mut walled = vec![false; topo.n_cols()];
+    for (f, k, tris) in &topo.open_edges {
+        if !tris.is_empty() {
+            let of = &topo.faces[*f as usize];
+            walled[of.col[*k as usize] as usize] = true;
+            walled[of.col[(*k as usize + 1) % 3] as usize] = true;
+        }
+    }
+    let plane_end: Vec<bool> = (0..topo.n_cols())
+        .map(|c| slide[c].len() == 1 && !walled[c] && !unfan[c])
+        .collect();
     let plan = fans::detect(
         pts,
         topo,
         &face_normal,
         &fannable,
+        &plane_end,
         params.fan_angle.to_radians(),
         thick,
     );
@@ -183,13 +197,12 @@ pub fn compute(
                 .filter(|&&(f, k)| plan.corner_group[f as usize * 3 + k as usize] == g)
                 .map(|&(f, k)| normal_of(f, k))
                 .collect();
-            let d0 = ns
-                .iter()
-                .map(|&(n, w)| n * w)
-                .sum::<DVec3>()
+            // At a plane end (the only fanned columns with slide planes)
+            // the group's ray stays in the plane too.
+            let d0 = project(c, ns.iter().map(|&(n, w)| n * w).sum::<DVec3>())
                 .try_normalize()
                 .unwrap_or(ns[0].0);
-            let (d, m) = max_min(&ns, d0, |d| d);
+            let (d, m) = max_min(&ns, d0, |d| project(c, d));
             let (s, l) = limit(m);
             dir.push(d);
             scale.push(s);
@@ -230,6 +243,15 @@ pub fn compute(
             col: &mut ray_col,
         },
     );
+    // The arc rays at a plane end, kept in its plane.
+    for r in nc..dir.len() {
+        let c = ray_col[r] as usize;
+        if !slide[c].is_empty() {
+            dir[r] = project_to(&slide[c], dir[r])
+                .try_normalize()
+                .unwrap_or(dir[r]);
+        }
+    }
     let mut ray_used = vec![false; dir.len()];
     for e in &elems {
         for &r in e.rays() {

@@ -78,6 +78,9 @@ pub struct FanPlan {
     /// the arcs closed by corner triangles: three or more groups, or two
     /// whose edges bend by more than [`BEND_ANGLE`] (a blade's corner).
     pub corner: Vec<bool>,
+    /// Open columns on a domain plane where a fold's fan ends: its end
+    /// sides there stay open, to lie on the plane.
+    pub plane_end: Vec<bool>,
     /// Away from the wall at each fanned column (its edges' `out` summed).
     pub col_out: Vec<DVec3>,
     pub edges: Vec<FanEdge>,
@@ -117,15 +120,47 @@ fn cycle(topo: &Topology, c: usize) -> Option<Vec<(u32, u8)>> {
     (out.len() == fs.len()).then_some(out)
 }
 
+/// The faces round an open column `c` in rotational order, from the face
+/// whose edge into `c` is open to the face whose edge out of `c` is open;
+/// the edge crossed from entry `i` to `i + 1` is side `k_i` of face `i`.
+/// `None` when the faces do not make one such run.
+fn open_run(topo: &Topology, c: usize) -> Option<Vec<(u32, u8)>> {
+    let fs = topo.faces_of(c);
+    let &(f0, k0) = fs
+        .iter()
+        .find(|&&(f, k)| topo.faces[f as usize].nbr[(k as usize + 2) % 3] == NONE)?;
+    let mut out = vec![(f0, k0)];
+    let (mut f, mut k) = (f0, k0);
+    loop {
+        let g = topo.faces[f as usize].nbr[k as usize];
+        if g == NONE {
+            break;
+        }
+        let l = topo.faces[g as usize]
+            .col
+            .iter()
+            .position(|&x| x == c as u32)? as u8;
+        out.push((g, l));
+        if out.len() > fs.len() {
+            return None;
+        }
+        (f, k) = (g, l);
+    }
+    (out.len() == fs.len()).then_some(out)
+}
+
 /// Finds the fanned edges and the face groups round each column.
 /// `fan_angle` in radians; `fannable[c]` false keeps column `c` single;
-/// `thick[c]` is the layer thickness requested at column `c` (it sets the
-/// segments of a fold's fan, see [`fold_segments`]).
+/// `plane_end[c]` marks an open column on a domain plane, where one fold
+/// may end (its fan slid on the plane by the caller); `thick[c]` is the
+/// layer thickness requested at column `c` (it sets the segments of a
+/// fold's fan, see [`fold_segments`]).
 pub fn detect(
     pts: &[DVec3],
     topo: &Topology,
     face_normal: &[DVec3],
     fannable: &[bool],
+    plane_end: &[bool],
     fan_angle: f64,
     thick: &[f64],
 ) -> FanPlan {
@@ -135,6 +170,7 @@ pub fn detect(
         corner_group: vec![0; nf * 3],
         n_groups: vec![1; nc],
         corner: vec![false; nc],
+        plane_end: vec![false; nc],
         col_out: vec![DVec3::ZERO; nc],
         edges: Vec::new(),
     };
@@ -148,6 +184,7 @@ pub fn detect(
     // Sharp convex edges, each once (from its lower face), by side id 3f+k.
     let mut edge_id = vec![NONE; nf * 3];
     let mut edges: Vec<(u32, u8, u32, u8)> = Vec::new();
+    let mut is_fold: Vec<bool> = Vec::new();
     for (f, of) in topo.faces.iter().enumerate() {
         for k in 0..3 {
             let g = of.nbr[k];
@@ -177,6 +214,7 @@ pub fn detect(
             edge_id[f * 3 + k] = id;
             edge_id[g as usize * 3 + l] = id;
             edges.push((f as u32, k as u8, g, l as u8));
+            is_fold.push(fold);
         }
     }
     if edges.is_empty() {
@@ -213,9 +251,16 @@ pub fn detect(
         }
     }
     let mut cycles: Vec<Option<Vec<(u32, u8)>>> = vec![None; nc];
+    // Open runs of faces at plane ends: a fold's fan may end there, slid
+    // on the plane (the layers' side faces on the plane meet its last
+    // arc), so one fold edge is enough to keep it.
+    let mut runs: Vec<Option<Vec<(u32, u8)>>> = vec![None; nc];
     for c in 0..nc {
         if !at[c].is_empty() && fannable[c] {
             cycles[c] = cycle(topo, c);
+        }
+        if !at[c].is_empty() && plane_end[c] {
+            runs[c] = open_run(topo, c);
         }
     }
     let mut queue: Vec<u32> = (0..nc as u32)
@@ -228,7 +273,10 @@ pub fn detect(
             .copied()
             .filter(|&e| alive[e as usize])
             .collect();
-        if live.is_empty() || (live.len() >= 2 && cycles[c].is_some()) {
+        if live.is_empty()
+            || (live.len() >= 2 && cycles[c].is_some())
+            || (live.len() == 1 && runs[c].is_some() && is_fold[live[0] as usize])
+        {
             continue;
         }
         for e in live {
@@ -279,6 +327,24 @@ pub fn detect(
             // Both edges share this column's one arc: same segment count.
             uf.union(a, b);
         }
+    }
+    // Plane ends: the run cut at its one fold, two groups, one arc.
+    for (c, run) in runs.iter().enumerate() {
+        let Some(run) = run else { continue };
+        let crossed: Vec<(usize, u32)> = (0..run.len())
+            .filter_map(|i| {
+                let (f, k) = run[i];
+                let e = edge_id[f as usize * 3 + k as usize];
+                (e != NONE && alive[e as usize]).then_some((i, e))
+            })
+            .collect();
+        let [(cut, e)] = crossed[..] else { continue };
+        plan.n_groups[c] = 2;
+        plan.plane_end[c] = true;
+        for (i, &(f, k)) in run.iter().enumerate() {
+            plan.corner_group[f as usize * 3 + k as usize] = u32::from(i > cut);
+        }
+        plan.col_out[c] = outs[e as usize];
     }
     // Segments: enough for the widest edge sharing the arcs.
     let mut segs = vec![1u32; edges.len()];
@@ -538,7 +604,13 @@ pub fn sheet(
     let open = elems
         .iter()
         .skip(nf)
-        .filter(|el| el.nbr[..el.n as usize].contains(&NONE))
+        .filter(|el| {
+            (0..el.n as usize).any(|i| {
+                let (r, s) = (el.rays[i], el.rays[(i + 1) % el.n as usize]);
+                let c = rays.col[r as usize];
+                el.nbr[i] == NONE && !(c == rays.col[s as usize] && plan.plane_end[c as usize])
+            })
+        })
         .count();
     if open > 0 {
         tracing::warn!("layers: {open} fan elements with an unmatched side");
@@ -600,6 +672,7 @@ mod tests {
             &topo,
             &n,
             &vec![true; topo.n_cols()],
+            &vec![false; topo.n_cols()],
             60f64.to_radians(),
             &vec![0.1; topo.n_cols()],
         );
@@ -614,6 +687,7 @@ mod tests {
             &topo,
             &n,
             &vec![true; topo.n_cols()],
+            &vec![false; topo.n_cols()],
             std::f64::consts::PI,
             &vec![0.1; topo.n_cols()],
         );
@@ -645,6 +719,7 @@ mod tests {
             &topo,
             &n,
             &vec![true; topo.n_cols()],
+            &vec![false; topo.n_cols()],
             60f64.to_radians(),
             &vec![0.1; topo.n_cols()],
         );
@@ -674,6 +749,7 @@ mod tests {
                 &topo,
                 &n,
                 &vec![true; topo.n_cols()],
+                &vec![false; topo.n_cols()],
                 60f64.to_radians(),
                 &vec![thick; topo.n_cols()],
             )

@@ -33,9 +33,12 @@
 //!   says so (`cut_by_scale_limit`).
 //! - A baffle's free edge layered on both sides is a fold (`topology`):
 //!   the two sides' faces are joined across it and a half-turn fan wraps
-//!   the layers round it, so the two fronts never meet in a flat strip. A
-//!   fold chain that runs into an open edge or a domain plane, or whose
-//!   fan comes out too thin, is split again (its stacks end in side faces).
+//!   the layers round it, so the two fronts never meet in a flat strip.
+//!   Its edges on a domain plane are never folded (the stacks end in side
+//!   faces on the plane); a free edge running into the plane folds, its
+//!   fan's last arc slid on the plane (`fans`, plane ends). A fold chain
+//!   that runs into an open edge, or whose fan comes out too thin, is
+//!   split again (its stacks end in side faces).
 //! - Where the layer count changes (shortfall, or patches with different
 //!   counts) the front has stair steps: the exposed side quads are split
 //!   into front triangles, so the front is one closed triangle surface.
@@ -405,14 +408,10 @@ pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerErro
     // whole chain at once: one direction at a fold column would see both
     // sides of the plate. Columns to keep unfanned are named by a face
     // corner (`3 f + k`), which survives a rebuild of the columns.
-    let mut split: Vec<(u32, u32)> = Vec::new();
+    let mut split = plane_edges(surface, params);
     let mut unfan_corners: Vec<u32> = Vec::new();
     let mut thin: Vec<u32> = Vec::new();
     let mut times = [0.0f64; 4];
-    let plane_tol = 1e-12
-        * crate::geom::Aabb::from_points(surface.points.iter())
-            .diagonal()
-            .max(1e-300);
     let layers = loop {
         let ta = std::time::Instant::now();
         let topo = topology::Topology::build_split(surface, params, &split);
@@ -436,19 +435,7 @@ pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerErro
         for (&(f, k), &(_, chain)) in topo.folds.iter().zip(&chains) {
             let of = &topo.faces[f as usize];
             let ends = [of.col[k as usize], of.col[(k as usize + 1) % 3]];
-            // A fold ending on a domain plane would need its fan slid on
-            // the plane, which fans do not do.
-            let on_plane = |v: u32| {
-                let p = surface.points[v as usize];
-                params.domain.iter().any(|d| {
-                    let n = d.normal.normalize();
-                    n.dot(p - d.point).abs() <= plane_tol
-                })
-            };
-            if ends.iter().any(|&c| dirs.col_groups[c as usize] < 2)
-                || on_plane(of.v[k as usize])
-                || on_plane(of.v[(k as usize + 1) % 3])
-            {
+            if ends.iter().any(|&c| dirs.col_groups[c as usize] < 2) {
                 bad.push(chain);
             }
         }
@@ -506,6 +493,32 @@ pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerErro
         layers.quads_as_prisms
     );
     Ok(layers)
+}
+
+/// The surface's lone edges (one triangle) that lie on a domain plane,
+/// as sorted `(low, high)` vertex pairs: a baffle's edge on the plane is
+/// never folded (its stacks end in side faces on the plane), while a free
+/// edge running into the plane folds, its fan ending slid on the plane.
+fn plane_edges(surface: &Surface, params: &LayerParams) -> Vec<(u32, u32)> {
+    if params.domain.is_empty() {
+        return Vec::new();
+    }
+    let tol = 1e-12
+        * crate::geom::Aabb::from_points(surface.points.iter())
+            .diagonal()
+            .max(1e-300);
+    let em = crate::surface::edges::EdgeMap::build(&surface.triangles);
+    let on = |d: &DomainPlane, v: u32| {
+        let n = d.normal.normalize();
+        n.dot(surface.points[v as usize] - d.point).abs() <= tol
+    };
+    let mut out: Vec<(u32, u32)> = (0..em.ends.len())
+        .filter(|&e| em.uses_of(e).len() == 1)
+        .map(|e| em.ends[e])
+        .filter(|&(a, b)| params.domain.iter().any(|d| on(d, a) && on(d, b)))
+        .collect();
+    out.sort_unstable();
+    out
 }
 
 fn validate(surface: &Surface, params: &LayerParams) -> Result<(), LayerError> {
