@@ -79,6 +79,50 @@ fn crossing_layer_fronts_are_refused_naming_the_front() {
     assert_eq!(cav.shells.len(), 3);
 }
 
+/// A wall triangle with no layers over it on either side (a baffle whose
+/// layers were cut to none on both sides, or on its one layered side) is in
+/// the front once per side: twice. The two copies pair up edge for edge,
+/// so the shell check alone passes them as a flat closed shell of zero
+/// volume, which no tetrahedra fill. The cavity refuses it by name, before
+/// the fill, with the place and the dump.
+#[test]
+fn a_wall_triangle_bare_on_both_sides_is_refused() {
+    let (mut points, faces) = block_with_hole();
+    let mut front = octahedron(&mut points, DVec3::new(1.6, 2.0, 2.0), 0.3);
+    let n = points.len() as u32;
+    let plate = [
+        DVec3::new(2.3, 1.5, 2.1),
+        DVec3::new(2.8, 1.6, 2.1),
+        DVec3::new(2.5, 2.6, 2.2),
+    ];
+    points.extend(plate);
+    let (a, b) = ([n, n + 1, n + 2], [n, n + 2, n + 1]);
+    let shells = cavity::check_shells(&points, &[a, b]).expect("a flat closed shell");
+    assert_eq!(shells.len(), 1);
+    assert_eq!(shells[0].volume, 0.0);
+    front.extend([a, b]);
+    let input = inside_block(&points, &front, &faces);
+    let dir = tempfile::tempdir().unwrap();
+    let err = cavity::extract(&input, &params(dir.path())).unwrap_err();
+    let CavityError::TwoSidedWall { pairs, at, dump } = &err else {
+        panic!("wrong error: {err}")
+    };
+    assert_eq!(pairs, &[(8, 9)]);
+    let centre = plate.iter().sum::<DVec3>() / 3.0;
+    assert!(at.distance(centre) < 1e-12, "{at}");
+    let msg = err.to_string();
+    assert!(msg.contains("1 wall triangles from both sides"), "{msg}");
+    assert!(msg.contains("layer front triangles 8 and 9"), "{msg}");
+    let path = dump.as_ref().unwrap().as_ref().unwrap();
+    assert!(msg.contains(&path.display().to_string()), "{msg}");
+    // Once, on one side only (layers on the other), it is a wall.
+    front.pop();
+    assert!(!matches!(
+        cavity::extract(&inside_block(&points, &front, &faces), &params(dir.path())),
+        Err(CavityError::TwoSidedWall { .. })
+    ));
+}
+
 #[test]
 fn nearly_coincident_front_points_are_refused_with_the_distance() {
     let (mut points, faces) = block_with_hole();

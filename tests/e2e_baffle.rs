@@ -278,18 +278,20 @@ baffle = true
     assert!(e.contains("patches.s.baffle"), "{e}");
 }
 
-/// A flat plate at z = Z of `nx` x `ny` squares `h` wide from (x0, y0),
-/// two triangles each, written as `plate.stl` in `dir`; returns the file
-/// and the triangle count.
+/// A plate of `nx` x `ny` squares `h` wide from (x0, y0), seen from +z,
+/// two triangles each, at z = Z + slope y, written as `plate.stl` in `dir`;
+/// returns the file and the triangle count.
 fn write_grid_plate(
     dir: &Path,
-    x0: f64,
-    y0: f64,
+    (x0, y0, slope): (f64, f64, f64),
     (nx, ny): (usize, usize),
     h: f64,
 ) -> (std::path::PathBuf, usize) {
     let mut stl = String::from("solid plate\n");
-    let p = |i: usize, j: usize| [x0 + i as f64 * h, y0 + j as f64 * h, Z];
+    let p = |i: usize, j: usize| {
+        let y = y0 + j as f64 * h;
+        [x0 + i as f64 * h, y, Z + slope * y]
+    };
     for i in 0..nx {
         for j in 0..ny {
             let (a, b, c, d) = (p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1));
@@ -373,7 +375,7 @@ fn assert_channel_plate_meshes(dir: &Path, stl: &Path, n_tri: usize, h: f64) -> 
 fn plate_with_thin_layers_in_a_channel_wraps_its_free_edges() {
     let dir = tempfile::tempdir().unwrap();
     let h = 0.05;
-    let (stl, n_tri) = write_grid_plate(dir.path(), X0, Y0, (12, 8), h);
+    let (stl, n_tri) = write_grid_plate(dir.path(), (X0, Y0, 0.0), (12, 8), h);
     assert_channel_plate_meshes(dir.path(), &stl, n_tri, h);
 }
 
@@ -387,7 +389,7 @@ fn plate_with_thin_layers_in_a_channel_wraps_its_free_edges() {
 fn plate_across_a_channel_folds_up_to_its_walls() {
     let dir = tempfile::tempdir().unwrap();
     let h = 0.05;
-    let (stl, n_tri) = write_grid_plate(dir.path(), X0, -0.5, (12, 20), h);
+    let (stl, n_tri) = write_grid_plate(dir.path(), (X0, -0.5, 0.0), (12, 20), h);
     let t = std::time::Instant::now();
     assert_channel_plate_meshes(dir.path(), &stl, n_tri, h);
     println!(
@@ -403,6 +405,18 @@ fn plate_across_a_channel_folds_up_to_its_walls() {
 fn plate_from_the_inlet_across_a_channel_folds_its_one_free_edge() {
     let dir = tempfile::tempdir().unwrap();
     let h = 0.05;
-    let (stl, n_tri) = write_grid_plate(dir.path(), -1.0, -0.5, (20, 20), h);
+    let (stl, n_tri) = write_grid_plate(dir.path(), (-1.0, -0.5, 0.0), (20, 20), h);
+    assert_channel_plate_meshes(dir.path(), &stl, n_tri, h);
+}
+
+/// The plate across the channel tilted 15 degrees about x: its folds meet
+/// the side walls obliquely, so their fans' last arcs are turned into the
+/// walls' planes.
+#[test]
+fn tilted_plate_across_a_channel_folds_up_to_its_walls() {
+    let dir = tempfile::tempdir().unwrap();
+    let h = 0.05;
+    let slope = 15f64.to_radians().tan();
+    let (stl, n_tri) = write_grid_plate(dir.path(), (X0, -0.5, slope), (12, 20), h);
     assert_channel_plate_meshes(dir.path(), &stl, n_tri, h);
 }

@@ -238,6 +238,14 @@ pub enum CavityError {
         ratio: f64,
         dump: Option<Result<PathBuf, String>>,
     },
+    #[error("cavity boundary holds {} wall triangles from both sides, first at ({:.6}, {:.6}, {:.6}) (layer front triangles {} and {}): a baffle left with no layers on either side pinches the cavity to zero thickness there, which no tetrahedra fill; give the baffle's patch layers on at least one side that fit there (a smaller first height, fewer layers), or close the surface{}", .pairs.len(), .at.x, .at.y, .at.z, .pairs[0].0, .pairs[0].1, dump_note(.dump))]
+    TwoSidedWall {
+        /// Front triangles over the same three points, in pairs (ascending).
+        pairs: Vec<(u32, u32)>,
+        /// The centre of the first pair's triangle.
+        at: DVec3,
+        dump: Option<Result<PathBuf, String>>,
+    },
     #[error("cavity boundary is not a set of closed, oriented, manifold shells: {faults}{}", dump_note(.dump))]
     Shells {
         faults: Box<ShellFaults>,
@@ -343,6 +351,16 @@ pub fn extract(input: &CavityInput, params: &CavityParams) -> Result<Cavity, Cav
     };
     for (i, t) in input.front.iter().enumerate() {
         check_ids("front triangle", i, t)?;
+    }
+    let pairs = two_sided(input.front);
+    if let Some(&(a, _)) = pairs.first() {
+        let offending: Vec<u32> = pairs.iter().flat_map(|&(a, b)| [a, b]).collect();
+        let t = input.front[a as usize];
+        return Err(CavityError::TwoSidedWall {
+            at: t.iter().map(|&v| input.points[v as usize]).sum::<DVec3>() / 3.0,
+            dump: write_dump(&params.dump, input.points, input.front, &offending),
+            pairs,
+        });
     }
     let mut triangles: Vec<[u32; 3]> = input.front.to_vec();
     let mut origin: Vec<TriOrigin> = (0..input.front.len() as u32)
@@ -540,6 +558,28 @@ fn verify_embedding(
 }
 
 /// Hex cells owning the octant faces among `tris` (ascending, unique).
+/// Pairs of front triangles over the same three points (either way round),
+/// ascending. A wall triangle is in the front once per side that has no
+/// layers over it; twice means the cavity meets it from both sides, a
+/// sheet of zero thickness. (Its edges may still pair up, so the shell
+/// check alone would pass a lone such triangle as a flat closed shell.)
+fn two_sided(front: &[[u32; 3]]) -> Vec<(u32, u32)> {
+    let mut keys: Vec<([u32; 3], u32)> = front
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let mut k = *t;
+            k.sort_unstable();
+            (k, i as u32)
+        })
+        .collect();
+    keys.sort_unstable();
+    keys.windows(2)
+        .filter(|w| w[0].0 == w[1].0)
+        .map(|w| (w[0].1, w[1].1))
+        .collect()
+}
+
 fn owning_cells(tris: &[u32], origin: &[TriOrigin], faces: &[OctantFace]) -> Vec<u32> {
     let mut cells: Vec<u32> = tris
         .iter()
