@@ -45,6 +45,14 @@ pub fn assert_mesh_ok(case: &Path, extra: &[&str]) -> String {
         text.contains("Mesh OK"),
         "checkMesh did not say Mesh OK:\n{text}"
     );
+    // The figures a report quotes (seen with --nocapture).
+    let fig = |k: &str| figure_after(&text, k).unwrap_or(f64::NAN);
+    println!(
+        "checkMesh: Mesh OK, {} cells, max non-orthogonality {}, max skewness {}",
+        fig("cells:"),
+        fig("Mesh non-orthogonality Max:"),
+        fig("Max skewness =")
+    );
     text
 }
 
