@@ -280,17 +280,28 @@ baffle = true
 
 /// A plate of `nx` x `ny` squares `h` wide from (x0, y0), seen from +z,
 /// two triangles each, at z = Z + slope y, written as `plate.stl` in `dir`;
-/// returns the file and the triangle count.
+/// returns the file and the triangle count. (See [`write_grid_plate_xy`]
+/// for rectangles.)
 fn write_grid_plate(
+    dir: &Path,
+    at: (f64, f64, f64),
+    n: (usize, usize),
+    h: f64,
+) -> (std::path::PathBuf, usize) {
+    write_grid_plate_xy(dir, at, n, (h, h))
+}
+
+/// As [`write_grid_plate`], with rectangles `hx` by `hy`.
+fn write_grid_plate_xy(
     dir: &Path,
     (x0, y0, slope): (f64, f64, f64),
     (nx, ny): (usize, usize),
-    h: f64,
+    (hx, hy): (f64, f64),
 ) -> (std::path::PathBuf, usize) {
     let mut stl = String::from("solid plate\n");
     let p = |i: usize, j: usize| {
-        let y = y0 + j as f64 * h;
-        [x0 + i as f64 * h, y, Z + slope * y]
+        let y = y0 + j as f64 * hy;
+        [x0 + i as f64 * hx, y, Z + slope * y]
     };
     for i in 0..nx {
         for j in 0..ny {
@@ -419,4 +430,19 @@ fn tilted_plate_across_a_channel_folds_up_to_its_walls() {
     let slope = 15f64.to_radians().tan();
     let (stl, n_tri) = write_grid_plate(dir.path(), (X0, -0.5, slope), (12, 20), h);
     assert_channel_plate_meshes(dir.path(), &stl, n_tri, h);
+}
+
+/// The tilted plate across the channel as one row of rectangles 0.1 by
+/// 1.0 (a coarse CAD plate, not remeshed): its folds run the whole width
+/// in one edge, so the fans round them are strips 1.0 long and 0.02 wide.
+/// The cavity passes its own check (and `tetgen -d`; TetGen `-pY` fills it
+/// without Steiner points), but the frontal mesher ends stuck with 238
+/// open faces after about 160 s on a loaded machine: owed by the fill.
+#[test]
+#[ignore = "the fill ends stuck (238 open faces) after ~160 s on this valid cavity"]
+fn coarse_tilted_plate_across_a_channel() {
+    let dir = tempfile::tempdir().unwrap();
+    let slope = 15f64.to_radians().tan();
+    let (stl, n_tri) = write_grid_plate_xy(dir.path(), (X0, -0.5, slope), (6, 1), (0.1, 1.0));
+    assert_channel_plate_meshes(dir.path(), &stl, n_tri, 0.1);
 }
