@@ -5,7 +5,10 @@
 //! must come out near its area-based triangle count, with good angles,
 //! edges near the target, close to the input, with every feature edge
 //! and corner kept; and a request that would make far more triangles than
-//! the estimate stops with an error.
+//! the estimate stops with an error. Also a wing section extruded between
+//! two domain planes the way CAD writes it: each of its 130 segments
+//! per side one pair of slivers spanning the whole span, dense at the
+//! nose and the sharp trailing edge, open at both ends.
 
 use glam::DVec3;
 use hexdom::geom::triangle::{closest_point, min_angle_deg, quality};
@@ -126,6 +129,44 @@ fn bullet(len: f64, r: f64, nose: f64, n: usize, rings: usize) -> Surface {
         t.push([base, ring(rings, k), ring(rings, k + 1)]);
     }
     one_patch(p, t, "bullet")
+}
+
+/// A NACA 00tt section of thickness `t` (closed trailing edge) and chord
+/// 1 at `alpha` degrees, `n` points per side with cosine spacing,
+/// extruded over z ∈ [-span/2, span/2] as two slivers per segment, open
+/// at both ends.
+fn extruded_wing(t: f64, n: usize, alpha: f64, span: f64) -> Surface {
+    let half = |x: f64| {
+        5.0 * t
+            * (0.2969 * x.sqrt() - 0.126 * x - 0.3516 * x * x + 0.2843 * x.powi(3)
+                - 0.1036 * x.powi(4))
+    };
+    // Round the section from the trailing edge over the upper side to
+    // the nose and back under it; the trailing edge once.
+    let mut section = Vec::new();
+    for i in 0..n {
+        let x = 0.5 * (1.0 + (PI * i as f64 / n as f64).cos());
+        section.push((x, half(x)));
+    }
+    for i in 0..n {
+        let x = 0.5 * (1.0 - (PI * i as f64 / n as f64).cos());
+        section.push((x, -half(x)));
+    }
+    let (sa, ca) = alpha.to_radians().sin_cos();
+    let m = section.len() as u32;
+    let mut points = Vec::new();
+    for z in [-0.5 * span, 0.5 * span] {
+        for &(x, y) in &section {
+            points.push(DVec3::new(x * ca + y * sa, y * ca - x * sa, z));
+        }
+    }
+    let mut triangles = Vec::new();
+    for i in 0..m {
+        let j = (i + 1) % m;
+        triangles.push([i, j, m + j]);
+        triangles.push([i, m + j, m + i]);
+    }
+    one_patch(points, triangles, "wing")
 }
 
 fn area(s: &Surface) -> f64 {
@@ -356,4 +397,26 @@ fn cad_bullet_of_slivers() {
     assert!(topo.is_closed_manifold());
     assert!(topo.shells[0].volume > 0.0, "bullet turned inside out");
     check("bullet", &s, 1.0 / 80.0, true, true);
+}
+
+#[test]
+fn wing_extruded_as_spanning_slivers() {
+    // A thick section (NACA 0024, nose radius 0.063): the remesher keeps
+    // no curvature of its own, so at this size a thinner nose would come
+    // out faceted into edges the feature test counts as sharp.
+    let s = extruded_wing(0.24, 130, 5.0, 1.0);
+    let q = (0..s.triangles.len())
+        .map(|t| {
+            let [a, b, c] = s.corners(t);
+            quality(a, b, c)
+        })
+        .fold(1.0, f64::min);
+    println!(
+        "wing input: {} triangles, min quality {q:.2e}",
+        s.triangles.len()
+    );
+    // Splitting the spanning slivers copies the section's 260 points
+    // along the span for a round or two before the collapses thin them:
+    // more than 5 times the estimate on the way, 1.2 times at the end.
+    check("wing", &s, 0.02, false, true);
 }

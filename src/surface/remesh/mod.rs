@@ -540,7 +540,9 @@ mod tests {
 
     /// The estimate is the area over a target-sized equilateral triangle;
     /// a run allowed fewer triangles than it must make stops with an error
-    /// that says how many, the limit and where, instead of running on.
+    /// that says how many, the limit and where, instead of running on: at
+    /// the end, or on the way before it makes `SPLIT_HEADROOM` times the
+    /// limit.
     #[test]
     fn a_run_past_its_bound_stops_with_an_error() {
         let s = plate();
@@ -552,7 +554,8 @@ mod tests {
         let err = remesh_bounded(&s, &params, None, 0.5).unwrap_err();
         let msg = err.to_string();
         assert!(
-            matches!(err, RemeshError::Runaway { faces, limit, .. } if faces as f64 <= limit),
+            matches!(err, RemeshError::Runaway { faces, limit, .. }
+                if faces as f64 > limit && faces as f64 <= ops::SPLIT_HEADROOM as f64 * limit),
             "{msg}"
         );
         assert!(msg.contains("stopped at") && msg.contains("0.5x"), "{msg}");

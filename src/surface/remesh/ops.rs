@@ -12,8 +12,9 @@
 //! once the points crowd (more faces than the area estimate), collapses
 //! that may cross the long edges still there. A last pass collapses and
 //! moves vertices only where that raises the smallest angle. The number
-//! of faces is bounded: the run stops with [`Runaway`] before it exceeds
-//! `max_faces`.
+//! of faces is bounded: the run stops with [`Runaway`] before a split
+//! would take it past [`SPLIT_HEADROOM`] times `max_faces`, or when it
+//! ends with more than `max_faces`.
 
 use super::features::{face_normal, Kind, Projector};
 use super::halfedge::{HalfEdgeMesh, NONE};
@@ -28,6 +29,13 @@ const COS_MAX_TURN: f64 = 0.5;
 /// collapse: it keeps the chord error, hence the Hausdorff distance, well
 /// under a tenth of the target on curved patches.
 const CHORD: f64 = 0.04;
+/// On the way the splits may take the faces up to this many times
+/// `max_faces` before the collapses thin them out: splitting the long
+/// edges of a fan of input slivers copies the fan's dense rim along every
+/// edge for a round or two (a wing section of 260 points extruded over a
+/// span 25 targets long passes 5 times its estimate, then settles at 1.2
+/// times it).
+pub const SPLIT_HEADROOM: usize = 3;
 /// Faces below this shape quality (`4√3·area / Σ edge²`) count as degenerate.
 const MIN_QUALITY: f64 = 1e-3;
 
@@ -51,7 +59,8 @@ pub struct Remesher<'a> {
     /// triangles, non-manifold edges), by edge; open edges of the input
     /// are border edges too but are remeshed as curves.
     pub e_frozen: Vec<bool>,
-    /// The run stops with [`Runaway`] before it would make more faces.
+    /// The run stops with [`Runaway`] when it ends with more faces, and
+    /// before a split would make [`SPLIT_HEADROOM`] times as many.
     pub max_faces: usize,
     /// The triangle count the area and the target predict (0: unknown).
     pub estimate: f64,
@@ -61,6 +70,8 @@ pub struct Remesher<'a> {
     /// on a collapse may make an edge too long for its target as long as
     /// no longer than the longest the removed vertex had.
     crowded: bool,
+    /// Where the last split was (named by a [`Runaway`]).
+    last_split: DVec3,
     /// Live faces now.
     faces: usize,
     /// Number of edges at each vertex, kept up to date by every operation
@@ -154,6 +165,7 @@ impl<'a> Remesher<'a> {
             max_faces: usize::MAX,
             estimate: 0.0,
             crowded: false,
+            last_split: DVec3::ZERO,
             faces,
             val: Vec::new(),
             tri_hint: Vec::new(),
@@ -250,7 +262,8 @@ impl<'a> Remesher<'a> {
     /// angles. Starts with angle-improving flips, which turn fans of input
     /// slivers on flat faces into fatter triangles before anything is split.
     /// Stops with [`Runaway`] before a split would take the live faces
-    /// past `max_faces`.
+    /// past [`SPLIT_HEADROOM`] times `max_faces`, and when more than
+    /// `max_faces` are left at the end.
     pub fn run(&mut self, iterations: usize) -> Result<OpCounts, Runaway> {
         let mut c = OpCounts::default();
         for _ in 0..3 {
@@ -293,6 +306,13 @@ impl<'a> Remesher<'a> {
             c.collapses += self.collapse_for_angles();
             c.flips += self.flip_angles();
             c.moves += self.smooth_angles();
+        }
+        if self.faces > self.max_faces {
+            return Err(Runaway {
+                faces: self.faces,
+                max_faces: self.max_faces,
+                at: self.last_split,
+            });
         }
         Ok(c)
     }
@@ -461,13 +481,14 @@ impl<'a> Remesher<'a> {
                 let mid = 0.5 * (pa + pb);
                 let (len, l) = (pa.distance(pb), self.target(mid, h));
                 if len > 4.0 / 3.0 * l || (len > 0.5 * l && self.chord_error(h, mid) > CHORD * l) {
-                    if self.faces + 2 > self.max_faces {
+                    if self.faces + 2 > self.max_faces.saturating_mul(SPLIT_HEADROOM) {
                         return Err(Runaway {
                             faces: self.faces,
                             max_faces: self.max_faces,
                             at: mid,
                         });
                     }
+                    self.last_split = mid;
                     self.split_edge(h, mid);
                     n += 1;
                 }
