@@ -12,6 +12,7 @@
 //! the whole fill is bounded in work, ending in `Stuck` rather than running
 //! on. The result is improved by smoothing and flips (`improve`).
 
+mod adjacency;
 mod advance;
 mod check;
 pub mod dump;
@@ -433,7 +434,7 @@ pub fn fill(
         stats.ortho_inserted += os.inserted;
         stats.min_quality_after = improve::min_quality(&pts, &tets);
     }
-    stats.max_non_orthogonality = improve::max_non_orthogonality(&pts, &tets, &outer);
+    stats.max_non_orthogonality = ortho::max_non_orthogonality(&pts, &tets, &outer);
     stats.time_improve = t1.elapsed().as_secs_f64();
     // Drop interior points no tet uses (left behind by deleted tets).
     let n0 = points.len();

@@ -21,8 +21,9 @@
 //! the exact `orient3d`, and none is allowed to fall below a mean-ratio
 //! floor (or the worst of the tets it replaces, if that is lower).
 
+use super::adjacency::{TetAdjacency, NONE};
 use super::check::{sorted3 as key3, TET_FACES};
-use super::quality::{mean_ratio, non_orthogonality_cos};
+use super::quality::{mean_ratio, non_orthogonality_cos, non_orthogonality_deg};
 use crate::geom::intersect::{segment_triangle, SegTri};
 use crate::geom::predicates::orient3d;
 use glam::DVec3;
@@ -44,7 +45,6 @@ const HIGH_DEG: f64 = 62.0;
 const WORST_GAIN: f64 = 0.5;
 /// Vertex opposite each face of `TET_FACES`.
 const OPP: [usize; 4] = [3, 2, 0, 1];
-const NONE: u32 = u32::MAX;
 /// Largest ring of tets around an edge that edge removal tries.
 const MAX_RING: usize = 6;
 
@@ -138,15 +138,32 @@ pub fn boundary_cos(n: DVec3, outer: DVec3, inner: DVec3) -> f64 {
     (n.dot(d) / l).clamp(-1.0, 1.0)
 }
 
-/// Tets with face adjacency, edited in place.
+/// Largest non-orthogonality (degrees) across faces shared by two tets and
+/// across the boundary faces of `outer` (between the outer cell's centre
+/// and the centroid of the tet on the face).
+pub fn max_non_orthogonality(pts: &[DVec3], tets: &[[u32; 4]], outer: &OuterCells) -> f64 {
+    let adj = TetAdjacency::new(pts.len(), tets);
+    let centroid = |t: u32| adj.tet(t).iter().map(|&i| pts[i as usize]).sum::<DVec3>() / 4.0;
+    let mut worst: f64 = 0.0;
+    for (key, [t1, t2]) in adj.faces() {
+        if t2 != NONE {
+            let [a, b, c] = key.map(|i| pts[i as usize]);
+            worst = worst.max(non_orthogonality_deg(a, b, c, centroid(t1), centroid(t2)));
+        }
+    }
+    for (key, o, n) in outer.iter() {
+        if let Some([t, _]) = adj.face(&key) {
+            worst = worst.max(boundary_cos(n, o, centroid(t)).acos().to_degrees());
+        }
+    }
+    worst
+}
+
+/// The tets being repaired, with their adjacency and the points they move.
 struct Mesh<'a> {
     pts: &'a mut Vec<DVec3>,
     n_fixed: usize,
-    tets: Vec<[u32; 4]>,
-    alive: Vec<bool>,
-    faces: FxHashMap<[u32; 3], [u32; 2]>,
-    /// Tets (alive or not) per point.
-    vt: Vec<Vec<u32>>,
+    adj: TetAdjacency,
     /// `cos(TARGET_DEG)`.
     cos_target: f64,
     outer: &'a OuterCells,
@@ -159,68 +176,17 @@ impl<'a> Mesh<'a> {
         tets: &[[u32; 4]],
         outer: &'a OuterCells,
     ) -> Self {
-        let mut m = Mesh {
+        Mesh {
             outer,
-            vt: vec![Vec::new(); pts.len()],
+            adj: TetAdjacency::new(pts.len(), tets),
             pts,
             n_fixed,
-            tets: Vec::with_capacity(tets.len()),
-            alive: Vec::with_capacity(tets.len()),
-            faces: FxHashMap::default(),
             cos_target: TARGET_DEG.to_radians().cos(),
-        };
-        for &t in tets {
-            m.add(t);
         }
-        m
     }
 
     fn p(&self, i: u32) -> DVec3 {
         self.pts[i as usize]
-    }
-
-    fn add(&mut self, t: [u32; 4]) -> u32 {
-        let id = self.tets.len() as u32;
-        self.tets.push(t);
-        self.alive.push(true);
-        for fc in TET_FACES {
-            let s = self
-                .faces
-                .entry(key3(fc.map(|k| t[k])))
-                .or_insert([NONE; 2]);
-            if s[0] == NONE {
-                s[0] = id;
-            } else {
-                s[1] = id;
-            }
-        }
-        for &v in &t {
-            if self.vt.len() <= v as usize {
-                self.vt.resize(v as usize + 1, Vec::new());
-            }
-            self.vt[v as usize].push(id);
-        }
-        id
-    }
-
-    fn kill(&mut self, id: u32) {
-        self.alive[id as usize] = false;
-        let t = self.tets[id as usize];
-        for fc in TET_FACES {
-            let k = key3(fc.map(|j| t[j]));
-            if let Some(s) = self.faces.get_mut(&k) {
-                if s[0] == id {
-                    s[0] = s[1];
-                }
-                s[1] = NONE;
-                if s[0] == NONE {
-                    self.faces.remove(&k);
-                }
-            }
-        }
-        for &v in &t {
-            self.vt[v as usize].retain(|&x| x != id);
-        }
     }
 
     /// Non-orthogonality of face `fc` (local indices) of tet `t` against its
@@ -250,14 +216,10 @@ impl<'a> Mesh<'a> {
             }
         }
         if e.is_none() {
-            let s = self.faces.get(&key).copied().unwrap_or([NONE; 2]);
+            let s = self.adj.face(&key).unwrap_or([NONE; 2]);
             for o in s {
-                if o != NONE
-                    && !removed.contains(&o)
-                    && self.alive[o as usize]
-                    && self.tets[o as usize] != t
-                {
-                    e = apex_of(&self.tets[o as usize]);
+                if o != NONE && !removed.contains(&o) && self.adj.alive(o) && self.adj.tet(o) != t {
+                    e = apex_of(&self.adj.tet(o));
                     break;
                 }
             }
@@ -324,15 +286,15 @@ impl<'a> Mesh<'a> {
         if !new.iter().all(|&t| self.positive(t)) {
             return false;
         }
-        let old_set: Vec<[u32; 4]> = old.iter().map(|&i| self.tets[i as usize]).collect();
+        let old_set: Vec<[u32; 4]> = old.iter().map(|&i| self.adj.tet(i)).collect();
         let (w0, s0, q0) = self.judge(&old_set, old);
         let (w1, s1, q1) = self.judge(new, old);
         if better((w1, s1), (w0, s0)) && q1 > Q_FLOOR.min(q0) {
             for &i in old {
-                self.kill(i);
+                self.adj.kill(i);
             }
             for &t in new {
-                self.add(t);
+                self.adj.add(t);
             }
             true
         } else {
@@ -342,10 +304,12 @@ impl<'a> Mesh<'a> {
 
     /// 2-3 flip of the face shared by `t1` (face index `k`) and `t2`.
     fn flip23(&mut self, t1: u32, k: usize, t2: u32) -> bool {
-        let tv = self.tets[t1 as usize];
+        let tv = self.adj.tet(t1);
         let [a, b, c] = TET_FACES[k].map(|j| tv[j]);
         let d = tv[OPP[k]];
-        let Some(&e) = self.tets[t2 as usize]
+        let Some(&e) = self
+            .adj
+            .tet(t2)
             .iter()
             .find(|&&x| x != a && x != b && x != c)
         else {
@@ -364,11 +328,7 @@ impl<'a> Mesh<'a> {
     /// triangulations by the local angle score. Every new tet must be
     /// positive, so the new tets fill exactly the old ring.
     fn remove_edge(&mut self, u: u32, w: u32) -> bool {
-        let ring: Vec<u32> = self.vt[u as usize]
-            .iter()
-            .copied()
-            .filter(|&t| self.alive[t as usize] && self.tets[t as usize].contains(&w))
-            .collect();
+        let ring: Vec<u32> = self.adj.edge_ring(u, w);
         let n = ring.len();
         if !(4..=MAX_RING).contains(&n) {
             return false;
@@ -378,10 +338,7 @@ impl<'a> Mesh<'a> {
         let pairs: Vec<[u32; 2]> = ring
             .iter()
             .map(|&t| {
-                let mut o = self.tets[t as usize]
-                    .iter()
-                    .copied()
-                    .filter(|&x| x != u && x != w);
+                let mut o = self.adj.tet(t).into_iter().filter(|&x| x != u && x != w);
                 [o.next().unwrap_or(NONE), o.next().unwrap_or(NONE)]
             })
             .collect();
@@ -426,7 +383,7 @@ impl<'a> Mesh<'a> {
             cyc.reverse();
         }
         let mut best: Option<(f64, f64, Vec<[u32; 4]>)> = None;
-        let old_set: Vec<[u32; 4]> = ring.iter().map(|&i| self.tets[i as usize]).collect();
+        let old_set: Vec<[u32; 4]> = ring.iter().map(|&i| self.adj.tet(i)).collect();
         let (w0, s0, q0) = self.judge(&old_set, &ring);
         for tri in polygon_triangulations(n) {
             let mut new = Vec::with_capacity(2 * tri.len());
@@ -450,27 +407,23 @@ impl<'a> Mesh<'a> {
             return false;
         };
         for &i in &ring {
-            self.kill(i);
+            self.adj.kill(i);
         }
         for t in new {
-            self.add(t);
+            self.adj.add(t);
         }
         true
     }
 
     /// 3-2 flip removing edge `uw` if exactly three tets surround it.
     fn flip32(&mut self, u: u32, w: u32) -> bool {
-        let ring: Vec<u32> = self.vt[u as usize]
-            .iter()
-            .copied()
-            .filter(|&t| self.alive[t as usize] && self.tets[t as usize].contains(&w))
-            .collect();
+        let ring: Vec<u32> = self.adj.edge_ring(u, w);
         if ring.len() != 3 {
             return false;
         }
         let mut others: Vec<u32> = ring
             .iter()
-            .flat_map(|&t| self.tets[t as usize])
+            .flat_map(|&t| self.adj.tet(t))
             .filter(|&x| x != u && x != w)
             .collect();
         others.sort_unstable();
@@ -497,15 +450,11 @@ impl<'a> Mesh<'a> {
         if (v as usize) < self.n_fixed {
             return false;
         }
-        let ring: Vec<u32> = self.vt[v as usize]
-            .iter()
-            .copied()
-            .filter(|&t| self.alive[t as usize])
-            .collect();
+        let ring: Vec<u32> = self.adj.around(v).to_vec();
         if ring.is_empty() {
             return false;
         }
-        let set: Vec<[u32; 4]> = ring.iter().map(|&i| self.tets[i as usize]).collect();
+        let set: Vec<[u32; 4]> = ring.iter().map(|&i| self.adj.tet(i)).collect();
         let x0 = self.p(v);
         let mut l: f64 = 0.0;
         for t in &set {
@@ -578,7 +527,7 @@ impl<'a> Mesh<'a> {
     /// sharing a face) at a new interior point placed by pattern search:
     /// every face of `old` not shared inside it gets a tet to the point.
     fn insert(&mut self, old: &[u32]) -> bool {
-        let old_set: Vec<[u32; 4]> = old.iter().map(|&i| self.tets[i as usize]).collect();
+        let old_set: Vec<[u32; 4]> = old.iter().map(|&i| self.adj.tet(i)).collect();
         let (w0, s0, q0) = self.judge(&old_set, old);
         let np = self.pts.len() as u32;
         let mut new = Vec::with_capacity(6);
@@ -663,10 +612,10 @@ impl<'a> Mesh<'a> {
             let (_, _, q) = self.judge(&new, old);
             if q > floor {
                 for &t in old {
-                    self.kill(t);
+                    self.adj.kill(t);
                 }
                 for t in new {
-                    self.add(t);
+                    self.adj.add(t);
                 }
                 return true;
             }
@@ -716,23 +665,15 @@ impl<'a> Mesh<'a> {
         None
     }
 
-    /// The alive tet other than `t` on face `key`, if any.
-    fn partner(&self, key: &[u32; 3], t: u32) -> Option<u32> {
-        let s = self.faces.get(key)?;
-        s.iter()
-            .copied()
-            .find(|&o| o != NONE && o != t && self.alive[o as usize])
-    }
-
     /// Every change for the bad boundary face `k` of tet `t1`, in order;
     /// returns the kind of change made.
     fn fix_boundary(&mut self, t1: u32, k: usize) -> Option<Change> {
-        let tv = self.tets[t1 as usize];
+        let tv = self.adj.tet(t1);
         // 2-3 flips of the tet's other faces: the boundary face stays, on a
         // new tet with the neighbour's apex.
         for j in (0..4).filter(|&j| j != k) {
             let key = key3(TET_FACES[j].map(|i| tv[i]));
-            if let Some(t2) = self.partner(&key, t1) {
+            if let Some(t2) = self.adj.partner(&key, t1) {
                 if self.flip23(t1, j, t2) {
                     return Some(Change::Flip23);
                 }
@@ -762,7 +703,7 @@ impl<'a> Mesh<'a> {
         }
         for j in (0..4).filter(|&j| j != k) {
             let key = key3(TET_FACES[j].map(|i| tv[i]));
-            if let Some(t2) = self.partner(&key, t1) {
+            if let Some(t2) = self.adj.partner(&key, t1) {
                 if self.insert(&[t1, t2]) {
                     return Some(Change::Insert);
                 }
@@ -779,9 +720,9 @@ impl<'a> Mesh<'a> {
     fn with_neighbours(&self, set: &[u32]) -> Vec<u32> {
         let mut out = set.to_vec();
         for &t in set {
-            let tv = self.tets[t as usize];
+            let tv = self.adj.tet(t);
             for fc in TET_FACES {
-                if let Some(o) = self.partner(&key3(fc.map(|i| tv[i])), t) {
+                if let Some(o) = self.adj.partner(&key3(fc.map(|i| tv[i])), t) {
                     if !out.contains(&o) {
                         out.push(o);
                     }
@@ -797,13 +738,15 @@ impl<'a> Mesh<'a> {
         if self.flip23(t1, k, t2) {
             return Some(Change::Flip23);
         }
-        let tv = self.tets[t1 as usize];
+        let tv = self.adj.tet(t1);
         let f = TET_FACES[k].map(|j| tv[j]);
         if (0..3).any(|i| self.flip32(f[i], f[(i + 1) % 3])) {
             return Some(Change::Flip32);
         }
         let d = tv[OPP[k]];
-        let e = self.tets[t2 as usize]
+        let e = self
+            .adj
+            .tet(t2)
             .iter()
             .copied()
             .find(|x| !f.contains(x))
@@ -881,14 +824,12 @@ pub fn repair(
         // Bad faces, worst first: (angle, tet, face index, partner or NONE
         // for a boundary face with an outer cell).
         let mut bad: Vec<(f64, u32, usize, u32)> = Vec::new();
-        for (key, s) in &m.faces {
+        for (key, s) in m.adj.faces() {
             if s[1] == NONE && m.outer.get(key).is_none() {
                 continue;
             }
-            let t = m.tets[s[0] as usize];
-            let k = (0..4)
-                .find(|&k| key3(TET_FACES[k].map(|j| t[j])) == *key)
-                .unwrap_or(0);
+            let t = m.adj.tet(s[0]);
+            let k = m.adj.face_index(s[0], key);
             if let Some(a) = m.face_angle(t, k, &[], &[], &[]) {
                 if a > TARGET_DEG {
                     bad.push((a, s[0], k, s[1]));
@@ -901,10 +842,10 @@ pub fn repair(
         bad.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
         let mut changed = 0;
         for (_, t1, k, t2) in bad {
-            if !m.alive[t1 as usize] || (t2 != NONE && !m.alive[t2 as usize]) {
+            if !m.adj.alive(t1) || (t2 != NONE && !m.adj.alive(t2)) {
                 continue;
             }
-            let fkey = key3(TET_FACES[k].map(|j| m.tets[t1 as usize][j]));
+            let fkey = key3(TET_FACES[k].map(|j| m.adj.tet(t1)[j]));
             if hopeless.get(&fkey) == Some(&(t1, t2)) {
                 continue;
             }
@@ -930,13 +871,6 @@ pub fn repair(
             break;
         }
     }
-    let out: Vec<[u32; 4]> = m
-        .tets
-        .iter()
-        .zip(&m.alive)
-        .filter(|(_, &a)| a)
-        .map(|(t, _)| *t)
-        .collect();
-    *tets = out;
+    *tets = m.adj.into_alive();
     st
 }
