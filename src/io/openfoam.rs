@@ -394,33 +394,53 @@ pub fn write_polymesh(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<(),
     s.push_str(FOOTER);
     write_file(&dir.join("boundary"), s.as_bytes())?;
 
-    // Zones are small; they are written in ascii whatever the format.
-    let mut s = header("regIOobject", &location, "cellZones", Format::Ascii, None);
-    let _ = writeln!(s, "{}\n(", mesh.cell_zones.len());
-    for z in &mesh.cell_zones {
-        let _ = writeln!(s, "{}\n{{\n    type cellZone;", z.name);
-        s.push_str("cellLabels      List<label> ");
-        label_list_inline(&mut s, &z.cells);
-        s.push_str(";\n}\n");
-    }
-    s.push(')');
-    s.push_str(FOOTER);
-    write_file(&dir.join("cellZones"), s.as_bytes())?;
+    let cells: Vec<_> = mesh
+        .cell_zones
+        .iter()
+        .map(|z| (&z.name, &z.cells[..], None))
+        .collect();
+    write_zones(dir, &location, "cellZones", "cellLabels", &cells)?;
+    let flips: Vec<Vec<u32>> = mesh
+        .face_zones
+        .iter()
+        .map(|z| z.flip.iter().map(|&b| b as u32).collect())
+        .collect();
+    let faces: Vec<_> = mesh
+        .face_zones
+        .iter()
+        .zip(&flips)
+        .map(|(z, f)| (&z.name, &z.faces[..], Some(&f[..])))
+        .collect();
+    write_zones(dir, &location, "faceZones", "faceLabels", &faces)
+}
 
-    let mut s = header("regIOobject", &location, "faceZones", Format::Ascii, None);
-    let _ = writeln!(s, "{}\n(", mesh.face_zones.len());
-    for z in &mesh.face_zones {
-        let _ = writeln!(s, "{}\n{{\n    type faceZone;", z.name);
-        s.push_str("faceLabels      List<label> ");
-        label_list_inline(&mut s, &z.faces);
-        s.push_str(";\nflipMap         List<bool> ");
-        let flips: Vec<u32> = z.flip.iter().map(|&b| b as u32).collect();
-        label_list_inline(&mut s, &flips);
+/// Writes the zone file `object` (`cellZones` or `faceZones`, of type
+/// `cellZone` or `faceZone`): each zone's name, its labels under `labels`
+/// and, for face zones, its flip map. Zones are small; they are written in
+/// ascii whatever the format.
+fn write_zones(
+    dir: &Path,
+    location: &str,
+    object: &str,
+    labels: &str,
+    zones: &[(&String, &[u32], Option<&[u32]>)],
+) -> Result<(), IoError> {
+    let kind = object.trim_end_matches('s');
+    let mut s = header("regIOobject", location, object, Format::Ascii, None);
+    let _ = writeln!(s, "{}\n(", zones.len());
+    for (name, ids, flip) in zones {
+        let _ = writeln!(s, "{name}\n{{\n    type {kind};");
+        let _ = write!(s, "{labels:<16}List<label> ");
+        label_list_inline(&mut s, ids);
+        if let Some(flip) = flip {
+            s.push_str(";\nflipMap         List<bool> ");
+            label_list_inline(&mut s, flip);
+        }
         s.push_str(";\n}\n");
     }
     s.push(')');
     s.push_str(FOOTER);
-    write_file(&dir.join("faceZones"), s.as_bytes())
+    write_file(&dir.join(object), s.as_bytes())
 }
 
 fn label_list_inline(s: &mut String, labels: &[u32]) {

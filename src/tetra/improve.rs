@@ -69,11 +69,18 @@ fn flip_pass(pts: &[DVec3], adj: &mut TetAdjacency, stats: &mut TetStats) {
             }
         })
         .collect();
-    let mut dirty: Vec<bool> = (0..n as u32).map(|i| !adj.alive(i)).collect();
-    let mut added: Vec<[u32; 4]> = Vec::new();
-
-    flips32(pts, adj, &q, &mut dirty, &mut added, stats);
-    flips23(pts, adj, &q, &mut dirty, &mut added, stats);
+    let dirty: Vec<bool> = (0..n as u32).map(|i| !adj.alive(i)).collect();
+    let mut pass = FlipPass {
+        pts,
+        adj,
+        q,
+        dirty,
+        added: Vec::new(),
+        stats,
+    };
+    pass.flips32();
+    pass.flips23();
+    let FlipPass { dirty, added, .. } = pass;
     for i in 0..n as u32 {
         if dirty[i as usize] && adj.alive(i) {
             adj.kill(i);
@@ -84,139 +91,139 @@ fn flip_pass(pts: &[DVec3], adj: &mut TetAdjacency, stats: &mut TetStats) {
     }
 }
 
-/// The 3-2 flips of a pass (see [`flip_pass`]): marks the tets they
-/// replace in `dirty`, the new tets go to `added`.
-fn flips32(
-    pts: &[DVec3],
-    adj: &TetAdjacency,
-    q: &[f64],
-    dirty: &mut [bool],
-    added: &mut Vec<[u32; 4]>,
-    stats: &mut TetStats,
-) {
-    // 3-2: an edge of a poor tet with a closed ring of exactly three tets.
-    let mut edges: Vec<(u32, u32)> = Vec::new();
-    for (i, &qi) in q.iter().enumerate() {
-        if qi >= TRY_BELOW {
-            continue;
-        }
-        let t = adj.tet(i as u32);
-        for a in 0..4 {
-            for b in a + 1..4 {
-                edges.push((t[a].min(t[b]), t[a].max(t[b])));
-            }
-        }
-    }
-    edges.sort_unstable();
-    edges.dedup();
-    for (u, w) in edges {
-        let ring = adj.edge_ring(u, w);
-        if ring.len() != 3 || ring.iter().any(|&t| dirty[t as usize]) {
-            continue;
-        }
-        let mut others: Vec<u32> = ring
-            .iter()
-            .flat_map(|&t| adj.tet(t))
-            .filter(|&x| x != u && x != w)
-            .collect();
-        others.sort_unstable();
-        others.dedup();
-        if others.len() != 3 {
-            continue;
-        }
-        let [x, y, z] = [others[0], others[1], others[2]];
-        let p = |i: u32| pts[i as usize];
-        let (a, b) = if orient3d(p(x), p(y), p(z), p(u)) > 0.0 {
-            ([x, y, z, u], [x, z, y, w])
-        } else {
-            ([x, z, y, u], [x, y, z, w])
-        };
-        if orient3d(p(a[0]), p(a[1]), p(a[2]), p(a[3])) <= 0.0
-            || orient3d(p(b[0]), p(b[1]), p(b[2]), p(b[3])) <= 0.0
-            || segment_triangle(p(u), p(w), p(x), p(y), p(z)) != SegTri::Proper
-        {
-            continue;
-        }
-        let q_old = ring
-            .iter()
-            .map(|&t| q[t as usize])
-            .fold(f64::INFINITY, f64::min);
-        let q_new = min_q(pts, &[a, b]);
-        if q_new > q_old + GAIN {
-            for &t in &ring {
-                dirty[t as usize] = true;
-            }
-            added.push(a);
-            added.push(b);
-            stats.flips32 += 1;
-        }
-    }
+/// What one flip pass reads (the points, the adjacency at its start and
+/// each tet's quality then) and what it gathers: the tets it replaces
+/// (`dirty`, dead ones included) and the tets it makes (`added`).
+struct FlipPass<'a> {
+    pts: &'a [DVec3],
+    adj: &'a TetAdjacency,
+    q: Vec<f64>,
+    dirty: Vec<bool>,
+    added: Vec<[u32; 4]>,
+    stats: &'a mut TetStats,
 }
 
-/// The 2-3 flips of a pass, over tets no 3-2 flip touched.
-fn flips23(
-    pts: &[DVec3],
-    adj: &TetAdjacency,
-    q: &[f64],
-    dirty: &mut [bool],
-    added: &mut Vec<[u32; 4]>,
-    stats: &mut TetStats,
-) {
-    // 2-3: a face of a poor tet shared with a second tet, the two apexes
-    // seeing each other through it.
-    let mut poor_faces: Vec<[u32; 3]> = Vec::new();
-    for (i, &qi) in q.iter().enumerate() {
-        if !dirty[i] && qi < TRY_BELOW {
-            let t = adj.tet(i as u32);
-            for fc in TET_FACES {
-                poor_faces.push(sorted3(fc.map(|m| t[m])));
+impl FlipPass<'_> {
+    /// The 3-2 flips of the pass: an edge of a poor tet with a closed ring
+    /// of exactly three tets.
+    fn flips32(&mut self) {
+        let mut edges: Vec<(u32, u32)> = Vec::new();
+        for (i, &qi) in self.q.iter().enumerate() {
+            if qi >= TRY_BELOW {
+                continue;
+            }
+            let t = self.adj.tet(i as u32);
+            for a in 0..4 {
+                for b in a + 1..4 {
+                    edges.push((t[a].min(t[b]), t[a].max(t[b])));
+                }
+            }
+        }
+        edges.sort_unstable();
+        edges.dedup();
+        for (u, w) in edges {
+            let ring = self.adj.edge_ring(u, w);
+            if ring.len() != 3 || ring.iter().any(|&t| self.dirty[t as usize]) {
+                continue;
+            }
+            let mut others: Vec<u32> = ring
+                .iter()
+                .flat_map(|&t| self.adj.tet(t))
+                .filter(|&x| x != u && x != w)
+                .collect();
+            others.sort_unstable();
+            others.dedup();
+            if others.len() != 3 {
+                continue;
+            }
+            let [x, y, z] = [others[0], others[1], others[2]];
+            let p = |i: u32| self.pts[i as usize];
+            let (a, b) = if orient3d(p(x), p(y), p(z), p(u)) > 0.0 {
+                ([x, y, z, u], [x, z, y, w])
+            } else {
+                ([x, z, y, u], [x, y, z, w])
+            };
+            if orient3d(p(a[0]), p(a[1]), p(a[2]), p(a[3])) <= 0.0
+                || orient3d(p(b[0]), p(b[1]), p(b[2]), p(b[3])) <= 0.0
+                || segment_triangle(p(u), p(w), p(x), p(y), p(z)) != SegTri::Proper
+            {
+                continue;
+            }
+            let q_old = ring
+                .iter()
+                .map(|&t| self.q[t as usize])
+                .fold(f64::INFINITY, f64::min);
+            let q_new = min_q(self.pts, &[a, b]);
+            if q_new > q_old + GAIN {
+                for &t in &ring {
+                    self.dirty[t as usize] = true;
+                }
+                self.added.push(a);
+                self.added.push(b);
+                self.stats.flips32 += 1;
             }
         }
     }
-    poor_faces.sort_unstable();
-    poor_faces.dedup();
-    for key in &poor_faces {
-        let Some([t1, t2]) = adj.face(key) else {
-            continue;
-        };
-        if t2 == NONE || dirty[t1 as usize] || dirty[t2 as usize] {
-            continue;
+
+    /// The 2-3 flips of the pass, over tets no 3-2 flip touched.
+    fn flips23(&mut self) {
+        // A face of a poor tet shared with a second tet, the two apexes
+        // seeing each other through it.
+        let mut poor_faces: Vec<[u32; 3]> = Vec::new();
+        for (i, &qi) in self.q.iter().enumerate() {
+            if !self.dirty[i] && qi < TRY_BELOW {
+                let t = self.adj.tet(i as u32);
+                for fc in TET_FACES {
+                    poor_faces.push(sorted3(fc.map(|m| t[m])));
+                }
+            }
         }
-        let (t1, t2) = (t1 as usize, t2 as usize);
-        let q_old = q[t1].min(q[t2]);
-        if q_old >= TRY_BELOW {
-            continue;
-        }
-        // Face (a,b,c) oriented towards t1's apex d; e is t2's apex.
-        let k = adj.face_index(t1 as u32, key);
-        let tv1 = adj.tet(t1 as u32);
-        let [a, b, c] = TET_FACES[k].map(|m| tv1[m]);
-        let d = tv1[[3, 2, 0, 1][k]];
-        let e = match adj
-            .tet(t2 as u32)
-            .iter()
-            .find(|&&x| x != a && x != b && x != c)
-        {
-            Some(&e) => e,
-            None => continue,
-        };
-        let p = |i: u32| pts[i as usize];
-        if segment_triangle(p(d), p(e), p(a), p(b), p(c)) != SegTri::Proper {
-            continue;
-        }
-        let new = [[a, b, e, d], [b, c, e, d], [c, a, e, d]];
-        if new
-            .iter()
-            .any(|t| orient3d(p(t[0]), p(t[1]), p(t[2]), p(t[3])) <= 0.0)
-        {
-            continue;
-        }
-        let q_new = min_q(pts, &new);
-        if q_new > q_old + GAIN {
-            dirty[t1] = true;
-            dirty[t2] = true;
-            added.extend_from_slice(&new);
-            stats.flips23 += 1;
+        poor_faces.sort_unstable();
+        poor_faces.dedup();
+        for key in &poor_faces {
+            let Some([t1, t2]) = self.adj.face(key) else {
+                continue;
+            };
+            if t2 == NONE || self.dirty[t1 as usize] || self.dirty[t2 as usize] {
+                continue;
+            }
+            let (t1, t2) = (t1 as usize, t2 as usize);
+            let q_old = self.q[t1].min(self.q[t2]);
+            if q_old >= TRY_BELOW {
+                continue;
+            }
+            // Face (a,b,c) oriented towards t1's apex d; e is t2's apex.
+            let k = self.adj.face_index(t1 as u32, key);
+            let tv1 = self.adj.tet(t1 as u32);
+            let [a, b, c] = TET_FACES[k].map(|m| tv1[m]);
+            let d = tv1[[3, 2, 0, 1][k]];
+            let e = match self
+                .adj
+                .tet(t2 as u32)
+                .iter()
+                .find(|&&x| x != a && x != b && x != c)
+            {
+                Some(&e) => e,
+                None => continue,
+            };
+            let p = |i: u32| self.pts[i as usize];
+            if segment_triangle(p(d), p(e), p(a), p(b), p(c)) != SegTri::Proper {
+                continue;
+            }
+            let new = [[a, b, e, d], [b, c, e, d], [c, a, e, d]];
+            if new
+                .iter()
+                .any(|t| orient3d(p(t[0]), p(t[1]), p(t[2]), p(t[3])) <= 0.0)
+            {
+                continue;
+            }
+            let q_new = min_q(self.pts, &new);
+            if q_new > q_old + GAIN {
+                self.dirty[t1] = true;
+                self.dirty[t2] = true;
+                self.added.extend_from_slice(&new);
+                self.stats.flips23 += 1;
+            }
         }
     }
 }

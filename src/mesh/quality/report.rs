@@ -157,74 +157,85 @@ impl QualityReport {
     /// The hard checks that failed (those that make checkMesh say "Failed
     /// n mesh checks"), each as a short sentence; empty when the mesh is OK.
     pub fn failed_hard_checks(&self) -> Vec<String> {
-        let mut v = Vec::new();
-        if self.n_bad_face_vertices > 0 {
-            v.push(format!(
-                "{} faces with out-of-range or repeated vertices",
-                self.n_bad_face_vertices
-            ));
-        }
-        if self.n_unused_points > 0 {
-            v.push(format!("{} unused points", self.n_unused_points));
-        }
-        if !self.upper_triangular {
-            v.push("faces not in upper triangular order".into());
-        }
-        if self.boundary_openness.abs().max_element() > self.thresholds.closedness {
-            v.push(format!(
-                "boundary openness {} (possible hole in the boundary)",
-                vec_g(self.boundary_openness)
-            ));
-        }
-        if self.n_open_cells > 0 {
-            v.push(format!(
-                "{} open cells, max openness {}",
-                self.n_open_cells,
-                g(self.max_openness)
-            ));
-        }
-        if self.n_high_aspect > 0 {
-            v.push(format!(
-                "{} cells with aspect ratio above {}, max {}",
-                self.n_high_aspect,
-                g(self.thresholds.aspect_ratio),
-                g(self.max_aspect_ratio)
-            ));
-        }
-        if self.n_zero_area > 0 {
-            v.push(format!(
-                "{} faces with zero or negative area",
-                self.n_zero_area
-            ));
-        }
-        if self.n_zero_volume > 0 {
-            v.push(format!(
-                "{} cells with zero or negative volume (inverted), min volume {}",
-                self.n_zero_volume,
-                g(self.min_volume)
-            ));
-        }
-        if self.n_non_ortho_errors > 0 {
-            v.push(format!(
-                "{} faces with non-orthogonality of 90 degrees or more",
-                self.n_non_ortho_errors
-            ));
-        }
-        if self.n_pyramid_errors > 0 {
-            v.push(format!(
-                "{} faces with an inverted face pyramid (incorrectly oriented)",
-                self.n_pyramid_errors
-            ));
-        }
-        if self.n_high_skew > 0 {
-            v.push(format!(
-                "{} faces with skewness above {}, max {}",
-                self.n_high_skew,
-                g(self.thresholds.skewness),
-                g(self.max_skewness)
-            ));
-        }
-        v
+        let t = &self.thresholds;
+        // (failed, what failed), in checkMesh's order.
+        let checks = [
+            (
+                self.n_bad_face_vertices > 0,
+                format!(
+                    "{} faces with out-of-range or repeated vertices",
+                    self.n_bad_face_vertices
+                ),
+            ),
+            (
+                self.n_unused_points > 0,
+                format!("{} unused points", self.n_unused_points),
+            ),
+            (
+                !self.upper_triangular,
+                "faces not in upper triangular order".into(),
+            ),
+            (
+                self.boundary_openness.abs().max_element() > t.closedness,
+                format!(
+                    "boundary openness {} (possible hole in the boundary)",
+                    vec_g(self.boundary_openness)
+                ),
+            ),
+            (
+                self.n_open_cells > 0,
+                format!(
+                    "{} open cells, max openness {}",
+                    self.n_open_cells,
+                    g(self.max_openness)
+                ),
+            ),
+            (
+                self.n_high_aspect > 0,
+                format!(
+                    "{} cells with aspect ratio above {}, max {}",
+                    self.n_high_aspect,
+                    g(t.aspect_ratio),
+                    g(self.max_aspect_ratio)
+                ),
+            ),
+            (
+                self.n_zero_area > 0,
+                format!("{} faces with zero or negative area", self.n_zero_area),
+            ),
+            (
+                self.n_zero_volume > 0,
+                format!(
+                    "{} cells with zero or negative volume (inverted), min volume {}",
+                    self.n_zero_volume,
+                    g(self.min_volume)
+                ),
+            ),
+            (
+                self.n_non_ortho_errors > 0,
+                format!(
+                    "{} faces with non-orthogonality of 90 degrees or more",
+                    self.n_non_ortho_errors
+                ),
+            ),
+            (
+                self.n_pyramid_errors > 0,
+                format!(
+                    "{} faces with an inverted face pyramid (incorrectly oriented)",
+                    self.n_pyramid_errors
+                ),
+            ),
+            (
+                self.n_high_skew > 0,
+                format!(
+                    "{} faces with skewness above {}, max {}",
+                    self.n_high_skew,
+                    g(t.skewness),
+                    g(self.max_skewness)
+                ),
+            ),
+        ];
+        checks.into_iter().filter(|c| c.0).map(|c| c.1).collect()
     }
 }
 

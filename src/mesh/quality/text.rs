@@ -96,6 +96,24 @@ impl fmt::Display for QualityReport {
         )?;
         writeln!(out, "    Number of regions: {}", self.n_regions)?;
         writeln!(out)?;
+        self.fmt_geometry(out)?;
+        writeln!(out)?;
+        let failed = self.failed_hard_checks();
+        if failed.is_empty() {
+            writeln!(out, "Mesh OK.")
+        } else {
+            writeln!(out, "Failed {} mesh checks:", failed.len())?;
+            for f in failed {
+                writeln!(out, "    {f}")?;
+            }
+            Ok(())
+        }
+    }
+}
+
+impl QualityReport {
+    /// checkMesh's "Checking geometry..." section.
+    fn fmt_geometry(&self, out: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(out, "Checking geometry...")?;
         writeln!(
             out,
@@ -116,54 +134,44 @@ impl fmt::Display for QualityReport {
                 "possible hole in boundary description."
             }
         )?;
-        if self.n_open_cells > 0 {
-            writeln!(
-                out,
+        verdict(
+            out,
+            self.n_open_cells,
+            format!(
                 "   ***Open cells found, max cell openness: {}, number of open cells {}",
                 g(self.max_openness),
                 self.n_open_cells
-            )?;
-        } else {
-            writeln!(out, "    Max cell openness = {} OK.", g(self.max_openness))?;
-        }
-        if self.n_high_aspect > 0 {
-            writeln!(
-                out,
+            ),
+            format!("    Max cell openness = {} OK.", g(self.max_openness)),
+        )?;
+        verdict(
+            out,
+            self.n_high_aspect,
+            format!(
                 "   ***High aspect ratio cells found, Max aspect ratio: {}, number of cells {}",
                 g(self.max_aspect_ratio),
                 self.n_high_aspect
-            )?;
-        } else {
-            writeln!(
-                out,
-                "    Max aspect ratio = {} OK.",
-                g(self.max_aspect_ratio)
-            )?;
-        }
-        writeln!(
-            out,
-            "    {}Minimum face area = {}. Maximum face area = {}.  Face area magnitudes {}",
-            if self.n_zero_area > 0 { "***" } else { "" },
-            g(self.min_face_area),
-            g(self.max_face_area),
-            if self.n_zero_area > 0 {
-                "zero or negative."
-            } else {
-                "OK."
-            }
+            ),
+            format!("    Max aspect ratio = {} OK.", g(self.max_aspect_ratio)),
         )?;
-        writeln!(
+        magnitudes(
             out,
-            "    {}Min volume = {}. Max volume = {}.  Total volume = {}.  Cell volumes {}",
-            if self.n_zero_volume > 0 { "***" } else { "" },
-            g(self.min_volume),
-            g(self.max_volume),
-            g(self.total_volume),
-            if self.n_zero_volume > 0 {
-                "zero or negative."
-            } else {
-                "OK."
-            }
+            self.n_zero_area,
+            format!(
+                "Minimum face area = {}. Maximum face area = {}.  Face area magnitudes",
+                g(self.min_face_area),
+                g(self.max_face_area)
+            ),
+        )?;
+        magnitudes(
+            out,
+            self.n_zero_volume,
+            format!(
+                "Min volume = {}. Max volume = {}.  Total volume = {}.  Cell volumes",
+                g(self.min_volume),
+                g(self.max_volume),
+                g(self.total_volume)
+            ),
         )?;
         if let (Some(mx), Some(av)) = (self.max_non_ortho, self.avg_non_ortho) {
             writeln!(
@@ -181,75 +189,83 @@ impl fmt::Display for QualityReport {
                 self.n_severe_non_ortho
             )?;
         }
-        if self.n_non_ortho_errors > 0 {
-            writeln!(
-                out,
+        verdict(
+            out,
+            self.n_non_ortho_errors,
+            format!(
                 " ***Number of non-orthogonality errors: {}.",
                 self.n_non_ortho_errors
-            )?;
-        } else {
-            writeln!(out, "    Non-orthogonality check OK.")?;
-        }
-        if self.n_pyramid_errors > 0 {
-            writeln!(
-                out,
+            ),
+            "    Non-orthogonality check OK.".into(),
+        )?;
+        verdict(
+            out,
+            self.n_pyramid_errors,
+            format!(
                 " ***Error in face pyramids: {} faces are incorrectly oriented.",
                 self.n_pyramid_errors
-            )?;
-        } else {
-            writeln!(out, "    Face pyramids OK.")?;
-        }
-        if self.n_high_skew > 0 {
-            writeln!(
-                out,
+            ),
+            "    Face pyramids OK.".into(),
+        )?;
+        verdict(
+            out,
+            self.n_high_skew,
+            format!(
                 " ***Max skewness = {}, {} highly skew faces detected which may impair the quality of the results",
                 g(self.max_skewness),
                 self.n_high_skew
-            )?;
-        } else {
-            writeln!(out, "    Max skewness = {} OK.", g(self.max_skewness))?;
-        }
-        writeln!(
-            out,
-            "    {}Minimum face weight = {}{}",
-            if self.n_small_weights > 0 { "  *" } else { "" },
-            g(self.min_face_weight),
-            if self.n_small_weights > 0 {
-                format!(", {} faces with small weights.", self.n_small_weights)
-            } else {
-                ". OK.".into()
-            }
+            ),
+            format!("    Max skewness = {} OK.", g(self.max_skewness)),
         )?;
-        writeln!(
+        minimum(
             out,
-            "    {}Minimum volume ratio = {}{}",
-            if self.n_small_vol_ratio > 0 {
-                "  *"
-            } else {
-                ""
-            },
-            g(self.min_vol_ratio),
-            if self.n_small_vol_ratio > 0 {
-                format!(
-                    ", {} faces with small volume ratio.",
-                    self.n_small_vol_ratio
-                )
-            } else {
-                ". OK.".into()
-            }
+            "face weight",
+            self.min_face_weight,
+            self.n_small_weights,
+            "small weights",
         )?;
-        writeln!(out)?;
-        let failed = self.failed_hard_checks();
-        if failed.is_empty() {
-            writeln!(out, "Mesh OK.")
-        } else {
-            writeln!(out, "Failed {} mesh checks:", failed.len())?;
-            for f in failed {
-                writeln!(out, "    {f}")?;
-            }
-            Ok(())
-        }
+        minimum(
+            out,
+            "volume ratio",
+            self.min_vol_ratio,
+            self.n_small_vol_ratio,
+            "small volume ratio",
+        )
     }
+}
+
+/// A check's line: `bad` if `count` (the cells or faces failing it) is not
+/// zero, else `ok`.
+fn verdict(out: &mut fmt::Formatter<'_>, count: usize, bad: String, ok: String) -> fmt::Result {
+    writeln!(out, "{}", if count > 0 { bad } else { ok })
+}
+
+/// An area or volume range line, marked and ending "zero or negative." if
+/// `count` cells or faces have a non-positive one.
+fn magnitudes(out: &mut fmt::Formatter<'_>, count: usize, range: String) -> fmt::Result {
+    let (mark, end) = if count > 0 {
+        ("***", "zero or negative.")
+    } else {
+        ("", "OK.")
+    };
+    writeln!(out, "    {mark}{range} {end}")
+}
+
+/// A "Minimum <what> = <value>" line, marked with the `count` faces that
+/// are too small (`faces with <small>`).
+fn minimum(
+    out: &mut fmt::Formatter<'_>,
+    what: &str,
+    value: f64,
+    count: usize,
+    small: &str,
+) -> fmt::Result {
+    let (mark, end) = if count > 0 {
+        ("  *", format!(", {count} faces with {small}."))
+    } else {
+        ("", ". OK.".into())
+    };
+    writeln!(out, "    {mark}Minimum {what} = {}{end}", g(value))
 }
 
 #[cfg(test)]
