@@ -204,6 +204,18 @@ impl State<'_> {
         }
     }
 
+    /// The corner positions of each of `polys`.
+    fn poly_points<'p>(&self, polys: impl Iterator<Item = &'p Poly>) -> Vec<Vec<DVec3>> {
+        polys
+            .map(|p| {
+                p.0[..p.1]
+                    .iter()
+                    .map(|&(r, l)| self.pos(r, l as usize))
+                    .collect()
+            })
+            .collect()
+    }
+
     /// True when the quad of face `f` may carry hexahedra: every layer is
     /// a valid hexahedron (exactly positive face pyramids from its centre,
     /// each face fanned from its own centre: see
@@ -218,15 +230,7 @@ impl State<'_> {
         let mut polys = Vec::with_capacity(6);
         (0..n).all(|k| {
             self.hex_cell(f, k, &mut polys);
-            let pts: Vec<Vec<DVec3>> = polys
-                .iter()
-                .map(|(_, p, _)| {
-                    p.0[..p.1]
-                        .iter()
-                        .map(|&(r, l)| self.pos(r, l as usize))
-                        .collect()
-                })
-                .collect();
+            let pts = self.poly_points(polys.iter().map(|(_, p, _)| p));
             let refs: Vec<&[DVec3]> = pts.iter().map(|v| &v[..]).collect();
             let t = &pts[1];
             cell_is_valid_from_face_centres(&refs)
@@ -253,15 +257,7 @@ impl State<'_> {
         let mut polys = Vec::with_capacity(6);
         for k in 0..n {
             self.cell(e, k, &mut polys);
-            let pts: Vec<Vec<DVec3>> = polys
-                .iter()
-                .map(|(p, _)| {
-                    p.0[..p.1]
-                        .iter()
-                        .map(|&(r, l)| self.pos(r, l as usize))
-                        .collect()
-                })
-                .collect();
+            let pts = self.poly_points(polys.iter().map(|(p, _)| p));
             let refs: Vec<&[DVec3]> = pts.iter().map(|v| &v[..]).collect();
             if !polyhedron_is_valid(&refs) {
                 return Some(k);

@@ -289,13 +289,7 @@ mod tests {
                 triangles.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
             }
         }
-        let nt = triangles.len();
-        Surface {
-            points,
-            triangles,
-            patch: vec![0; nt],
-            patch_names: vec!["wall".into()],
-        }
+        Surface::one_patch(points, triangles, "wall")
     }
 
     fn params(s: &Surface) -> LayerParams {
@@ -372,13 +366,7 @@ mod tests {
             triangles.push([a, b, c]);
             triangles.push([a, c, d]);
         }
-        let nt = triangles.len();
-        let s = Surface {
-            points,
-            triangles,
-            patch: vec![0; nt],
-            patch_names: vec!["wall".into()],
-        };
+        let s = Surface::one_patch(points, triangles, "wall");
         let q = recombine(&s, &params(&s), &QuadParams::default());
         assert_eq!(q.len(), k);
     }

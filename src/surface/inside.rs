@@ -249,13 +249,7 @@ mod tests {
             triangles.push([q[0], q[1], q[2]]);
             triangles.push([q[0], q[2], q[3]]);
         }
-        let n = triangles.len();
-        Surface {
-            points,
-            triangles,
-            patch: vec![0; n],
-            patch_names: vec!["cube".into()],
-        }
+        Surface::one_patch(points, triangles, "cube")
     }
 
     #[test]

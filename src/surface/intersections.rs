@@ -139,13 +139,7 @@ mod tests {
     use super::*;
 
     fn surf(points: Vec<DVec3>, triangles: Vec<[u32; 3]>) -> Surface {
-        let n = triangles.len();
-        Surface {
-            points,
-            triangles,
-            patch: vec![0; n],
-            patch_names: vec!["p".into()],
-        }
+        Surface::one_patch(points, triangles, "p")
     }
 
     #[test]

@@ -33,6 +33,29 @@ pub struct Surface {
 }
 
 impl Surface {
+    /// The unit right tetrahedron (corners at the origin and the three unit
+    /// points), facing outward, on one patch `patch`: the smallest closed
+    /// surface, for tests.
+    #[cfg(test)]
+    pub(crate) fn unit_tet(patch: &str) -> Surface {
+        Surface::one_patch(
+            vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z],
+            vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]],
+            patch,
+        )
+    }
+
+    /// A surface of `points` and `triangles`, all on one patch `patch`.
+    pub fn one_patch(points: Vec<DVec3>, triangles: Vec<[u32; 3]>, patch: &str) -> Surface {
+        let n = triangles.len();
+        Surface {
+            points,
+            triangles,
+            patch: vec![0; n],
+            patch_names: vec![patch.to_string()],
+        }
+    }
+
     /// The three corner positions of triangle `t`.
     #[inline]
     pub fn corners(&self, t: usize) -> [DVec3; 3] {

@@ -216,12 +216,7 @@ mod tests {
     use super::*;
 
     fn tetra() -> Surface {
-        Surface {
-            points: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z],
-            triangles: vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]],
-            patch: vec![0; 4],
-            patch_names: vec!["body".into()],
-        }
+        Surface::unit_tet("body")
     }
 
     #[test]

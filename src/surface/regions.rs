@@ -127,13 +127,7 @@ pub struct BoxClosure {
 
 impl BoxClosure {
     fn surface(&self) -> Surface {
-        let n = self.triangles.len();
-        Surface {
-            points: self.points.clone(),
-            triangles: self.triangles.clone(),
-            patch: vec![0; n],
-            patch_names: vec!["closed".into()],
-        }
+        Surface::one_patch(self.points.clone(), self.triangles.clone(), "closed")
     }
 }
 
@@ -727,13 +721,7 @@ mod tests {
     use super::*;
 
     fn surface(points: Vec<DVec3>, triangles: Vec<[u32; 3]>) -> Surface {
-        let n = triangles.len();
-        Surface {
-            points,
-            triangles,
-            patch: vec![0; n],
-            patch_names: vec!["wall".into()],
-        }
+        Surface::one_patch(points, triangles, "wall")
     }
 
     fn tetra(offset: DVec3, scale: f64) -> (Vec<DVec3>, Vec<[u32; 3]>) {

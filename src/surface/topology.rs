@@ -209,12 +209,7 @@ mod tests {
     use super::*;
 
     fn tet() -> Surface {
-        Surface {
-            points: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z],
-            triangles: vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]],
-            patch: vec![0; 4],
-            patch_names: vec!["t".into()],
-        }
+        Surface::unit_tet("t")
     }
 
     #[test]

@@ -101,6 +101,21 @@ struct Tokens<'a> {
 }
 
 impl<'a> Tokens<'a> {
+    /// A syntax error in `file` at the current line.
+    fn error(&self, file: &str, message: impl Into<String>) -> SurfaceError {
+        SurfaceError::syntax(file, self.line, message)
+    }
+
+    /// Takes the next token, which must be the word `w` (any case), the
+    /// second word of the keyword `after`.
+    fn expect(&mut self, file: &str, w: &str, after: &str) -> Result<(), SurfaceError> {
+        if is_word(self.next_token(), w.as_bytes()) {
+            Ok(())
+        } else {
+            Err(self.error(file, format!("expected '{w}' after '{after}'")))
+        }
+    }
+
     fn next_token(&mut self) -> Option<&'a [u8]> {
         let b = self.b;
         let mut i = self.pos;
@@ -177,11 +192,7 @@ fn read_ascii(data: &[u8], file: &str, stem: &str) -> Result<Surface, SurfaceErr
         match keyword(tok) {
             Key::Vertex => {
                 if !in_loop {
-                    return Err(SurfaceError::syntax(
-                        file,
-                        t.line,
-                        "'vertex' outside an 'outer loop'",
-                    ));
+                    return Err(t.error(file, "'vertex' outside an 'outer loop'"));
                 }
                 let mut p = [0.0f64; 3];
                 for v in &mut p {
@@ -190,22 +201,12 @@ fn read_ascii(data: &[u8], file: &str, stem: &str) -> Result<Surface, SurfaceErr
                 surface.points.push(DVec3::from_array(p));
             }
             Key::Facet => {
-                if !is_word(t.next_token(), b"normal") {
-                    return Err(SurfaceError::syntax(
-                        file,
-                        t.line,
-                        "expected 'normal' after 'facet'",
-                    ));
-                }
+                t.expect(file, "normal", "facet")?;
                 // The stored normal is not trusted (orientation comes from
                 // the vertex order); it may even be "nan" in some exporters.
                 for _ in 0..3 {
                     if t.next_token().is_none() {
-                        return Err(SurfaceError::syntax(
-                            file,
-                            t.line,
-                            "file ends inside a facet normal",
-                        ));
+                        return Err(t.error(file, "file ends inside a facet normal"));
                     }
                 }
                 if current.is_none() {
@@ -213,32 +214,20 @@ fn read_ascii(data: &[u8], file: &str, stem: &str) -> Result<Surface, SurfaceErr
                 }
             }
             Key::Outer => {
-                if !is_word(t.next_token(), b"loop") {
-                    return Err(SurfaceError::syntax(
-                        file,
-                        t.line,
-                        "expected 'loop' after 'outer'",
-                    ));
-                }
+                t.expect(file, "loop", "outer")?;
                 in_loop = true;
                 loop_start = surface.points.len();
             }
             Key::EndLoop => {
                 if !in_loop {
-                    return Err(SurfaceError::syntax(
-                        file,
-                        t.line,
-                        "'endloop' without 'outer loop'",
-                    ));
+                    return Err(t.error(file, "'endloop' without 'outer loop'"));
                 }
                 in_loop = false;
                 let n = surface.points.len() - loop_start;
                 if n < 3 {
-                    return Err(SurfaceError::syntax(
-                        file,
-                        t.line,
-                        format!("a facet needs 3 vertices, this one has {n}"),
-                    ));
+                    return Err(
+                        t.error(file, format!("a facet needs 3 vertices, this one has {n}"))
+                    );
                 }
                 let patch = current.unwrap_or_else(|| patches.index(stem));
                 current = Some(patch);
@@ -264,20 +253,12 @@ fn read_ascii(data: &[u8], file: &str, stem: &str) -> Result<Surface, SurfaceErr
                 current = None;
             }
             Key::Other => {
-                return Err(SurfaceError::syntax(
-                    file,
-                    t.line,
-                    format!("unexpected '{}' in ascii STL", show(tok)),
-                ));
+                return Err(t.error(file, format!("unexpected '{}' in ascii STL", show(tok))));
             }
         }
     }
     if in_loop {
-        return Err(SurfaceError::syntax(
-            file,
-            t.line,
-            "file ends inside a facet (truncated?)",
-        ));
+        return Err(t.error(file, "file ends inside a facet (truncated?)"));
     }
     surface.patch_names = patches.names;
     Ok(surface)
@@ -286,11 +267,7 @@ fn read_ascii(data: &[u8], file: &str, stem: &str) -> Result<Surface, SurfaceErr
 /// The next token as a finite f64.
 fn number(t: &mut Tokens, file: &str) -> Result<f64, SurfaceError> {
     let Some(tok) = t.next_token() else {
-        return Err(SurfaceError::syntax(
-            file,
-            t.line,
-            "file ends inside a vertex",
-        ));
+        return Err(t.error(file, "file ends inside a vertex"));
     };
     let v = std::str::from_utf8(tok)
         .ok()

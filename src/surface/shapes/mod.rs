@@ -86,17 +86,6 @@ pub(crate) fn check_count(shape: &'static str, area: f64, size: f64) -> Result<(
     }
 }
 
-/// A one-patch surface from points and triangles.
-pub(crate) fn one_patch(points: Vec<DVec3>, triangles: Vec<[u32; 3]>, patch: &str) -> Surface {
-    let n = triangles.len();
-    Surface {
-        points,
-        triangles,
-        patch: vec![0; n],
-        patch_names: vec![patch.to_string()],
-    }
-}
-
 /// Joins surfaces into one: points and triangles appended in order, patches
 /// with equal names merged. Vertices are not merged, so separate shapes stay
 /// separate shells.

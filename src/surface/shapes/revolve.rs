@@ -5,7 +5,7 @@
 //! near a tip have few points and the fan has no slivers. Also the capped
 //! cylinder, whose profile is two discs and a side.
 
-use super::{check_count, finite, one_patch, positive, ShapeError};
+use super::{check_count, finite, positive, ShapeError};
 use crate::surface::Surface;
 use glam::DVec3;
 use std::f64::consts::TAU;
@@ -56,7 +56,7 @@ pub fn revolve(rings: &[Ring], origin: DVec3, axis: DVec3, patch: &str) -> Surfa
         );
         stitch(&points, a, b, &mut triangles);
     }
-    one_patch(points, triangles, patch)
+    Surface::one_patch(points, triangles, patch)
 }
 
 /// Triangles between ring `a` and the next ring `b`, each given as (first

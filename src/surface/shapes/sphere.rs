@@ -7,7 +7,7 @@
 //! conformally about their longest axis, so that triangles keep their
 //! shape rather than being stretched by the axis ratio.
 
-use super::{check_count, finite, one_patch, positive, ShapeError, MAX_TRIANGLES};
+use super::{check_count, finite, positive, ShapeError, MAX_TRIANGLES};
 use crate::surface::Surface;
 use glam::DVec3;
 use rustc_hash::FxHashMap;
@@ -128,7 +128,7 @@ pub fn icosphere(
     for p in &mut points {
         *p = center + *p * radius;
     }
-    Ok(one_patch(points, triangles, patch))
+    Ok(Surface::one_patch(points, triangles, patch))
 }
 
 /// Approximate ellipsoid area (Knud Thomsen's formula, within about 1%).
@@ -174,7 +174,7 @@ pub fn ellipsoid(
         let e = max_edge(&points, &triangles);
         if e <= size * 1.05 {
             let points = points.into_iter().map(|p| center + p).collect();
-            return Ok(one_patch(points, triangles, patch));
+            return Ok(Surface::one_patch(points, triangles, patch));
         }
         n = ((n as f64 * e / size).ceil() as usize).max(n + 1);
     }
@@ -313,6 +313,16 @@ mod tests {
             .sum()
     }
 
+    /// The smallest corner angle of `s` (degrees).
+    fn worst_angle(s: &Surface) -> f64 {
+        (0..s.triangles.len())
+            .map(|t| {
+                let [a, b, c] = s.corners(t);
+                min_angle_deg(a, b, c)
+            })
+            .fold(90.0, f64::min)
+    }
+
     #[test]
     fn icosphere_meets_size_and_is_closed() {
         let s = icosphere(DVec3::new(1.0, 2.0, 3.0), 0.5, 0.1, "ball").unwrap();
@@ -335,12 +345,7 @@ mod tests {
         let v = volume(&s);
         // Translation does not change the enclosed volume of a closed shell.
         assert!(v > 0.0 && (v - exact).abs() / exact < 0.02, "volume {v}");
-        let worst = (0..s.triangles.len())
-            .map(|t| {
-                let [a, b, c] = s.corners(t);
-                min_angle_deg(a, b, c)
-            })
-            .fold(90.0, f64::min);
+        let worst = worst_angle(&s);
         assert!(worst > 45.0, "min angle {worst}");
     }
 
@@ -355,12 +360,7 @@ mod tests {
         let exact = 4.0 / 3.0 * std::f64::consts::PI * 16.0;
         let v = volume(&s);
         assert!((v - exact).abs() / exact < 0.02, "volume {v}");
-        let worst = (0..s.triangles.len())
-            .map(|t| {
-                let [a, b, c] = s.corners(t);
-                min_angle_deg(a, b, c)
-            })
-            .fold(90.0, f64::min);
+        let worst = worst_angle(&s);
         assert!(worst > 38.0, "min angle {worst}");
     }
 
@@ -439,12 +439,11 @@ pub fn icosphere_levels(centre: DVec3, radius: f64, level: u32, patch: &str) -> 
         }
         tris = next;
     }
-    Surface {
-        points: pts.iter().map(|&p| centre + radius * p).collect(),
-        patch: vec![0; tris.len()],
-        triangles: tris,
-        patch_names: vec![patch.to_string()],
-    }
+    Surface::one_patch(
+        pts.iter().map(|&p| centre + radius * p).collect(),
+        tris,
+        patch,
+    )
 }
 
 #[cfg(test)]
