@@ -8,10 +8,9 @@
 
 use super::adjacency::{TetAdjacency, NONE};
 use super::check::{sorted3, TET_FACES};
+use super::flips;
 use super::quality::{mean_ratio, tet_quality};
 use super::{TetParams, TetStats};
-use crate::geom::intersect::{segment_triangle, SegTri};
-use crate::geom::predicates::orient3d;
 use glam::DVec3;
 
 /// Flips and moves are only tried where the worst tet is below this.
@@ -122,31 +121,10 @@ impl FlipPass<'_> {
         edges.sort_unstable();
         edges.dedup();
         for (u, w) in edges {
-            let ring = self.adj.edge_ring(u, w);
-            if ring.len() != 3 || ring.iter().any(|&t| self.dirty[t as usize]) {
+            let Some((ring, [a, b])) = flips::flip32(self.pts, self.adj, u, w) else {
                 continue;
-            }
-            let mut others: Vec<u32> = ring
-                .iter()
-                .flat_map(|&t| self.adj.tet(t))
-                .filter(|&x| x != u && x != w)
-                .collect();
-            others.sort_unstable();
-            others.dedup();
-            if others.len() != 3 {
-                continue;
-            }
-            let [x, y, z] = [others[0], others[1], others[2]];
-            let p = |i: u32| self.pts[i as usize];
-            let (a, b) = if orient3d(p(x), p(y), p(z), p(u)) > 0.0 {
-                ([x, y, z, u], [x, z, y, w])
-            } else {
-                ([x, z, y, u], [x, y, z, w])
             };
-            if orient3d(p(a[0]), p(a[1]), p(a[2]), p(a[3])) <= 0.0
-                || orient3d(p(b[0]), p(b[1]), p(b[2]), p(b[3])) <= 0.0
-                || segment_triangle(p(u), p(w), p(x), p(y), p(z)) != SegTri::Proper
-            {
+            if ring.iter().any(|&t| self.dirty[t as usize]) {
                 continue;
             }
             let q_old = ring
@@ -192,31 +170,10 @@ impl FlipPass<'_> {
             if q_old >= TRY_BELOW {
                 continue;
             }
-            // Face (a,b,c) oriented towards t1's apex d; e is t2's apex.
             let k = self.adj.face_index(t1 as u32, key);
-            let tv1 = self.adj.tet(t1 as u32);
-            let [a, b, c] = TET_FACES[k].map(|m| tv1[m]);
-            let d = tv1[[3, 2, 0, 1][k]];
-            let e = match self
-                .adj
-                .tet(t2 as u32)
-                .iter()
-                .find(|&&x| x != a && x != b && x != c)
-            {
-                Some(&e) => e,
-                None => continue,
+            let Some(new) = flips::flip23(self.pts, self.adj, t1 as u32, k, t2 as u32) else {
+                continue;
             };
-            let p = |i: u32| self.pts[i as usize];
-            if segment_triangle(p(d), p(e), p(a), p(b), p(c)) != SegTri::Proper {
-                continue;
-            }
-            let new = [[a, b, e, d], [b, c, e, d], [c, a, e, d]];
-            if new
-                .iter()
-                .any(|t| orient3d(p(t[0]), p(t[1]), p(t[2]), p(t[3])) <= 0.0)
-            {
-                continue;
-            }
             let q_new = min_q(self.pts, &new);
             if q_new > q_old + GAIN {
                 self.dirty[t1] = true;

@@ -16,6 +16,7 @@ mod adjacency;
 mod advance;
 mod check;
 pub mod dump;
+mod flips;
 mod front;
 mod grid;
 pub mod improve;

@@ -23,8 +23,8 @@
 
 use super::adjacency::{TetAdjacency, NONE};
 use super::check::{sorted3 as key3, TET_FACES};
+use super::flips::{self, OPP};
 use super::quality::{mean_ratio, non_orthogonality_cos, non_orthogonality_deg};
-use crate::geom::intersect::{segment_triangle, SegTri};
 use crate::geom::predicates::orient3d;
 use glam::DVec3;
 use rustc_hash::FxHashMap;
@@ -43,8 +43,6 @@ const GAIN: f64 = 0.05;
 /// counts as an improvement even if the excess score rises.
 const HIGH_DEG: f64 = 62.0;
 const WORST_GAIN: f64 = 0.5;
-/// Vertex opposite each face of `TET_FACES`.
-const OPP: [usize; 4] = [3, 2, 0, 1];
 /// Largest ring of tets around an edge that edge removal tries.
 const MAX_RING: usize = 6;
 
@@ -304,22 +302,10 @@ impl<'a> Mesh<'a> {
 
     /// 2-3 flip of the face shared by `t1` (face index `k`) and `t2`.
     fn flip23(&mut self, t1: u32, k: usize, t2: u32) -> bool {
-        let tv = self.adj.tet(t1);
-        let [a, b, c] = TET_FACES[k].map(|j| tv[j]);
-        let d = tv[OPP[k]];
-        let Some(&e) = self
-            .adj
-            .tet(t2)
-            .iter()
-            .find(|&&x| x != a && x != b && x != c)
-        else {
-            return false;
-        };
-        if segment_triangle(self.p(d), self.p(e), self.p(a), self.p(b), self.p(c)) != SegTri::Proper
-        {
-            return false;
+        match flips::flip23(self.pts, &self.adj, t1, k, t2) {
+            Some(new) => self.try_replace(&[t1, t2], &new),
+            None => false,
         }
-        self.try_replace(&[t1, t2], &[[a, b, e, d], [b, c, e, d], [c, a, e, d]])
     }
 
     /// Edge removal: replace the closed ring of 4 to `MAX_RING` tets around
@@ -417,31 +403,10 @@ impl<'a> Mesh<'a> {
 
     /// 3-2 flip removing edge `uw` if exactly three tets surround it.
     fn flip32(&mut self, u: u32, w: u32) -> bool {
-        let ring: Vec<u32> = self.adj.edge_ring(u, w);
-        if ring.len() != 3 {
-            return false;
+        match flips::flip32(self.pts, &self.adj, u, w) {
+            Some((ring, new)) => self.try_replace(&ring, &new),
+            None => false,
         }
-        let mut others: Vec<u32> = ring
-            .iter()
-            .flat_map(|&t| self.adj.tet(t))
-            .filter(|&x| x != u && x != w)
-            .collect();
-        others.sort_unstable();
-        others.dedup();
-        if others.len() != 3 {
-            return false; // open ring: the edge is on the boundary
-        }
-        let [x, y, z] = [others[0], others[1], others[2]];
-        if segment_triangle(self.p(u), self.p(w), self.p(x), self.p(y), self.p(z)) != SegTri::Proper
-        {
-            return false;
-        }
-        let (a, b) = if orient3d(self.p(x), self.p(y), self.p(z), self.p(u)) > 0.0 {
-            ([x, y, z, u], [x, z, y, w])
-        } else {
-            ([x, z, y, u], [x, y, z, w])
-        };
-        self.try_replace(&ring, &[a, b])
     }
 
     /// Pattern search on interior point `v`: keep moves that lower the worst
