@@ -414,6 +414,9 @@ pub fn write_polymesh(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<(),
     write_zones(dir, &location, "faceZones", "faceLabels", &faces)
 }
 
+/// One zone to write: its name, its labels and (face zones) its flip map.
+type ZoneEntry<'a> = (&'a String, &'a [u32], Option<&'a [u32]>);
+
 /// Writes the zone file `object` (`cellZones` or `faceZones`, of type
 /// `cellZone` or `faceZone`): each zone's name, its labels under `labels`
 /// and, for face zones, its flip map. Zones are small; they are written in
@@ -423,7 +426,7 @@ fn write_zones(
     location: &str,
     object: &str,
     labels: &str,
-    zones: &[(&String, &[u32], Option<&[u32]>)],
+    zones: &[ZoneEntry],
 ) -> Result<(), IoError> {
     let kind = object.trim_end_matches('s');
     let mut s = header("regIOobject", location, object, Format::Ascii, None);
