@@ -92,11 +92,6 @@ impl Shell {
         Some((self.triangles[i as usize], w))
     }
 
-    /// True when `p` lies on a (closed) member triangle, decided exactly.
-    pub fn on_surface(&self, surface: &Surface, p: DVec3) -> bool {
-        on_surface_in(surface, &self.bvh, p, |i| self.member(i))
-    }
-
     /// Exact winding number of the shell around `p`, or `OnSurface`.
     /// Precondition: `surface` is the one the shell was built from.
     pub fn winding(&self, surface: &Surface, p: DVec3) -> Result<Winding, InsideError> {
