@@ -5,6 +5,7 @@
 
 use super::edges::EdgeMap;
 use super::Surface;
+use crate::geom::UnionFind;
 use glam::DVec3;
 
 /// One connected shell: triangles joined through edges used exactly twice.
@@ -95,35 +96,21 @@ impl Topology {
 }
 
 /// Connected components of triangles through edges with exactly two uses,
-/// by union–find. Returns the component of each triangle (numbered by
+/// by `geom::UnionFind`. Returns the component of each triangle (numbered by
 /// first triangle) and their count.
 fn components(edges: &EdgeMap, n_tri: usize) -> (Vec<u32>, usize) {
-    let mut parent: Vec<u32> = (0..n_tri as u32).collect();
-    fn root(parent: &mut [u32], mut x: u32) -> u32 {
-        while parent[x as usize] != x {
-            let g = parent[parent[x as usize] as usize];
-            parent[x as usize] = g;
-            x = g;
-        }
-        x
-    }
+    let mut sets = UnionFind::new(n_tri);
     for e in 0..edges.n_edges() {
         let u = edges.uses_of(e);
         if u.len() == 2 {
-            let (a, b) = (
-                root(&mut parent, u[0].triangle),
-                root(&mut parent, u[1].triangle),
-            );
-            if a != b {
-                parent[a.max(b) as usize] = a.min(b);
-            }
+            sets.union(u[0].triangle as usize, u[1].triangle as usize);
         }
     }
     let mut id = vec![u32::MAX; n_tri];
     let mut out = vec![0u32; n_tri];
     let mut n = 0;
     for (t, slot) in out.iter_mut().enumerate() {
-        let r = root(&mut parent, t as u32) as usize;
+        let r = sets.find(t);
         if id[r] == u32::MAX {
             id[r] = n;
             n += 1;
