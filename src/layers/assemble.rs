@@ -352,7 +352,13 @@ pub fn assemble(
         stride,
         cum: vec![0.0; nc * stride],
         n_col: vec![0; nc],
-        cap: vec![u32::MAX; ne],
+        // Faces the caller keeps bare start (and stay) at no layer.
+        cap: (0..ne)
+            .map(|e| match params.bare_faces.get(e) {
+                Some(true) => 0,
+                _ => u32::MAX,
+            })
+            .collect(),
         pinch: vec![u32::MAX; ne],
         ce_start,
         ce,
@@ -928,7 +934,7 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
     let front_last_height = front_points.iter().map(|&v| last_h[v as usize]).collect();
 
     let fan_cells = n_elem[nf..].iter().map(|&n| n as usize).sum();
-    let report = report(st, params, free, cuts, &n_elem, &cells, &id);
+    let (report, face_ratio) = report(st, params, free, cuts, &n_elem, &cells, &id);
     Layers {
         cells,
         front,
@@ -944,6 +950,8 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
         hex_columns,
         quads_as_prisms,
         report,
+        face_layers: n_elem[..nf].to_vec(),
+        face_ratio,
     }
 }
 
@@ -963,7 +971,7 @@ fn report(
     n_face: &[u32],
     cells: &CellSoup,
     id: &dyn Fn(Corner) -> u32,
-) -> Vec<LayerReport> {
+) -> (Vec<LayerReport>, Vec<f64>) {
     let topo = st.topo;
     let s = st.surface;
     let mut reps: Vec<Option<LayerReport>> = vec![None; params.specs.len()];
@@ -971,6 +979,13 @@ fn report(
     let mut sum_thick = vec![0.0f64; params.specs.len()];
     let mut sum_req = vec![0.0f64; params.specs.len()];
     let at = |r: u32, k: u32| cells.points[id((r, k)) as usize];
+    let mut ratios = Vec::with_capacity(topo.faces.len());
+    let capped = |v: u32, c: usize| {
+        params
+            .max_thickness
+            .get(v as usize)
+            .is_some_and(|&t| t < st.plan.total(c) * (1.0 - 1e-9))
+    };
     for (f, of) in topo.faces.iter().enumerate() {
         let p = of.patch as usize;
         let spec = params.specs[p].as_ref().unwrap();
@@ -1024,6 +1039,10 @@ fn report(
         let by_valid = cols.iter().any(|&c| cut_valid[c]) || st.cap[f] != u32::MAX;
         let by_front = cols.iter().any(|&c| cut_front[c]);
         let by_scale = rays.iter().any(|&r| st.dirs.scale_limited[r as usize]);
+        let by_narrow = params.bare_faces.get(f).copied().unwrap_or(false)
+            || (0..3).any(|i| capped(of.v[i], cols[i]));
+        ratios.push(thick / req);
+        r.cut_by_narrow += by_narrow as usize;
         r.cut_by_proximity += by_prox as usize;
         r.cut_by_validity += by_valid as usize;
         r.cut_by_front += by_front as usize;
@@ -1033,6 +1052,7 @@ fn report(
             (by_front, "front crossing"),
             (by_valid, "prism validity"),
             (by_scale, "edge scale limit"),
+            (by_narrow, "narrow feature"),
         ]
         .into_iter()
         .find(|w| w.0)
@@ -1048,7 +1068,8 @@ fn report(
             }
         }
     }
-    reps.into_iter()
+    let reps = reps
+        .into_iter()
         .enumerate()
         .filter_map(|(p, r)| {
             let mut r = r?;
@@ -1061,5 +1082,6 @@ fn report(
             }
             Some(r)
         })
-        .collect()
+        .collect();
+    (reps, ratios)
 }

@@ -166,6 +166,17 @@ pub struct LayerParams {
     /// ones (see `quads`) and grow hexahedra over them; `None` keeps every
     /// triangle (prisms only, besides the fans).
     pub quads: Option<QuadParams>,
+    /// Largest stack thickness a column may take, by surface point (empty:
+    /// no such cap). The pipeline sets it on features narrower than the
+    /// stack (a spire near its apex), where a full stack over the narrow
+    /// wall triangles makes skewed prisms; the report counts the faces it
+    /// cut (`cut_by_narrow`).
+    pub max_thickness: Vec<f64>,
+    /// Faces of `faces` (by index) to leave without layers, though their
+    /// patch asks for them (empty: none): where a narrow feature is too
+    /// thin for even a first layer (a spire's apex), its slivers are left
+    /// to the tetrahedra. Reported as `cut_by_narrow`.
+    pub bare_faces: Vec<bool>,
 }
 
 impl LayerParams {
@@ -205,6 +216,8 @@ impl Default for LayerParams {
             blend_rings: 4,
             zone: 0,
             quads: None,
+            max_thickness: Vec::new(),
+            bare_faces: Vec::new(),
         }
     }
 }
@@ -245,6 +258,10 @@ pub struct LayerReport {
     pub cut_by_validity: usize,
     pub cut_by_front: usize,
     pub cut_by_scale_limit: usize,
+    /// Faces thinned by the cap on features narrower than the stack
+    /// (`LayerParams::max_thickness`).
+    #[serde(default)]
+    pub cut_by_narrow: usize,
     /// A face centre where the thickness was cut the most, and why.
     pub worst_cut: Option<WorstCut>,
 }
@@ -301,8 +318,12 @@ impl std::fmt::Display for LayerReport {
         )?;
         write!(
             f,
-            "  cut back: {} faces by proximity, {} by prism validity, {} by front crossing, {} by the edge scale limit",
-            self.cut_by_proximity, self.cut_by_validity, self.cut_by_front, self.cut_by_scale_limit
+            "  cut back: {} faces by proximity, {} by prism validity, {} by front crossing, {} by the edge scale limit, {} on narrow features",
+            self.cut_by_proximity,
+            self.cut_by_validity,
+            self.cut_by_front,
+            self.cut_by_scale_limit,
+            self.cut_by_narrow
         )?;
         if let Some(w) = &self.worst_cut {
             write!(
@@ -362,6 +383,10 @@ pub struct Layers {
     pub hex_columns: usize,
     pub quads_as_prisms: usize,
     pub report: Vec<LayerReport>,
+    /// Per face of `LayerParams::faces`: its layer count, and its achieved
+    /// over requested stack thickness (0 where it got no layer).
+    pub face_layers: Vec<u32>,
+    pub face_ratio: Vec<f64>,
 }
 
 /// Why the layers could not be grown.
@@ -470,7 +495,8 @@ pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerErro
             );
             continue;
         }
-        let free = proximity::free_thickness(surface, &topo, &dirs, params, &plan);
+        let mut free = proximity::free_thickness(surface, &topo, &dirs, params, &plan);
+        narrow_cap(&topo, params, &mut free);
         let td = std::time::Instant::now();
         let mut layers = assemble::assemble(surface, &topo, &dirs, &plan, &free, params, &mate);
         times[2] += (td - tc).as_secs_f64();
@@ -506,6 +532,21 @@ pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerErro
         layers.quads_as_prisms
     );
     Ok(layers)
+}
+
+/// Lowers each column's allowed thickness to the cap of its surface point
+/// (`LayerParams::max_thickness`). Applied after the proximity limit's
+/// smoothing: the cap is itself graded (it grows with the width of the
+/// feature, which is 1-Lipschitz).
+fn narrow_cap(topo: &topology::Topology, params: &LayerParams, free: &mut proximity::Free) {
+    if params.max_thickness.is_empty() {
+        return;
+    }
+    for (c, &v) in topo.col_vertex.iter().enumerate() {
+        if let Some(&cap) = params.max_thickness.get(v as usize) {
+            free.allowed[c] = free.allowed[c].min(cap);
+        }
+    }
 }
 
 fn validate(surface: &Surface, params: &LayerParams) -> Result<(), LayerError> {
@@ -551,6 +592,16 @@ fn validate(surface: &Surface, params: &LayerParams) -> Result<(), LayerError> {
         return Err(LayerError::BadParams(format!(
             "last_layer_max_jump {} must be >= 1",
             params.last_layer_max_jump
+        )));
+    }
+    if let Some(i) = params
+        .max_thickness
+        .iter()
+        .position(|t| t.is_nan() || *t < 0.0)
+    {
+        return Err(LayerError::BadParams(format!(
+            "max_thickness of point {i} is {}; it must be >= 0",
+            params.max_thickness[i]
         )));
     }
     for (p, plane) in params.domain.iter().enumerate() {

@@ -146,7 +146,8 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     let target = case_dir::OutputTarget::prepare(&out_dir, opts.force)?;
 
     let input = surface_input::assemble_surface(lc)?;
-    let remesh = input.remesh;
+    let mut remesh = input.remesh;
+    let narrow = input.narrow;
     let mut surface = input.surface;
     clock.done(
         "surface",
@@ -160,7 +161,12 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     );
     check_closed(lc, &surface)?;
     let (set, targets) = regions_to_mesh(lc, &mut surface, &mut clock)?;
-    let (soup, table, summaries) = mesh_regions(lc, &surface, &set, &targets, &mut clock)?;
+    let (soup, table, summaries) =
+        mesh_regions(lc, &surface, &set, &targets, narrow.as_ref(), &mut clock)?;
+    if let Some(r) = remesh.as_mut() {
+        let per_region: Vec<&[_]> = summaries.iter().map(|s| &s.narrow_layers[..]).collect();
+        crate::surface::remesh::narrow::merge_layer_thinning(&mut r.narrow_features, &per_region);
+    }
     let mesh = assemble(lc, &surface, &set, &targets, &table, soup, &mut clock)?;
     let quality = check_quality(&mesh, &mut clock);
 
@@ -258,6 +264,7 @@ fn mesh_regions(
     surface: &Surface,
     set: &RegionSet,
     targets: &[Target],
+    narrow: Option<&crate::surface::remesh::narrow::Narrow>,
     clock: &mut StageClock,
 ) -> anyhow::Result<(CellSoup, patches::PatchTable, Vec<RegionSummary>)> {
     let case = &lc.case;
@@ -282,6 +289,7 @@ fn mesh_regions(
         table: &table,
         planes: &planes,
         stop,
+        narrow,
     };
     let meshed: Vec<anyhow::Result<region::RegionCells>> = {
         use rayon::prelude::*;

@@ -40,6 +40,8 @@ pub struct RegionJob<'a> {
     pub table: &'a PatchTable,
     pub planes: &'a DomainPlanes,
     pub stop: Option<StopAfter>,
+    /// The remesher's narrow features (see `surface::remesh::narrow`).
+    pub narrow: Option<&'a crate::surface::remesh::narrow::Narrow>,
 }
 
 /// The cells of one region.
@@ -256,7 +258,7 @@ fn grow_layers(
         Some(StopAfter::Layers { front_patch }) => Some(front_patch),
         _ => None,
     };
-    let lp = params::layer_params(
+    let mut lp = params::layer_params(
         &job.lc.case,
         walls.layered.clone(),
         walls.specs.clone(),
@@ -264,7 +266,21 @@ fn grow_layers(
         zone,
         front_patch,
     );
+    if let Some(n) = job.narrow {
+        (lp.max_thickness, lp.bare_faces) = narrow_caps(job.surface, walls, n);
+    }
     let grown = layers::grow(job.surface, &lp).context("growing the boundary layers")?;
+    if let Some(n) = job.narrow {
+        let s = job.surface;
+        let faces = walls.layered.iter().enumerate().map(|(i, &(t, _))| {
+            let [a, b, c] = s.corners(t as usize);
+            let spec = walls.specs[s.patch[t as usize] as usize].as_ref();
+            let short = spec.is_some_and(|sp| grown.face_layers[i] < sp.layers);
+            ((a + b + c) / 3.0, short, grown.face_ratio[i])
+        });
+        summary.narrow_layers = n.features.clone();
+        crate::surface::remesh::narrow::count_layer_thinning(n, &mut summary.narrow_layers, faces);
+    }
     let line: Vec<String> = grown
         .report
         .iter()
@@ -295,6 +311,61 @@ fn grow_layers(
     summary.layer_reports = grown.report.clone();
     Ok(grown)
 }
+
+/// The layers on features narrower than their stack (see
+/// `surface::remesh::narrow`): each surface point of the layered walls may
+/// take a stack of [`NARROW_LAYER_FIT`] times the width of the nearest
+/// narrow feature, growing by [`NARROW_LAYER_SLOPE`] per unit distance
+/// from it, but not less than [`NARROW_LEAST_STACK`] first layers; a face
+/// with a point where a narrow wedge (a spire toward its apex) allows less
+/// than that gets no layer, its slivers left to the tetrahedra. Returns
+/// the cap by point and the bare flag by layered face.
+///
+/// Measured on the building (layers alone): without the cap, prisms over
+/// the ledge's and the spire's narrow triangles under a stack ten times
+/// their width fold into polyhedra with inverted face pyramids; a full
+/// stack kept to the spire's apex makes prism–prism faces of up to 86°.
+fn narrow_caps(
+    surface: &Surface,
+    walls: &Walls,
+    narrow: &crate::surface::remesh::narrow::Narrow,
+) -> (Vec<f64>, Vec<bool>) {
+    use crate::surface::remesh::sizing::Across;
+    let (k, slope) = (NARROW_LAYER_FIT, NARROW_LAYER_SLOPE);
+    let wedges = |a: &Across| if a.wedge { k } else { 0.0 };
+    let strips = |a: &Across| if a.wedge { 0.0 } else { k };
+    let mut cap = vec![f64::INFINITY; surface.points.len()];
+    let mut bare = vec![false; walls.layered.len()];
+    for (i, &(t, _)) in walls.layered.iter().enumerate() {
+        let Some(spec) = walls.specs[surface.patch[t as usize] as usize].as_ref() else {
+            continue;
+        };
+        let stack = super::surface_input::stack_thickness(spec);
+        let least = NARROW_LEAST_STACK * spec.first_height;
+        for v in surface.triangles[t as usize] {
+            let p = surface.points[v as usize];
+            let w = narrow.graded_cap(p, stack, slope, &wedges);
+            let s = narrow.graded_cap(p, stack, slope, &strips);
+            bare[i] |= w.is_some_and(|w| w < least);
+            if let Some(c) = w.into_iter().chain(s).reduce(f64::min) {
+                cap[v as usize] = cap[v as usize].min(c.max(least));
+            }
+        }
+    }
+    (cap, bare)
+}
+
+/// On a feature narrower than the layer stack, the stack is at most this
+/// many times the feature's width (see [`narrow_caps`]).
+pub const NARROW_LAYER_FIT: f64 = 2.0;
+
+/// Growth of that cap per unit distance from the feature (the layers'
+/// own proximity limit grows as gently).
+pub const NARROW_LAYER_SLOPE: f64 = 0.5;
+
+/// The least stack the cap leaves, in first-layer heights; a wedge that
+/// allows less gets no layers there.
+pub const NARROW_LEAST_STACK: f64 = 2.0;
 
 /// The size field of the region (its wall triangles `tris`), the octree's
 /// root grid, and the wall sizes.

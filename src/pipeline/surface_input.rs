@@ -16,6 +16,9 @@ pub struct SurfaceInput {
     pub vertices_merged: usize,
     /// The remesher's figures, when patches were remeshed.
     pub remesh: Option<remesh::RemeshReport>,
+    /// The remeshed input's features narrower than the target, in the
+    /// order of the report's list (the layers say what they did on each).
+    pub narrow: Option<remesh::narrow::Narrow>,
 }
 
 /// Reads or builds every geometry source of the case and joins them.
@@ -310,16 +313,17 @@ fn remesh_patches(lc: &LoadedCase, out: &mut SurfaceInput) -> anyhow::Result<()>
             })
             .collect(),
     };
-    let (s, report) = remesh::remesh(&out.surface, &params)
+    let (s, report, narrow) = remesh::remesh_with_narrow(&out.surface, &params)
         .with_context(|| format!("{}: remeshing the surface", lc.path.display()))?;
     out.sources.push(format!("remeshed: {report}"));
     out.remesh = Some(report);
+    out.narrow = Some(narrow);
     out.surface = s;
     Ok(())
 }
 
 /// Total thickness of a layer stack as requested (before any thinning).
-fn stack_thickness(l: &crate::layers::LayerSpec) -> f64 {
+pub(super) fn stack_thickness(l: &crate::layers::LayerSpec) -> f64 {
     if let Some(t) = l.total_thickness {
         return t;
     }

@@ -274,6 +274,57 @@ pub fn tet_estimate(mesh: &PolyMesh, shapes: &[CellShape], volumes: &[f64]) -> T
     }
 }
 
+/// Narrow features whose layers thinned, listed in the table (all are in
+/// report.json, under `remesh.narrow_features`).
+const MAX_NARROW_LAYERS: usize = 4;
+
+/// The lines saying how much the layers thinned on the remesher's narrow
+/// features (the decision: they may, and the report says so).
+fn narrow_layers(
+    f: &mut fmt::Formatter<'_>,
+    remesh: Option<&crate::surface::remesh::RemeshReport>,
+) -> fmt::Result {
+    let Some(r) = remesh else { return Ok(()) };
+    let thinned: Vec<_> = r
+        .narrow_features
+        .iter()
+        .filter(|n| n.layer_faces_thinned > 0)
+        .collect();
+    if thinned.is_empty() {
+        return Ok(());
+    }
+    writeln!(
+        f,
+        "  layers thinned on {} of {} narrow features (achieved/requested thickness):",
+        thinned.len(),
+        r.narrow_features.len()
+    )?;
+    for n in thinned.iter().take(MAX_NARROW_LAYERS) {
+        writeln!(
+            f,
+            "    {} at ({:.4}, {:.4}, {:.4}), {} to {} wide: {} of {} faces thinned, min {:.2} mean {:.2}",
+            n.kind,
+            n.at[0],
+            n.at[1],
+            n.at[2],
+            num(n.width_min),
+            num(n.width_max),
+            n.layer_faces_thinned,
+            n.layer_faces,
+            n.layer_ratio_min,
+            n.layer_ratio_mean
+        )?;
+    }
+    if thinned.len() > MAX_NARROW_LAYERS {
+        writeln!(
+            f,
+            "    ... {} more in report.json",
+            thinned.len() - MAX_NARROW_LAYERS
+        )?;
+    }
+    Ok(())
+}
+
 impl RunReport {
     /// The figures of `mesh` and its `quality` report (computed from the
     /// same mesh): shapes per region by count and volume, the all-tet
@@ -550,6 +601,7 @@ impl fmt::Display for RunReport {
                     self.layers.len() - MAX_PATCHES
                 )?;
             }
+            narrow_layers(f, self.remesh.as_ref())?;
         }
         let deg = |x: Option<f64>| x.map_or("-".to_string(), num);
         writeln!(

@@ -59,4 +59,7 @@ pub struct RegionSummary {
     /// The fill's fallbacks and quality-pass work by name
     /// (`tetra::TetStats::counts`).
     pub tet_counts: Vec<(String, usize)>,
+    /// The layers on the remesher's narrow features, by feature (only the
+    /// `layer_*` figures are set), when the surface was remeshed.
+    pub narrow_layers: Vec<crate::surface::remesh::narrow::NarrowFeature>,
 }

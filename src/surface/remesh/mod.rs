@@ -125,7 +125,17 @@ pub fn remesh_sized(
     params: &RemeshParams,
     size: Option<&dyn Fn(DVec3) -> f64>,
 ) -> Result<(Surface, RemeshReport), RemeshError> {
-    remesh_bounded(surface, params, size, MAX_GROWTH)
+    remesh_bounded(surface, params, size, MAX_GROWTH).map(|(s, r, _)| (s, r))
+}
+
+/// Like [`remesh`], also returning the input's narrow features (in the
+/// order of `RemeshReport::narrow_features`), so that later stages can
+/// say what they did on each.
+pub fn remesh_with_narrow(
+    surface: &Surface,
+    params: &RemeshParams,
+) -> Result<(Surface, RemeshReport, narrow::Narrow), RemeshError> {
+    remesh_bounded(surface, params, None, MAX_GROWTH)
 }
 
 /// [`remesh_sized`] stopping at `growth` times the estimated count.
@@ -134,7 +144,7 @@ fn remesh_bounded(
     params: &RemeshParams,
     size: Option<&dyn Fn(DVec3) -> f64>,
     growth: f64,
-) -> Result<(Surface, RemeshReport), RemeshError> {
+) -> Result<(Surface, RemeshReport, narrow::Narrow), RemeshError> {
     let start = std::time::Instant::now();
     validate(surface, params)?;
     let np = surface.patch_names.len();
@@ -314,18 +324,14 @@ fn remesh_bounded(
     rep.triangles_under_25 = under;
     rep.triangles_under_25_off_narrow = off;
     rep.min_angle_off_narrow_deg = off_min;
-    nar.features.sort_by(|a, b| {
-        b.triangles_under_25
-            .cmp(&a.triangles_under_25)
-            .then(a.width_min.total_cmp(&b.width_min))
-    });
-    rep.narrow_features = nar.features;
+    nar.sort_features();
+    rep.narrow_features = nar.features.clone();
     rep.hausdorff_out_to_in = report::one_sided_distance(&out, &remeshed, surface, &sel_tris);
     rep.hausdorff_in_to_out = report::one_sided_distance(surface, &sel_tris, &out, &remeshed);
     rep.volume_in = report::signed_volume(surface);
     rep.volume_out = report::signed_volume(&out);
     rep.seconds = start.elapsed().as_secs_f64();
-    Ok((out, rep))
+    Ok((out, rep, nar))
 }
 
 fn validate(surface: &Surface, params: &RemeshParams) -> Result<(), RemeshError> {

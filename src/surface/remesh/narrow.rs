@@ -42,9 +42,26 @@ pub struct NarrowFeature {
     pub triangles_under_25: usize,
     /// Their smallest angle (180 when there are none).
     pub min_angle_deg: f64,
+    /// Layered wall faces on this feature, and how many of them got less
+    /// than the requested stack (fewer layers or a thinner stack).
+    #[serde(default)]
+    pub layer_faces: usize,
+    #[serde(default)]
+    pub layer_faces_thinned: usize,
+    /// Smallest and mean achieved over requested stack thickness on those
+    /// faces (1 where no face is layered).
+    #[serde(default = "one")]
+    pub layer_ratio_min: f64,
+    #[serde(default = "one")]
+    pub layer_ratio_mean: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// The narrow features of an input and a lookup of the one nearest a point.
+#[derive(Clone, Debug, Default)]
 pub struct Narrow {
     samples: Vec<Across>,
     group: Vec<u32>,
@@ -90,6 +107,8 @@ impl Narrow {
                     kind: "strip".into(),
                     width_min: f64::INFINITY,
                     min_angle_deg: 180.0,
+                    layer_ratio_min: 1.0,
+                    layer_ratio_mean: 1.0,
                     ..Default::default()
                 });
                 curves_in.push(Vec::new());
@@ -134,6 +153,122 @@ impl Narrow {
             })
             .map(|(i, w2)| (self.group[i as usize] as usize, w2.sqrt()))
             .filter(|&(_, w)| w < target)
+    }
+
+    /// The narrow feature `p` lies on, judged by the target of the nearest
+    /// sample (for callers that no longer know the patch's target).
+    pub fn feature_at(&self, p: DVec3) -> Option<usize> {
+        let reach = self.samples.iter().map(|a| a.target).fold(0.0, f64::max);
+        self.bvh
+            .nearest(p, reach, |i| {
+                let a = &self.samples[i as usize];
+                let w = a.width + a.at.distance(p);
+                if w < a.target {
+                    w * w
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .map(|(i, _)| self.group[i as usize] as usize)
+    }
+
+    /// The least of `k(sample) · s_i + slope · |p − x_i|` over the samples
+    /// within `reach` of `p` (in that measure), where `k` gives a factor per
+    /// sample (0: the sample does not count): a cap on a thickness that is
+    /// `k` times the width on the feature and grows with `slope` away from it.
+    pub fn graded_cap(
+        &self,
+        p: DVec3,
+        reach: f64,
+        slope: f64,
+        k: &dyn Fn(&super::sizing::Across) -> f64,
+    ) -> Option<f64> {
+        // Minimise (k s_i / slope + d_i), never below the box distance.
+        self.bvh
+            .nearest(p, reach / slope, |i| {
+                let a = &self.samples[i as usize];
+                let f = k(a);
+                if f <= 0.0 {
+                    return f64::INFINITY;
+                }
+                let d = f * a.width / slope + a.at.distance(p);
+                d * d
+            })
+            .map(|(_, d2)| slope * d2.sqrt())
+    }
+
+    /// Sorts the features most small angles first (then narrowest first),
+    /// keeping every sample's feature id in step.
+    pub fn sort_features(&mut self) {
+        let mut order: Vec<usize> = (0..self.features.len()).collect();
+        let f = &self.features;
+        order.sort_by(|&a, &b| {
+            f[b].triangles_under_25
+                .cmp(&f[a].triangles_under_25)
+                .then(f[a].width_min.total_cmp(&f[b].width_min))
+        });
+        let mut new_id = vec![0u32; order.len()];
+        for (k, &o) in order.iter().enumerate() {
+            new_id[o] = k as u32;
+        }
+        self.features = order.iter().map(|&o| self.features[o].clone()).collect();
+        for g in &mut self.group {
+            *g = new_id[*g as usize];
+        }
+    }
+}
+
+/// Joins the layer figures of the regions (`per_region`, each by feature,
+/// as [`count_layer_thinning`] left them) into `features`.
+pub fn merge_layer_thinning(features: &mut [NarrowFeature], per_region: &[&[NarrowFeature]]) {
+    for (g, f) in features.iter_mut().enumerate() {
+        let (mut n, mut thin, mut min, mut sum) = (0, 0, 1f64, 0.0);
+        for r in per_region {
+            let Some(x) = r.get(g).filter(|x| x.layer_faces > 0) else {
+                continue;
+            };
+            n += x.layer_faces;
+            thin += x.layer_faces_thinned;
+            min = min.min(x.layer_ratio_min);
+            sum += x.layer_ratio_mean * x.layer_faces as f64;
+        }
+        f.layer_faces = n;
+        f.layer_faces_thinned = thin;
+        f.layer_ratio_min = min;
+        f.layer_ratio_mean = if n > 0 { sum / n as f64 } else { 1.0 };
+    }
+}
+
+/// Adds to `features` what the layers did on them: `faces` gives, for
+/// each layered wall face, its centre, its layer count against the
+/// requested count and its achieved over requested stack thickness.
+pub fn count_layer_thinning(
+    narrow: &Narrow,
+    features: &mut [NarrowFeature],
+    faces: impl Iterator<Item = (DVec3, bool, f64)>,
+) {
+    let mut sum = vec![0.0; features.len()];
+    for (c, short, ratio) in faces {
+        let Some(g) = narrow.feature_at(c).filter(|&g| g < features.len()) else {
+            continue;
+        };
+        let f = &mut features[g];
+        if f.layer_faces == 0 {
+            f.layer_ratio_min = 1.0;
+        }
+        f.layer_faces += 1;
+        // Round-off below the request is not thinning.
+        let thinned = short || ratio < 1.0 - 1e-6;
+        f.layer_faces_thinned += thinned as usize;
+        f.layer_ratio_min = f.layer_ratio_min.min(ratio.min(1.0));
+        sum[g] += ratio.min(1.0);
+    }
+    for (f, s) in features.iter_mut().zip(sum) {
+        f.layer_ratio_mean = if f.layer_faces > 0 {
+            s / f.layer_faces as f64
+        } else {
+            1.0
+        };
     }
 }
 

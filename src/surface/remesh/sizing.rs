@@ -9,10 +9,11 @@
 //! with slope `g`, so the triangles grow back to the target over a few
 //! rings, and never below a floor (the pipeline's: a quarter of the
 //! patch's layer stack, which the layers still fit on). Features that
-//! meet at a corner never cap each other: at a wide angle they do not
-//! crowd, and a narrow wedge (a spire's ridges at its apex) has a small
-//! angle at the corner whatever the size. The same samples, wedges
-//! included, tell `narrow` where the features narrower than the target are.
+//! meet at a wide corner never cap each other (they are never across each
+//! other); a narrow wedge (a spire's ridges toward its apex) does, so that
+//! its faces get triangles about as long as they are wide, down to the
+//! floor. The same samples tell `narrow` where the features narrower than
+//! the target are.
 
 use super::features::closest_on_segment;
 use crate::geom::{Aabb, Bvh};
@@ -31,7 +32,7 @@ const COS_ACROSS: f64 = 0.35;
 /// one, roughly across from it: the sample `at` on a segment of curve
 /// `curves[0]`, the distance `width` to curve `curves[1]`, the target
 /// there and the input triangle nearest to it.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Across {
     pub at: DVec3,
     pub width: f64,
@@ -125,18 +126,20 @@ impl LocalSize {
     /// Measures the input: `tris` (the surface, whose nearest triangle
     /// gives the target `tri_target` and the floor `tri_floor` along a
     /// segment; a missing floor is 0) and the feature segments `segs`.
-    /// Only strips narrower than the local target make sources (wedges
-    /// between curves that meet do not: their corner angle is small at any
-    /// size), each asking for the strip's width but not less than the
-    /// floor nor [`FLOOR`] of the target; an input without narrow strips
-    /// gives an empty cap.
+    /// Strips and wedges narrower than the local target make sources,
+    /// each asking for the width across but not less than the floor nor
+    /// [`FLOOR`] of the target; an input without narrow features gives an
+    /// empty cap. A wedge's corner angle is small at any size, but along
+    /// it (a spire's ridges toward the apex) target-long triangles across
+    /// a narrower face are slivers whose layer prisms meet at up to 87°
+    /// (measured on the building's spire): the size grades down there too.
     pub fn build(
         tris: &[[DVec3; 3]],
         tri_target: &[f64],
         tri_floor: &[f64],
         segs: &[([DVec3; 2], u32)],
     ) -> LocalSize {
-        let src: Vec<(DVec3, f64)> = across(tris, tri_target, segs, false)
+        let src: Vec<(DVec3, f64)> = across(tris, tri_target, segs, true)
             .iter()
             .map(|a| {
                 let floor = tri_floor.get(a.tri as usize).copied().unwrap_or(0.0);
