@@ -36,9 +36,15 @@ fn the_cap_is_graded_from_the_feature_width() {
         .graded_cap(DVec3::new(0.5, -0.2, 0.0), 1.0, 0.5, &|_| 2.0)
         .unwrap();
     assert!((far - (0.02 + 0.5 * 0.2)).abs() < 0.01, "{far}");
-    assert!(n.graded_cap(DVec3::new(0.5, -0.2, 0.0), 0.05, 0.5, &|_| 2.0).is_none());
     assert!(n
-        .graded_cap(DVec3::new(0.5, 0.0, 0.0), 1.0, 0.5, &|a| if a.wedge { 2.0 } else { 0.0 })
+        .graded_cap(DVec3::new(0.5, -0.2, 0.0), 0.05, 0.5, &|_| 2.0)
+        .is_none());
+    assert!(n
+        .graded_cap(DVec3::new(0.5, 0.0, 0.0), 1.0, 0.5, &|a| if a.wedge {
+            2.0
+        } else {
+            0.0
+        })
         .is_none());
 }
 

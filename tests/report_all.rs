@@ -338,6 +338,7 @@ fn layer_report(name: &str, cut: usize) -> LayerReport {
         cut_by_validity: 0,
         cut_by_front: 0,
         cut_by_scale_limit: 0,
+        cut_by_narrow: 0,
         worst_cut: (cut > 0).then(|| WorstCut {
             point: [0.1, 0.0, 0.0],
             ratio: 0.4,
