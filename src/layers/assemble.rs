@@ -1036,11 +1036,11 @@ fn report(
         r.thickness_min = r.thickness_min.min(thick);
         let cols = of.col.map(|c| c as usize);
         let by_prox = cols.iter().any(|&c| free.cut[c]);
-        let by_valid = cols.iter().any(|&c| cut_valid[c]) || st.cap[f] != u32::MAX;
+        let kept_bare = params.bare_faces.get(f).copied().unwrap_or(false);
+        let by_valid = !kept_bare && (cols.iter().any(|&c| cut_valid[c]) || st.cap[f] != u32::MAX);
         let by_front = cols.iter().any(|&c| cut_front[c]);
         let by_scale = rays.iter().any(|&r| st.dirs.scale_limited[r as usize]);
-        let by_narrow = params.bare_faces.get(f).copied().unwrap_or(false)
-            || (0..3).any(|i| capped(of.v[i], cols[i]));
+        let by_narrow = kept_bare || (0..3).any(|i| capped(of.v[i], cols[i]));
         ratios.push(thick / req);
         r.cut_by_narrow += by_narrow as usize;
         r.cut_by_proximity += by_prox as usize;

@@ -77,7 +77,11 @@ pub fn warnings(r: &RunReport) -> Vec<String> {
 /// any: how many faces, by how much, and why.
 fn layer_warning(l: &LayerReport) -> Option<String> {
     let dropped = l.faces_requested - l.faces_extruded.min(l.faces_requested);
-    let cut = l.cut_by_proximity + l.cut_by_validity + l.cut_by_front + l.cut_by_scale_limit;
+    let cut = l.cut_by_proximity
+        + l.cut_by_validity
+        + l.cut_by_front
+        + l.cut_by_scale_limit
+        + l.cut_by_narrow;
     if dropped == 0 && l.faces_short_of_layers == 0 && cut == 0 {
         return None;
     }
@@ -104,6 +108,7 @@ fn layer_warning(l: &LayerReport) -> Option<String> {
         (l.cut_by_validity, "prism validity"),
         (l.cut_by_front, "front crossing"),
         (l.cut_by_scale_limit, "edge scale limit"),
+        (l.cut_by_narrow, "narrow features"),
     ]
     .iter()
     .filter(|(n, _)| *n > 0)
