@@ -13,6 +13,14 @@ use std::path::Path;
 use util::{check_fill, nearest_size};
 
 fn fills(name: &str) {
+    // `HEXDOM_LOG=hexdom=debug` shows the rescues' progress and the
+    // pockets the carve gets.
+    if let Ok(f) = tracing_subscriber::EnvFilter::try_from_env("HEXDOM_LOG") {
+        let _ = tracing_subscriber::fmt()
+            .with_env_filter(f)
+            .with_writer(std::io::stderr)
+            .try_init();
+    }
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/data")
         .join(name);
@@ -34,13 +42,11 @@ fn fills(name: &str) {
 }
 
 #[test]
-#[ignore = "issue 15 open: the seal's cones do not close these pockets yet, and the relaxed rounds after it run for many minutes"]
 fn thin_layer_ring_cavity_fills() {
     fills("cavity_ring_thin.bin");
 }
 
 #[test]
-#[ignore = "issue 15 open: the seal's cones do not close these pockets yet, and the relaxed rounds after it run for many minutes"]
 fn thin_layer_slotted_box_cavity_fills() {
     fills("cavity_slotbox_thin.bin");
 }

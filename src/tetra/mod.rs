@@ -8,11 +8,14 @@
 //! show it meets the front nowhere but in shared vertices, edges and faces.
 //! Failing faces escalate (`advance`); stuck regions are emptied and
 //! re-advanced, small pockets get a star-shaped fill, and what stays open
-//! gets relaxed rounds that only the exact checks can refuse (`rescue`);
+//! gets cones from a kernel point or a vertex (`seal`), then a carve of
+//! its constrained Delaunay tetrahedralization, face by face (`carve`),
+//! and relaxed rounds that only the exact checks can refuse (`rescue`);
 //! the whole fill is bounded in work, ending in `Stuck` rather than running
 //! on. The result is improved by smoothing and flips (`improve`).
 
 mod advance;
+mod carve;
 mod check;
 pub mod dump;
 mod front;
@@ -51,6 +54,9 @@ pub struct TetParams {
     /// Rounds of the final last resort (`seal`: cones from a kernel point
     /// or a pocket vertex, widening the hole each round); 0 = none.
     pub seal_rounds: u32,
+    /// Let `seal` carve the pockets no cone closes into their constrained
+    /// Delaunay tetrahedralization (`carve`).
+    pub carve: bool,
     /// Bound on the whole fill's work: at most this many candidate checks
     /// per boundary triangle (counted as 2000 more triangles than it has),
     /// after which the fill ends with `Stuck` instead of running on.
@@ -69,6 +75,7 @@ impl Default for TetParams {
             verify: true,
             relaxed_rounds: 3,
             seal_rounds: 6,
+            carve: true,
             work_per_face: 2000,
         }
     }
@@ -100,6 +107,9 @@ pub struct TetStats {
     /// Pockets still open after the relaxed rounds that the last resort
     /// (`seal`) closed as one cone from a kernel point or a pocket vertex.
     pub sealed_pockets: usize,
+    /// Pockets no cone closed that the carve filled, wholly or in part,
+    /// with their constrained Delaunay tetrahedralization.
+    pub carved_pockets: usize,
     /// Candidate tets examined (the fill's unit of work).
     pub candidate_checks: usize,
     /// 2-3 flips done by the quality pass.
@@ -133,6 +143,7 @@ impl TetStats {
             + self.pocket_fills
             + self.relaxed_rounds
             + self.sealed_pockets
+            + self.carved_pockets
     }
 
     /// The fallbacks and the quality pass's work, as `(name, count)`: what
@@ -151,7 +162,7 @@ impl TetStats {
     }
 
     /// Fallbacks used of every kind, as `(name, count)`.
-    pub fn fallbacks(&self) -> [(&'static str, usize); 7] {
+    pub fn fallbacks(&self) -> [(&'static str, usize); 8] {
         [
             ("escalated_faces", self.escalated_faces),
             ("restarts", self.restarts),
@@ -160,6 +171,7 @@ impl TetStats {
             ("pocket_fills", self.pocket_fills),
             ("relaxed_rounds", self.relaxed_rounds),
             ("sealed_pockets", self.sealed_pockets),
+            ("carved_pockets", self.carved_pockets),
         ]
     }
 }
@@ -179,6 +191,7 @@ impl std::ops::AddAssign<&TetStats> for TetStats {
         self.pocket_fills += b.pocket_fills;
         self.relaxed_rounds += b.relaxed_rounds;
         self.sealed_pockets += b.sealed_pockets;
+        self.carved_pockets += b.carved_pockets;
         self.candidate_checks += b.candidate_checks;
         self.flips23 += b.flips23;
         self.flips32 += b.flips32;

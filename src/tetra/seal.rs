@@ -26,6 +26,9 @@ use glam::DVec3;
 /// Candidate checks allowed per open face and round, beyond the fill's
 /// own work bound (which the restarts may have used up).
 const SEAL_WORK: usize = 600;
+/// Passes of cones and carves over the open pockets: each partial carve
+/// leaves smaller pockets to the next.
+const CARVE_PASSES: usize = 6;
 
 impl Mesher<'_> {
     /// Close what is still open (see the module comment).
@@ -64,14 +67,33 @@ impl Mesher<'_> {
         self.seal_pockets();
     }
 
-    /// One pass over the open pockets; true when the front is closed.
+    /// Passes over the open pockets, cones first, then the carve
+    /// (`carve`) where no cone fits; a partial carve leaves smaller
+    /// pockets, which the next pass tries again. True when the front is
+    /// closed.
     pub(crate) fn seal_pockets(&mut self) -> bool {
-        for comp in self.open_components() {
-            if comp.iter().any(|&f| !self.front.faces[f as usize].alive) {
-                continue;
+        for _ in 0..CARVE_PASSES {
+            let made = self.tets.len();
+            for comp in self.open_components() {
+                if comp.iter().any(|&f| !self.front.faces[f as usize].alive) {
+                    continue;
+                }
+                if self.seal_from_kernel(&comp) || self.seal_from_vertex(&comp) {
+                    self.stats.sealed_pockets += 1;
+                    continue;
+                }
+                if self.params.carve {
+                    tracing::debug!("tetra pocket: {}", self.pocket_figures(&comp));
+                    let before = self.tets.len();
+                    let closed = self.carve_pocket(&comp);
+                    self.stats.carved_pockets += usize::from(self.tets.len() > before);
+                    if !closed {
+                        tracing::debug!("tetra pocket left open by the carve");
+                    }
+                }
             }
-            if self.seal_from_kernel(&comp) || self.seal_from_vertex(&comp) {
-                self.stats.sealed_pockets += 1;
+            if self.front.n_alive == 0 || self.tets.len() == made || self.out_of_work() {
+                break;
             }
         }
         self.front.n_alive == 0
