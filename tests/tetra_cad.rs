@@ -89,7 +89,7 @@ fn flanged_ring_with_bolt_holes_fills() {
 }
 
 #[test]
-#[ignore = "issue 15 open: the fill still ends stuck on this part's cavity (tests/data/cavity_*_thin.bin)"]
+#[ignore = "issue 15 open: the fill still ends stuck on this part's cavity (tests/data/cavity_*_thin.bin): the carve closes part of the front only"]
 fn flanged_ring_with_thin_first_layer_fills() {
     mesh_part(
         &cad_parts::flanged_ring(),
@@ -106,7 +106,7 @@ fn slotted_box_fills() {
 }
 
 #[test]
-#[ignore = "issue 15 open: the fill still ends stuck on this part's cavity (tests/data/cavity_*_thin.bin)"]
+#[ignore = "issue 15 open: the fill still ends stuck on this part's cavity (tests/data/cavity_*_thin.bin): the carve closes part of the front only"]
 fn slotted_box_with_thin_first_layer_fills() {
     mesh_part(
         &cad_parts::slotted_box(),

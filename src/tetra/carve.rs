@@ -45,7 +45,11 @@ impl Mesher<'_> {
                 "tetra carve: {n_open} open faces on {} points, {} tets made{}, {} left open",
                 vset.len(),
                 self.tets.len() - made,
-                if new_points { " (new points allowed)" } else { "" },
+                if new_points {
+                    " (new points allowed)"
+                } else {
+                    ""
+                },
                 self.open_on(&vset).len()
             );
             if self.open_on(&vset).is_empty() || self.out_of_work() {
@@ -70,14 +74,18 @@ impl Mesher<'_> {
         let mut near = Vec::new();
         let mut order = Vec::new();
         let mut queue: std::collections::VecDeque<u32> = self.open_on(vset).into();
+        // New points only where needed: a few per sweep, then the pocket's
+        // points (with them) again.
+        let mut allowed = if new_points { queue.len() / 8 + 8 } else { 0 };
         while let Some(f) = queue.pop_front() {
             if !self.front.faces[f as usize].alive || self.out_of_work() {
                 continue;
             }
             let apex = match self.delaunay_apex(f, vset, &mut near, &mut order) {
                 Some(p) => p,
-                None if new_points => match self.new_apex(f, &mut near) {
+                None if allowed > 0 => match self.new_apex(f, &mut near) {
                     Some(x) => {
+                        allowed -= 1;
                         let id = self.add_point(x);
                         vset.push(id); // ids only grow: vset stays sorted
                         id
@@ -154,7 +162,11 @@ impl Mesher<'_> {
         let g = (a + b + c) / 3.0;
         let r = (cc - a).length();
         let lmax = (b - a).length().max((c - b).length()).max((a - c).length());
-        let over = if (cc - g).length() < 0.5 * r.min(lmax) { cc } else { g };
+        let over = if (cc - g).length() < 0.5 * r.min(lmax) {
+            cc
+        } else {
+            g
+        };
         let apex = self.pts.len() as u32;
         POLE_HEIGHTS.iter().find_map(|&h| {
             let x = over + nh * (h * r.min(lmax));
@@ -219,4 +231,133 @@ fn circumcentre(a: DVec3, b: DVec3, c: DVec3) -> Option<(DVec3, DVec3)> {
     }
     let cc = a + (v.length_squared() * n.cross(u) + u.length_squared() * v.cross(n)) / (2.0 * nn);
     Some((cc, n / nn.sqrt()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{enclosed_volume, verify, TetFill, TetParams};
+    use super::*;
+
+    /// Carve a cavity alone (the front is its boundary, nothing advanced)
+    /// and check the fill: exact positivity, every boundary triangle one
+    /// tet face, every other face two, the volume to 1e-9.
+    fn carve_alone(points: &[DVec3], boundary: &[[u32; 3]]) -> TetFill {
+        let params = TetParams::default();
+        let size = |_: DVec3| 1.0;
+        let mut m = Mesher::new(points, boundary, &size, &params);
+        let all = m.front.alive_ids();
+        assert!(m.carve_pocket(&all), "the pocket stays open");
+        let (pts, tets, stats) = m.finish();
+        let fill = TetFill {
+            new_points: pts[points.len()..].to_vec(),
+            tets,
+            stats,
+        };
+        verify(points, boundary, &fill).unwrap();
+        let p = |i: u32| pts[i as usize];
+        let vol: f64 = fill
+            .tets
+            .iter()
+            .map(|t| orient3d(p(t[0]), p(t[1]), p(t[2]), p(t[3])) / 6.0)
+            .sum();
+        let want = enclosed_volume(points, boundary);
+        assert!(((vol - want) / want).abs() < 1e-9, "{vol} vs {want}");
+        fill
+    }
+
+    /// The six points of a twisted triangular prism (Schönhardt), each
+    /// side quad split on its reflex diagonal, normals inward.
+    fn schoenhardt() -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        let ang = |i: usize| std::f64::consts::TAU * i as f64 / 3.0;
+        let phi = 30f64.to_radians();
+        let mut pts: Vec<DVec3> = (0..3)
+            .map(|i| DVec3::new(ang(i).cos(), ang(i).sin(), 0.0))
+            .collect();
+        pts.extend((0..3).map(|i| DVec3::new((ang(i) + phi).cos(), (ang(i) + phi).sin(), 1.0)));
+        let mut tris = vec![[0, 1, 2], [3, 5, 4]];
+        for i in 0..3u32 {
+            let j = (i + 1) % 3;
+            tris.push([i, 3 + j, j]);
+            tris.push([i, 3 + i, 3 + j]);
+        }
+        (pts, tris)
+    }
+
+    #[test]
+    fn schoenhardt_prism_is_carved_with_interior_points() {
+        // No tet of its own points fits, so the carve must add a point
+        // strictly inside (never on the boundary: the boundary's points
+        // are the six given).
+        let (pts, tris) = schoenhardt();
+        let fill = carve_alone(&pts, &tris);
+        assert!(!fill.new_points.is_empty());
+        for x in &fill.new_points {
+            assert!(x.z > 0.0 && x.z < 1.0 && x.truncate().length() < 1.0, "{x}");
+        }
+    }
+
+    #[test]
+    fn comb_with_no_kernel_point_is_carved_from_its_own_points() {
+        // A box with two slots cut down from its top (an E seen from the
+        // side): no point sees all of it, yet its points alone fill it.
+        let xs = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        let (h_low, h_top, depth) = (1.0, 3.0, 1.5);
+        let top = |i: usize| if i % 2 == 0 { h_top } else { h_low };
+        // The profile in the xz-plane, counter-clockwise, extruded in y.
+        let mut prof: Vec<(f64, f64)> = vec![(xs[0], 0.0), (xs[5], 0.0)];
+        for i in (0..5).rev() {
+            prof.push((xs[i + 1], top(i)));
+            prof.push((xs[i], top(i)));
+        }
+        prof.dedup();
+        let n = prof.len() as u32;
+        let mut pts: Vec<DVec3> = prof.iter().map(|&(x, z)| DVec3::new(x, 0.0, z)).collect();
+        pts.extend(prof.iter().map(|&(x, z)| DVec3::new(x, depth, z)));
+        let mut tris = Vec::new();
+        for i in 0..n {
+            let j = (i + 1) % n;
+            // Side walls, normals inward (the profile is counter-clockwise
+            // seen from -y, so inward is to its left).
+            tris.push([i, j, n + j]);
+            tris.push([i, n + j, n + i]);
+        }
+        // The two caps: a fan from each profile point is not valid for a
+        // non-convex profile, so ear-clip the profile (exact orient2d).
+        use crate::geom::predicates::orient2d;
+        let q = |i: u32| glam::DVec2::new(prof[i as usize].0, prof[i as usize].1);
+        let mut poly: Vec<u32> = (0..n).collect();
+        let mut caps = Vec::new();
+        while poly.len() > 3 {
+            let m = poly.len();
+            let k = (0..m)
+                .find(|&k| {
+                    let (a, b, c) = (poly[(k + m - 1) % m], poly[k], poly[(k + 1) % m]);
+                    orient2d(q(a), q(b), q(c)) > 0.0
+                        && poly.iter().all(|&d| {
+                            [a, b, c].contains(&d)
+                                || orient2d(q(a), q(b), q(d)) < 0.0
+                                || orient2d(q(b), q(c), q(d)) < 0.0
+                                || orient2d(q(c), q(a), q(d)) < 0.0
+                        })
+                })
+                .expect("an ear");
+            caps.push([poly[(k + m - 1) % m], poly[k], poly[(k + 1) % m]]);
+            poly.remove(k);
+        }
+        caps.push([poly[0], poly[1], poly[2]]);
+        for [a, b, c] in caps {
+            // y = 0 cap: the profile's counter-clockwise order in (x, z)
+            // has normal -y seen as (x, z) → inward is +y: reverse.
+            tris.push([a, c, b]);
+            tris.push([n + a, n + b, n + c]);
+        }
+        assert!(enclosed_volume(&pts, &tris) > 0.0, "normals point out");
+        let corners: Vec<[DVec3; 3]> = tris.iter().map(|t| t.map(|i| pts[i as usize])).collect();
+        assert!(
+            !matches!(chebyshev_centre(&corners), Some((_, d)) if d > 0.0),
+            "the comb has a kernel point"
+        );
+        let fill = carve_alone(&pts, &tris);
+        assert!(fill.tets.len() >= 10);
+    }
 }

@@ -68,29 +68,33 @@ impl Mesher<'_> {
     }
 
     /// Passes over the open pockets, cones first, then the carve
-    /// (`carve`) where no cone fits; a partial carve leaves smaller
-    /// pockets, which the next pass tries again. True when the front is
-    /// closed.
+    /// (`carve`) of all the front no cone closed, in one piece: an open
+    /// component is not always a pocket (one facing outward bounds an
+    /// island of tets inside another's hole, and only the island's points
+    /// can fill round it). A partial carve leaves smaller pockets, which
+    /// the next pass tries again. True when the front is closed.
     pub(crate) fn seal_pockets(&mut self) -> bool {
         for _ in 0..CARVE_PASSES {
             let made = self.tets.len();
+            let mut left = 0;
             for comp in self.open_components() {
                 if comp.iter().any(|&f| !self.front.faces[f as usize].alive) {
                     continue;
                 }
                 if self.seal_from_kernel(&comp) || self.seal_from_vertex(&comp) {
                     self.stats.sealed_pockets += 1;
-                    continue;
-                }
-                if self.params.carve {
+                } else {
                     tracing::debug!("tetra pocket: {}", self.pocket_figures(&comp));
-                    let before = self.tets.len();
-                    let closed = self.carve_pocket(&comp);
-                    self.stats.carved_pockets += usize::from(self.tets.len() > before);
-                    if !closed {
-                        tracing::debug!("tetra pocket left open by the carve");
-                    }
+                    left += 1;
                 }
+            }
+            if left > 0 && self.params.carve {
+                let before = self.tets.len();
+                let closed = self.carve_pocket(&self.front.alive_ids());
+                if self.tets.len() > before {
+                    self.stats.carved_pockets += left;
+                }
+                tracing::debug!("tetra carve of {left} pockets: closed {closed}");
             }
             if self.front.n_alive == 0 || self.tets.len() == made || self.out_of_work() {
                 break;
