@@ -297,12 +297,12 @@ mod tests {
     }
 
     #[test]
-    fn comb_with_no_kernel_point_is_carved_from_its_own_points() {
+    fn comb_with_no_kernel_point_is_carved() {
         // A box with two slots cut down from its top (an E seen from the
-        // side): no point sees all of it, yet its points alone fill it.
+        // side): no point sees all of it, yet the carve fills it.
         let xs = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
         let (h_low, h_top, depth) = (1.0, 3.0, 1.5);
-        let top = |i: usize| if i % 2 == 0 { h_top } else { h_low };
+        let top = |i: usize| if i.is_multiple_of(2) { h_top } else { h_low };
         // The profile in the xz-plane, counter-clockwise, extruded in y.
         let mut prof: Vec<(f64, f64)> = vec![(xs[0], 0.0), (xs[5], 0.0)];
         for i in (0..5).rev() {
