@@ -31,12 +31,7 @@ impl Mesher<'_> {
     /// Sweeps take the pocket's own points only while they make tets; a
     /// sweep that makes none is followed by one that may add new points.
     pub(crate) fn carve_pocket(&mut self, comp: &[u32]) -> bool {
-        let mut vset: Vec<u32> = comp
-            .iter()
-            .flat_map(|&f| self.front.faces[f as usize].v)
-            .collect();
-        vset.sort_unstable();
-        vset.dedup();
+        let mut vset = self.pocket_points(comp);
         let mut new_points = false;
         for _ in 0..CARVE_SWEEPS {
             let (n_open, made) = (self.open_on(&vset).len(), self.tets.len());
@@ -100,8 +95,19 @@ impl Mesher<'_> {
         }
     }
 
+    /// The points of faces `comp`, sorted, once each.
+    pub(crate) fn pocket_points(&self, comp: &[u32]) -> Vec<u32> {
+        let mut vset: Vec<u32> = comp
+            .iter()
+            .flat_map(|&f| self.front.faces[f as usize].v)
+            .collect();
+        vset.sort_unstable();
+        vset.dedup();
+        vset
+    }
+
     /// Alive front faces on points of `vset` (sorted) only.
-    fn open_on(&self, vset: &[u32]) -> Vec<u32> {
+    pub(crate) fn open_on(&self, vset: &[u32]) -> Vec<u32> {
         let mut open: Vec<u32> = vset
             .iter()
             .flat_map(|&p| self.front.star[p as usize].iter().copied())
@@ -191,12 +197,7 @@ impl Mesher<'_> {
     /// log: faces, points, edge lengths, the worst aspect (longest edge
     /// over shortest height) and whether it has a kernel point.
     pub(crate) fn pocket_figures(&self, comp: &[u32]) -> String {
-        let mut vs: Vec<u32> = comp
-            .iter()
-            .flat_map(|&f| self.front.faces[f as usize].v)
-            .collect();
-        vs.sort_unstable();
-        vs.dedup();
+        let vs = self.pocket_points(comp);
         let (mut lmin, mut lmax, mut aspect) = (f64::INFINITY, 0f64, 0f64);
         let mut tris = Vec::new();
         for &f in comp {
@@ -235,52 +236,19 @@ fn circumcentre(a: DVec3, b: DVec3, c: DVec3) -> Option<(DVec3, DVec3)> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{enclosed_volume, verify, TetFill, TetParams};
+    use super::super::seal::tests::{checked_fill, schoenhardt};
+    use super::super::{enclosed_volume, TetFill, TetParams};
     use super::*;
 
     /// Carve a cavity alone (the front is its boundary, nothing advanced)
-    /// and check the fill: exact positivity, every boundary triangle one
-    /// tet face, every other face two, the volume to 1e-9.
+    /// and check the fill as `seal`'s tests do.
     fn carve_alone(points: &[DVec3], boundary: &[[u32; 3]]) -> TetFill {
         let params = TetParams::default();
         let size = |_: DVec3| 1.0;
         let mut m = Mesher::new(points, boundary, &size, &params);
         let all = m.front.alive_ids();
         assert!(m.carve_pocket(&all), "the pocket stays open");
-        let (pts, tets, stats) = m.finish();
-        let fill = TetFill {
-            new_points: pts[points.len()..].to_vec(),
-            tets,
-            stats,
-        };
-        verify(points, boundary, &fill).unwrap();
-        let p = |i: u32| pts[i as usize];
-        let vol: f64 = fill
-            .tets
-            .iter()
-            .map(|t| orient3d(p(t[0]), p(t[1]), p(t[2]), p(t[3])) / 6.0)
-            .sum();
-        let want = enclosed_volume(points, boundary);
-        assert!(((vol - want) / want).abs() < 1e-9, "{vol} vs {want}");
-        fill
-    }
-
-    /// The six points of a twisted triangular prism (Schönhardt), each
-    /// side quad split on its reflex diagonal, normals inward.
-    fn schoenhardt() -> (Vec<DVec3>, Vec<[u32; 3]>) {
-        let ang = |i: usize| std::f64::consts::TAU * i as f64 / 3.0;
-        let phi = 30f64.to_radians();
-        let mut pts: Vec<DVec3> = (0..3)
-            .map(|i| DVec3::new(ang(i).cos(), ang(i).sin(), 0.0))
-            .collect();
-        pts.extend((0..3).map(|i| DVec3::new((ang(i) + phi).cos(), (ang(i) + phi).sin(), 1.0)));
-        let mut tris = vec![[0, 1, 2], [3, 5, 4]];
-        for i in 0..3u32 {
-            let j = (i + 1) % 3;
-            tris.push([i, 3 + j, j]);
-            tris.push([i, 3 + i, 3 + j]);
-        }
-        (pts, tris)
+        checked_fill(points, boundary, m)
     }
 
     #[test]

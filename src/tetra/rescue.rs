@@ -115,30 +115,14 @@ impl Mesher<'_> {
     /// and pocket point, retrying a star fill after each. Returns whether
     /// the pocket closed; a partial result is still a valid front.
     fn pocket_greedy(&mut self, comp: &[u32]) -> bool {
-        let mut vset: Vec<u32> = comp
-            .iter()
-            .flat_map(|&f| self.front.faces[f as usize].v)
-            .collect();
-        vset.sort_unstable();
-        vset.dedup();
+        let mut vset = self.pocket_points(comp);
         let mut near = Vec::new();
         let floor = self.q_floor();
         for _ in 0..4 * comp.len() + 16 {
             if self.out_of_work() {
                 return false;
             }
-            let mut open: Vec<u32> = vset
-                .iter()
-                .flat_map(|&p| self.front.star[p as usize].iter().copied())
-                .filter(|&f| {
-                    self.front.faces[f as usize]
-                        .v
-                        .iter()
-                        .all(|x| vset.binary_search(x).is_ok())
-                })
-                .collect();
-            open.sort_unstable();
-            open.dedup();
+            let open = self.open_on(&vset);
             if open.is_empty() {
                 return true;
             }

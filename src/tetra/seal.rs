@@ -185,18 +185,25 @@ impl Mesher<'_> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::super::{enclosed_volume, verify, TetFill, TetParams};
     use super::*;
 
     /// Run the last resort alone on a cavity (the front is its boundary,
-    /// nothing advanced) and check the fill: exact positivity, every
-    /// boundary triangle one tet face, every other face two, the volume.
+    /// nothing advanced) and check the fill.
     fn seal_alone(points: &[DVec3], boundary: &[[u32; 3]]) -> TetFill {
         let params = TetParams::default();
         let size = |_: DVec3| 1.0;
         let mut m = Mesher::new(points, boundary, &size, &params);
         assert!(m.seal_pockets(), "the pocket stays open");
+        let fill = checked_fill(points, boundary, m);
+        assert_eq!(fill.stats.sealed_pockets, 1);
+        fill
+    }
+
+    /// The fill `m` made, checked: exact positivity, every boundary
+    /// triangle one tet face, every other face two, the volume to 1e-9.
+    pub(crate) fn checked_fill(points: &[DVec3], boundary: &[[u32; 3]], m: Mesher) -> TetFill {
         let (pts, tets, stats) = m.finish();
         let fill = TetFill {
             new_points: pts[points.len()..].to_vec(),
@@ -212,26 +219,31 @@ mod tests {
             .sum();
         let want = enclosed_volume(points, boundary);
         assert!(((vol - want) / want).abs() < 1e-9, "{vol} vs {want}");
-        assert_eq!(fill.stats.sealed_pockets, 1);
         fill
     }
 
-    #[test]
-    fn schoenhardt_prism_is_sealed_with_one_interior_point() {
+    /// The Schönhardt prism: a triangular prism twisted by 30°, normals
+    /// into it, each side quad split on the diagonal p_i - q_{i+1}, which
+    /// the twist makes reflex.
+    pub(crate) fn schoenhardt() -> (Vec<DVec3>, Vec<[u32; 3]>) {
         let phi = 30f64.to_radians();
         let ang = |i: usize| std::f64::consts::TAU * i as f64 / 3.0;
         let mut pts: Vec<DVec3> = (0..3)
             .map(|i| DVec3::new(ang(i).cos(), ang(i).sin(), 0.0))
             .collect();
         pts.extend((0..3).map(|i| DVec3::new((ang(i) + phi).cos(), (ang(i) + phi).sin(), 1.0)));
-        // Normals into the prism; each side quad split on the diagonal
-        // p_i - q_{i+1}, which the twist makes reflex.
         let mut tris = vec![[0, 1, 2], [3, 5, 4]];
         for i in 0..3u32 {
             let j = (i + 1) % 3;
             tris.push([i, 3 + j, j]);
             tris.push([i, 3 + i, 3 + j]);
         }
+        (pts, tris)
+    }
+
+    #[test]
+    fn schoenhardt_prism_is_sealed_with_one_interior_point() {
+        let (pts, tris) = schoenhardt();
         for i in 0..3u32 {
             let j = (i + 1) % 3;
             let t = [i, 3 + j, j].map(|k| pts[k as usize]);
