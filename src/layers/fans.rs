@@ -78,7 +78,7 @@ pub struct FanPlan {
     /// the arcs closed by corner triangles: three or more groups, or two
     /// whose edges bend by more than [`BEND_ANGLE`] (a blade's corner).
     pub corner: Vec<bool>,
-    /// Open columns on a domain plane where a fold's fan ends: its end
+    /// Open columns on a domain plane where a fan ends: its end
     /// sides there stay open, to lie on the plane.
     pub plane_end: Vec<bool>,
     /// Away from the wall at each fanned column (its edges' `out` summed).
@@ -151,8 +151,8 @@ fn open_run(topo: &Topology, c: usize) -> Option<Vec<(u32, u8)>> {
 
 /// Finds the fanned edges and the face groups round each column.
 /// `fan_angle` in radians; `fannable[c]` false keeps column `c` single;
-/// `plane_end[c]` marks an open column on a domain plane, where one fold
-/// may end (its fan slid on the plane by the caller); `thick[c]` is the
+/// `plane_end[c]` marks an open column on a domain plane, where one fanned
+/// edge may end (its fan slid on the plane by the caller); `thick[c]` is the
 /// layer thickness requested at column `c` (it sets the segments of a
 /// fold's fan, see [`fold_segments`]).
 pub fn detect(
@@ -184,7 +184,6 @@ pub fn detect(
     // Sharp convex edges, each once (from its lower face), by side id 3f+k.
     let mut edge_id = vec![NONE; nf * 3];
     let mut edges: Vec<(u32, u8, u32, u8)> = Vec::new();
-    let mut is_fold: Vec<bool> = Vec::new();
     for (f, of) in topo.faces.iter().enumerate() {
         for k in 0..3 {
             let g = of.nbr[k];
@@ -214,7 +213,6 @@ pub fn detect(
             edge_id[f * 3 + k] = id;
             edge_id[g as usize * 3 + l] = id;
             edges.push((f as u32, k as u8, g, l as u8));
-            is_fold.push(fold);
         }
     }
     if edges.is_empty() {
@@ -251,9 +249,10 @@ pub fn detect(
         }
     }
     let mut cycles: Vec<Option<Vec<(u32, u8)>>> = vec![None; nc];
-    // Open runs of faces at plane ends: a fold's fan may end there, slid
-    // on the plane (the layers' side faces on the plane meet its last
-    // arc), so one fold edge is enough to keep it.
+    // Open runs of faces at plane ends: a fan may end there, slid on the
+    // plane (the layers' side faces on the plane meet its last arc), so
+    // one fanned edge is enough to keep it: a fold, or a sharp edge (a
+    // trailing edge) running into the plane.
     let mut runs: Vec<Option<Vec<(u32, u8)>>> = vec![None; nc];
     for c in 0..nc {
         if !at[c].is_empty() && fannable[c] {
@@ -275,7 +274,7 @@ pub fn detect(
             .collect();
         if live.is_empty()
             || (live.len() >= 2 && cycles[c].is_some())
-            || (live.len() == 1 && runs[c].is_some() && is_fold[live[0] as usize])
+            || (live.len() == 1 && runs[c].is_some())
         {
             continue;
         }
@@ -328,7 +327,7 @@ pub fn detect(
             uf.union(a, b);
         }
     }
-    // Plane ends: the run cut at its one fold, two groups, one arc.
+    // Plane ends: the run cut at its one fanned edge, two groups, one arc.
     for (c, run) in runs.iter().enumerate() {
         let Some(run) = run else { continue };
         let crossed: Vec<(usize, u32)> = (0..run.len())
