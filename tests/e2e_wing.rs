@@ -118,5 +118,8 @@ fn sharp_trailing_edge_between_domain_planes_fans() {
         .pairs
         .iter()
         .find(|p| p.shapes == (CellShape::Prism, CellShape::Prism));
-    assert!(prisms.is_none(), "prism-prism faces over 50 degrees: {hot:?}");
+    assert!(
+        prisms.is_none(),
+        "prism-prism faces over 50 degrees: {hot:?}"
+    );
 }

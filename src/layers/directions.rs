@@ -84,7 +84,8 @@ pub fn compute(
         .map(|(s, &u)| s.is_empty() && !u)
         .collect();
     // Open columns sliding on one domain plane alone (no unlayered wall
-    // across their open edges): a fold may end there, its fan in the plane.
+    // across their open edges): a fan may end there (a fold, or a sharp
+    // edge running into the plane), its last arc in the plane.
     let mut walled = vec![false; topo.n_cols()];
     for (f, k, tris) in &topo.open_edges {
         if !tris.is_empty() {

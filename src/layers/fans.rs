@@ -15,7 +15,10 @@
 //!
 //! Which edges fan: convex (exact orientation of the neighbour's far vertex
 //! under the face) with normals more than `fan_angle` apart, between two
-//! columns whose faces close round them (no open edge, no slide plane).
+//! columns whose faces close round them (no open edge, no slide plane),
+//! or ending at a plane end: an open column on one domain plane, where
+//! the fan's last arc slides on the plane (a trailing edge between the
+//! span planes of a 2.5D wing).
 //! A baffle's free edge layered on both sides (a fold) always qualifies:
 //! its fan turns half round the edge, from one side's ray to the other's.
 //! A vertex with a sharp concave edge (a saddle, like a notch's inner
@@ -350,14 +353,15 @@ pub fn detect(
     for (i, e) in edges.iter().enumerate() {
         if alive[i] {
             let (of, og) = (&topo.faces[e.0 as usize], &topo.faces[e.2 as usize]);
+            let [ca, cb] = ends(e);
+            let len = pts[of.v[e.1 as usize] as usize]
+                .distance(pts[of.v[(e.1 as usize + 1) % 3] as usize]);
+            let h = 0.5 * (thick[ca as usize] + thick[cb as usize]);
             let m = if of.tri == og.tri {
-                let [ca, cb] = ends(e);
-                let len = pts[of.v[e.1 as usize] as usize]
-                    .distance(pts[of.v[(e.1 as usize + 1) % 3] as usize]);
-                fold_segments(0.5 * (thick[ca as usize] + thick[cb as usize]), len)
+                fold_segments(h, len)
             } else {
                 let ang = face_normal[e.0 as usize].angle_between(face_normal[e.2 as usize]);
-                (ang / FAN_STEP).ceil().max(1.0) as u32
+                edge_segments(ang, h, len)
             };
             let r = uf.find(i);
             segs[r] = segs[r].max(m);
@@ -388,9 +392,35 @@ pub fn detect(
 /// [`FAN_STEP`].
 pub fn fold_segments(thick: f64, len: f64) -> u32 {
     let most = (std::f64::consts::PI / FAN_STEP).round() as u32;
-    let want = (2.0 * std::f64::consts::PI * thick / len.max(1e-300)).ceil();
+    thin_segments(std::f64::consts::PI, thick, len, most)
+}
+
+/// Sharp edges whose faces' normals turn by more than this (a trailing
+/// edge, its wedge a few degrees) get the segments of their fan from the
+/// layer thickness, as a fold's: [`edge_segments`].
+pub const WIDE_FAN: f64 = 2.0 * std::f64::consts::PI / 3.0;
+
+/// Segments of the fan of a sharp edge whose faces' normals are `ang`
+/// apart: 30° steps ([`FAN_STEP`]), but past [`WIDE_FAN`] as few as the
+/// layers `thick` thick along the wall edge `len` long need for outer
+/// steps about half the edge long, at least 2 (steps under 90°): 30° steps
+/// of thin layers round a trailing edge (six strips a quarter as wide as
+/// long) left the cavity's tetrahedra there over 70° non-orthogonal.
+pub fn edge_segments(ang: f64, thick: f64, len: f64) -> u32 {
+    let most = (ang / FAN_STEP).ceil().max(1.0) as u32;
+    if ang <= WIDE_FAN {
+        most
+    } else {
+        thin_segments(ang, thick, len, most)
+    }
+}
+
+/// Steps of about `len / 2` round the outer arc (`ang · thick`), from 2
+/// to `most`.
+fn thin_segments(ang: f64, thick: f64, len: f64, most: u32) -> u32 {
+    let want = (2.0 * ang * thick / len.max(1e-300)).ceil();
     if want.is_finite() {
-        (want as u32).clamp(2, most)
+        (want as u32).clamp(2, most.max(2))
     } else {
         most
     }

@@ -26,11 +26,13 @@
 //! - Convex edges sharper than `fan_angle` (a box's edges and corners, a
 //!   thin trailing edge) grow fans (`fans`): several rays per vertex, with
 //!   edge prisms, hexahedra, tetrahedra and corner prisms between them, so
-//!   the layers wrap round the edge at full thickness. A sharp edge chain
-//!   that fades into smooth faces (one fanned edge at a vertex), or runs
-//!   along an open edge or a slide plane, is not fanned: there the 1/cos
-//!   scale stops at `max_scale`, the layers are thinner and the report
-//!   says so (`cut_by_scale_limit`).
+//!   the layers wrap round the edge at full thickness. A chain running
+//!   into a domain plane (a wing's trailing edge between the span planes)
+//!   fans up to it, its fan's last arc slid on the plane. A sharp edge
+//!   chain that fades into smooth faces (one fanned edge at a vertex), or
+//!   runs along an open edge or a slide plane, is not fanned: there the
+//!   1/cos scale stops at `max_scale`, the layers are thinner and the
+//!   report says so (`cut_by_scale_limit`).
 //! - A baffle's free edge layered on both sides is a fold (`topology`):
 //!   the two sides' faces are joined across it and a half-turn fan wraps
 //!   the layers round it, so the two fronts never meet in a flat strip.
