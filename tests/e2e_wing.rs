@@ -90,8 +90,10 @@ point = [-0.9, 0.0, 0.0]
 /// A NACA 0012 at 5 degrees, its trailing edge (wedge angle about 16
 /// degrees) from plane to plane: every face layered in full thickness (no
 /// column cut by the 1/cos scale limit, as a trailing edge left unfanned
-/// is), Mesh OK under 70 degrees and skewness 4, and no face between two
-/// layer prisms over 50 degrees (the unfanned edge had them up to 69).
+/// is), Mesh OK under 65 degrees and skewness 4 (the unfanned edge gave
+/// 69, a fan of six thin 30-degree strips 69 in the tetrahedra round it),
+/// and no face between two layer prisms over 50 degrees (the unfanned edge
+/// had 63).
 #[test]
 fn sharp_trailing_edge_between_domain_planes_fans() {
     let dir = tempfile::tempdir().unwrap();
@@ -111,7 +113,7 @@ fn sharp_trailing_edge_between_domain_planes_fans() {
     let out = assert_mesh_ok(&dir.path().join("case"), &[]);
     let ortho = figure_after(&out, "Mesh non-orthogonality Max:").unwrap();
     let skew = figure_after(&out, "Max skewness =").unwrap();
-    assert!(ortho < 70.0, "non-orthogonality {ortho}:\n{out}");
+    assert!(ortho < 65.0, "non-orthogonality {ortho}:\n{out}");
     assert!(skew < 4.0, "skewness {skew}:\n{out}");
     let hot = hotspots(&s.mesh, &Metrics::compute(&s.mesh), 5);
     let prisms = hot

@@ -802,6 +802,25 @@ mod tests {
     }
 
     #[test]
+    fn wide_fans_take_their_segments_from_the_thickness() {
+        // A box's edge: 30° steps whatever the layers.
+        assert_eq!(edge_segments(90f64.to_radians(), 0.001, 1.0), 3);
+        assert_eq!(edge_segments(90f64.to_radians(), 10.0, 1.0), 3);
+        // A trailing edge (wedge 10°): thin layers, 2 steps (not flat);
+        // an outer arc 2.9 edges long, 6 steps of half an edge at most 30°.
+        let te = 170f64.to_radians();
+        assert_eq!(edge_segments(te, 0.001, 1.0), 2);
+        assert_eq!(edge_segments(te, 0.5, 1.0), 3);
+        assert_eq!(edge_segments(te, 10.0, 1.0), 6);
+        // A fold is the half-turn case.
+        assert_eq!(fold_segments(0.5, 1.0), 4);
+        assert_eq!(
+            edge_segments(179.9f64.to_radians(), 0.5, 1.0),
+            fold_segments(0.5, 1.0)
+        );
+    }
+
+    #[test]
     fn arcs_run_from_one_ray_to_the_other_and_round_the_outside() {
         let (a, b) = (DVec3::Z, -DVec3::Z);
         assert!(arc_dir(a, b, 0.0, DVec3::X, false).distance(a) < 1e-12);
