@@ -26,16 +26,14 @@ fn write_wing(dir: &Path, t: f64, n: usize, alpha: f64) -> PathBuf {
             * (0.2969 * x.sqrt() - 0.126 * x - 0.3516 * x * x + 0.2843 * x.powi(3)
                 - 0.1036 * x.powi(4))
     };
-    // From the trailing edge over the upper side to the nose and back.
-    let mut section = Vec::new();
-    for i in 0..n {
-        let x = 0.5 * (1.0 + (PI * i as f64 / n as f64).cos());
-        section.push((x, half(x)));
-    }
-    for i in 0..n {
-        let x = 0.5 * (1.0 - (PI * i as f64 / n as f64).cos());
-        section.push((x, -half(x)));
-    }
+    // Once round from the trailing edge, over the upper side to the nose
+    // (angle 0 to pi) and back under it; the trailing edge once.
+    let section: Vec<(f64, f64)> = (0..2 * n)
+        .map(|i| {
+            let x = 0.5 * (1.0 + (PI * i as f64 / n as f64).cos());
+            (x, if i < n { half(x) } else { -half(x) })
+        })
+        .collect();
     let (sa, ca) = alpha.to_radians().sin_cos();
     let m = section.len();
     let mut s = String::new();
