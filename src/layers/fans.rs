@@ -15,7 +15,10 @@
 //!
 //! Which edges fan: convex (exact orientation of the neighbour's far vertex
 //! under the face) with normals more than `fan_angle` apart, between two
-//! columns whose faces close round them (no open edge, no slide plane).
+//! columns whose faces close round them (no open edge, no slide plane),
+//! or ending at a plane end: an open column on one domain plane, where
+//! the fan's last arc slides on the plane (a trailing edge between the
+//! span planes of a 2.5D wing).
 //! A baffle's free edge layered on both sides (a fold) always qualifies:
 //! its fan turns half round the edge, from one side's ray to the other's.
 //! A vertex with a sharp concave edge (a saddle, like a notch's inner
@@ -78,7 +81,7 @@ pub struct FanPlan {
     /// the arcs closed by corner triangles: three or more groups, or two
     /// whose edges bend by more than [`BEND_ANGLE`] (a blade's corner).
     pub corner: Vec<bool>,
-    /// Open columns on a domain plane where a fold's fan ends: its end
+    /// Open columns on a domain plane where a fan ends: its end
     /// sides there stay open, to lie on the plane.
     pub plane_end: Vec<bool>,
     /// Away from the wall at each fanned column (its edges' `out` summed).
@@ -151,8 +154,8 @@ fn open_run(topo: &Topology, c: usize) -> Option<Vec<(u32, u8)>> {
 
 /// Finds the fanned edges and the face groups round each column.
 /// `fan_angle` in radians; `fannable[c]` false keeps column `c` single;
-/// `plane_end[c]` marks an open column on a domain plane, where one fold
-/// may end (its fan slid on the plane by the caller); `thick[c]` is the
+/// `plane_end[c]` marks an open column on a domain plane, where one fanned
+/// edge may end (its fan slid on the plane by the caller); `thick[c]` is the
 /// layer thickness requested at column `c` (it sets the segments of a
 /// fold's fan, see [`fold_segments`]).
 pub fn detect(
@@ -184,7 +187,6 @@ pub fn detect(
     // Sharp convex edges, each once (from its lower face), by side id 3f+k.
     let mut edge_id = vec![NONE; nf * 3];
     let mut edges: Vec<(u32, u8, u32, u8)> = Vec::new();
-    let mut is_fold: Vec<bool> = Vec::new();
     for (f, of) in topo.faces.iter().enumerate() {
         for k in 0..3 {
             let g = of.nbr[k];
@@ -214,7 +216,6 @@ pub fn detect(
             edge_id[f * 3 + k] = id;
             edge_id[g as usize * 3 + l] = id;
             edges.push((f as u32, k as u8, g, l as u8));
-            is_fold.push(fold);
         }
     }
     if edges.is_empty() {
@@ -251,9 +252,10 @@ pub fn detect(
         }
     }
     let mut cycles: Vec<Option<Vec<(u32, u8)>>> = vec![None; nc];
-    // Open runs of faces at plane ends: a fold's fan may end there, slid
-    // on the plane (the layers' side faces on the plane meet its last
-    // arc), so one fold edge is enough to keep it.
+    // Open runs of faces at plane ends: a fan may end there, slid on the
+    // plane (the layers' side faces on the plane meet its last arc), so
+    // one fanned edge is enough to keep it: a fold, or a sharp edge (a
+    // trailing edge) running into the plane.
     let mut runs: Vec<Option<Vec<(u32, u8)>>> = vec![None; nc];
     for c in 0..nc {
         if !at[c].is_empty() && fannable[c] {
@@ -275,7 +277,7 @@ pub fn detect(
             .collect();
         if live.is_empty()
             || (live.len() >= 2 && cycles[c].is_some())
-            || (live.len() == 1 && runs[c].is_some() && is_fold[live[0] as usize])
+            || (live.len() == 1 && runs[c].is_some())
         {
             continue;
         }
@@ -328,7 +330,7 @@ pub fn detect(
             uf.union(a, b);
         }
     }
-    // Plane ends: the run cut at its one fold, two groups, one arc.
+    // Plane ends: the run cut at its one fanned edge, two groups, one arc.
     for (c, run) in runs.iter().enumerate() {
         let Some(run) = run else { continue };
         let crossed: Vec<(usize, u32)> = (0..run.len())
@@ -351,14 +353,15 @@ pub fn detect(
     for (i, e) in edges.iter().enumerate() {
         if alive[i] {
             let (of, og) = (&topo.faces[e.0 as usize], &topo.faces[e.2 as usize]);
+            let [ca, cb] = ends(e);
+            let len = pts[of.v[e.1 as usize] as usize]
+                .distance(pts[of.v[(e.1 as usize + 1) % 3] as usize]);
+            let h = 0.5 * (thick[ca as usize] + thick[cb as usize]);
             let m = if of.tri == og.tri {
-                let [ca, cb] = ends(e);
-                let len = pts[of.v[e.1 as usize] as usize]
-                    .distance(pts[of.v[(e.1 as usize + 1) % 3] as usize]);
-                fold_segments(0.5 * (thick[ca as usize] + thick[cb as usize]), len)
+                fold_segments(h, len)
             } else {
                 let ang = face_normal[e.0 as usize].angle_between(face_normal[e.2 as usize]);
-                (ang / FAN_STEP).ceil().max(1.0) as u32
+                edge_segments(ang, h, len)
             };
             let r = uf.find(i);
             segs[r] = segs[r].max(m);
@@ -389,9 +392,35 @@ pub fn detect(
 /// [`FAN_STEP`].
 pub fn fold_segments(thick: f64, len: f64) -> u32 {
     let most = (std::f64::consts::PI / FAN_STEP).round() as u32;
-    let want = (2.0 * std::f64::consts::PI * thick / len.max(1e-300)).ceil();
+    thin_segments(std::f64::consts::PI, thick, len, most)
+}
+
+/// Sharp edges whose faces' normals turn by more than this (a trailing
+/// edge, its wedge a few degrees) get the segments of their fan from the
+/// layer thickness, as a fold's: [`edge_segments`].
+pub const WIDE_FAN: f64 = 2.0 * std::f64::consts::PI / 3.0;
+
+/// Segments of the fan of a sharp edge whose faces' normals are `ang`
+/// apart: 30° steps ([`FAN_STEP`]), but past [`WIDE_FAN`] as few as the
+/// layers `thick` thick along the wall edge `len` long need for outer
+/// steps about half the edge long, at least 2 (steps under 90°): 30° steps
+/// of thin layers round a trailing edge (six strips a quarter as wide as
+/// long) left the cavity's tetrahedra there over 70° non-orthogonal.
+pub fn edge_segments(ang: f64, thick: f64, len: f64) -> u32 {
+    let most = (ang / FAN_STEP).ceil().max(1.0) as u32;
+    if ang <= WIDE_FAN {
+        most
+    } else {
+        thin_segments(ang, thick, len, most)
+    }
+}
+
+/// Steps of about `len / 2` round the outer arc (`ang · thick`), from 2
+/// to `most`.
+fn thin_segments(ang: f64, thick: f64, len: f64, most: u32) -> u32 {
+    let want = (2.0 * ang * thick / len.max(1e-300)).ceil();
     if want.is_finite() {
-        (want as u32).clamp(2, most)
+        (want as u32).clamp(2, most.max(2))
     } else {
         most
     }
@@ -770,6 +799,25 @@ mod tests {
             2_u32.max((0.6 * std::f64::consts::PI).ceil() as u32)
         );
         assert_eq!(fold_segments(0.0, 1.0), 2);
+    }
+
+    #[test]
+    fn wide_fans_take_their_segments_from_the_thickness() {
+        // A box's edge: 30° steps whatever the layers.
+        assert_eq!(edge_segments(90f64.to_radians(), 0.001, 1.0), 3);
+        assert_eq!(edge_segments(90f64.to_radians(), 10.0, 1.0), 3);
+        // A trailing edge (wedge 10°): thin layers, 2 steps (not flat);
+        // an outer arc 2.9 edges long, 6 steps of half an edge at most 30°.
+        let te = 170f64.to_radians();
+        assert_eq!(edge_segments(te, 0.001, 1.0), 2);
+        assert_eq!(edge_segments(te, 0.5, 1.0), 3);
+        assert_eq!(edge_segments(te, 10.0, 1.0), 6);
+        // A fold is the half-turn case.
+        assert_eq!(fold_segments(0.5, 1.0), 4);
+        assert_eq!(
+            edge_segments(179.9f64.to_radians(), 0.5, 1.0),
+            fold_segments(0.5, 1.0)
+        );
     }
 
     #[test]
