@@ -169,6 +169,16 @@ fn extruded_wing(t: f64, n: usize, alpha: f64, span: f64) -> Surface {
     one_patch(points, triangles, "wing")
 }
 
+/// The smallest shape quality of a triangle of `s` (1 = equilateral).
+fn min_quality(s: &Surface) -> f64 {
+    (0..s.triangles.len())
+        .map(|t| {
+            let [a, b, c] = s.corners(t);
+            quality(a, b, c)
+        })
+        .fold(1.0, f64::min)
+}
+
 fn area(s: &Surface) -> f64 {
     (0..s.triangles.len())
         .map(|t| {
@@ -383,12 +393,7 @@ fn coarse_box_of_twelve_triangles() {
 #[test]
 fn cad_bullet_of_slivers() {
     let s = bullet(1.0, 0.07, 0.2, 240, 57);
-    let q = (0..s.triangles.len())
-        .map(|t| {
-            let [a, b, c] = s.corners(t);
-            quality(a, b, c)
-        })
-        .fold(1.0, f64::min);
+    let q = min_quality(&s);
     println!(
         "bullet input: {} triangles, min quality {q:.4}",
         s.triangles.len()
@@ -405,12 +410,7 @@ fn wing_extruded_as_spanning_slivers() {
     // no curvature of its own, so at this size a thinner nose would come
     // out faceted into edges the feature test counts as sharp.
     let s = extruded_wing(0.24, 130, 5.0, 1.0);
-    let q = (0..s.triangles.len())
-        .map(|t| {
-            let [a, b, c] = s.corners(t);
-            quality(a, b, c)
-        })
-        .fold(1.0, f64::min);
+    let q = min_quality(&s);
     println!(
         "wing input: {} triangles, min quality {q:.2e}",
         s.triangles.len()
