@@ -245,7 +245,7 @@ pub struct Sizing {
     /// Remeshed patches: cap the wall size by the local feature size (the
     /// width of a narrow ledge, the gap between two feature curves), so
     /// that a ledge narrower than the size gets triangles that fit it
-    /// instead of slivers.
+    /// instead of slivers; the layers then thin on such features to fit.
     #[serde(default)]
     pub feature_size: bool,
 }

@@ -266,7 +266,11 @@ fn grow_layers(
         zone,
         front_patch,
     );
-    if let Some(n) = job.narrow {
+    // The caps go with the remesher's size cap on narrow features
+    // (`sizing.feature_size`): without it a wing's trailing edge between
+    // two domain planes counts as a narrow wedge where its open section
+    // curve closes on each plane, and its fanned layers would thin there.
+    if let Some(n) = job.narrow.filter(|_| job.lc.case.sizing.feature_size) {
         (lp.max_thickness, lp.bare_faces) = narrow_caps(job.surface, walls, n);
     }
     let grown = layers::grow(job.surface, &lp).context("growing the boundary layers")?;
