@@ -66,6 +66,17 @@ pub enum TriOrigin {
     Cap(u32),
 }
 
+impl TriOrigin {
+    /// The source as a small number: 0 front, 1 octant face, 2 cap.
+    pub fn source(&self) -> u8 {
+        match self {
+            TriOrigin::Front(_) => 0,
+            TriOrigin::Octant(_) => 1,
+            TriOrigin::Cap(_) => 2,
+        }
+    }
+}
+
 /// The triangles that replace one exposed octant polygon.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FaceSplit {
@@ -129,15 +140,7 @@ impl Cavity {
     /// Writes the cavity boundary as legacy VTK for ParaView, with the cell
     /// field `flag` = 0 front, 1 octant face, 2 cap.
     pub fn write_vtk(&self, path: &std::path::Path, points: &[DVec3]) -> std::io::Result<()> {
-        let flag: Vec<i32> = self
-            .origin
-            .iter()
-            .map(|o| match o {
-                TriOrigin::Front(_) => 0,
-                TriOrigin::Octant(_) => 1,
-                TriOrigin::Cap(_) => 2,
-            })
-            .collect();
+        let flag: Vec<i32> = self.origin.iter().map(|o| o.source() as i32).collect();
         dump::write_vtk(path, points, &self.triangles, &flag)
     }
 }
@@ -485,14 +488,7 @@ fn verify_embedding(
     params: &CavityParams,
 ) -> Result<(), CavityError> {
     if params.intersections != IntersectionCheck::Off {
-        let group: Vec<u8> = origin
-            .iter()
-            .map(|o| match o {
-                TriOrigin::Front(_) => 0,
-                TriOrigin::Octant(_) => 1,
-                TriOrigin::Cap(_) => 2,
-            })
-            .collect();
+        let group: Vec<u8> = origin.iter().map(TriOrigin::source).collect();
         let group =
             (params.intersections == IntersectionCheck::BetweenSources).then_some(group.as_slice());
         let pairs = overlap::find_clashes(points, triangles, group, 100);

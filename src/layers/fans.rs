@@ -655,27 +655,7 @@ mod tests {
 
     /// The unit cube, two triangles per side, outward.
     fn cube() -> Surface {
-        let points: Vec<DVec3> = (0..8)
-            .map(|i| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64))
-            .collect();
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        let triangles: Vec<[u32; 3]> = quads
-            .iter()
-            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
-            .collect();
-        Surface {
-            patch: vec![0; 12],
-            points,
-            triangles,
-            patch_names: vec!["cube".into()],
-        }
+        crate::surface::shapes::box_surface(DVec3::ZERO, DVec3::ONE, 1.0, "cube").unwrap()
     }
 
     fn normals(s: &Surface, topo: &Topology) -> Vec<DVec3> {
@@ -688,6 +668,22 @@ mod tests {
             .collect()
     }
 
+    /// The fans of every column, all columns layered and closed, `angle`
+    /// the fan angle and `thick` every column's layer thickness.
+    fn plan_of(s: &Surface, topo: &Topology, angle: f64, thick: f64) -> FanPlan {
+        let n = normals(s, topo);
+        let cols = topo.n_cols();
+        detect(
+            &s.points,
+            topo,
+            &n,
+            &vec![true; cols],
+            &vec![false; cols],
+            angle,
+            &vec![thick; cols],
+        )
+    }
+
     #[test]
     fn cube_edges_fan_and_corners_have_three_groups() {
         let s = cube();
@@ -695,31 +691,14 @@ mod tests {
             &s,
             &LayerParams::all_faces(&s, LayerSpec::geometric(2, 0.1, 1.2)),
         );
-        let n = normals(&s, &topo);
-        let plan = detect(
-            &s.points,
-            &topo,
-            &n,
-            &vec![true; topo.n_cols()],
-            &vec![false; topo.n_cols()],
-            60f64.to_radians(),
-            &vec![0.1; topo.n_cols()],
-        );
+        let plan = plan_of(&s, &topo, 60f64.to_radians(), 0.1);
         // The 12 cube edges, not the 6 face diagonals; 90° in 30° steps.
         assert_eq!(plan.edges.len(), 12);
         assert!(plan.edges.iter().all(|e| e.m == 3));
         assert!(plan.n_groups.iter().all(|&g| g == 3));
         assert!(plan.corner.iter().all(|&c| c));
         // Off: no fans at all.
-        let off = detect(
-            &s.points,
-            &topo,
-            &n,
-            &vec![true; topo.n_cols()],
-            &vec![false; topo.n_cols()],
-            std::f64::consts::PI,
-            &vec![0.1; topo.n_cols()],
-        );
+        let off = plan_of(&s, &topo, std::f64::consts::PI, 0.1);
         assert!(off.edges.is_empty());
     }
 
@@ -742,16 +721,7 @@ mod tests {
             &s,
             &LayerParams::all_faces(&s, LayerSpec::geometric(2, 0.1, 1.2)),
         );
-        let n = normals(&s, &topo);
-        let plan = detect(
-            &s.points,
-            &topo,
-            &n,
-            &vec![true; topo.n_cols()],
-            &vec![false; topo.n_cols()],
-            60f64.to_radians(),
-            &vec![0.1; topo.n_cols()],
-        );
+        let plan = plan_of(&s, &topo, 60f64.to_radians(), 0.1);
         assert!(plan.edges.is_empty());
         assert!(plan.n_groups.iter().all(|&g| g == 1));
     }
@@ -761,28 +731,9 @@ mod tests {
         // A unit square of two triangles layered on both sides: its four
         // free edges fan by a half-turn, each corner (two edges at 90°)
         // closes with corner triangles.
-        let s = Surface {
-            points: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)],
-            triangles: vec![[0, 1, 2], [1, 3, 2]],
-            patch: vec![0; 2],
-            patch_names: vec!["baffle".into()],
-        };
-        let mut p = LayerParams::all_faces(&s, LayerSpec::geometric(2, 0.01, 1.2));
-        p.faces.push((0, crate::layers::Side::Against));
-        p.faces.push((1, crate::layers::Side::Against));
+        let (s, p) = crate::layers::two_sided_square();
         let topo = Topology::build(&s, &p);
-        let n = normals(&s, &topo);
-        let fan = |thick: f64| {
-            detect(
-                &s.points,
-                &topo,
-                &n,
-                &vec![true; topo.n_cols()],
-                &vec![false; topo.n_cols()],
-                60f64.to_radians(),
-                &vec![thick; topo.n_cols()],
-            )
-        };
+        let fan = |thick: f64| plan_of(&s, &topo, 60f64.to_radians(), thick);
         let plan = fan(0.1);
         assert_eq!(plan.edges.len(), 4);
         assert!(plan.n_groups.iter().all(|&g| g == 2));

@@ -676,3 +676,19 @@ fn validate(surface: &Surface, params: &LayerParams) -> Result<(), LayerError> {
     }
     Ok(())
 }
+
+/// A unit square of two triangles, layered on both sides (two layers, first
+/// height 0.01): the smallest baffle, for the layer stage's unit tests.
+#[cfg(test)]
+pub(crate) fn two_sided_square() -> (Surface, LayerParams) {
+    let s = Surface {
+        points: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)],
+        triangles: vec![[0, 1, 2], [1, 3, 2]],
+        patch: vec![0; 2],
+        patch_names: vec!["baffle".into()],
+    };
+    let mut p = LayerParams::all_faces(&s, LayerSpec::geometric(2, 0.01, 1.2));
+    p.faces.push((0, Side::Against));
+    p.faces.push((1, Side::Against));
+    (s, p)
+}

@@ -349,15 +349,7 @@ mod tests {
 
     #[test]
     fn baffle_on_both_sides_folds_round_its_free_edges_unless_split() {
-        let s = Surface {
-            points: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)],
-            triangles: vec![[0, 1, 2], [1, 3, 2]],
-            patch: vec![0; 2],
-            patch_names: vec!["baffle".into()],
-        };
-        let mut p = LayerParams::all_faces(&s, LayerSpec::geometric(2, 0.01, 1.2));
-        p.faces.push((0, Side::Against));
-        p.faces.push((1, Side::Against));
+        let (s, p) = crate::layers::two_sided_square();
         // Its four free edges split: each side on its own.
         let split = [(0, 1), (0, 2), (1, 3), (2, 3)];
         let t = Topology::build_split(&s, &p, &split);

@@ -226,25 +226,9 @@ fn ray_direction(k: usize) -> DVec3 {
 mod tests {
     use super::*;
 
-    /// Unit cube [0,1]³, outward, 12 triangles.
+    /// The unit cube, two triangles per side, outward.
     fn cube() -> Surface {
-        let points: Vec<DVec3> = (0..8)
-            .map(|i| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64))
-            .collect();
-        let quads = [
-            [0, 2, 3, 1], // z = 0, normal -z
-            [4, 5, 7, 6], // z = 1
-            [0, 1, 5, 4], // y = 0
-            [2, 6, 7, 3], // y = 1
-            [0, 4, 6, 2], // x = 0
-            [1, 3, 7, 5], // x = 1
-        ];
-        let mut triangles = vec![];
-        for q in quads {
-            triangles.push([q[0], q[1], q[2]]);
-            triangles.push([q[0], q[2], q[3]]);
-        }
-        Surface::one_patch(points, triangles, "cube")
+        crate::surface::shapes::box_surface(DVec3::ZERO, DVec3::ONE, 1.0, "cube").unwrap()
     }
 
     #[test]
