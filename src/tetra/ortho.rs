@@ -165,6 +165,10 @@ struct Mesh<'a> {
     /// `cos(TARGET_DEG)`.
     cos_target: f64,
     outer: &'a OuterCells,
+    /// Tets added or killed, and interior points moved, since the last
+    /// rescan (`changed_tets`).
+    touched: Vec<u32>,
+    moved: Vec<u32>,
 }
 
 impl<'a> Mesh<'a> {
@@ -180,6 +184,8 @@ impl<'a> Mesh<'a> {
             pts,
             n_fixed,
             cos_target: TARGET_DEG.to_radians().cos(),
+            touched: Vec::new(),
+            moved: Vec::new(),
         }
     }
 
@@ -187,51 +193,106 @@ impl<'a> Mesh<'a> {
         self.pts[i as usize]
     }
 
-    /// Non-orthogonality of face `fc` (local indices) of tet `t` against its
-    /// partner: another tet of `set` with that face, else an alive tet
-    /// outside `removed`, else the outer cell of a boundary face; `None` on
-    /// the boundary with no outer cell; 0 when below `TARGET_DEG`.
-    /// `set_faces` is `set`'s faces as sorted (key, tet index) pairs.
-    fn face_angle(
+    /// Add tet `t`, logged for the rescan.
+    fn add(&mut self, t: [u32; 4]) {
+        let id = self.adj.add(t);
+        self.touched.push(id);
+    }
+
+    /// Kill tet `id`, logged for the rescan.
+    fn kill(&mut self, id: u32) {
+        self.adj.kill(id);
+        self.touched.push(id);
+    }
+
+    /// The tets added or killed and the alive tets round the points moved
+    /// since the last call, ascending: every face whose angle may have
+    /// changed is a face of one of them. Clears the logs.
+    fn changed_tets(&mut self) -> Vec<u32> {
+        let mut out = std::mem::take(&mut self.touched);
+        for v in std::mem::take(&mut self.moved) {
+            out.extend_from_slice(self.adj.around(v));
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    /// Rate face `key` as it is now into `bad` (the faces over
+    /// `TARGET_DEG`): entered with its angle, tets and face index, or
+    /// removed (gone, fine, or on the boundary with no outer cell).
+    fn rate_face(&self, key: [u32; 3], bad: &mut FxHashMap<[u32; 3], (f64, u32, usize, u32)>) {
+        bad.remove(&key);
+        let Some(s) = self.adj.face(&key) else {
+            return;
+        };
+        if s[1] == NONE && self.outer.get(&key).is_none() {
+            return;
+        }
+        let t = self.adj.tet(s[0]);
+        let k = self.adj.face_index(s[0], &key);
+        let partner = self.partner(t, k, &[], &[], &[]);
+        if let Some(a) = self.face_angle(t, k, partner) {
+            if a > TARGET_DEG {
+                bad.insert(key, (a, s[0], k, s[1]));
+            }
+        }
+    }
+
+    /// What face `k` of tet `t` is judged against: another tet of `set`
+    /// with that face, else an alive tet outside `removed`, else the outer
+    /// cell of a boundary face (`Partner::None` on the boundary with no
+    /// outer cell). `set_faces` is `set`'s faces as sorted (key, tet index)
+    /// pairs. Topology only: it holds while points move.
+    fn partner(
         &self,
         t: [u32; 4],
         k: usize,
         set: &[[u32; 4]],
         set_faces: &[([u32; 3], u32)],
         removed: &[u32],
-    ) -> Option<f64> {
+    ) -> Partner {
         let fv = TET_FACES[k].map(|j| t[j]);
         let key = key3(fv);
-        let d = t[OPP[k]];
         let apex_of = |o: &[u32; 4]| o.iter().copied().find(|x| !fv.contains(x));
-        let mut e = None;
         let from = set_faces.partition_point(|f| f.0 < key);
         for f in set_faces[from..].iter().take_while(|f| f.0 == key) {
             let o = &set[f.1 as usize];
             if *o != t {
-                e = apex_of(o);
+                if let Some(e) = apex_of(o) {
+                    return Partner::Apex(e);
+                }
                 break;
             }
         }
-        if e.is_none() {
-            let s = self.adj.face(&key).unwrap_or([NONE; 2]);
-            for o in s {
-                if o != NONE && !removed.contains(&o) && self.adj.alive(o) && self.adj.tet(o) != t {
-                    e = apex_of(&self.adj.tet(o));
-                    break;
+        let s = self.adj.face(&key).unwrap_or([NONE; 2]);
+        for o in s {
+            if o != NONE && !removed.contains(&o) && self.adj.alive(o) && self.adj.tet(o) != t {
+                if let Some(e) = apex_of(&self.adj.tet(o)) {
+                    return Partner::Apex(e);
                 }
+                break;
             }
         }
-        let cos = match e {
-            Some(e) => {
-                let [a, b, c] = fv.map(|i| self.p(i));
-                non_orthogonality_cos(a, b, c, self.p(d), self.p(e))
+        match self.outer.get(&key) {
+            Some((o, n)) => Partner::Outer(o, n),
+            None => Partner::None,
+        }
+    }
+
+    /// Non-orthogonality (degrees) of face `k` of tet `t` against `partner`;
+    /// `None` for no partner; 0 when below `TARGET_DEG`.
+    fn face_angle(&self, t: [u32; 4], k: usize, partner: Partner) -> Option<f64> {
+        let cos = match partner {
+            Partner::Apex(e) => {
+                let [a, b, c] = TET_FACES[k].map(|j| self.p(t[j]));
+                non_orthogonality_cos(a, b, c, self.p(t[OPP[k]]), self.p(e))
             }
-            None => {
-                let (o, n) = self.outer.get(&key)?;
+            Partner::Outer(o, n) => {
                 let centroid = t.iter().map(|&i| self.p(i)).sum::<DVec3>() / 4.0;
                 boundary_cos(n, o, centroid)
             }
+            Partner::None => return None,
         };
         // Below the target neither the worst angle (compared only above the
         // target, see `better`) nor the excess depends on the figure.
@@ -241,13 +302,10 @@ impl<'a> Mesh<'a> {
         Some(cos.acos().to_degrees())
     }
 
-    /// Worst non-orthogonality over the faces of `set`, which replaces the
-    /// tets `removed`; the excess score (sum of squared degrees above
-    /// `EXCESS_FROM`); and the worst mean ratio of `set`.
-    fn judge(&self, set: &[[u32; 4]], removed: &[u32]) -> (f64, f64, f64) {
-        let mut worst: f64 = 0.0;
-        let mut excess = 0.0;
-        let mut q = f64::INFINITY;
+    /// The partners of every face of `set`, which replaces the tets
+    /// `removed` (see `partner`): what `judge_planned` needs, fixed while
+    /// points move.
+    fn plan(&self, set: &[[u32; 4]], removed: &[u32]) -> Vec<[Partner; 4]> {
         // The faces of `set`, sorted, so that a partner inside the set is
         // found by bisection rather than a scan of the set per face.
         let mut set_faces: Vec<([u32; 3], u32)> = Vec::with_capacity(4 * set.len());
@@ -257,15 +315,32 @@ impl<'a> Mesh<'a> {
             }
         }
         set_faces.sort_unstable();
-        for &t in set {
+        set.iter()
+            .map(|&t| std::array::from_fn(|k| self.partner(t, k, set, &set_faces, removed)))
+            .collect()
+    }
+
+    /// Worst non-orthogonality over the faces of `set`, which replaces the
+    /// tets `removed`; the excess score (sum of squared degrees above
+    /// `EXCESS_FROM`); and the worst mean ratio of `set`.
+    fn judge(&self, set: &[[u32; 4]], removed: &[u32]) -> (f64, f64, f64) {
+        self.judge_planned(set, &self.plan(set, removed))
+    }
+
+    /// `judge` with the partners of `set`'s faces given (`plan`).
+    fn judge_planned(&self, set: &[[u32; 4]], plan: &[[Partner; 4]]) -> (f64, f64, f64) {
+        let mut worst: f64 = 0.0;
+        let mut excess = 0.0;
+        let mut q = f64::INFINITY;
+        for (&t, partners) in set.iter().zip(plan) {
             q = q.min(mean_ratio(
                 self.p(t[0]),
                 self.p(t[1]),
                 self.p(t[2]),
                 self.p(t[3]),
             ));
-            for k in 0..4 {
-                if let Some(a) = self.face_angle(t, k, set, &set_faces, removed) {
+            for (k, &partner) in partners.iter().enumerate() {
+                if let Some(a) = self.face_angle(t, k, partner) {
                     worst = worst.max(a);
                     excess += (a - EXCESS_FROM).max(0.0).powi(2);
                 }
@@ -289,10 +364,10 @@ impl<'a> Mesh<'a> {
         let (w1, s1, q1) = self.judge(new, old);
         if better((w1, s1), (w0, s0)) && q1 > Q_FLOOR.min(q0) {
             for &i in old {
-                self.adj.kill(i);
+                self.kill(i);
             }
             for &t in new {
-                self.adj.add(t);
+                self.add(t);
             }
             true
         } else {
@@ -393,10 +468,10 @@ impl<'a> Mesh<'a> {
             return false;
         };
         for &i in &ring {
-            self.adj.kill(i);
+            self.kill(i);
         }
         for t in new {
-            self.adj.add(t);
+            self.add(t);
         }
         true
     }
@@ -431,7 +506,11 @@ impl<'a> Mesh<'a> {
         let floor = Q_FLOOR.min(q0);
         let steps = [0.15, 0.06, 0.025, 0.01];
         let best = self.pattern_search(v, &set, &ring, steps, l, floor, (w0, s0));
-        best != (w0, s0)
+        let moved = best != (w0, s0);
+        if moved {
+            self.moved.push(v);
+        }
+        moved
     }
 
     /// Compass search on the position of point `v`: steps of `steps[i] · l`
@@ -462,6 +541,7 @@ impl<'a> Mesh<'a> {
             let s = |b: usize| if i >> b & 1 == 0 { 1.0 } else { -1.0 };
             *d = DVec3::new(s(0), s(1), s(2)) / 3f64.sqrt();
         }
+        let plan = self.plan(set, ring);
         let mut x_best = self.p(v);
         for step in steps {
             let mut improved = true;
@@ -472,7 +552,7 @@ impl<'a> Mesh<'a> {
                 for dir in dirs {
                     let x = x_best + dir * (step * l);
                     self.pts[v as usize] = x;
-                    let (w, sc, q) = self.judge(set, ring);
+                    let (w, sc, q) = self.judge_planned(set, &plan);
                     // mean_ratio ≤ 0 for a tet that is not exactly positive,
                     // so q > floor ≥ 0 keeps every tet positive.
                     let start = best.0 == f64::INFINITY;
@@ -577,10 +657,10 @@ impl<'a> Mesh<'a> {
             let (_, _, q) = self.judge(&new, old);
             if q > floor {
                 for &t in old {
-                    self.adj.kill(t);
+                    self.kill(t);
                 }
                 for t in new {
-                    self.adj.add(t);
+                    self.add(t);
                 }
                 return true;
             }
@@ -750,6 +830,16 @@ impl<'a> Mesh<'a> {
     }
 }
 
+/// What a face is judged against (`Mesh::partner`): the far apex of the
+/// tet across it, the outer cell beyond a boundary face (centre, inward
+/// normal), or nothing.
+#[derive(Clone, Copy)]
+enum Partner {
+    Apex(u32),
+    Outer(DVec3, DVec3),
+    None,
+}
+
 /// The kinds of change the pass makes.
 enum Change {
     Flip23,
@@ -785,26 +875,25 @@ pub fn repair(
     // passes while both tets are unchanged (ids are never reused), which
     // keeps the later passes to the faces whose surroundings changed.
     let mut hopeless: FxHashMap<[u32; 3], (u32, u32)> = FxHashMap::default();
+    // Bad faces by key: (angle, tet, face index, partner or NONE for a
+    // boundary face with an outer cell). Scanned in full once, then kept
+    // up to date where a pass changed something (`Mesh::changed_tets`).
+    let mut bad_map: FxHashMap<[u32; 3], (f64, u32, usize, u32)> = FxHashMap::default();
+    let keys: Vec<[u32; 3]> = m.adj.faces().map(|(k, _)| *k).collect();
+    for key in keys {
+        m.rate_face(key, &mut bad_map);
+    }
     for _ in 0..PASSES {
-        // Bad faces, worst first: (angle, tet, face index, partner or NONE
-        // for a boundary face with an outer cell).
-        let mut bad: Vec<(f64, u32, usize, u32)> = Vec::new();
-        for (key, s) in m.adj.faces() {
-            if s[1] == NONE && m.outer.get(key).is_none() {
-                continue;
-            }
-            let t = m.adj.tet(s[0]);
-            let k = m.adj.face_index(s[0], key);
-            if let Some(a) = m.face_angle(t, k, &[], &[], &[]) {
-                if a > TARGET_DEG {
-                    bad.push((a, s[0], k, s[1]));
-                }
-            }
-        }
+        // Bad faces, worst first.
+        let mut bad: Vec<(f64, u32, usize, u32)> = bad_map.values().copied().collect();
         if bad.is_empty() {
             break;
         }
-        bad.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+        bad.sort_by(|x, y| {
+            y.0.total_cmp(&x.0)
+                .then(x.1.cmp(&y.1))
+                .then(x.2.cmp(&y.2))
+        });
         let mut changed = 0;
         for (_, t1, k, t2) in bad {
             if !m.adj.alive(t1) || (t2 != NONE && !m.adj.alive(t2)) {
@@ -834,6 +923,16 @@ pub fn repair(
         }
         if changed == 0 {
             break;
+        }
+        let mut keys: Vec<[u32; 3]> = Vec::new();
+        for t in m.changed_tets() {
+            let tv = m.adj.tet(t);
+            keys.extend(TET_FACES.iter().map(|fc| key3(fc.map(|j| tv[j]))));
+        }
+        keys.sort_unstable();
+        keys.dedup();
+        for key in keys {
+            m.rate_face(key, &mut bad_map);
         }
     }
     *tets = m.adj.into_alive();
