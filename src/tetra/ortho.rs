@@ -35,6 +35,13 @@ const TARGET_DEG: f64 = 50.0;
 const PASSES: usize = 10;
 /// Mean-ratio floor for tets made by a change.
 const Q_FLOOR: f64 = 0.08;
+/// Faces above this (degrees) are severe (checkMesh's limit): their
+/// changes may make tets down to `SEVERE_Q_FLOOR` and their point
+/// insertions try a wider union of tets. A low-quality tet is the lesser
+/// harm beside a face over the limit; 0.02 keeps checkMesh's aspect ratio
+/// (about 1/q) far below its limit.
+const SEVERE_DEG: f64 = 70.0;
+const SEVERE_Q_FLOOR: f64 = 0.02;
 /// Faces above this (degrees) count in the local excess score.
 const EXCESS_FROM: f64 = 55.0;
 /// Required drop of the excess score (degrees squared).
@@ -169,6 +176,9 @@ struct Mesh<'a> {
     /// rescan (`changed_tets`).
     touched: Vec<u32>,
     moved: Vec<u32>,
+    /// Mean-ratio floor for the face being fixed (`Q_FLOOR`, or
+    /// `SEVERE_Q_FLOOR` for a severe face).
+    q_floor: f64,
 }
 
 impl<'a> Mesh<'a> {
@@ -186,6 +196,7 @@ impl<'a> Mesh<'a> {
             cos_target: TARGET_DEG.to_radians().cos(),
             touched: Vec::new(),
             moved: Vec::new(),
+            q_floor: Q_FLOOR,
         }
     }
 
@@ -329,6 +340,20 @@ impl<'a> Mesh<'a> {
 
     /// `judge` with the partners of `set`'s faces given (`plan`).
     fn judge_planned(&self, set: &[[u32; 4]], plan: &[[Partner; 4]]) -> (f64, f64, f64) {
+        self.judge_until(set, plan, None)
+            .unwrap_or((f64::INFINITY, f64::INFINITY, 0.0))
+    }
+
+    /// `judge_planned`, given up (`None`) as soon as the result can no
+    /// longer be `better` than `bound.0` with a mean ratio above `bound.1`:
+    /// the worst angle and the excess only grow and the mean ratio only
+    /// falls as tets are added, so the verdict is the full judge's.
+    fn judge_until(
+        &self,
+        set: &[[u32; 4]],
+        plan: &[[Partner; 4]],
+        bound: Option<((f64, f64), f64)>,
+    ) -> Option<(f64, f64, f64)> {
         let mut worst: f64 = 0.0;
         let mut excess = 0.0;
         let mut q = f64::INFINITY;
@@ -345,8 +370,15 @@ impl<'a> Mesh<'a> {
                     excess += (a - EXCESS_FROM).max(0.0).powi(2);
                 }
             }
+            if let Some((b, floor)) = bound {
+                let can_beat = (excess < b.1 - GAIN && worst <= b.0.max(TARGET_DEG))
+                    || (b.0 > HIGH_DEG && worst < b.0 - WORST_GAIN);
+                if !can_beat || q <= floor || q <= 0.0 {
+                    return None;
+                }
+            }
         }
-        (worst, excess, q)
+        Some((worst, excess, q))
     }
 
     fn positive(&self, t: [u32; 4]) -> bool {
@@ -362,7 +394,7 @@ impl<'a> Mesh<'a> {
         let old_set: Vec<[u32; 4]> = old.iter().map(|&i| self.adj.tet(i)).collect();
         let (w0, s0, q0) = self.judge(&old_set, old);
         let (w1, s1, q1) = self.judge(new, old);
-        if better((w1, s1), (w0, s0)) && q1 > Q_FLOOR.min(q0) {
+        if better((w1, s1), (w0, s0)) && q1 > self.q_floor.min(q0) {
             for &i in old {
                 self.kill(i);
             }
@@ -457,7 +489,7 @@ impl<'a> Mesh<'a> {
                 continue;
             }
             let (w1, s1, q1) = self.judge(&new, &ring);
-            if q1 > Q_FLOOR.min(q0)
+            if q1 > self.q_floor.min(q0)
                 && better((w1, s1), (w0, s0))
                 && best.as_ref().is_none_or(|b| better((w1, s1), (b.0, b.1)))
             {
@@ -503,7 +535,7 @@ impl<'a> Mesh<'a> {
             }
         }
         let (w0, s0, q0) = self.judge(&set, &ring);
-        let floor = Q_FLOOR.min(q0);
+        let floor = self.q_floor.min(q0);
         let steps = [0.15, 0.06, 0.025, 0.01];
         let best = self.pattern_search(v, &set, &ring, steps, l, floor, (w0, s0));
         let moved = best != (w0, s0);
@@ -552,10 +584,13 @@ impl<'a> Mesh<'a> {
                 for dir in dirs {
                     let x = x_best + dir * (step * l);
                     self.pts[v as usize] = x;
-                    let (w, sc, q) = self.judge_planned(set, &plan);
                     // mean_ratio ≤ 0 for a tet that is not exactly positive,
                     // so q > floor ≥ 0 keeps every tet positive.
                     let start = best.0 == f64::INFINITY;
+                    let bound = (!start).then_some((best, floor));
+                    let Some((w, sc, q)) = self.judge_until(set, &plan, bound) else {
+                        continue;
+                    };
                     if (start || better((w, sc), best)) && q > floor && q > 0.0 {
                         best = (w, sc);
                         x_best = x;
@@ -636,7 +671,7 @@ impl<'a> Mesh<'a> {
         for &x in &corners {
             l = l.max((self.p(x) - c0).length());
         }
-        let floor = Q_FLOOR.min(q0);
+        let floor = self.q_floor.min(q0);
         let mut best = (f64::INFINITY, f64::INFINITY);
         let mut x0 = c0;
         for x in starts {
@@ -754,9 +789,19 @@ impl<'a> Mesh<'a> {
                 }
             }
         }
-        let ring1 = self.with_neighbours(&[t1]);
-        if self.insert(&ring1) || self.insert(&self.with_neighbours(&ring1)) {
-            return Some(Change::Insert);
+        self.insert_wider(&[t1])
+    }
+
+    /// Point insertion into `set` grown by its neighbours, ring by ring: two
+    /// rings, or four for a severe face (`q_floor` lowered).
+    fn insert_wider(&mut self, set: &[u32]) -> Option<Change> {
+        let rings = if self.q_floor < Q_FLOOR { 4 } else { 2 };
+        let mut grown = set.to_vec();
+        for _ in 0..rings {
+            grown = self.with_neighbours(&grown);
+            if self.insert(&grown) {
+                return Some(Change::Insert);
+            }
         }
         None
     }
@@ -819,14 +864,10 @@ impl<'a> Mesh<'a> {
         if moved {
             return Some(Change::Move);
         }
-        let ring1 = self.with_neighbours(&[t1, t2]);
-        if self.insert(&[t1, t2])
-            || self.insert(&ring1)
-            || self.insert(&self.with_neighbours(&ring1))
-        {
+        if self.insert(&[t1, t2]) {
             return Some(Change::Insert);
         }
-        None
+        self.insert_wider(&[t1, t2])
     }
 }
 
@@ -895,7 +936,7 @@ pub fn repair(
                 .then(x.2.cmp(&y.2))
         });
         let mut changed = 0;
-        for (_, t1, k, t2) in bad {
+        for (a, t1, k, t2) in bad {
             if !m.adj.alive(t1) || (t2 != NONE && !m.adj.alive(t2)) {
                 continue;
             }
@@ -903,6 +944,11 @@ pub fn repair(
             if hopeless.get(&fkey) == Some(&(t1, t2)) {
                 continue;
             }
+            m.q_floor = if a > SEVERE_DEG {
+                SEVERE_Q_FLOOR
+            } else {
+                Q_FLOOR
+            };
             let change = if t2 == NONE {
                 m.fix_boundary(t1, k)
             } else {
