@@ -35,13 +35,9 @@ const TARGET_DEG: f64 = 50.0;
 const PASSES: usize = 10;
 /// Mean-ratio floor for tets made by a change.
 const Q_FLOOR: f64 = 0.08;
-/// Faces above this (degrees) are severe (checkMesh's limit): their
-/// changes may make tets down to `SEVERE_Q_FLOOR` and their point
-/// insertions try a wider union of tets. A low-quality tet is the lesser
-/// harm beside a face over the limit; 0.02 keeps checkMesh's aspect ratio
-/// (about 1/q) far below its limit.
+/// checkMesh's limit (degrees): the faces still over it after the repair
+/// are listed at debug level (`HEXDOM_LOG=hexdom::tetra::ortho=debug`).
 const SEVERE_DEG: f64 = 70.0;
-const SEVERE_Q_FLOOR: f64 = 0.02;
 /// Faces above this (degrees) count in the local excess score.
 const EXCESS_FROM: f64 = 55.0;
 /// Required drop of the excess score (degrees squared).
@@ -176,9 +172,6 @@ struct Mesh<'a> {
     /// rescan (`changed_tets`).
     touched: Vec<u32>,
     moved: Vec<u32>,
-    /// Mean-ratio floor for the face being fixed (`Q_FLOOR`, or
-    /// `SEVERE_Q_FLOOR` for a severe face).
-    q_floor: f64,
 }
 
 impl<'a> Mesh<'a> {
@@ -196,7 +189,6 @@ impl<'a> Mesh<'a> {
             cos_target: TARGET_DEG.to_radians().cos(),
             touched: Vec::new(),
             moved: Vec::new(),
-            q_floor: Q_FLOOR,
         }
     }
 
@@ -394,7 +386,7 @@ impl<'a> Mesh<'a> {
         let old_set: Vec<[u32; 4]> = old.iter().map(|&i| self.adj.tet(i)).collect();
         let (w0, s0, q0) = self.judge(&old_set, old);
         let (w1, s1, q1) = self.judge(new, old);
-        if better((w1, s1), (w0, s0)) && q1 > self.q_floor.min(q0) {
+        if better((w1, s1), (w0, s0)) && q1 > Q_FLOOR.min(q0) {
             for &i in old {
                 self.kill(i);
             }
@@ -489,7 +481,7 @@ impl<'a> Mesh<'a> {
                 continue;
             }
             let (w1, s1, q1) = self.judge(&new, &ring);
-            if q1 > self.q_floor.min(q0)
+            if q1 > Q_FLOOR.min(q0)
                 && better((w1, s1), (w0, s0))
                 && best.as_ref().is_none_or(|b| better((w1, s1), (b.0, b.1)))
             {
@@ -535,7 +527,7 @@ impl<'a> Mesh<'a> {
             }
         }
         let (w0, s0, q0) = self.judge(&set, &ring);
-        let floor = self.q_floor.min(q0);
+        let floor = Q_FLOOR.min(q0);
         let steps = [0.15, 0.06, 0.025, 0.01];
         let best = self.pattern_search(v, &set, &ring, steps, l, floor, (w0, s0));
         let moved = best != (w0, s0);
@@ -671,7 +663,7 @@ impl<'a> Mesh<'a> {
         for &x in &corners {
             l = l.max((self.p(x) - c0).length());
         }
-        let floor = self.q_floor.min(q0);
+        let floor = Q_FLOOR.min(q0);
         let mut best = (f64::INFINITY, f64::INFINITY);
         let mut x0 = c0;
         for x in starts {
@@ -792,12 +784,11 @@ impl<'a> Mesh<'a> {
         self.insert_wider(&[t1])
     }
 
-    /// Point insertion into `set` grown by its neighbours, ring by ring: two
-    /// rings, or four for a severe face (`q_floor` lowered).
+    /// Point insertion into `set` grown by its neighbours, ring by ring, at
+    /// most two rings.
     fn insert_wider(&mut self, set: &[u32]) -> Option<Change> {
-        let rings = if self.q_floor < Q_FLOOR { 4 } else { 2 };
         let mut grown = set.to_vec();
-        for _ in 0..rings {
+        for _ in 0..2 {
             grown = self.with_neighbours(&grown);
             if self.insert(&grown) {
                 return Some(Change::Insert);
@@ -924,19 +915,38 @@ pub fn repair(
     for key in keys {
         m.rate_face(key, &mut bad_map);
     }
+    passes(&mut m, &mut bad_map, &mut hopeless, &mut st);
+    let mut left: Vec<_> = bad_map.iter().filter(|(_, b)| b.0 > SEVERE_DEG).collect();
+    left.sort_unstable_by_key(|(k, _)| **k);
+    for (key, b) in left {
+        let at = key.iter().map(|&i| m.p(i)).sum::<DVec3>() / 3.0;
+        tracing::debug!(
+            "ortho: face over {SEVERE_DEG} deg left at {at} ({:.2} deg, {})",
+            b.0,
+            if b.3 == NONE { "boundary" } else { "interior" }
+        );
+    }
+    *tets = m.adj.into_alive();
+    st
+}
+
+/// Up to `PASSES` sweeps over the faces of `bad` (worst first), each face
+/// given every change in order (`fix_boundary`, `fix_interior`), `bad`
+/// rescanned after each sweep where it changed something.
+fn passes(
+    m: &mut Mesh,
+    bad_map: &mut FxHashMap<[u32; 3], (f64, u32, usize, u32)>,
+    hopeless: &mut FxHashMap<[u32; 3], (u32, u32)>,
+    st: &mut OrthoStats,
+) {
     for _ in 0..PASSES {
-        // Bad faces, worst first.
         let mut bad: Vec<(f64, u32, usize, u32)> = bad_map.values().copied().collect();
         if bad.is_empty() {
             break;
         }
-        bad.sort_by(|x, y| {
-            y.0.total_cmp(&x.0)
-                .then(x.1.cmp(&y.1))
-                .then(x.2.cmp(&y.2))
-        });
+        bad.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
         let mut changed = 0;
-        for (a, t1, k, t2) in bad {
+        for (_, t1, k, t2) in bad {
             if !m.adj.alive(t1) || (t2 != NONE && !m.adj.alive(t2)) {
                 continue;
             }
@@ -944,11 +954,6 @@ pub fn repair(
             if hopeless.get(&fkey) == Some(&(t1, t2)) {
                 continue;
             }
-            m.q_floor = if a > SEVERE_DEG {
-                SEVERE_Q_FLOOR
-            } else {
-                Q_FLOOR
-            };
             let change = if t2 == NONE {
                 m.fix_boundary(t1, k)
             } else {
@@ -967,9 +972,6 @@ pub fn repair(
             }
             changed += 1;
         }
-        if changed == 0 {
-            break;
-        }
         let mut keys: Vec<[u32; 3]> = Vec::new();
         for t in m.changed_tets() {
             let tv = m.adj.tet(t);
@@ -978,9 +980,10 @@ pub fn repair(
         keys.sort_unstable();
         keys.dedup();
         for key in keys {
-            m.rate_face(key, &mut bad_map);
+            m.rate_face(key, bad_map);
+        }
+        if changed == 0 {
+            break;
         }
     }
-    *tets = m.adj.into_alive();
-    st
 }
