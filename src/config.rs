@@ -233,9 +233,13 @@ pub struct SidePatch {
 pub struct Sizing {
     /// Largest cell size anywhere.
     pub max_size: Option<f64>,
-    /// Growth of the cell size per cell away from the walls.
-    #[serde(default = "default_gradation")]
-    pub gradation: f64,
+    /// Growth of the cell size per cell away from the walls; when absent
+    /// it follows from `cells_between_levels`.
+    pub gradation: Option<f64>,
+    /// Octree cells of each size kept, along a line leaving the wall,
+    /// before the next coarser size (snappyHexMesh's
+    /// `nCellsBetweenLevels`); default 3 unless `gradation` is given.
+    pub cells_between_levels: Option<u32>,
     /// Wall size where a patch gives none.
     pub default_size: Option<f64>,
     /// Cells per radian of surface curvature (off when absent).
@@ -254,7 +258,8 @@ impl Default for Sizing {
     fn default() -> Self {
         Sizing {
             max_size: None,
-            gradation: default_gradation(),
+            gradation: None,
+            cells_between_levels: None,
             default_size: None,
             curvature_cells_per_radian: None,
             gap_cells: None,
@@ -399,9 +404,6 @@ fn yes() -> bool {
     true
 }
 fn default_growth() -> f64 {
-    1.2
-}
-fn default_gradation() -> f64 {
     1.2
 }
 fn default_dir() -> PathBuf {
@@ -660,10 +662,24 @@ impl Case {
         if let Some(m) = self.sizing.default_size {
             positive("sizing.default_size".into(), m)?;
         }
-        if !(self.sizing.gradation.is_finite() && (1.0..=2.0).contains(&self.sizing.gradation)) {
+        if let Some(g) = self.sizing.gradation {
+            if !(g.is_finite() && g > 1.0 && g <= 2.0) {
+                return Err(bad(
+                    "sizing.gradation".into(),
+                    format!("must be in (1, 2], got {g}"),
+                ));
+            }
+            if self.sizing.cells_between_levels.is_some() {
+                return Err(bad(
+                    "sizing.cells_between_levels".into(),
+                    "sizing.gradation is given too; give one of the two".into(),
+                ));
+            }
+        }
+        if self.sizing.cells_between_levels == Some(0) {
             return Err(bad(
-                "sizing.gradation".into(),
-                format!("must be in [1, 2], got {}", self.sizing.gradation),
+                "sizing.cells_between_levels".into(),
+                "must be at least 1, got 0".into(),
             ));
         }
         for (i, z) in self.refinement.iter().enumerate() {

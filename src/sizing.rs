@@ -120,6 +120,17 @@ pub struct SizingParams {
     /// of a few sizes keeps octree level jumps away from the cavity, so the
     /// leaves facing the front all have about the front's size.
     pub wall_band: f64,
+    /// Distance from the wall, one per patch or one for all (none: 0),
+    /// over which the size stays at the wall size before the band and the
+    /// growth: the boundary-layer stack's thickness, so the size is
+    /// counted from the layer front the octree meets, not from the wall.
+    pub wall_offset: Vec<f64>,
+    /// The largest ratio of an octree leaf's edge to the size over it
+    /// (≥ 1). Leaf edges come in powers of two; 1 keeps every leaf at or
+    /// under the size (up to half of it), √2 takes the level nearest to
+    /// the size in log scale, as snappyHexMesh's rounded surface level
+    /// does, so a leaf meets a front triangle of about its own size.
+    pub leaf_ratio: f64,
     pub zones: Vec<RefinementZone>,
     pub curvature: Option<CurvatureRefinement>,
     pub gap: Option<GapRefinement>,
@@ -132,6 +143,8 @@ impl Default for SizingParams {
             gradation: 1.2,
             max_size: 1.0,
             wall_band: 0.0,
+            wall_offset: vec![],
+            leaf_ratio: 1.0,
             zones: vec![],
             curvature: None,
             gap: None,
@@ -144,8 +157,8 @@ impl Default for SizingParams {
 struct SizeBin {
     /// Smallest wall size in the bin.
     s_min: f64,
-    /// Wall band of the bin's largest size (a lower bound of the field
-    /// uses the widest band in the bin).
+    /// Wall band of the bin's largest size plus the bin's wall offset (a
+    /// lower bound of the field uses the widest band in the bin).
     band: f64,
     /// Wall size of each primitive, by primitive index.
     sizes: Vec<f64>,
@@ -159,6 +172,7 @@ struct SizeBin {
 pub struct SizeField {
     slope: f64,
     max_size: f64,
+    leaf_ratio: f64,
     zones: Vec<RefinementZone>,
     /// Bins ordered by increasing `s_min`.
     bins: Vec<SizeBin>,
@@ -242,6 +256,13 @@ impl SizeField {
                 value: params.wall_band,
             });
         }
+        if !(params.leaf_ratio >= 1.0 && params.leaf_ratio.is_finite()) {
+            return Err(SizingError::Refinement {
+                what: "octree leaf",
+                field: "leaf_ratio (at least 1)",
+                value: params.leaf_ratio,
+            });
+        }
         for (i, z) in params.zones.iter().enumerate() {
             validate_zone(i, z)?;
         }
@@ -255,6 +276,7 @@ impl SizeField {
                 .unwrap_or(0),
         );
         let mut tri_size = Vec::with_capacity(n_tri);
+        let mut tri_offset = Vec::with_capacity(n_tri);
         if n_tri > 0 {
             let ws = &params.wall_size;
             if !(ws.len() == 1 || ws.len() >= n_patch) {
@@ -268,6 +290,20 @@ impl SizeField {
                     return Err(SizingError::WallSize { patch: p, size: s });
                 }
             }
+            let wo = &params.wall_offset;
+            if !(wo.len() <= 1 || wo.len() >= n_patch) {
+                return Err(SizingError::WallSizeCount {
+                    got: wo.len(),
+                    patches: n_patch,
+                });
+            }
+            if let Some(&o) = wo.iter().find(|o| !(**o >= 0.0 && o.is_finite())) {
+                return Err(SizingError::Refinement {
+                    what: "wall",
+                    field: "wall_offset",
+                    value: o,
+                });
+            }
             for (t, tri) in surface.triangles.iter().enumerate() {
                 if tri.iter().any(|&v| v as usize >= surface.points.len()) {
                     return Err(SizingError::BadTriangle(t));
@@ -275,6 +311,11 @@ impl SizeField {
                 let p = surface.patch.get(t).copied().unwrap_or(0) as usize;
                 let s = if ws.len() == 1 { ws[0] } else { ws[p] };
                 tri_size.push(s.min(params.max_size));
+                tri_offset.push(match wo.len() {
+                    0 => 0.0,
+                    1 => wo[0],
+                    _ => wo[p],
+                });
             }
         }
         if let Some(c) = params.curvature {
@@ -305,24 +346,26 @@ impl SizeField {
             }
             gap_limit(surface, &corners, gp, &mut tri_size);
         }
-        // Quarter-octave bins: within a bin the per-triangle offset
-        // (s_t − s_min)/(g − 1) is folded into the distance (see `min_in_ball`).
-        let mut by_bin: FxHashMap<i64, Vec<u32>> = FxHashMap::default();
+        // Quarter-octave bins, one set per wall offset: within a bin the
+        // per-triangle offset (s_t − s_min)/(g − 1) is folded into the
+        // distance (see `min_in_ball`).
+        let mut by_bin: FxHashMap<(i64, u64), Vec<u32>> = FxHashMap::default();
         for (t, &s) in tri_size.iter().enumerate() {
             by_bin
-                .entry((4.0 * s.log2()).floor() as i64)
+                .entry(((4.0 * s.log2()).floor() as i64, tri_offset[t].to_bits()))
                 .or_default()
                 .push(t as u32);
         }
         let mut bins: Vec<SizeBin> = by_bin
-            .into_values()
-            .map(|tris| {
+            .into_iter()
+            .map(|((_, offset), tris)| {
                 let sizes: Vec<f64> = tris.iter().map(|&t| tri_size[t as usize]).collect();
                 let cs: Vec<[DVec3; 3]> = tris.iter().map(|&t| corners[t as usize]).collect();
                 let boxes: Vec<Aabb> = cs.iter().map(|c| Aabb::from_points(c.iter())).collect();
                 SizeBin {
                     s_min: sizes.iter().copied().fold(f64::INFINITY, f64::min),
-                    band: params.wall_band * sizes.iter().copied().fold(0.0, f64::max),
+                    band: params.wall_band * sizes.iter().copied().fold(0.0, f64::max)
+                        + f64::from_bits(offset),
                     sizes,
                     corners: cs,
                     bvh: Bvh::build(&boxes),
@@ -333,6 +376,7 @@ impl SizeField {
         Ok(SizeField {
             slope: g - 1.0,
             max_size: params.max_size,
+            leaf_ratio: params.leaf_ratio,
             zones: params.zones.clone(),
             bins,
             tri_size,
@@ -365,6 +409,12 @@ impl SizeField {
     /// The largest size anywhere.
     pub fn max_size(&self) -> f64 {
         self.max_size
+    }
+
+    /// How many times the size an octree leaf's edge may be
+    /// ([`SizingParams::leaf_ratio`]).
+    pub fn leaf_ratio(&self) -> f64 {
+        self.leaf_ratio
     }
 
     /// Wall size of each surface triangle (patch size after curvature and
@@ -458,6 +508,22 @@ impl SizeField {
         }
         false
     }
+}
+
+/// The gradation that keeps at least `n` octree leaves of each edge
+/// along a line leaving a flat wall before the next coarser edge, for
+/// leaves up to `leaf_ratio` times the size (`n` ≥ 1).
+///
+/// With the size linear in the distance, `s(d) = s₀ + σ·d`, leaves of edge
+/// `h` are kept where the size is between `h/ρ` and `2h/ρ`: a band
+/// `h/(ρσ)` wide. The refinement tests a leaf's ball (half diagonal `0.87h`)
+/// and leaves sit on their own grid, so the first leaf of edge `h` can start
+/// up to `1.37h` past the band's start and the first of edge `2h` as early as
+/// `0.73h` past its end: at least `1/(ρσ) − 0.64` leaves of edge `h` lie
+/// between, an integer, so `1/(ρσ) = n − 0.3` gives `n` (about `n + 0.6`
+/// on average, where a gradation of 1.2 gave 5.9).
+pub fn gradation_for_cells_between_levels(n: f64, leaf_ratio: f64) -> f64 {
+    1.0 + 1.0 / (leaf_ratio * (n - 0.3))
 }
 
 /// Lowers triangle sizes where neighbouring triangles turn: across an edge

@@ -3,8 +3,10 @@
 //! First every leaf that is not inside, or whose box could be closer to the
 //! front (the boundary-layer front, or the bare wall) than `clearance ×`
 //! its own edge, is removed. The test uses the centre distance minus the
-//! half diagonal, a lower bound of the box's distance, so every kept leaf
-//! is provably at least `clearance · h` from the front.
+//! half diagonal, a lower bound of the box's distance, on the box and, where
+//! that cannot tell, on its eighths and their eighths, so every kept leaf is
+//! provably at least `clearance · h` from the front and at most about
+//! `0.1 h` further than it needs to be.
 //!
 //! Then leaves are removed until the boundary of the kept set is a
 //! 2-manifold. At a grid point `v` the 8 octants around it are either kept
@@ -21,6 +23,7 @@
 
 use super::classify::{LeafClass, TriangleSet};
 use super::tree::{all_dirs, pack, unpack, Octree, OctreeError, FACE_DIRS};
+use crate::geom::{Aabb, DVec3};
 use rayon::prelude::*;
 
 /// How thick the carved gap is, in units of the local leaf edge, measured
@@ -69,12 +72,12 @@ pub fn carve(
             if class[i] != LeafClass::Inside {
                 return false;
             }
-            let b = tree.leaf_box(i);
-            let r = 0.5 * b.diagonal();
-            let need = clearance * tree.leaf_edge(i);
-            front
-                .distance(b.center(), need + r)
-                .is_none_or(|d| d - r >= need)
+            clear_of(
+                front,
+                &tree.leaf_box(i),
+                clearance * tree.leaf_edge(i),
+                CLEAR_DEPTH,
+            )
         })
         .collect();
     let removed_clearance = tree.len() - kept.iter().filter(|&&k| k).count();
@@ -93,6 +96,43 @@ pub fn carve(
         removed_clearance,
         removed_manifold,
         gap,
+    })
+}
+
+/// Halvings of a leaf's box the clearance test may go through: each one
+/// halves the slack of the ball bound (half diagonal minus half edge,
+/// 0.37 edges for the whole box), so a kept leaf is within about 0.09 of its
+/// edge of the distance it must keep.
+const CLEAR_DEPTH: u32 = 2;
+
+/// True when every point of box `b` is at least `need` from `front`,
+/// proved by ball bounds (centre distance minus half diagonal) on the box
+/// or, down to `depth` halvings, on each of its eighths; false when the
+/// bounds cannot prove it (a box's centre closer than `need` never is).
+fn clear_of(front: &TriangleSet, b: &Aabb, need: f64, depth: u32) -> bool {
+    let r = 0.5 * b.diagonal();
+    let c = b.center();
+    let Some(d) = front.distance(c, need + r) else {
+        return true;
+    };
+    if d - r >= need {
+        return true;
+    }
+    if d < need || depth == 0 {
+        return false;
+    }
+    (0..8).all(|k| {
+        let lo = DVec3::new(
+            if k & 1 == 0 { b.min.x } else { c.x },
+            if k & 2 == 0 { b.min.y } else { c.y },
+            if k & 4 == 0 { b.min.z } else { c.z },
+        );
+        clear_of(
+            front,
+            &Aabb::new(lo, lo + 0.5 * (b.max - b.min)),
+            need,
+            depth - 1,
+        )
     })
 }
 

@@ -1,6 +1,6 @@
 //! Refinement to the size field: a leaf is split while its longest edge is
 //! above the field's lower bound over the ball around it (centre, half
-//! diagonal), so the criterion is conservative near walls: the bound uses
+//! diagonal) times the field's leaf ratio, so the criterion is conservative near walls: the bound uses
 //! the gradation to account for every point of the leaf, not just its
 //! centre.
 //!
@@ -29,7 +29,9 @@ pub(super) fn needs_split(
     let b = tree.cube_box(a, tree.level_units(l));
     let h = b.size().max_element();
     let r = 0.5 * b.diagonal();
-    field.below(b.center(), r, h)
+    // A root grid fitted to a box at the largest size has edges a rounding
+    // off it: a relative 1e-9 keeps such leaves from being split to half.
+    field.below(b.center(), r, h * (1.0 - 1e-9) / field.leaf_ratio())
 }
 
 fn child_anchor(a: [u32; 3], h: u32, c: u32) -> [u32; 3] {

@@ -156,9 +156,9 @@ fn describe(lc: &LoadedCase, field: &SizeField, wall_sizes: &[f64], s: SizeSourc
             None => format!("refinement zone {i}"),
         },
         SizeSource::Wall => {
-            let g = lc.case.sizing.gradation;
+            let g = super::params::gradation(&lc.case);
             format!(
-                "the wall sizes (the smallest is {min_wall}; patches.NAME.size, sizing.default_size) graded at sizing.gradation = {g}"
+                "the wall sizes (the smallest is {min_wall}; patches.NAME.size, sizing.default_size) graded at a gradation of {g:.3} (sizing.gradation or sizing.cells_between_levels)"
             )
         }
     }

@@ -73,6 +73,21 @@ pub fn wall_sizes(lc: &LoadedCase, surface: &Surface) -> Vec<f64> {
         .collect()
 }
 
+/// The boundary-layer stack's requested thickness per patch (0 without
+/// layers): the size field holds the wall size over it, so the octree's
+/// finest leaves reach past the layer front they face.
+pub fn wall_offsets(lc: &LoadedCase, surface: &Surface) -> Vec<f64> {
+    surface
+        .patch_names
+        .iter()
+        .map(|n| {
+            layer_spec(lc, n).map_or(0.0, |(spec, _)| {
+                super::surface_input::stack_thickness(&spec)
+            })
+        })
+        .collect()
+}
+
 /// The layer spec of a patch, when it has layers.
 pub fn layer_spec(lc: &LoadedCase, name: &str) -> Option<(LayerSpec, LayerSide)> {
     let l = lc.case.patches.get(name)?.layers.as_ref()?;
@@ -134,18 +149,41 @@ pub fn layer_params(
     lp
 }
 
+/// Octree leaves take the level nearest to the size in log scale (edges
+/// up to √2 times the size): a 0.04 wall size gets leaves of 0.05 next to
+/// its front triangles of 0.04, not of 0.025.
+pub const LEAF_RATIO: f64 = std::f64::consts::SQRT_2;
+
+/// `sizing.cells_between_levels` when neither it nor `sizing.gradation`
+/// is given (snappyHexMesh's usual `nCellsBetweenLevels`).
+pub const CELLS_BETWEEN_LEVELS: u32 = 3;
+
+/// The size field's gradation: `sizing.gradation`, else the one that keeps
+/// `sizing.cells_between_levels` leaves of each size.
+pub fn gradation(case: &Case) -> f64 {
+    case.sizing.gradation.unwrap_or_else(|| {
+        let n = case
+            .sizing
+            .cells_between_levels
+            .unwrap_or(CELLS_BETWEEN_LEVELS);
+        sizing::gradation_for_cells_between_levels(n as f64, LEAF_RATIO)
+    })
+}
+
 /// The size field's parameters: the wall sizes, the case's `[sizing]` and
 /// refinement zones; the largest size is `sizing.max_size`, else a tenth of
 /// `extent`.
 pub fn sizing_params(case: &Case, wall_size: Vec<f64>, extent: f64) -> SizingParams {
     let smallest = wall_size.iter().cloned().fold(f64::INFINITY, f64::min);
     SizingParams {
-        gradation: case.sizing.gradation,
+        gradation: gradation(case),
+        leaf_ratio: LEAF_RATIO,
         max_size: case.sizing.max_size.unwrap_or(extent / 10.0),
         // A flat band of wall size along the walls keeps level jumps away
         // from the cavity, but makes thin separate pockets the frontal
         // mesher can get stuck in; off until that is robust.
         wall_band: 0.0,
+        wall_offset: vec![],
         zones: case.refinement.iter().map(zone_of).collect(),
         curvature: case
             .sizing
@@ -162,6 +200,11 @@ pub fn sizing_params(case: &Case, wall_size: Vec<f64>, extent: f64) -> SizingPar
     }
 }
 
+/// `octree.carve_distance` when not given: kept leaves at least this many
+/// of their edges from the layer front. With the carve's tight clearance
+/// test the mean gap comes to about half an edge more.
+pub const CARVE_DISTANCE: f64 = 0.7;
+
 /// The octree stage's parameters: `octree.carve_distance`, the box sides'
 /// patches; in castellated mode the inside leaves are kept and their
 /// exposed faces go to `exposed_patch`, otherwise the exposed faces stay
@@ -174,7 +217,7 @@ pub fn octree_params(
 ) -> OctreeStageParams {
     OctreeStageParams {
         max_level: MAX_LEVEL,
-        clearance: case.octree.carve_distance.unwrap_or(1.0),
+        clearance: case.octree.carve_distance.unwrap_or(CARVE_DISTANCE),
         keep_inside: exposed_patch.is_some(),
         emit: EmitParams {
             domain_patches: table.box_side.unwrap_or([NO_PATCH; 6]),

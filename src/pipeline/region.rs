@@ -381,7 +381,8 @@ fn size_field(
     let case = &job.lc.case;
     let sizes = params::wall_sizes(job.lc, job.surface);
     let (region_box, domain_box, extent) = params::region_extent(case, job.surface, tris);
-    let sp = params::sizing_params(case, sizes.clone(), extent);
+    let mut sp = params::sizing_params(case, sizes.clone(), extent);
+    sp.wall_offset = params::wall_offsets(job.lc, job.surface);
     let max_size = sp.max_size;
     let field = SizeField::new(job.surface, &sp).context("building the size field")?;
     clock.done("sizing", format!("wall sizes {sizes:?}, max {max_size}"));
