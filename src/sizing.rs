@@ -10,8 +10,9 @@
 //!
 //! `s(p) = min(max_size, min_src s_src + (g − 1)·dist(p, src))`,
 //!
-//! optionally with a flat band along the walls (`wall_band`): a wall
-//! triangle then gives `s_t + (g − 1)·max(0, d − band·s_t)`.
+//! optionally with a flat band along the walls (`wall_band`, in wall sizes,
+//! plus `wall_offset`, a distance per patch: the layer stack's thickness): a
+//! wall triangle then gives `s_t + (g − 1)·max(0, d − band·s_t − offset)`.
 //!
 //! It is `(g − 1)`-Lipschitz, which is what makes the conservative ball
 //! bound [`SizeField::min_in_ball`] valid: over a ball of radius `r`
