@@ -228,7 +228,7 @@ pub struct SidePatch {
 }
 
 /// The size field.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct Sizing {
     /// Largest cell size anywhere.
@@ -254,21 +254,7 @@ pub struct Sizing {
     pub feature_size: bool,
 }
 
-impl Default for Sizing {
-    fn default() -> Self {
-        Sizing {
-            max_size: None,
-            gradation: None,
-            cells_between_levels: None,
-            default_size: None,
-            curvature_cells_per_radian: None,
-            gap_cells: None,
-            feature_size: false,
-        }
-    }
-}
-
-/// A zone where cells are at most `size`.
+/// A zone whose octree cells take the size level nearest to `size`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, tag = "shape", rename_all = "lowercase")]
 pub enum RefinementZone {
