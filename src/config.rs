@@ -852,6 +852,30 @@ max_size = 0.4
         assert!(!load(GOOD).unwrap().case.sizing.feature_size);
         let text = GOOD.replace("max_size = 0.4", "max_size = 0.4\nfeature_size = true");
         assert!(load(&text).unwrap().case.sizing.feature_size);
+        let both = "max_size = 0.4\ngradation = 1.2\ncells_between_levels = 3";
+        let e = load(&GOOD.replace("max_size = 0.4", both))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("sizing.cells_between_levels") && e.contains("gradation"),
+            "{e}"
+        );
+        let zero = "max_size = 0.4\ncells_between_levels = 0";
+        let e = load(&GOOD.replace("max_size = 0.4", zero))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sizing.cells_between_levels"), "{e}");
+        let steep = "max_size = 0.4\ngradation = 1.0";
+        let e = load(&GOOD.replace("max_size = 0.4", steep))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sizing.gradation"), "{e}");
+        let two = "max_size = 0.4\ncells_between_levels = 2";
+        let c = load(&GOOD.replace("max_size = 0.4", two)).unwrap().case;
+        assert_eq!(
+            (c.sizing.cells_between_levels, c.sizing.gradation),
+            (Some(2), None)
+        );
         let text = format!("{GOOD}\n[layers]\nfan_angle = 90\nblend_rings = 2\n");
         let c = load(&text).unwrap().case;
         assert_eq!(

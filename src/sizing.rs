@@ -758,6 +758,37 @@ mod tests {
     }
 
     #[test]
+    fn wall_offset_holds_the_wall_size_over_the_layers() {
+        let s = two_plates();
+        let f = SizeField::new(
+            &s,
+            &SizingParams {
+                wall_size: vec![0.01],
+                wall_offset: vec![0.05],
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let at = |z: f64| f.size_at(DVec3::new(0.5, 0.5, -z));
+        assert!((at(0.04) - 0.01).abs() < 1e-15);
+        assert!((at(0.3) - (0.01 + 0.2 * 0.25)).abs() < 1e-12);
+        let bad = SizingParams {
+            wall_size: vec![0.01],
+            wall_offset: vec![-1.0],
+            ..Default::default()
+        };
+        assert!(SizeField::new(&s, &bad).is_err());
+    }
+
+    #[test]
+    fn gradation_keeps_the_asked_cells_between_levels() {
+        // n − 0.3 bands of h/(ρσ): 1/(ρσ) = n − 0.3.
+        let g = gradation_for_cells_between_levels(3.0, std::f64::consts::SQRT_2);
+        assert!((1.0 / (std::f64::consts::SQRT_2 * (g - 1.0)) - 2.7).abs() < 1e-12);
+        assert!(gradation_for_cells_between_levels(5.0, 1.0) < g);
+    }
+
+    #[test]
     fn zones_and_gap() {
         let s = two_plates();
         let f = SizeField::new(
