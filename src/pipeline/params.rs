@@ -202,8 +202,10 @@ pub fn sizing_params(case: &Case, wall_size: Vec<f64>, extent: f64) -> SizingPar
 
 /// `octree.carve_distance` when not given: kept leaves at least this many
 /// of their edges from the layer front. With the carve's tight clearance
-/// test the mean gap comes to about half an edge more.
-pub const CARVE_DISTANCE: f64 = 0.35;
+/// test the mean gap comes to about 0.8 edges more (sphere 1.18, SUBOFF
+/// 1.09). Closer (0.38 or less) the half SUBOFF's tail tip gets a 67°
+/// tetrahedron face where the front closes on the symmetry plane.
+pub const CARVE_DISTANCE: f64 = 0.39;
 
 /// The octree stage's parameters: `octree.carve_distance`, the box sides'
 /// patches; in castellated mode the inside leaves are kept and their

@@ -89,7 +89,7 @@ pub fn mesh_region(
     clock.done(
         "octree",
         format!(
-            "{} leaves, {} kept as hexahedra; gap to the front {:.2}..{:.2} (mean {:.2}) leaf sizes",
+            "{} leaves, {} kept as hexahedra; gap to the front {:.2}..{:.2} (mean {:.3}) leaf sizes",
             oct.tree.len(),
             oct.n_kept(),
             oct.carved.gap.min,
