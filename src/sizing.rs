@@ -759,25 +759,19 @@ mod tests {
 
     #[test]
     fn wall_offset_holds_the_wall_size_over_the_layers() {
-        let s = two_plates();
-        let f = SizeField::new(
-            &s,
-            &SizingParams {
+        let with_offset = |o: f64| {
+            let p = SizingParams {
                 wall_size: vec![0.01],
-                wall_offset: vec![0.05],
+                wall_offset: vec![o],
                 ..Default::default()
-            },
-        )
-        .unwrap();
+            };
+            SizeField::new(&two_plates(), &p)
+        };
+        let f = with_offset(0.05).unwrap();
         let at = |z: f64| f.size_at(DVec3::new(0.5, 0.5, -z));
         assert!((at(0.04) - 0.01).abs() < 1e-15);
         assert!((at(0.3) - (0.01 + 0.2 * 0.25)).abs() < 1e-12);
-        let bad = SizingParams {
-            wall_size: vec![0.01],
-            wall_offset: vec![-1.0],
-            ..Default::default()
-        };
-        assert!(SizeField::new(&s, &bad).is_err());
+        assert!(with_offset(-1.0).is_err());
     }
 
     #[test]
