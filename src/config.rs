@@ -228,14 +228,18 @@ pub struct SidePatch {
 }
 
 /// The size field.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct Sizing {
     /// Largest cell size anywhere.
     pub max_size: Option<f64>,
-    /// Growth of the cell size per cell away from the walls.
-    #[serde(default = "default_gradation")]
-    pub gradation: f64,
+    /// Growth of the cell size per cell away from the walls; when absent
+    /// it follows from `cells_between_levels`.
+    pub gradation: Option<f64>,
+    /// Octree cells of each size kept, along a line leaving the wall,
+    /// before the next coarser size (snappyHexMesh's
+    /// `nCellsBetweenLevels`); default 3 unless `gradation` is given.
+    pub cells_between_levels: Option<u32>,
     /// Wall size where a patch gives none.
     pub default_size: Option<f64>,
     /// Cells per radian of surface curvature (off when absent).
@@ -250,20 +254,7 @@ pub struct Sizing {
     pub feature_size: bool,
 }
 
-impl Default for Sizing {
-    fn default() -> Self {
-        Sizing {
-            max_size: None,
-            gradation: default_gradation(),
-            default_size: None,
-            curvature_cells_per_radian: None,
-            gap_cells: None,
-            feature_size: false,
-        }
-    }
-}
-
-/// A zone where cells are at most `size`.
+/// A zone whose octree cells take the size level nearest to `size`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, tag = "shape", rename_all = "lowercase")]
 pub enum RefinementZone {
@@ -399,9 +390,6 @@ fn yes() -> bool {
     true
 }
 fn default_growth() -> f64 {
-    1.2
-}
-fn default_gradation() -> f64 {
     1.2
 }
 fn default_dir() -> PathBuf {
@@ -660,10 +648,24 @@ impl Case {
         if let Some(m) = self.sizing.default_size {
             positive("sizing.default_size".into(), m)?;
         }
-        if !(self.sizing.gradation.is_finite() && (1.0..=2.0).contains(&self.sizing.gradation)) {
+        if let Some(g) = self.sizing.gradation {
+            if !(g.is_finite() && g > 1.0 && g <= 2.0) {
+                return Err(bad(
+                    "sizing.gradation".into(),
+                    format!("must be in (1, 2], got {g}"),
+                ));
+            }
+            if self.sizing.cells_between_levels.is_some() {
+                return Err(bad(
+                    "sizing.cells_between_levels".into(),
+                    "sizing.gradation is given too; give one of the two".into(),
+                ));
+            }
+        }
+        if self.sizing.cells_between_levels == Some(0) {
             return Err(bad(
-                "sizing.gradation".into(),
-                format!("must be in [1, 2], got {}", self.sizing.gradation),
+                "sizing.cells_between_levels".into(),
+                "must be at least 1, got 0".into(),
             ));
         }
         for (i, z) in self.refinement.iter().enumerate() {
@@ -850,6 +852,30 @@ max_size = 0.4
         assert!(!load(GOOD).unwrap().case.sizing.feature_size);
         let text = GOOD.replace("max_size = 0.4", "max_size = 0.4\nfeature_size = true");
         assert!(load(&text).unwrap().case.sizing.feature_size);
+        let both = "max_size = 0.4\ngradation = 1.2\ncells_between_levels = 3";
+        let e = load(&GOOD.replace("max_size = 0.4", both))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("sizing.cells_between_levels") && e.contains("gradation"),
+            "{e}"
+        );
+        let zero = "max_size = 0.4\ncells_between_levels = 0";
+        let e = load(&GOOD.replace("max_size = 0.4", zero))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sizing.cells_between_levels"), "{e}");
+        let steep = "max_size = 0.4\ngradation = 1.0";
+        let e = load(&GOOD.replace("max_size = 0.4", steep))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sizing.gradation"), "{e}");
+        let two = "max_size = 0.4\ncells_between_levels = 2";
+        let c = load(&GOOD.replace("max_size = 0.4", two)).unwrap().case;
+        assert_eq!(
+            (c.sizing.cells_between_levels, c.sizing.gradation),
+            (Some(2), None)
+        );
         let text = format!("{GOOD}\n[layers]\nfan_angle = 90\nblend_rings = 2\n");
         let c = load(&text).unwrap().case;
         assert_eq!(
