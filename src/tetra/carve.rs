@@ -16,23 +16,23 @@
 
 use super::advance::Mesher;
 use super::kernel::chebyshev_centre;
-use crate::geom::predicates::orient3d;
+use crate::geom::predicates::{insphere, orient3d};
 use glam::DVec3;
 
-/// Heights of the new points tried over a face no pocket point closes, as
-/// fractions of its circumradius (at most its longest edge).
-const POLE_HEIGHTS: [f64; 7] = [1.0, 0.5, 0.25, 0.1, 0.03, 0.01, 0.003];
 /// Sweeps over the faces a carve left open: one may close once its
 /// neighbours have, or with a new point.
-const CARVE_SWEEPS: usize = 8;
+const CARVE_SWEEPS: usize = 32;
 
 impl Mesher<'_> {
     /// Carve pocket `comp` (see the module comment); true if it closed.
     /// Sweeps take the pocket's own points only while they make tets; a
-    /// sweep that makes none is followed by one that may add new points.
+    /// sweep that makes none is followed by one that may add new points;
+    /// the carve stops once two sweeps with new points leave more faces
+    /// open than the best so far (new points growing the front).
     pub(crate) fn carve_pocket(&mut self, comp: &[u32]) -> bool {
         let mut vset = self.pocket_points(comp);
         let mut new_points = false;
+        let (mut best, mut worse) = (usize::MAX, 0);
         for _ in 0..CARVE_SWEEPS {
             let (n_open, made) = (self.open_on(&vset).len(), self.tets.len());
             self.carve_sweep(&mut vset, new_points);
@@ -47,8 +47,16 @@ impl Mesher<'_> {
                 },
                 self.open_on(&vset).len()
             );
-            if self.open_on(&vset).is_empty() || self.out_of_work() {
+            let left = self.open_on(&vset).len();
+            if left == 0 || self.out_of_work() {
                 break;
+            }
+            if new_points {
+                worse = if left < best { 0 } else { worse + 1 };
+                best = best.min(left);
+                if worse >= 2 {
+                    break;
+                }
             }
             if self.tets.len() == made {
                 if new_points {
@@ -63,12 +71,13 @@ impl Mesher<'_> {
     }
 
     /// One sweep of the carve over the open faces on `vset`'s points and
-    /// the faces its tets add; with `new_points`, a face no point of
-    /// `vset` closes gets a new one over it.
+    /// the faces its tets add; with `new_points`, a face no front point
+    /// closes gets a new one (`steiner`).
     fn carve_sweep(&mut self, vset: &mut Vec<u32>, new_points: bool) {
         let mut near = Vec::new();
         let mut order = Vec::new();
         let mut queue: std::collections::VecDeque<u32> = self.open_on(vset).into();
+        let all = self.front_box();
         // New points only where needed: a few per sweep, then the pocket's
         // points (with them) again.
         let mut allowed = if new_points { queue.len() / 8 + 8 } else { 0 };
@@ -76,23 +85,33 @@ impl Mesher<'_> {
             if !self.front.faces[f as usize].alive || self.out_of_work() {
                 continue;
             }
-            let apex = match self.delaunay_apex(f, vset, &mut near, &mut order) {
-                Some(p) => p,
-                None if allowed > 0 => match self.new_apex(f, &mut near) {
-                    Some(x) => {
-                        allowed -= 1;
-                        let id = self.add_point(x);
-                        vset.push(id); // ids only grow: vset stays sorted
-                        id
-                    }
-                    None => continue,
-                },
-                None => continue,
-            };
             let n0 = self.front.faces.len() as u32;
-            self.accept(f, apex);
+            let np = self.pts.len();
+            match self.delaunay_apex(f, vset, all, &mut near, &mut order) {
+                Some(p) => self.accept(f, p),
+                None if allowed > 0 => {
+                    if !self.steiner(f, &mut near) {
+                        continue;
+                    }
+                    allowed -= 1;
+                }
+                None => continue,
+            }
+            // New points: ids only grow, so vset stays sorted.
+            vset.extend(np as u32..self.pts.len() as u32);
             queue.extend(n0..self.front.faces.len() as u32);
         }
+    }
+
+    /// The box of the alive front.
+    fn front_box(&self) -> (DVec3, DVec3) {
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for f in &self.front.faces {
+            if f.alive {
+                (lo, hi) = (lo.min(f.lo), hi.max(f.hi));
+            }
+        }
+        (lo, hi)
     }
 
     /// The points of faces `comp`, sorted, once each.
@@ -123,62 +142,165 @@ impl Mesher<'_> {
         open
     }
 
-    /// The first point of `vset`, in the order the spheres through face
-    /// `f` sweep its inner side, whose tet on `f` is positive and free.
+    /// The first front point, in the order the spheres through face `f`
+    /// sweep its inner side (exact: `sweeps_before`), whose tet on `f` is
+    /// positive and free, among the points of `vset`. The search starts in a box round the face and
+    /// grows until it holds the winner's sphere, which holds every point
+    /// the sweep reaches before it; `all` is the box of the whole front.
     fn delaunay_apex(
         &mut self,
         f: u32,
         vset: &[u32],
+        all: (DVec3, DVec3),
         near: &mut Vec<u32>,
-        order: &mut Vec<(f64, u32)>,
+        order: &mut Vec<u32>,
     ) -> Option<u32> {
         let v = self.front.faces[f as usize].v;
         let [a, b, c] = v.map(|i| self.pts[i as usize]);
-        let (cc, nh) = circumcentre(a, b, c)?;
-        let r2 = (a - cc).length_squared();
-        // Only the ranking is in floating point; the exact checks decide.
-        order.clear();
-        for &p in vset {
-            let q = self.pts[p as usize];
-            let h = nh.dot(q - cc);
-            if h > 0.0 && !v.contains(&p) && !self.front.star[p as usize].is_empty() {
-                order.push((((q - cc).length_squared() - r2) / (2.0 * h), p));
+        let lmax = (b - a).length().max((c - b).length()).max((a - c).length());
+        let (mut lo, mut hi) = (a.min(b).min(c) - lmax, a.max(b).max(c) + lmax);
+        for _ in 0..64 {
+            let whole = lo.cmple(all.0).all() && hi.cmpge(all.1).all();
+            self.front_points_in_box(v, vset, (lo, hi), order);
+            let pts = &self.pts;
+            order.sort_unstable_by(|&p, &q| {
+                if p == q {
+                    std::cmp::Ordering::Equal
+                } else if sweeps_before(pts, v, q, p) {
+                    std::cmp::Ordering::Less
+                } else {
+                    std::cmp::Ordering::Greater
+                }
+            });
+            self.stats.candidate_checks += order.len() / 20;
+            let mut found = None;
+            for k in 0..order.len() {
+                if self.out_of_work() {
+                    return None;
+                }
+                self.stats.candidate_checks += 1;
+                let p = order[k];
+                if self.free_tet(f, p, self.pts[p as usize], near) {
+                    found = Some(p);
+                    break;
+                }
             }
-        }
-        order.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
-        self.stats.candidate_checks += vset.len() / 20;
-        for &(_, p) in order.iter() {
-            if self.out_of_work() {
-                return None;
-            }
-            self.stats.candidate_checks += 1;
-            if self.free_tet(f, p, self.pts[p as usize], near) {
-                return Some(p);
+            match found {
+                Some(p) => {
+                    let Some((cc, r)) = circumsphere(a, b, c, self.pts[p as usize]) else {
+                        return Some(p);
+                    };
+                    let (slo, shi) = (cc - 1.01 * r, cc + 1.01 * r);
+                    if whole || (slo.cmpge(lo).all() && shi.cmple(hi).all()) {
+                        return Some(p);
+                    }
+                    (lo, hi) = (lo.min(slo), hi.max(shi));
+                }
+                None if whole => return None,
+                None => {
+                    let (m, h) = (0.5 * (lo + hi), hi - lo);
+                    (lo, hi) = (m - h, m + h);
+                }
             }
         }
         None
     }
 
-    /// A new point over face `f` whose tet on it is positive and free: over
-    /// the circumcentre (or the centroid, when that lies far off the face)
-    /// at the heights `POLE_HEIGHTS`.
-    fn new_apex(&mut self, f: u32, near: &mut Vec<u32>) -> Option<DVec3> {
+    /// Points of `vset` on the front in the box `[lo, hi]` strictly on
+    /// the inner side of face `v`, into `out`.
+    fn front_points_in_box(
+        &self,
+        v: [u32; 3],
+        vset: &[u32],
+        (lo, hi): (DVec3, DVec3),
+        out: &mut Vec<u32>,
+    ) {
+        let [a, b, c] = v.map(|i| self.pts[i as usize]);
+        out.clear();
+        out.extend(vset.iter().copied().filter(|&p| {
+            let q = self.pts[p as usize];
+            !v.contains(&p)
+                && q.cmpge(lo).all()
+                && q.cmple(hi).all()
+                && !self.front.star[p as usize].is_empty()
+                && orient3d(a, b, c, q) > 0.0
+        }));
+    }
+
+    /// A new point over face `f` no front point closes: first the kernel
+    /// centre of the open faces round it (one to three vertex rings), whose
+    /// cone then closes every face of the patch it can; else a point over
+    /// the face's incentre, as high as its tet is free. Returns whether a
+    /// tet was made.
+    fn steiner(&mut self, f: u32, near: &mut Vec<u32>) -> bool {
+        for rings in (1..=3).rev() {
+            let patch = self.front_rings(f, rings);
+            let tris: Vec<[DVec3; 3]> = patch
+                .iter()
+                .map(|&g| self.front.faces[g as usize].v.map(|i| self.pts[i as usize]))
+                .collect();
+            let Some((x, d)) = chebyshev_centre(&tris) else {
+                continue;
+            };
+            let apex = self.pts.len() as u32;
+            if d.is_nan() || d <= 0.0 || !self.free_tet(f, apex, x, near) {
+                continue;
+            }
+            let id = self.add_point(x);
+            self.accept(f, id);
+            for g in patch {
+                let fg = self.front.faces[g as usize];
+                if fg.alive && !fg.v.contains(&id) && self.free_tet(g, id, x, near) {
+                    self.accept(g, id);
+                }
+            }
+            return true;
+        }
         let [a, b, c] = self.front.faces[f as usize].v.map(|i| self.pts[i as usize]);
-        let (cc, nh) = circumcentre(a, b, c)?;
-        let g = (a + b + c) / 3.0;
-        let r = (cc - a).length();
-        let lmax = (b - a).length().max((c - b).length()).max((a - c).length());
-        let over = if (cc - g).length() < 0.5 * r.min(lmax) {
-            cc
-        } else {
-            g
-        };
+        let (la, lb, lc) = ((c - b).length(), (a - c).length(), (b - a).length());
+        let inc = (la * a + lb * b + lc * c) / (la + lb + lc);
+        let n = (b - a).cross(c - a);
+        let area2 = n.length();
+        if area2.is_nan() || area2 <= 0.0 {
+            return false;
+        }
+        let (nh, lmax) = (n / area2, la.max(lb).max(lc));
+        let hmin = 1e-6 * area2 / lmax;
         let apex = self.pts.len() as u32;
-        POLE_HEIGHTS.iter().find_map(|&h| {
-            let x = over + nh * (h * r.min(lmax));
+        let mut h = lmax;
+        while h > hmin {
+            let x = inc + nh * h;
             self.stats.candidate_checks += 1;
-            self.free_tet(f, apex, x, near).then_some(x)
-        })
+            if self.free_tet(f, apex, x, near) {
+                let id = self.add_point(x);
+                self.accept(f, id);
+                return true;
+            }
+            h *= 0.5;
+        }
+        false
+    }
+
+    /// Alive front faces within `rings` vertex rings of face `f`.
+    fn front_rings(&self, f: u32, rings: usize) -> Vec<u32> {
+        let mut faces = vec![f];
+        let mut pts: Vec<u32> = self.front.faces[f as usize].v.to_vec();
+        for _ in 0..rings {
+            let mut next: Vec<u32> = pts
+                .iter()
+                .flat_map(|&p| self.front.star[p as usize].iter().copied())
+                .collect();
+            next.sort_unstable();
+            next.dedup();
+            faces = next;
+            pts = faces
+                .iter()
+                .flat_map(|&g| self.front.faces[g as usize].v)
+                .collect();
+            pts.sort_unstable();
+            pts.dedup();
+        }
+        faces
     }
 
     /// Tet of face `f` and apex `p` at `x`: positive (exact) and meeting
@@ -222,16 +344,45 @@ impl Mesher<'_> {
     }
 }
 
-/// Circumcentre of triangle `abc` and its unit normal; `None` if flat.
-fn circumcentre(a: DVec3, b: DVec3, c: DVec3) -> Option<(DVec3, DVec3)> {
-    let (u, v) = (b - a, c - a);
-    let n = u.cross(v);
-    let nn = n.length_squared();
-    if nn == 0.0 || !nn.is_finite() {
+/// Whether point `q` comes before point `p` in the sweep of face `v`
+/// (both strictly on its inner side): `q` strictly inside the sphere
+/// through the face and `p` (exact `insphere`). Ties (cospherical points:
+/// octant faces are full of them) are broken by a symbolic perturbation of
+/// the points' lifts to the paraboloid, larger ids perturbed more, so
+/// every face sees one consistent order and the carve one tiling.
+fn sweeps_before(pts: &[DVec3], v: [u32; 3], p: u32, q: u32) -> bool {
+    let ids = [v[0], v[1], v[2], p, q];
+    let x = ids.map(|i| pts[i as usize]);
+    let s = insphere(x[0], x[1], x[2], x[3], x[4]);
+    if s != 0.0 {
+        return s > 0.0;
+    }
+    // Lifting point k by ε changes the determinant by ε times (-1)^(k+1)
+    // times the orientation of the other four, in order.
+    let mut by_eps = [0usize, 1, 2, 3, 4];
+    by_eps.sort_unstable_by_key(|&k| std::cmp::Reverse(ids[k]));
+    for k in by_eps {
+        let o: Vec<DVec3> = (0..5).filter(|&j| j != k).map(|j| x[j]).collect();
+        let d = orient3d(o[0], o[1], o[2], o[3]);
+        if d != 0.0 {
+            return if k % 2 == 0 { d < 0.0 } else { d > 0.0 };
+        }
+    }
+    false
+}
+
+/// Centre and radius of the sphere through `a, b, c, d`; `None` if flat.
+fn circumsphere(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Option<(DVec3, f64)> {
+    let (u, v, w) = (b - a, c - a, d - a);
+    let det = 2.0 * u.dot(v.cross(w));
+    if det == 0.0 || !det.is_finite() {
         return None;
     }
-    let cc = a + (v.length_squared() * n.cross(u) + u.length_squared() * v.cross(n)) / (2.0 * nn);
-    Some((cc, n / nn.sqrt()))
+    let x = (u.length_squared() * v.cross(w)
+        + v.length_squared() * w.cross(u)
+        + w.length_squared() * u.cross(v))
+        / det;
+    Some((a + x, x.length()))
 }
 
 #[cfg(test)]

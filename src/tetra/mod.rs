@@ -17,6 +17,7 @@
 mod adjacency;
 mod advance;
 mod carve;
+mod cdt;
 mod check;
 pub mod dump;
 mod flips;
