@@ -479,4 +479,86 @@ mod tests {
         let fill = carve_alone(&pts, &tris);
         assert!(fill.tets.len() >= 10);
     }
+
+    /// The faces of the box `[0, n]^3` split into unit squares, each cut
+    /// on a diagonal that alternates, normals into the box: every cube's
+    /// corners are cospherical, the worst case for the sweep's ties.
+    fn gridded_box(n: usize) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        let mut ids: rustc_hash::FxHashMap<[i64; 3], u32> = Default::default();
+        let mut pts = Vec::new();
+        let mut id = |p: DVec3, pts: &mut Vec<DVec3>| {
+            *ids.entry(p.to_array().map(|c| c.round() as i64))
+                .or_insert_with(|| {
+                    pts.push(p);
+                    (pts.len() - 1) as u32
+                })
+        };
+        let mut tris = Vec::new();
+        let e = [DVec3::X, DVec3::Y, DVec3::Z];
+        for axis in 0..3 {
+            let (u, v) = (e[(axis + 1) % 3], e[(axis + 2) % 3]);
+            for side in [0.0, n as f64] {
+                let o = e[axis] * side;
+                for i in 0..n {
+                    for j in 0..n {
+                        let q = |a: usize, b: usize| o + u * a as f64 + v * b as f64;
+                        let [a, b, c, d] = [q(i, j), q(i + 1, j), q(i + 1, j + 1), q(i, j + 1)]
+                            .map(|x| id(x, &mut pts));
+                        let mut t = if (i + j) % 2 == 0 {
+                            [[a, b, c], [a, c, d]]
+                        } else {
+                            [[a, b, d], [b, c, d]]
+                        };
+                        // u × v is +axis: inward on the low side only.
+                        if side > 0.0 {
+                            t = t.map(|[x, y, z]| [x, z, y]);
+                        }
+                        tris.extend(t);
+                    }
+                }
+            }
+        }
+        (pts, tris)
+    }
+
+    #[test]
+    fn cospherical_gridded_box_is_carved_from_its_own_points() {
+        // Every square's diagonal is a tie for the sweep, broken against
+        // the given one on half of them: the carve must still close the
+        // box, exactly (`carve_alone` checks the fill and its volume).
+        let (pts, tris) = gridded_box(3);
+        assert!(enclosed_volume(&pts, &tris) > 0.0, "normals point out");
+        carve_alone(&pts, &tris);
+    }
+
+    #[test]
+    fn sweep_order_is_strict_and_transitive_on_cospherical_points() {
+        // Face on the bottom of a unit cube, the cube's other corners and
+        // points of the same sphere: all cospherical with the face.
+        let mut pts = vec![DVec3::ZERO, DVec3::Y, DVec3::X];
+        pts.extend([
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::Z,
+            DVec3::new(1.0, 0.0, 1.0),
+        ]);
+        pts.extend([DVec3::new(0.0, 1.0, 1.0), DVec3::ONE]);
+        let v = [0, 2, 1];
+        let [a, b, c] = v.map(|i| pts[i as usize]);
+        let cand: Vec<u32> = (3..pts.len() as u32)
+            .filter(|&p| orient3d(a, b, c, pts[p as usize]) > 0.0)
+            .collect();
+        assert_eq!(cand.len(), 4);
+        for &p in &cand {
+            for &q in &cand {
+                if p != q {
+                    assert_ne!(sweeps_before(&pts, v, p, q), sweeps_before(&pts, v, q, p));
+                }
+                for &r in &cand {
+                    if sweeps_before(&pts, v, p, q) && sweeps_before(&pts, v, q, r) {
+                        assert!(sweeps_before(&pts, v, p, r), "{p} {q} {r}");
+                    }
+                }
+            }
+        }
+    }
 }

@@ -30,7 +30,11 @@ mod tests {
                 .iter()
                 .map(|&f| m.front.faces[f as usize].v)
                 .collect();
-            eprintln!("{name}: {} open after {:.1} s", open.len(), t0.elapsed().as_secs_f64());
+            eprintln!(
+                "{name}: {} open after {:.1} s",
+                open.len(),
+                t0.elapsed().as_secs_f64()
+            );
             dump::write_cavity(
                 &std::path::Path::new("/tmp/cdt").join(format!("pocket_{name}")),
                 &m.pts,
