@@ -174,12 +174,11 @@ impl Mesher<'_> {
             });
             self.stats.candidate_checks += order.len() / 20;
             let mut found = None;
-            for k in 0..order.len() {
+            for &p in order.iter() {
                 if self.out_of_work() {
                     return None;
                 }
                 self.stats.candidate_checks += 1;
-                let p = order[k];
                 if self.free_tet(f, p, self.pts[p as usize], near) {
                     found = Some(p);
                     break;

@@ -17,7 +17,6 @@
 mod adjacency;
 mod advance;
 mod carve;
-mod cdt;
 mod check;
 pub mod dump;
 mod flips;
