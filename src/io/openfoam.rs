@@ -257,8 +257,32 @@ fn put_ascii_labels(out: &mut File, labels: &[u32]) -> Result<(), IoError> {
     out.put(b")")
 }
 
-/// Writes `constant/polyMesh` (or a region's) into `dir`.
+/// Writes `constant/polyMesh` (or a region's) into `dir`. The time taken
+/// and the rate (MB of polyMesh files a second, fsync included) are logged
+/// at debug level (`HEXDOM_LOG=hexdom::io=debug`).
 pub fn write_polymesh(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<(), IoError> {
+    let t0 = std::time::Instant::now();
+    write_polymesh_files(dir, mesh, format)?;
+    let secs = t0.elapsed().as_secs_f64();
+    let bytes: u64 = fs::read_dir(dir)
+        .map(|entries| {
+            entries
+                .filter_map(|e| e.ok()?.metadata().ok())
+                .map(|m| m.len())
+                .sum()
+        })
+        .unwrap_or(0);
+    tracing::debug!(
+        ?format,
+        bytes,
+        secs,
+        mb_per_s = bytes as f64 / 1e6 / secs.max(1e-9),
+        "write_polymesh"
+    );
+    Ok(())
+}
+
+fn write_polymesh_files(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<(), IoError> {
     fs::create_dir_all(dir).map_err(|e| IoError::io(dir, e))?;
     // The FoamFile location: the path from `constant` on (as OpenFOAM writes it).
     let comps: Vec<String> = dir

@@ -333,6 +333,7 @@ pub fn write_vtu(
             )));
         }
     }
+    let t0 = std::time::Instant::now();
     let (off, cf) = mesh.cell_faces();
     let mut connectivity: Vec<i64> = Vec::new();
     let mut offsets: Vec<i64> = Vec::with_capacity(mesh.n_cells);
@@ -424,6 +425,7 @@ pub fn write_vtu(
         })
         .collect();
 
+    let t_cells = t0.elapsed().as_secs_f64();
     let file = std::fs::File::create(path).map_err(|e| IoError::io(path, e))?;
     let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
     let mut body = || -> std::io::Result<()> {
@@ -453,7 +455,18 @@ pub fn write_vtu(
         w.write_all(b"</VTKFile>\n")?;
         w.flush()
     };
-    body().map_err(|e| IoError::io(path, e))
+    body().map_err(|e| IoError::io(path, e))?;
+    let secs = t0.elapsed().as_secs_f64();
+    let bytes = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+    tracing::debug!(
+        ?enc,
+        bytes,
+        cells_secs = t_cells,
+        secs,
+        mb_per_s = bytes as f64 / 1e6 / secs.max(1e-9),
+        "write_vtu"
+    );
+    Ok(())
 }
 
 #[cfg(test)]
