@@ -9,6 +9,7 @@
 use super::IoError;
 use crate::mesh::polymesh::PolyMesh;
 use crate::mesh::quality::QualityReport;
+use rayon::prelude::*;
 use std::io::Write;
 use std::path::Path;
 
@@ -142,13 +143,15 @@ fn match_model(
     model: &[&[usize]],
     n_verts: usize,
 ) -> Option<Vec<u32>> {
-    let mut verts = base.clone();
-    if n_verts == base.len() + 1 {
+    let nb = base.len();
+    let mut verts = base;
+    if n_verts == nb + 1 {
         // Apex: the one vertex not in the base.
-        let apex = faces.iter().flatten().find(|v| !base.contains(v))?;
-        verts.push(*apex);
+        let apex = *faces.iter().flatten().find(|v| !verts.contains(v))?;
+        verts.push(apex);
     } else {
-        for &b in &base {
+        for k in 0..nb {
+            let (b, base) = (verts[k], &verts[..nb]);
             let up = faces.iter().find_map(|f| {
                 (0..f.len()).find_map(|i| {
                     let (x, y) = (f[i], f[(i + 1) % f.len()]);
@@ -168,8 +171,13 @@ fn match_model(
         return None;
     }
     for mf in model {
-        let want: Vec<u32> = mf.iter().map(|&i| verts[i]).collect();
-        if !faces.iter().any(|f| same_cycle(&want, f)) {
+        // Model faces have 3 or 4 vertices: no allocation per face.
+        let mut want = [0u32; 4];
+        for (w, &i) in want.iter_mut().zip(mf.iter()) {
+            *w = verts[i];
+        }
+        let want = &want[..mf.len()];
+        if !faces.iter().any(|f| same_cycle(want, f)) {
             return None;
         }
     }
@@ -193,6 +201,80 @@ fn vtk_shape(faces: &[Vec<u32>]) -> Option<(u8, Vec<u32>)> {
         }
         (4, 4, 0) => match_model(faces, rev(&faces[0]), TET_FACES, 4).map(|v| (VTK_TETRA, v)),
         _ => None,
+    }
+}
+
+/// Cells numbered on one thread at a time in [`write_vtu`].
+const CELL_CHUNK: usize = 1 << 13;
+
+/// The VTK cell streams of a run of cells: offsets count from the run's
+/// own start until [`CellStreams::append`] shifts them.
+struct CellStreams {
+    connectivity: Vec<i64>,
+    offsets: Vec<i64>,
+    types: Vec<u8>,
+    face_stream: Vec<i64>,
+    /// -1 for a cell of a VTK shape, else the end of its faces in `face_stream`.
+    face_offsets: Vec<i64>,
+    any_poly: bool,
+}
+
+impl CellStreams {
+    fn with_capacity(n_cells: usize) -> CellStreams {
+        CellStreams {
+            connectivity: Vec::with_capacity(n_cells * 8),
+            offsets: Vec::with_capacity(n_cells),
+            types: Vec::with_capacity(n_cells),
+            face_stream: Vec::new(),
+            face_offsets: Vec::with_capacity(n_cells),
+            any_poly: false,
+        }
+    }
+
+    /// Adds cell `c` (its faces `faces`): a VTK shape by its numbering, any
+    /// other cell as a polyhedron with its outward faces.
+    fn push_cell(&mut self, mesh: &PolyMesh, c: usize, faces: &[u32]) {
+        let faces = outward_faces(mesh, c, faces);
+        match vtk_shape(&faces) {
+            Some((ty, verts)) => {
+                self.connectivity.extend(verts.iter().map(|&v| v as i64));
+                self.types.push(ty);
+                self.face_offsets.push(-1);
+            }
+            None => {
+                self.any_poly = true;
+                let mut verts: Vec<u32> = faces.iter().flatten().copied().collect();
+                verts.sort_unstable();
+                verts.dedup();
+                self.connectivity.extend(verts.iter().map(|&v| v as i64));
+                self.types.push(VTK_POLYHEDRON);
+                self.face_stream.push(faces.len() as i64);
+                for f in &faces {
+                    self.face_stream.push(f.len() as i64);
+                    self.face_stream.extend(f.iter().map(|&v| v as i64));
+                }
+                self.face_offsets.push(self.face_stream.len() as i64);
+            }
+        }
+        self.offsets.push(self.connectivity.len() as i64);
+    }
+
+    /// Appends the next run of cells, shifting its offsets.
+    fn append(&mut self, next: &CellStreams) {
+        let (conn, face) = (
+            self.connectivity.len() as i64,
+            self.face_stream.len() as i64,
+        );
+        self.connectivity.extend_from_slice(&next.connectivity);
+        self.offsets.extend(next.offsets.iter().map(|&o| o + conn));
+        self.types.extend_from_slice(&next.types);
+        self.face_stream.extend_from_slice(&next.face_stream);
+        self.face_offsets.extend(
+            next.face_offsets
+                .iter()
+                .map(|&o| if o < 0 { o } else { o + face }),
+        );
+        self.any_poly |= next.any_poly;
     }
 }
 
@@ -335,37 +417,34 @@ pub fn write_vtu(
     }
     let t0 = std::time::Instant::now();
     let (off, cf) = mesh.cell_faces();
-    let mut connectivity: Vec<i64> = Vec::new();
-    let mut offsets: Vec<i64> = Vec::with_capacity(mesh.n_cells);
-    let mut types: Vec<u8> = Vec::with_capacity(mesh.n_cells);
-    let mut face_stream: Vec<i64> = Vec::new();
-    let mut face_offsets: Vec<i64> = Vec::with_capacity(mesh.n_cells);
-    let mut any_poly = false;
-    for c in 0..mesh.n_cells {
-        let faces = outward_faces(mesh, c, &cf[off[c] as usize..off[c + 1] as usize]);
-        match vtk_shape(&faces) {
-            Some((ty, verts)) => {
-                connectivity.extend(verts.iter().map(|&v| v as i64));
-                types.push(ty);
-                face_offsets.push(-1);
+    // The cells are numbered in chunks on all threads, each chunk's
+    // streams appended in cell order: the same bytes as one thread's.
+    let chunks: Vec<CellStreams> = (0..mesh.n_cells)
+        .step_by(CELL_CHUNK)
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|first| {
+            let last = (first + CELL_CHUNK).min(mesh.n_cells);
+            let mut part = CellStreams::with_capacity(last - first);
+            for c in first..last {
+                part.push_cell(mesh, c, &cf[off[c] as usize..off[c + 1] as usize]);
             }
-            None => {
-                any_poly = true;
-                let mut verts: Vec<u32> = faces.iter().flatten().copied().collect();
-                verts.sort_unstable();
-                verts.dedup();
-                connectivity.extend(verts.iter().map(|&v| v as i64));
-                types.push(VTK_POLYHEDRON);
-                face_stream.push(faces.len() as i64);
-                for f in &faces {
-                    face_stream.push(f.len() as i64);
-                    face_stream.extend(f.iter().map(|&v| v as i64));
-                }
-                face_offsets.push(face_stream.len() as i64);
-            }
-        }
-        offsets.push(connectivity.len() as i64);
+            part
+        })
+        .collect();
+    let mut cells = CellStreams::with_capacity(mesh.n_cells);
+    for part in &chunks {
+        cells.append(part);
     }
+    drop(chunks);
+    let CellStreams {
+        connectivity,
+        offsets,
+        types,
+        face_stream,
+        face_offsets,
+        any_poly,
+    } = cells;
 
     let point_arrays = [Array {
         ty: "Float64",
