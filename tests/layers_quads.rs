@@ -242,7 +242,7 @@ fn example_with_quads(text: &str, quads: bool) -> String {
 }
 
 /// The shipped sphere: Mesh OK with quads and without; without (the
-/// default), today's mesh (114,635 cells); with, fewer cells, all layers,
+/// default), today's mesh (64,801 cells); with, fewer cells, all layers,
 /// no worse non-orthogonality.
 #[test]
 fn sphere_example_with_and_without_quads() {
@@ -264,19 +264,18 @@ fn sphere_example_with_and_without_quads() {
     let dir2 = tempfile::tempdir().unwrap();
     let t = mesh_case(text, dir2.path());
     assert_mesh_ok(&dir2.path().join("case"), &[]);
-    assert_eq!(t.mesh.n_cells, 114_635);
+    assert_eq!(t.mesh.n_cells, 64_801);
     assert_full_layers(&t);
     assert!(n + 12_000 < t.mesh.n_cells, "{n} vs {}", t.mesh.n_cells);
 }
 
 /// The shipped SUBOFF hull: Mesh OK with quads, all layers, no worse
 /// non-orthogonality than over triangles (63.7°), tens of thousands of
-/// cells fewer. Ignored: one tetrahedron-tetrahedron face in the cavity
-/// (at about (0.571, -0.150, -0.224)) comes out with skewness 4.21, over
-/// checkMesh's 4, so checkMesh fails that one check; every other figure
+/// cells fewer. Ignored: it is Mesh OK (116,299 cells, skewness 2.62), but
+/// its max non-orthogonality is 66.0°, over the bound; every other figure
 /// here holds (run with `--ignored`).
 #[test]
-#[ignore = "one cavity tet-tet face has skewness 4.21 > 4 (the frontal mesher's)"]
+#[ignore = "with quads SUBOFF's max non-orthogonality is 66.0 deg, over the 63.7 deg bound (the skewness-4.21 face of earlier octrees is gone)"]
 fn suboff_example_with_quads() {
     let text = include_str!("../examples/suboff.toml");
     let dir = tempfile::tempdir().unwrap();
@@ -291,5 +290,5 @@ fn suboff_example_with_quads() {
     );
     assert_full_layers(&s);
     assert!(non_ortho <= 63.7, "{non_ortho}");
-    assert!(n < 267_836 - 30_000, "{n}");
+    assert!(n < 165_514 - 30_000, "{n}");
 }
