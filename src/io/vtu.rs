@@ -113,18 +113,43 @@ pub fn standard_cell_arrays(mesh: &PolyMesh, quality: &QualityReport) -> Vec<Cel
     ]
 }
 
-/// The cell's faces, outward, as vertex lists.
-fn outward_faces(mesh: &PolyMesh, cell: usize, faces: &[u32]) -> Vec<Vec<u32>> {
-    faces
-        .iter()
-        .map(|&f| {
-            let mut v = mesh.face(f as usize).to_vec();
-            if mesh.owner[f as usize] as usize != cell {
-                v.reverse();
+/// A cell's faces, outward, as vertex lists in one flat array: filled
+/// again for each cell, so numbering a cell allocates nothing per face.
+#[derive(Default)]
+struct CellFaces {
+    verts: Vec<u32>,
+    /// Face `i` is `verts[end[i - 1]..end[i]]` (from 0 for the first).
+    end: Vec<usize>,
+}
+
+impl CellFaces {
+    /// Cell `cell`'s faces `faces`, each turned to face out of the cell.
+    fn fill(&mut self, mesh: &PolyMesh, cell: usize, faces: &[u32]) {
+        self.verts.clear();
+        self.end.clear();
+        for &f in faces {
+            let v = mesh.face(f as usize);
+            if mesh.owner[f as usize] as usize == cell {
+                self.verts.extend_from_slice(v);
+            } else {
+                self.verts.extend(v.iter().rev());
             }
-            v
-        })
-        .collect()
+            self.end.push(self.verts.len());
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.end.len()
+    }
+
+    fn face(&self, i: usize) -> &[u32] {
+        let start = if i == 0 { 0 } else { self.end[i - 1] };
+        &self.verts[start..self.end[i]]
+    }
+
+    fn iter(&self) -> impl Iterator<Item = &[u32]> {
+        (0..self.len()).map(|i| self.face(i))
+    }
 }
 
 fn same_cycle(a: &[u32], b: &[u32]) -> bool {
@@ -138,7 +163,7 @@ fn same_cycle(a: &[u32], b: &[u32]) -> bool {
 /// base face (model vertices `0..base.len()`), the rest reached by the edge
 /// leaving each base vertex; checks every model face against the cell.
 fn match_model(
-    faces: &[Vec<u32>],
+    faces: &CellFaces,
     base: Vec<u32>,
     model: &[&[usize]],
     n_verts: usize,
@@ -147,7 +172,7 @@ fn match_model(
     let mut verts = base;
     if n_verts == nb + 1 {
         // Apex: the one vertex not in the base.
-        let apex = *faces.iter().flatten().find(|v| !verts.contains(v))?;
+        let apex = *faces.verts.iter().find(|v| !verts.contains(v))?;
         verts.push(apex);
     } else {
         for k in 0..nb {
@@ -185,21 +210,23 @@ fn match_model(
 }
 
 /// VTK type and vertex numbering of a cell when it is exactly a VTK shape.
-fn vtk_shape(faces: &[Vec<u32>]) -> Option<(u8, Vec<u32>)> {
+fn vtk_shape(faces: &CellFaces) -> Option<(u8, Vec<u32>)> {
     let n_tri = faces.iter().filter(|f| f.len() == 3).count();
     let n_quad = faces.iter().filter(|f| f.len() == 4).count();
-    let rev = |f: &Vec<u32>| f.iter().rev().copied().collect::<Vec<u32>>();
+    let rev = |f: &[u32]| f.iter().rev().copied().collect::<Vec<u32>>();
     match (faces.len(), n_tri, n_quad) {
-        (6, 0, 6) => match_model(faces, rev(&faces[0]), HEX_FACES, 8).map(|v| (VTK_HEXAHEDRON, v)),
+        (6, 0, 6) => {
+            match_model(faces, rev(faces.face(0)), HEX_FACES, 8).map(|v| (VTK_HEXAHEDRON, v))
+        }
         (5, 2, 3) => {
             let t = faces.iter().find(|f| f.len() == 3)?;
-            match_model(faces, t.clone(), WEDGE_FACES, 6).map(|v| (VTK_WEDGE, v))
+            match_model(faces, t.to_vec(), WEDGE_FACES, 6).map(|v| (VTK_WEDGE, v))
         }
         (5, 4, 1) => {
             let q = faces.iter().find(|f| f.len() == 4)?;
             match_model(faces, rev(q), PYR_FACES, 5).map(|v| (VTK_PYRAMID, v))
         }
-        (4, 4, 0) => match_model(faces, rev(&faces[0]), TET_FACES, 4).map(|v| (VTK_TETRA, v)),
+        (4, 4, 0) => match_model(faces, rev(faces.face(0)), TET_FACES, 4).map(|v| (VTK_TETRA, v)),
         _ => None,
     }
 }
@@ -217,6 +244,8 @@ struct CellStreams {
     /// -1 for a cell of a VTK shape, else the end of its faces in `face_stream`.
     face_offsets: Vec<i64>,
     any_poly: bool,
+    /// Scratch: the faces of the cell being numbered.
+    scratch: CellFaces,
 }
 
 impl CellStreams {
@@ -228,14 +257,16 @@ impl CellStreams {
             face_stream: Vec::new(),
             face_offsets: Vec::with_capacity(n_cells),
             any_poly: false,
+            scratch: CellFaces::default(),
         }
     }
 
     /// Adds cell `c` (its faces `faces`): a VTK shape by its numbering, any
     /// other cell as a polyhedron with its outward faces.
     fn push_cell(&mut self, mesh: &PolyMesh, c: usize, faces: &[u32]) {
-        let faces = outward_faces(mesh, c, faces);
-        match vtk_shape(&faces) {
+        let mut cell = std::mem::take(&mut self.scratch);
+        cell.fill(mesh, c, faces);
+        match vtk_shape(&cell) {
             Some((ty, verts)) => {
                 self.connectivity.extend(verts.iter().map(|&v| v as i64));
                 self.types.push(ty);
@@ -243,13 +274,13 @@ impl CellStreams {
             }
             None => {
                 self.any_poly = true;
-                let mut verts: Vec<u32> = faces.iter().flatten().copied().collect();
+                let mut verts = cell.verts.clone();
                 verts.sort_unstable();
                 verts.dedup();
                 self.connectivity.extend(verts.iter().map(|&v| v as i64));
                 self.types.push(VTK_POLYHEDRON);
-                self.face_stream.push(faces.len() as i64);
-                for f in &faces {
+                self.face_stream.push(cell.len() as i64);
+                for f in cell.iter() {
                     self.face_stream.push(f.len() as i64);
                     self.face_stream.extend(f.iter().map(|&v| v as i64));
                 }
@@ -257,6 +288,7 @@ impl CellStreams {
             }
         }
         self.offsets.push(self.connectivity.len() as i64);
+        self.scratch = cell;
     }
 
     /// Appends the next run of cells, shifting its offsets.
@@ -444,6 +476,7 @@ pub fn write_vtu(
         face_stream,
         face_offsets,
         any_poly,
+        ..
     } = cells;
 
     let point_arrays = [Array {
@@ -552,6 +585,16 @@ pub fn write_vtu(
 mod tests {
     use super::*;
 
+    /// The faces given as vertex lists, already outward.
+    fn cell_of(lists: &[Vec<u32>]) -> CellFaces {
+        let mut c = CellFaces::default();
+        for f in lists {
+            c.verts.extend_from_slice(f);
+            c.end.push(c.verts.len());
+        }
+        c
+    }
+
     #[test]
     fn unit_hex_is_vtk_hexahedron() {
         // Outward faces of the unit cube, vertex i at (i&1, (i>>1)&1, i>>2).
@@ -563,7 +606,7 @@ mod tests {
             vec![0, 4, 6, 2],
             vec![1, 3, 7, 5],
         ];
-        let (ty, v) = vtk_shape(&faces).unwrap();
+        let (ty, v) = vtk_shape(&cell_of(&faces)).unwrap();
         assert_eq!(ty, VTK_HEXAHEDRON);
         // The VTK base 0-1-2-3 has its normal towards 4-5-6-7.
         let base: Vec<u32> = v[..4].to_vec();
@@ -575,6 +618,6 @@ mod tests {
         let mut split = faces.clone();
         split[0] = vec![0, 2, 3];
         split.push(vec![0, 3, 1]);
-        assert!(vtk_shape(&split).is_none());
+        assert!(vtk_shape(&cell_of(&split)).is_none());
     }
 }
