@@ -263,22 +263,25 @@ fn put_ascii_labels(out: &mut File, labels: &[u32]) -> Result<(), IoError> {
 pub fn write_polymesh(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<(), IoError> {
     let t0 = std::time::Instant::now();
     write_polymesh_files(dir, mesh, format)?;
-    let secs = t0.elapsed().as_secs_f64();
-    let bytes: u64 = fs::read_dir(dir)
-        .map(|entries| {
-            entries
-                .filter_map(|e| e.ok()?.metadata().ok())
-                .map(|m| m.len())
-                .sum()
-        })
-        .unwrap_or(0);
-    tracing::debug!(
-        ?format,
-        bytes,
-        secs,
-        mb_per_s = bytes as f64 / 1e6 / secs.max(1e-9),
-        "write_polymesh"
-    );
+    // The rate needs the files' sizes: read back only when it is logged.
+    if tracing::enabled!(tracing::Level::DEBUG) {
+        let secs = t0.elapsed().as_secs_f64();
+        let bytes: u64 = fs::read_dir(dir)
+            .map(|entries| {
+                entries
+                    .filter_map(|e| e.ok()?.metadata().ok())
+                    .map(|m| m.len())
+                    .sum()
+            })
+            .unwrap_or(0);
+        tracing::debug!(
+            ?format,
+            bytes,
+            secs,
+            mb_per_s = bytes as f64 / 1e6 / secs.max(1e-9),
+            "write_polymesh"
+        );
+    }
     Ok(())
 }
 
