@@ -177,7 +177,9 @@ pub struct SizeField {
     zones: Vec<RefinementZone>,
     /// Bins ordered by increasing `s_min`.
     bins: Vec<SizeBin>,
-    /// Wall size of every surface triangle after curvature and gap limits.
+    /// Wall size of every surface triangle after curvature and gap limits
+    /// (kept for the tests; the bins hold what the field needs).
+    #[cfg(test)]
     tri_size: Vec<f64>,
 }
 
@@ -380,6 +382,7 @@ impl SizeField {
             leaf_ratio: params.leaf_ratio,
             zones: params.zones.clone(),
             bins,
+            #[cfg(test)]
             tri_size,
         })
     }
@@ -420,6 +423,7 @@ impl SizeField {
 
     /// Wall size of each surface triangle (patch size after curvature and
     /// gap limits).
+    #[cfg(test)]
     pub fn triangle_sizes(&self) -> &[f64] {
         &self.tri_size
     }
@@ -633,6 +637,21 @@ mod tests {
         s
     }
 
+    /// The field of `s` with `p`, which must be valid.
+    fn field(s: &Surface, p: SizingParams) -> SizeField {
+        SizeField::new(s, &p).unwrap()
+    }
+
+    /// The `i`-th of a fixed spread of points round the plates.
+    fn probe(i: usize) -> DVec3 {
+        let t = i as f64;
+        DVec3::new(
+            (t * 0.37).fract() * 2.0 - 0.5,
+            (t * 0.61).fract() * 2.0 - 0.5,
+            (t * 0.23).fract() * 2.0 - 1.0,
+        )
+    }
+
     fn brute(s: &Surface, sizes: &[f64], k: f64, max: f64, p: DVec3) -> f64 {
         (0..s.triangles.len())
             .map(|t| {
@@ -645,15 +664,14 @@ mod tests {
     #[test]
     fn grows_linearly_from_the_wall() {
         let s = two_plates();
-        let f = SizeField::new(
+        let f = field(
             &s,
-            &SizingParams {
+            SizingParams {
                 wall_size: vec![0.01],
                 max_size: 1.0,
                 ..Default::default()
             },
-        )
-        .unwrap();
+        );
         let p = DVec3::new(0.5, 0.5, -0.3);
         assert!((f.size_at(p) - (0.01 + 0.2 * 0.3)).abs() < 1e-12);
         assert_eq!(f.size_at(DVec3::new(0.5, 0.5, -100.0)), 1.0);
@@ -667,23 +685,17 @@ mod tests {
         let mut s2 = s.clone();
         s2.patch = vec![0, 0, 1, 1];
         s2.patch_names.push("other".into());
-        let f = SizeField::new(
+        let f = field(
             &s2,
-            &SizingParams {
+            SizingParams {
                 wall_size: ws,
                 max_size: 0.5,
                 gradation: 1.3,
                 ..Default::default()
             },
-        )
-        .unwrap();
+        );
         for i in 0..200 {
-            let t = i as f64;
-            let p = DVec3::new(
-                (t * 0.37).fract() * 2.0 - 0.5,
-                (t * 0.61).fract() * 2.0 - 0.5,
-                (t * 0.23).fract() * 2.0 - 1.0,
-            );
+            let p = probe(i);
             let want = brute(&s2, f.triangle_sizes(), 0.3, 0.5, p);
             // Within one quarter-octave bin the bound may be below the truth.
             let got = f.size_at(p);
@@ -705,9 +717,9 @@ mod tests {
         let mut s = two_plates();
         s.patch = vec![0, 0, 1, 1];
         s.patch_names.push("other".into());
-        let f = SizeField::new(
+        let f = field(
             &s,
-            &SizingParams {
+            SizingParams {
                 wall_size: vec![0.02, 0.033],
                 max_size: 0.5,
                 gradation: 1.25,
@@ -720,16 +732,10 @@ mod tests {
                 }],
                 ..Default::default()
             },
-        )
-        .unwrap();
+        );
         let mut agree = 0;
         for i in 0..2000 {
-            let t = i as f64;
-            let p = DVec3::new(
-                (t * 0.37).fract() * 2.0 - 0.5,
-                (t * 0.61).fract() * 2.0 - 0.5,
-                (t * 0.23).fract() * 2.0 - 1.0,
-            );
+            let p = probe(i);
             for (r, h) in [(0.0, 0.05), (0.03, 0.06), (0.1, 0.2), (0.2, 0.6)] {
                 assert_eq!(f.below(p, r, h), f.min_in_ball(p, r, h) < h, "{p} {r} {h}");
                 agree += f.below(p, r, h) as usize;
@@ -741,15 +747,14 @@ mod tests {
     #[test]
     fn wall_band_delays_growth() {
         let s = two_plates();
-        let f = SizeField::new(
+        let f = field(
             &s,
-            &SizingParams {
+            SizingParams {
                 wall_size: vec![0.01],
                 wall_band: 3.0,
                 ..Default::default()
             },
-        )
-        .unwrap();
+        );
         let at = |z: f64| f.size_at(DVec3::new(0.5, 0.5, -z));
         assert!((at(0.02) - 0.01).abs() < 1e-15);
         assert!((at(0.3) - (0.01 + 0.2 * 0.27)).abs() < 1e-12);
@@ -785,9 +790,9 @@ mod tests {
     #[test]
     fn zones_and_gap() {
         let s = two_plates();
-        let f = SizeField::new(
+        let f = field(
             &s,
-            &SizingParams {
+            SizingParams {
                 wall_size: vec![0.1],
                 max_size: 1.0,
                 zones: vec![RefinementZone {
@@ -804,8 +809,7 @@ mod tests {
                 }),
                 ..Default::default()
             },
-        )
-        .unwrap();
+        );
         assert!((f.size_at(DVec3::new(5.5, 0.3, 0.0)) - 0.01).abs() < 1e-15);
         assert!((f.size_at(DVec3::new(5.5, 1.5, 0.0)) - (0.01 + 0.2)).abs() < 1e-12);
         // Gap of 0.1 with 4 cells across: 0.025 on both plates.

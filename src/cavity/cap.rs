@@ -30,18 +30,6 @@ pub struct DomainPlane {
 }
 
 impl DomainPlane {
-    /// The axis-aligned plane through `point` with normal `normal` (either
-    /// sense), or `None` when the normal is not along an axis.
-    pub fn from_point_normal(point: DVec3, normal: DVec3, patch: u32) -> Option<DomainPlane> {
-        let axis =
-            (0..3).find(|&a| normal[a] != 0.0 && (0..3).all(|b| b == a || normal[b] == 0.0))?;
-        Some(DomainPlane {
-            axis,
-            value: point[axis],
-            patch,
-        })
-    }
-
     /// Whether `p` lies exactly on the plane.
     #[inline]
     pub fn contains(&self, p: DVec3) -> bool {
@@ -469,15 +457,6 @@ mod tests {
             })
             .fold(f64::INFINITY, f64::min);
         assert!(worst > 20.0, "min angle {worst}");
-    }
-
-    #[test]
-    fn planes_from_point_and_normal() {
-        let p = DomainPlane::from_point_normal(DVec3::new(1.0, 2.0, 3.0), -DVec3::Y, 4).unwrap();
-        assert_eq!((p.axis, p.value, p.patch), (1, 2.0, 4));
-        assert!(
-            DomainPlane::from_point_normal(DVec3::ZERO, DVec3::new(1.0, 1.0, 0.0), 0).is_none()
-        );
     }
 
     #[test]

@@ -11,6 +11,7 @@
 
 use glam::{DVec2, DVec3};
 
+use crate::geom::polygon::{dominant_axis, newell_normal};
 use crate::geom::predicates::orient2d;
 use crate::geom::triangle;
 
@@ -32,23 +33,8 @@ pub enum PolygonError {
 fn projection(pts: &[DVec3]) -> (usize, impl Fn(DVec3) -> DVec2) {
     // Newell's normal picks the best-conditioned axis to drop; the decisions
     // themselves are made exactly in that projection.
-    let mut n = DVec3::ZERO;
-    for i in 0..pts.len() {
-        let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);
-        n += DVec3::new(
-            (a.y - b.y) * (a.z + b.z),
-            (a.z - b.z) * (a.x + b.x),
-            (a.x - b.x) * (a.y + b.y),
-        );
-    }
-    let an = n.abs();
-    let drop = if an.x >= an.y && an.x >= an.z {
-        0
-    } else if an.y >= an.z {
-        1
-    } else {
-        2
-    };
+    let n = newell_normal(pts.len(), |k| pts[k]);
+    let drop = dominant_axis(n);
     // Cyclic (u, v) keeps the right-handed sense: CCW in (u, v) means the
     // normal points along +drop; flip u when the normal points along -drop.
     let flip = n[drop] < 0.0;

@@ -63,13 +63,7 @@ impl Bvh {
                 continue;
             }
             let ext = cb.size();
-            let axis = if ext.x >= ext.y && ext.x >= ext.z {
-                0
-            } else if ext.y >= ext.z {
-                1
-            } else {
-                2
-            };
+            let axis = super::dominant_axis(ext);
             let mid = (s + e) / 2;
             order[s..e].select_nth_unstable_by(mid - s, |&a, &b| {
                 centers[a as usize][axis].total_cmp(&centers[b as usize][axis])

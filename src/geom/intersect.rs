@@ -3,6 +3,7 @@
 //! round-off. Closed sets: touching counts as intersecting unless a function
 //! says otherwise.
 
+use super::dominant_axis;
 use super::predicates::{orient2d_dropped, orient3d, sign};
 use glam::DVec3;
 
@@ -18,18 +19,6 @@ pub enum SegTri {
     Touch,
     /// Segment and triangle are coplanar and meet.
     Coplanar,
-}
-
-/// Axis to drop when projecting a plane with normal `n` to 2D.
-fn dominant_axis(n: DVec3) -> usize {
-    let a = n.abs();
-    if a.x >= a.y && a.x >= a.z {
-        0
-    } else if a.y >= a.z {
-        1
-    } else {
-        2
-    }
 }
 
 /// Exact classification of segment `pq` against triangle `abc`.

@@ -223,14 +223,27 @@ fn check_patch_ranges(
     Ok(())
 }
 
-fn read_boundary(path: &Path) -> Result<Vec<Patch>, IoError> {
+/// The entries of a list of named dictionaries (`boundary`, the zone
+/// files): `entry` reads each from just after its name, given the name.
+/// Each takes at least `a{}` in the file, which bounds the count.
+fn read_named_entries<T>(
+    path: &Path,
+    what: &str,
+    mut entry: impl FnMut(&mut FoamFile, String) -> Result<T, IoError>,
+) -> Result<Vec<T>, IoError> {
     let mut f = FoamFile::open(path)?;
-    // A patch entry takes at least `a{}` in the file.
-    let n = f.lex.count_within(3, "patches")?;
+    let n = f.lex.count_within(3, what)?;
     f.lex.expect(b'(')?;
-    let mut patches = Vec::with_capacity(n);
+    let mut out = Vec::with_capacity(n);
     for _ in 0..n {
         let name = f.lex.word()?;
+        out.push(entry(&mut f, name)?);
+    }
+    Ok(out)
+}
+
+fn read_boundary(path: &Path) -> Result<Vec<Patch>, IoError> {
+    read_named_entries(path, "patches", |f, name| {
         let dict = f.lex.dict()?;
         let get = |k: &str| dict.iter().find(|(key, _)| key == k).map(|(_, v)| v);
         let scalar_entry = |k: &str| -> Result<usize, IoError> {
@@ -268,15 +281,14 @@ fn read_boundary(path: &Path) -> Result<Vec<Patch>, IoError> {
                     .collect()
             })
             .unwrap_or_default();
-        patches.push(Patch {
+        Ok(Patch {
             size: scalar_entry("nFaces")?,
             start: scalar_entry("startFace")?,
             name,
             kind,
             in_groups,
-        });
-    }
-    Ok(patches)
+        })
+    })
 }
 
 type Zone = (String, Vec<u32>, Option<Vec<bool>>);
@@ -287,12 +299,7 @@ fn read_zones(path: &Path, labels_key: &str, n_items: usize) -> Result<Vec<Zone>
     if !path.exists() {
         return Ok(Vec::new());
     }
-    let mut f = FoamFile::open(path)?;
-    let n = f.lex.count_within(3, "zones")?;
-    f.lex.expect(b'(')?;
-    let mut zones = Vec::with_capacity(n);
-    for _ in 0..n {
-        let name = f.lex.word()?;
+    read_named_entries(path, "zones", |f, name| {
         f.lex.expect(b'{')?;
         let mut labels = Vec::new();
         let mut flip: Option<Vec<bool>> = None;
@@ -337,9 +344,8 @@ fn read_zones(path: &Path, labels_key: &str, n_items: usize) -> Result<Vec<Zone>
                 labels.len()
             )));
         }
-        zones.push((name, labels, flip));
-    }
-    Ok(zones)
+        Ok((name, labels, flip))
+    })
 }
 
 /// An open OpenFOAM file positioned after its `FoamFile` header.

@@ -16,7 +16,7 @@
 
 use super::cells::CellSoup;
 use crate::geom::predicates::orient2d_dropped;
-use crate::geom::Incidence;
+use crate::geom::{dominant_axis, Incidence};
 use glam::DVec3;
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
@@ -141,17 +141,6 @@ fn adjacency(soup: &CellSoup) -> (Vec<u32>, Vec<u32>) {
     });
     adj.sort_dedup_rows();
     (adj.start, adj.items)
-}
-
-fn dominant_axis(d: DVec3) -> usize {
-    let a = d.abs();
-    if a.x >= a.y && a.x >= a.z {
-        0
-    } else if a.y >= a.z {
-        1
-    } else {
-        2
-    }
 }
 
 /// True when `x` lies on the open segment `ab`, decided exactly.

@@ -11,7 +11,7 @@
 
 use super::morton;
 use super::tree::{Octree, OctreeError, FACE_DIRS};
-use crate::geom::{tri_box::triangle_box_overlap, Aabb, Bvh, DVec3};
+use crate::geom::{tri_box::triangle_box_overlap, Aabb, Bvh, DVec3, UnionFind};
 use crate::surface::Surface;
 use rayon::prelude::*;
 
@@ -223,28 +223,16 @@ pub fn flood_fill(tree: &Octree, cut: &[bool], seed: DVec3) -> Result<Vec<LeafCl
         .map(|(acc, _)| acc)
         .flatten_iter()
         .collect();
-    let mut parent: Vec<u32> = (0..tree.len() as u32).collect();
-    fn root(parent: &mut [u32], mut x: u32) -> u32 {
-        while parent[x as usize] != x {
-            // Path halving keeps the trees shallow.
-            let g = parent[parent[x as usize] as usize];
-            parent[x as usize] = g;
-            x = g;
-        }
-        x
-    }
+    let mut sets = UnionFind::new(tree.len());
     for (a, b) in pairs {
-        let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
-        if ra != rb {
-            parent[ra.max(rb) as usize] = ra.min(rb);
-        }
+        sets.union(a as usize, b as usize);
     }
-    let rs = root(&mut parent, start as u32);
+    let rs = sets.find(start);
     let class = (0..tree.len())
         .map(|i| {
             if cut[i] {
                 LeafClass::Cut
-            } else if root(&mut parent, i as u32) == rs {
+            } else if sets.find(i) == rs {
                 LeafClass::Inside
             } else {
                 LeafClass::Outside

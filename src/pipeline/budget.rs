@@ -28,16 +28,7 @@ const FALLBACK_MAX_CELLS: u64 = 20_000_000;
 
 /// The available memory (`MemAvailable` of /proc/meminfo), in bytes.
 fn available_memory() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = s.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kb: u64 = line
-        .trim_start_matches("MemAvailable:")
-        .trim()
-        .trim_end_matches("kB")
-        .trim()
-        .parse()
-        .ok()?;
-    Some(kb * 1024)
+    crate::summary::memory::proc_bytes("/proc/meminfo", "MemAvailable:")
 }
 
 /// The default limit: the available memory over [`BYTES_PER_CELL`].

@@ -187,9 +187,8 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         report: String::new(),
         remesh,
     };
-    let mut rr = crate::report::RunReport::from_summary(&summary);
+    let mut rr = crate::report::RunReport::from_summary(&summary).with_warnings();
     rr.total_seconds = start.elapsed().as_secs_f64();
-    rr.warnings = crate::report::warnings(&rr);
     // The report files are staged with the mesh; a failure to draw the
     // picture is a warning, not a failed mesh.
     if let Err(e) = write_picture(&summary.mesh, &staging.root().join("report.png")) {

@@ -267,37 +267,39 @@ pub fn region_extent(case: &Case, surface: &Surface, tris: &[u32]) -> (Aabb, Opt
 
 fn zone_of(z: &crate::config::RefinementZone) -> sizing::RefinementZone {
     use crate::config::RefinementZone as Z;
-    match z {
-        Z::Box { min, max, size } => sizing::RefinementZone {
-            shape: sizing::ZoneShape::Box {
+    use sizing::ZoneShape;
+    let (shape, size) = match z {
+        Z::Box { min, max, size } => (
+            ZoneShape::Box {
                 min: (*min).into(),
                 max: (*max).into(),
             },
-            size: *size,
-        },
+            size,
+        ),
         Z::Sphere {
             center,
             radius,
             size,
-        } => sizing::RefinementZone {
-            shape: sizing::ZoneShape::Sphere {
+        } => (
+            ZoneShape::Sphere {
                 centre: (*center).into(),
                 radius: *radius,
             },
-            size: *size,
-        },
+            size,
+        ),
         Z::Cylinder {
             p0,
             p1,
             radius,
             size,
-        } => sizing::RefinementZone {
-            shape: sizing::ZoneShape::Cylinder {
+        } => (
+            ZoneShape::Cylinder {
                 a: (*p0).into(),
                 b: (*p1).into(),
                 radius: *radius,
             },
-            size: *size,
-        },
-    }
+            size,
+        ),
+    };
+    sizing::RefinementZone { shape, size: *size }
 }

@@ -134,17 +134,25 @@ pub fn mesh_region(
 
     let fill = fill_cavity(job, &soup, &cav, &field)?;
     add_tets(&mut soup, &fill, &wall_patch, zone);
-    let s = &fill.stats;
-    let fallbacks = s.fallback_total();
     clock.done(
         "tetra",
         format!(
             "{} tetrahedra, {} interior points, fallbacks {:?}",
             fill.tets.len(),
             fill.new_points.len(),
-            s.fallbacks()
+            fill.stats.fallbacks()
         ),
     );
+    record_fill(&fill, &mut summary);
+    finish(soup, summary, clock)
+}
+
+/// The fill's figures in the region's summary: its line, the fallbacks
+/// added up, and every count of [`tetra::TetStats::counts`] by name (what
+/// the table and `report.json` show).
+fn record_fill(fill: &tetra::TetFill, summary: &mut RegionSummary) {
+    let s = &fill.stats;
+    let fallbacks = s.fallback_total();
     summary.lines.push(format!(
         "tetrahedra: {} in the cavity ({} restarts, star, pocket, relaxed or sealed fills)",
         fill.tets.len(),
@@ -156,7 +164,6 @@ pub fn mesh_region(
         .into_iter()
         .map(|(k, n)| (k.to_string(), n))
         .collect();
-    finish(soup, summary, clock)
 }
 
 /// The region's cells and summary, with the stage times.
@@ -635,4 +642,61 @@ fn check_bare_baffles(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::RunReport;
+
+    /// Two cavities' fills added up as `fill_cavity` joins them: the pocket
+    /// fills and the non-orthogonality repair's counts of both reach the
+    /// region's summary and `report.json` by name.
+    #[test]
+    fn fill_counts_add_up_into_the_report() {
+        let stats = |pockets, flips, moves, inserted| tetra::TetStats {
+            tets: 10,
+            pocket_fills: pockets,
+            star_fills: 1,
+            ortho_flips: flips,
+            ortho_moves: moves,
+            ortho_inserted: inserted,
+            min_quality_after: 0.2 + 0.1 * pockets as f64,
+            ..Default::default()
+        };
+        let mut fill = tetra::TetFill {
+            new_points: vec![],
+            tets: vec![],
+            stats: Default::default(),
+        };
+        fill.stats += &stats(2, 5, 7, 1);
+        fill.stats += stats(3, 11, 0, 4);
+        assert_eq!(fill.stats.min_quality_after, 0.4);
+        let mut summary = RegionSummary {
+            name: "fluid".into(),
+            ..Default::default()
+        };
+        record_fill(&fill, &mut summary);
+        assert_eq!(summary.tet_fallbacks, 5 + 2);
+        let mesh = crate::mesh::PolyMesh::default();
+        let q = crate::mesh::quality::QualityReport::new(&mesh);
+        let report = RunReport::from_mesh(&mesh, &q).with_regions(&[summary]);
+        let json = serde_json::to_value(&report).unwrap();
+        let counts = &json["tet_counts"][0];
+        assert_eq!(counts[0], "fluid");
+        let named = |k: &str| {
+            counts[1]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|e| e[0] == k)
+                .and_then(|e| e[1].as_u64())
+        };
+        assert_eq!(named("pocket_fills"), Some(5));
+        assert_eq!(named("star_fills"), Some(2));
+        assert_eq!(named("ortho_flips"), Some(16));
+        assert_eq!(named("ortho_moves"), Some(7));
+        assert_eq!(named("ortho_inserted"), Some(5));
+        assert_eq!(json["tet_fallbacks"][0][1], 7);
+    }
 }

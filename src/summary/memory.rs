@@ -16,18 +16,24 @@ static RUN_PEAK: AtomicU64 = AtomicU64::new(0);
 
 /// Reads the resident high-water mark in bytes since the last reset.
 fn high_water_mark() -> Option<u64> {
-    let s = fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let bytes = proc_bytes("/proc/self/status", "VmHWM:")?;
+    RUN_PEAK.fetch_max(bytes, Ordering::Relaxed);
+    Some(bytes)
+}
+
+/// The figure of the line starting with `key` (e.g. `VmHWM:`) in a /proc
+/// file of `key value kB` lines, in bytes.
+pub fn proc_bytes(path: &str, key: &str) -> Option<u64> {
+    let s = fs::read_to_string(path).ok()?;
+    let line = s.lines().find(|l| l.starts_with(key))?;
     let kb: u64 = line
-        .trim_start_matches("VmHWM:")
+        .trim_start_matches(key)
         .trim()
         .trim_end_matches("kB")
         .trim()
         .parse()
         .ok()?;
-    let bytes = kb * 1024;
-    RUN_PEAK.fetch_max(bytes, Ordering::Relaxed);
-    Some(bytes)
+    Some(kb * 1024)
 }
 
 /// The peak resident memory since the previous call (or since start), and

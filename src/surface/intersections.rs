@@ -6,7 +6,7 @@
 use super::Surface;
 use crate::geom::intersect::{segment_triangle, triangles_intersect, SegTri};
 use crate::geom::predicates::{orient2d_dropped, orient3d, sign};
-use crate::geom::{Aabb, Bvh};
+use crate::geom::{dominant_axis, Aabb, Bvh};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -121,17 +121,6 @@ pub fn meeting_point(surface: &Surface, i: usize, j: usize) -> DVec3 {
         return 0.5 * (p + q);
     }
     (pi[0] + pi[1] + pi[2]) / 3.0
-}
-
-fn dominant_axis(n: DVec3) -> usize {
-    let a = n.abs();
-    if a.x >= a.y && a.x >= a.z {
-        0
-    } else if a.y >= a.z {
-        1
-    } else {
-        2
-    }
 }
 
 #[cfg(test)]

@@ -3,6 +3,7 @@
 //! containment are decided with the exact 2D orientation predicate; the
 //! projection plane is chosen from the polygon's Newell normal.
 
+use crate::geom::polygon::{dominant_axis, newell_normal};
 use crate::geom::predicates::{orient2d_dropped, sign};
 use glam::DVec3;
 
@@ -19,23 +20,8 @@ pub(super) fn triangulate(poly: &[u32], points: &[DVec3], out: &mut Vec<[u32; 3]
         return;
     }
     let p = |i: u32| points[i as usize];
-    let mut normal = DVec3::ZERO;
-    for k in 0..n {
-        let (a, b) = (p(poly[k]), p(poly[(k + 1) % n]));
-        normal += DVec3::new(
-            (a.y - b.y) * (a.z + b.z),
-            (a.z - b.z) * (a.x + b.x),
-            (a.x - b.x) * (a.y + b.y),
-        );
-    }
-    let an = normal.abs();
-    let drop = if an.x >= an.y && an.x >= an.z {
-        0
-    } else if an.y >= an.z {
-        1
-    } else {
-        2
-    };
+    let normal = newell_normal(n, |k| p(poly[k]));
+    let drop = dominant_axis(normal);
     // The projection keeps a right-handed frame, so the polygon runs
     // counter-clockwise in it when its normal points along +axis.
     let orientation = sign(normal[drop]);

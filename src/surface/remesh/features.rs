@@ -27,6 +27,31 @@ fn bound(d2: f64) -> f64 {
     d2.sqrt() * (1.0 + 1e-9) + 1e-300
 }
 
+/// The item of `bvh` (over `n` items) nearest `p` by the squared
+/// distance `d2` (infinite for items that do not count): the hint, when
+/// it is an item that counts, bounds the search; it is set to the item
+/// found.
+fn hinted_nearest(
+    bvh: &Bvh,
+    n: usize,
+    p: DVec3,
+    d2: impl Fn(u32) -> f64,
+    hint: &mut u32,
+) -> Option<u32> {
+    let h = *hint;
+    let dh = if (h as usize) < n {
+        d2(h)
+    } else {
+        f64::INFINITY
+    };
+    let radius = if dh.is_finite() { bound(dh) } else { FAR };
+    let (i, _) = bvh
+        .nearest(p, radius, &d2)
+        .or_else(|| dh.is_finite().then_some((h, dh)))?;
+    *hint = i;
+    Some(i)
+}
+
 /// What a vertex may do.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {
@@ -197,18 +222,7 @@ impl Projector {
             let [a, b, c] = self.tris[i as usize];
             closest_point(p, a, b, c).distance_squared(p)
         };
-        let h = *hint;
-        let dh = if (h as usize) < self.tris.len() {
-            d2(h)
-        } else {
-            f64::INFINITY
-        };
-        let radius = if dh.is_finite() { bound(dh) } else { FAR };
-        let (i, _) = self
-            .tri_bvh
-            .nearest(p, radius, d2)
-            .or_else(|| dh.is_finite().then_some((h, dh)))?;
-        *hint = i;
+        let i = hinted_nearest(&self.tri_bvh, self.tris.len(), p, d2, hint)?;
         let [a, b, c] = self.tris[i as usize];
         Some(closest_point(p, a, b, c))
     }
@@ -223,18 +237,7 @@ impl Projector {
             }
             closest_on_segment(p, s).distance_squared(p)
         };
-        let h = *hint;
-        let dh = if (h as usize) < self.segs.len() {
-            d2(h)
-        } else {
-            f64::INFINITY
-        };
-        let radius = if dh.is_finite() { bound(dh) } else { FAR };
-        let (i, _) = self
-            .seg_bvh
-            .nearest(p, radius, d2)
-            .or_else(|| dh.is_finite().then_some((h, dh)))?;
-        *hint = i;
+        let i = hinted_nearest(&self.seg_bvh, self.segs.len(), p, d2, hint)?;
         Some(closest_on_segment(p, self.segs[i as usize].0))
     }
 

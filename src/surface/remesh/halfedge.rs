@@ -189,6 +189,30 @@ impl HalfEdgeMesh {
         scratch.iter().copied().find(|&h| self.to(h) == b)
     }
 
+    /// Every half-edge into `a` now ends at `b` (a collapse's first step).
+    fn move_edges(&mut self, a: u32, b: u32) {
+        let mut ring = Vec::new();
+        self.outgoing(a, &mut ring);
+        for &o in &ring {
+            self.he_to[(o ^ 1) as usize] = b;
+        }
+    }
+
+    /// Marks edge `e` dead, its half-edges in no face.
+    fn remove_edge(&mut self, e: u32) {
+        self.e_dead[e as usize] = true;
+        for k in [2 * e, 2 * e + 1] {
+            self.he_face[k as usize] = NONE;
+            self.he_next[k as usize] = NONE;
+        }
+    }
+
+    /// Marks vertex `a` dead.
+    fn remove_vertex(&mut self, a: u32) {
+        self.v_dead[a as usize] = true;
+        self.v_out[a as usize] = NONE;
+    }
+
     fn new_edge(&mut self) -> u32 {
         let e = self.e_dead.len() as u32;
         self.e_dead.push(false);
@@ -222,49 +246,36 @@ impl HalfEdgeMesh {
     /// (the fourth `NONE` on a border edge). Precondition: `h` has a face.
     pub fn split(&mut self, h: u32, p: DVec3) -> (u32, u32, u32, u32) {
         let t = h ^ 1;
-        if self.face(t) == NONE {
-            return self.split_border(h, p);
+        let f1 = self.face(t);
+        if f1 == NONE {
+            // A border edge: only the face of `h` is cut in two; t (m → a)
+            // and e2 ^ 1 (b → m) stay on the border: no face, no next.
+            let (m, e2, e1) = self.split_face_of(h, p);
+            return (m, e2, e1, NONE);
         }
-        let (hn, hp) = (self.next(h), self.prev(h));
         let (tn, tp) = (self.next(t), self.prev(t));
-        let (a, b) = (self.from(h), self.to(h));
-        let c = self.to(hn);
         let d = self.to(tn);
-        let (f0, f1) = (self.face(h), self.face(t));
-        let m = self.pos.len() as u32;
-        self.pos.push(p);
-        self.v_dead.push(false);
-        self.v_out.push(NONE);
-        let e1 = self.new_edge(); // m → c
-        let e2 = self.new_edge(); // m → b
+        let (m, e2, e1) = self.split_face_of(h, p);
         let e3 = self.new_edge(); // d → m
-        self.he_to[h as usize] = m;
-        self.he_to[t as usize] = a;
-        self.he_to[e1 as usize] = c;
-        self.he_to[(e1 ^ 1) as usize] = m;
-        self.he_to[e2 as usize] = b;
-        self.he_to[(e2 ^ 1) as usize] = m;
         self.he_to[e3 as usize] = m;
         self.he_to[(e3 ^ 1) as usize] = d;
-        let f2 = self.new_face(e2);
         let f3 = self.new_face(e2 ^ 1);
-        self.set_face(f0, h, e1, hp);
-        self.set_face(f2, e2, hn, e1 ^ 1);
         self.set_face(f1, t, tn, e3);
         self.set_face(f3, e2 ^ 1, e3 ^ 1, tp);
-        self.v_out[m as usize] = e2;
-        self.v_out[b as usize] = hn;
-        self.v_out[a as usize] = h;
-        let _ = (c, d);
         (m, e2, e1, e3)
     }
 
-    /// [`Self::split`] of a border edge: only the face of `h` is cut in two.
-    fn split_border(&mut self, h: u32, p: DVec3) -> (u32, u32, u32, u32) {
+    /// The half of [`Self::split`] on the face of `h` (a, b, c): a new
+    /// vertex m at `p`, `h` shortened to a → m and its twin to m → a, the
+    /// new edges e2 (m → b) and e1 (m → c), the face cut into (a, m, c)
+    /// and (m, b, c). Returns (m, e2, e1); the twin's face is left to the
+    /// caller.
+    fn split_face_of(&mut self, h: u32, p: DVec3) -> (u32, u32, u32) {
         let t = h ^ 1;
         let (hn, hp) = (self.next(h), self.prev(h));
         let (a, b) = (self.from(h), self.to(h));
         let c = self.to(hn);
+        let f0 = self.face(h);
         let m = self.pos.len() as u32;
         self.pos.push(p);
         self.v_dead.push(false);
@@ -277,15 +288,13 @@ impl HalfEdgeMesh {
         self.he_to[(e1 ^ 1) as usize] = m;
         self.he_to[e2 as usize] = b;
         self.he_to[(e2 ^ 1) as usize] = m;
-        let f0 = self.face(h);
         let f2 = self.new_face(e2);
         self.set_face(f0, h, e1, hp);
         self.set_face(f2, e2, hn, e1 ^ 1);
-        // t (m → a) and e2 ^ 1 (b → m) stay on the border: no face, no next.
         self.v_out[m as usize] = e2;
         self.v_out[b as usize] = hn;
         self.v_out[a as usize] = h;
-        (m, e2, e1, NONE)
+        (m, e2, e1)
     }
 
     /// Flips the interior edge of `h` between faces (a, b, c) and (b, a, d)
@@ -320,11 +329,7 @@ impl HalfEdgeMesh {
         let (tn, tp) = (self.next(t), self.prev(t));
         let (a, b) = (self.from(h), self.to(h));
         let (c, d) = (self.to(hn), self.to(tn));
-        let mut ring = Vec::new();
-        self.outgoing(a, &mut ring);
-        for &o in &ring {
-            self.he_to[(o ^ 1) as usize] = b;
-        }
+        self.move_edges(a, b);
         // Face (a, b, c): edge c–a (hp) disappears; hn (b → c) takes the
         // place of hp's twin (a → c, now b → c) in the face beyond.
         self.absorb(hn, hp ^ 1);
@@ -335,14 +340,9 @@ impl HalfEdgeMesh {
             self.f_dead[f as usize] = true;
         }
         for e in [h >> 1, hp >> 1, tn >> 1] {
-            self.e_dead[e as usize] = true;
-            for k in [2 * e, 2 * e + 1] {
-                self.he_face[k as usize] = NONE;
-                self.he_next[k as usize] = NONE;
-            }
+            self.remove_edge(e);
         }
-        self.v_dead[a as usize] = true;
-        self.v_out[a as usize] = NONE;
+        self.remove_vertex(a);
         // hn ^ 1 runs c → b and tp ^ 1 runs b → d: both survive.
         self.v_out[b as usize] = tp ^ 1;
         self.v_out[c as usize] = hn ^ 1;
@@ -356,11 +356,7 @@ impl HalfEdgeMesh {
     /// repeats the first.
     fn collapse_border(&mut self, h: u32) -> [(u32, u32); 2] {
         let (a, b) = (self.from(h), self.to(h));
-        let mut ring = Vec::new();
-        self.outgoing(a, &mut ring);
-        for &o in &ring {
-            self.he_to[(o ^ 1) as usize] = b;
-        }
+        self.move_edges(a, b);
         // `g` is the side with the face; `at_b` its edge at b (kept, as
         // the half-edge inside the face), `at_a` the one at a (removed).
         let g = if self.face(h) != NONE { h } else { h ^ 1 };
@@ -378,14 +374,9 @@ impl HalfEdgeMesh {
         let f = self.face(g);
         self.f_dead[f as usize] = true;
         for e in [g >> 1, at_a >> 1] {
-            self.e_dead[e as usize] = true;
-            for k in [2 * e, 2 * e + 1] {
-                self.he_face[k as usize] = NONE;
-                self.he_next[k as usize] = NONE;
-            }
+            self.remove_edge(e);
         }
-        self.v_dead[a as usize] = true;
-        self.v_out[a as usize] = NONE;
+        self.remove_vertex(a);
         // The kept edge's two half-edges, one from b and one from c.
         let (from_b, from_c) = if g == h {
             (at_b, at_b ^ 1)
@@ -553,11 +544,8 @@ mod tests {
         v - e + f
     }
 
-    /// On an open fan (a square cut into four triangles round its centre)
-    /// a border vertex's fan starts where no face is behind it and ends
-    /// with its face-less half-edge, from any stored outgoing half-edge.
-    #[test]
-    fn border_fans_are_ordered() {
+    /// A unit square cut into four triangles round its centre (vertex 4).
+    fn square_fan() -> HalfEdgeMesh {
         let p = vec![
             DVec3::ZERO,
             DVec3::X,
@@ -566,7 +554,15 @@ mod tests {
             DVec3::new(0.5, 0.5, 0.0),
         ];
         let t = [[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]];
-        let mut m = HalfEdgeMesh::from_triangles(p, &t);
+        HalfEdgeMesh::from_triangles(p, &t)
+    }
+
+    /// On an open fan (a square cut into four triangles round its centre)
+    /// a border vertex's fan starts where no face is behind it and ends
+    /// with its face-less half-edge, from any stored outgoing half-edge.
+    #[test]
+    fn border_fans_are_ordered() {
+        let mut m = square_fan();
         let mut s = Vec::new();
         m.outgoing(4, &mut s);
         assert_eq!(s.len(), 4);
@@ -589,15 +585,7 @@ mod tests {
     /// collapses back from either side, the mesh staying a valid disk.
     #[test]
     fn border_edges_split_and_collapse() {
-        let p = vec![
-            DVec3::ZERO,
-            DVec3::X,
-            DVec3::new(1.0, 1.0, 0.0),
-            DVec3::Y,
-            DVec3::new(0.5, 0.5, 0.0),
-        ];
-        let t = [[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]];
-        let mut m = HalfEdgeMesh::from_triangles(p, &t);
+        let mut m = square_fan();
         let mut s = Vec::new();
         let faces = |m: &HalfEdgeMesh| m.f_dead.iter().filter(|d| !**d).count();
         for from_face_side in [true, false] {

@@ -22,6 +22,7 @@ pub mod sizing;
 
 pub use report::RemeshReport;
 
+use crate::geom::UnionFind;
 use crate::surface::edges::EdgeMap;
 use crate::surface::Surface;
 use features::{Kind, Projector};
@@ -457,16 +458,8 @@ fn cut(surface: &Surface, selected: &[bool]) -> (HalfEdgeMesh, Vec<u32>, Vec<u32
         .collect();
     let tris: Vec<[u32; 3]> = sel.iter().map(|&t| surface.triangles[t as usize]).collect();
     let em = EdgeMap::build(&tris);
-    // Union–find over corners 3·t + k.
-    let mut parent: Vec<u32> = (0..3 * tris.len() as u32).collect();
-    fn root(p: &mut [u32], mut x: u32) -> u32 {
-        while p[x as usize] != x {
-            let g = p[p[x as usize] as usize];
-            p[x as usize] = g;
-            x = g;
-        }
-        x
-    }
+    // Disjoint sets over corners 3·t + k.
+    let mut corners = UnionFind::new(3 * tris.len());
     let corner_of = |t: u32, v: u32| -> u32 {
         let k = tris[t as usize].iter().position(|&w| w == v).unwrap_or(0);
         3 * t + k as u32
@@ -492,21 +485,20 @@ fn cut(surface: &Surface, selected: &[bool]) -> (HalfEdgeMesh, Vec<u32>, Vec<u32
             if bad[v as usize] {
                 continue;
             }
-            let a = root(&mut parent, corner_of(u[0].triangle, v));
-            let b = root(&mut parent, corner_of(u[1].triangle, v));
-            if a != b {
-                parent[a.max(b) as usize] = a.min(b);
-            }
+            corners.union(
+                corner_of(u[0].triangle, v) as usize,
+                corner_of(u[1].triangle, v) as usize,
+            );
         }
     }
-    let mut class = vec![NONE; parent.len()];
+    let mut class = vec![NONE; 3 * tris.len()];
     let mut orig = Vec::new();
     let mut pos = Vec::new();
     let mut htris = Vec::with_capacity(tris.len());
     for (t, tri) in tris.iter().enumerate() {
         let mut ht = [0u32; 3];
         for k in 0..3 {
-            let r = root(&mut parent, (3 * t + k) as u32) as usize;
+            let r = corners.find(3 * t + k);
             if class[r] == NONE {
                 class[r] = orig.len() as u32;
                 orig.push(tri[k]);

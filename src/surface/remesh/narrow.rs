@@ -15,7 +15,7 @@
 
 use super::sizing::Across;
 use crate::geom::triangle::min_angle_deg;
-use crate::geom::{Aabb, Bvh};
+use crate::geom::{Aabb, Bvh, UnionFind};
 use crate::surface::Surface;
 use glam::DVec3;
 
@@ -77,30 +77,16 @@ impl Narrow {
             .map(|a| a.curves[0].max(a.curves[1]) as usize + 1)
             .max()
             .unwrap_or(0);
-        let mut parent: Vec<u32> = (0..n_curves as u32).collect();
-        fn root(p: &mut [u32], mut x: u32) -> u32 {
-            while p[x as usize] != x {
-                let g = p[p[x as usize] as usize];
-                p[x as usize] = g;
-                x = g;
-            }
-            x
-        }
+        let mut sets = UnionFind::new(n_curves);
         for a in &samples {
-            let (r0, r1) = (
-                root(&mut parent, a.curves[0]),
-                root(&mut parent, a.curves[1]),
-            );
-            if r0 != r1 {
-                parent[r0.max(r1) as usize] = r0.min(r1);
-            }
+            sets.union(a.curves[0] as usize, a.curves[1] as usize);
         }
         let mut id_of_root = vec![u32::MAX; n_curves];
         let mut features: Vec<NarrowFeature> = Vec::new();
         let mut curves_in: Vec<Vec<u32>> = Vec::new();
         let mut group = Vec::with_capacity(samples.len());
         for a in &samples {
-            let r = root(&mut parent, a.curves[0]) as usize;
+            let r = sets.find(a.curves[0] as usize);
             if id_of_root[r] == u32::MAX {
                 id_of_root[r] = features.len() as u32;
                 features.push(NarrowFeature {

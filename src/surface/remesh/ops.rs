@@ -323,6 +323,27 @@ impl<'a> Remesher<'a> {
     /// which no smoothing can make both faces between them good. The new
     /// edges may reach 1.6 × target. Returns the number of collapses.
     pub fn collapse_for_angles(&mut self) -> usize {
+        self.collapse_shorter_than(1.0, |s, h, l| {
+            let bad = [h, h ^ 1].iter().any(|&g| {
+                let f = s.m.face(g);
+                f != NONE && {
+                    let [x, y, z] = s.m.face_vertices(f).map(|v| s.m.pos[v as usize]);
+                    min_angle_deg(x, y, z) < 27.0
+                }
+            });
+            bad && (s.collapse_improving(h, l) || s.collapse_improving(h ^ 1, l))
+        })
+    }
+
+    /// Calls `collapse(self, h, l)` on each live free edge `h` (as its
+    /// even half-edge) shorter than `factor` times its target `l`, in edge
+    /// order over the edges there are at the start; returns how many
+    /// calls collapsed (returned true).
+    fn collapse_shorter_than(
+        &mut self,
+        factor: f64,
+        mut collapse: impl FnMut(&mut Self, u32, f64) -> bool,
+    ) -> usize {
         let mut n = 0;
         for e in 0..self.m.n_edges() {
             if !self.live_free(e) {
@@ -331,34 +352,35 @@ impl<'a> Remesher<'a> {
             let h = 2 * e as u32;
             let (pa, pb) = self.ends(h);
             let l = self.target(0.5 * (pa + pb), h);
-            if pa.distance(pb) >= l {
+            if pa.distance(pb) >= factor * l {
                 continue;
             }
-            let bad = [h, h ^ 1].iter().any(|&g| {
-                let f = self.m.face(g);
-                f != NONE && {
-                    let [x, y, z] = self.m.face_vertices(f).map(|v| self.m.pos[v as usize]);
-                    min_angle_deg(x, y, z) < 27.0
-                }
-            });
-            if bad && (self.collapse_improving(h, l) || self.collapse_improving(h ^ 1, l)) {
+            if collapse(self, h, l) {
                 n += 1;
             }
         }
         n
     }
 
+    /// Whether the features let the source of `h` move onto its target:
+    /// never a corner, a curve vertex only along its own curve, a free
+    /// vertex only along a free edge.
+    fn features_allow_collapse(&self, h: u32) -> bool {
+        let ec = self.e_curve[(h >> 1) as usize];
+        match self.kind[self.m.from(h) as usize] {
+            Kind::Corner => false,
+            Kind::Curve(k) => ec == k,
+            Kind::Free => ec == NONE,
+        }
+    }
+
     /// [`Self::try_collapse`] allowed only when it raises the smallest
     /// angle of the faces round the removed vertex.
     fn collapse_improving(&mut self, h: u32, l: f64) -> bool {
-        let (a, b) = (self.m.from(h), self.m.to(h));
-        let ec = self.e_curve[(h >> 1) as usize];
-        match self.kind[a as usize] {
-            Kind::Corner => return false,
-            Kind::Curve(k) if ec != k => return false,
-            Kind::Free if ec != NONE => return false,
-            _ => {}
+        if !self.features_allow_collapse(h) {
+            return false;
         }
+        let (a, b) = (self.m.from(h), self.m.to(h));
         let mut ring = std::mem::take(&mut self.s1);
         self.m.outgoing(a, &mut ring);
         let (pa, pb) = (self.m.pos[a as usize], self.m.pos[b as usize]);
@@ -441,16 +463,9 @@ impl<'a> Remesher<'a> {
                         .onto_patch(c / ring.len() as f64, patch, &mut hint);
                 }
                 Kind::Curve(k) => {
-                    let (mut nb, mut count) = (DVec3::ZERO, 0);
-                    for &h in &ring {
-                        if self.e_curve[(h >> 1) as usize] == k {
-                            nb += self.m.pos[self.m.to(h) as usize];
-                            count += 1;
-                        }
-                    }
-                    if count == 2 {
+                    if let Some(mid) = self.curve_middle(&ring, k) {
                         let mut hint = self.seg_hint[v as usize];
-                        cands[0] = self.proj.onto_curve(0.5 * nb, k, &mut hint);
+                        cands[0] = self.proj.onto_curve(mid, k, &mut hint);
                     }
                 }
                 Kind::Corner => {}
@@ -591,22 +606,9 @@ impl<'a> Remesher<'a> {
     /// Collapses interior edges shorter than 4/5 of their target where
     /// the features, the link condition and the geometry allow.
     pub fn collapse_short(&mut self) -> usize {
-        let mut n = 0;
-        for e in 0..self.m.n_edges() {
-            if !self.live_free(e) {
-                continue;
-            }
-            let h = 2 * e as u32;
-            let (pa, pb) = self.ends(h);
-            let l = self.target(0.5 * (pa + pb), h);
-            if pa.distance(pb) >= 0.8 * l {
-                continue;
-            }
-            if self.try_collapse(h, l) || self.try_collapse(h ^ 1, l) {
-                n += 1;
-            }
-        }
-        n
+        self.collapse_shorter_than(0.8, |s, h, l| {
+            s.try_collapse(h, l) || s.try_collapse(h ^ 1, l)
+        })
     }
 
     /// Collapses `h` moving its source onto its target, if allowed.
@@ -617,14 +619,10 @@ impl<'a> Remesher<'a> {
     /// [`Self::try_collapse`] with new edges allowed up to `max_ratio` ×
     /// their target.
     fn try_collapse_bounded(&mut self, h: u32, l: f64, max_ratio: f64) -> bool {
-        let (a, b) = (self.m.from(h), self.m.to(h));
-        let ec = self.e_curve[(h >> 1) as usize];
-        match self.kind[a as usize] {
-            Kind::Corner => return false,
-            Kind::Curve(k) if ec != k => return false,
-            Kind::Free if ec != NONE => return false,
-            _ => {}
+        if !self.features_allow_collapse(h) {
+            return false;
         }
+        let (a, b) = (self.m.from(h), self.m.to(h));
         let (mut s1, mut s2) = (std::mem::take(&mut self.s1), std::mem::take(&mut self.s2));
         let ok = self.m.collapse_ok(h, &mut s1, &mut s2) && {
             // s1 holds a's fan now.
@@ -836,17 +834,10 @@ impl<'a> Remesher<'a> {
                     self.proj.onto_patch(q, patch, hint).unwrap_or(q)
                 }
                 Kind::Curve(k) => {
-                    let (mut nb, mut count) = (DVec3::ZERO, 0);
-                    for &h in &ring {
-                        if self.e_curve[(h >> 1) as usize] == k {
-                            nb += self.m.pos[self.m.to(h) as usize];
-                            count += 1;
-                        }
-                    }
-                    if count != 2 {
+                    let Some(mid) = self.curve_middle(&ring, k) else {
                         continue;
-                    }
-                    let q = p + lambda * (0.5 * nb - p);
+                    };
+                    let q = p + lambda * (mid - p);
                     let hint = &mut self.seg_hint[v as usize];
                     self.proj.onto_curve(q, k, hint).unwrap_or(q)
                 }
@@ -857,6 +848,19 @@ impl<'a> Remesher<'a> {
             }
         }
         n
+    }
+
+    /// The middle of a curve vertex's two neighbours along curve `k`, of
+    /// its fan `ring`; none unless exactly two of its edges are on `k`.
+    fn curve_middle(&self, ring: &[u32], k: u32) -> Option<DVec3> {
+        let (mut nb, mut count) = (DVec3::ZERO, 0);
+        for &h in ring {
+            if self.e_curve[(h >> 1) as usize] == k {
+                nb += self.m.pos[self.m.to(h) as usize];
+                count += 1;
+            }
+        }
+        (count == 2).then(|| 0.5 * nb)
     }
 }
 
