@@ -42,14 +42,8 @@ mod tests {
     #[test]
     fn l_shape_normal_is_twice_its_area_and_drops_z() {
         // An L of area 3 in the plane z = 2, counter-clockwise from +z.
-        let p = [
-            DVec3::new(0.0, 0.0, 2.0),
-            DVec3::new(2.0, 0.0, 2.0),
-            DVec3::new(2.0, 1.0, 2.0),
-            DVec3::new(1.0, 1.0, 2.0),
-            DVec3::new(1.0, 2.0, 2.0),
-            DVec3::new(0.0, 2.0, 2.0),
-        ];
+        let p = [(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)]
+            .map(|(x, y)| DVec3::new(x as f64, y as f64, 2.0));
         let n = newell_normal(p.len(), |k| p[k]);
         assert!((n - DVec3::new(0.0, 0.0, 6.0)).length() < 1e-12, "{n}");
         assert_eq!(dominant_axis(n), 2);

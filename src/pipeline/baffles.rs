@@ -50,9 +50,7 @@ pub fn label_baffles(
     for (t, tri) in surface.triangles.iter().enumerate() {
         let t = t as u32;
         if set.region_of(t, Side::Front) == set.region_of(t, Side::Back) && meshed(t, Side::Front) {
-            let mut k = *tri;
-            k.sort_unstable();
-            tri_of.insert(k, t);
+            tri_of.insert(super::tri_key(tri), t);
         }
     }
     if tri_of.is_empty() {
@@ -66,10 +64,7 @@ pub fn label_baffles(
         if p >= n_surface_patches || soup.face_start[f + 1] - soup.face_start[f] != 3 {
             continue;
         }
-        let v = soup.face(f);
-        let mut k = [v[0], v[1], v[2]];
-        k.sort_unstable();
-        if let Some(&t) = tri_of.get(&k) {
+        if let Some(&t) = tri_of.get(&super::tri_key(soup.face(f))) {
             if surface.patch[t as usize] == p {
                 copies.entry(t).or_default().push(f);
             }

@@ -559,9 +559,7 @@ fn join_interfaces(
                     names.len() - 1
                 }
             } as u32;
-            let mut k = *tri;
-            k.sort_unstable();
-            key_zone.insert(k, z);
+            key_zone.insert(tri_key(tri), z);
         }
     }
     let mut face_zone = vec![builder::NO_ZONE; soup.n_faces()];
@@ -575,15 +573,20 @@ fn join_interfaces(
         {
             continue;
         }
-        let v = soup.face(f);
-        let mut k = [v[0], v[1], v[2]];
-        k.sort_unstable();
-        if let Some(&z) = key_zone.get(&k) {
+        if let Some(&z) = key_zone.get(&tri_key(soup.face(f))) {
             soup.face_patch[f] = crate::mesh::NO_PATCH;
             *zone = z;
         }
     }
     (names, face_zone)
+}
+
+/// The sorted ids of a triangle's vertices (the first three of `v`): its
+/// key in the maps that match triangles by vertex set.
+pub(crate) fn tri_key(v: &[u32]) -> [u32; 3] {
+    let mut k = [v[0], v[1], v[2]];
+    k.sort_unstable();
+    k
 }
 
 /// Removes points no face uses (surface points of unmeshed regions) and

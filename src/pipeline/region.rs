@@ -8,7 +8,7 @@
 
 use super::params::{self, DomainPlanes};
 use super::patches::PatchTable;
-use super::{StageClock, Target};
+use super::{tri_key, StageClock, Target};
 use crate::cavity::{self, Cavity, CavityInput, OctantFace};
 use crate::config::{LayerSide, LoadedCase};
 use crate::geom::DVec3;
@@ -119,7 +119,7 @@ pub fn mesh_region(
     )?;
     for cap in &cav.caps {
         for t in &cap.patch_faces {
-            wall_patch.insert(key3(t), cap.patch);
+            wall_patch.insert(tri_key(t), cap.patch);
         }
     }
     clock.done(
@@ -238,19 +238,12 @@ impl Walls {
             .iter()
             .map(|&(t, _)| {
                 (
-                    key3(&surface.triangles[t as usize]),
+                    tri_key(&surface.triangles[t as usize]),
                     surface.patch[t as usize],
                 )
             })
             .collect()
     }
-}
-
-/// The sorted vertex ids of a triangle: its key in face maps.
-fn key3(t: &[u32; 3]) -> [u32; 3] {
-    let mut k = *t;
-    k.sort_unstable();
-    k
 }
 
 /// Grows the layers on the region's layered walls and reports them.
@@ -563,7 +556,7 @@ fn add_tets(
         let faces = [[a, c, b], [a, b, d], [b, c, d], [a, d, c]];
         let labelled: Vec<([u32; 3], u32)> = faces
             .iter()
-            .map(|f| (*f, wall_patch.get(&key3(f)).copied().unwrap_or(NO_PATCH)))
+            .map(|f| (*f, wall_patch.get(&tri_key(f)).copied().unwrap_or(NO_PATCH)))
             .collect();
         soup.add_cell(labelled.iter().map(|(f, p)| (&f[..], *p)), zone);
     }
@@ -575,19 +568,14 @@ fn add_tets(
 /// face (a bare wall, a cap on a domain plane). The tetrahedral mesher
 /// judges the non-orthogonality of the cavity's boundary faces with these.
 fn outer_centres(soup: &CellSoup, triangles: &[[u32; 3]]) -> Vec<DVec3> {
-    let key = |f: &[u32]| {
-        let mut k = [f[0], f[1], f[2]];
-        k.sort_unstable();
-        k
-    };
     // Cavity triangle -> the one cell with it as an unmatched face.
     let mut owner: FxHashMap<[u32; 3], Option<u32>> =
-        triangles.iter().map(|t| (key(t), None)).collect();
+        triangles.iter().map(|t| (tri_key(t), None)).collect();
     for c in 0..soup.n_cells() {
         for f in soup.cell_faces(c) {
             let v = soup.face(f);
             if v.len() == 3 && soup.face_patch[f] == NO_PATCH {
-                if let Some(o) = owner.get_mut(&key(v)) {
+                if let Some(o) = owner.get_mut(&tri_key(v)) {
                     *o = Some(c as u32);
                 }
             }
@@ -596,7 +584,7 @@ fn outer_centres(soup: &CellSoup, triangles: &[[u32; 3]]) -> Vec<DVec3> {
     let mut centres: FxHashMap<u32, DVec3> = FxHashMap::default();
     triangles
         .iter()
-        .map(|t| match owner[&key(t)] {
+        .map(|t| match owner[&tri_key(t)] {
             Some(c) => *centres.entry(c).or_insert_with(|| {
                 crate::mesh::quality::cell_centre(
                     &soup.points,

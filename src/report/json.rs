@@ -315,12 +315,21 @@ fn narrow_layers(
             n.layer_ratio_mean
         )?;
     }
-    if thinned.len() > MAX_NARROW_LAYERS {
-        writeln!(
-            f,
-            "    ... {} more in report.json",
-            thinned.len() - MAX_NARROW_LAYERS
-        )?;
+    more_in_json(f, "    ", "", thinned.len(), MAX_NARROW_LAYERS)
+}
+
+/// The line saying how many of `total` rows past the `shown` the table
+/// lists are only in report.json (`what`: " regions", " patches" or "");
+/// nothing when all were shown.
+fn more_in_json(
+    f: &mut fmt::Formatter<'_>,
+    indent: &str,
+    what: &str,
+    total: usize,
+    shown: usize,
+) -> fmt::Result {
+    if total > shown {
+        writeln!(f, "{indent}... {} more{what} in report.json", total - shown)?;
     }
     Ok(())
 }
@@ -545,13 +554,7 @@ impl fmt::Display for RunReport {
             }
             writeln!(f)?;
         }
-        if self.regions.len() > MAX_REGIONS {
-            writeln!(
-                f,
-                "  ... {} more regions in report.json",
-                self.regions.len() - MAX_REGIONS
-            )?;
-        }
+        more_in_json(f, "  ", " regions", self.regions.len(), MAX_REGIONS)?;
         if !self.layers.is_empty() {
             writeln!(
                 f,
@@ -594,13 +597,7 @@ impl fmt::Display for RunReport {
                     ),
                 )?;
             }
-            if self.layers.len() > MAX_PATCHES {
-                writeln!(
-                    f,
-                    "  ... {} more patches in report.json",
-                    self.layers.len() - MAX_PATCHES
-                )?;
-            }
+            more_in_json(f, "  ", " patches", self.layers.len(), MAX_PATCHES)?;
             narrow_layers(f, self.remesh.as_ref())?;
         }
         let deg = |x: Option<f64>| x.map_or("-".to_string(), num);
