@@ -380,6 +380,7 @@ fn table_fits_a_screen_and_warnings_name_the_patch() {
         seconds: 0.5,
         what: String::new(),
         peak_bytes: Some(100 << 20),
+        parts: vec![],
     })
     .collect();
     let r = RunReport::from_mesh(&m, &q)

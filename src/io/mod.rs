@@ -7,6 +7,29 @@ pub mod vtu;
 
 use std::path::{Path, PathBuf};
 
+/// What a writer wrote and how long it took (the files' bytes, and
+/// seconds including the flush or fsync the writer does).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WriteFigures {
+    pub bytes: u64,
+    pub seconds: f64,
+}
+
+impl WriteFigures {
+    /// Megabytes (10^6 bytes) a second.
+    pub fn mb_per_s(&self) -> f64 {
+        self.bytes as f64 / 1e6 / self.seconds.max(1e-9)
+    }
+
+    /// Both writes' bytes and seconds added up.
+    pub fn plus(self, other: WriteFigures) -> WriteFigures {
+        WriteFigures {
+            bytes: self.bytes + other.bytes,
+            seconds: self.seconds + other.seconds,
+        }
+    }
+}
+
 /// Why a file could not be written or read. Every variant names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum IoError {

@@ -8,7 +8,7 @@
 //! case, and only hexdom's own entries of an existing case are replaced.
 
 use super::case_dir::{OutputTarget, Staging};
-use super::IoError;
+use super::{IoError, WriteFigures};
 use crate::mesh::polymesh::{PatchKind, PolyMesh};
 use std::fmt::Write as _;
 use std::fs;
@@ -68,25 +68,27 @@ fn begin(dir: &Path, opts: &WriteOptions) -> Result<Staging, IoError> {
 
 /// Writes the single-region case files into the staging folder `root`:
 /// `constant/polyMesh`, and the `system/` files and `<name>.foam` that
-/// `target` does not have yet.
+/// `target` does not have yet. Returns what the polyMesh writer did.
 pub fn stage_case(
     root: &Path,
     target: &OutputTarget,
     mesh: &PolyMesh,
     opts: &WriteOptions,
-) -> Result<(), IoError> {
-    write_polymesh(&root.join("constant/polyMesh"), mesh, opts.format)?;
+) -> Result<WriteFigures, IoError> {
+    let fig = write_polymesh(&root.join("constant/polyMesh"), mesh, opts.format)?;
     write_system(&root.join("system"), &target.dir().join("system"), true)?;
-    write_foam_file(root, target)
+    write_foam_file(root, target)?;
+    Ok(fig)
 }
 
-/// [`stage_case`] for the multi-region layout.
+/// [`stage_case`] for the multi-region layout; returns the polyMesh
+/// writers' figures added up.
 pub fn stage_case_regions(
     root: &Path,
     target: &OutputTarget,
     regions: &[(String, PolyMesh)],
     opts: &WriteOptions,
-) -> Result<(), IoError> {
+) -> Result<WriteFigures, IoError> {
     for (i, (name, _)) in regions.iter().enumerate() {
         if !is_word(name) {
             return Err(IoError::Invalid(format!(
@@ -98,12 +100,13 @@ pub fn stage_case_regions(
         }
     }
     let system = target.dir().join("system");
+    let mut fig = WriteFigures::default();
     for (name, mesh) in regions {
-        write_polymesh(
+        fig = fig.plus(write_polymesh(
             &root.join("constant").join(name).join("polyMesh"),
             mesh,
             opts.format,
-        )?;
+        )?);
         write_system(&root.join("system").join(name), &system.join(name), false)?;
     }
     write_system(&root.join("system"), &system, true)?;
@@ -127,7 +130,8 @@ pub fn stage_case_regions(
         ");\n\n// ************************************************************************* //\n",
     );
     write_file(&root.join("constant/regionProperties"), s.as_bytes())?;
-    write_foam_file(root, target)
+    write_foam_file(root, target)?;
+    Ok(fig)
 }
 
 /// `<name>.foam` (empty; ParaView opens the case by it), unless the target
@@ -194,6 +198,8 @@ const FOOTER: &str =
 struct File {
     w: BufWriter<fs::File>,
     path: PathBuf,
+    /// Bytes put so far.
+    bytes: u64,
 }
 
 impl File {
@@ -202,18 +208,22 @@ impl File {
         Ok(File {
             w: BufWriter::with_capacity(1 << 20, f),
             path: path.to_path_buf(),
+            bytes: 0,
         })
     }
     fn put(&mut self, b: &[u8]) -> Result<(), IoError> {
+        self.bytes += b.len() as u64;
         self.w.write_all(b).map_err(|e| IoError::io(&self.path, e))
     }
-    fn finish(mut self) -> Result<(), IoError> {
+    /// Flushes and syncs the file; returns its bytes.
+    fn finish(mut self) -> Result<u64, IoError> {
         self.w.flush().map_err(|e| IoError::io(&self.path, e))?;
         let f = self
             .w
             .into_inner()
             .map_err(|e| IoError::io(&self.path, e.into_error()))?;
-        f.sync_all().map_err(|e| IoError::io(&self.path, e))
+        f.sync_all().map_err(|e| IoError::io(&self.path, e))?;
+        Ok(self.bytes)
     }
 }
 
@@ -257,35 +267,33 @@ fn put_ascii_labels(out: &mut File, labels: &[u32]) -> Result<(), IoError> {
     out.put(b")")
 }
 
-/// Writes `constant/polyMesh` (or a region's) into `dir`. The time taken
-/// and the rate (MB of polyMesh files a second, fsync included) are logged
-/// at debug level (`HEXDOM_LOG=hexdom::io=debug`).
-pub fn write_polymesh(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<(), IoError> {
+/// Writes `constant/polyMesh` (or a region's) into `dir`. Returns the
+/// bytes written (counted as they go out) and the time taken, fsync of
+/// each file included; both and the rate are also logged at debug level
+/// (`HEXDOM_LOG=hexdom::io=debug`).
+pub fn write_polymesh(
+    dir: &Path,
+    mesh: &PolyMesh,
+    format: Format,
+) -> Result<WriteFigures, IoError> {
     let t0 = std::time::Instant::now();
-    write_polymesh_files(dir, mesh, format)?;
-    // The rate needs the files' sizes: read back only when it is logged.
-    if tracing::enabled!(tracing::Level::DEBUG) {
-        let secs = t0.elapsed().as_secs_f64();
-        let bytes: u64 = fs::read_dir(dir)
-            .map(|entries| {
-                entries
-                    .filter_map(|e| e.ok()?.metadata().ok())
-                    .map(|m| m.len())
-                    .sum()
-            })
-            .unwrap_or(0);
-        tracing::debug!(
-            ?format,
-            bytes,
-            secs,
-            mb_per_s = bytes as f64 / 1e6 / secs.max(1e-9),
-            "write_polymesh"
-        );
-    }
-    Ok(())
+    let bytes = write_polymesh_files(dir, mesh, format)?;
+    let fig = WriteFigures {
+        bytes,
+        seconds: t0.elapsed().as_secs_f64(),
+    };
+    tracing::debug!(
+        ?format,
+        bytes,
+        secs = fig.seconds,
+        mb_per_s = fig.mb_per_s(),
+        "write_polymesh"
+    );
+    Ok(fig)
 }
 
-fn write_polymesh_files(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<(), IoError> {
+/// The polyMesh files; returns their bytes.
+fn write_polymesh_files(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<u64, IoError> {
     fs::create_dir_all(dir).map_err(|e| IoError::io(dir, e))?;
     // The FoamFile location: the path from `constant` on (as OpenFOAM writes it).
     let comps: Vec<String> = dir
@@ -336,7 +344,7 @@ fn write_polymesh_files(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<(
         }
     }
     out.put(FOOTER.as_bytes())?;
-    out.finish()?;
+    let mut bytes = out.finish()?;
 
     // faces: faceList in ascii, faceCompactList in binary (as OpenFOAM does).
     let mut out = File::create(&dir.join("faces"))?;
@@ -370,7 +378,7 @@ fn write_polymesh_files(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<(
         }
     }
     out.put(FOOTER.as_bytes())?;
-    out.finish()?;
+    bytes += out.finish()?;
 
     for (name, labels) in [("owner", &mesh.owner), ("neighbour", &mesh.neighbour)] {
         let mut out = File::create(&dir.join(name))?;
@@ -380,7 +388,7 @@ fn write_polymesh_files(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<(
             Format::Ascii => put_ascii_labels(&mut out, labels)?,
         }
         out.put(FOOTER.as_bytes())?;
-        out.finish()?;
+        bytes += out.finish()?;
     }
 
     // boundary
@@ -420,13 +428,14 @@ fn write_polymesh_files(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<(
     s.push(')');
     s.push_str(FOOTER);
     write_file(&dir.join("boundary"), s.as_bytes())?;
+    bytes += s.len() as u64;
 
     let cells: Vec<_> = mesh
         .cell_zones
         .iter()
         .map(|z| (&z.name, &z.cells[..], None))
         .collect();
-    write_zones(dir, &location, "cellZones", "cellLabels", &cells)?;
+    bytes += write_zones(dir, &location, "cellZones", "cellLabels", &cells)?;
     let flips: Vec<Vec<u32>> = mesh
         .face_zones
         .iter()
@@ -438,7 +447,8 @@ fn write_polymesh_files(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<(
         .zip(&flips)
         .map(|(z, f)| (&z.name, &z.faces[..], Some(&f[..])))
         .collect();
-    write_zones(dir, &location, "faceZones", "faceLabels", &faces)
+    bytes += write_zones(dir, &location, "faceZones", "faceLabels", &faces)?;
+    Ok(bytes)
 }
 
 /// One zone to write: its name, its labels and (face zones) its flip map.
@@ -447,14 +457,14 @@ type ZoneEntry<'a> = (&'a String, &'a [u32], Option<&'a [u32]>);
 /// Writes the zone file `object` (`cellZones` or `faceZones`, of type
 /// `cellZone` or `faceZone`): each zone's name, its labels under `labels`
 /// and, for face zones, its flip map. Zones are small; they are written in
-/// ascii whatever the format.
+/// ascii whatever the format. Returns the file's bytes.
 fn write_zones(
     dir: &Path,
     location: &str,
     object: &str,
     labels: &str,
     zones: &[ZoneEntry],
-) -> Result<(), IoError> {
+) -> Result<u64, IoError> {
     let kind = object.trim_end_matches('s');
     let mut s = header("regIOobject", location, object, Format::Ascii, None);
     let _ = writeln!(s, "{}\n(", zones.len());
@@ -470,7 +480,8 @@ fn write_zones(
     }
     s.push(')');
     s.push_str(FOOTER);
-    write_file(&dir.join(object), s.as_bytes())
+    write_file(&dir.join(object), s.as_bytes())?;
+    Ok(s.len() as u64)
 }
 
 fn label_list_inline(s: &mut String, labels: &[u32]) {

@@ -6,7 +6,7 @@
 //! every other cell is a `VTK_POLYHEDRON` with its face stream. Data are
 //! binary: raw appended, or base64 inline.
 
-use super::IoError;
+use super::{IoError, WriteFigures};
 use crate::mesh::polymesh::PolyMesh;
 use crate::mesh::quality::QualityReport;
 use rayon::prelude::*;
@@ -428,13 +428,14 @@ fn write_arrays(
 }
 
 /// Writes `mesh` as a `.vtu` file at `path` with the given cell data
-/// arrays (each with one value per cell).
+/// arrays (each with one value per cell). Returns the file's bytes and the
+/// time taken (logged at debug level too, with the cell numbering's share).
 pub fn write_vtu(
     path: &Path,
     mesh: &PolyMesh,
     cell_data: &[CellArray],
     enc: Encoding,
-) -> Result<(), IoError> {
+) -> Result<WriteFigures, IoError> {
     for a in cell_data {
         let n = match &a.values {
             CellValues::F64(v) => v.len(),
@@ -568,17 +569,21 @@ pub fn write_vtu(
         w.flush()
     };
     body().map_err(|e| IoError::io(path, e))?;
-    let secs = t0.elapsed().as_secs_f64();
-    let bytes = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+    let fig = WriteFigures {
+        bytes: std::fs::metadata(path)
+            .map_err(|e| IoError::io(path, e))?
+            .len(),
+        seconds: t0.elapsed().as_secs_f64(),
+    };
     tracing::debug!(
         ?enc,
-        bytes,
+        bytes = fig.bytes,
         cells_secs = t_cells,
-        secs,
-        mb_per_s = bytes as f64 / 1e6 / secs.max(1e-9),
+        secs = fig.seconds,
+        mb_per_s = fig.mb_per_s(),
         "write_vtu"
     );
-    Ok(())
+    Ok(fig)
 }
 
 #[cfg(test)]

@@ -26,17 +26,37 @@ use crate::sizing::SizeField;
 /// Builds the 2:1-balanced octree over `grid` refined to `field`, no leaf
 /// deeper than `max_level` (capped by the tree's depth).
 pub fn build(grid: RootGrid, field: &SizeField, max_level: u8) -> Octree {
+    build_timed(grid, field, max_level).0
+}
+
+/// What [`build_timed`] measured: seconds of the refinement and of the
+/// balance, and the leaves after the refinement.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BuildTiming {
+    pub refine: f64,
+    pub balance: f64,
+    pub refined_leaves: usize,
+}
+
+/// [`build`], with the time of each half.
+pub fn build_timed(grid: RootGrid, field: &SizeField, max_level: u8) -> (Octree, BuildTiming) {
     let t0 = std::time::Instant::now();
     let mut t = Octree::roots(grid);
     refine::refine(&mut t, field, max_level);
     let t1 = std::time::Instant::now();
+    let refined_leaves = t.len();
     let splits = balance::balance(&mut t);
+    let timing = BuildTiming {
+        refine: (t1 - t0).as_secs_f64(),
+        balance: t1.elapsed().as_secs_f64(),
+        refined_leaves,
+    };
     tracing::debug!(
-        refine = ?t1 - t0,
-        balance = ?t1.elapsed(),
+        refine = timing.refine,
+        balance = timing.balance,
         leaves = t.len(),
         splits,
         "octree build"
     );
-    t
+    (t, timing)
 }

@@ -33,6 +33,18 @@ pub struct OctreeStage {
     /// face-connected set.
     pub islands: usize,
     pub emitted: Emitted,
+    pub timing: StageTiming,
+}
+
+/// Seconds of each step of [`run`] (the build's two halves from
+/// [`super::BuildTiming`]), for the report's rates.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageTiming {
+    pub build: super::BuildTiming,
+    pub classify: f64,
+    /// Carving (or, castellated, keeping the inside) and dropping islands.
+    pub carve: f64,
+    pub emit: f64,
 }
 
 impl OctreeStage {
@@ -54,8 +66,10 @@ pub fn run(
     front: Option<&TriangleSet>,
     params: &OctreeStageParams,
 ) -> Result<OctreeStage, OctreeError> {
-    let tree = super::build(grid, field, params.max_level);
+    let (tree, build) = super::build_timed(grid, field, params.max_level);
+    let t0 = std::time::Instant::now();
     let class = classify(&tree, surface, region)?;
+    let t1 = std::time::Instant::now();
     let mut carved = if params.keep_inside {
         let mut kept: Vec<bool> = class.iter().map(|c| *c == LeafClass::Inside).collect();
         let extra = make_manifold(&tree, &mut kept);
@@ -80,12 +94,20 @@ pub fn run(
     if islands > 0 {
         tracing::debug!("removed {islands} kept octants cut off from the core");
     }
+    let t2 = std::time::Instant::now();
     let emitted = emit(&tree, &carved.kept, &params.emit);
+    let timing = StageTiming {
+        build,
+        classify: (t1 - t0).as_secs_f64(),
+        carve: (t2 - t1).as_secs_f64(),
+        emit: t2.elapsed().as_secs_f64(),
+    };
     Ok(OctreeStage {
         tree,
         class,
         carved,
         islands,
         emitted,
+        timing,
     })
 }

@@ -18,7 +18,7 @@ pub mod surface_input;
 use crate::config::{Format, Layout, LoadedCase};
 use crate::io::{case_dir, openfoam, vtu};
 use crate::mesh::{builder, quality::QualityReport, zip, CellSoup, PolyMesh};
-use crate::summary::{RegionSummary, StageTime, Summary};
+use crate::summary::{RegionSummary, StagePart, StageTime, Summary};
 use crate::surface::regions::{self, RegionSet};
 use crate::surface::Surface;
 use anyhow::{bail, Context};
@@ -106,6 +106,11 @@ impl<'a> StageClock<'a> {
 
     /// The stage `stage` ended now, having done `what`.
     pub fn done(&mut self, stage: &str, what: String) {
+        self.done_with_parts(stage, what, vec![]);
+    }
+
+    /// [`StageClock::done`] for a stage that timed its parts.
+    pub fn done_with_parts(&mut self, stage: &str, what: String, parts: Vec<StagePart>) {
         let now = Instant::now();
         let seconds = (now - self.last).as_secs_f64();
         self.last = now;
@@ -119,7 +124,9 @@ impl<'a> StageClock<'a> {
                 self.progress.running(&format!("[{r}] after {stage}"));
             }
         }
-        self.stages.push(StageTime::ended(stage, seconds, what));
+        let mut st = StageTime::ended(stage, seconds, what);
+        st.parts = parts;
+        self.stages.push(st);
     }
 
     /// Takes in stages timed elsewhere (the regions'); the next stage
@@ -173,9 +180,9 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     // Everything is staged beside the target and swapped in at the end:
     // a run that fails or is killed before then leaves the target as it was.
     let staging = target.stage()?;
-    write_outputs(lc, &staging, &mesh, &quality)?;
+    let parts = write_outputs(lc, &staging, &mesh, &quality)?;
     case_dir::debug_stall("writing");
-    clock.done("writing", format!("{}", out_dir.display()));
+    clock.done_with_parts("writing", format!("{}", out_dir.display()), parts);
 
     progress.finish();
     let mut summary = Summary {
@@ -609,12 +616,14 @@ fn drop_unused_points(soup: &mut CellSoup) {
     soup.points = points;
 }
 
+/// Writes the formats the case asks for into the staging folder; returns
+/// each writer's time and bytes (the VTU's with its cell arrays built).
 fn write_outputs(
     lc: &LoadedCase,
     staging: &case_dir::Staging,
     mesh: &PolyMesh,
     quality: &QualityReport,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<Vec<StagePart>> {
     let out = &lc.case.output;
     let root = staging.root();
     let opts = openfoam::WriteOptions {
@@ -632,18 +641,32 @@ fn write_outputs(
             .map(|r| r.name.clone())
             .collect(),
     };
+    let mut parts = vec![];
     if out.formats.contains(&Format::Openfoam) {
-        match out.layout {
+        let fig = match out.layout {
             Layout::Single => openfoam::stage_case(root, staging.target(), mesh, &opts)?,
             Layout::Regions => {
                 let parts = crate::mesh::split::split_regions(mesh)?;
                 openfoam::stage_case_regions(root, staging.target(), &parts, &opts)?
             }
-        }
+        };
+        let name = if out.binary {
+            "polyMesh binary"
+        } else {
+            "polyMesh ascii"
+        };
+        parts.push(StagePart::new(name, fig.seconds, fig.bytes, "bytes"));
     }
     if out.formats.contains(&Format::Vtu) {
+        let t0 = Instant::now();
         let arrays = vtu::standard_cell_arrays(mesh, quality);
-        vtu::write_vtu(&root.join("mesh.vtu"), mesh, &arrays, vtu::Encoding::Base64)?;
+        let fig = vtu::write_vtu(&root.join("mesh.vtu"), mesh, &arrays, vtu::Encoding::Base64)?;
+        parts.push(StagePart::new(
+            "vtu",
+            t0.elapsed().as_secs_f64(),
+            fig.bytes,
+            "bytes",
+        ));
     }
-    Ok(())
+    Ok(parts)
 }

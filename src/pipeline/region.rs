@@ -16,7 +16,7 @@ use crate::layers::{self, LayerSpec};
 use crate::mesh::{CellSoup, NO_PATCH};
 use crate::octree::{self, classify::TriangleSet, stage::OctreeStage, RootGrid};
 use crate::sizing::SizeField;
-use crate::summary::RegionSummary;
+use crate::summary::{RegionSummary, StagePart};
 use crate::surface::regions::{Region, RegionSet, Side};
 use crate::surface::Surface;
 use crate::tetra;
@@ -86,7 +86,22 @@ pub fn mesh_region(
     let tris = region_triangles(region);
     let (field, grid, sizes) = size_field(job, &tris, &mut clock)?;
     let oct = octree_stage(job, target, tris, &field, grid, &sizes, &front, &soup, zone)?;
-    clock.done(
+    let tm = &oct.timing;
+    let leaves = oct.tree.len() as u64;
+    let kept = oct.n_kept() as u64;
+    let parts = vec![
+        StagePart::new(
+            "refine",
+            tm.build.refine,
+            tm.build.refined_leaves as u64,
+            "leaves",
+        ),
+        StagePart::new("balance", tm.build.balance, leaves, "leaves"),
+        StagePart::new("classify", tm.classify, leaves, "leaves"),
+        StagePart::new("carve", tm.carve, kept, "kept leaves"),
+        StagePart::new("emit", tm.emit, kept, "hexahedra"),
+    ];
+    clock.done_with_parts(
         "octree",
         format!(
             "{} leaves, {} kept as hexahedra; gap to the front {:.2}..{:.2} (mean {:.3}) leaf sizes",
@@ -96,6 +111,7 @@ pub fn mesh_region(
             oct.carved.gap.max,
             oct.carved.gap.mean
         ),
+        parts,
     );
     summary.lines.push(format!(
         "octree: {} hexahedra kept of {} leaves",

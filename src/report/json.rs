@@ -155,6 +155,20 @@ pub struct StageFigure {
     pub what: String,
     /// Peak resident memory while the stage ran, where known.
     pub peak_memory_bytes: Option<u64>,
+    /// The stage's timed parts with the work each did (see
+    /// [`PartFigure`]); empty for a stage that does not time its parts.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub parts: Vec<PartFigure>,
+}
+
+/// A timed part of a stage: seconds, and how much it did (`count` in
+/// `unit`), so that a rate is `count / seconds`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PartFigure {
+    pub part: String,
+    pub seconds: f64,
+    pub count: u64,
+    pub unit: String,
 }
 
 impl From<&StageTime> for StageFigure {
@@ -164,6 +178,16 @@ impl From<&StageTime> for StageFigure {
             seconds: s.seconds,
             what: s.what.clone(),
             peak_memory_bytes: s.peak_bytes,
+            parts: s
+                .parts
+                .iter()
+                .map(|p| PartFigure {
+                    part: p.part.clone(),
+                    seconds: p.seconds,
+                    count: p.count,
+                    unit: p.unit.clone(),
+                })
+                .collect(),
         }
     }
 }

@@ -16,6 +16,31 @@ pub struct StageTime {
     pub what: String,
     /// Peak resident memory while the stage ran (bytes), where known.
     pub peak_bytes: Option<u64>,
+    /// The stage's timed parts and the work each did, where it times
+    /// them (the octree's refine, balance, classify...; each writer), so
+    /// that rates can be read from the report.
+    pub parts: Vec<StagePart>,
+}
+
+/// A timed part of a stage: its time and how much it did, counted in
+/// `unit` (`leaves`, `faces`, `bytes`...).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StagePart {
+    pub part: String,
+    pub seconds: f64,
+    pub count: u64,
+    pub unit: String,
+}
+
+impl StagePart {
+    pub fn new(part: &str, seconds: f64, count: u64, unit: &str) -> StagePart {
+        StagePart {
+            part: part.into(),
+            seconds,
+            count,
+            unit: unit.into(),
+        }
+    }
 }
 
 impl StageTime {
@@ -27,6 +52,7 @@ impl StageTime {
             seconds,
             what,
             peak_bytes: memory::stage_peak(),
+            parts: vec![],
         }
     }
 }
