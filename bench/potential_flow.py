@@ -11,12 +11,13 @@ with -writephi, and reconstructs each cell's velocity from the face fluxes by
 least squares, U = (sum S S^T/|S|)^-1 sum S phi/|S| (v1912's potentialFoam
 writes a wrong U on cells that are not axis-aligned; its fluxes are right).
 Prints the largest |U| over the cells on the wall patch, and the mean error
-against the exact velocity at those cells' centres. Needs an ascii polyMesh
-(hexdom's default) and Python's standard library only.
+against the exact velocity at those cells' centres. Reads ascii or binary
+polyMesh files; Python's standard library only.
 """
 import math
 import os
 import re
+import struct
 import subprocess
 import sys
 
@@ -62,16 +63,61 @@ def foam_list(path):
     return int(m.group(1)), text[m.end():]
 
 
+def foam_binary_lists(path, sizes):
+    """The binary lists of a polyMesh file as raw bytes, one per entry of
+    `sizes` (each list's item size in bytes: a faceCompactList holds two
+    lists): after the header, `N` then `(` N items `)`, or a bare `N` when
+    the list is empty."""
+    with open(path, "rb") as f:
+        data = f.read()
+    pos = data.index(b"}", data.index(b"FoamFile")) + 1
+    # A count, after blanks and `//` comment lines (the header's rule).
+    count = re.compile(rb"(?:\s|//[^\n]*\n)*(\d+)\s*")
+    out = []
+    for size in sizes:
+        m = count.match(data, pos)
+        n = int(m.group(1))
+        pos = m.end()
+        if n == 0 or data[pos:pos + 1] != b"(":
+            out.append((n, b""))
+            continue
+        out.append((n, data[pos + 1:pos + 1 + n * size]))
+        pos += 1 + n * size
+        if data[pos:pos + 1] != b")":
+            raise ValueError(f"{path}: list of {n} items of {size} bytes not closed")
+        pos += 1
+    return out
+
+
+def is_binary(path):
+    with open(path, "rb") as f:
+        head = f.read(2048)
+    return re.search(rb"format\s+binary", head) is not None
+
+
 def read_mesh(case):
     pm = os.path.join(case, "constant", "polyMesh")
-    n, t = foam_list(os.path.join(pm, "points"))
-    pts = [tuple(map(float, s.split())) for s in re.findall(r"\(([^()]*)\)", t)[:n]]
-    n, t = foam_list(os.path.join(pm, "faces"))
-    faces = [list(map(int, s.split())) for s in re.findall(r"\d+\(([^()]*)\)", t)[:n]]
-    n, t = foam_list(os.path.join(pm, "owner"))
-    owner = list(map(int, t.split(")")[0].split()))[:n]
-    n, t = foam_list(os.path.join(pm, "neighbour"))
-    neighbour = list(map(int, t.split(")")[0].split()))[:n]
+    if is_binary(os.path.join(pm, "points")):
+        (n, b), = foam_binary_lists(os.path.join(pm, "points"), [24])
+        xs = struct.unpack(f"<{3 * n}d", b)
+        pts = [xs[3 * i:3 * i + 3] for i in range(n)]
+        (no, bo), (nv, bv) = foam_binary_lists(os.path.join(pm, "faces"), [4, 4])
+        off = struct.unpack(f"<{no}i", bo)
+        verts = struct.unpack(f"<{nv}i", bv)
+        faces = [list(verts[off[i]:off[i + 1]]) for i in range(no - 1)]
+        (n, b), = foam_binary_lists(os.path.join(pm, "owner"), [4])
+        owner = list(struct.unpack(f"<{n}i", b))
+        (n, b), = foam_binary_lists(os.path.join(pm, "neighbour"), [4])
+        neighbour = list(struct.unpack(f"<{n}i", b))
+    else:
+        n, t = foam_list(os.path.join(pm, "points"))
+        pts = [tuple(map(float, s.split())) for s in re.findall(r"\(([^()]*)\)", t)[:n]]
+        n, t = foam_list(os.path.join(pm, "faces"))
+        faces = [list(map(int, s.split())) for s in re.findall(r"\d+\(([^()]*)\)", t)[:n]]
+        n, t = foam_list(os.path.join(pm, "owner"))
+        owner = list(map(int, t.split(")")[0].split()))[:n]
+        n, t = foam_list(os.path.join(pm, "neighbour"))
+        neighbour = list(map(int, t.split(")")[0].split()))[:n]
     with open(os.path.join(pm, "boundary")) as f:
         bnd = f.read()
     patches = {m.group(1): (int(m.group(3)), int(m.group(2))) for m in
