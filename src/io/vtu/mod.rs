@@ -13,6 +13,7 @@ use crate::mesh::polymesh::PolyMesh;
 use crate::mesh::quality::QualityReport;
 use rayon::prelude::*;
 use shape::{vtk_shape, CellFaces, VTK_POLYHEDRON};
+use std::borrow::Cow;
 use std::io::Write;
 use std::path::Path;
 
@@ -185,44 +186,73 @@ impl Data<'_> {
         }
     }
 
-    /// Writes the values little-endian, a chunk at a time.
-    fn write_le(&self, w: &mut impl Write) -> std::io::Result<()> {
-        let mut buf: Vec<u8> = Vec::with_capacity(1 << 16);
-        let put = |w: &mut dyn Write, bytes: &[u8], buf: &mut Vec<u8>| {
-            buf.extend_from_slice(bytes);
-            if buf.len() >= 1 << 16 {
-                w.write_all(buf)?;
-                buf.clear();
-            }
-            Ok::<(), std::io::Error>(())
-        };
-        match self {
-            Data::Points(v) => {
-                for p in v.iter() {
-                    for x in [p.x, p.y, p.z] {
-                        put(w, &x.to_le_bytes(), &mut buf)?;
-                    }
-                }
-            }
-            Data::I64(v) => {
-                for x in v.iter() {
-                    put(w, &x.to_le_bytes(), &mut buf)?;
-                }
-            }
-            Data::U8(v) => put(w, v, &mut buf)?,
-            Data::F64(v) => {
-                for x in v.iter() {
-                    put(w, &x.to_le_bytes(), &mut buf)?;
-                }
-            }
-            Data::I32(v) => {
-                for x in v.iter() {
-                    put(w, &x.to_le_bytes(), &mut buf)?;
-                }
+    /// The values as little-endian bytes: borrowed as they are on a
+    /// little-endian machine (points copied out of their vectors),
+    /// converted on a big-endian one.
+    fn le_bytes(&self) -> Cow<'_, [u8]> {
+        fn le<T: bytemuck::Pod, const N: usize>(
+            v: &[T],
+            to_le: impl Fn(T) -> [u8; N] + Sync,
+        ) -> Cow<'_, [u8]> {
+            if cfg!(target_endian = "little") {
+                Cow::Borrowed(bytemuck::cast_slice(v))
+            } else {
+                Cow::Owned(v.iter().flat_map(|&x| to_le(x)).collect())
             }
         }
-        w.write_all(&buf)
+        match self {
+            Data::Points(v) => {
+                let mut b = Vec::with_capacity(24 * v.len());
+                for p in v.iter() {
+                    for x in [p.x, p.y, p.z] {
+                        b.extend_from_slice(&x.to_le_bytes());
+                    }
+                }
+                Cow::Owned(b)
+            }
+            Data::I64(v) => le(v, i64::to_le_bytes),
+            Data::U8(v) => Cow::Borrowed(v),
+            Data::F64(v) => le(v, f64::to_le_bytes),
+            Data::I32(v) => le(v, i32::to_le_bytes),
+        }
     }
+}
+
+/// Input bytes base64-encoded per task, and per write: multiples of 3, so
+/// that every piece but the last encodes to whole groups without padding
+/// and the pieces join into the one stream a single encoder would give.
+const B64_PIECE: usize = 3 << 15;
+const B64_WINDOW: usize = 3 << 20;
+
+/// Writes `header` then `data` as one base64 stream (standard alphabet,
+/// padded at its end, no line breaks), the data encoded a window at a time
+/// in pieces on all threads.
+fn write_base64(w: &mut impl Write, header: [u8; 8], data: &[u8]) -> std::io::Result<()> {
+    use base64::Engine as _;
+    let engine = &base64::engine::general_purpose::STANDARD;
+    // The header and the first data byte make 9 bytes: whole groups, after
+    // which the data start on a group boundary.
+    let k = data.len().min(1);
+    let mut first = [0u8; 9];
+    first[..8].copy_from_slice(&header);
+    first[8..8 + k].copy_from_slice(&data[..k]);
+    w.write_all(engine.encode(&first[..8 + k]).as_bytes())?;
+    let mut out = Vec::new();
+    for window in data[k..].chunks(B64_WINDOW) {
+        let n = base64::encoded_len(window.len(), true).expect("window length fits usize");
+        out.resize(n, 0);
+        window
+            .par_chunks(B64_PIECE)
+            .zip(out.par_chunks_mut(B64_PIECE / 3 * 4))
+            .for_each(|(input, output)| {
+                let n = engine
+                    .encode_slice(input, output)
+                    .expect("output sized for its input");
+                debug_assert_eq!(n, output.len());
+            });
+        w.write_all(&out)?;
+    }
+    Ok(())
 }
 
 /// One `<DataArray>`: VTK type, name, components, data.
@@ -265,15 +295,8 @@ fn write_arrays(
                 )?;
                 // One base64 stream over the length header and the data, as
                 // VTK reads it.
-                {
-                    let mut enc = base64::write::EncoderWriter::new(
-                        &mut *w,
-                        &base64::engine::general_purpose::STANDARD,
-                    );
-                    enc.write_all(&(a.data.n_bytes() as u64).to_le_bytes())?;
-                    a.data.write_le(&mut enc)?;
-                    enc.finish()?;
-                }
+                let header = (a.data.n_bytes() as u64).to_le_bytes();
+                write_base64(&mut *w, header, &a.data.le_bytes())?;
                 writeln!(w, "\n        </DataArray>")?;
             }
         }
@@ -415,7 +438,7 @@ pub fn write_vtu(
             w.write_all(b"  <AppendedData encoding=\"raw\">\n   _")?;
             for a in point_arrays.iter().chain(&cell_arrays).chain(&data_arrays) {
                 w.write_all(&(a.data.n_bytes() as u64).to_le_bytes())?;
-                a.data.write_le(&mut w)?;
+                w.write_all(&a.data.le_bytes())?;
             }
             w.write_all(b"\n  </AppendedData>\n")?;
         }
@@ -438,4 +461,37 @@ pub fn write_vtu(
         "write_vtu"
     );
     Ok(fig)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pieces and windows join into the stream one encoder gives, for
+    /// data lengths round every boundary (empty, one byte, a piece, a
+    /// window, and one past each).
+    #[test]
+    fn parallel_base64_is_one_stream() {
+        let mut lens = vec![0, 1, 2, 3, 4, 5, 100];
+        for b in [B64_PIECE, B64_WINDOW, B64_WINDOW + B64_PIECE] {
+            lens.extend([b - 2, b - 1, b, b + 1, b + 2]);
+        }
+        for n in lens {
+            let data: Vec<u8> = (0..n).map(|i| (i * 7 + i / 251) as u8).collect();
+            let header = (n as u64).to_le_bytes();
+            let mut ours = Vec::new();
+            write_base64(&mut ours, header, &data).unwrap();
+            let mut one = Vec::new();
+            {
+                let mut enc = base64::write::EncoderWriter::new(
+                    &mut one,
+                    &base64::engine::general_purpose::STANDARD,
+                );
+                enc.write_all(&header).unwrap();
+                enc.write_all(&data).unwrap();
+                enc.finish().unwrap();
+            }
+            assert!(ours == one, "{n} bytes: the streams differ");
+        }
+    }
 }
