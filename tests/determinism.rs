@@ -66,8 +66,18 @@ fn mesh_with_threads(dir: &Path, threads: &str) -> std::path::PathBuf {
 
 #[test]
 fn one_thread_and_four_give_the_same_bytes() {
+    same_bytes(CASE);
+}
+
+/// The binary polyMesh too (its lists written as raw bytes).
+#[test]
+fn one_thread_and_four_give_the_same_binary_bytes() {
+    same_bytes(&format!("{CASE}binary = true\n"));
+}
+
+fn same_bytes(case: &str) {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("case.toml"), CASE).unwrap();
+    std::fs::write(dir.path().join("case.toml"), case).unwrap();
     let one = mesh_with_threads(dir.path(), "1");
     let four = mesh_with_threads(dir.path(), "4");
     let mut compared = 0;
