@@ -6,10 +6,14 @@
 //! every other cell is a `VTK_POLYHEDRON` with its face stream. Data are
 //! binary: raw appended, or base64 inline.
 
-use super::IoError;
+mod shape;
+
+use super::{IoError, WriteFigures};
 use crate::mesh::polymesh::PolyMesh;
 use crate::mesh::quality::QualityReport;
 use rayon::prelude::*;
+use shape::{vtk_shape, CellFaces, VTK_POLYHEDRON};
+use std::borrow::Cow;
 use std::io::Write;
 use std::path::Path;
 
@@ -36,37 +40,6 @@ pub struct CellArray {
     pub name: String,
     pub values: CellValues,
 }
-
-const VTK_TETRA: u8 = 10;
-const VTK_HEXAHEDRON: u8 = 12;
-const VTK_WEDGE: u8 = 13;
-const VTK_PYRAMID: u8 = 14;
-const VTK_POLYHEDRON: u8 = 42;
-
-// VTK's cell models as outward faces over the model's vertex numbers.
-const HEX_FACES: &[&[usize]] = &[
-    &[0, 4, 7, 3],
-    &[1, 2, 6, 5],
-    &[0, 1, 5, 4],
-    &[3, 7, 6, 2],
-    &[0, 3, 2, 1],
-    &[4, 5, 6, 7],
-];
-const WEDGE_FACES: &[&[usize]] = &[
-    &[0, 1, 2],
-    &[3, 5, 4],
-    &[0, 3, 4, 1],
-    &[1, 4, 5, 2],
-    &[2, 5, 3, 0],
-];
-const PYR_FACES: &[&[usize]] = &[
-    &[0, 3, 2, 1],
-    &[0, 1, 4],
-    &[1, 2, 4],
-    &[2, 3, 4],
-    &[3, 0, 4],
-];
-const TET_FACES: &[&[usize]] = &[&[0, 1, 3], &[1, 2, 3], &[2, 0, 3], &[0, 2, 1]];
 
 /// The usual cell data: OpenFOAM shape code (0 hex, 1 prism, 2 wedge,
 /// 3 pyramid, 4 tet-wedge, 5 tet, 6 polyhedron), region (cell zone index
@@ -111,124 +84,6 @@ pub fn standard_cell_arrays(mesh: &PolyMesh, quality: &QualityReport) -> Vec<Cel
             values: CellValues::F64(m.aspect_ratio.clone()),
         },
     ]
-}
-
-/// A cell's faces, outward, as vertex lists in one flat array: filled
-/// again for each cell, so numbering a cell allocates nothing per face.
-#[derive(Default)]
-struct CellFaces {
-    verts: Vec<u32>,
-    /// Face `i` is `verts[end[i - 1]..end[i]]` (from 0 for the first).
-    end: Vec<usize>,
-}
-
-impl CellFaces {
-    /// Cell `cell`'s faces `faces`, each turned to face out of the cell.
-    fn fill(&mut self, mesh: &PolyMesh, cell: usize, faces: &[u32]) {
-        self.verts.clear();
-        self.end.clear();
-        for &f in faces {
-            let v = mesh.face(f as usize);
-            if mesh.owner[f as usize] as usize == cell {
-                self.verts.extend_from_slice(v);
-            } else {
-                self.verts.extend(v.iter().rev());
-            }
-            self.end.push(self.verts.len());
-        }
-    }
-
-    fn len(&self) -> usize {
-        self.end.len()
-    }
-
-    fn face(&self, i: usize) -> &[u32] {
-        let start = if i == 0 { 0 } else { self.end[i - 1] };
-        &self.verts[start..self.end[i]]
-    }
-
-    fn iter(&self) -> impl Iterator<Item = &[u32]> {
-        (0..self.len()).map(|i| self.face(i))
-    }
-}
-
-fn same_cycle(a: &[u32], b: &[u32]) -> bool {
-    a.len() == b.len()
-        && b.iter()
-            .position(|&x| x == a[0])
-            .is_some_and(|j| (0..a.len()).all(|i| a[i] == b[(j + i) % b.len()]))
-}
-
-/// Tries to number the cell's vertices as VTK model `model` with the given
-/// base face (model vertices `0..base.len()`), the rest reached by the edge
-/// leaving each base vertex; checks every model face against the cell.
-fn match_model(
-    faces: &CellFaces,
-    base: Vec<u32>,
-    model: &[&[usize]],
-    n_verts: usize,
-) -> Option<Vec<u32>> {
-    let nb = base.len();
-    let mut verts = base;
-    if n_verts == nb + 1 {
-        // Apex: the one vertex not in the base.
-        let apex = *faces.verts.iter().find(|v| !verts.contains(v))?;
-        verts.push(apex);
-    } else {
-        for k in 0..nb {
-            let (b, base) = (verts[k], &verts[..nb]);
-            let up = faces.iter().find_map(|f| {
-                (0..f.len()).find_map(|i| {
-                    let (x, y) = (f[i], f[(i + 1) % f.len()]);
-                    if x == b && !base.contains(&y) {
-                        Some(y)
-                    } else if y == b && !base.contains(&x) {
-                        Some(x)
-                    } else {
-                        None
-                    }
-                })
-            })?;
-            verts.push(up);
-        }
-    }
-    if verts.len() != n_verts {
-        return None;
-    }
-    for mf in model {
-        // Model faces have 3 or 4 vertices: no allocation per face.
-        let mut want = [0u32; 4];
-        for (w, &i) in want.iter_mut().zip(mf.iter()) {
-            *w = verts[i];
-        }
-        let want = &want[..mf.len()];
-        if !faces.iter().any(|f| same_cycle(want, f)) {
-            return None;
-        }
-    }
-    Some(verts)
-}
-
-/// VTK type and vertex numbering of a cell when it is exactly a VTK shape.
-fn vtk_shape(faces: &CellFaces) -> Option<(u8, Vec<u32>)> {
-    let n_tri = faces.iter().filter(|f| f.len() == 3).count();
-    let n_quad = faces.iter().filter(|f| f.len() == 4).count();
-    let rev = |f: &[u32]| f.iter().rev().copied().collect::<Vec<u32>>();
-    match (faces.len(), n_tri, n_quad) {
-        (6, 0, 6) => {
-            match_model(faces, rev(faces.face(0)), HEX_FACES, 8).map(|v| (VTK_HEXAHEDRON, v))
-        }
-        (5, 2, 3) => {
-            let t = faces.iter().find(|f| f.len() == 3)?;
-            match_model(faces, t.to_vec(), WEDGE_FACES, 6).map(|v| (VTK_WEDGE, v))
-        }
-        (5, 4, 1) => {
-            let q = faces.iter().find(|f| f.len() == 4)?;
-            match_model(faces, rev(q), PYR_FACES, 5).map(|v| (VTK_PYRAMID, v))
-        }
-        (4, 4, 0) => match_model(faces, rev(faces.face(0)), TET_FACES, 4).map(|v| (VTK_TETRA, v)),
-        _ => None,
-    }
 }
 
 /// Cells numbered on one thread at a time in [`write_vtu`].
@@ -331,44 +186,73 @@ impl Data<'_> {
         }
     }
 
-    /// Writes the values little-endian, a chunk at a time.
-    fn write_le(&self, w: &mut impl Write) -> std::io::Result<()> {
-        let mut buf: Vec<u8> = Vec::with_capacity(1 << 16);
-        let put = |w: &mut dyn Write, bytes: &[u8], buf: &mut Vec<u8>| {
-            buf.extend_from_slice(bytes);
-            if buf.len() >= 1 << 16 {
-                w.write_all(buf)?;
-                buf.clear();
-            }
-            Ok::<(), std::io::Error>(())
-        };
-        match self {
-            Data::Points(v) => {
-                for p in v.iter() {
-                    for x in [p.x, p.y, p.z] {
-                        put(w, &x.to_le_bytes(), &mut buf)?;
-                    }
-                }
-            }
-            Data::I64(v) => {
-                for x in v.iter() {
-                    put(w, &x.to_le_bytes(), &mut buf)?;
-                }
-            }
-            Data::U8(v) => put(w, v, &mut buf)?,
-            Data::F64(v) => {
-                for x in v.iter() {
-                    put(w, &x.to_le_bytes(), &mut buf)?;
-                }
-            }
-            Data::I32(v) => {
-                for x in v.iter() {
-                    put(w, &x.to_le_bytes(), &mut buf)?;
-                }
+    /// The values as little-endian bytes: borrowed as they are on a
+    /// little-endian machine (points copied out of their vectors),
+    /// converted on a big-endian one.
+    fn le_bytes(&self) -> Cow<'_, [u8]> {
+        fn le<T: bytemuck::Pod, const N: usize>(
+            v: &[T],
+            to_le: impl Fn(T) -> [u8; N] + Sync,
+        ) -> Cow<'_, [u8]> {
+            if cfg!(target_endian = "little") {
+                Cow::Borrowed(bytemuck::cast_slice(v))
+            } else {
+                Cow::Owned(v.iter().flat_map(|&x| to_le(x)).collect())
             }
         }
-        w.write_all(&buf)
+        match self {
+            Data::Points(v) => {
+                let mut b = Vec::with_capacity(24 * v.len());
+                for p in v.iter() {
+                    for x in [p.x, p.y, p.z] {
+                        b.extend_from_slice(&x.to_le_bytes());
+                    }
+                }
+                Cow::Owned(b)
+            }
+            Data::I64(v) => le(v, i64::to_le_bytes),
+            Data::U8(v) => Cow::Borrowed(v),
+            Data::F64(v) => le(v, f64::to_le_bytes),
+            Data::I32(v) => le(v, i32::to_le_bytes),
+        }
     }
+}
+
+/// Input bytes base64-encoded per task, and per write: multiples of 3, so
+/// that every piece but the last encodes to whole groups without padding
+/// and the pieces join into the one stream a single encoder would give.
+const B64_PIECE: usize = 3 << 15;
+const B64_WINDOW: usize = 3 << 20;
+
+/// Writes `header` then `data` as one base64 stream (standard alphabet,
+/// padded at its end, no line breaks), the data encoded a window at a time
+/// in pieces on all threads.
+fn write_base64(w: &mut impl Write, header: [u8; 8], data: &[u8]) -> std::io::Result<()> {
+    use base64::Engine as _;
+    let engine = &base64::engine::general_purpose::STANDARD;
+    // The header and the first data byte make 9 bytes: whole groups, after
+    // which the data start on a group boundary.
+    let k = data.len().min(1);
+    let mut first = [0u8; 9];
+    first[..8].copy_from_slice(&header);
+    first[8..8 + k].copy_from_slice(&data[..k]);
+    w.write_all(engine.encode(&first[..8 + k]).as_bytes())?;
+    let mut out = Vec::new();
+    for window in data[k..].chunks(B64_WINDOW) {
+        let n = base64::encoded_len(window.len(), true).expect("window length fits usize");
+        out.resize(n, 0);
+        window
+            .par_chunks(B64_PIECE)
+            .zip(out.par_chunks_mut(B64_PIECE / 3 * 4))
+            .for_each(|(input, output)| {
+                let n = engine
+                    .encode_slice(input, output)
+                    .expect("output sized for its input");
+                debug_assert_eq!(n, output.len());
+            });
+        w.write_all(&out)?;
+    }
+    Ok(())
 }
 
 /// One `<DataArray>`: VTK type, name, components, data.
@@ -411,15 +295,8 @@ fn write_arrays(
                 )?;
                 // One base64 stream over the length header and the data, as
                 // VTK reads it.
-                {
-                    let mut enc = base64::write::EncoderWriter::new(
-                        &mut *w,
-                        &base64::engine::general_purpose::STANDARD,
-                    );
-                    enc.write_all(&(a.data.n_bytes() as u64).to_le_bytes())?;
-                    a.data.write_le(&mut enc)?;
-                    enc.finish()?;
-                }
+                let header = (a.data.n_bytes() as u64).to_le_bytes();
+                write_base64(&mut *w, header, &a.data.le_bytes())?;
                 writeln!(w, "\n        </DataArray>")?;
             }
         }
@@ -428,13 +305,14 @@ fn write_arrays(
 }
 
 /// Writes `mesh` as a `.vtu` file at `path` with the given cell data
-/// arrays (each with one value per cell).
+/// arrays (each with one value per cell). Returns the file's bytes and the
+/// time taken (logged at debug level too, with the cell numbering's share).
 pub fn write_vtu(
     path: &Path,
     mesh: &PolyMesh,
     cell_data: &[CellArray],
     enc: Encoding,
-) -> Result<(), IoError> {
+) -> Result<WriteFigures, IoError> {
     for a in cell_data {
         let n = match &a.values {
             CellValues::F64(v) => v.len(),
@@ -560,7 +438,7 @@ pub fn write_vtu(
             w.write_all(b"  <AppendedData encoding=\"raw\">\n   _")?;
             for a in point_arrays.iter().chain(&cell_arrays).chain(&data_arrays) {
                 w.write_all(&(a.data.n_bytes() as u64).to_le_bytes())?;
-                a.data.write_le(&mut w)?;
+                w.write_all(&a.data.le_bytes())?;
             }
             w.write_all(b"\n  </AppendedData>\n")?;
         }
@@ -568,56 +446,52 @@ pub fn write_vtu(
         w.flush()
     };
     body().map_err(|e| IoError::io(path, e))?;
-    let secs = t0.elapsed().as_secs_f64();
-    let bytes = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+    let fig = WriteFigures {
+        bytes: std::fs::metadata(path)
+            .map_err(|e| IoError::io(path, e))?
+            .len(),
+        seconds: t0.elapsed().as_secs_f64(),
+    };
     tracing::debug!(
         ?enc,
-        bytes,
+        bytes = fig.bytes,
         cells_secs = t_cells,
-        secs,
-        mb_per_s = bytes as f64 / 1e6 / secs.max(1e-9),
+        secs = fig.seconds,
+        mb_per_s = fig.mb_per_s(),
         "write_vtu"
     );
-    Ok(())
+    Ok(fig)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// The faces given as vertex lists, already outward.
-    fn cell_of(lists: &[Vec<u32>]) -> CellFaces {
-        let mut c = CellFaces::default();
-        for f in lists {
-            c.verts.extend_from_slice(f);
-            c.end.push(c.verts.len());
-        }
-        c
-    }
-
+    /// The pieces and windows join into the stream one encoder gives, for
+    /// data lengths round every boundary (empty, one byte, a piece, a
+    /// window, and one past each).
     #[test]
-    fn unit_hex_is_vtk_hexahedron() {
-        // Outward faces of the unit cube, vertex i at (i&1, (i>>1)&1, i>>2).
-        let faces: Vec<Vec<u32>> = vec![
-            vec![0, 2, 3, 1],
-            vec![4, 5, 7, 6],
-            vec![0, 1, 5, 4],
-            vec![2, 6, 7, 3],
-            vec![0, 4, 6, 2],
-            vec![1, 3, 7, 5],
-        ];
-        let (ty, v) = vtk_shape(&cell_of(&faces)).unwrap();
-        assert_eq!(ty, VTK_HEXAHEDRON);
-        // The VTK base 0-1-2-3 has its normal towards 4-5-6-7.
-        let base: Vec<u32> = v[..4].to_vec();
-        assert!(same_cycle(
-            &base.iter().rev().copied().collect::<Vec<_>>(),
-            &faces[0]
-        ));
-        // A face split in two makes it a polyhedron.
-        let mut split = faces.clone();
-        split[0] = vec![0, 2, 3];
-        split.push(vec![0, 3, 1]);
-        assert!(vtk_shape(&cell_of(&split)).is_none());
+    fn parallel_base64_is_one_stream() {
+        let mut lens = vec![0, 1, 2, 3, 4, 5, 100];
+        for b in [B64_PIECE, B64_WINDOW, B64_WINDOW + B64_PIECE] {
+            lens.extend([b - 2, b - 1, b, b + 1, b + 2]);
+        }
+        for n in lens {
+            let data: Vec<u8> = (0..n).map(|i| (i * 7 + i / 251) as u8).collect();
+            let header = (n as u64).to_le_bytes();
+            let mut ours = Vec::new();
+            write_base64(&mut ours, header, &data).unwrap();
+            let mut one = Vec::new();
+            {
+                let mut enc = base64::write::EncoderWriter::new(
+                    &mut one,
+                    &base64::engine::general_purpose::STANDARD,
+                );
+                enc.write_all(&header).unwrap();
+                enc.write_all(&data).unwrap();
+                enc.finish().unwrap();
+            }
+            assert!(ours == one, "{n} bytes: the streams differ");
+        }
     }
 }
