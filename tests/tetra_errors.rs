@@ -6,7 +6,7 @@
 mod util;
 
 use glam::DVec3;
-use hexdom::tetra::{fill, TetInput, TetParams, TetraError};
+use hexdom::tetra::{fill, DelaunayUse, TetInput, TetParams, TetraError};
 use util::Shell;
 
 fn cube(inward: bool) -> Shell {
@@ -74,6 +74,7 @@ fn stuck_front_is_reported_and_written() {
         star_max_faces: 0,
         relaxed_rounds: 0,
         seal_rounds: 0,
+        delaunay: DelaunayUse::Off,
         ..TetParams::default()
     };
     // Closing a cube's corners needs tets below the strict quality bound,
@@ -101,6 +102,40 @@ fn stuck_front_is_reported_and_written() {
 }
 
 #[test]
+fn the_delaunay_resort_fills_what_the_crippled_advance_leaves_stuck() {
+    // The advance of `stuck_front_is_reported_and_written`, with the
+    // Delaunay resort on (the default): the cube is filled, its faces kept.
+    let s = cube(true);
+    let params = TetParams {
+        max_class: 0,
+        max_restarts: 0,
+        star_max_faces: 0,
+        relaxed_rounds: 0,
+        seal_rounds: 0,
+        ..TetParams::default()
+    };
+    let f = fill(&TetInput::new(&s.points, &s.tris), &|_| 0.3, &params).unwrap();
+    assert_eq!(f.stats.delaunay_fills, 1);
+    hexdom::tetra::verify(&s.points, &s.tris, &f).unwrap();
+    let vol: f64 = f
+        .tets
+        .iter()
+        .map(|t| {
+            let p = t.map(|i| {
+                if (i as usize) < s.points.len() {
+                    s.points[i as usize]
+                } else {
+                    f.new_points[i as usize - s.points.len()]
+                }
+            });
+            (p[1] - p[0]).cross(p[2] - p[0]).dot(p[3] - p[0]) / 6.0
+        })
+        .sum();
+    let want = hexdom::tetra::enclosed_volume(&s.points, &s.tris);
+    assert!((vol - want).abs() < 1e-9 * want, "{vol} vs {want}");
+}
+
+#[test]
 fn fill_out_of_work_ends_stuck_at_once() {
     // A bound on the fill's total work: with none allowed, the fill stops
     // before its first tet and reports the whole front as open, at once.
@@ -108,6 +143,7 @@ fn fill_out_of_work_ends_stuck_at_once() {
     let params = TetParams {
         work_per_face: 0,
         seal_rounds: 0,
+        delaunay: DelaunayUse::Off,
         ..TetParams::default()
     };
     let t0 = std::time::Instant::now();

@@ -11,13 +11,20 @@
 //! gets cones from a kernel point or a vertex (`seal`), then a carve of
 //! its constrained Delaunay tetrahedralization, face by face (`carve`),
 //! and relaxed rounds that only the exact checks can refuse (`rescue`);
-//! the whole fill is bounded in work, ending in `Stuck` rather than running
-//! on. The result is improved by smoothing and flips (`improve`).
+//! the whole fill is bounded in work. What the advance leaves stuck goes to
+//! the Delaunay resort (`delaunay`): the Delaunay tetrahedralization of the
+//! cavity's own points (ties broken by symbolic weights so that octant
+//! squares split as the cavity split them), its boundary recovered by edge
+//! removals and 2-3 flips (`recover`), the pocket round any triangle still
+//! missing emptied and filled by the advance; only if that fails too does
+//! the fill end in `Stuck`. The result is improved by smoothing and flips
+//! (`improve`).
 
 mod adjacency;
 mod advance;
 mod carve;
 mod check;
+mod delaunay;
 pub mod dump;
 mod flips;
 mod front;
@@ -26,6 +33,7 @@ pub mod improve;
 mod kernel;
 pub mod ortho;
 pub mod quality;
+mod recover;
 mod rescue;
 mod seal;
 
@@ -63,6 +71,20 @@ pub struct TetParams {
     /// per boundary triangle (counted as 2000 more triangles than it has),
     /// after which the fill ends with `Stuck` instead of running on.
     pub work_per_face: usize,
+    /// Where the Delaunay fill (`delaunay`, `recover`) comes in.
+    pub delaunay: DelaunayUse,
+}
+
+/// When the fill uses the Delaunay tetrahedralization of the cavity's
+/// points with its boundary recovered by flips.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DelaunayUse {
+    /// Never.
+    Off,
+    /// When the advance ends stuck, on the whole cavity.
+    Resort,
+    /// Before the advance; the advance only where recovery falls short.
+    First,
 }
 
 impl Default for TetParams {
@@ -79,6 +101,7 @@ impl Default for TetParams {
             seal_rounds: 6,
             carve: true,
             work_per_face: 2000,
+            delaunay: DelaunayUse::Resort,
         }
     }
 }
@@ -112,6 +135,9 @@ pub struct TetStats {
     /// Pockets no cone closed that the carve filled, wholly or in part,
     /// with their constrained Delaunay tetrahedralization.
     pub carved_pockets: usize,
+    /// Cavities filled by their Delaunay tetrahedralization with the
+    /// boundary recovered by flips (`delaunay`, `recover`).
+    pub delaunay_fills: usize,
     /// Candidate tets examined (the fill's unit of work).
     pub candidate_checks: usize,
     /// 2-3 flips done by the quality pass.
@@ -146,6 +172,7 @@ impl TetStats {
             + self.relaxed_rounds
             + self.sealed_pockets
             + self.carved_pockets
+            + self.delaunay_fills
     }
 
     /// The fallbacks and the quality pass's work, as `(name, count)`: what
@@ -164,7 +191,7 @@ impl TetStats {
     }
 
     /// Fallbacks used of every kind, as `(name, count)`.
-    pub fn fallbacks(&self) -> [(&'static str, usize); 8] {
+    pub fn fallbacks(&self) -> [(&'static str, usize); 9] {
         [
             ("escalated_faces", self.escalated_faces),
             ("restarts", self.restarts),
@@ -174,6 +201,7 @@ impl TetStats {
             ("relaxed_rounds", self.relaxed_rounds),
             ("sealed_pockets", self.sealed_pockets),
             ("carved_pockets", self.carved_pockets),
+            ("delaunay_fills", self.delaunay_fills),
         ]
     }
 }
@@ -194,6 +222,7 @@ impl std::ops::AddAssign<&TetStats> for TetStats {
         self.relaxed_rounds += b.relaxed_rounds;
         self.sealed_pockets += b.sealed_pockets;
         self.carved_pockets += b.carved_pockets;
+        self.delaunay_fills += b.delaunay_fills;
         self.candidate_checks += b.candidate_checks;
         self.flips23 += b.flips23;
         self.flips32 += b.flips32;
@@ -420,23 +449,27 @@ pub fn fill(
         }
     }
     let t0 = Instant::now();
-    let mut m = advance::Mesher::new(points, boundary, size, params);
-    if let Err(mut e) = m.run() {
-        // Say where: the open front goes to a file (the dump directory if
-        // set, else the temp directory) named in the error.
-        if let TetraError::Stuck { faces, written, .. } = &mut e {
-            let dir = std::env::var_os("HEXDOM_TETRA_DUMP")
-                .map(std::path::PathBuf::from)
-                .unwrap_or_else(std::env::temp_dir);
-            let path = dir.join(format!("hexdom_stuck_front_{}.vtk", boundary.len()));
-            match dump::write_vtk_triangles(&path, faces) {
-                Ok(()) => *written = Some(path),
-                Err(err) => tracing::warn!("could not write {}: {err}", path.display()),
-            }
-        }
-        return Err(e);
-    }
-    let (mut pts, mut tets, mut stats) = m.finish();
+    let by_delaunay = |stats: &mut TetStats| delaunay_fill(points, boundary, size, params, stats);
+    let mut stats0 = TetStats::default();
+    let mode = match std::env::var("HEXDOM_DELAUNAY").as_deref() {
+        Ok("first") => DelaunayUse::First,
+        Ok("off") => DelaunayUse::Off,
+        _ => params.delaunay,
+    };
+    let params = &TetParams {
+        delaunay: mode,
+        ..params.clone()
+    };
+    let first = if params.delaunay == DelaunayUse::First {
+        by_delaunay(&mut stats0)
+    } else {
+        None
+    };
+    let (mut pts, mut tets, mut stats) = if let Some((p, t)) = first {
+        (p, t, stats0)
+    } else {
+        advance_or_resort(points, boundary, size, params, &by_delaunay)?
+    };
     stats.time_advance = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     improve::improve(&mut pts, points.len(), &mut tets, params, &mut stats);
@@ -483,6 +516,108 @@ pub fn fill(
         verify(points, boundary, &out)?;
     }
     Ok(out)
+}
+
+/// The Delaunay fill of the cavity (`delaunay`), with what boundary
+/// recovery leaves (a pocket round the triangles not recovered) filled by
+/// the frontal advance: the points (the cavity's, then any new ones) and
+/// tets, or None if either part fails.
+fn delaunay_fill(
+    points: &[DVec3],
+    boundary: &[[u32; 3]],
+    size: &(dyn Fn(DVec3) -> f64 + Sync),
+    params: &TetParams,
+    stats: &mut TetStats,
+) -> Option<(Vec<DVec3>, Vec<[u32; 4]>)> {
+    let t = Instant::now();
+    let o = match delaunay::fill(points, boundary) {
+        Ok(Some(o)) => o,
+        Ok(None) => {
+            tracing::debug!("tetra delaunay fill: the inside leaks past the boundary");
+            return None;
+        }
+        Err(e) => {
+            tracing::debug!("tetra delaunay fill: {e}");
+            return None;
+        }
+    };
+    tracing::debug!(
+        "tetra delaunay fill: {} tets, {} boundary triangles not recovered, pocket of {} faces, {:.3} s",
+        o.tets.len(),
+        o.missing,
+        o.pocket.len(),
+        t.elapsed().as_secs_f64()
+    );
+    let mut tets = o.tets;
+    let mut pts = points.to_vec();
+    if !o.pocket.is_empty() {
+        if let Err(e) = validate(points, &o.pocket) {
+            tracing::debug!("tetra delaunay pocket: {e}");
+            return None;
+        }
+        // The pocket is the last resort: every rescue at least at its
+        // default, whatever the caller turned down.
+        let d = TetParams::default();
+        let pocket_params = TetParams {
+            max_class: params.max_class.max(d.max_class),
+            max_restarts: params.max_restarts.max(d.max_restarts),
+            star_max_faces: params.star_max_faces.max(d.star_max_faces),
+            relaxed_rounds: params.relaxed_rounds.max(d.relaxed_rounds),
+            seal_rounds: params.seal_rounds.max(d.seal_rounds),
+            carve: true,
+            work_per_face: params.work_per_face.max(d.work_per_face),
+            ..params.clone()
+        };
+        let mut m = advance::Mesher::new(points, &o.pocket, size, &pocket_params);
+        if let Err(e) = m.run() {
+            tracing::debug!("tetra delaunay pocket: {e}");
+            return None;
+        }
+        let (p, t, s) = m.finish();
+        *stats += &s;
+        pts = p;
+        tets.extend(t);
+    }
+    stats.delaunay_fills += 1;
+    Some((pts, tets))
+}
+
+/// The frontal advance with its rescues; if it ends stuck and the
+/// Delaunay resort is on, the cavity's Delaunay fill instead.
+#[allow(clippy::type_complexity)]
+fn advance_or_resort(
+    points: &[DVec3],
+    boundary: &[[u32; 3]],
+    size: &(dyn Fn(DVec3) -> f64 + Sync),
+    params: &TetParams,
+    by_delaunay: &dyn Fn(&mut TetStats) -> Option<(Vec<DVec3>, Vec<[u32; 4]>)>,
+) -> Result<(Vec<DVec3>, Vec<[u32; 4]>, TetStats), TetraError> {
+    let mut m = advance::Mesher::new(points, boundary, size, params);
+    if let Err(mut e) = m.run() {
+        if params.delaunay == DelaunayUse::Resort {
+            let mut stats = TetStats {
+                restarts: m.stats.restarts,
+                escalated_faces: m.stats.escalated_faces,
+                ..TetStats::default()
+            };
+            if let Some((p, t)) = by_delaunay(&mut stats) {
+                return Ok((p, t, stats));
+            }
+        } // Say where: the open front goes to a file (the dump directory if
+          // set, else the temp directory) named in the error.
+        if let TetraError::Stuck { faces, written, .. } = &mut e {
+            let dir = std::env::var_os("HEXDOM_TETRA_DUMP")
+                .map(std::path::PathBuf::from)
+                .unwrap_or_else(std::env::temp_dir);
+            let path = dir.join(format!("hexdom_stuck_front_{}.vtk", boundary.len()));
+            match dump::write_vtk_triangles(&path, faces) {
+                Ok(()) => *written = Some(path),
+                Err(err) => tracing::warn!("could not write {}: {err}", path.display()),
+            }
+        }
+        return Err(e);
+    }
+    Ok(m.finish())
 }
 
 /// Check a fill: every tet positive (exact), every boundary triangle used by

@@ -1,0 +1,642 @@
+//! Boundary recovery in the Delaunay resort: a boundary triangle that is
+//! not a face of the tetrahedralization is made one by edge removals. An
+//! edge that blocks it (its open segment meets the open triangle, or
+//! crosses one of the triangle's missing edges) is removed by replacing
+//! the ring of tets round it with the tets from its two ends over a
+//! triangulation of the ring polygon (Shewchuk's edge removal; a ring of
+//! three is the 3-2 flip, four round a flat quad the 4-4 flip). The ring's
+//! triangulation is the one of best worst quality, by dynamic programming
+//! over the polygon, among those whose new edges block neither the
+//! triangle nor a boundary triangle at the ring's points, so each removal
+//! takes one blocking edge away and adds none. Boundary edges are never
+//! removed, so a triangle once recovered stays.
+//!
+//! When no blocking edge is left and its three edges are present, the
+//! triangle is a face: the tets it cuts would have an edge through it. The
+//! cospherical octant quads of a cavity (the Delaunay choice of diagonal is
+//! a tie) are the common case; a triangle whose blocking edges all refuse
+//! removal stays missing, and the caller falls back.
+
+use super::delaunay::{Delaunay, NONE};
+use super::quality::mean_ratio;
+use crate::geom::predicates::{orient2d_dropped, orient3d, sign};
+use glam::DVec3;
+use rustc_hash::{FxHashMap, FxHashSet};
+
+/// Removals tried per missing triangle before it is given up.
+const MAX_REMOVALS: usize = 64;
+/// Largest ring an edge removal triangulates.
+const MAX_RING: usize = 16;
+
+fn key3(mut f: [u32; 3]) -> [u32; 3] {
+    f.sort_unstable();
+    f
+}
+
+fn key2(a: u32, b: u32) -> (u32, u32) {
+    (a.min(b), a.max(b))
+}
+
+/// The face of tet `v` opposite its corner `i`.
+fn face_of(v: [u32; 4], i: usize) -> [u32; 3] {
+    key3([v[(i + 1) % 4], v[(i + 2) % 4], v[(i + 3) % 4]])
+}
+
+/// Axis to drop for an exact 2D view of triangle `abc` (not degenerate).
+fn drop_axis(a: DVec3, b: DVec3, c: DVec3) -> Option<usize> {
+    let n = (b - a).cross(c - a).abs();
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&i, &j| n[j].total_cmp(&n[i]));
+    order
+        .into_iter()
+        .find(|&d| orient2d_dropped(a, b, c, d) != 0.0)
+}
+
+/// The open segment `pq` meets the open triangle `abc` (exact).
+pub(crate) fn segment_blocks(p: DVec3, q: DVec3, a: DVec3, b: DVec3, c: DVec3) -> bool {
+    let sp = sign(orient3d(a, b, c, p));
+    let sq = sign(orient3d(a, b, c, q));
+    if sp * sq > 0 || (sp == 0) != (sq == 0) {
+        return false;
+    }
+    if sp != 0 {
+        // Opposite sides: the crossing point is inside the open triangle.
+        let s1 = sign(orient3d(p, q, a, b));
+        let s2 = sign(orient3d(p, q, b, c));
+        let s3 = sign(orient3d(p, q, c, a));
+        return s1 != 0 && s1 == s2 && s2 == s3;
+    }
+    // Coplanar: not separated by an edge line of the triangle nor by the
+    // segment's line.
+    let Some(d) = drop_axis(a, b, c) else {
+        return false;
+    };
+    let s = sign(orient2d_dropped(a, b, c, d));
+    for (x, y) in [(a, b), (b, c), (c, a)] {
+        if sign(orient2d_dropped(x, y, p, d)) * s <= 0
+            && sign(orient2d_dropped(x, y, q, d)) * s <= 0
+        {
+            return false;
+        }
+    }
+    let o = [a, b, c].map(|x| sign(orient2d_dropped(p, q, x, d)));
+    !(o.iter().all(|&x| x >= 0) || o.iter().all(|&x| x <= 0))
+}
+
+/// The open segments `pq` and `ac` cross at one point (coplanar, exact).
+fn segments_cross(p: DVec3, q: DVec3, a: DVec3, c: DVec3) -> bool {
+    if orient3d(p, q, a, c) != 0.0 {
+        return false;
+    }
+    // Any axis whose projection keeps both segments non-degenerate.
+    for d in 0..3 {
+        let o1 = sign(orient2d_dropped(p, q, a, d));
+        let o2 = sign(orient2d_dropped(p, q, c, d));
+        let o3 = sign(orient2d_dropped(a, c, p, d));
+        let o4 = sign(orient2d_dropped(a, c, q, d));
+        if o1 == 0 && o2 == 0 && o3 == 0 && o4 == 0 {
+            continue; // collinear in this view
+        }
+        return o1 * o2 < 0 && o3 * o4 < 0;
+    }
+    false
+}
+
+/// What keeps a boundary triangle from being a face.
+struct Blocking {
+    /// Edges through it or across its missing edges, each with a tet of it.
+    edges: Vec<(u32, u32, u32)>,
+    /// Its edges that are not edges of the tetrahedralization.
+    missing: Vec<(u32, u32)>,
+    /// Faces (tet, local face) a missing edge pierces.
+    pierced: Vec<(u32, usize)>,
+}
+
+/// Boundary triangles with their lookups.
+struct Constraints<'a> {
+    boundary: &'a [[u32; 3]],
+    faces: FxHashSet<[u32; 3]>,
+    edges: FxHashSet<(u32, u32)>,
+    /// Boundary triangles at each point.
+    at: FxHashMap<u32, Vec<u32>>,
+}
+
+impl<'a> Constraints<'a> {
+    fn new(boundary: &'a [[u32; 3]]) -> Self {
+        let mut edges = FxHashSet::default();
+        let mut at: FxHashMap<u32, Vec<u32>> = FxHashMap::default();
+        for (i, b) in boundary.iter().enumerate() {
+            for k in 0..3 {
+                edges.insert(key2(b[k], b[(k + 1) % 3]));
+                at.entry(b[k]).or_default().push(i as u32);
+            }
+        }
+        Constraints {
+            boundary,
+            faces: boundary.iter().map(|&b| key3(b)).collect(),
+            edges,
+            at,
+        }
+    }
+}
+
+impl Delaunay {
+    fn pt(&self, i: u32) -> DVec3 {
+        self.pts[i as usize]
+    }
+
+    /// Live tets with corner `v` (see `star`).
+    pub(crate) fn star_of(&self, v: u32, start: u32) -> Vec<u32> {
+        self.star(v, start)
+    }
+
+    /// Live tets with corner `v`, by a walk over the faces at `v` from any
+    /// one of them (`start`).
+    fn star(&self, v: u32, start: u32) -> Vec<u32> {
+        let mut out = vec![start];
+        let mut seen = FxHashSet::default();
+        seen.insert(start);
+        let mut k = 0;
+        while k < out.len() {
+            let t = out[k];
+            k += 1;
+            let tv = self.tets[t as usize];
+            for (&x, &n) in tv.iter().zip(&self.nbr[t as usize]) {
+                if x != v && n != NONE && seen.insert(n) {
+                    out.push(n);
+                }
+            }
+        }
+        out
+    }
+
+    /// The ring round edge `uv`: its tets and the ring points in order.
+    fn edge_ring(&self, u: u32, v: u32, t0: u32) -> Option<(Vec<u32>, Vec<u32>)> {
+        let others = |t: u32| -> [u32; 2] {
+            let tv = self.tets[t as usize];
+            let mut o = [0u32; 2];
+            let mut m = 0;
+            for x in tv {
+                if x != u && x != v && m < 2 {
+                    o[m] = x;
+                    m += 1;
+                }
+            }
+            o
+        };
+        let [w0, w1] = others(t0);
+        let (mut tets, mut ring) = (vec![t0], vec![w0, w1]);
+        let (mut t, mut prev, mut cur) = (t0, w0, w1);
+        loop {
+            // Cross the face (u, v, cur): the one opposite `prev`.
+            let i = self.tets[t as usize].iter().position(|&x| x == prev)?;
+            let n = self.nbr[t as usize][i];
+            if n == NONE {
+                return None;
+            }
+            if n == t0 {
+                break;
+            }
+            let o = others(n);
+            let next = if o[0] == cur { o[1] } else { o[0] };
+            tets.push(n);
+            ring.push(next);
+            if tets.len() > MAX_RING {
+                return None;
+            }
+            (t, prev, cur) = (n, cur, next);
+        }
+        // The last point pushed closes the ring back onto w0.
+        if ring.last() == Some(&w0) {
+            ring.pop();
+        }
+        (ring.len() == tets.len()).then_some((tets, ring))
+    }
+
+    /// Replace tets `old` by `new` covering the same region: new faces are
+    /// matched to each other or to the old region's outer neighbours.
+    fn replace(&mut self, old: &[u32], new: &[[u32; 4]]) {
+        let old_set: FxHashSet<u32> = old.iter().copied().collect();
+        let mut ext: FxHashMap<[u32; 3], u32> = FxHashMap::default();
+        for &t in old {
+            for i in 0..4 {
+                let n = self.nbr[t as usize][i];
+                if !old_set.contains(&n) {
+                    ext.insert(face_of(self.tets[t as usize], i), n);
+                }
+            }
+            self.dead[t as usize] = true;
+        }
+        let mut inner: FxHashMap<[u32; 3], (u32, usize)> = FxHashMap::default();
+        for &v in new {
+            let nt = self.add_tet(v);
+            for j in 0..4 {
+                let f = face_of(v, j);
+                if let Some(&n) = ext.get(&f) {
+                    self.nbr[nt as usize][j] = n;
+                    if n != NONE {
+                        let nv = self.tets[n as usize];
+                        if let Some(l) = (0..4).find(|&l| face_of(nv, l) == f) {
+                            self.nbr[n as usize][l] = nt;
+                        }
+                    }
+                } else if let Some((ot, oj)) = inner.remove(&f) {
+                    self.nbr[nt as usize][j] = ot;
+                    self.nbr[ot as usize][oj] = nt;
+                } else {
+                    inner.insert(f, (nt, j));
+                }
+            }
+        }
+        debug_assert!(inner.is_empty(), "replace: unmatched inner faces");
+        self.release(old);
+    }
+
+    /// Remove edge `uv` (ring in `t0`'s star) by the best triangulation of
+    /// its ring whose new edges `forbidden` allows; false if none is valid.
+    fn remove_edge(
+        &mut self,
+        u: u32,
+        v: u32,
+        t0: u32,
+        want: &[(u32, u32)],
+        forbidden: &dyn Fn(&Delaunay, u32, u32) -> bool,
+    ) -> bool {
+        let Some((tets, ring)) = self.edge_ring(u, v, t0) else {
+            return false;
+        };
+        let k = ring.len();
+        if k < 3 {
+            return false;
+        }
+        // A wanted edge with both ends on the ring is forced: no diagonal
+        // may cross it (tried first; then without).
+        let pos = |x: u32| ring.iter().position(|&r| r == x);
+        let forced: Vec<(usize, usize)> = want
+            .iter()
+            .filter_map(|&(x, y)| {
+                let (i, j) = (pos(x)?, pos(y)?);
+                let (i, j) = (i.min(j), i.max(j));
+                (j >= i + 2 && !(i == 0 && j == k - 1)).then_some((i, j))
+            })
+            .collect();
+        let allowed: Vec<Vec<bool>> = (0..k)
+            .map(|i| {
+                (0..k)
+                    .map(|j| {
+                        j <= i
+                            || j == i + 1
+                            || (i == 0 && j == k - 1)
+                            || !forbidden(self, ring[i], ring[j])
+                    })
+                    .collect()
+            })
+            .collect();
+        for force in [true, false] {
+            if !force && forced.is_empty() {
+                break;
+            }
+            let diag_ok = |i: usize, j: usize| -> bool {
+                allowed[i][j]
+                    && !(force
+                        && forced
+                            .iter()
+                            .any(|&(a, c)| (i < a && a < j && j < c) || (a < i && i < c && c < j)))
+            };
+            if let Some(new) = self.ring_triangulation(&ring, u, v, &diag_ok) {
+                self.replace(&tets, &new);
+                return true;
+            }
+        }
+        false
+    }
+
+    /// The best triangulation of edge ring `ring` round `uv` (see
+    /// `remove_edge`) as the tets over it, if any is valid: the two tets
+    /// over each ring triangle must be strictly positive, the worst mean
+    /// ratio is maximised.
+    fn ring_triangulation(
+        &self,
+        ring: &[u32],
+        u: u32,
+        v: u32,
+        diag_ok: &dyn Fn(usize, usize) -> bool,
+    ) -> Option<Vec<[u32; 4]>> {
+        let k = ring.len();
+        let (pu, pv) = (self.pt(u), self.pt(v));
+        let sigma = -sign(orient3d(pu, pv, self.pt(ring[0]), self.pt(ring[1]))) as f64;
+        let tri = |i: usize, j: usize, l: usize| -> Option<(f64, [[u32; 4]; 2])> {
+            let (a, b, c) = (ring[i], ring[j], ring[l]);
+            let (tu, tv) = if sigma > 0.0 {
+                ([a, b, c, u], [b, a, c, v])
+            } else {
+                ([b, a, c, u], [a, b, c, v])
+            };
+            let q1 = mean_ratio(
+                self.pt(tu[0]),
+                self.pt(tu[1]),
+                self.pt(tu[2]),
+                self.pt(tu[3]),
+            );
+            let q2 = mean_ratio(
+                self.pt(tv[0]),
+                self.pt(tv[1]),
+                self.pt(tv[2]),
+                self.pt(tv[3]),
+            );
+            (q1 > 0.0 && q2 > 0.0).then_some((q1.min(q2), [tu, tv]))
+        };
+        // best[i][j]: worst quality of the best triangulation of i..=j.
+        let mut best = vec![vec![f64::NEG_INFINITY; k]; k];
+        let mut pick = vec![vec![usize::MAX; k]; k];
+        for i in 0..k - 1 {
+            best[i][i + 1] = f64::INFINITY;
+        }
+        for len in 2..k {
+            for i in 0..k - len {
+                let j = i + len;
+                if !diag_ok(i, j) {
+                    continue;
+                }
+                for m in i + 1..j {
+                    let q = best[i][m].min(best[m][j]);
+                    if q <= best[i][j] {
+                        continue;
+                    }
+                    if let Some((qt, _)) = tri(i, m, j) {
+                        let q = q.min(qt);
+                        if q > best[i][j] {
+                            best[i][j] = q;
+                            pick[i][j] = m;
+                        }
+                    }
+                }
+            }
+        }
+        if !(best[0][k - 1] > 0.0 && best[0][k - 1].is_finite()) {
+            return None;
+        }
+        let mut new = Vec::with_capacity(2 * (k - 2));
+        let mut stack = vec![(0usize, k - 1)];
+        while let Some((i, j)) = stack.pop() {
+            if j < i + 2 {
+                continue;
+            }
+            let m = pick[i][j];
+            if let Some((_, t)) = tri(i, m, j) {
+                new.extend(t);
+            }
+            stack.push((i, m));
+            stack.push((m, j));
+        }
+        Some(new)
+    }
+
+    /// A live tet with corner `v`.
+    fn tet_at(&self, v: u32) -> Option<u32> {
+        let t = self.vt[v as usize];
+        (t != NONE && !self.dead[t as usize] && self.tets[t as usize].contains(&v)).then_some(t)
+    }
+
+    /// True if triangle `f` is a face of a live tet.
+    fn has_face(&self, f: [u32; 3]) -> bool {
+        let Some(t) = self.tet_at(f[0]) else {
+            return false;
+        };
+        let key = key3(f);
+        self.star(f[0], t).into_iter().any(|s| {
+            let v = self.tets[s as usize];
+            (0..4).any(|i| face_of(v, i) == key)
+        })
+    }
+
+    /// The edges that block triangle `f` (see the module comment), each with
+    /// a tet it is an edge of.
+    fn blocking_edges(&self, f: [u32; 3], cons: &Constraints) -> Blocking {
+        let [a, b, c] = f.map(|x| self.pt(x));
+        let missing: Vec<(u32, u32)> = (0..3)
+            .map(|k| (f[k], f[(k + 1) % 3]))
+            .filter(|&(x, y)| !self.has_edge(x, y))
+            .collect();
+        let blocks = |x: u32, y: u32| -> bool {
+            let (p, q) = (self.pt(x), self.pt(y));
+            segment_blocks(p, q, a, b, c)
+                || missing.iter().any(|&(m0, m1)| {
+                    m0 != x && m0 != y && m1 != x && m1 != y && {
+                        segments_cross(p, q, self.pt(m0), self.pt(m1))
+                    }
+                })
+        };
+        let mut seen: FxHashSet<u32> = FxHashSet::default();
+        let mut queue: Vec<u32> = Vec::new();
+        for &x in &f {
+            if let Some(t) = self.tet_at(x) {
+                for s in self.star(x, t) {
+                    if seen.insert(s) {
+                        queue.push(s);
+                    }
+                }
+            }
+        }
+        let mut found: FxHashMap<(u32, u32), u32> = FxHashMap::default();
+        let mut pierced = Vec::new();
+        let mut k = 0;
+        while k < queue.len() {
+            let t = queue[k];
+            k += 1;
+            let v = self.tets[t as usize];
+            let mut any = false;
+            // The edges of a face a missing edge pierces.
+            for i in 0..4 {
+                let fc = [v[(i + 1) % 4], v[(i + 2) % 4], v[(i + 3) % 4]];
+                let [p, q, r] = fc.map(|x| self.pt(x));
+                for &(m0, m1) in &missing {
+                    if fc.contains(&m0) || fc.contains(&m1) {
+                        continue;
+                    }
+                    if segment_blocks(self.pt(m0), self.pt(m1), p, q, r) {
+                        any = true;
+                        pierced.push((t, i));
+                        for l in 0..3 {
+                            let e = key2(fc[l], fc[(l + 1) % 3]);
+                            if !cons.edges.contains(&e) {
+                                found.entry(e).or_insert(t);
+                            }
+                        }
+                    }
+                }
+            }
+            for i in 0..4 {
+                for j in i + 1..4 {
+                    let e = key2(v[i], v[j]);
+                    if cons.edges.contains(&e) {
+                        continue;
+                    }
+                    if let std::collections::hash_map::Entry::Vacant(slot) = found.entry(e) {
+                        if blocks(e.0, e.1) {
+                            slot.insert(t);
+                            any = true;
+                        }
+                    } else {
+                        any = true;
+                    }
+                }
+            }
+            if any {
+                for &n in &self.nbr[t as usize] {
+                    if n != NONE && seen.insert(n) {
+                        queue.push(n);
+                    }
+                }
+            }
+        }
+        Blocking {
+            edges: found.into_iter().map(|((x, y), t)| (x, y, t)).collect(),
+            missing,
+            pierced,
+        }
+    }
+
+    /// The 2-3 flip of the face opposite corner `i` of tet `t`: the two
+    /// tets on it become three round the edge joining their apexes; false
+    /// if one of those would not be positive or the new edge is forbidden.
+    fn flip23(
+        &mut self,
+        t: u32,
+        i: usize,
+        forbidden: &dyn Fn(&Delaunay, u32, u32) -> bool,
+    ) -> bool {
+        let n = self.nbr[t as usize][i];
+        if n == NONE || self.dead[t as usize] || self.dead[n as usize] {
+            return false;
+        }
+        let tv = self.tets[t as usize];
+        let f = face_of(tv, i);
+        let s = tv[i];
+        let Some(r) = self.tets[n as usize]
+            .iter()
+            .copied()
+            .find(|x| !f.contains(x))
+        else {
+            return false;
+        };
+        if forbidden(self, s, r) {
+            return false;
+        }
+        // The three tets round the new edge must all turn the same way:
+        // the edge then passes through the face and they tile the two.
+        let mut new: Vec<[u32; 4]> = (0..3).map(|k| [s, r, f[k], f[(k + 1) % 3]]).collect();
+        let o: Vec<i32> = new.iter().map(|&v| sign(self.orient(v))).collect();
+        if o[0] == 0 || o.iter().any(|&x| x != o[0]) {
+            return false;
+        }
+        if o[0] < 0 {
+            for v in new.iter_mut() {
+                v.swap(2, 3);
+            }
+        }
+        self.replace(&[t, n], &new);
+        true
+    }
+
+    fn has_edge(&self, x: u32, y: u32) -> bool {
+        self.tet_at(x).is_some_and(|t| {
+            self.star(x, t)
+                .iter()
+                .any(|&s| self.tets[s as usize].contains(&y))
+        })
+    }
+}
+
+/// A new edge `xy` of an edge removal round `uv` may not block the
+/// triangle being recovered, nor a boundary triangle at `x`, `y`, `u`, `v`.
+fn forbidden(d: &Delaunay, cons: &Constraints, f: [u32; 3], uv: [u32; 2], x: u32, y: u32) -> bool {
+    let (p, q) = (d.pt(x), d.pt(y));
+    let [a, b, c] = f.map(|i| d.pt(i));
+    if segment_blocks(p, q, a, b, c) {
+        return true;
+    }
+    [x, y, uv[0], uv[1]].iter().any(|z| {
+        cons.at.get(z).is_some_and(|l| {
+            l.iter().any(|&g| {
+                let [ga, gb, gc] = cons.boundary[g as usize].map(|i| d.pt(i));
+                segment_blocks(p, q, ga, gb, gc)
+            })
+        })
+    })
+}
+
+/// Make every boundary triangle a face (see the module comment); returns
+/// the ones still missing.
+pub(crate) fn recover(d: &mut Delaunay, boundary: &[[u32; 3]]) -> Vec<usize> {
+    let cons = Constraints::new(boundary);
+    let faces = d.face_map();
+    let mut missing: Vec<usize> = (0..boundary.len())
+        .filter(|&i| !faces.contains_key(&key3(boundary[i])))
+        .collect();
+    drop(faces);
+    let mut left = Vec::new();
+    for pass in 0..4 {
+        left.clear();
+        let mut progress = false;
+        for &bi in &missing {
+            let f = boundary[bi];
+            let mut ok = d.has_face(f);
+            let mut removals = 0;
+            while !ok && removals < MAX_REMOVALS {
+                let Blocking {
+                    edges,
+                    missing: want,
+                    pierced,
+                } = d.blocking_edges(f, &cons);
+                let mut removed = false;
+                for (t, i) in pierced {
+                    if d.dead[t as usize] || cons.faces.contains(&face_of(d.tets[t as usize], i)) {
+                        continue;
+                    }
+                    let nb = face_of(d.tets[t as usize], i);
+                    let forbidden =
+                        |d: &Delaunay, p: u32, q: u32| forbidden(d, &cons, f, [nb[0], nb[1]], p, q);
+                    if d.flip23(t, i, &forbidden) {
+                        removed = true;
+                        removals += 1;
+                        break;
+                    }
+                }
+                for (x, y, t) in edges {
+                    if removed {
+                        break;
+                    }
+                    if d.dead[t as usize] {
+                        continue;
+                    }
+                    let forbidden =
+                        |d: &Delaunay, p: u32, q: u32| forbidden(d, &cons, f, [x, y], p, q);
+                    if d.remove_edge(x, y, t, &want, &forbidden) {
+                        removed = true;
+                        removals += 1;
+                        break;
+                    }
+                }
+                if !removed {
+                    break;
+                }
+                progress = true;
+                ok = d.has_face(f);
+            }
+            if !ok {
+                left.push(bi);
+            }
+        }
+        tracing::debug!(
+            "tetra delaunay recovery pass {pass}: {} of {} still missing",
+            left.len(),
+            missing.len()
+        );
+        std::mem::swap(&mut missing, &mut left);
+        if missing.is_empty() || !progress {
+            break;
+        }
+    }
+    missing
+}
