@@ -7,15 +7,11 @@
 #[path = "tetra_util.rs"]
 mod util;
 
-use hexdom::tetra::{dump, fill, DelaunayUse, TetInput, TetParams};
-use std::path::Path;
-use util::{check_fill, nearest_size};
+use hexdom::tetra::{fill, DelaunayUse, TetInput, TetParams};
+use util::{check_fill, nearest_size, stored_cavity};
 
 fn fills_by_delaunay(name: &str) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name);
-    let c = dump::read_cavity(&path).expect("readable cavity dump");
+    let c = stored_cavity(name);
     let size = nearest_size(&c.points, &c.sizes);
     let input = TetInput::new(&c.points, &c.boundary).with_outer_centres(&c.outer_centres);
     let params = TetParams {

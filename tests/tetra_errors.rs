@@ -65,18 +65,24 @@ fn bad_index_is_refused() {
     );
 }
 
-#[test]
-fn stuck_front_is_reported_and_written() {
-    let s = cube(true);
-    let params = TetParams {
+/// The advance with no escalation and no rescue, and the Delaunay resort
+/// as given.
+fn no_rescue(delaunay: DelaunayUse) -> TetParams {
+    TetParams {
         max_class: 0,
         max_restarts: 0,
         star_max_faces: 0,
         relaxed_rounds: 0,
         seal_rounds: 0,
-        delaunay: DelaunayUse::Off,
+        delaunay,
         ..TetParams::default()
-    };
+    }
+}
+
+#[test]
+fn stuck_front_is_reported_and_written() {
+    let s = cube(true);
+    let params = no_rescue(DelaunayUse::Off);
     // Closing a cube's corners needs tets below the strict quality bound,
     // so with no escalation and no rescue some faces must stay open.
     let e = fill(&TetInput::new(&s.points, &s.tris), &|_| 0.3, &params).unwrap_err();
@@ -106,14 +112,7 @@ fn the_delaunay_resort_fills_what_the_crippled_advance_leaves_stuck() {
     // The advance of `stuck_front_is_reported_and_written`, with the
     // Delaunay resort on (the default): the cube is filled, its faces kept.
     let s = cube(true);
-    let params = TetParams {
-        max_class: 0,
-        max_restarts: 0,
-        star_max_faces: 0,
-        relaxed_rounds: 0,
-        seal_rounds: 0,
-        ..TetParams::default()
-    };
+    let params = no_rescue(DelaunayUse::Resort);
     let f = fill(&TetInput::new(&s.points, &s.tris), &|_| 0.3, &params).unwrap();
     assert_eq!(f.stats.delaunay_fills, 1);
     hexdom::tetra::verify(&s.points, &s.tris, &f).unwrap();

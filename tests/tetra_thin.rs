@@ -8,9 +8,8 @@
 #[path = "tetra_util.rs"]
 mod util;
 
-use hexdom::tetra::{dump, fill, TetInput, TetParams};
-use std::path::Path;
-use util::{check_fill, nearest_size};
+use hexdom::tetra::{fill, TetInput, TetParams};
+use util::{check_fill, nearest_size, stored_cavity};
 
 fn fills(name: &str) {
     // `HEXDOM_LOG=hexdom=debug` shows the rescues' progress and the
@@ -21,10 +20,7 @@ fn fills(name: &str) {
             .with_writer(std::io::stderr)
             .try_init();
     }
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name);
-    let c = dump::read_cavity(&path).expect("readable cavity dump");
+    let c = stored_cavity(name);
     let size = nearest_size(&c.points, &c.sizes);
     let input = TetInput::new(&c.points, &c.boundary).with_outer_centres(&c.outer_centres);
     let t0 = std::time::Instant::now();

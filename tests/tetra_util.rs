@@ -234,3 +234,12 @@ pub fn nearest_size(points: &[DVec3], sizes: &[f64]) -> impl Fn(DVec3) -> f64 + 
         sizes[0]
     }
 }
+
+/// A cavity stored in `tests/data` (dumped by the pipeline with
+/// `HEXDOM_TETRA_DUMP`).
+pub fn stored_cavity(name: &str) -> hexdom::tetra::dump::CavityDump {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name);
+    hexdom::tetra::dump::read_cavity(&path).expect("readable cavity dump")
+}
