@@ -348,7 +348,7 @@ impl Delaunay {
         Ok(())
     }
 
-    /// Live tets with all four corners input points.
+    /// The live tets (far corners included).
     pub(crate) fn live(&self) -> impl Iterator<Item = u32> + '_ {
         (0..self.tets.len() as u32).filter(|&t| !self.dead[t as usize])
     }
