@@ -89,7 +89,7 @@ fn tri_tet_closed(f: [DVec3; 3], tet: &Tet) -> bool {
 
 /// Dominant axis of the normal of triangle `vab` whose 2D projection is
 /// exactly non-degenerate, if any.
-fn projection_axis(v: DVec3, a: DVec3, b: DVec3) -> Option<usize> {
+pub(crate) fn projection_axis(v: DVec3, a: DVec3, b: DVec3) -> Option<usize> {
     let n = ((a - v).cross(b - v)).abs();
     let mut order = [0usize, 1, 2];
     order.sort_by(|&i, &j| n[j].total_cmp(&n[i]));

@@ -360,9 +360,7 @@ impl Delaunay {
         for t in self.live() {
             let v = self.tets[t as usize];
             for i in 0..4 {
-                let mut f = [v[(i + 1) % 4], v[(i + 2) % 4], v[(i + 3) % 4]];
-                f.sort_unstable();
-                m.entry(f).or_insert((t, i));
+                m.entry(super::recover::face_of(v, i)).or_insert((t, i));
             }
         }
         m
@@ -427,15 +425,12 @@ pub(crate) fn fill(
     points: &[DVec3],
     boundary: &[[u32; 3]],
 ) -> Result<Option<Outcome>, InsertError> {
-    use super::check::{face_conflicts_tet, Tet};
+    use super::check::{face_conflicts_tet, sorted3, Tet};
+    use super::recover::face_of;
     let mut d = Delaunay::new(points)?;
     let left = super::recover::recover(&mut d, boundary);
     let faces = d.face_map();
-    let key = |b: &[u32; 3]| {
-        let mut k = *b;
-        k.sort_unstable();
-        k
-    };
+    let key = |b: &[u32; 3]| sorted3(*b);
     let is_wall: rustc_hash::FxHashSet<[u32; 3]> = boundary.iter().map(key).collect();
     // Tets left out round the triangles not recovered.
     let mut out = vec![false; d.tets.len()];
@@ -446,7 +441,7 @@ pub(crate) fn fill(
         for &x in &b {
             let t = d.vt[x as usize];
             if t != NONE && !d.dead[t as usize] && d.tets[t as usize].contains(&x) {
-                for s in d.star_of(x, t) {
+                for s in d.star(x, t) {
                     if !out[s as usize] {
                         out[s as usize] = true;
                         queue.push(s);
@@ -490,7 +485,7 @@ pub(crate) fn fill(
         inside[t as usize] = true;
         let v = d.tets[t as usize];
         for i in 0..4 {
-            if !is_wall.contains(&face_of_sorted(v, i)) {
+            if !is_wall.contains(&face_of(v, i)) {
                 stack.push(d.nbr[t as usize][i]);
             }
         }
@@ -527,7 +522,7 @@ pub(crate) fn fill(
         let v = d.tets[t as usize];
         for i in 0..4 {
             let nb = d.nbr[t as usize][i];
-            if (nb != NONE && inside[nb as usize]) || is_wall.contains(&face_of_sorted(v, i)) {
+            if (nb != NONE && inside[nb as usize]) || is_wall.contains(&face_of(v, i)) {
                 continue;
             }
             let mut f = [v[(i + 1) % 4], v[(i + 2) % 4], v[(i + 3) % 4]];
@@ -543,12 +538,6 @@ pub(crate) fn fill(
         pocket,
         missing: left.len(),
     }))
-}
-
-fn face_of_sorted(v: [u32; 4], i: usize) -> [u32; 3] {
-    let mut f = [v[(i + 1) % 4], v[(i + 2) % 4], v[(i + 3) % 4]];
-    f.sort_unstable();
-    f
 }
 
 #[cfg(test)]

@@ -17,6 +17,7 @@
 //! a tie) are the common case; a triangle whose blocking edges all refuse
 //! removal stays missing, and the caller falls back.
 
+use super::check::{projection_axis, sorted3};
 use super::delaunay::{Delaunay, NONE};
 use super::quality::mean_ratio;
 use crate::geom::predicates::{orient2d_dropped, orient3d, sign};
@@ -28,28 +29,13 @@ const MAX_REMOVALS: usize = 64;
 /// Largest ring an edge removal triangulates.
 const MAX_RING: usize = 16;
 
-fn key3(mut f: [u32; 3]) -> [u32; 3] {
-    f.sort_unstable();
-    f
-}
-
 fn key2(a: u32, b: u32) -> (u32, u32) {
     (a.min(b), a.max(b))
 }
 
 /// The face of tet `v` opposite its corner `i`.
-fn face_of(v: [u32; 4], i: usize) -> [u32; 3] {
-    key3([v[(i + 1) % 4], v[(i + 2) % 4], v[(i + 3) % 4]])
-}
-
-/// Axis to drop for an exact 2D view of triangle `abc` (not degenerate).
-fn drop_axis(a: DVec3, b: DVec3, c: DVec3) -> Option<usize> {
-    let n = (b - a).cross(c - a).abs();
-    let mut order = [0usize, 1, 2];
-    order.sort_by(|&i, &j| n[j].total_cmp(&n[i]));
-    order
-        .into_iter()
-        .find(|&d| orient2d_dropped(a, b, c, d) != 0.0)
+pub(crate) fn face_of(v: [u32; 4], i: usize) -> [u32; 3] {
+    sorted3([v[(i + 1) % 4], v[(i + 2) % 4], v[(i + 3) % 4]])
 }
 
 /// The open segment `pq` meets the open triangle `abc` (exact).
@@ -68,7 +54,7 @@ pub(crate) fn segment_blocks(p: DVec3, q: DVec3, a: DVec3, b: DVec3, c: DVec3) -
     }
     // Coplanar: not separated by an edge line of the triangle nor by the
     // segment's line.
-    let Some(d) = drop_axis(a, b, c) else {
+    let Some(d) = projection_axis(a, b, c) else {
         return false;
     };
     let s = sign(orient2d_dropped(a, b, c, d));
@@ -133,7 +119,7 @@ impl<'a> Constraints<'a> {
         }
         Constraints {
             boundary,
-            faces: boundary.iter().map(|&b| key3(b)).collect(),
+            faces: boundary.iter().map(|&b| sorted3(b)).collect(),
             edges,
             at,
         }
@@ -145,14 +131,9 @@ impl Delaunay {
         self.pts[i as usize]
     }
 
-    /// Live tets with corner `v` (see `star`).
-    pub(crate) fn star_of(&self, v: u32, start: u32) -> Vec<u32> {
-        self.star(v, start)
-    }
-
     /// Live tets with corner `v`, by a walk over the faces at `v` from any
     /// one of them (`start`).
-    fn star(&self, v: u32, start: u32) -> Vec<u32> {
+    pub(crate) fn star(&self, v: u32, start: u32) -> Vec<u32> {
         let mut out = vec![start];
         let mut seen = FxHashSet::default();
         seen.insert(start);
@@ -403,7 +384,7 @@ impl Delaunay {
         let Some(t) = self.tet_at(f[0]) else {
             return false;
         };
-        let key = key3(f);
+        let key = sorted3(f);
         self.star(f[0], t).into_iter().any(|s| {
             let v = self.tets[s as usize];
             (0..4).any(|i| face_of(v, i) == key)
@@ -572,7 +553,7 @@ pub(crate) fn recover(d: &mut Delaunay, boundary: &[[u32; 3]]) -> Vec<usize> {
     let cons = Constraints::new(boundary);
     let faces = d.face_map();
     let mut missing: Vec<usize> = (0..boundary.len())
-        .filter(|&i| !faces.contains_key(&key3(boundary[i])))
+        .filter(|&i| !faces.contains_key(&sorted3(boundary[i])))
         .collect();
     drop(faces);
     let mut left = Vec::new();
