@@ -1,7 +1,8 @@
 //! The stored cavities of the CAD parts meshed with a first layer of 1e-3
 //! of the wall size (`tests/data/cavity_*_thin.bin`, dumped by the
 //! pipeline): needle front triangles beside the layer fans, on which the
-//! frontal advance alone ends stuck. The fill must close them with every
+//! frontal advance alone ends stuck, and flat quads of the front whose
+//! diagonals are not the Delaunay ones. The Delaunay resort fills them. The fill must close them with every
 //! boundary triangle kept as exactly one tet face and the tets' volume
 //! equal to the enclosed volume (1e-9 relative).
 
@@ -38,13 +39,11 @@ fn fills(name: &str) {
 }
 
 #[test]
-#[ignore = "issue 15 open: the carve after the seal's cones closes part of these fronts, then no front point gives a free tet on the faces left (about 1750 of 2300 on the ring)"]
 fn thin_layer_ring_cavity_fills() {
     fills("cavity_ring_thin.bin");
 }
 
 #[test]
-#[ignore = "issue 15 open: the carve after the seal's cones closes part of these fronts, then no front point gives a free tet on the faces left (about 1750 of 2300 on the ring)"]
 fn thin_layer_slotted_box_cavity_fills() {
     fills("cavity_slotbox_thin.bin");
 }

@@ -101,6 +101,13 @@ struct Cand {
     pos: DVec3,
 }
 
+/// Restarts in a row that may leave the open front no smaller (see
+/// `STALL_SHRINK`) before the advance gives way to the Delaunay resort.
+const STALLED_RESTARTS: usize = 2;
+/// The share of the fewest open faces seen that a restart must get under
+/// to count as progress.
+const STALL_SHRINK: f64 = 0.75;
+
 /// State of one fill.
 pub(crate) struct Mesher<'a> {
     pub pts: Vec<DVec3>,
@@ -174,19 +181,40 @@ impl<'a> Mesher<'a> {
     }
 
     /// Advance, then rescue what is left: star fills of small pockets, and
-    /// rounds of deleting the tets around the stuck region and re-advancing.
+    /// rounds of deleting the tets around the stuck region and re-advancing;
+    /// then the last resorts (`last_resorts`).
     pub(crate) fn run(&mut self) -> Result<(), TetraError> {
+        if self.run_restarts(false) {
+            return Ok(());
+        }
+        self.last_resorts()
+    }
+
+    /// The advance with its star fills and restarts; true if it closed the
+    /// front. With `give_up_on_stall` (a complete resort waits), the
+    /// restarts stop once `STALLED_RESTARTS` in a row have not brought the
+    /// open faces below `STALL_SHRINK` of the fewest seen before.
+    pub(crate) fn run_restarts(&mut self, give_up_on_stall: bool) -> bool {
         self.advance_all();
+        let (mut fewest, mut stalled) = (usize::MAX, 0);
         for round in 0..=self.params.max_restarts {
             if self.front.n_alive == 0 {
-                return Ok(());
+                return true;
             }
             self.star_pockets(round >= 2);
+            let open = self.front.n_alive;
+            if (open as f64) < STALL_SHRINK * fewest as f64 {
+                stalled = 0;
+            } else {
+                stalled += 1;
+            }
+            fewest = fewest.min(open);
             // Half the work budget at most for the restarts: the rest is
             // the last resort's.
             if self.front.n_alive == 0
                 || round == self.params.max_restarts
                 || 2 * self.stats.candidate_checks > self.work_budget
+                || (give_up_on_stall && stalled >= STALLED_RESTARTS)
             {
                 break;
             }
@@ -198,8 +226,15 @@ impl<'a> Mesher<'a> {
                 self.front.requeue(&self.pts, f, 0);
             }
             self.advance_all();
+            self.trace("after a restart");
         }
         self.trace("after the restarts");
+        self.front.n_alive == 0
+    }
+
+    /// What follows the restarts when faces are still open: the seal's
+    /// cones and carve, the relaxed rounds; else the `Stuck` error.
+    pub(crate) fn last_resorts(&mut self) -> Result<(), TetraError> {
         // The cones of `seal` before the relaxed rounds: they cost no
         // candidate search, and the relaxed re-advance is slow where the
         // front is crowded with needles.

@@ -540,6 +540,43 @@ pub(crate) fn fill(
     }))
 }
 
+/// Most rounds of `fill_rounds`.
+const POCKET_ROUNDS: usize = 8;
+
+/// `fill`, then the pocket it leaves filled the same way over the pocket's
+/// own points (the points round the pocket no longer in the way), round
+/// after round while the pocket shrinks.
+pub(crate) fn fill_rounds(
+    points: &[DVec3],
+    boundary: &[[u32; 3]],
+) -> Result<Option<Outcome>, InsertError> {
+    let Some(mut out) = fill(points, boundary)? else {
+        return Ok(None);
+    };
+    for _ in 0..POCKET_ROUNDS {
+        if out.pocket.is_empty() {
+            break;
+        }
+        let mut ids: Vec<u32> = out.pocket.iter().flatten().copied().collect();
+        ids.sort_unstable();
+        ids.dedup();
+        let local = |x: u32| ids.binary_search(&x).unwrap_or(usize::MAX) as u32;
+        let pts: Vec<DVec3> = ids.iter().map(|&x| points[x as usize]).collect();
+        let tris: Vec<[u32; 3]> = out.pocket.iter().map(|t| t.map(local)).collect();
+        let Ok(Some(o)) = fill(&pts, &tris) else {
+            break;
+        };
+        if o.pocket.len() >= out.pocket.len() {
+            break;
+        }
+        let global = |x: u32| ids[x as usize];
+        out.tets.extend(o.tets.iter().map(|t| t.map(global)));
+        out.pocket = o.pocket.iter().map(|t| t.map(global)).collect();
+        out.missing = o.missing;
+    }
+    Ok(Some(out))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -530,7 +530,7 @@ fn delaunay_fill(
     stats: &mut TetStats,
 ) -> Option<(Vec<DVec3>, Vec<[u32; 4]>)> {
     let t = Instant::now();
-    let o = match delaunay::fill(points, boundary) {
+    let o = match delaunay::fill_rounds(points, boundary) {
         Ok(Some(o)) => o,
         Ok(None) => {
             tracing::debug!("tetra delaunay fill: the inside leaks past the boundary");
@@ -582,8 +582,9 @@ fn delaunay_fill(
     Some((pts, tets))
 }
 
-/// The frontal advance with its rescues; if it ends stuck and the
-/// Delaunay resort is on, the cavity's Delaunay fill instead.
+/// The frontal advance with its rescues; if the restarts leave faces
+/// open and the Delaunay resort is on, the cavity's Delaunay fill
+/// instead, and only if that fails the advance's last resorts.
 #[allow(clippy::type_complexity)]
 fn advance_or_resort(
     points: &[DVec3],
@@ -593,18 +594,20 @@ fn advance_or_resort(
     by_delaunay: &dyn Fn(&mut TetStats) -> Option<(Vec<DVec3>, Vec<[u32; 4]>)>,
 ) -> Result<(Vec<DVec3>, Vec<[u32; 4]>, TetStats), TetraError> {
     let mut m = advance::Mesher::new(points, boundary, size, params);
-    if let Err(mut e) = m.run() {
-        if params.delaunay == DelaunayUse::Resort {
-            let mut stats = TetStats {
-                restarts: m.stats.restarts,
-                escalated_faces: m.stats.escalated_faces,
-                ..TetStats::default()
-            };
-            if let Some((p, t)) = by_delaunay(&mut stats) {
-                return Ok((p, t, stats));
-            }
-        } // Say where: the open front goes to a file (the dump directory if
-          // set, else the temp directory) named in the error.
+    let resort = params.delaunay == DelaunayUse::Resort;
+    if !m.run_restarts(resort) && resort {
+        let mut stats = TetStats {
+            restarts: m.stats.restarts,
+            escalated_faces: m.stats.escalated_faces,
+            ..TetStats::default()
+        };
+        if let Some((p, t)) = by_delaunay(&mut stats) {
+            return Ok((p, t, stats));
+        }
+    }
+    if let Err(mut e) = m.last_resorts() {
+        // Say where: the open front goes to a file (the dump directory if
+        // set, else the temp directory) named in the error.
         if let TetraError::Stuck { faces, written, .. } = &mut e {
             let dir = std::env::var_os("HEXDOM_TETRA_DUMP")
                 .map(std::path::PathBuf::from)

@@ -9,7 +9,14 @@
 //! over the polygon, among those whose new edges block neither the
 //! triangle nor a boundary triangle at the ring's points, so each removal
 //! takes one blocking edge away and adds none. Boundary edges are never
-//! removed, so a triangle once recovered stays.
+//! removed, so a triangle once recovered stays. Where a ring has no valid
+//! triangulation (a ring point near the plane of a flat quad makes it
+//! non-convex seen from the edge), an edge from the edge's ends to a ring
+//! point is removed first, the same way and two levels deep (the n-m
+//! flips of the ring's link), which takes that point out of the ring.
+//! Exact tests whose answer follows from shared point ids (a segment
+//! from a triangle's corner) are decided by the ids, the rest behind a
+//! box test.
 //!
 //! When no blocking edge is left and its three edges are present, the
 //! triangle is a face: the tets it cuts would have an edge through it. The
@@ -28,6 +35,10 @@ use rustc_hash::{FxHashMap, FxHashSet};
 const MAX_REMOVALS: usize = 64;
 /// Largest ring an edge removal triangulates.
 const MAX_RING: usize = 16;
+/// Levels of the ring's link an edge removal may flip first.
+const REMOVAL_DEPTH: u32 = 2;
+/// Edge removals tried for one triangle in one pass, deep ones included.
+const TRIANGLE_BUDGET: usize = 400;
 
 fn key2(a: u32, b: u32) -> (u32, u32) {
     (a.min(b), a.max(b))
@@ -129,6 +140,30 @@ impl<'a> Constraints<'a> {
 impl Delaunay {
     fn pt(&self, i: u32) -> DVec3 {
         self.pts[i as usize]
+    }
+
+    /// `segment_blocks` for the segment between points `s` and the
+    /// triangle on points `t`, its common cases decided by the ids first:
+    /// the segment is an edge of the triangle, or leaves it from a corner
+    /// off its plane (no exact zero worked out), or the boxes are apart.
+    fn seg_blocks(&self, s: [u32; 2], t: [u32; 3]) -> bool {
+        let shared = s.iter().filter(|x| t.contains(x)).count();
+        if shared == 2 {
+            return false;
+        }
+        let [a, b, c] = t.map(|i| self.pt(i));
+        let (p, q) = (self.pt(s[0]), self.pt(s[1]));
+        let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+        if p.max(q).cmplt(lo).any() || p.min(q).cmpgt(hi).any() {
+            return false;
+        }
+        if shared == 1 {
+            let far = if t.contains(&s[0]) { q } else { p };
+            if orient3d(a, b, c, far) != 0.0 {
+                return false;
+            }
+        }
+        segment_blocks(p, q, a, b, c)
     }
 
     /// Live tets with corner `v`, by a walk over the faces at `v` from any
@@ -261,28 +296,28 @@ impl Delaunay {
                 (j >= i + 2 && !(i == 0 && j == k - 1)).then_some((i, j))
             })
             .collect();
-        let allowed: Vec<Vec<bool>> = (0..k)
-            .map(|i| {
-                (0..k)
-                    .map(|j| {
-                        j <= i
-                            || j == i + 1
-                            || (i == 0 && j == k - 1)
-                            || !forbidden(self, ring[i], ring[j])
-                    })
-                    .collect()
-            })
-            .collect();
+        // Whether a diagonal is allowed, worked out when first asked.
+        let memo: Vec<std::cell::Cell<u8>> = (0..k * k).map(|_| std::cell::Cell::new(2)).collect();
+        let allowed = |i: usize, j: usize| -> bool {
+            if j <= i + 1 || (i == 0 && j == k - 1) {
+                return true;
+            }
+            let m = &memo[i * k + j];
+            if m.get() == 2 {
+                m.set(u8::from(!forbidden(self, ring[i], ring[j])));
+            }
+            m.get() == 1
+        };
         for force in [true, false] {
             if !force && forced.is_empty() {
                 break;
             }
             let diag_ok = |i: usize, j: usize| -> bool {
-                allowed[i][j]
-                    && !(force
-                        && forced
-                            .iter()
-                            .any(|&(a, c)| (i < a && a < j && j < c) || (a < i && i < c && c < j)))
+                !(force
+                    && forced
+                        .iter()
+                        .any(|&(a, c)| (i < a && a < j && j < c) || (a < i && i < c && c < j)))
+                    && allowed(i, j)
             };
             if let Some(new) = self.ring_triangulation(&ring, u, v, &diag_ok) {
                 self.replace(&tets, &new);
@@ -336,9 +371,6 @@ impl Delaunay {
         for len in 2..k {
             for i in 0..k - len {
                 let j = i + len;
-                if !diag_ok(i, j) {
-                    continue;
-                }
                 for m in i + 1..j {
                     let q = best[i][m].min(best[m][j]);
                     if q <= best[i][j] {
@@ -351,6 +383,11 @@ impl Delaunay {
                             pick[i][j] = m;
                         }
                     }
+                }
+                // Checked last: the diagonal's test costs more than the
+                // tets' (and is not needed where no tets fit).
+                if best[i][j] > f64::NEG_INFINITY && !diag_ok(i, j) {
+                    best[i][j] = f64::NEG_INFINITY;
                 }
             }
         }
@@ -394,17 +431,15 @@ impl Delaunay {
     /// The edges that block triangle `f` (see the module comment), each with
     /// a tet it is an edge of.
     fn blocking_edges(&self, f: [u32; 3], cons: &Constraints) -> Blocking {
-        let [a, b, c] = f.map(|x| self.pt(x));
         let missing: Vec<(u32, u32)> = (0..3)
             .map(|k| (f[k], f[(k + 1) % 3]))
             .filter(|&(x, y)| !self.has_edge(x, y))
             .collect();
         let blocks = |x: u32, y: u32| -> bool {
-            let (p, q) = (self.pt(x), self.pt(y));
-            segment_blocks(p, q, a, b, c)
+            self.seg_blocks([x, y], f)
                 || missing.iter().any(|&(m0, m1)| {
                     m0 != x && m0 != y && m1 != x && m1 != y && {
-                        segments_cross(p, q, self.pt(m0), self.pt(m1))
+                        segments_cross(self.pt(x), self.pt(y), self.pt(m0), self.pt(m1))
                     }
                 })
         };
@@ -430,12 +465,11 @@ impl Delaunay {
             // The edges of a face a missing edge pierces.
             for i in 0..4 {
                 let fc = [v[(i + 1) % 4], v[(i + 2) % 4], v[(i + 3) % 4]];
-                let [p, q, r] = fc.map(|x| self.pt(x));
                 for &(m0, m1) in &missing {
                     if fc.contains(&m0) || fc.contains(&m1) {
                         continue;
                     }
-                    if segment_blocks(self.pt(m0), self.pt(m1), p, q, r) {
+                    if self.seg_blocks([m0, m1], fc) {
                         any = true;
                         pierced.push((t, i));
                         for l in 0..3 {
@@ -521,28 +555,77 @@ impl Delaunay {
     }
 
     fn has_edge(&self, x: u32, y: u32) -> bool {
-        self.tet_at(x).is_some_and(|t| {
-            self.star(x, t)
-                .iter()
-                .any(|&s| self.tets[s as usize].contains(&y))
-        })
+        self.edge_tet(x, y).is_some()
+    }
+
+    /// A live tet with edge `xy`, if the edge exists.
+    fn edge_tet(&self, x: u32, y: u32) -> Option<u32> {
+        let t = self.tet_at(x)?;
+        self.star(x, t)
+            .into_iter()
+            .find(|&s| self.tets[s as usize].contains(&y))
+    }
+
+    /// Remove edge `uv` for triangle `f` as `remove_edge` does. Where its
+    /// ring has no valid triangulation (a ring point makes the ring
+    /// non-convex seen from the edge), first remove an edge from `u` or
+    /// `v` to a ring point, which takes that point out of the ring, and
+    /// try again: the n-m flips of the ring's link, `depth` levels deep,
+    /// each level's new edges kept from blocking `f` and the boundary
+    /// triangles at their ends. `budget` bounds the removals tried.
+    #[allow(clippy::too_many_arguments)]
+    fn remove_edge_deep(
+        &mut self,
+        u: u32,
+        v: u32,
+        want: &[(u32, u32)],
+        cons: &Constraints,
+        f: [u32; 3],
+        depth: u32,
+        budget: &mut usize,
+    ) -> bool {
+        let forbid = |d: &Delaunay, p: u32, q: u32| forbidden(d, cons, f, [u, v], p, q);
+        loop {
+            let Some(t0) = self.edge_tet(u, v) else {
+                return true; // taken away by a removal round it
+            };
+            if *budget == 0 {
+                return false;
+            }
+            *budget -= 1;
+            if self.remove_edge(u, v, t0, want, &forbid) {
+                return true;
+            }
+            if depth == 0 {
+                return false;
+            }
+            let Some((_, ring)) = self.edge_ring(u, v, t0) else {
+                return false;
+            };
+            let changed = ring.iter().any(|&w| {
+                [(u, w), (v, w)].into_iter().any(|(a, b)| {
+                    !cons.edges.contains(&key2(a, b))
+                        && self.has_edge(a, b)
+                        && self.remove_edge_deep(a, b, want, cons, f, depth - 1, budget)
+                })
+            });
+            if !changed {
+                return false;
+            }
+        }
     }
 }
 
 /// A new edge `xy` of an edge removal round `uv` may not block the
 /// triangle being recovered, nor a boundary triangle at `x`, `y`, `u`, `v`.
 fn forbidden(d: &Delaunay, cons: &Constraints, f: [u32; 3], uv: [u32; 2], x: u32, y: u32) -> bool {
-    let (p, q) = (d.pt(x), d.pt(y));
-    let [a, b, c] = f.map(|i| d.pt(i));
-    if segment_blocks(p, q, a, b, c) {
+    if d.seg_blocks([x, y], f) {
         return true;
     }
     [x, y, uv[0], uv[1]].iter().any(|z| {
         cons.at.get(z).is_some_and(|l| {
-            l.iter().any(|&g| {
-                let [ga, gb, gc] = cons.boundary[g as usize].map(|i| d.pt(i));
-                segment_blocks(p, q, ga, gb, gc)
-            })
+            l.iter()
+                .any(|&g| d.seg_blocks([x, y], cons.boundary[g as usize]))
         })
     })
 }
@@ -564,7 +647,8 @@ pub(crate) fn recover(d: &mut Delaunay, boundary: &[[u32; 3]]) -> Vec<usize> {
             let f = boundary[bi];
             let mut ok = d.has_face(f);
             let mut removals = 0;
-            while !ok && removals < MAX_REMOVALS {
+            let mut budget = TRIANGLE_BUDGET;
+            while !ok && removals < MAX_REMOVALS && budget > 0 {
                 let Blocking {
                     edges,
                     missing: want,
@@ -584,19 +668,15 @@ pub(crate) fn recover(d: &mut Delaunay, boundary: &[[u32; 3]]) -> Vec<usize> {
                         break;
                     }
                 }
-                for (x, y, t) in edges {
-                    if removed {
-                        break;
-                    }
-                    if d.dead[t as usize] {
-                        continue;
-                    }
-                    let forbidden =
-                        |d: &Delaunay, p: u32, q: u32| forbidden(d, &cons, f, [x, y], p, q);
-                    if d.remove_edge(x, y, t, &want, &forbidden) {
-                        removed = true;
-                        removals += 1;
-                        break;
+                for depth in 0..=REMOVAL_DEPTH {
+                    for &(x, y, _) in &edges {
+                        if removed {
+                            break;
+                        }
+                        if d.remove_edge_deep(x, y, &want, &cons, f, depth, &mut budget) {
+                            removed = true;
+                            removals += 1;
+                        }
                     }
                 }
                 if !removed {
