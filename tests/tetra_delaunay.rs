@@ -43,3 +43,32 @@ fn flanged_ring_cavity_fills_by_delaunay_and_recovery() {
 fn slotted_box_cavity_fills_by_delaunay_and_recovery() {
     fills_by_delaunay("cavity_slotbox.bin");
 }
+
+/// The Delaunay path triangulates the boundary's own points only: a point
+/// of the caller's array that no boundary triangle uses (here one inside
+/// the cavity, as the whole mesh's points are handed in by the pipeline)
+/// is no corner of any tet, and the tetrahedron cavity stays one tet.
+#[test]
+fn delaunay_fill_ignores_points_off_the_boundary() {
+    use glam::DVec3;
+    let points = [
+        DVec3::new(0.1, 0.0, 0.0),
+        DVec3::new(1.0, 0.05, 0.0),
+        DVec3::new(0.0, 1.0, 0.1),
+        DVec3::new(0.0, 0.0, 1.0),
+        DVec3::new(0.25, 0.25, 0.25),
+    ];
+    // Normals into the tet 0-1-2-3 (positively oriented).
+    let boundary = [[0, 1, 2], [0, 3, 1], [1, 3, 2], [0, 2, 3]];
+    let input = TetInput::new(&points, &boundary);
+    let params = TetParams {
+        delaunay: DelaunayUse::First,
+        ortho_repair: false,
+        ..TetParams::default()
+    };
+    let f = fill(&input, &|_| 1.0, &params).expect("one tet fills it");
+    assert_eq!(f.stats.delaunay_fills, 1);
+    assert_eq!(f.tets.len(), 1, "tets {:?}", f.tets);
+    assert!(f.tets.iter().flatten().all(|&v| v != 4), "{:?}", f.tets);
+    check_fill(&points, &boundary, &f);
+}

@@ -475,7 +475,14 @@ pub fn fill(
     improve::improve(&mut pts, points.len(), &mut tets, params, &mut stats);
     let outer = ortho::OuterCells::new(points, boundary, outer_centres);
     if params.ortho_repair {
-        let os = ortho::repair(&mut pts, points.len(), &mut tets, &outer);
+        // A Delaunay fill's tets join boundary points only: no point to
+        // move, and a new point rarely helps a face under the threshold.
+        let full_from = if stats.delaunay_fills > 0 {
+            ortho::DELAUNAY_FULL_FROM_DEG
+        } else {
+            0.0
+        };
+        let os = ortho::repair(&mut pts, points.len(), &mut tets, &outer, full_from);
         stats.ortho_flips += os.flips23 + os.flips32 + os.edge_removals;
         stats.ortho_moves += os.moves;
         stats.ortho_inserted += os.inserted;
@@ -530,8 +537,19 @@ fn delaunay_fill(
     stats: &mut TetStats,
 ) -> Option<(Vec<DVec3>, Vec<[u32; 4]>)> {
     let t = Instant::now();
-    let o = match delaunay::fill(points, boundary) {
-        Ok(Some(o)) => o,
+    // Only the cavity's own points: the caller's array may hold many more
+    // (the whole mesh's), and every point given is inserted.
+    let (local, local_boundary, ids) = compact(points, boundary);
+    let o = match delaunay::fill(&local, &local_boundary) {
+        Ok(Some(mut o)) => {
+            for t in o.tets.iter_mut() {
+                *t = t.map(|v| ids[v as usize]);
+            }
+            for f in o.pocket.iter_mut() {
+                *f = f.map(|v| ids[v as usize]);
+            }
+            o
+        }
         Ok(None) => {
             tracing::debug!("tetra delaunay fill: the inside leaks past the boundary");
             return None;
@@ -580,6 +598,27 @@ fn delaunay_fill(
     }
     stats.delaunay_fills += 1;
     Some((pts, tets))
+}
+
+/// The points `boundary` uses, in first-use order, the triangles over
+/// them, and each local point's id in `points`.
+#[allow(clippy::type_complexity)]
+fn compact(points: &[DVec3], boundary: &[[u32; 3]]) -> (Vec<DVec3>, Vec<[u32; 3]>, Vec<u32>) {
+    let mut local_of: rustc_hash::FxHashMap<u32, u32> = rustc_hash::FxHashMap::default();
+    let mut ids = Vec::new();
+    let tris = boundary
+        .iter()
+        .map(|t| {
+            t.map(|v| {
+                *local_of.entry(v).or_insert_with(|| {
+                    ids.push(v);
+                    (ids.len() - 1) as u32
+                })
+            })
+        })
+        .collect();
+    let local = ids.iter().map(|&v| points[v as usize]).collect();
+    (local, tris, ids)
 }
 
 /// The frontal advance with its rescues; if it ends stuck and the

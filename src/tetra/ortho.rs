@@ -46,6 +46,13 @@ const GAIN: f64 = 0.05;
 /// counts as an improvement even if the excess score rises.
 const HIGH_DEG: f64 = 62.0;
 const WORST_GAIN: f64 = 0.5;
+/// Where the fill is Delaunay's (`repair`'s `full_from`): faces under
+/// this (degrees) get only the flips and edge removals. Its tets join
+/// boundary points only, so there is no point to move, and on the sphere
+/// and SUBOFF cavities the point insertions under this angle succeeded on
+/// under 3% of the faces tried and never lowered the largest angle, at
+/// two thirds of the repair's time.
+pub const DELAUNAY_FULL_FROM_DEG: f64 = 60.0;
 /// Largest ring of tets around an edge that edge removal tries.
 const MAX_RING: usize = 6;
 
@@ -737,9 +744,10 @@ impl<'a> Mesh<'a> {
         None
     }
 
-    /// Every change for the bad boundary face `k` of tet `t1`, in order;
-    /// returns the kind of change made.
-    fn fix_boundary(&mut self, t1: u32, k: usize) -> Option<Change> {
+    /// Every change for the bad boundary face `k` of tet `t1`, in order
+    /// (only the flips and edge removals unless `full`); returns the kind
+    /// of change made.
+    fn fix_boundary(&mut self, t1: u32, k: usize, full: bool) -> Option<Change> {
         let tv = self.adj.tet(t1);
         // 2-3 flips of the tet's other faces: the boundary face stays, on a
         // new tet with the neighbour's apex.
@@ -760,6 +768,9 @@ impl<'a> Mesh<'a> {
         }
         if edges.iter().any(|&(a, b)| self.remove_edge(a, b)) {
             return Some(Change::EdgeRemoval);
+        }
+        if !full {
+            return None;
         }
         let mut moved = false;
         for v in tv {
@@ -814,8 +825,9 @@ impl<'a> Mesh<'a> {
     }
 
     /// Every change for the bad face `k` of tet `t1` shared with `t2`, in
-    /// order; returns the kind of change made.
-    fn fix_interior(&mut self, t1: u32, k: usize, t2: u32) -> Option<Change> {
+    /// order (only the flips and edge removals unless `full`); returns the
+    /// kind of change made.
+    fn fix_interior(&mut self, t1: u32, k: usize, t2: u32, full: bool) -> Option<Change> {
         if self.flip23(t1, k, t2) {
             return Some(Change::Flip23);
         }
@@ -845,6 +857,9 @@ impl<'a> Mesh<'a> {
         ];
         if edges.iter().any(|&(a, b)| self.remove_edge(a, b)) {
             return Some(Change::EdgeRemoval);
+        }
+        if !full {
+            return None;
         }
         let mut moved = false;
         for v in [d, e, f[0], f[1], f[2]] {
@@ -894,12 +909,15 @@ pub struct OrthoStats {
 /// Lower the worst non-orthogonality of faces between tets in `tets` over
 /// `pts`, and of the boundary faces in `outer` against their outer cells
 /// (points below `n_fixed` never move; new interior points are appended to
-/// `pts`). Keeps every tet positive and every boundary face.
+/// `pts`). Faces under `full_from` degrees get only the flips and edge
+/// removals (0: every face every change). Keeps every tet positive and
+/// every boundary face.
 pub fn repair(
     pts: &mut Vec<DVec3>,
     n_fixed: usize,
     tets: &mut Vec<[u32; 4]>,
     outer: &OuterCells,
+    full_from: f64,
 ) -> OrthoStats {
     let mut st = OrthoStats::default();
     let mut m = Mesh::new(pts, n_fixed, tets, outer);
@@ -915,7 +933,7 @@ pub fn repair(
     for key in keys {
         m.rate_face(key, &mut bad_map);
     }
-    passes(&mut m, &mut bad_map, &mut hopeless, &mut st);
+    passes(&mut m, &mut bad_map, &mut hopeless, full_from, &mut st);
     let mut left: Vec<_> = bad_map.iter().filter(|(_, b)| b.0 > SEVERE_DEG).collect();
     left.sort_unstable_by_key(|(k, _)| **k);
     for (key, b) in left {
@@ -937,16 +955,22 @@ fn passes(
     m: &mut Mesh,
     bad_map: &mut FxHashMap<[u32; 3], (f64, u32, usize, u32)>,
     hopeless: &mut FxHashMap<[u32; 3], (u32, u32)>,
+    full_from: f64,
     st: &mut OrthoStats,
 ) {
-    for _ in 0..PASSES {
+    for pass in 0..PASSES {
         let mut bad: Vec<(f64, u32, usize, u32)> = bad_map.values().copied().collect();
+        tracing::debug!(
+            "ortho pass {pass}: {} faces over {TARGET_DEG} deg, the worst {:.2} deg",
+            bad.len(),
+            bad.iter().map(|b| b.0).fold(0.0, f64::max)
+        );
         if bad.is_empty() {
             break;
         }
         bad.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
         let mut changed = 0;
-        for (_, t1, k, t2) in bad {
+        for (angle, t1, k, t2) in bad {
             if !m.adj.alive(t1) || (t2 != NONE && !m.adj.alive(t2)) {
                 continue;
             }
@@ -954,10 +978,11 @@ fn passes(
             if hopeless.get(&fkey) == Some(&(t1, t2)) {
                 continue;
             }
+            let full = angle >= full_from;
             let change = if t2 == NONE {
-                m.fix_boundary(t1, k)
+                m.fix_boundary(t1, k, full)
             } else {
-                m.fix_interior(t1, k, t2)
+                m.fix_interior(t1, k, t2, full)
             };
             match change {
                 Some(Change::Flip23) => st.flips23 += 1,
