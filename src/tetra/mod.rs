@@ -475,14 +475,7 @@ pub fn fill(
     improve::improve(&mut pts, points.len(), &mut tets, params, &mut stats);
     let outer = ortho::OuterCells::new(points, boundary, outer_centres);
     if params.ortho_repair {
-        // A Delaunay fill's tets join boundary points only: no point to
-        // move, and a new point rarely helps a face under the threshold.
-        let full_from = if stats.delaunay_fills > 0 {
-            ortho::DELAUNAY_FULL_FROM_DEG
-        } else {
-            0.0
-        };
-        let os = ortho::repair(&mut pts, points.len(), &mut tets, &outer, full_from);
+        let os = ortho::repair(&mut pts, points.len(), &mut tets, &outer);
         stats.ortho_flips += os.flips23 + os.flips32 + os.edge_removals;
         stats.ortho_moves += os.moves;
         stats.ortho_inserted += os.inserted;

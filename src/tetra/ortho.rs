@@ -46,13 +46,6 @@ const GAIN: f64 = 0.05;
 /// counts as an improvement even if the excess score rises.
 const HIGH_DEG: f64 = 62.0;
 const WORST_GAIN: f64 = 0.5;
-/// Where the fill is Delaunay's (`repair`'s `full_from`): faces under
-/// this (degrees) get only the flips and edge removals. Its tets join
-/// boundary points only, so there is no point to move, and on the sphere
-/// and SUBOFF cavities the point insertions under this angle succeeded on
-/// under 3% of the faces tried and never lowered the largest angle, at
-/// two thirds of the repair's time.
-pub const DELAUNAY_FULL_FROM_DEG: f64 = 60.0;
 /// Largest ring of tets around an edge that edge removal tries.
 const MAX_RING: usize = 6;
 
@@ -356,6 +349,12 @@ impl<'a> Mesh<'a> {
         let mut worst: f64 = 0.0;
         let mut excess = 0.0;
         let mut q = f64::INFINITY;
+        // Checked after each tet's quality and after each face, so that a
+        // place that cannot win is given up at the first figure that shows it.
+        let can_beat = |worst: f64, excess: f64, b: (f64, f64)| {
+            (excess < b.1 - GAIN && worst <= b.0.max(TARGET_DEG))
+                || (b.0 > HIGH_DEG && worst < b.0 - WORST_GAIN)
+        };
         for (&t, partners) in set.iter().zip(plan) {
             q = q.min(mean_ratio(
                 self.p(t[0]),
@@ -363,16 +362,24 @@ impl<'a> Mesh<'a> {
                 self.p(t[2]),
                 self.p(t[3]),
             ));
+            if let Some((_, floor)) = bound {
+                if q <= floor || q <= 0.0 {
+                    return None;
+                }
+            }
             for (k, &partner) in partners.iter().enumerate() {
                 if let Some(a) = self.face_angle(t, k, partner) {
                     worst = worst.max(a);
                     excess += (a - EXCESS_FROM).max(0.0).powi(2);
+                    if let Some((b, _)) = bound {
+                        if !can_beat(worst, excess, b) {
+                            return None;
+                        }
+                    }
                 }
             }
-            if let Some((b, floor)) = bound {
-                let can_beat = (excess < b.1 - GAIN && worst <= b.0.max(TARGET_DEG))
-                    || (b.0 > HIGH_DEG && worst < b.0 - WORST_GAIN);
-                if !can_beat || q <= floor || q <= 0.0 {
+            if let Some((b, _)) = bound {
+                if !can_beat(worst, excess, b) {
                     return None;
                 }
             }
@@ -477,6 +484,7 @@ impl<'a> Mesh<'a> {
         let mut best: Option<(f64, f64, Vec<[u32; 4]>)> = None;
         let old_set: Vec<[u32; 4]> = ring.iter().map(|&i| self.adj.tet(i)).collect();
         let (w0, s0, q0) = self.judge(&old_set, &ring);
+        let floor = Q_FLOOR.min(q0);
         for tri in polygon_triangulations(n) {
             let mut new = Vec::with_capacity(2 * tri.len());
             for [i, j, k] in tri {
@@ -487,8 +495,13 @@ impl<'a> Mesh<'a> {
             if !new.iter().all(|&t| self.positive(t)) {
                 continue;
             }
-            let (w1, s1, q1) = self.judge(&new, &ring);
-            if q1 > Q_FLOOR.min(q0)
+            // Judged only as far as it can still beat the best so far.
+            let bound = best.as_ref().map_or((w0, s0), |b| (b.0, b.1));
+            let plan = self.plan(&new, &ring);
+            let Some((w1, s1, q1)) = self.judge_until(&new, &plan, Some((bound, floor))) else {
+                continue;
+            };
+            if q1 > floor
                 && better((w1, s1), (w0, s0))
                 && best.as_ref().is_none_or(|b| better((w1, s1), (b.0, b.1)))
             {
@@ -744,10 +757,9 @@ impl<'a> Mesh<'a> {
         None
     }
 
-    /// Every change for the bad boundary face `k` of tet `t1`, in order
-    /// (only the flips and edge removals unless `full`); returns the kind
-    /// of change made.
-    fn fix_boundary(&mut self, t1: u32, k: usize, full: bool) -> Option<Change> {
+    /// Every change for the bad boundary face `k` of tet `t1`, in order;
+    /// returns the kind of change made.
+    fn fix_boundary(&mut self, t1: u32, k: usize) -> Option<Change> {
         let tv = self.adj.tet(t1);
         // 2-3 flips of the tet's other faces: the boundary face stays, on a
         // new tet with the neighbour's apex.
@@ -768,9 +780,6 @@ impl<'a> Mesh<'a> {
         }
         if edges.iter().any(|&(a, b)| self.remove_edge(a, b)) {
             return Some(Change::EdgeRemoval);
-        }
-        if !full {
-            return None;
         }
         let mut moved = false;
         for v in tv {
@@ -825,9 +834,8 @@ impl<'a> Mesh<'a> {
     }
 
     /// Every change for the bad face `k` of tet `t1` shared with `t2`, in
-    /// order (only the flips and edge removals unless `full`); returns the
-    /// kind of change made.
-    fn fix_interior(&mut self, t1: u32, k: usize, t2: u32, full: bool) -> Option<Change> {
+    /// order; returns the kind of change made.
+    fn fix_interior(&mut self, t1: u32, k: usize, t2: u32) -> Option<Change> {
         if self.flip23(t1, k, t2) {
             return Some(Change::Flip23);
         }
@@ -857,9 +865,6 @@ impl<'a> Mesh<'a> {
         ];
         if edges.iter().any(|&(a, b)| self.remove_edge(a, b)) {
             return Some(Change::EdgeRemoval);
-        }
-        if !full {
-            return None;
         }
         let mut moved = false;
         for v in [d, e, f[0], f[1], f[2]] {
@@ -909,15 +914,12 @@ pub struct OrthoStats {
 /// Lower the worst non-orthogonality of faces between tets in `tets` over
 /// `pts`, and of the boundary faces in `outer` against their outer cells
 /// (points below `n_fixed` never move; new interior points are appended to
-/// `pts`). Faces under `full_from` degrees get only the flips and edge
-/// removals (0: every face every change). Keeps every tet positive and
-/// every boundary face.
+/// `pts`). Keeps every tet positive and every boundary face.
 pub fn repair(
     pts: &mut Vec<DVec3>,
     n_fixed: usize,
     tets: &mut Vec<[u32; 4]>,
     outer: &OuterCells,
-    full_from: f64,
 ) -> OrthoStats {
     let mut st = OrthoStats::default();
     let mut m = Mesh::new(pts, n_fixed, tets, outer);
@@ -933,7 +935,7 @@ pub fn repair(
     for key in keys {
         m.rate_face(key, &mut bad_map);
     }
-    passes(&mut m, &mut bad_map, &mut hopeless, full_from, &mut st);
+    passes(&mut m, &mut bad_map, &mut hopeless, &mut st);
     let mut left: Vec<_> = bad_map.iter().filter(|(_, b)| b.0 > SEVERE_DEG).collect();
     left.sort_unstable_by_key(|(k, _)| **k);
     for (key, b) in left {
@@ -955,7 +957,6 @@ fn passes(
     m: &mut Mesh,
     bad_map: &mut FxHashMap<[u32; 3], (f64, u32, usize, u32)>,
     hopeless: &mut FxHashMap<[u32; 3], (u32, u32)>,
-    full_from: f64,
     st: &mut OrthoStats,
 ) {
     for pass in 0..PASSES {
@@ -970,7 +971,7 @@ fn passes(
         }
         bad.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
         let mut changed = 0;
-        for (angle, t1, k, t2) in bad {
+        for (_, t1, k, t2) in bad {
             if !m.adj.alive(t1) || (t2 != NONE && !m.adj.alive(t2)) {
                 continue;
             }
@@ -978,11 +979,10 @@ fn passes(
             if hopeless.get(&fkey) == Some(&(t1, t2)) {
                 continue;
             }
-            let full = angle >= full_from;
             let change = if t2 == NONE {
-                m.fix_boundary(t1, k, full)
+                m.fix_boundary(t1, k)
             } else {
-                m.fix_interior(t1, k, t2, full)
+                m.fix_interior(t1, k, t2)
             };
             match change {
                 Some(Change::Flip23) => st.flips23 += 1,
