@@ -1012,3 +1012,126 @@ fn passes(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A jittered 5×5×5 lattice, each cube split into the six tets round
+    /// its main diagonal, all positive; interior points moved by up to
+    /// `jitter` of the spacing (a fixed pseudo-random sequence).
+    fn lattice(jitter: f64) -> (Vec<DVec3>, Vec<[u32; 4]>) {
+        let n = 5usize;
+        let id = |i: usize, j: usize, k: usize| (i + n * (j + n * k)) as u32;
+        let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut pts = Vec::new();
+        for k in 0..n {
+            for j in 0..n {
+                for i in 0..n {
+                    let inner = [i, j, k].iter().all(|&c| c > 0 && c < n - 1);
+                    let mut p = DVec3::new(i as f64, j as f64, k as f64);
+                    if inner {
+                        p += DVec3::new(rnd(), rnd(), rnd()) * (2.0 * jitter);
+                    }
+                    pts.push(p);
+                }
+            }
+        }
+        let perms = [
+            [0, 1, 2],
+            [0, 2, 1],
+            [1, 0, 2],
+            [1, 2, 0],
+            [2, 0, 1],
+            [2, 1, 0],
+        ];
+        let mut tets = Vec::new();
+        for k in 0..n - 1 {
+            for j in 0..n - 1 {
+                for i in 0..n - 1 {
+                    for perm in perms {
+                        let mut c = [i, j, k];
+                        let mut t = [id(c[0], c[1], c[2]); 4];
+                        for (s, &axis) in perm.iter().enumerate() {
+                            c[axis] += 1;
+                            t[s + 1] = id(c[0], c[1], c[2]);
+                        }
+                        let [a, b, cc, d] = t.map(|v| pts[v as usize]);
+                        if orient3d(a, b, cc, d) < 0.0 {
+                            t.swap(0, 1);
+                        }
+                        tets.push(t);
+                    }
+                }
+            }
+        }
+        (pts, tets)
+    }
+
+    /// The bounded judge (`judge_until`) answers exactly as the full one
+    /// would be compared: `Some` with the full judge's figures when they
+    /// beat the bound above the floor, `None` otherwise, over every point's
+    /// ring at its place and at moved places, against bounds on both sides
+    /// of its own figures.
+    #[test]
+    fn bounded_judge_agrees_with_the_full_judge() {
+        let (mut pts, tets) = lattice(0.3);
+        let outer = OuterCells::default();
+        let mut m = Mesh::new(&mut pts, 0, &tets, &outer);
+        let (mut over_target, mut wins, mut losses) = (0, 0, 0);
+        for v in 0..m.pts.len() as u32 {
+            let ring: Vec<u32> = m.adj.around(v).to_vec();
+            let set: Vec<[u32; 4]> = ring.iter().map(|&i| m.adj.tet(i)).collect();
+            let plan = m.plan(&set, &ring);
+            let x0 = m.p(v);
+            for dx in [
+                DVec3::ZERO,
+                DVec3::new(0.1, -0.05, 0.02),
+                DVec3::new(-0.2, 0.1, 0.15),
+            ] {
+                m.pts[v as usize] = x0 + dx;
+                let full = m.judge_planned(&set, &plan);
+                if full.0 > TARGET_DEG {
+                    over_target += 1;
+                }
+                let bounds = [
+                    (full.0 + 1.0, full.1 + 1.0),
+                    (full.0, full.1),
+                    (full.0 - 1.0, full.1 - 1.0),
+                    (full.0.max(TARGET_DEG), full.1 + 2.0 * GAIN),
+                    (HIGH_DEG + 5.0, 0.0),
+                    (70.0, 1e9),
+                ];
+                for b in bounds {
+                    for floor in [0.0, full.2 * 0.99, full.2 * 1.01] {
+                        let got = m.judge_until(&set, &plan, Some((b, floor)));
+                        let wins_bound =
+                            better((full.0, full.1), b) && full.2 > floor && full.2 > 0.0;
+                        assert_eq!(
+                            got.is_some(),
+                            wins_bound,
+                            "point {v}, bound {b:?}, floor {floor}"
+                        );
+                        if let Some(g) = got {
+                            assert_eq!(g, full);
+                            wins += 1;
+                        } else {
+                            losses += 1;
+                        }
+                    }
+                }
+            }
+            m.pts[v as usize] = x0;
+        }
+        assert!(
+            over_target > 0 && wins > 0 && losses > 0,
+            "{over_target} {wins} {losses}"
+        );
+    }
+}
