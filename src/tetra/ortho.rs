@@ -1083,7 +1083,7 @@ mod tests {
     fn bounded_judge_agrees_with_the_full_judge() {
         let (mut pts, tets) = lattice(0.3);
         let outer = OuterCells::default();
-        let mut m = Mesh::new(&mut pts, 0, &tets, &outer);
+        let m = Mesh::new(&mut pts, 0, &tets, &outer);
         let (mut over_target, mut wins, mut losses) = (0, 0, 0);
         for v in 0..m.pts.len() as u32 {
             let ring: Vec<u32> = m.adj.around(v).to_vec();
