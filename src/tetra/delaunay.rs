@@ -543,38 +543,56 @@ pub(crate) fn fill(
 /// Most rounds of `fill_rounds`.
 const POCKET_ROUNDS: usize = 8;
 
-/// `fill`, then the pocket it leaves filled the same way over the pocket's
-/// own points (the points round the pocket no longer in the way), round
-/// after round while the pocket shrinks.
+/// `fill` over the cavity's own points only (the caller's array may hold
+/// many more, the whole mesh's, and every point given is inserted), then
+/// the pocket it leaves filled the same way over the pocket's own points
+/// (the points round it no longer in the way), round after round while
+/// the pocket shrinks. Tets and pocket are over the caller's ids.
 pub(crate) fn fill_rounds(
     points: &[DVec3],
     boundary: &[[u32; 3]],
 ) -> Result<Option<Outcome>, InsertError> {
-    let Some(mut out) = fill(points, boundary)? else {
+    let Some(mut out) = fill_own_points(points, boundary)? else {
         return Ok(None);
     };
     for _ in 0..POCKET_ROUNDS {
         if out.pocket.is_empty() {
             break;
         }
-        let mut ids: Vec<u32> = out.pocket.iter().flatten().copied().collect();
-        ids.sort_unstable();
-        ids.dedup();
-        let local = |x: u32| ids.binary_search(&x).unwrap_or(usize::MAX) as u32;
-        let pts: Vec<DVec3> = ids.iter().map(|&x| points[x as usize]).collect();
-        let tris: Vec<[u32; 3]> = out.pocket.iter().map(|t| t.map(local)).collect();
-        let Ok(Some(o)) = fill(&pts, &tris) else {
+        let Ok(Some(o)) = fill_own_points(points, &out.pocket) else {
             break;
         };
         if o.pocket.len() >= out.pocket.len() {
             break;
         }
-        let global = |x: u32| ids[x as usize];
-        out.tets.extend(o.tets.iter().map(|t| t.map(global)));
-        out.pocket = o.pocket.iter().map(|t| t.map(global)).collect();
+        out.tets.extend(o.tets);
+        out.pocket = o.pocket;
         out.missing = o.missing;
     }
     Ok(Some(out))
+}
+
+/// `fill` of the surface `boundary` over just the points it uses.
+fn fill_own_points(
+    points: &[DVec3],
+    boundary: &[[u32; 3]],
+) -> Result<Option<Outcome>, InsertError> {
+    let mut ids: Vec<u32> = boundary.iter().flatten().copied().collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let local = |x: u32| ids.binary_search(&x).map_or(u32::MAX, |i| i as u32);
+    let pts: Vec<DVec3> = ids.iter().map(|&x| points[x as usize]).collect();
+    let tris: Vec<[u32; 3]> = boundary.iter().map(|t| t.map(local)).collect();
+    let global = |t: &[u32; 3]| t.map(|x| ids[x as usize]);
+    Ok(fill(&pts, &tris)?.map(|o| Outcome {
+        tets: o
+            .tets
+            .iter()
+            .map(|t| [t[0], t[1], t[2], t[3]].map(|x| ids[x as usize]))
+            .collect(),
+        pocket: o.pocket.iter().map(global).collect(),
+        missing: o.missing,
+    }))
 }
 
 #[cfg(test)]

@@ -349,6 +349,12 @@ impl<'a> Mesh<'a> {
         let mut worst: f64 = 0.0;
         let mut excess = 0.0;
         let mut q = f64::INFINITY;
+        // Checked after each tet's quality and after each face, so that a
+        // place that cannot win is given up at the first figure that shows it.
+        let can_beat = |worst: f64, excess: f64, b: (f64, f64)| {
+            (excess < b.1 - GAIN && worst <= b.0.max(TARGET_DEG))
+                || (b.0 > HIGH_DEG && worst < b.0 - WORST_GAIN)
+        };
         for (&t, partners) in set.iter().zip(plan) {
             q = q.min(mean_ratio(
                 self.p(t[0]),
@@ -356,16 +362,24 @@ impl<'a> Mesh<'a> {
                 self.p(t[2]),
                 self.p(t[3]),
             ));
+            if let Some((_, floor)) = bound {
+                if q <= floor || q <= 0.0 {
+                    return None;
+                }
+            }
             for (k, &partner) in partners.iter().enumerate() {
                 if let Some(a) = self.face_angle(t, k, partner) {
                     worst = worst.max(a);
                     excess += (a - EXCESS_FROM).max(0.0).powi(2);
+                    if let Some((b, _)) = bound {
+                        if !can_beat(worst, excess, b) {
+                            return None;
+                        }
+                    }
                 }
             }
-            if let Some((b, floor)) = bound {
-                let can_beat = (excess < b.1 - GAIN && worst <= b.0.max(TARGET_DEG))
-                    || (b.0 > HIGH_DEG && worst < b.0 - WORST_GAIN);
-                if !can_beat || q <= floor || q <= 0.0 {
+            if let Some((b, _)) = bound {
+                if !can_beat(worst, excess, b) {
                     return None;
                 }
             }
@@ -470,6 +484,7 @@ impl<'a> Mesh<'a> {
         let mut best: Option<(f64, f64, Vec<[u32; 4]>)> = None;
         let old_set: Vec<[u32; 4]> = ring.iter().map(|&i| self.adj.tet(i)).collect();
         let (w0, s0, q0) = self.judge(&old_set, &ring);
+        let floor = Q_FLOOR.min(q0);
         for tri in polygon_triangulations(n) {
             let mut new = Vec::with_capacity(2 * tri.len());
             for [i, j, k] in tri {
@@ -480,8 +495,13 @@ impl<'a> Mesh<'a> {
             if !new.iter().all(|&t| self.positive(t)) {
                 continue;
             }
-            let (w1, s1, q1) = self.judge(&new, &ring);
-            if q1 > Q_FLOOR.min(q0)
+            // Judged only as far as it can still beat the best so far.
+            let bound = best.as_ref().map_or((w0, s0), |b| (b.0, b.1));
+            let plan = self.plan(&new, &ring);
+            let Some((w1, s1, q1)) = self.judge_until(&new, &plan, Some((bound, floor))) else {
+                continue;
+            };
+            if q1 > floor
                 && better((w1, s1), (w0, s0))
                 && best.as_ref().is_none_or(|b| better((w1, s1), (b.0, b.1)))
             {
@@ -939,8 +959,13 @@ fn passes(
     hopeless: &mut FxHashMap<[u32; 3], (u32, u32)>,
     st: &mut OrthoStats,
 ) {
-    for _ in 0..PASSES {
+    for pass in 0..PASSES {
         let mut bad: Vec<(f64, u32, usize, u32)> = bad_map.values().copied().collect();
+        tracing::debug!(
+            "ortho pass {pass}: {} faces over {TARGET_DEG} deg, the worst {:.2} deg",
+            bad.len(),
+            bad.iter().map(|b| b.0).fold(0.0, f64::max)
+        );
         if bad.is_empty() {
             break;
         }
@@ -985,5 +1010,128 @@ fn passes(
         if changed == 0 {
             break;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A jittered 5×5×5 lattice, each cube split into the six tets round
+    /// its main diagonal, all positive; interior points moved by up to
+    /// `jitter` of the spacing (a fixed pseudo-random sequence).
+    fn lattice(jitter: f64) -> (Vec<DVec3>, Vec<[u32; 4]>) {
+        let n = 5usize;
+        let id = |i: usize, j: usize, k: usize| (i + n * (j + n * k)) as u32;
+        let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut pts = Vec::new();
+        for k in 0..n {
+            for j in 0..n {
+                for i in 0..n {
+                    let inner = [i, j, k].iter().all(|&c| c > 0 && c < n - 1);
+                    let mut p = DVec3::new(i as f64, j as f64, k as f64);
+                    if inner {
+                        p += DVec3::new(rnd(), rnd(), rnd()) * (2.0 * jitter);
+                    }
+                    pts.push(p);
+                }
+            }
+        }
+        let perms = [
+            [0, 1, 2],
+            [0, 2, 1],
+            [1, 0, 2],
+            [1, 2, 0],
+            [2, 0, 1],
+            [2, 1, 0],
+        ];
+        let mut tets = Vec::new();
+        for k in 0..n - 1 {
+            for j in 0..n - 1 {
+                for i in 0..n - 1 {
+                    for perm in perms {
+                        let mut c = [i, j, k];
+                        let mut t = [id(c[0], c[1], c[2]); 4];
+                        for (s, &axis) in perm.iter().enumerate() {
+                            c[axis] += 1;
+                            t[s + 1] = id(c[0], c[1], c[2]);
+                        }
+                        let [a, b, cc, d] = t.map(|v| pts[v as usize]);
+                        if orient3d(a, b, cc, d) < 0.0 {
+                            t.swap(0, 1);
+                        }
+                        tets.push(t);
+                    }
+                }
+            }
+        }
+        (pts, tets)
+    }
+
+    /// The bounded judge (`judge_until`) answers exactly as the full one
+    /// would be compared: `Some` with the full judge's figures when they
+    /// beat the bound above the floor, `None` otherwise, over every point's
+    /// ring at its place and at moved places, against bounds on both sides
+    /// of its own figures.
+    #[test]
+    fn bounded_judge_agrees_with_the_full_judge() {
+        let (mut pts, tets) = lattice(0.3);
+        let outer = OuterCells::default();
+        let m = Mesh::new(&mut pts, 0, &tets, &outer);
+        let (mut over_target, mut wins, mut losses) = (0, 0, 0);
+        for v in 0..m.pts.len() as u32 {
+            let ring: Vec<u32> = m.adj.around(v).to_vec();
+            let set: Vec<[u32; 4]> = ring.iter().map(|&i| m.adj.tet(i)).collect();
+            let plan = m.plan(&set, &ring);
+            let x0 = m.p(v);
+            for dx in [
+                DVec3::ZERO,
+                DVec3::new(0.1, -0.05, 0.02),
+                DVec3::new(-0.2, 0.1, 0.15),
+            ] {
+                m.pts[v as usize] = x0 + dx;
+                let full = m.judge_planned(&set, &plan);
+                if full.0 > TARGET_DEG {
+                    over_target += 1;
+                }
+                let bounds = [
+                    (full.0 + 1.0, full.1 + 1.0),
+                    (full.0, full.1),
+                    (full.0 - 1.0, full.1 - 1.0),
+                    (full.0.max(TARGET_DEG), full.1 + 2.0 * GAIN),
+                    (HIGH_DEG + 5.0, 0.0),
+                    (70.0, 1e9),
+                ];
+                for b in bounds {
+                    for floor in [0.0, full.2 * 0.99, full.2 * 1.01] {
+                        let got = m.judge_until(&set, &plan, Some((b, floor)));
+                        let wins_bound =
+                            better((full.0, full.1), b) && full.2 > floor && full.2 > 0.0;
+                        assert_eq!(
+                            got.is_some(),
+                            wins_bound,
+                            "point {v}, bound {b:?}, floor {floor}"
+                        );
+                        if let Some(g) = got {
+                            assert_eq!(g, full);
+                            wins += 1;
+                        } else {
+                            losses += 1;
+                        }
+                    }
+                }
+            }
+            m.pts[v as usize] = x0;
+        }
+        assert!(
+            over_target > 0 && wins > 0 && losses > 0,
+            "{over_target} {wins} {losses}"
+        );
     }
 }
