@@ -36,6 +36,10 @@ const CHORD: f64 = 0.04;
 /// span 25 targets long passes 5 times its estimate, then settles at 1.2
 /// times it).
 pub const SPLIT_HEADROOM: usize = 3;
+/// Past the asked rounds, the loop stops once a round's splits plus
+/// collapses are no less than nine tenths of the least of this many
+/// rounds before it.
+const STALL_ROUNDS: usize = 3;
 /// Faces below this shape quality (`4√3·area / Σ edge²`) count as degenerate.
 const MIN_QUALITY: f64 = 1e-3;
 
@@ -270,6 +274,8 @@ impl<'a> Remesher<'a> {
             c.flips += self.flip_angles();
         }
         let max_rounds = iterations + 40;
+        // Splits plus collapses of the last rounds, for the stop on churn.
+        let mut churn: Vec<usize> = Vec::new();
         for round in 0..max_rounds {
             if self.estimate > 0.0 && self.faces as f64 > self.estimate {
                 self.crowded = true;
@@ -295,6 +301,19 @@ impl<'a> Remesher<'a> {
             // faces) only moves a few vertices back and forth.
             let faces = self.faces;
             if round + 1 >= iterations && (splits == 0 || 200 * (splits + collapses) < faces) {
+                break;
+            }
+            // Nor go on once the churn has stopped falling: a few edges
+            // split and collapsed back every round where the size changes
+            // faster than one edge can follow (a spire's graded apex) kept
+            // the building's run going to the last round, each a pass
+            // over the whole mesh (50 rounds instead of 14, 3.5x the time).
+            let now = splits + collapses;
+            let least_before = churn.iter().rev().take(STALL_ROUNDS).min().copied();
+            churn.push(now);
+            if round + 1 >= iterations
+                && least_before.is_some_and(|m| churn.len() > STALL_ROUNDS && 10 * now >= 9 * m)
+            {
                 break;
             }
         }

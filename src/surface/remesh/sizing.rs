@@ -116,11 +116,28 @@ pub fn across(
     out
 }
 
-/// Point sources of the size cap, with a BVH over them.
+/// Point sources of the size cap, in bands of similar size.
 pub struct LocalSize {
     src: Vec<(DVec3, f64)>,
+    bands: Vec<Band>,
+    bounds: Aabb,
+}
+
+/// The sources whose sizes lie in `[least, BAND_RATIO · least)`, with a
+/// BVH over their points.
+struct Band {
+    least: f64,
+    ids: Vec<u32>,
     bvh: Bvh,
 }
+
+/// Ratio of the largest to the least size a band holds. A search over one
+/// BVH of all sources could prune only by the distance to a box, which
+/// ignores the sizes: every source within `target / GRADATION` was visited
+/// (measured on the building: a quarter of the remesher's time). In a band
+/// the least size adds to that bound, so the search visits little more
+/// than the sources that could win.
+const BAND_RATIO: f64 = 1.25;
 
 impl LocalSize {
     /// Measures the input: `tris` (the surface, whose nearest triangle
@@ -146,11 +163,30 @@ impl LocalSize {
                 (a.at, a.width.max(floor).max(FLOOR * a.target))
             })
             .collect();
-        let boxes: Vec<Aabb> = src.iter().map(|(p, _)| Aabb::new(*p, *p)).collect();
-        LocalSize {
-            bvh: Bvh::build(&boxes),
-            src,
+        let mut order: Vec<u32> = (0..src.len() as u32).collect();
+        order.sort_by(|&i, &j| src[i as usize].1.total_cmp(&src[j as usize].1));
+        let mut bands: Vec<Band> = Vec::new();
+        for i in order {
+            let s = src[i as usize].1;
+            match bands.last_mut() {
+                Some(b) if s < BAND_RATIO * b.least => b.ids.push(i),
+                _ => bands.push(Band {
+                    least: s,
+                    ids: vec![i],
+                    bvh: Bvh::build(&[]),
+                }),
+            }
         }
+        for b in &mut bands {
+            let boxes: Vec<Aabb> = b
+                .ids
+                .iter()
+                .map(|&i| Aabb::new(src[i as usize].0, src[i as usize].0))
+                .collect();
+            b.bvh = Bvh::build(&boxes);
+        }
+        let bounds = Aabb::from_points(src.iter().map(|(p, _)| p));
+        LocalSize { src, bands, bounds }
     }
 
     /// Number of point sources (0: the cap never applies).
@@ -174,12 +210,12 @@ impl LocalSize {
     /// (or `u32::MAX`): its value bounds the search, and it is set to the
     /// source found.
     pub fn at_hinted(&self, p: DVec3, target: f64, hint: &mut u32) -> f64 {
-        if self.src.is_empty() || GRADATION * self.bvh.bounds().distance_squared(p).sqrt() >= target
-        {
+        if self.src.is_empty() || GRADATION * self.bounds.distance_squared(p).sqrt() >= target {
             return target;
         }
-        // Minimise s_i + g·d_i as the distance (s_i/g + d_i), which is never
-        // below the box distance the BVH prunes with.
+        // Minimise s_i + g·d_i as the distance (s_i/g + d_i). In a band,
+        // that less the band's least s/g is never below the box distance
+        // the BVH prunes with.
         let dist = |i: u32| {
             let (x, s) = self.src[i as usize];
             s / GRADATION + x.distance(p)
@@ -188,13 +224,25 @@ impl LocalSize {
         if (*hint as usize) < self.src.len() {
             radius = radius.min(dist(*hint) * (1.0 + 1e-9));
         }
-        match self.bvh.nearest(p, radius, |i| {
-            let d = dist(i);
-            d * d
-        }) {
-            Some((i, d2)) => {
+        let mut best = None;
+        for b in &self.bands {
+            let off = b.least / GRADATION;
+            if off > radius {
+                break;
+            }
+            if let Some((k, d2)) = b.bvh.nearest(p, radius - off, |k| {
+                let d = dist(b.ids[k as usize]) - off;
+                d * d
+            }) {
+                let i = b.ids[k as usize];
+                radius = d2.sqrt() + off;
+                best = Some(i);
+            }
+        }
+        match best {
+            Some(i) => {
                 *hint = i;
-                (GRADATION * d2.sqrt()).min(target)
+                (GRADATION * dist(i)).min(target)
             }
             None => target,
         }
