@@ -651,7 +651,7 @@ fn build_front(st: &State, params: &LayerParams) -> Vec<FrontTri> {
                 continue;
             };
             for k in lo..n {
-                let (t, m) = triangles(st.side(e, i, k));
+                let (t, m) = side_triangles(st, e, k, st.side(e, i, k));
                 out.extend_from_slice(&t[..m]);
             }
         }
@@ -661,6 +661,44 @@ fn build_front(st: &State, params: &LayerParams) -> Vec<FrontTri> {
 
 fn split_quad<T: Copy>(q: [T; 4]) -> [[T; 3]; 2] {
     [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
+}
+
+/// The triangles of side `p` of the cell of element `e` at level `k`
+/// where it is exposed to the cavity: split as [`split_quad`] does, unless
+/// one of those two triangles has the cell's vertex centroid on its outer
+/// side while both of the other diagonal's have it inside (the inner side
+/// being the one at least three of the four triangles agree on). A prism
+/// at a concave corner whose columns splay (the building's spire foot) can
+/// be exactly positive in all its decompositions and still have its
+/// centre beyond one split triangle: OpenFOAM's face-pyramid check
+/// refuses that face.
+fn side_triangles(st: &State, e: usize, k: u32, p: Poly) -> ([[Corner; 3]; 2], usize) {
+    let (t, m) = triangles(p);
+    if m != 2 {
+        return (t, m);
+    }
+    let rays = st.dirs.elems[e].rays();
+    let corners = rays
+        .iter()
+        .flat_map(|&r| [st.pos(r, k as usize), st.pos(r, k as usize + 1)]);
+    let x = corners.fold(DVec3::ZERO, |a, b| a + b) / (2 * rays.len()) as f64;
+    let q = p.0;
+    let other = [[q[1], q[2], q[3]], [q[1], q[3], q[0]]];
+    let side = |c: &[Corner; 3]| {
+        let [a, b, d] = c.map(|(r, l)| st.pos(r, l as usize));
+        orient3d(a, b, d, x).signum()
+    };
+    let (s0, s1) = (t.map(|c| side(&c)), other.map(|c| side(&c)));
+    let sum: f64 = s0.iter().chain(&s1).sum();
+    if sum.abs() < 2.0 {
+        return (t, m);
+    }
+    let inner = sum.signum();
+    if s0.iter().any(|&v| v != inner) && s1.iter().all(|&v| v == inner) {
+        (other, 2)
+    } else {
+        (t, m)
+    }
 }
 
 /// Patch of the open side faces on side `i` of element `e`, and whether
@@ -845,7 +883,10 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
                 let front_tris = |faces: &mut Vec<([u32; 4], usize, u32)>,
                                   front: &mut Vec<[u32; 3]>,
                                   patch: u32| {
-                    let (t, m) = triangles(p);
+                    let (t, m) = match role {
+                        Role::Side(_) => side_triangles(st, e, k, p),
+                        _ => triangles(p),
+                    };
                     for tri in &t[..m] {
                         let v = tri.map(id);
                         faces.push(([v[0], v[1], v[2], 0], 3, patch));
