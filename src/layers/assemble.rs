@@ -667,7 +667,8 @@ fn split_quad<T: Copy>(q: [T; 4]) -> [[T; 3]; 2] {
 /// where it is exposed to the cavity: split as [`split_quad`] does, unless
 /// one of those two triangles has the cell's vertex centroid on its outer
 /// side while both of the other diagonal's have it inside (the inner side
-/// being the one at least three of the four triangles agree on). A prism
+/// being the one at least three of the four triangles agree on) and that
+/// diagonal is a ridge or flat seen from the cavity. A prism
 /// at a concave corner whose columns splay (the building's spire foot) can
 /// be exactly positive in all its decompositions and still have its
 /// centre beyond one split triangle: OpenFOAM's face-pyramid check
@@ -694,7 +695,12 @@ fn side_triangles(st: &State, e: usize, k: u32, p: Poly) -> ([[Corner; 3]; 2], u
         return (t, m);
     }
     let inner = sum.signum();
-    if s0.iter().any(|&v| v != inner) && s1.iter().all(|&v| v == inner) {
+    // The other diagonal must fold as a ridge (or not at all) seen from
+    // the cavity: across a valley the frontal mesher may lay one flat
+    // tetrahedron on both triangles (two faces between the same cells).
+    let [a, b, c, d] = q.map(|(r, l)| st.pos(r, l as usize));
+    let ridge = orient3d(b, c, d, a).signum() != -inner;
+    if ridge && s0.iter().any(|&v| v != inner) && s1.iter().all(|&v| v == inner) {
         (other, 2)
     } else {
         (t, m)
