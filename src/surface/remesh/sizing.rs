@@ -133,10 +133,11 @@ struct Band {
 
 /// Ratio of the largest to the least size a band holds. A search over one
 /// BVH of all sources could prune only by the distance to a box, which
-/// ignores the sizes: every source within `target / GRADATION` was visited
-/// (measured on the building: a quarter of the remesher's time). In a band
-/// the least size adds to that bound, so the search visits little more
-/// than the sources that could win.
+/// ignores the sizes, so it visited every source within
+/// `target / GRADATION` (this query was the largest share of the
+/// remesher's profile on the building). In a band the least size adds to
+/// that bound, so the search visits little more than the sources that
+/// could win; the sizes found are the same.
 const BAND_RATIO: f64 = 1.25;
 
 impl LocalSize {
