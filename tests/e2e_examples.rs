@@ -143,7 +143,7 @@ fn building_example_end_to_end() {
         .iter()
         .any(|f| f["layer_ratio_min"].as_f64().unwrap() < f["layer_ratio_mean"].as_f64().unwrap()));
     // Issue 18 asks for 75°; the slivers left bare at the spire's apex
-    // still give a few tetrahedra up to about 88° (before the narrow
+    // still give a few tetrahedra up to about 87° (before the narrow
     // caps: 556 faces over 75°, on the ledge's and spire's prisms).
     let hs = hexdom::mesh::hotspots::hotspots(&s.mesh, &s.quality.metrics, 0);
     let over_70: usize = hs.pairs.iter().map(|p| p.over[3]).sum();
