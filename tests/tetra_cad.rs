@@ -3,13 +3,15 @@
 //! with a through-slot and a groove, each meshed with the default layer
 //! settings (fans at sharp convex edges on) and with a first layer of
 //! 1e-3 of the wall size. The cavity fill must close every cavity: the run
-//! succeeds, conserves the volume, and passes checkMesh.
+//! succeeds, conserves the volume, and passes checkMesh (with the thin
+//! first layer, all but its aspect-ratio check: see
+//! `assert_valid_but_for_aspect`).
 
 mod cad_parts;
 mod common;
 
 use cad_parts::Part;
-use common::{assert_mesh_ok, mesh_case};
+use common::{assert_mesh_ok, check_mesh, figure_after, mesh_case};
 use hexdom::mesh::quality::{cell_geometry, face_geometry};
 use std::path::Path;
 
@@ -75,7 +77,38 @@ fn mesh_part(part: &Part, name: &str, first_height: f64, lo: [f64; 3], hi: [f64;
         "{name}: volume {total} vs {want}"
     );
     assert!(s.quality.shapes.tet > 0, "{name}: no tetrahedra");
-    assert_mesh_ok(&dir.path().join("case"), &[]);
+    if first_height >= 1e-2 * SIZE {
+        assert_mesh_ok(&dir.path().join("case"), &[]);
+    } else {
+        assert_valid_but_for_aspect(&dir.path().join("case"), name);
+    }
+}
+
+/// With a first layer of 1e-3 of the wall size the layer cells themselves
+/// are 1000 long to one high, OpenFOAM's aspect-ratio limit: checkMesh may
+/// fail that check, and no other (non-orthogonality under 90 degrees,
+/// skewness, face pyramids and volumes all OK).
+fn assert_valid_but_for_aspect(case: &Path, name: &str) {
+    let out = check_mesh(case, &[]);
+    let failed: Vec<&str> = out
+        .lines()
+        .map(str::trim)
+        .filter(|l| l.starts_with("***"))
+        .collect();
+    assert!(
+        failed.iter().all(|l| l.contains("aspect ratio")),
+        "{name}: checkMesh fails more than the aspect ratio:\n{out}"
+    );
+    assert!(
+        out.contains("Mesh OK") || out.contains("Failed 1 mesh checks"),
+        "{name}: checkMesh:\n{out}"
+    );
+    println!(
+        "{name}: checkMesh fails only {:?}; max non-orthogonality {:?}, max skewness {:?}",
+        failed,
+        figure_after(&out, "Mesh non-orthogonality Max:"),
+        figure_after(&out, "Max skewness =")
+    );
 }
 
 const RING_LO: [f64; 3] = [-1.5, -1.5, -0.5];
@@ -89,7 +122,6 @@ fn flanged_ring_with_bolt_holes_fills() {
 }
 
 #[test]
-#[ignore = "issue 15 open: the fill still ends stuck on this part's cavity (tests/data/cavity_*_thin.bin): the carve closes part of the front only"]
 fn flanged_ring_with_thin_first_layer_fills() {
     mesh_part(
         &cad_parts::flanged_ring(),
@@ -106,7 +138,6 @@ fn slotted_box_fills() {
 }
 
 #[test]
-#[ignore = "issue 15 open: the fill still ends stuck on this part's cavity (tests/data/cavity_*_thin.bin): the carve closes part of the front only"]
 fn slotted_box_with_thin_first_layer_fills() {
     mesh_part(
         &cad_parts::slotted_box(),
