@@ -436,10 +436,11 @@ fn tilted_plate_across_a_channel_folds_up_to_its_walls() {
 /// 1.0 (a coarse CAD plate, not remeshed): its folds run the whole width
 /// in one edge, so the fans round them are strips 1.0 long and 0.02 wide.
 /// The cavity passes its own check (and `tetgen -d`; TetGen `-pY` fills it
-/// without Steiner points), but the frontal mesher ends stuck with 238
-/// open faces after about 160 s on a loaded machine: owed by the fill.
+/// without Steiner points), but the fill ends stuck with 352 open faces
+/// after about 230 s on a loaded machine, the Delaunay resort failing
+/// too: owed by the fill.
 #[test]
-#[ignore = "the fill ends stuck (238 open faces) after ~160 s on this valid cavity"]
+#[ignore = "issue 15: the fill ends stuck (352 open faces) after ~230 s on this valid cavity; the Delaunay resort does not close it either"]
 fn coarse_tilted_plate_across_a_channel() {
     let dir = tempfile::tempdir().unwrap();
     let slope = 15f64.to_radians().tan();
