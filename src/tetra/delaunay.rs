@@ -583,14 +583,10 @@ fn fill_own_points(
     let local = |x: u32| ids.binary_search(&x).map_or(u32::MAX, |i| i as u32);
     let pts: Vec<DVec3> = ids.iter().map(|&x| points[x as usize]).collect();
     let tris: Vec<[u32; 3]> = boundary.iter().map(|t| t.map(local)).collect();
-    let global = |t: &[u32; 3]| t.map(|x| ids[x as usize]);
+    let global = |x: u32| ids[x as usize];
     Ok(fill(&pts, &tris)?.map(|o| Outcome {
-        tets: o
-            .tets
-            .iter()
-            .map(|t| [t[0], t[1], t[2], t[3]].map(|x| ids[x as usize]))
-            .collect(),
-        pocket: o.pocket.iter().map(global).collect(),
+        tets: o.tets.into_iter().map(|t| t.map(global)).collect(),
+        pocket: o.pocket.into_iter().map(|f| f.map(global)).collect(),
         missing: o.missing,
     }))
 }

@@ -50,7 +50,7 @@ pub(crate) fn face_of(v: [u32; 4], i: usize) -> [u32; 3] {
 }
 
 /// The open segment `pq` meets the open triangle `abc` (exact).
-pub(crate) fn segment_blocks(p: DVec3, q: DVec3, a: DVec3, b: DVec3, c: DVec3) -> bool {
+fn segment_blocks(p: DVec3, q: DVec3, a: DVec3, b: DVec3, c: DVec3) -> bool {
     let sp = sign(orient3d(a, b, c, p));
     let sq = sign(orient3d(a, b, c, q));
     if sp * sq > 0 || (sp == 0) != (sq == 0) {
@@ -297,16 +297,17 @@ impl Delaunay {
             })
             .collect();
         // Whether a diagonal is allowed, worked out when first asked.
-        let memo: Vec<std::cell::Cell<u8>> = (0..k * k).map(|_| std::cell::Cell::new(2)).collect();
+        let memo: Vec<std::cell::Cell<Option<bool>>> = vec![std::cell::Cell::new(None); k * k];
         let allowed = |i: usize, j: usize| -> bool {
             if j <= i + 1 || (i == 0 && j == k - 1) {
                 return true;
             }
             let m = &memo[i * k + j];
-            if m.get() == 2 {
-                m.set(u8::from(!forbidden(self, ring[i], ring[j])));
-            }
-            m.get() == 1
+            let ok = m
+                .get()
+                .unwrap_or_else(|| !forbidden(self, ring[i], ring[j]));
+            m.set(Some(ok));
+            ok
         };
         for force in [true, false] {
             if !force && forced.is_empty() {
