@@ -72,9 +72,52 @@ pub fn assemble_surface(lc: &LoadedCase) -> anyhow::Result<SurfaceInput> {
         (t1 - t0).as_secs_f64(),
         t1.elapsed().as_secs_f64()
     );
+    warn_coarse_patches(lc, &out.surface);
     remesh_patches(lc, &mut out)?;
     check_patch_names(lc, &out.surface)?;
     Ok(out)
+}
+
+/// Longest edge over size beyond which a patch kept as given is too coarse
+/// to mesh at its size.
+const COARSE_RATIO: f64 = 3.0;
+
+/// Patches not remeshed whose triangles have edges over `COARSE_RATIO`
+/// times their size: name, longest edge, size.
+fn coarse_patches(lc: &LoadedCase, surface: &Surface) -> Vec<(String, f64, f64)> {
+    let mut longest = vec![0.0f64; surface.patch_names.len()];
+    for (t, &p) in surface.triangles.iter().zip(&surface.patch) {
+        for k in 0..3 {
+            let e = surface.points[t[k] as usize].distance(surface.points[t[(k + 1) % 3] as usize]);
+            longest[p as usize] = longest[p as usize].max(e);
+        }
+    }
+    surface
+        .patch_names
+        .iter()
+        .zip(longest)
+        .filter_map(|(n, l)| {
+            let p = lc.case.patches.get(n);
+            if p.is_some_and(|p| p.remesh) {
+                return None;
+            }
+            let size = p.and_then(|p| p.size).or(lc.case.sizing.default_size)?;
+            (l > COARSE_RATIO * size).then(|| (n.clone(), l, size))
+        })
+        .collect()
+}
+
+/// A patch kept as given with triangles far longer than its size gets
+/// cells of the triangles' size next to the wall, and long thin
+/// triangles make the tetrahedral fill slow or fail: said, with the fix.
+fn warn_coarse_patches(lc: &LoadedCase, surface: &Surface) {
+    for (n, l, size) in coarse_patches(lc, surface) {
+        tracing::warn!(
+            "{}: patch `{n}` is not remeshed and has triangle edges up to {l:.4} long, {:.1} times its size {size}: the layers and the cells at the wall follow its triangles, and long thin triangles make the tetrahedral fill slow or fail; set patches.{n}.remesh = true to mesh it at its size",
+            lc.path.display(),
+            l / size
+        );
+    }
 }
 
 /// One source as the region finder needs it: back-to-back duplicate
@@ -436,5 +479,41 @@ size = 0.2
             e.contains("patches.bal") && e.contains("ball, walls"),
             "{e}"
         );
+    }
+
+    /// A box of edge 4 triangulated at size 1 is too coarse for size 0.2
+    /// (edges up to 4 sqrt 2 against 0.6), fine for size 2, and never
+    /// flagged once remeshed.
+    #[test]
+    fn a_patch_far_coarser_than_its_size_is_named() {
+        let text = |size: f64, remesh: bool| {
+            format!(
+                r#"
+[[geometry]]
+shape = "box"
+min = [-2, -2, -2]
+max = [2, 2, 2]
+size = 4.0
+patch = "walls"
+[patches.walls]
+size = {size}
+remesh = {remesh}
+"#
+            )
+        };
+        let coarse = |size, remesh| {
+            let lc = LoadedCase::from_str(&text(size, remesh), Path::new("c.toml")).unwrap();
+            let s = source_surface(&lc, 0, &lc.case.geometry[0]).unwrap().0;
+            coarse_patches(&lc, &s)
+        };
+        let c = coarse(0.2, false);
+        assert_eq!(c.len(), 1, "{c:?}");
+        assert_eq!(c[0].0, "walls");
+        assert!(
+            c[0].1 >= 4.0 && c[0].1 <= 4.0 * 2f64.sqrt() + 1e-12,
+            "{c:?}"
+        );
+        assert!(coarse(2.0, false).is_empty());
+        assert!(coarse(0.2, true).is_empty());
     }
 }
