@@ -436,9 +436,14 @@ fn tilted_plate_across_a_channel_folds_up_to_its_walls() {
 /// 1.0 (a coarse CAD plate, not remeshed): its folds run the whole width
 /// in one edge, so the fans round them are strips 1.0 long and 0.02 wide.
 /// The cavity passes its own check (and `tetgen -d`; TetGen `-pY` fills it
-/// without Steiner points), but the fill ends stuck with 352 open faces
-/// after about 230 s on a loaded machine, the Delaunay resort failing
-/// too: owed by the fill.
+/// without Steiner points, 857 tets in 0.2 s), but the fill ends stuck
+/// with 352 open faces after about 230 s on a loaded machine, the Delaunay
+/// resort failing too: its recovery leaves the 32 long triangles (0.1 by
+/// 1.04, the plate's fronts and the fan strips) missing, every edge 1.04
+/// long among them, and flips from the segments' ends do not recover
+/// those either. Owed by the fill (face recovery by re-tetrahedralizing
+/// the tets a missing triangle cuts, as TetGen does). The run warns that
+/// the plate is 10 times coarser than its size.
 #[test]
 #[ignore = "issue 15: the fill ends stuck (352 open faces) after ~230 s on this valid cavity; the Delaunay resort does not close it either"]
 fn coarse_tilted_plate_across_a_channel() {
@@ -446,4 +451,25 @@ fn coarse_tilted_plate_across_a_channel() {
     let slope = 15f64.to_radians().tan();
     let (stl, n_tri) = write_grid_plate_xy(dir.path(), (X0, -0.5, slope), (6, 1), (0.1, 1.0));
     assert_channel_plate_meshes(dir.path(), &stl, n_tri, 0.1);
+}
+
+/// The same coarse plate with `remesh = true`, as the warning says:
+/// remeshed to its size it meshes in seconds, every face layered in full,
+/// Mesh OK, the channel's volume kept.
+#[test]
+fn coarse_tilted_plate_remeshed_meshes() {
+    let dir = tempfile::tempdir().unwrap();
+    let slope = 15f64.to_radians().tan();
+    let (stl, _) = write_grid_plate_xy(dir.path(), (X0, -0.5, slope), (6, 1), (0.1, 1.0));
+    let case = channel_case(&stl, 0.1).replace("size = 0.1\n", "size = 0.1\nremesh = true\n");
+    assert!(case.contains("remesh = true"));
+    let s = mesh_case(&case, dir.path());
+    let r = &s.regions[0].layer_reports[0];
+    println!("{r}");
+    assert!(r.faces_requested > 2 * 2 * 12, "not remeshed: {r}");
+    assert_eq!(r.faces_extruded, r.faces_requested, "{r}");
+    assert_eq!(r.layers_min, 5, "{r}");
+    assert_mesh_ok(&dir.path().join("case"), &[]);
+    let v = total_volume(&s.mesh);
+    assert!(((v - 3.0) / 3.0).abs() < 1e-9, "volume {v}");
 }
