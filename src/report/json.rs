@@ -6,7 +6,7 @@
 
 use super::ReportError;
 use crate::layers::LayerReport;
-use crate::mesh::quality::{CellShape, QualityReport};
+use crate::mesh::quality::{CellShape, QualityReport, ShapeClass};
 use crate::mesh::PolyMesh;
 use crate::summary::RegionSummary;
 use crate::summary::{StageTime, Summary};
@@ -478,29 +478,20 @@ fn count_short(n: u64) -> String {
     }
 }
 
-/// The table's five shape columns: checkMesh's shapes, with wedges and
-/// tet-wedges under prism.
+/// The table's five shape columns, one per [`ShapeClass`]: count, percent
+/// of the cells and of the volume.
 fn columns(r: &RegionShapes) -> [(usize, f64, f64); 5] {
-    let get = |names: &[&str]| {
-        let mut out = (0usize, 0.0, 0.0);
-        for s in r
-            .shapes
-            .iter()
-            .filter(|s| names.contains(&s.shape.as_str()))
-        {
-            out.0 += s.count;
-            out.1 += s.pct_count;
-            out.2 += s.pct_volume;
-        }
-        out
-    };
-    [
-        get(&["hex"]),
-        get(&["prism", "wedge", "tetWedge"]),
-        get(&["tet"]),
-        get(&["pyramid"]),
-        get(&["polyhedron"]),
-    ]
+    let mut out = [(0usize, 0.0, 0.0); 5];
+    for s in &r.shapes {
+        let Some(&shape) = CellShape::ALL.iter().find(|c| c.name() == s.shape) else {
+            continue;
+        };
+        let col = &mut out[ShapeClass::of(shape).slot()];
+        col.0 += s.count;
+        col.1 += s.pct_count;
+        col.2 += s.pct_volume;
+    }
+    out
 }
 
 impl fmt::Display for RunReport {

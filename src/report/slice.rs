@@ -19,7 +19,8 @@
 
 use super::font::{draw_text, text_width, GLYPH_H};
 use super::ReportError;
-use crate::mesh::quality::{cell_shape, CellShape};
+use crate::mesh::quality::cell_shape;
+pub use crate::mesh::quality::ShapeClass;
 use crate::mesh::{PatchKind, PolyMesh};
 use rayon::prelude::*;
 use std::fmt;
@@ -99,38 +100,8 @@ impl fmt::Display for Plane {
     }
 }
 
-/// The shape classes the picture tells apart (checkMesh's shapes, with
-/// wedges and tet-wedges drawn as prisms: they are collapsed prisms).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum ShapeClass {
-    Hex,
-    Prism,
-    Tet,
-    Pyramid,
-    Polyhedron,
-}
-
+/// Fill colours of the classes.
 impl ShapeClass {
-    /// All classes in legend order.
-    pub const ALL: [ShapeClass; 5] = [
-        ShapeClass::Hex,
-        ShapeClass::Prism,
-        ShapeClass::Tet,
-        ShapeClass::Pyramid,
-        ShapeClass::Polyhedron,
-    ];
-
-    /// The class of a checkMesh shape.
-    pub fn of(s: CellShape) -> ShapeClass {
-        match s {
-            CellShape::Hex => ShapeClass::Hex,
-            CellShape::Prism | CellShape::Wedge | CellShape::TetWedge => ShapeClass::Prism,
-            CellShape::Tet => ShapeClass::Tet,
-            CellShape::Pyramid => ShapeClass::Pyramid,
-            CellShape::Polyhedron => ShapeClass::Polyhedron,
-        }
-    }
-
     /// Fill colour (Okabe–Ito palette, told apart with the common forms of
     /// colour blindness): sky blue, orange, bluish green, reddish purple,
     /// yellow.
@@ -142,21 +113,6 @@ impl ShapeClass {
             ShapeClass::Pyramid => [204, 121, 167],
             ShapeClass::Polyhedron => [240, 228, 66],
         }
-    }
-
-    /// The legend's label.
-    pub fn label(self) -> &'static str {
-        match self {
-            ShapeClass::Hex => "hex",
-            ShapeClass::Prism => "prism",
-            ShapeClass::Tet => "tet",
-            ShapeClass::Pyramid => "pyramid",
-            ShapeClass::Polyhedron => "polyhedron",
-        }
-    }
-
-    fn slot(self) -> usize {
-        self as usize
     }
 }
 
@@ -192,13 +148,7 @@ pub struct SliceStats {
 impl SliceStats {
     /// Cells drawn of one class.
     pub fn count(&self, c: ShapeClass) -> usize {
-        match c {
-            ShapeClass::Hex => self.hex,
-            ShapeClass::Prism => self.prism,
-            ShapeClass::Tet => self.tet,
-            ShapeClass::Pyramid => self.pyramid,
-            ShapeClass::Polyhedron => self.polyhedron,
-        }
+        [self.hex, self.prism, self.tet, self.pyramid, self.polyhedron][c.slot()]
     }
 
     /// All cells drawn.
@@ -207,13 +157,14 @@ impl SliceStats {
     }
 
     fn add(&mut self, c: ShapeClass) {
-        match c {
-            ShapeClass::Hex => self.hex += 1,
-            ShapeClass::Prism => self.prism += 1,
-            ShapeClass::Tet => self.tet += 1,
-            ShapeClass::Pyramid => self.pyramid += 1,
-            ShapeClass::Polyhedron => self.polyhedron += 1,
-        }
+        let slots = [
+            &mut self.hex,
+            &mut self.prism,
+            &mut self.tet,
+            &mut self.pyramid,
+            &mut self.polyhedron,
+        ];
+        *slots[c.slot()] += 1;
     }
 }
 

@@ -227,11 +227,29 @@ impl Delaunay {
         {
             return Err(InsertError::Duplicate(v));
         }
+        let (region, faces) = self.conflict_region(t, p)?;
+        if !self.corners_on_boundary(&region, &faces) {
+            for &c in &region {
+                self.mark[c as usize] = 0;
+            }
+            return Err(InsertError::Outside);
+        }
+        self.star_from(p, &region, &faces);
+        self.release(&region);
+        Ok(())
+    }
+
+    /// The tets whose circumsphere holds `p`, grown from `t`, marked with a
+    /// new epoch, and the region's boundary faces as (tet, face). A face the
+    /// point does not see strictly (a degenerate tie) takes the tet beyond
+    /// it into the region too; such a face on the hull means `p` is outside.
+    fn conflict_region(
+        &mut self,
+        t: u32,
+        p: u32,
+    ) -> Result<(Vec<u32>, Vec<(u32, usize)>), InsertError> {
         self.epoch += 1;
         let epoch = self.epoch;
-        // The conflict region, and its boundary faces as (tet, face). A
-        // face the point does not see strictly (a degenerate tie) takes the
-        // tet beyond it into the region too.
         let mut region = vec![t];
         self.mark[t as usize] = epoch;
         let mut faces: Vec<(u32, usize)>;
@@ -272,36 +290,39 @@ impl Delaunay {
                 }
             }
             if !grew {
-                break;
+                return Ok((region, faces));
             }
         }
-        // Every corner of the region must stay on its boundary.
-        {
-            let mut on: FxHashMap<u32, bool> = FxHashMap::default();
-            for &c in &region {
-                for x in self.tets[c as usize] {
-                    on.entry(x).or_insert(false);
-                }
-            }
-            for &(c, i) in &faces {
-                for (j, x) in self.tets[c as usize].iter().enumerate() {
-                    if j != i {
-                        on.insert(*x, true);
-                    }
-                }
-            }
-            if on.values().any(|&b| !b) {
-                for &c in &region {
-                    self.mark[c as usize] = 0;
-                }
-                return Err(InsertError::Outside);
+    }
+
+    /// Whether every corner of the region's tets lies on one of its
+    /// boundary `faces` (a corner inside would be lost by the star).
+    fn corners_on_boundary(&self, region: &[u32], faces: &[(u32, usize)]) -> bool {
+        let mut on: FxHashMap<u32, bool> = FxHashMap::default();
+        for &c in region {
+            for x in self.tets[c as usize] {
+                on.entry(x).or_insert(false);
             }
         }
+        for &(c, i) in faces {
+            for (j, x) in self.tets[c as usize].iter().enumerate() {
+                if j != i {
+                    on.insert(*x, true);
+                }
+            }
+        }
+        !on.values().any(|&b| !b)
+    }
+
+    /// Replaces the conflict `region` by the star of `p` over its boundary
+    /// `faces`: one new tet per face, linked to the tet beyond the face and
+    /// to each other. The region's tets are marked dead, not yet released.
+    fn star_from(&mut self, p: u32, region: &[u32], faces: &[(u32, usize)]) {
         // A neighbour tested as not in conflict may be reached again from
         // another region tet: that is another of its faces, kept as is.
         let mut edge_of: FxHashMap<(u32, u32), (u32, usize)> = FxHashMap::default();
         let mut made = Vec::with_capacity(faces.len());
-        for &(c, i) in &faces {
+        for &(c, i) in faces {
             let mut v = self.tets[c as usize];
             v[i] = p;
             let outer = self.nbr[c as usize][i];
@@ -309,7 +330,7 @@ impl Delaunay {
         }
         // The region's slots are freed only after: a new tet in one of
         // them would be mistaken for it when the outer pointers are moved.
-        for &c in &region {
+        for &c in region {
             self.dead[c as usize] = true;
         }
         for (v, outer, old) in made {
@@ -344,8 +365,6 @@ impl Delaunay {
             }
             self.last = nt;
         }
-        self.release(&region);
-        Ok(())
     }
 
     /// The live tets (far corners included).

@@ -41,23 +41,28 @@ impl Mesher<'_> {
             self.stats.relaxed_rounds += 1;
             self.delete_around_open(2 + k);
             self.relaxed = Some(q);
-            // Re-advance while it makes tets: a face that fails now may
-            // pass once its neighbours have closed.
-            loop {
-                let made = self.tets.len();
-                for f in self.front.alive_ids() {
-                    self.front.requeue(&self.pts, f, 0);
-                }
-                self.advance_all();
-                if self.front.n_alive == 0 || self.tets.len() == made || self.out_of_work() {
-                    break;
-                }
-            }
+            self.readvance_while_growing();
             if self.front.n_alive > 0 {
                 self.star_pockets(true);
             }
         }
         self.relaxed = None;
+    }
+
+    /// Re-advances every open face, again and again while that makes tets:
+    /// a face that fails now may pass once its neighbours have closed. Stops
+    /// when the front is closed, a pass makes nothing or the work is spent.
+    pub(crate) fn readvance_while_growing(&mut self) {
+        loop {
+            let made = self.tets.len();
+            for f in self.front.alive_ids() {
+                self.front.requeue(&self.pts, f, 0);
+            }
+            self.advance_all();
+            if self.front.n_alive == 0 || self.tets.len() == made || self.out_of_work() {
+                break;
+            }
+        }
     }
 
     /// Connected groups (through shared edges) of the open front faces.

@@ -52,16 +52,7 @@ impl Mesher<'_> {
             self.work_budget = self
                 .work_budget
                 .max(self.stats.candidate_checks + SEAL_WORK * (self.front.n_alive + 64));
-            loop {
-                let made = self.tets.len();
-                for f in self.front.alive_ids() {
-                    self.front.requeue(&self.pts, f, 0);
-                }
-                self.advance_all();
-                if self.front.n_alive == 0 || self.tets.len() == made || self.out_of_work() {
-                    break;
-                }
-            }
+            self.readvance_while_growing();
             self.trace("seal round");
         }
         self.seal_pockets();

@@ -17,7 +17,7 @@ pub mod text;
 pub use geometry::{cell_centre, cell_geometry, face_centre_area, face_geometry};
 pub use metrics::Metrics;
 pub use report::{QualityReport, Thresholds};
-pub use shape::{cell_shape, cell_shapes, CellShape, ShapeCounts};
+pub use shape::{cell_shape, cell_shapes, CellShape, ShapeClass, ShapeCounts};
 pub use text::g;
 
 pub(crate) const VSMALL: f64 = 1e-300;

@@ -48,6 +48,56 @@ impl CellShape {
     }
 }
 
+/// The five classes the report's shape table and the slice picture tell
+/// apart: checkMesh's shapes, with wedges and tet-wedges counted as prisms
+/// (they are collapsed prisms).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ShapeClass {
+    Hex,
+    Prism,
+    Tet,
+    Pyramid,
+    Polyhedron,
+}
+
+impl ShapeClass {
+    /// All classes in table (and legend) order.
+    pub const ALL: [ShapeClass; 5] = [
+        ShapeClass::Hex,
+        ShapeClass::Prism,
+        ShapeClass::Tet,
+        ShapeClass::Pyramid,
+        ShapeClass::Polyhedron,
+    ];
+
+    /// The class of a checkMesh shape.
+    pub fn of(s: CellShape) -> ShapeClass {
+        match s {
+            CellShape::Hex => ShapeClass::Hex,
+            CellShape::Prism | CellShape::Wedge | CellShape::TetWedge => ShapeClass::Prism,
+            CellShape::Tet => ShapeClass::Tet,
+            CellShape::Pyramid => ShapeClass::Pyramid,
+            CellShape::Polyhedron => ShapeClass::Polyhedron,
+        }
+    }
+
+    /// The class's place in [`ShapeClass::ALL`]: its column or slot.
+    pub fn slot(self) -> usize {
+        self as usize
+    }
+
+    /// The class's label (checkMesh's name of its main shape).
+    pub fn label(self) -> &'static str {
+        match self {
+            ShapeClass::Hex => "hex",
+            ShapeClass::Prism => "prism",
+            ShapeClass::Tet => "tet",
+            ShapeClass::Pyramid => "pyramid",
+            ShapeClass::Polyhedron => "polyhedron",
+        }
+    }
+}
+
 /// Classifies a cell from its faces' vertex lists by OpenFOAM's matching
 /// rules (face count, face sizes and vertex count of each model).
 pub fn cell_shape<'a>(faces: impl Iterator<Item = &'a [u32]>) -> CellShape {
