@@ -10,9 +10,8 @@
 
 use glam::DVec3;
 use rustc_hash::FxHashMap;
-use spade::{
-    AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
-};
+use crate::geom::cdt::{CdtError, IdCdt};
+use spade::{AngleLimit, RefinementParameters, Triangulation};
 
 /// Smallest angle the refinement aims for (triangles next to sharp loop
 /// corners may stay below it: loop edges are never split).
@@ -206,54 +205,38 @@ pub fn cap_plane(
         }
     }
 
-    let mut cdt: ConstrainedDelaunayTriangulation<Point2<f64>> =
-        ConstrainedDelaunayTriangulation::new();
-    let mut id_of: Vec<u32> = Vec::with_capacity(verts.len());
-    let mut handle: FxHashMap<u32, spade::handles::FixedVertexHandle> = FxHashMap::default();
-    for &v in &verts {
-        let (u, w) = plane.uv(p(v));
-        let h = cdt
-            .insert(Point2::new(u, w))
-            .map_err(|e| CapError::Insert {
-                vertex: v,
-                coord: p(v),
-                reason: format!("{e:?}"),
-            })?;
-        if h.index() != id_of.len() {
-            // spade merges equal positions; two ids at one spot would leave
-            // the cap unable to close both.
-            return Err(CapError::Coincident {
-                a: id_of[h.index()],
-                b: v,
-                coord: p(v),
-            });
+    let cdt_error = |e: CdtError| match e {
+        CdtError::Insert { id, reason } => CapError::Insert {
+            vertex: id,
+            coord: p(id),
+            reason,
+        },
+        CdtError::Coincident { a, b } => CapError::Coincident {
+            a,
+            b,
+            coord: p(b),
+        },
+        CdtError::Crossing { a, b } => CapError::Crossing {
+            a,
+            b,
+            pa: p(a),
+            pb: p(b),
+        },
+    };
+    let IdCdt { mut cdt, id_of, .. } = {
+        let mut t = IdCdt::with_points(&verts, |v| plane.uv(p(v))).map_err(cdt_error)?;
+        for &(a, b) in loop_edges {
+            if !t.constrain(a, b).map_err(cdt_error)? {
+                return Err(CapError::EdgeSplit {
+                    a,
+                    b,
+                    pa: p(a),
+                    pb: p(b),
+                });
+            }
         }
-        id_of.push(v);
-        handle.insert(v, h);
-    }
-    for &(a, b) in loop_edges {
-        let (ha, hb) = (handle[&a], handle[&b]);
-        if cdt.exists_constraint(ha, hb) {
-            continue;
-        }
-        if !cdt.can_add_constraint(ha, hb) {
-            return Err(CapError::Crossing {
-                a,
-                b,
-                pa: p(a),
-                pb: p(b),
-            });
-        }
-        cdt.add_constraint(ha, hb);
-        if !cdt.exists_constraint(ha, hb) {
-            return Err(CapError::EdgeSplit {
-                a,
-                b,
-                pa: p(a),
-                pb: p(b),
-            });
-        }
-    }
+        t
+    };
 
     let n_loop = id_of.len();
     if let Some(h) = refine.filter(|h| h.is_finite() && *h > 0.0) {

@@ -1,10 +1,12 @@
 //! Geometry kernel: vectors, exact predicates, boxes, triangle queries, a
-//! bounding-volume hierarchy, and the two small structures every stage
+//! bounding-volume hierarchy, the planar constrained triangulation over
+//! points with ids, and the two small structures every stage
 //! groups things with (incidence lists, disjoint sets). Every sign that decides topology (orientation,
 //! in/out, intersection) is computed in `predicates` and nowhere else.
 
 pub mod aabb;
 pub mod bvh;
+pub mod cdt;
 pub mod incidence;
 pub mod intersect;
 pub mod polygon;

@@ -15,7 +15,8 @@ use super::edges::EdgeMap;
 use super::Surface;
 use glam::DVec3;
 use rustc_hash::{FxHashMap, FxHashSet};
-use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+use crate::geom::cdt::{CdtError, IdCdt};
+use spade::Triangulation;
 
 /// Why the box could not close the surface.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
@@ -103,47 +104,34 @@ pub fn close_by_box(surface: &Surface, lo: DVec3, hi: DVec3) -> Result<Surface, 
                 verts.push(id);
             }
         }
-        let mut cdt: ConstrainedDelaunayTriangulation<Point2<f64>> =
-            ConstrainedDelaunayTriangulation::new();
-        let mut id_of: Vec<u32> = Vec::with_capacity(verts.len());
-        let mut handle: FxHashMap<u32, spade::handles::FixedVertexHandle> = FxHashMap::default();
-        for &i in &verts {
+        let cdt_error = |e: CdtError| match e {
+            CdtError::Insert { reason, .. } => ClosureError::Triangulation { face: name, reason },
+            CdtError::Coincident { a, b } => ClosureError::Coincident {
+                a,
+                b,
+                point: out.points[b as usize],
+                face: name,
+            },
+            CdtError::Crossing { a, b } => ClosureError::Crossing {
+                face: name,
+                a: surface.points[a as usize],
+                b: surface.points[b as usize],
+            },
+        };
+        let mut t = IdCdt::with_points(&verts, |i| {
             let p = out.points[i as usize];
-            let h =
-                cdt.insert(Point2::new(p[u], p[v]))
-                    .map_err(|e| ClosureError::Triangulation {
-                        face: name,
-                        reason: format!("{e:?}"),
-                    })?;
-            if h.index() != id_of.len() {
-                return Err(ClosureError::Coincident {
-                    a: id_of[h.index()],
-                    b: i,
-                    point: p,
-                    face: name,
-                });
-            }
-            id_of.push(i);
-            handle.insert(i, h);
-        }
+            (p[u], p[v])
+        })
+        .map_err(cdt_error)?;
         for &(a, b) in &edges.ends {
             let on = |i: u32| surface.points[i as usize][axis] == value;
-            if !(on(a) && on(b)) {
-                continue;
+            if on(a) && on(b) {
+                // Whether spade split the edge at a vertex on it does not
+                // matter here: the face is triangulated either way.
+                t.constrain(a, b).map_err(cdt_error)?;
             }
-            let (ha, hb) = (handle[&a], handle[&b]);
-            if cdt.exists_constraint(ha, hb) {
-                continue;
-            }
-            if !cdt.can_add_constraint(ha, hb) {
-                return Err(ClosureError::Crossing {
-                    face: name,
-                    a: surface.points[a as usize],
-                    b: surface.points[b as usize],
-                });
-            }
-            cdt.add_constraint(ha, hb);
         }
+        let IdCdt { cdt, id_of, .. } = t;
         for f in cdt.inner_faces() {
             let [a, b, c] = f.vertices().map(|h| id_of[h.fix().index()]);
             // spade's faces run counter-clockwise in (u, v), so their
