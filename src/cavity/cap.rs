@@ -8,9 +8,9 @@
 //! spans its whole footprint, and triangles over the loop vertices alone
 //! would be long slivers the tetrahedra there must keep.
 
+use crate::geom::cdt::{CdtError, IdCdt};
 use glam::DVec3;
 use rustc_hash::FxHashMap;
-use crate::geom::cdt::{CdtError, IdCdt};
 use spade::{AngleLimit, RefinementParameters, Triangulation};
 
 /// Smallest angle the refinement aims for (triangles next to sharp loop
@@ -211,11 +211,7 @@ pub fn cap_plane(
             coord: p(id),
             reason,
         },
-        CdtError::Coincident { a, b } => CapError::Coincident {
-            a,
-            b,
-            coord: p(b),
-        },
+        CdtError::Coincident { a, b } => CapError::Coincident { a, b, coord: p(b) },
         CdtError::Crossing { a, b } => CapError::Crossing {
             a,
             b,

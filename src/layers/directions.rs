@@ -439,13 +439,20 @@ fn slide_planes(
     params: &LayerParams,
 ) -> Vec<Vec<SlidePlane>> {
     let pts = &surface.points;
-    let mut across: Vec<Vec<u32>> = vec![Vec::new(); topo.n_cols()];
+    // The triangles across each column's open edges, in edge order.
+    let across = Incidence::from_pairs(topo.n_cols(), || {
+        topo.open_edges.iter().flat_map(|(f, k, tris)| {
+            let of = &topo.faces[*f as usize];
+            [of.col[*k as usize], of.col[(*k as usize + 1) % 3]]
+                .into_iter()
+                .flat_map(move |c| tris.iter().map(move |&t| (c, t)))
+        })
+    });
     let mut open: Vec<bool> = vec![false; topo.n_cols()];
-    for (f, k, tris) in &topo.open_edges {
+    for (f, k, _) in &topo.open_edges {
         let of = &topo.faces[*f as usize];
         for c in [of.col[*k as usize], of.col[(*k as usize + 1) % 3]] {
             open[c as usize] = true;
-            across[c as usize].extend_from_slice(tris);
         }
     }
     let bbox = crate::geom::Aabb::from_points(pts.iter());
@@ -457,7 +464,7 @@ fn slide_planes(
             }
             let p = pts[topo.col_vertex[c] as usize];
             let mut planes: Vec<SlidePlane> = Vec::new();
-            let mut tris = across[c].clone();
+            let mut tris = across.row(c).to_vec();
             tris.sort_unstable();
             tris.dedup();
             // Group the across triangles into exactly coplanar sets.

@@ -29,7 +29,7 @@
 
 use super::topology::{Topology, NONE};
 use crate::geom::predicates::orient3d;
-use crate::geom::UnionFind;
+use crate::geom::{Incidence, UnionFind};
 use glam::DVec3;
 use rustc_hash::FxHashMap;
 
@@ -245,12 +245,12 @@ pub fn detect(
     };
     // Fanned edges per column, then pruning of dangling ones.
     let mut alive = vec![true; edges.len()];
-    let mut at: Vec<Vec<u32>> = vec![Vec::new(); nc];
-    for (i, e) in edges.iter().enumerate() {
-        for c in ends(e) {
-            at[c as usize].push(i as u32);
-        }
-    }
+    let at = Incidence::from_pairs(nc, || {
+        edges
+            .iter()
+            .enumerate()
+            .flat_map(|(i, e)| ends(e).map(|c| (c, i as u32)))
+    });
     let mut cycles: Vec<Option<Vec<(u32, u8)>>> = vec![None; nc];
     // Open runs of faces at plane ends: a fan may end there, slid on the
     // plane (the layers' side faces on the plane meet its last arc), so
@@ -258,19 +258,20 @@ pub fn detect(
     // trailing edge) running into the plane.
     let mut runs: Vec<Option<Vec<(u32, u8)>>> = vec![None; nc];
     for c in 0..nc {
-        if !at[c].is_empty() && fannable[c] {
+        if !at.row(c).is_empty() && fannable[c] {
             cycles[c] = cycle(topo, c);
         }
-        if !at[c].is_empty() && plane_end[c] {
+        if !at.row(c).is_empty() && plane_end[c] {
             runs[c] = open_run(topo, c);
         }
     }
     let mut queue: Vec<u32> = (0..nc as u32)
-        .filter(|&c| !at[c as usize].is_empty())
+        .filter(|&c| !at.row(c as usize).is_empty())
         .collect();
     while let Some(c) = queue.pop() {
         let c = c as usize;
-        let live: Vec<u32> = at[c]
+        let live: Vec<u32> = at
+            .row(c)
             .iter()
             .copied()
             .filter(|&e| alive[e as usize])

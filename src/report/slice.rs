@@ -148,7 +148,13 @@ pub struct SliceStats {
 impl SliceStats {
     /// Cells drawn of one class.
     pub fn count(&self, c: ShapeClass) -> usize {
-        [self.hex, self.prism, self.tet, self.pyramid, self.polyhedron][c.slot()]
+        [
+            self.hex,
+            self.prism,
+            self.tet,
+            self.pyramid,
+            self.polyhedron,
+        ][c.slot()]
     }
 
     /// All cells drawn.

@@ -13,9 +13,9 @@
 
 use super::edges::EdgeMap;
 use super::Surface;
+use crate::geom::cdt::{CdtError, IdCdt};
 use glam::DVec3;
 use rustc_hash::{FxHashMap, FxHashSet};
-use crate::geom::cdt::{CdtError, IdCdt};
 use spade::Triangulation;
 
 /// Why the box could not close the surface.

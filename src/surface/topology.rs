@@ -5,7 +5,7 @@
 
 use super::edges::EdgeMap;
 use super::Surface;
-use crate::geom::UnionFind;
+use crate::geom::{Incidence, UnionFind};
 use glam::DVec3;
 
 /// One connected shell: triangles joined through edges used exactly twice.
@@ -63,13 +63,11 @@ impl Topology {
             }
         }
         let (shell_of, n_shells) = components(&edges, surface.triangles.len());
-        let mut members: Vec<Vec<u32>> = vec![Vec::new(); n_shells];
-        for (t, &s) in shell_of.iter().enumerate() {
-            members[s as usize].push(t as u32);
-        }
-        let shells = members
-            .into_iter()
-            .map(|tris| make_shell(surface, &edges, tris))
+        let members = Incidence::from_pairs(n_shells, || {
+            shell_of.iter().enumerate().map(|(t, &s)| (s, t as u32))
+        });
+        let shells = (0..n_shells)
+            .map(|s| make_shell(surface, &edges, members.row(s).to_vec()))
             .collect();
         Topology {
             edges,
