@@ -243,11 +243,7 @@ impl Delaunay {
     /// new epoch, and the region's boundary faces as (tet, face). A face the
     /// point does not see strictly (a degenerate tie) takes the tet beyond
     /// it into the region too; such a face on the hull means `p` is outside.
-    fn conflict_region(
-        &mut self,
-        t: u32,
-        p: u32,
-    ) -> Result<(Vec<u32>, Vec<(u32, usize)>), InsertError> {
+    fn conflict_region(&mut self, t: u32, p: u32) -> Result<ConflictRegion, InsertError> {
         self.epoch += 1;
         let epoch = self.epoch;
         let mut region = vec![t];
@@ -421,6 +417,9 @@ fn morton_order(points: &[DVec3], lo: DVec3, hi: DVec3) -> Vec<u32> {
     keyed.sort_unstable();
     keyed.into_iter().map(|(_, i)| i).collect()
 }
+
+/// A conflict region's tets, and its boundary faces as (tet, face).
+type ConflictRegion = (Vec<u32>, Vec<(u32, usize)>);
 
 /// What the Delaunay fill made of a cavity.
 pub(crate) struct Outcome {
