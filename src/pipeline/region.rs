@@ -86,38 +86,7 @@ pub fn mesh_region(
     let tris = region_triangles(region);
     let (field, grid, sizes) = size_field(job, &tris, &mut clock)?;
     let oct = octree_stage(job, target, tris, &field, grid, &sizes, &front, &soup, zone)?;
-    let tm = &oct.timing;
-    let leaves = oct.tree.len() as u64;
-    let kept = oct.n_kept() as u64;
-    let parts = vec![
-        StagePart::new(
-            "refine",
-            tm.build.refine,
-            tm.build.refined_leaves as u64,
-            "leaves",
-        ),
-        StagePart::new("balance", tm.build.balance, leaves, "leaves"),
-        StagePart::new("classify", tm.classify, leaves, "leaves"),
-        StagePart::new("carve", tm.carve, kept, "kept leaves"),
-        StagePart::new("emit", tm.emit, kept, "hexahedra"),
-    ];
-    clock.done_with_parts(
-        "octree",
-        format!(
-            "{} leaves, {} kept as hexahedra; gap to the front {:.2}..{:.2} (mean {:.3}) leaf sizes",
-            oct.tree.len(),
-            oct.n_kept(),
-            oct.carved.gap.min,
-            oct.carved.gap.max,
-            oct.carved.gap.mean
-        ),
-        parts,
-    );
-    summary.lines.push(format!(
-        "octree: {} hexahedra kept of {} leaves",
-        oct.n_kept(),
-        oct.tree.len()
-    ));
+    record_octree(&oct, &mut clock, &mut summary);
     let first_cell = soup.n_cells() as u32;
     let first_face = soup.n_faces() as u32;
     let off = soup.append(&oct.emitted.soup, 0);
@@ -150,6 +119,52 @@ pub fn mesh_region(
 
     let fill = fill_cavity(job, &soup, &cav, &field)?;
     add_tets(&mut soup, &fill, &wall_patch, zone);
+    record_fill(&fill, &mut clock, &mut summary);
+    finish(soup, summary, clock)
+}
+
+/// The octree stage's progress line with its timed parts, and its line in
+/// the region's summary.
+fn record_octree(oct: &OctreeStage, clock: &mut StageClock, summary: &mut RegionSummary) {
+    let tm = &oct.timing;
+    let leaves = oct.tree.len() as u64;
+    let kept = oct.n_kept() as u64;
+    let parts = vec![
+        StagePart::new(
+            "refine",
+            tm.build.refine,
+            tm.build.refined_leaves as u64,
+            "leaves",
+        ),
+        StagePart::new("balance", tm.build.balance, leaves, "leaves"),
+        StagePart::new("classify", tm.classify, leaves, "leaves"),
+        StagePart::new("carve", tm.carve, kept, "kept leaves"),
+        StagePart::new("emit", tm.emit, kept, "hexahedra"),
+    ];
+    clock.done_with_parts(
+        "octree",
+        format!(
+            "{} leaves, {} kept as hexahedra; gap to the front {:.2}..{:.2} (mean {:.3}) leaf sizes",
+            oct.tree.len(),
+            oct.n_kept(),
+            oct.carved.gap.min,
+            oct.carved.gap.max,
+            oct.carved.gap.mean
+        ),
+        parts,
+    );
+    summary.lines.push(format!(
+        "octree: {} hexahedra kept of {} leaves",
+        oct.n_kept(),
+        oct.tree.len()
+    ));
+}
+
+/// The fill's progress line, and its figures in the region's summary: its
+/// line, the fallbacks added up, and every count of
+/// [`tetra::TetStats::counts`] by name (what the table and `report.json`
+/// show).
+fn record_fill(fill: &tetra::TetFill, clock: &mut StageClock, summary: &mut RegionSummary) {
     clock.done(
         "tetra",
         format!(
@@ -159,14 +174,6 @@ pub fn mesh_region(
             fill.stats.fallbacks()
         ),
     );
-    record_fill(&fill, &mut summary);
-    finish(soup, summary, clock)
-}
-
-/// The fill's figures in the region's summary: its line, the fallbacks
-/// added up, and every count of [`tetra::TetStats::counts`] by name (what
-/// the table and `report.json` show).
-fn record_fill(fill: &tetra::TetFill, summary: &mut RegionSummary) {
     let s = &fill.stats;
     let fallbacks = s.fallback_total();
     summary.lines.push(format!(

@@ -4,6 +4,7 @@
 //! blocks with the same name join one patch.
 
 use super::{Format, PatchTable};
+use crate::geom::Incidence;
 use crate::surface::error::{Location, SurfaceError};
 use crate::surface::Surface;
 use glam::DVec3;
@@ -378,14 +379,19 @@ pub fn write_stl_ascii(surface: &Surface, path: &Path) -> Result<(), SurfaceErro
         source,
     };
     let mut w = writer(path)?;
-    let mut by_patch: Vec<Vec<usize>> = vec![Vec::new(); surface.patch_names.len()];
-    for (t, &p) in surface.patch.iter().enumerate() {
-        if p as usize >= by_patch.len() {
-            by_patch.resize(p as usize + 1, Vec::new());
-        }
-        by_patch[p as usize].push(t);
-    }
-    for (p, tris) in by_patch.iter().enumerate() {
+    // A patch id past the names still gets its solid.
+    let n_patches = surface
+        .patch
+        .iter()
+        .map(|&p| p as usize + 1)
+        .max()
+        .unwrap_or(0)
+        .max(surface.patch_names.len());
+    let by_patch = Incidence::from_pairs(n_patches, || {
+        surface.patch.iter().enumerate().map(|(t, &p)| (p, t))
+    });
+    for p in 0..n_patches {
+        let tris = by_patch.row(p);
         if tris.is_empty() {
             continue;
         }
