@@ -119,7 +119,16 @@ pub fn mesh_region(
 
     let fill = fill_cavity(job, &soup, &cav, &field)?;
     add_tets(&mut soup, &fill, &wall_patch, zone);
-    record_fill(&fill, &mut clock, &mut summary);
+    clock.done(
+        "tetra",
+        format!(
+            "{} tetrahedra, {} interior points, fallbacks {:?}",
+            fill.tets.len(),
+            fill.new_points.len(),
+            fill.stats.fallbacks()
+        ),
+    );
+    record_fill(&fill, &mut summary);
     finish(soup, summary, clock)
 }
 
@@ -160,20 +169,10 @@ fn record_octree(oct: &OctreeStage, clock: &mut StageClock, summary: &mut Region
     ));
 }
 
-/// The fill's progress line, and its figures in the region's summary: its
-/// line, the fallbacks added up, and every count of
-/// [`tetra::TetStats::counts`] by name (what the table and `report.json`
-/// show).
-fn record_fill(fill: &tetra::TetFill, clock: &mut StageClock, summary: &mut RegionSummary) {
-    clock.done(
-        "tetra",
-        format!(
-            "{} tetrahedra, {} interior points, fallbacks {:?}",
-            fill.tets.len(),
-            fill.new_points.len(),
-            fill.stats.fallbacks()
-        ),
-    );
+/// The fill's figures in the region's summary: its line, the fallbacks
+/// added up, and every count of [`tetra::TetStats::counts`] by name (what
+/// the table and `report.json` show).
+fn record_fill(fill: &tetra::TetFill, summary: &mut RegionSummary) {
     let s = &fill.stats;
     let fallbacks = s.fallback_total();
     summary.lines.push(format!(
