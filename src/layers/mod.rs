@@ -187,13 +187,7 @@ pub struct LayerParams {
 impl LayerParams {
     /// Every triangle of `surface` extruded on its normal side with `spec`.
     pub fn all_faces(surface: &Surface, spec: LayerSpec) -> LayerParams {
-        let n_patch = surface
-            .patch
-            .iter()
-            .map(|&p| p as usize + 1)
-            .max()
-            .unwrap_or(0)
-            .max(surface.patch_names.len());
+        let n_patch = surface.n_patches();
         LayerParams {
             faces: (0..surface.triangles.len() as u32)
                 .map(|t| (t, Side::Normal))

@@ -56,6 +56,17 @@ impl Surface {
         }
     }
 
+    /// How many patches the surface has: its names, or more where a
+    /// triangle's patch id lies past them.
+    pub fn n_patches(&self) -> usize {
+        self.patch
+            .iter()
+            .map(|&p| p as usize + 1)
+            .max()
+            .unwrap_or(0)
+            .max(self.patch_names.len())
+    }
+
     /// The three corner positions of triangle `t`.
     #[inline]
     pub fn corners(&self, t: usize) -> [DVec3; 3] {

@@ -379,14 +379,7 @@ pub fn write_stl_ascii(surface: &Surface, path: &Path) -> Result<(), SurfaceErro
         source,
     };
     let mut w = writer(path)?;
-    // A patch id past the names still gets its solid.
-    let n_patches = surface
-        .patch
-        .iter()
-        .map(|&p| p as usize + 1)
-        .max()
-        .unwrap_or(0)
-        .max(surface.patch_names.len());
+    let n_patches = surface.n_patches();
     let by_patch = Incidence::from_pairs(n_patches, || {
         surface.patch.iter().enumerate().map(|(t, &p)| (p, t))
     });
