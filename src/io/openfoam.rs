@@ -250,8 +250,19 @@ fn put_binary_list<T: Copy>(
     Ok(())
 }
 
-fn le_u32(x: u32, b: &mut Vec<u8>) {
-    b.extend_from_slice(&x.to_le_bytes());
+/// [`put_binary_list`] of labels: on a little-endian machine their bytes
+/// go out as they are in memory, with no copy.
+fn put_binary_labels(out: &mut File, labels: &[u32]) -> Result<(), IoError> {
+    if cfg!(target_endian = "big") {
+        return put_binary_list(out, labels, |x, b| b.extend_from_slice(&x.to_le_bytes()));
+    }
+    out.put(format!("\n{}\n", labels.len()).as_bytes())?;
+    if !labels.is_empty() {
+        out.put(b"(")?;
+        out.put(bytemuck::cast_slice(labels))?;
+        out.put(b")")?;
+    }
+    Ok(())
 }
 
 fn put_ascii_labels(out: &mut File, labels: &[u32]) -> Result<(), IoError> {
@@ -319,76 +330,26 @@ fn write_polymesh_files(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<u
         mesh.n_internal_faces()
     );
 
-    // points
-    let mut out = File::create(&dir.join("points"))?;
-    out.put(header("vectorField", &location, "points", format, None).as_bytes())?;
-    match format {
-        Format::Binary => {
-            put_binary_list(&mut out, &mesh.points, |p, b| {
-                for x in [p.x, p.y, p.z] {
-                    b.extend_from_slice(&x.to_le_bytes());
-                }
-            })?;
-        }
-        Format::Ascii => {
-            out.put(format!("{}\n(\n", mesh.points.len()).as_bytes())?;
-            let mut s = String::with_capacity(1 << 16);
-            for chunk in mesh.points.chunks(1 << 12) {
-                s.clear();
-                for p in chunk {
-                    let _ = writeln!(s, "({:?} {:?} {:?})", p.x, p.y, p.z);
-                }
-                out.put(s.as_bytes())?;
-            }
-            out.put(b")")?;
-        }
-    }
-    out.put(FOOTER.as_bytes())?;
-    let mut bytes = out.finish()?;
-
-    // faces: faceList in ascii, faceCompactList in binary (as OpenFOAM does).
-    let mut out = File::create(&dir.join("faces"))?;
-    match format {
-        Format::Binary => {
-            out.put(header("faceCompactList", &location, "faces", format, None).as_bytes())?;
-            put_binary_list(&mut out, &mesh.face_offsets, le_u32)?;
-            put_binary_list(&mut out, &mesh.face_verts, le_u32)?;
-        }
-        Format::Ascii => {
-            out.put(header("faceList", &location, "faces", format, None).as_bytes())?;
-            out.put(format!("{}\n(\n", mesh.n_faces()).as_bytes())?;
-            let mut s = String::with_capacity(1 << 16);
-            for f in 0..mesh.n_faces() {
-                let v = mesh.face(f);
-                let _ = write!(s, "{}(", v.len());
-                for (i, x) in v.iter().enumerate() {
-                    if i > 0 {
-                        s.push(' ');
-                    }
-                    let _ = write!(s, "{x}");
-                }
-                s.push_str(")\n");
-                if s.len() > (1 << 16) {
-                    out.put(s.as_bytes())?;
-                    s.clear();
-                }
-            }
-            out.put(s.as_bytes())?;
-            out.put(b")")?;
-        }
-    }
-    out.put(FOOTER.as_bytes())?;
-    bytes += out.finish()?;
-
-    for (name, labels) in [("owner", &mesh.owner), ("neighbour", &mesh.neighbour)] {
-        let mut out = File::create(&dir.join(name))?;
-        out.put(header("labelList", &location, name, format, Some(&note)).as_bytes())?;
-        match format {
-            Format::Binary => put_binary_list(&mut out, labels, le_u32)?,
-            Format::Ascii => put_ascii_labels(&mut out, labels)?,
-        }
-        out.put(FOOTER.as_bytes())?;
-        bytes += out.finish()?;
+    // The four big files are written each on its own thread: their
+    // formatting runs side by side and their fsyncs overlap. Each file's
+    // bytes are what one thread writes; errors are reported in file order.
+    let (location, note) = (&location[..], &note[..]);
+    let files: [&(dyn Fn() -> Result<u64, IoError> + Sync); 4] = [
+        &|| write_points(dir, location, mesh, format),
+        &|| write_faces(dir, location, mesh, format),
+        &|| write_labels(dir, location, note, "owner", &mesh.owner, format),
+        &|| write_labels(dir, location, note, "neighbour", &mesh.neighbour, format),
+    ];
+    let written: Vec<Result<u64, IoError>> = std::thread::scope(|s| {
+        let running: Vec<_> = files.iter().map(|f| s.spawn(*f)).collect();
+        running
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
+    });
+    let mut bytes = 0;
+    for w in written {
+        bytes += w?;
     }
 
     // boundary
@@ -449,6 +410,96 @@ fn write_polymesh_files(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<u
         .collect();
     bytes += write_zones(dir, &location, "faceZones", "faceLabels", &faces)?;
     Ok(bytes)
+}
+
+/// `points`; returns its bytes.
+fn write_points(
+    dir: &Path,
+    location: &str,
+    mesh: &PolyMesh,
+    format: Format,
+) -> Result<u64, IoError> {
+    let mut out = File::create(&dir.join("points"))?;
+    out.put(header("vectorField", location, "points", format, None).as_bytes())?;
+    match format {
+        Format::Binary => {
+            put_binary_list(&mut out, &mesh.points, |p, b| {
+                for x in [p.x, p.y, p.z] {
+                    b.extend_from_slice(&x.to_le_bytes());
+                }
+            })?;
+        }
+        Format::Ascii => {
+            out.put(format!("{}\n(\n", mesh.points.len()).as_bytes())?;
+            let mut s = String::with_capacity(1 << 16);
+            for chunk in mesh.points.chunks(1 << 12) {
+                s.clear();
+                for p in chunk {
+                    let _ = writeln!(s, "({:?} {:?} {:?})", p.x, p.y, p.z);
+                }
+                out.put(s.as_bytes())?;
+            }
+            out.put(b")")?;
+        }
+    }
+    out.put(FOOTER.as_bytes())?;
+    out.finish()
+}
+
+/// `faces`: a faceList in ascii, a faceCompactList in binary (as OpenFOAM
+/// writes them); returns its bytes.
+fn write_faces(dir: &Path, location: &str, mesh: &PolyMesh, format: Format) -> Result<u64, IoError> {
+    let mut out = File::create(&dir.join("faces"))?;
+    match format {
+        Format::Binary => {
+            out.put(header("faceCompactList", location, "faces", format, None).as_bytes())?;
+            put_binary_labels(&mut out, &mesh.face_offsets)?;
+            put_binary_labels(&mut out, &mesh.face_verts)?;
+        }
+        Format::Ascii => {
+            out.put(header("faceList", location, "faces", format, None).as_bytes())?;
+            out.put(format!("{}\n(\n", mesh.n_faces()).as_bytes())?;
+            let mut s = String::with_capacity(1 << 16);
+            for f in 0..mesh.n_faces() {
+                let v = mesh.face(f);
+                let _ = write!(s, "{}(", v.len());
+                for (i, x) in v.iter().enumerate() {
+                    if i > 0 {
+                        s.push(' ');
+                    }
+                    let _ = write!(s, "{x}");
+                }
+                s.push_str(")\n");
+                if s.len() > (1 << 16) {
+                    out.put(s.as_bytes())?;
+                    s.clear();
+                }
+            }
+            out.put(s.as_bytes())?;
+            out.put(b")")?;
+        }
+    }
+    out.put(FOOTER.as_bytes())?;
+    out.finish()
+}
+
+/// A labelList file (`owner`, `neighbour`); returns its bytes.
+fn write_labels(
+    dir: &Path,
+    location: &str,
+    note: &str,
+    name: &str,
+    labels: &[u32],
+    format: Format,
+) -> Result<u64, IoError> {
+    let mut out = File::create(&dir.join(name))?;
+    out.put(header("labelList", location, name, format, Some(note)).as_bytes())?;
+    match format {
+        Format::Binary => put_binary_labels(&mut out, labels)?,
+        Format::Ascii => put_ascii_labels(&mut out, labels)?,
+    }
+    out.put(FOOTER.as_bytes())?;
+    out.finish()
 }
 
 /// One zone to write: its name, its labels and (face zones) its flip map.

@@ -78,6 +78,23 @@ pub fn estimate_leaves(
     max_level: u8,
     budget: usize,
 ) -> LeafEstimate {
+    estimate_leaves_within(grid, field, max_level, budget, 0.0)
+}
+
+/// [`estimate_leaves`] that stops as soon as the leaves are proven to be at
+/// most `limit`: the settled leaves plus each open cube's upper bound (the
+/// leaves it would make were the field everywhere its lower bound over the
+/// cube) are under it. The estimate returned is then under `limit` too; a
+/// count over `limit` goes on as [`estimate_leaves`] does, so the estimate
+/// of a refusal is the same. A limit a case is far from costs one round of
+/// split tests over the roots instead of all of them.
+pub fn estimate_leaves_within(
+    grid: RootGrid,
+    field: &SizeField,
+    max_level: u8,
+    budget: usize,
+    limit: f64,
+) -> LeafEstimate {
     let n_roots: f64 = grid.dims.iter().map(|&d| d as f64).product();
     if n_roots > (budget as f64).max(MAX_HELD_ROOTS) {
         return sample_roots(grid, field, max_level, budget);
@@ -119,16 +136,23 @@ pub fn estimate_leaves(
     let mut visited = roots.len();
     let (settled, first) = open(roots);
     out.counted += settled;
+    // The open cubes' upper bounds are powers of 8 up to 8^MAX_BITS: their
+    // sum is kept exactly, as an integer.
+    let upper_sum = |v: &[Open]| v.iter().map(|o| o.upper as u128).sum::<u128>();
+    let mut open_upper = upper_sum(&first);
+    let proven = |counted: u64, open_upper: u128| (counted as u128 + open_upper) as f64 <= limit;
     let mut queue: std::collections::BinaryHeap<Open> = first.into();
-    while visited < budget && !queue.is_empty() {
+    while visited < budget && !queue.is_empty() && !proven(out.counted, open_upper) {
         let mut batch = Vec::with_capacity(8 * BATCH);
         while batch.len() < 8 * BATCH {
             let Some(o) = queue.pop() else { break };
+            open_upper -= o.upper as u128;
             batch.extend(children(&tree, o.a, o.l));
         }
         visited += batch.len();
         let (settled, more) = open(batch);
         out.counted += settled;
+        open_upper += upper_sum(&more);
         queue.extend(more);
     }
     out.pending = queue.into_iter().map(|o| (o.centre, o.mid)).collect();
@@ -265,6 +289,41 @@ mod tests {
             est.total(),
             t.len()
         );
+    }
+
+    #[test]
+    fn a_count_proven_under_the_limit_stops_early_and_holds() {
+        let sphere =
+            crate::surface::shapes::icosphere(DVec3::ZERO, 0.5, 0.02, "s").expect("sphere");
+        let params = SizingParams {
+            wall_size: vec![0.02],
+            gradation: 1.2,
+            max_size: 0.5,
+            ..Default::default()
+        };
+        let f = SizeField::new(&sphere, &params).unwrap();
+        let b = Aabb::new(DVec3::splat(-2.0), DVec3::splat(2.0));
+        let grid = RootGrid::fit_box(b, 0.5).unwrap();
+        let mut t = Octree::roots(grid);
+        super::super::refine::refine(&mut t, &f, 20);
+        let leaves = t.len() as f64;
+        let full = estimate_leaves(grid, &f, 20, usize::MAX);
+        let mut stopped = 0;
+        for m in [0.5, 0.99, 1.0, 1.5, 3.0, 10.0, 1e3] {
+            let limit = m * leaves;
+            let est = estimate_leaves_within(grid, &f, 20, usize::MAX, limit);
+            if est.counted < full.counted {
+                // Stopped early: the refinement really is under the limit.
+                stopped += 1;
+                assert!(leaves <= limit, "{leaves} leaves, limit {limit}");
+                assert!(est.total() <= limit, "{} over {limit}", est.total());
+            } else {
+                assert_eq!(est.total(), full.total());
+            }
+        }
+        assert!(stopped > 0, "a limit of 1000 times the leaves is proven early");
+        let under = estimate_leaves_within(grid, &f, 20, usize::MAX, 0.5 * leaves);
+        assert_eq!(under.counted, full.counted);
     }
 
     #[test]

@@ -10,7 +10,7 @@
 //! [`BYTES_PER_CELL`].
 
 use crate::config::{GeometrySource, LoadedCase, ShapeKind};
-use crate::octree::estimate::{estimate_leaves, DEFAULT_BUDGET};
+use crate::octree::estimate::{estimate_leaves_within, DEFAULT_BUDGET};
 use crate::octree::RootGrid;
 use crate::sizing::{SizeField, SizeSource};
 use crate::surface::Surface;
@@ -68,7 +68,7 @@ pub fn check_octree(
 ) -> anyhow::Result<()> {
     let (max, why) = limit(lc);
     let t = std::time::Instant::now();
-    let est = estimate_leaves(grid, field, max_level, DEFAULT_BUDGET);
+    let est = estimate_leaves_within(grid, field, max_level, DEFAULT_BUDGET, max as f64);
     let total = est.total();
     tracing::debug!(
         estimate = total,

@@ -643,8 +643,13 @@ fn write_outputs(
             .map(|r| r.name.clone())
             .collect(),
     };
-    let mut parts = vec![];
-    if out.formats.contains(&Format::Openfoam) {
+    // The polyMesh writer runs on its own thread beside the VTU's (which
+    // uses the thread pool): it mostly waits on its files' fsyncs. Each
+    // writer's files are its own, so the bytes do not depend on the overlap.
+    let write_foam = || -> anyhow::Result<Option<StagePart>> {
+        if !out.formats.contains(&Format::Openfoam) {
+            return Ok(None);
+        }
         let fig = match out.layout {
             Layout::Single => openfoam::stage_case(root, staging.target(), mesh, &opts)?,
             Layout::Regions => {
@@ -657,18 +662,31 @@ fn write_outputs(
         } else {
             "polyMesh ascii"
         };
-        parts.push(StagePart::new(name, fig.seconds, fig.bytes, "bytes"));
-    }
-    if out.formats.contains(&Format::Vtu) {
+        Ok(Some(StagePart::new(name, fig.seconds, fig.bytes, "bytes")))
+    };
+    let write_vtu = || -> anyhow::Result<Option<StagePart>> {
+        if !out.formats.contains(&Format::Vtu) {
+            return Ok(None);
+        }
         let t0 = Instant::now();
         let arrays = vtu::standard_cell_arrays(mesh, quality);
-        let fig = vtu::write_vtu(&root.join("mesh.vtu"), mesh, &arrays, vtu::Encoding::Base64)?;
-        parts.push(StagePart::new(
+        // Raw appended data: a third smaller than base64 and not encoded.
+        let fig = vtu::write_vtu(&root.join("mesh.vtu"), mesh, &arrays, vtu::Encoding::Raw)?;
+        Ok(Some(StagePart::new(
             "vtu",
             t0.elapsed().as_secs_f64(),
             fig.bytes,
             "bytes",
-        ));
-    }
+        )))
+    };
+    let (foam, vtu) = std::thread::scope(|s| {
+        let foam = s.spawn(write_foam);
+        let vtu = write_vtu();
+        let foam = foam
+            .join()
+            .unwrap_or_else(|p| std::panic::resume_unwind(p));
+        (foam, vtu)
+    });
+    let parts = [foam?, vtu?].into_iter().flatten().collect();
     Ok(parts)
 }
