@@ -3,6 +3,12 @@
 //! sort in two passes over the (row, item) pairs, each row keeping the
 //! pairs' order. The one builder of such lists in hexdom.
 
+/// How many runs [`Incidence::from_pair_runs`] callers cut their pairs
+/// into: two per thread (the lists do not depend on it).
+pub fn pair_runs() -> usize {
+    2 * rayon::current_num_threads().clamp(1, 8)
+}
+
 /// Items grouped by row: row `r` holds `items[start[r]..start[r + 1]]`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Incidence<T> {
@@ -47,28 +53,95 @@ impl<T: Copy + Default> Incidence<T> {
     }
 }
 
-impl<T: Copy + Ord + Default> Incidence<T> {
-    /// Sorts each row and drops repeated items within it, compacting the
-    /// lists in place.
-    pub fn sort_dedup_rows(&mut self) {
-        let n = self.n_rows();
-        let mut w = 0usize;
-        let mut s = self.start[0] as usize;
-        for r in 0..n {
-            let e = self.start[r + 1] as usize;
-            // Compacting in place is safe: the write cursor never passes `s`.
-            self.items[s..e].sort_unstable();
-            let row_start = w;
-            for i in s..e {
-                let x = self.items[i];
-                if w == row_start || self.items[w - 1] != x {
-                    self.items[w] = x;
-                    w += 1;
+impl<T: Copy + Default + Send + Sync> Incidence<T> {
+    /// [`Incidence::from_pairs`] over pairs given in `n_runs` consecutive
+    /// runs (`pairs(k)` yields run `k`, and must yield the same pairs each
+    /// time it is called): each run is grouped on its own thread, then each
+    /// row joins the runs' rows in run order. The lists are exactly those of
+    /// `from_pairs` over the runs one after another, whatever the threads.
+    pub fn from_pair_runs<I>(
+        n_rows: usize,
+        n_runs: usize,
+        pairs: impl Fn(usize) -> I + Sync,
+    ) -> Incidence<T>
+    where
+        I: Iterator<Item = (u32, T)>,
+    {
+        use rayon::prelude::*;
+        let parts: Vec<Incidence<T>> = (0..n_runs)
+            .into_par_iter()
+            .map(|k| Incidence::from_pairs(n_rows, || pairs(k)))
+            .collect();
+        let mut start = vec![0u32; n_rows + 1];
+        for r in 0..n_rows {
+            let len: u32 = parts.iter().map(|p| p.start[r + 1] - p.start[r]).sum();
+            start[r + 1] = start[r] + len;
+        }
+        let mut items = vec![T::default(); start[n_rows] as usize];
+        // Blocks of rows are filled on all threads, each into its own slice.
+        const ROWS: usize = 1 << 12;
+        let mut blocks = Vec::with_capacity(n_rows.div_ceil(ROWS));
+        let mut rest: &mut [T] = &mut items;
+        for b in (0..n_rows).step_by(ROWS) {
+            let e = (b + ROWS).min(n_rows);
+            let (here, after) = rest.split_at_mut((start[e] - start[b]) as usize);
+            blocks.push((b, e, here));
+            rest = after;
+        }
+        blocks.into_par_iter().for_each(|(b, e, out)| {
+            let mut k = 0;
+            for r in b..e {
+                for p in &parts {
+                    let row = p.row(r);
+                    out[k..k + row.len()].copy_from_slice(row);
+                    k += row.len();
                 }
             }
-            s = e;
-            self.start[r + 1] = w as u32;
+        });
+        Incidence { start, items }
+    }
+}
+
+impl<T: Copy + Ord + Default + Send> Incidence<T> {
+    /// Sorts each row and drops repeated items within it, compacting the
+    /// lists in place. The rows are sorted on all threads.
+    pub fn sort_dedup_rows(&mut self) {
+        use rayon::prelude::*;
+        let n = self.n_rows();
+        let mut rows: Vec<&mut [T]> = Vec::with_capacity(n);
+        let mut rest: &mut [T] = &mut self.items[self.start[0] as usize..];
+        for r in 0..n {
+            let len = (self.start[r + 1] - self.start[r]) as usize;
+            let (row, after) = std::mem::take(&mut rest).split_at_mut(len);
+            rows.push(row);
+            rest = after;
         }
+        // Each row sorted and deduplicated within its own slice: its first
+        // `len` items are kept.
+        let lens: Vec<u32> = rows
+            .into_par_iter()
+            .with_min_len(1 << 10)
+            .map(|row| {
+                row.sort_unstable();
+                let mut w = 0;
+                for i in 0..row.len() {
+                    if w == 0 || row[w - 1] != row[i] {
+                        row[w] = row[i];
+                        w += 1;
+                    }
+                }
+                w as u32
+            })
+            .collect();
+        // Compacting in place is safe: the write cursor never passes a row's start.
+        let mut w = 0usize;
+        for (r, &len) in lens.iter().enumerate() {
+            let s = self.start[r] as usize;
+            self.items.copy_within(s..s + len as usize, w);
+            self.start[r] = w as u32;
+            w += len as usize;
+        }
+        self.start[n] = w as u32;
         self.items.truncate(w);
     }
 }
@@ -98,5 +171,44 @@ mod tests {
         assert_eq!(nbrs.row(1), &[0, 2, 3]);
         assert_eq!(nbrs.n_rows(), 4);
         assert_eq!(nbrs.items.len(), nbrs.start[4] as usize);
+    }
+
+    #[test]
+    fn runs_join_into_the_lists_of_one_pass() {
+        // Pairs scattered over many rows, cut into runs of uneven length.
+        let pairs: Vec<(u32, u32)> = (0..50_000u32)
+            .map(|i| ((i.wrapping_mul(2_654_435_761) >> 7) % 9_000, i))
+            .collect();
+        let one = Incidence::from_pairs(9_000, || pairs.iter().copied());
+        for n_runs in [1, 2, 3, 7] {
+            // Consecutive runs covering every pair (the last one's end clipped).
+            let cut = |k: usize| (k * pairs.len() / n_runs + k * k % 5).min(pairs.len());
+            let runs = Incidence::from_pair_runs(9_000, n_runs, |k| {
+                pairs[cut(k)..if k + 1 == n_runs {
+                    pairs.len()
+                } else {
+                    cut(k + 1)
+                }]
+                    .iter()
+                    .copied()
+            });
+            assert_eq!(runs, one, "{n_runs} runs");
+        }
+        let mut a = Incidence::from_pairs(9_000, || pairs.iter().map(|&(r, i)| (r, i % 3)));
+        let mut b = a.clone();
+        a.sort_dedup_rows();
+        // The one-thread compaction this replaces, row by row.
+        let mut items = Vec::new();
+        let mut start = vec![0u32];
+        for r in 0..b.n_rows() {
+            let mut row = b.row(r).to_vec();
+            row.sort_unstable();
+            row.dedup();
+            items.extend(row);
+            start.push(items.len() as u32);
+        }
+        b.items = items;
+        b.start = start;
+        assert_eq!(a, b);
     }
 }

@@ -448,7 +448,12 @@ fn write_points(
 
 /// `faces`: a faceList in ascii, a faceCompactList in binary (as OpenFOAM
 /// writes them); returns its bytes.
-fn write_faces(dir: &Path, location: &str, mesh: &PolyMesh, format: Format) -> Result<u64, IoError> {
+fn write_faces(
+    dir: &Path,
+    location: &str,
+    mesh: &PolyMesh,
+    format: Format,
+) -> Result<u64, IoError> {
     let mut out = File::create(&dir.join("faces"))?;
     match format {
         Format::Binary => {

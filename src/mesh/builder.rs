@@ -12,6 +12,7 @@
 
 use super::cells::{CellSoup, NO_PATCH};
 use super::polymesh::{CellZone, FaceZone, Patch, PatchSpec, PolyMesh};
+use crate::geom::incidence::pair_runs;
 use crate::geom::Incidence;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -147,12 +148,11 @@ pub fn build_polymesh_with(
     let n_faces = soup.n_faces();
     let n_cells = soup.n_cells();
 
-    let mut face_cell = vec![0u32; n_faces];
-    for c in 0..n_cells {
-        for f in soup.cell_faces(c) {
-            face_cell[f] = c as u32;
-        }
-    }
+    let face_cell: Vec<u32> = (0..n_cells)
+        .into_par_iter()
+        .flat_map_iter(|c| soup.cell_faces(c).map(move |_| c as u32))
+        .collect();
+    debug_assert_eq!(face_cell.len(), n_faces);
 
     lap("face_cell");
     let partner = match_faces(soup, &face_cell, patches, opts.baffle_pairs)?;
@@ -512,7 +512,12 @@ fn match_faces(
     let Incidence {
         start: bucket_start,
         items: by_min,
-    } = Incidence::from_pairs(n_points, || (0..n_faces).map(|f| (min_vert(f), f as u32)));
+    } = {
+        let n_runs = pair_runs();
+        Incidence::from_pair_runs(n_points, n_runs, |k| {
+            (k * n_faces / n_runs..(k + 1) * n_faces / n_runs).map(|f| (min_vert(f), f as u32))
+        })
+    };
 
     let partner: Vec<AtomicU32> = (0..n_faces).map(|_| AtomicU32::new(u32::MAX)).collect();
 

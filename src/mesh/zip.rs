@@ -15,6 +15,7 @@
 //! comparison on the edge's dominant axis.
 
 use super::cells::CellSoup;
+use crate::geom::incidence::pair_runs;
 use crate::geom::predicates::orient2d_dropped;
 use crate::geom::{dominant_axis, Incidence};
 use glam::DVec3;
@@ -133,8 +134,9 @@ pub fn zip_soup(soup: &mut CellSoup) -> usize {
 fn adjacency(soup: &CellSoup) -> (Vec<u32>, Vec<u32>) {
     // Every edge of a closed cell appears in both directions within the
     // cell, so recording a -> b for each directed face edge covers both.
-    let mut adj = Incidence::from_pairs(soup.points.len(), || {
-        (0..soup.n_faces()).flat_map(|f| {
+    let (n_faces, n_runs) = (soup.n_faces(), pair_runs());
+    let mut adj = Incidence::from_pair_runs(soup.points.len(), n_runs, |k| {
+        (k * n_faces / n_runs..(k + 1) * n_faces / n_runs).flat_map(|f| {
             let v = soup.face(f);
             (0..v.len()).map(move |i| (v[i], v[(i + 1) % v.len()]))
         })

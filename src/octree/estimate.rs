@@ -321,7 +321,10 @@ mod tests {
                 assert_eq!(est.total(), full.total());
             }
         }
-        assert!(stopped > 0, "a limit of 1000 times the leaves is proven early");
+        assert!(
+            stopped > 0,
+            "a limit of 1000 times the leaves is proven early"
+        );
         let under = estimate_leaves_within(grid, &f, 20, usize::MAX, 0.5 * leaves);
         assert_eq!(under.counted, full.counted);
     }

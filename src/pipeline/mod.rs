@@ -682,9 +682,7 @@ fn write_outputs(
     let (foam, vtu) = std::thread::scope(|s| {
         let foam = s.spawn(write_foam);
         let vtu = write_vtu();
-        let foam = foam
-            .join()
-            .unwrap_or_else(|p| std::panic::resume_unwind(p));
+        let foam = foam.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
         (foam, vtu)
     });
     let parts = [foam?, vtu?].into_iter().flatten().collect();

@@ -75,27 +75,27 @@ impl Metrics {
         }
         let dims = geometric_dims(mesh, &face_areas);
         let n_dims = dims.iter().filter(|&&d| d).count();
-        let mut openness = vec![0.0; nc];
-        let mut aspect_ratio = vec![0.0; nc];
-        for c in 0..nc {
-            let mut open: f64 = 0.0;
-            let (mut lo, mut hi) = (f64::MAX, f64::MIN);
-            for k in 0..3 {
-                open = open.max(sum[c][k].abs() / (sum_mag[c][k] + ROOTVSMALL));
-                if dims[k] {
-                    lo = lo.min(sum_mag[c][k]);
-                    hi = hi.max(sum_mag[c][k]);
+        let (openness, aspect_ratio): (Vec<f64>, Vec<f64>) = (0..nc)
+            .into_par_iter()
+            .map(|c| {
+                let mut open: f64 = 0.0;
+                let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+                for k in 0..3 {
+                    open = open.max(sum[c][k].abs() / (sum_mag[c][k] + ROOTVSMALL));
+                    if dims[k] {
+                        lo = lo.min(sum_mag[c][k]);
+                        hi = hi.max(sum_mag[c][k]);
+                    }
                 }
-            }
-            openness[c] = open;
-            let mut ar = hi / (lo + ROOTVSMALL);
-            if n_dims == 3 {
-                let v = cell_volumes[c].max(ROOTVSMALL);
-                let s = sum_mag[c].x + sum_mag[c].y + sum_mag[c].z;
-                ar = ar.max(s / 6.0 / v.powf(2.0 / 3.0));
-            }
-            aspect_ratio[c] = ar;
-        }
+                let mut ar = hi / (lo + ROOTVSMALL);
+                if n_dims == 3 {
+                    let v = cell_volumes[c].max(ROOTVSMALL);
+                    let s = sum_mag[c].x + sum_mag[c].y + sum_mag[c].z;
+                    ar = ar.max(s / 6.0 / v.powf(2.0 / 3.0));
+                }
+                (open, ar)
+            })
+            .unzip();
         Metrics {
             face_centres,
             face_areas,
@@ -110,9 +110,13 @@ impl Metrics {
 
     /// Largest non-orthogonality (degrees) of each cell's internal faces.
     pub fn cell_non_ortho_deg(&self, mesh: &PolyMesh) -> Vec<f64> {
+        let deg: Vec<f64> = self
+            .ortho
+            .par_iter()
+            .map(|&c| rad_to_deg(c.clamp(-1.0, 1.0).acos()))
+            .collect();
         let mut out = vec![0.0f64; mesh.n_cells];
-        for (f, &c) in self.ortho.iter().enumerate() {
-            let a = rad_to_deg(c.clamp(-1.0, 1.0).acos());
+        for (f, &a) in deg.iter().enumerate() {
             for cell in [mesh.owner[f], mesh.neighbour[f]] {
                 out[cell as usize] = out[cell as usize].max(a);
             }
