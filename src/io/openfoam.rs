@@ -355,7 +355,7 @@ fn write_polymesh_files(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<u
     // boundary
     let mut s = header(
         "polyBoundaryMesh",
-        &location,
+        location,
         "boundary",
         Format::Ascii,
         None,
@@ -396,7 +396,7 @@ fn write_polymesh_files(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<u
         .iter()
         .map(|z| (&z.name, &z.cells[..], None))
         .collect();
-    bytes += write_zones(dir, &location, "cellZones", "cellLabels", &cells)?;
+    bytes += write_zones(dir, location, "cellZones", "cellLabels", &cells)?;
     let flips: Vec<Vec<u32>> = mesh
         .face_zones
         .iter()
@@ -408,7 +408,7 @@ fn write_polymesh_files(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<u
         .zip(&flips)
         .map(|(z, f)| (&z.name, &z.faces[..], Some(&f[..])))
         .collect();
-    bytes += write_zones(dir, &location, "faceZones", "faceLabels", &faces)?;
+    bytes += write_zones(dir, location, "faceZones", "faceLabels", &faces)?;
     Ok(bytes)
 }
 

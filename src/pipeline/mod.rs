@@ -612,8 +612,11 @@ fn drop_unused_points(soup: &mut CellSoup) {
             points.push(soup.points[i]);
         }
     }
-    for v in &mut soup.face_verts {
-        *v = used[*v as usize];
+    {
+        use rayon::prelude::*;
+        soup.face_verts
+            .par_iter_mut()
+            .for_each(|v| *v = used[*v as usize]);
     }
     soup.points = points;
 }
