@@ -262,8 +262,9 @@ mod tests {
         assert!((est.total() / want - 1.0).abs() < 1e-9, "{}", est.total());
     }
 
-    #[test]
-    fn a_graded_field_is_estimated_close_to_the_refinement() {
+    /// A sphere's graded field in a box 4 wide at roots of 0.5, and the
+    /// octree it refines to.
+    fn graded_sphere_tree() -> (SizeField, RootGrid, Octree) {
         let sphere =
             crate::surface::shapes::icosphere(DVec3::ZERO, 0.5, 0.02, "s").expect("sphere");
         let params = SizingParams {
@@ -277,6 +278,12 @@ mod tests {
         let grid = RootGrid::fit_box(b, 0.5).unwrap();
         let mut t = Octree::roots(grid);
         super::super::refine::refine(&mut t, &f, 20);
+        (f, grid, t)
+    }
+
+    #[test]
+    fn a_graded_field_is_estimated_close_to_the_refinement() {
+        let (f, grid, t) = graded_sphere_tree();
         let exact = estimate_leaves(grid, &f, 20, usize::MAX);
         assert_eq!(exact.counted as usize, t.len());
         // A budget of a tenth of the leaves lands within 25% (0.87 here).
@@ -293,19 +300,7 @@ mod tests {
 
     #[test]
     fn a_count_proven_under_the_limit_stops_early_and_holds() {
-        let sphere =
-            crate::surface::shapes::icosphere(DVec3::ZERO, 0.5, 0.02, "s").expect("sphere");
-        let params = SizingParams {
-            wall_size: vec![0.02],
-            gradation: 1.2,
-            max_size: 0.5,
-            ..Default::default()
-        };
-        let f = SizeField::new(&sphere, &params).unwrap();
-        let b = Aabb::new(DVec3::splat(-2.0), DVec3::splat(2.0));
-        let grid = RootGrid::fit_box(b, 0.5).unwrap();
-        let mut t = Octree::roots(grid);
-        super::super::refine::refine(&mut t, &f, 20);
+        let (f, grid, t) = graded_sphere_tree();
         let leaves = t.len() as f64;
         let full = estimate_leaves(grid, &f, 20, usize::MAX);
         let mut stopped = 0;

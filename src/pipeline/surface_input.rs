@@ -481,9 +481,9 @@ size = 0.2
         );
     }
 
-    /// A box of edge 4 triangulated at size 1 is too coarse for size 0.2
-    /// (edges up to 4 sqrt 2 against 0.6), fine for size 2, and never
-    /// flagged once remeshed.
+    /// A box of edge 4 as two triangles a side (edges 4 and 4 sqrt 2) is
+    /// too coarse for size 0.2 (over 0.6), fine for size 2 (under 6), and
+    /// never flagged once remeshed.
     #[test]
     fn a_patch_far_coarser_than_its_size_is_named() {
         let text = |size: f64, remesh: bool| {
