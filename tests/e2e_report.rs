@@ -73,3 +73,68 @@ fn cut_back_layers_are_warned_and_report_json_agrees_with_checkmesh() {
     }
     assert!(s.report.contains("memory: peak"), "{}", s.report);
 }
+
+/// A cube given as two triangles a side (edges 0.5 and 0.71) with a wall
+/// size of 0.1, kept as given: the report's warnings name the patch, how
+/// much coarser it is, and the fix; report.json holds the same line. With
+/// `remesh = true` no such warning.
+#[test]
+fn a_patch_far_coarser_than_its_size_is_warned_in_the_report() {
+    let case = |remesh: bool| {
+        format!(
+            r#"
+[[geometry]]
+shape = "box"
+min = [-0.25, -0.25, -0.25]
+max = [0.25, 0.25, 0.25]
+size = 0.5
+patch = "cube"
+
+[patches.cube]
+type = "wall"
+size = 0.1
+remesh = {remesh}
+
+[domain]
+min = [-1.0, -1.0, -1.0]
+max = [1.0, 1.0, 1.0]
+default = {{ name = "walls", type = "wall" }}
+
+[sizing]
+max_size = 0.4
+
+[[regions]]
+name = "fluid"
+point = [-0.9, 0.0, 0.0]
+"#
+        )
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let s = mesh_case(&case(false), dir.path());
+    let warned: Vec<&str> = s
+        .report
+        .lines()
+        .filter(|l| l.contains("is not remeshed"))
+        .collect();
+    assert_eq!(warned.len(), 1, "{}", s.report);
+    assert!(
+        warned[0].contains("`cube`") && warned[0].contains("7.1 times its size 0.1"),
+        "{warned:?}"
+    );
+    assert!(
+        warned[0].contains("patches.cube.remesh = true"),
+        "{warned:?}"
+    );
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("case/report.json")).unwrap(),
+    )
+    .unwrap();
+    let in_json = json["warnings"].as_array().unwrap();
+    assert!(
+        in_json.iter().any(|w| w.as_str() == Some(warned[0])),
+        "{in_json:?}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let s = mesh_case(&case(true), dir.path());
+    assert!(!s.report.contains("is not remeshed"), "{}", s.report);
+}

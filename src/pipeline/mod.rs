@@ -155,6 +155,7 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     let input = surface_input::assemble_surface(lc)?;
     let mut remesh = input.remesh;
     let narrow = input.narrow;
+    let input_warnings = input.warnings;
     let mut surface = input.surface;
     clock.done(
         "surface",
@@ -193,6 +194,7 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
         regions: summaries,
         report: String::new(),
         remesh,
+        input_warnings,
     };
     let mut rr = crate::report::RunReport::from_summary(&summary).with_warnings();
     rr.total_seconds = start.elapsed().as_secs_f64();

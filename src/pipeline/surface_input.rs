@@ -19,6 +19,9 @@ pub struct SurfaceInput {
     /// The remeshed input's features narrower than the target, in the
     /// order of the report's list (the layers say what they did on each).
     pub narrow: Option<remesh::narrow::Narrow>,
+    /// What the input holds that the user should fix, for the warnings
+    /// after the report's table (patches far coarser than their size).
+    pub warnings: Vec<String>,
 }
 
 /// Reads or builds every geometry source of the case and joins them.
@@ -72,7 +75,7 @@ pub fn assemble_surface(lc: &LoadedCase) -> anyhow::Result<SurfaceInput> {
         (t1 - t0).as_secs_f64(),
         t1.elapsed().as_secs_f64()
     );
-    warn_coarse_patches(lc, &out.surface);
+    out.warnings = warn_coarse_patches(lc, &out.surface);
     remesh_patches(lc, &mut out)?;
     check_patch_names(lc, &out.surface)?;
     Ok(out)
@@ -109,15 +112,22 @@ fn coarse_patches(lc: &LoadedCase, surface: &Surface) -> Vec<(String, f64, f64)>
 
 /// A patch kept as given with triangles far longer than its size gets
 /// cells of the triangles' size next to the wall, and long thin
-/// triangles make the tetrahedral fill slow or fail: said, with the fix.
-fn warn_coarse_patches(lc: &LoadedCase, surface: &Surface) {
+/// triangles make the tetrahedral fill slow or fail: said, with the fix,
+/// in the log now and (returned) after the report's table.
+fn warn_coarse_patches(lc: &LoadedCase, surface: &Surface) -> Vec<String> {
+    let mut out = Vec::new();
     for (n, l, size) in coarse_patches(lc, surface) {
+        out.push(format!(
+            "warning: patch `{n}` is not remeshed and its triangle edges are up to {l:.4} long, {:.1} times its size {size}: set patches.{n}.remesh = true to mesh it at its size",
+            l / size
+        ));
         tracing::warn!(
             "{}: patch `{n}` is not remeshed and has triangle edges up to {l:.4} long, {:.1} times its size {size}: the layers and the cells at the wall follow its triangles, and long thin triangles make the tetrahedral fill slow or fail; set patches.{n}.remesh = true to mesh it at its size",
             lc.path.display(),
             l / size
         );
     }
+    out
 }
 
 /// One source as the region finder needs it: back-to-back duplicate

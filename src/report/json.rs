@@ -233,6 +233,10 @@ pub struct RunReport {
     /// distances), when patches were remeshed.
     #[serde(default)]
     pub remesh: Option<crate::surface::remesh::RemeshReport>,
+    /// What the input holds that the user should fix (patches far coarser
+    /// than their size), as warning lines.
+    #[serde(default)]
+    pub input_warnings: Vec<String>,
 }
 
 /// Bytes as whole megabytes (MiB), for the table.
@@ -408,6 +412,7 @@ impl RunReport {
             tet_counts: vec![],
             warnings: vec![],
             remesh: None,
+            input_warnings: vec![],
         }
     }
 
@@ -446,6 +451,7 @@ impl RunReport {
             .with_regions(&s.regions);
         r.case_dir = Some(s.case_dir.display().to_string());
         r.remesh = s.remesh.clone();
+        r.input_warnings = s.input_warnings.clone();
         r
     }
 

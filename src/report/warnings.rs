@@ -17,8 +17,8 @@ impl RunReport {
 }
 
 /// One line per warning, most serious first (failed checks, then limits,
-/// then layers, then tetrahedral fallbacks); empty when there is nothing
-/// to worry about.
+/// then the input's, then layers, then tetrahedral fallbacks); empty when
+/// there is nothing to worry about.
 pub fn warnings(r: &RunReport) -> Vec<String> {
     let q = &r.quality;
     let mut out = Vec::new();
@@ -58,6 +58,7 @@ pub fn warnings(r: &RunReport) -> Vec<String> {
             g(q.min_vol_ratio)
         ));
     }
+    out.extend(r.input_warnings.iter().cloned());
     for l in &r.layers {
         if let Some(w) = layer_warning(l) {
             out.push(w);

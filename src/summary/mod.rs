@@ -70,6 +70,9 @@ pub struct Summary {
     pub report: String,
     /// The surface remesher's figures, when patches were remeshed.
     pub remesh: Option<crate::surface::remesh::RemeshReport>,
+    /// Warnings about the input (`pipeline::surface_input`), for the
+    /// report's warnings.
+    pub input_warnings: Vec<String>,
 }
 
 /// What happened in one region, for the report.
