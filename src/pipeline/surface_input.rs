@@ -115,19 +115,17 @@ fn coarse_patches(lc: &LoadedCase, surface: &Surface) -> Vec<(String, f64, f64)>
 /// triangles make the tetrahedral fill slow or fail: said, with the fix,
 /// in the log now and (returned) after the report's table.
 fn warn_coarse_patches(lc: &LoadedCase, surface: &Surface) -> Vec<String> {
-    let mut out = Vec::new();
-    for (n, l, size) in coarse_patches(lc, surface) {
-        out.push(format!(
-            "warning: patch `{n}` is not remeshed and its triangle edges are up to {l:.4} long, {:.1} times its size {size}: set patches.{n}.remesh = true to mesh it at its size",
-            l / size
-        ));
-        tracing::warn!(
-            "{}: patch `{n}` is not remeshed and has triangle edges up to {l:.4} long, {:.1} times its size {size}: the layers and the cells at the wall follow its triangles, and long thin triangles make the tetrahedral fill slow or fail; set patches.{n}.remesh = true to mesh it at its size",
-            lc.path.display(),
-            l / size
-        );
-    }
-    out
+    coarse_patches(lc, surface)
+        .into_iter()
+        .map(|(n, l, size)| {
+            let what = format!(
+                "patch `{n}` is not remeshed and its triangle edges are up to {l:.4} long, {:.1} times its size {size}: the layers and the cells at the wall follow its triangles, and long thin triangles make the tetrahedral fill slow or fail; set patches.{n}.remesh = true to mesh it at its size",
+                l / size
+            );
+            tracing::warn!("{}: {what}", lc.path.display());
+            format!("warning: {what}")
+        })
+        .collect()
 }
 
 /// One source as the region finder needs it: back-to-back duplicate
