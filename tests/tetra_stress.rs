@@ -89,9 +89,11 @@ fn thousand_random_slim_cavities() {
         worst_q = worst_q.min(f.stats.min_quality_after);
         worst_no = worst_no.max(f.stats.max_non_orthogonality);
     }
-    let names = hexdom::tetra::TetStats::default()
+    let names: Vec<_> = hexdom::tetra::TetStats::default()
         .fallbacks()
-        .map(|(n, _)| n);
+        .into_iter()
+        .map(|(n, _)| n)
+        .collect();
     let n = if only.is_some() { 1 } else { n };
     println!("{n} cavities, {tets} tets, worst mean ratio {worst_q:.3}, worst non-orthogonality {worst_no:.1} deg");
     for (name, c) in names.iter().zip(&totals) {

@@ -106,103 +106,135 @@ impl Default for TetParams {
     }
 }
 
-/// What the mesher did, in numbers.
-#[derive(Clone, Debug, Default)]
-pub struct TetStats {
-    /// Tetrahedra in the result.
-    pub tets: usize,
-    /// Interior points added.
-    pub new_points: usize,
-    /// Faces that needed at least one escalation (a second try).
-    pub escalated_faces: usize,
-    /// Total escalation steps over all faces.
-    pub escalations: usize,
-    /// Rounds of deleting tets around a stuck region and re-advancing.
-    pub restarts: usize,
-    /// Tetrahedra deleted by those rounds.
-    pub tets_deleted: usize,
-    /// Pockets closed by a star-shaped fill around one new centre point.
-    pub star_fills: usize,
-    /// Pockets (not star-shaped) closed greedily from their own points.
-    pub pocket_fills: usize,
-    /// Last-resort rounds: the tets around what stays open after the
-    /// restarts are deleted and the hole re-advanced with only the exact
-    /// validity checks and a lowered quality floor.
-    pub relaxed_rounds: usize,
-    /// Pockets still open after the relaxed rounds that the last resort
-    /// (`seal`) closed as one cone from a kernel point or a pocket vertex.
-    pub sealed_pockets: usize,
-    /// Pockets no cone closed that the carve filled, wholly or in part,
-    /// with their constrained Delaunay tetrahedralization.
-    pub carved_pockets: usize,
-    /// Cavities filled by their Delaunay tetrahedralization with the
-    /// boundary recovered by flips (`delaunay`, `recover`).
-    pub delaunay_fills: usize,
-    /// Candidate tets examined (the fill's unit of work).
-    pub candidate_checks: usize,
-    /// 2-3 flips done by the quality pass.
-    pub flips23: usize,
-    /// 3-2 flips done by the quality pass.
-    pub flips32: usize,
-    /// Interior point moves accepted by smoothing.
-    pub smooth_moves: usize,
-    /// Flips, point moves and interior points inserted by the
-    /// non-orthogonality repair.
-    pub ortho_flips: usize,
-    pub ortho_moves: usize,
-    pub ortho_inserted: usize,
-    /// Worst mean-ratio quality before and after the quality pass.
-    pub min_quality_before: f64,
-    pub min_quality_after: f64,
-    /// Largest non-orthogonality (degrees) across faces shared by two tets
-    /// and boundary faces with a known outer cell centre.
-    pub max_non_orthogonality: f64,
-    /// Wall time of the front advance (with rescues) and of the quality pass, s.
-    pub time_advance: f64,
-    pub time_improve: f64,
+/// How a counter of [`TetStats`] reaches the report.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Shown {
+    /// Not listed: a size of the result or of the work done.
+    No,
+    /// A fallback: listed, and counted in [`TetStats::fallback_total`].
+    Fallback,
+    /// Listed with the fallbacks as their extent, not a fallback itself.
+    WithFallbacks,
+    /// The quality pass's work, listed after the fallbacks.
+    Work,
+}
+
+/// Declares [`TetStats`] from one list of its counters, each with how it
+/// is shown, so that the counts by name, the fallbacks, their total and
+/// the sum of two stats all read that list: a new counter is one entry.
+/// The figures that do not simply add follow as plain fields.
+macro_rules! tet_stats {
+    (
+        counters { $($(#[$doc:meta])* $name:ident: $shown:ident,)* }
+        figures { $($figures:tt)* }
+    ) => {
+        /// What the mesher did, in numbers.
+        #[derive(Clone, Debug, Default)]
+        pub struct TetStats {
+            $($(#[$doc])* pub $name: usize,)*
+            $($figures)*
+        }
+
+        impl TetStats {
+            /// Every counter as `(name, how it is shown, count)`, in the
+            /// order declared (the report's order).
+            fn counters(&self) -> Vec<(&'static str, Shown, usize)> {
+                vec![$((stringify!($name), Shown::$shown, self.$name)),*]
+            }
+
+            /// Adds `b`'s counters to these.
+            fn add_counters(&mut self, b: &TetStats) {
+                $(self.$name += b.$name;)*
+            }
+        }
+    };
+}
+
+tet_stats! {
+    counters {
+        /// Tetrahedra in the result.
+        tets: No,
+        /// Interior points added.
+        new_points: No,
+        /// Total escalation steps over all faces.
+        escalations: No,
+        /// Candidate tets examined (the fill's unit of work).
+        candidate_checks: No,
+        /// Faces that needed at least one escalation (a second try).
+        escalated_faces: WithFallbacks,
+        /// Rounds of deleting tets around a stuck region and re-advancing.
+        restarts: Fallback,
+        /// Tetrahedra deleted by those rounds.
+        tets_deleted: WithFallbacks,
+        /// Pockets closed by a star-shaped fill around one new centre point.
+        star_fills: Fallback,
+        /// Pockets (not star-shaped) closed greedily from their own points.
+        pocket_fills: Fallback,
+        /// Last-resort rounds: the tets around what stays open after the
+        /// restarts are deleted and the hole re-advanced with only the exact
+        /// validity checks and a lowered quality floor.
+        relaxed_rounds: Fallback,
+        /// Pockets still open after the relaxed rounds that the last resort
+        /// (`seal`) closed as one cone from a kernel point or a pocket vertex.
+        sealed_pockets: Fallback,
+        /// Pockets no cone closed that the carve filled, wholly or in part,
+        /// with their constrained Delaunay tetrahedralization.
+        carved_pockets: Fallback,
+        /// Cavities filled by their Delaunay tetrahedralization with the
+        /// boundary recovered by flips (`delaunay`, `recover`).
+        delaunay_fills: Fallback,
+        /// 2-3 flips done by the quality pass.
+        flips23: Work,
+        /// 3-2 flips done by the quality pass.
+        flips32: Work,
+        /// Interior point moves accepted by smoothing.
+        smooth_moves: Work,
+        /// Flips, point moves and interior points inserted by the
+        /// non-orthogonality repair.
+        ortho_flips: Work,
+        ortho_moves: Work,
+        ortho_inserted: Work,
+    }
+    figures {
+        /// Worst mean-ratio quality before and after the quality pass.
+        pub min_quality_before: f64,
+        pub min_quality_after: f64,
+        /// Largest non-orthogonality (degrees) across faces shared by two tets
+        /// and boundary faces with a known outer cell centre.
+        pub max_non_orthogonality: f64,
+        /// Wall time of the front advance (with rescues) and of the quality pass, s.
+        pub time_advance: f64,
+        pub time_improve: f64,
+    }
 }
 
 impl TetStats {
     /// How many times the fill needed something beyond the plain advance
-    /// to close: restarts, star, pocket and sealed fills, relaxed rounds.
+    /// to close: restarts, star, pocket, relaxed, sealed, carved and
+    /// Delaunay fills.
     pub fn fallback_total(&self) -> usize {
-        self.restarts
-            + self.star_fills
-            + self.pocket_fills
-            + self.relaxed_rounds
-            + self.sealed_pockets
-            + self.carved_pockets
-            + self.delaunay_fills
+        self.listed(&[Shown::Fallback]).map(|(_, n)| n).sum()
     }
 
     /// The fallbacks and the quality pass's work, as `(name, count)`: what
     /// the report and `report.json` list per region.
     pub fn counts(&self) -> Vec<(&'static str, usize)> {
-        let mut v = self.fallbacks().to_vec();
-        v.extend([
-            ("flips23", self.flips23),
-            ("flips32", self.flips32),
-            ("smooth_moves", self.smooth_moves),
-            ("ortho_flips", self.ortho_flips),
-            ("ortho_moves", self.ortho_moves),
-            ("ortho_inserted", self.ortho_inserted),
-        ]);
-        v
+        let shown = [Shown::Fallback, Shown::WithFallbacks, Shown::Work];
+        self.listed(&shown).collect()
     }
 
-    /// Fallbacks used of every kind, as `(name, count)`.
-    pub fn fallbacks(&self) -> [(&'static str, usize); 9] {
-        [
-            ("escalated_faces", self.escalated_faces),
-            ("restarts", self.restarts),
-            ("tets_deleted", self.tets_deleted),
-            ("star_fills", self.star_fills),
-            ("pocket_fills", self.pocket_fills),
-            ("relaxed_rounds", self.relaxed_rounds),
-            ("sealed_pockets", self.sealed_pockets),
-            ("carved_pockets", self.carved_pockets),
-            ("delaunay_fills", self.delaunay_fills),
-        ]
+    /// Fallbacks used of every kind, with their extent, as `(name, count)`.
+    pub fn fallbacks(&self) -> Vec<(&'static str, usize)> {
+        self.listed(&[Shown::Fallback, Shown::WithFallbacks])
+            .collect()
+    }
+
+    /// The counters shown as one of `shown`, as `(name, count)`.
+    fn listed<'a>(&self, shown: &'a [Shown]) -> impl Iterator<Item = (&'static str, usize)> + 'a {
+        self.counters()
+            .into_iter()
+            .filter(move |c| shown.contains(&c.1))
+            .map(|(name, _, n)| (name, n))
     }
 }
 
@@ -211,25 +243,7 @@ impl TetStats {
 impl std::ops::AddAssign<&TetStats> for TetStats {
     fn add_assign(&mut self, b: &TetStats) {
         let first = self.tets == 0 && self.time_advance == 0.0;
-        self.tets += b.tets;
-        self.new_points += b.new_points;
-        self.escalated_faces += b.escalated_faces;
-        self.escalations += b.escalations;
-        self.restarts += b.restarts;
-        self.tets_deleted += b.tets_deleted;
-        self.star_fills += b.star_fills;
-        self.pocket_fills += b.pocket_fills;
-        self.relaxed_rounds += b.relaxed_rounds;
-        self.sealed_pockets += b.sealed_pockets;
-        self.carved_pockets += b.carved_pockets;
-        self.delaunay_fills += b.delaunay_fills;
-        self.candidate_checks += b.candidate_checks;
-        self.flips23 += b.flips23;
-        self.flips32 += b.flips32;
-        self.smooth_moves += b.smooth_moves;
-        self.ortho_flips += b.ortho_flips;
-        self.ortho_moves += b.ortho_moves;
-        self.ortho_inserted += b.ortho_inserted;
+        self.add_counters(b);
         if first {
             self.min_quality_before = b.min_quality_before;
             self.min_quality_after = b.min_quality_after;
@@ -668,4 +682,55 @@ pub fn verify(points: &[DVec3], boundary: &[[u32; 3]], fill: &TetFill) -> Result
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The counters by name are listed once each, in the report's order
+    /// (`report.json`'s `tet_counts`), and the total counts only the
+    /// fallbacks, not their extent.
+    #[test]
+    fn counters_are_listed_once_in_the_report_order() {
+        let s = TetStats {
+            tets: 100,
+            escalated_faces: 3,
+            tets_deleted: 40,
+            restarts: 1,
+            delaunay_fills: 2,
+            ortho_inserted: 9,
+            ..Default::default()
+        };
+        let names: Vec<_> = s.counts().iter().map(|c| c.0).collect();
+        assert_eq!(
+            names,
+            [
+                "escalated_faces",
+                "restarts",
+                "tets_deleted",
+                "star_fills",
+                "pocket_fills",
+                "relaxed_rounds",
+                "sealed_pockets",
+                "carved_pockets",
+                "delaunay_fills",
+                "flips23",
+                "flips32",
+                "smooth_moves",
+                "ortho_flips",
+                "ortho_moves",
+                "ortho_inserted",
+            ]
+        );
+        assert_eq!(s.fallbacks().len(), 9);
+        assert_eq!(s.fallback_total(), 1 + 2);
+        let mut sum = s.clone();
+        sum += &s;
+        assert_eq!(sum.tets, 200);
+        assert_eq!(
+            sum.counts().iter().map(|c| c.1).sum::<usize>(),
+            2 * (3 + 40 + 1 + 2 + 9)
+        );
+    }
 }
