@@ -265,16 +265,23 @@ fn put_binary_labels(out: &mut File, labels: &[u32]) -> Result<(), IoError> {
     Ok(())
 }
 
-fn put_ascii_labels(out: &mut File, labels: &[u32]) -> Result<(), IoError> {
-    out.put(format!("{}\n(\n", labels.len()).as_bytes())?;
-    let mut s = String::with_capacity(1 << 16);
-    for chunk in labels.chunks(1 << 13) {
-        s.clear();
-        for &l in chunk {
-            let _ = writeln!(s, "{l}");
+/// An ascii list: its length, then each item as `item` writes it, the
+/// text going out in pieces of about 64 KiB.
+fn put_ascii_list<T>(
+    out: &mut File,
+    items: impl ExactSizeIterator<Item = T>,
+    item: impl Fn(&mut String, T),
+) -> Result<(), IoError> {
+    out.put(format!("{}\n(\n", items.len()).as_bytes())?;
+    let mut s = String::with_capacity(1 << 17);
+    for x in items {
+        item(&mut s, x);
+        if s.len() > (1 << 16) {
+            out.put(s.as_bytes())?;
+            s.clear();
         }
-        out.put(s.as_bytes())?;
     }
+    out.put(s.as_bytes())?;
     out.put(b")")
 }
 
@@ -429,18 +436,9 @@ fn write_points(
                 }
             })?;
         }
-        Format::Ascii => {
-            out.put(format!("{}\n(\n", mesh.points.len()).as_bytes())?;
-            let mut s = String::with_capacity(1 << 16);
-            for chunk in mesh.points.chunks(1 << 12) {
-                s.clear();
-                for p in chunk {
-                    let _ = writeln!(s, "({:?} {:?} {:?})", p.x, p.y, p.z);
-                }
-                out.put(s.as_bytes())?;
-            }
-            out.put(b")")?;
-        }
+        Format::Ascii => put_ascii_list(&mut out, mesh.points.iter(), |s, p| {
+            let _ = writeln!(s, "({:?} {:?} {:?})", p.x, p.y, p.z);
+        })?,
     }
     out.put(FOOTER.as_bytes())?;
     out.finish()
@@ -463,10 +461,8 @@ fn write_faces(
         }
         Format::Ascii => {
             out.put(header("faceList", location, "faces", format, None).as_bytes())?;
-            out.put(format!("{}\n(\n", mesh.n_faces()).as_bytes())?;
-            let mut s = String::with_capacity(1 << 16);
-            for f in 0..mesh.n_faces() {
-                let v = mesh.face(f);
+            let faces = (0..mesh.n_faces()).map(|f| mesh.face(f));
+            put_ascii_list(&mut out, faces, |s, v| {
                 let _ = write!(s, "{}(", v.len());
                 for (i, x) in v.iter().enumerate() {
                     if i > 0 {
@@ -475,13 +471,7 @@ fn write_faces(
                     let _ = write!(s, "{x}");
                 }
                 s.push_str(")\n");
-                if s.len() > (1 << 16) {
-                    out.put(s.as_bytes())?;
-                    s.clear();
-                }
-            }
-            out.put(s.as_bytes())?;
-            out.put(b")")?;
+            })?;
         }
     }
     out.put(FOOTER.as_bytes())?;
@@ -501,7 +491,9 @@ fn write_labels(
     out.put(header("labelList", location, name, format, Some(note)).as_bytes())?;
     match format {
         Format::Binary => put_binary_labels(&mut out, labels)?,
-        Format::Ascii => put_ascii_labels(&mut out, labels)?,
+        Format::Ascii => put_ascii_list(&mut out, labels.iter(), |s, l| {
+            let _ = writeln!(s, "{l}");
+        })?,
     }
     out.put(FOOTER.as_bytes())?;
     out.finish()
