@@ -82,7 +82,7 @@ fn full_sphere_mesh_conserves_volume_and_passes_checkmesh() {
     let out = assert_mesh_ok(&dir.path().join("case"), &[]);
     let non_ortho = figure_after(&out, "Mesh non-orthogonality Max:").unwrap();
     // hexdom's own figure agrees with checkMesh's to its printed digits.
-    let mine = q.max_non_ortho.unwrap();
+    let mine = q.figures.max_non_ortho.unwrap();
     assert!(
         (mine - non_ortho).abs() <= 1e-4 * non_ortho.max(1.0),
         "{mine} vs {non_ortho}"

@@ -36,9 +36,9 @@ fn run_case(
     );
     assert_eq!(report.shapes, shapes, "{name}: shape counts\n{report}");
     assert!(
-        (report.total_volume - volume).abs() <= 1e-9 * volume,
+        (report.figures.total_volume - volume).abs() <= 1e-9 * volume,
         "{name}: volume {} != {volume}",
-        report.total_volume
+        report.figures.total_volume
     );
     let m = Metrics::compute(&mesh);
     assert!(
@@ -90,21 +90,24 @@ fn run_case(
         let theirs = cm
             .max_non_ortho
             .expect("checkMesh printed no non-orthogonality");
-        let ours = report.max_non_ortho.unwrap();
+        let ours = report.figures.max_non_ortho.unwrap();
         assert!(
             close(ours, theirs, 1e-6),
             "{name}: max non-ortho {ours} vs checkMesh {theirs}:\n{out}"
         );
-        let (ours, theirs) = (report.avg_non_ortho.unwrap(), cm.avg_non_ortho.unwrap());
+        let (ours, theirs) = (
+            report.figures.avg_non_ortho.unwrap(),
+            cm.avg_non_ortho.unwrap(),
+        );
         assert!(
             close(ours, theirs, 1e-6),
             "{name}: avg non-ortho {ours} vs checkMesh {theirs}"
         );
         let theirs = cm.max_skewness.expect("checkMesh printed no skewness");
         assert!(
-            close(report.max_skewness, theirs, 1e-9),
+            close(report.figures.max_skewness, theirs, 1e-9),
             "{name}: max skewness {} vs checkMesh {theirs}:\n{out}",
-            report.max_skewness
+            report.figures.max_skewness
         );
     }
     for enc in [Encoding::Raw, Encoding::Base64] {
@@ -375,7 +378,7 @@ fn renumbering_shrinks_bandwidth() {
     assert_eq!(zone, (0..216).collect::<Vec<u32>>());
     let report = QualityReport::new(&rcm);
     assert!(report.failed_hard_checks().is_empty(), "{report}");
-    assert!((report.total_volume - 216.0).abs() < 1e-9);
+    assert!((report.figures.total_volume - 216.0).abs() < 1e-9);
     let dir = tempfile::tempdir().unwrap();
     let case = dir.path().join("rcm");
     write_case(&case, &rcm, &WriteOptions::default()).unwrap();

@@ -107,7 +107,7 @@ fn geometrically_inverted_cell_fails_the_quality_checks() {
         failed.iter().any(|f| f.contains("inverted")),
         "{failed:?}\n{report}"
     );
-    assert!(report.n_pyramid_errors > 0 && report.min_volume < 0.0);
+    assert!(report.figures.n_pyramid_errors > 0 && report.figures.min_volume < 0.0);
     assert!(report.to_string().contains("Failed"));
 
     // Outward, the same tet passes.

@@ -94,7 +94,10 @@ fn a_needle_spire_meshes_with_valid_cells() {
     let dir = tempfile::tempdir().unwrap();
     let s = mesh_spire(dir.path());
     let q = &s.quality;
-    assert_eq!((q.n_pyramid_errors, q.n_zero_volume), (0, 0));
+    assert_eq!(
+        (q.figures.n_pyramid_errors, q.figures.n_zero_volume),
+        (0, 0)
+    );
     let rem = s.remesh.as_ref().expect("remeshed");
     let apex = DVec3::new(0.0, 0.0, 0.16);
     let wedge = rem
@@ -112,7 +115,7 @@ fn a_needle_spire_meshes_with_valid_cells() {
     println!(
         "needle: {} cells, max non-orthogonality {:.2}°, worst {:?}",
         s.mesh.n_cells,
-        s.quality.max_non_ortho.unwrap_or(f64::NAN),
+        s.quality.figures.max_non_ortho.unwrap_or(f64::NAN),
         hs.worst.first()
     );
 }
@@ -129,7 +132,7 @@ fn a_needle_spire_meshes_within_75_degrees() {
     let s = mesh_spire(dir.path());
     let check = common::assert_mesh_ok(&dir.path().join("case"), &[]);
     let hs = hexdom::mesh::hotspots::hotspots(&s.mesh, &s.quality.metrics, 8);
-    let max = s.quality.max_non_ortho.expect("internal faces");
+    let max = s.quality.figures.max_non_ortho.expect("internal faces");
     assert!(max <= 75.0, "max non-orthogonality {max:.2}°: {hs:?}");
     let max = common::figure_after(&check, "Mesh non-orthogonality Max:").unwrap();
     assert!(max <= 75.0, "checkMesh: {max}°");

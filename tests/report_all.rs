@@ -68,7 +68,7 @@ fn the_mixed_mesh_is_what_the_tests_assume() {
         "{:?}",
         q.failed_hard_checks()
     );
-    assert!((q.total_volume - (1.0 + 1.0 + 0.5)).abs() < 1e-12);
+    assert!((q.figures.total_volume - (1.0 + 1.0 + 0.5)).abs() < 1e-12);
 }
 
 #[test]
@@ -271,11 +271,11 @@ fn json_round_trip_carries_the_quality_report() {
     let back: RunReport = serde_json::from_str(&text).unwrap();
     assert_eq!(back, r);
     assert_eq!(back.n_cells, q.n_cells);
-    assert_eq!(back.quality.max_skewness, q.max_skewness);
-    assert_eq!(back.quality.max_non_ortho, q.max_non_ortho);
-    assert_eq!(back.quality.avg_non_ortho, q.avg_non_ortho);
-    assert_eq!(back.quality.min_volume, q.min_volume);
-    assert_eq!(back.quality.n_high_skew_faces, q.n_high_skew);
+    assert_eq!(back.quality.figures.max_skewness, q.figures.max_skewness);
+    assert_eq!(back.quality.figures.max_non_ortho, q.figures.max_non_ortho);
+    assert_eq!(back.quality.figures.avg_non_ortho, q.figures.avg_non_ortho);
+    assert_eq!(back.quality.figures.min_volume, q.figures.min_volume);
+    assert_eq!(back.quality.figures.n_high_skew, q.figures.n_high_skew);
     assert_eq!(back.quality.mesh_ok, q.failed_hard_checks().is_empty());
     assert_eq!(back.all.count("hex"), q.shapes.hex);
     assert_eq!(back.all.count("prism"), q.shapes.prism);
@@ -288,7 +288,7 @@ fn json_round_trip_carries_the_quality_report() {
         40
     );
     assert!((back.regions[0].volume - 1.0).abs() < 1e-12);
-    assert!((back.all.volume - q.total_volume).abs() < 1e-12);
+    assert!((back.all.volume - q.figures.total_volume).abs() < 1e-12);
     let pct: f64 = back.all.shapes.iter().map(|s| s.pct_volume).sum();
     assert!((pct - 100.0).abs() < 1e-9);
     // By volume the hexes are 1 of 2.5.
@@ -436,9 +436,9 @@ fn table_fits_a_screen_and_warnings_name_the_patch() {
 fn quality_warnings_follow_the_counts() {
     let m = mixed_mesh(false);
     let mut q = QualityReport::new(&m);
-    q.n_severe_non_ortho = 7;
-    q.max_non_ortho = Some(75.0);
-    q.n_small_weights = 3;
+    q.figures.n_severe_non_ortho = 7;
+    q.figures.max_non_ortho = Some(75.0);
+    q.figures.n_small_weights = 3;
     let r = RunReport::from_mesh(&m, &q);
     let w = warnings(&r);
     assert!(
@@ -451,8 +451,8 @@ fn quality_warnings_follow_the_counts() {
             .any(|l| l.contains("3 faces") && l.contains("weight")),
         "{w:?}"
     );
-    q.n_high_skew = 2;
-    q.max_skewness = 5.0;
+    q.figures.n_high_skew = 2;
+    q.figures.max_skewness = 5.0;
     let w = warnings(&RunReport::from_mesh(&m, &q));
     assert!(
         w.iter()

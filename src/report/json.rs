@@ -6,7 +6,7 @@
 
 use super::ReportError;
 use crate::layers::LayerReport;
-use crate::mesh::quality::{CellShape, QualityReport, ShapeClass};
+use crate::mesh::quality::{CellShape, QualityFigures, QualityReport, ShapeClass};
 use crate::mesh::PolyMesh;
 use crate::summary::RegionSummary;
 use crate::summary::{StageTime, Summary};
@@ -67,127 +67,24 @@ impl RegionShapes {
     }
 }
 
-/// checkMesh's limits the counts below are taken against.
+/// checkMesh's figures and verdict: the checks as [`QualityReport`]
+/// holds them, and whether any hard check failed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Limits {
-    pub non_ortho_deg: f64,
-    pub skewness: f64,
-    pub aspect_ratio: f64,
-    pub min_face_weight: f64,
-    pub min_vol_ratio: f64,
-}
-
-/// checkMesh's figures and verdict (copied from [`QualityReport`]).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct QualityFigures {
-    /// Degrees; `None` without internal faces.
-    pub max_non_ortho: Option<f64>,
-    pub avg_non_ortho: Option<f64>,
-    pub max_skewness: f64,
-    pub min_volume: f64,
-    pub max_volume: f64,
-    pub total_volume: f64,
-    pub max_aspect_ratio: f64,
-    pub min_face_weight: f64,
-    pub min_vol_ratio: f64,
-    /// Faces over the non-orthogonality limit, and at 90° or more.
-    pub n_severe_non_ortho_faces: usize,
-    pub n_non_ortho_error_faces: usize,
-    /// Faces over the skewness limit.
-    pub n_high_skew_faces: usize,
-    /// Cells over the aspect-ratio limit, open, or of zero/negative volume.
-    pub n_high_aspect_cells: usize,
-    pub n_open_cells: usize,
-    pub n_zero_volume_cells: usize,
-    /// Faces with an inverted pyramid, zero area, small weight, small
-    /// volume ratio.
-    pub n_pyramid_error_faces: usize,
-    pub n_zero_area_faces: usize,
-    pub n_small_weight_faces: usize,
-    pub n_small_vol_ratio_faces: usize,
-    pub limits: Limits,
+pub struct QualityVerdict {
+    #[serde(flatten)]
+    pub figures: QualityFigures,
     /// True when no hard check fails (checkMesh's "Mesh OK.").
     pub mesh_ok: bool,
     pub failed_checks: Vec<String>,
 }
 
-impl From<&QualityReport> for QualityFigures {
-    fn from(q: &QualityReport) -> QualityFigures {
+impl From<&QualityReport> for QualityVerdict {
+    fn from(q: &QualityReport) -> QualityVerdict {
         let failed = q.failed_hard_checks();
-        QualityFigures {
-            max_non_ortho: q.max_non_ortho,
-            avg_non_ortho: q.avg_non_ortho,
-            max_skewness: q.max_skewness,
-            min_volume: q.min_volume,
-            max_volume: q.max_volume,
-            total_volume: q.total_volume,
-            max_aspect_ratio: q.max_aspect_ratio,
-            min_face_weight: q.min_face_weight,
-            min_vol_ratio: q.min_vol_ratio,
-            n_severe_non_ortho_faces: q.n_severe_non_ortho,
-            n_non_ortho_error_faces: q.n_non_ortho_errors,
-            n_high_skew_faces: q.n_high_skew,
-            n_high_aspect_cells: q.n_high_aspect,
-            n_open_cells: q.n_open_cells,
-            n_zero_volume_cells: q.n_zero_volume,
-            n_pyramid_error_faces: q.n_pyramid_errors,
-            n_zero_area_faces: q.n_zero_area,
-            n_small_weight_faces: q.n_small_weights,
-            n_small_vol_ratio_faces: q.n_small_vol_ratio,
-            limits: Limits {
-                non_ortho_deg: q.thresholds.non_ortho_deg,
-                skewness: q.thresholds.skewness,
-                aspect_ratio: q.thresholds.aspect_ratio,
-                min_face_weight: q.thresholds.min_face_weight,
-                min_vol_ratio: q.thresholds.min_vol_ratio,
-            },
+        QualityVerdict {
+            figures: q.figures.clone(),
             mesh_ok: failed.is_empty(),
             failed_checks: failed,
-        }
-    }
-}
-
-/// One stage's time.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct StageFigure {
-    pub stage: String,
-    pub seconds: f64,
-    pub what: String,
-    /// Peak resident memory while the stage ran, where known.
-    pub peak_memory_bytes: Option<u64>,
-    /// The stage's timed parts with the work each did (see
-    /// [`PartFigure`]); empty for a stage that does not time its parts.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub parts: Vec<PartFigure>,
-}
-
-/// A timed part of a stage: seconds, and how much it did (`count` in
-/// `unit`), so that a rate is `count / seconds`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PartFigure {
-    pub part: String,
-    pub seconds: f64,
-    pub count: u64,
-    pub unit: String,
-}
-
-impl From<&StageTime> for StageFigure {
-    fn from(s: &StageTime) -> StageFigure {
-        StageFigure {
-            stage: s.stage.clone(),
-            seconds: s.seconds,
-            what: s.what.clone(),
-            peak_memory_bytes: s.peak_bytes,
-            parts: s
-                .parts
-                .iter()
-                .map(|p| PartFigure {
-                    part: p.part.clone(),
-                    seconds: p.seconds,
-                    count: p.count,
-                    unit: p.unit.clone(),
-                })
-                .collect(),
         }
     }
 }
@@ -216,8 +113,8 @@ pub struct RunReport {
     /// The whole mesh.
     pub all: RegionShapes,
     pub layers: Vec<LayerReport>,
-    pub quality: QualityFigures,
-    pub stages: Vec<StageFigure>,
+    pub quality: QualityVerdict,
+    pub stages: Vec<StageTime>,
     pub total_seconds: f64,
     /// The process's peak resident memory (VmHWM) when the report was made.
     pub peak_memory_bytes: Option<u64>,
@@ -403,7 +300,7 @@ impl RunReport {
             regions,
             all,
             layers: vec![],
-            quality: QualityFigures::from(quality),
+            quality: QualityVerdict::from(quality),
             stages: vec![],
             total_seconds: 0.0,
             peak_memory_bytes: crate::summary::memory::run_peak([]),
@@ -418,12 +315,12 @@ impl RunReport {
 
     /// Adds the stage times; the total is their sum.
     pub fn with_stages(mut self, stages: &[StageTime]) -> RunReport {
-        self.stages = stages.iter().map(StageFigure::from).collect();
+        self.stages = stages.to_vec();
         self.total_seconds = self.stages.iter().map(|s| s.seconds).sum();
         self.peak_memory_bytes = crate::summary::memory::run_peak(
             self.stages
                 .iter()
-                .map(|s| s.peak_memory_bytes)
+                .map(|s| s.peak_bytes)
                 .chain([self.peak_memory_bytes]),
         );
         self
@@ -511,7 +408,7 @@ impl fmt::Display for RunReport {
             self.n_faces,
             self.n_points,
             self.n_patches,
-            num(q.total_volume)
+            num(q.figures.total_volume)
         )?;
         if let Some(r) = &self.remesh {
             writeln!(
@@ -625,22 +522,22 @@ impl fmt::Display for RunReport {
         writeln!(
             f,
             "quality: max non-ortho {} deg (avg {}), max skewness {}, min volume {}, max aspect {}",
-            deg(q.max_non_ortho),
-            deg(q.avg_non_ortho),
-            num(q.max_skewness),
-            num(q.min_volume),
-            num(q.max_aspect_ratio)
+            deg(q.figures.max_non_ortho),
+            deg(q.figures.avg_non_ortho),
+            num(q.figures.max_skewness),
+            num(q.figures.min_volume),
+            num(q.figures.max_aspect_ratio)
         )?;
         writeln!(
             f,
             "  over checkMesh limits: {} faces non-ortho > {}, {} faces skewness > {}, {} cells aspect > {}, {} cells volume <= 0",
-            q.n_severe_non_ortho_faces,
-            num(q.limits.non_ortho_deg),
-            q.n_high_skew_faces,
-            num(q.limits.skewness),
-            q.n_high_aspect_cells,
-            num(q.limits.aspect_ratio),
-            q.n_zero_volume_cells
+            q.figures.n_severe_non_ortho,
+            num(q.figures.thresholds.non_ortho_deg),
+            q.figures.n_high_skew,
+            num(q.figures.thresholds.skewness),
+            q.figures.n_high_aspect,
+            num(q.figures.thresholds.aspect_ratio),
+            q.figures.n_zero_volume
         )?;
         writeln!(
             f,
@@ -657,9 +554,9 @@ impl fmt::Display for RunReport {
             match by_stage.iter_mut().find(|(n, _, _)| *n == s.stage) {
                 Some(e) => {
                     e.1 += s.seconds;
-                    e.2 = e.2.max(s.peak_memory_bytes);
+                    e.2 = e.2.max(s.peak_bytes);
                 }
-                None => by_stage.push((&s.stage, s.seconds, s.peak_memory_bytes)),
+                None => by_stage.push((&s.stage, s.seconds, s.peak_bytes)),
             }
         }
         let mut line = String::from("time:");

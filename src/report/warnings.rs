@@ -25,37 +25,37 @@ pub fn warnings(r: &RunReport) -> Vec<String> {
     for c in &q.failed_checks {
         out.push(format!("warning: checkMesh fails: {c}"));
     }
-    let lim = &q.limits;
-    if q.n_severe_non_ortho_faces > 0 {
+    let lim = &q.figures.thresholds;
+    if q.figures.n_severe_non_ortho > 0 {
         out.push(format!(
             "warning: {} faces have non-orthogonality over {} deg (max {} deg)",
-            q.n_severe_non_ortho_faces,
+            q.figures.n_severe_non_ortho,
             g(lim.non_ortho_deg),
-            q.max_non_ortho.map_or("-".into(), g)
+            q.figures.max_non_ortho.map_or("-".into(), g)
         ));
     }
-    if q.n_high_skew_faces > 0 && !q.failed_checks.iter().any(|c| c.contains("skewness")) {
+    if q.figures.n_high_skew > 0 && !q.failed_checks.iter().any(|c| c.contains("skewness")) {
         out.push(format!(
             "warning: {} faces have skewness over {} (max {})",
-            q.n_high_skew_faces,
+            q.figures.n_high_skew,
             g(lim.skewness),
-            g(q.max_skewness)
+            g(q.figures.max_skewness)
         ));
     }
-    if q.n_small_weight_faces > 0 {
+    if q.figures.n_small_weights > 0 {
         out.push(format!(
             "warning: {} faces have an interpolation weight under {} (min {})",
-            q.n_small_weight_faces,
+            q.figures.n_small_weights,
             g(lim.min_face_weight),
-            g(q.min_face_weight)
+            g(q.figures.min_face_weight)
         ));
     }
-    if q.n_small_vol_ratio_faces > 0 {
+    if q.figures.n_small_vol_ratio > 0 {
         out.push(format!(
             "warning: {} faces have a neighbour volume ratio under {} (min {})",
-            q.n_small_vol_ratio_faces,
+            q.figures.n_small_vol_ratio,
             g(lim.min_vol_ratio),
-            g(q.min_vol_ratio)
+            g(q.figures.min_vol_ratio)
         ));
     }
     out.extend(r.input_warnings.iter().cloned());

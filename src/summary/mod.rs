@@ -6,25 +6,29 @@ pub mod memory;
 
 use crate::layers::LayerReport;
 use crate::mesh::{quality::QualityReport, PolyMesh};
+use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
-/// One stage's figures for the report.
-#[derive(Debug, Clone)]
+/// One stage's figures for the report, as `report.json` holds them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StageTime {
     pub stage: String,
     pub seconds: f64,
     pub what: String,
     /// Peak resident memory while the stage ran (bytes), where known.
+    #[serde(rename = "peak_memory_bytes")]
     pub peak_bytes: Option<u64>,
     /// The stage's timed parts and the work each did, where it times
     /// them (the octree's refine, balance, classify...; each writer), so
-    /// that rates can be read from the report.
+    /// that rates (`count / seconds`) can be read from the report; empty
+    /// for a stage that does not time its parts.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub parts: Vec<StagePart>,
 }
 
 /// A timed part of a stage: its time and how much it did, counted in
 /// `unit` (`leaves`, `faces`, `bytes`...).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StagePart {
     pub part: String,
     pub seconds: f64,

@@ -16,7 +16,7 @@ pub mod text;
 
 pub use geometry::{cell_centre, cell_geometry, face_centre_area, face_geometry};
 pub use metrics::Metrics;
-pub use report::{QualityReport, Thresholds};
+pub use report::{QualityFigures, QualityReport, Thresholds};
 pub use shape::{cell_shape, cell_shapes, CellShape, ShapeClass, ShapeCounts};
 pub use text::g;
 

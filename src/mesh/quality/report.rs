@@ -8,12 +8,17 @@ use super::{SMALL, VSMALL};
 use crate::geom::UnionFind;
 use crate::mesh::polymesh::PolyMesh;
 use glam::DVec3;
+use serde::{Deserialize, Serialize};
 
 /// Limits of the checks, checkMesh's defaults by [`Default`].
-#[derive(Clone, Copy, Debug)]
+/// `report.json` lists those its counts are taken against (not the
+/// closedness, a hard check).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct Thresholds {
     pub non_ortho_deg: f64,
     pub skewness: f64,
+    #[serde(skip)]
     pub closedness: f64,
     pub aspect_ratio: f64,
     pub min_face_weight: f64,
@@ -33,7 +38,7 @@ impl Default for Thresholds {
     }
 }
 
-/// The full report, figure by figure as checkMesh prints them.
+/// The full report: every figure checkMesh prints.
 #[derive(Clone, Debug)]
 pub struct QualityReport {
     pub n_points: usize,
@@ -53,34 +58,59 @@ pub struct QualityReport {
     pub n_regions: usize,
     pub boundary_openness: DVec3,
     pub max_openness: f64,
-    pub n_open_cells: usize,
-    pub max_aspect_ratio: f64,
-    pub n_high_aspect: usize,
     pub min_face_area: f64,
     pub max_face_area: f64,
-    pub n_zero_area: usize,
-    pub min_volume: f64,
-    pub max_volume: f64,
-    pub total_volume: f64,
-    pub n_zero_volume: usize,
-    /// Degrees; `None` without internal faces.
-    pub max_non_ortho: Option<f64>,
-    pub avg_non_ortho: Option<f64>,
-    pub n_severe_non_ortho: usize,
-    pub n_non_ortho_errors: usize,
-    pub n_pyramid_errors: usize,
-    pub max_skewness: f64,
-    pub n_high_skew: usize,
-    pub min_face_weight: f64,
-    pub n_small_weights: usize,
-    pub min_vol_ratio: f64,
-    pub n_small_vol_ratio: usize,
-    pub thresholds: Thresholds,
+    /// The cell and face checks against the limits, as `report.json`
+    /// holds them.
+    pub figures: QualityFigures,
     /// The per-face and per-cell figures the counts were taken from, kept
     /// for the report and the VTU writer.
     pub metrics: Metrics,
     /// The shape of every cell.
     pub cell_shapes: Vec<CellShape>,
+}
+
+/// The cell and face checks: their extremes, the faces and cells over
+/// the limits, and the limits. `report.json` holds them as they are (its
+/// names for the counts say what is counted).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct QualityFigures {
+    /// Degrees; `None` without internal faces.
+    pub max_non_ortho: Option<f64>,
+    pub avg_non_ortho: Option<f64>,
+    pub max_skewness: f64,
+    pub min_volume: f64,
+    pub max_volume: f64,
+    pub total_volume: f64,
+    pub max_aspect_ratio: f64,
+    pub min_face_weight: f64,
+    pub min_vol_ratio: f64,
+    /// Faces over the non-orthogonality limit, and at 90° or more.
+    #[serde(rename = "n_severe_non_ortho_faces")]
+    pub n_severe_non_ortho: usize,
+    #[serde(rename = "n_non_ortho_error_faces")]
+    pub n_non_ortho_errors: usize,
+    /// Faces over the skewness limit.
+    #[serde(rename = "n_high_skew_faces")]
+    pub n_high_skew: usize,
+    /// Cells over the aspect-ratio limit, open, or of zero/negative volume.
+    #[serde(rename = "n_high_aspect_cells")]
+    pub n_high_aspect: usize,
+    pub n_open_cells: usize,
+    #[serde(rename = "n_zero_volume_cells")]
+    pub n_zero_volume: usize,
+    /// Faces with an inverted pyramid, zero area, small weight, small
+    /// volume ratio.
+    #[serde(rename = "n_pyramid_error_faces")]
+    pub n_pyramid_errors: usize,
+    #[serde(rename = "n_zero_area_faces")]
+    pub n_zero_area: usize,
+    #[serde(rename = "n_small_weight_faces")]
+    pub n_small_weights: usize,
+    #[serde(rename = "n_small_vol_ratio_faces")]
+    pub n_small_vol_ratio: usize,
+    #[serde(rename = "limits")]
+    pub thresholds: Thresholds,
 }
 
 impl QualityReport {
@@ -96,8 +126,6 @@ impl QualityReport {
         let m = &metrics;
         let ni = mesh.n_internal_faces();
         let points = point_checks(mesh);
-        let ortho = NonOrtho::of(&m.ortho, t.non_ortho_deg);
-        let weights = Weights::of(mesh, m, &t);
 
         let mut open_sum = DVec3::ZERO;
         let mut open_mag = 0.0;
@@ -123,32 +151,9 @@ impl QualityReport {
             n_regions: count_regions(mesh),
             boundary_openness: open_sum / (open_mag + VSMALL),
             max_openness: m.openness.iter().cloned().fold(0.0, f64::max),
-            n_open_cells: m.openness.iter().filter(|&&o| o > t.closedness).count(),
-            max_aspect_ratio: m.aspect_ratio.iter().cloned().fold(0.0, f64::max),
-            n_high_aspect: m
-                .aspect_ratio
-                .iter()
-                .filter(|&&a| a > t.aspect_ratio)
-                .count(),
             min_face_area: mags.iter().cloned().fold(f64::MAX, f64::min),
             max_face_area: mags.iter().cloned().fold(0.0, f64::max),
-            n_zero_area: mags.iter().filter(|&&a| a < VSMALL).count(),
-            min_volume: m.cell_volumes.iter().cloned().fold(f64::MAX, f64::min),
-            max_volume: m.cell_volumes.iter().cloned().fold(f64::MIN, f64::max),
-            total_volume: m.cell_volumes.iter().sum(),
-            n_zero_volume: m.cell_volumes.iter().filter(|&&v| v < VSMALL).count(),
-            max_non_ortho: ortho.max_deg,
-            avg_non_ortho: ortho.avg_deg,
-            n_severe_non_ortho: ortho.n_severe,
-            n_non_ortho_errors: ortho.n_errors,
-            n_pyramid_errors: pyramid_errors(mesh, m),
-            max_skewness: m.skewness.iter().cloned().fold(0.0, f64::max),
-            n_high_skew: m.skewness.iter().filter(|&&s| s > t.skewness).count(),
-            min_face_weight: weights.min_face_weight,
-            n_small_weights: weights.n_small_weights,
-            min_vol_ratio: weights.min_vol_ratio,
-            n_small_vol_ratio: weights.n_small_vol_ratio,
-            thresholds: t,
+            figures: QualityFigures::of(mesh, m, &mags, t),
             metrics,
             cell_shapes,
         }
@@ -157,7 +162,8 @@ impl QualityReport {
     /// The hard checks that failed (those that make checkMesh say "Failed
     /// n mesh checks"), each as a short sentence; empty when the mesh is OK.
     pub fn failed_hard_checks(&self) -> Vec<String> {
-        let t = &self.thresholds;
+        let f = &self.figures;
+        let t = &f.thresholds;
         // (failed, what failed), in checkMesh's order.
         let checks = [
             (
@@ -183,59 +189,94 @@ impl QualityReport {
                 ),
             ),
             (
-                self.n_open_cells > 0,
+                f.n_open_cells > 0,
                 format!(
                     "{} open cells, max openness {}",
-                    self.n_open_cells,
+                    f.n_open_cells,
                     g(self.max_openness)
                 ),
             ),
             (
-                self.n_high_aspect > 0,
+                f.n_high_aspect > 0,
                 format!(
                     "{} cells with aspect ratio above {}, max {}",
-                    self.n_high_aspect,
+                    f.n_high_aspect,
                     g(t.aspect_ratio),
-                    g(self.max_aspect_ratio)
+                    g(f.max_aspect_ratio)
                 ),
             ),
             (
-                self.n_zero_area > 0,
-                format!("{} faces with zero or negative area", self.n_zero_area),
+                f.n_zero_area > 0,
+                format!("{} faces with zero or negative area", f.n_zero_area),
             ),
             (
-                self.n_zero_volume > 0,
+                f.n_zero_volume > 0,
                 format!(
                     "{} cells with zero or negative volume (inverted), min volume {}",
-                    self.n_zero_volume,
-                    g(self.min_volume)
+                    f.n_zero_volume,
+                    g(f.min_volume)
                 ),
             ),
             (
-                self.n_non_ortho_errors > 0,
+                f.n_non_ortho_errors > 0,
                 format!(
                     "{} faces with non-orthogonality of 90 degrees or more",
-                    self.n_non_ortho_errors
+                    f.n_non_ortho_errors
                 ),
             ),
             (
-                self.n_pyramid_errors > 0,
+                f.n_pyramid_errors > 0,
                 format!(
                     "{} faces with an inverted face pyramid (incorrectly oriented)",
-                    self.n_pyramid_errors
+                    f.n_pyramid_errors
                 ),
             ),
             (
-                self.n_high_skew > 0,
+                f.n_high_skew > 0,
                 format!(
                     "{} faces with skewness above {}, max {}",
-                    self.n_high_skew,
+                    f.n_high_skew,
                     g(t.skewness),
-                    g(self.max_skewness)
+                    g(f.max_skewness)
                 ),
             ),
         ];
         checks.into_iter().filter(|c| c.0).map(|c| c.1).collect()
+    }
+}
+
+impl QualityFigures {
+    /// The checks of `mesh` from its metrics `m` and face area magnitudes
+    /// `mags`, counted against `t`.
+    fn of(mesh: &PolyMesh, m: &Metrics, mags: &[f64], t: Thresholds) -> QualityFigures {
+        let ortho = NonOrtho::of(&m.ortho, t.non_ortho_deg);
+        let weights = Weights::of(mesh, m, &t);
+        QualityFigures {
+            max_non_ortho: ortho.max_deg,
+            avg_non_ortho: ortho.avg_deg,
+            max_skewness: m.skewness.iter().cloned().fold(0.0, f64::max),
+            min_volume: m.cell_volumes.iter().cloned().fold(f64::MAX, f64::min),
+            max_volume: m.cell_volumes.iter().cloned().fold(f64::MIN, f64::max),
+            total_volume: m.cell_volumes.iter().sum(),
+            max_aspect_ratio: m.aspect_ratio.iter().cloned().fold(0.0, f64::max),
+            min_face_weight: weights.min_face_weight,
+            min_vol_ratio: weights.min_vol_ratio,
+            n_severe_non_ortho: ortho.n_severe,
+            n_non_ortho_errors: ortho.n_errors,
+            n_high_skew: m.skewness.iter().filter(|&&s| s > t.skewness).count(),
+            n_high_aspect: m
+                .aspect_ratio
+                .iter()
+                .filter(|&&a| a > t.aspect_ratio)
+                .count(),
+            n_open_cells: m.openness.iter().filter(|&&o| o > t.closedness).count(),
+            n_zero_volume: m.cell_volumes.iter().filter(|&&v| v < VSMALL).count(),
+            n_pyramid_errors: pyramid_errors(mesh, m),
+            n_zero_area: mags.iter().filter(|&&a| a < VSMALL).count(),
+            n_small_weights: weights.n_small_weights,
+            n_small_vol_ratio: weights.n_small_vol_ratio,
+            thresholds: t,
+        }
     }
 }
 

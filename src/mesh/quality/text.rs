@@ -121,7 +121,7 @@ impl QualityReport {
             vec_g(self.bbox.0),
             vec_g(self.bbox.1)
         )?;
-        let t = &self.thresholds;
+        let t = &self.figures.thresholds;
         let bo_ok = self.boundary_openness.abs().max_element() <= t.closedness;
         writeln!(
             out,
@@ -136,27 +136,30 @@ impl QualityReport {
         )?;
         verdict(
             out,
-            self.n_open_cells,
+            self.figures.n_open_cells,
             format!(
                 "   ***Open cells found, max cell openness: {}, number of open cells {}",
                 g(self.max_openness),
-                self.n_open_cells
+                self.figures.n_open_cells
             ),
             format!("    Max cell openness = {} OK.", g(self.max_openness)),
         )?;
         verdict(
             out,
-            self.n_high_aspect,
+            self.figures.n_high_aspect,
             format!(
                 "   ***High aspect ratio cells found, Max aspect ratio: {}, number of cells {}",
-                g(self.max_aspect_ratio),
-                self.n_high_aspect
+                g(self.figures.max_aspect_ratio),
+                self.figures.n_high_aspect
             ),
-            format!("    Max aspect ratio = {} OK.", g(self.max_aspect_ratio)),
+            format!(
+                "    Max aspect ratio = {} OK.",
+                g(self.figures.max_aspect_ratio)
+            ),
         )?;
         magnitudes(
             out,
-            self.n_zero_area,
+            self.figures.n_zero_area,
             format!(
                 "Minimum face area = {}. Maximum face area = {}.  Face area magnitudes",
                 g(self.min_face_area),
@@ -165,15 +168,15 @@ impl QualityReport {
         )?;
         magnitudes(
             out,
-            self.n_zero_volume,
+            self.figures.n_zero_volume,
             format!(
                 "Min volume = {}. Max volume = {}.  Total volume = {}.  Cell volumes",
-                g(self.min_volume),
-                g(self.max_volume),
-                g(self.total_volume)
+                g(self.figures.min_volume),
+                g(self.figures.max_volume),
+                g(self.figures.total_volume)
             ),
         )?;
-        if let (Some(mx), Some(av)) = (self.max_non_ortho, self.avg_non_ortho) {
+        if let (Some(mx), Some(av)) = (self.figures.max_non_ortho, self.figures.avg_non_ortho) {
             writeln!(
                 out,
                 "    Mesh non-orthogonality Max: {} average: {}",
@@ -181,54 +184,54 @@ impl QualityReport {
                 g(av)
             )?;
         }
-        if self.n_severe_non_ortho > 0 {
+        if self.figures.n_severe_non_ortho > 0 {
             writeln!(
                 out,
                 "   *Number of severely non-orthogonal (> {} degrees) faces: {}.",
                 g(t.non_ortho_deg),
-                self.n_severe_non_ortho
+                self.figures.n_severe_non_ortho
             )?;
         }
         verdict(
             out,
-            self.n_non_ortho_errors,
+            self.figures.n_non_ortho_errors,
             format!(
                 " ***Number of non-orthogonality errors: {}.",
-                self.n_non_ortho_errors
+                self.figures.n_non_ortho_errors
             ),
             "    Non-orthogonality check OK.".into(),
         )?;
         verdict(
             out,
-            self.n_pyramid_errors,
+            self.figures.n_pyramid_errors,
             format!(
                 " ***Error in face pyramids: {} faces are incorrectly oriented.",
-                self.n_pyramid_errors
+                self.figures.n_pyramid_errors
             ),
             "    Face pyramids OK.".into(),
         )?;
         verdict(
             out,
-            self.n_high_skew,
+            self.figures.n_high_skew,
             format!(
                 " ***Max skewness = {}, {} highly skew faces detected which may impair the quality of the results",
-                g(self.max_skewness),
-                self.n_high_skew
+                g(self.figures.max_skewness),
+                self.figures.n_high_skew
             ),
-            format!("    Max skewness = {} OK.", g(self.max_skewness)),
+            format!("    Max skewness = {} OK.", g(self.figures.max_skewness)),
         )?;
         minimum(
             out,
             "face weight",
-            self.min_face_weight,
-            self.n_small_weights,
+            self.figures.min_face_weight,
+            self.figures.n_small_weights,
             "small weights",
         )?;
         minimum(
             out,
             "volume ratio",
-            self.min_vol_ratio,
-            self.n_small_vol_ratio,
+            self.figures.min_vol_ratio,
+            self.figures.n_small_vol_ratio,
             "small volume ratio",
         )
     }
