@@ -25,38 +25,40 @@ pub fn warnings(r: &RunReport) -> Vec<String> {
     for c in &q.failed_checks {
         out.push(format!("warning: checkMesh fails: {c}"));
     }
-    let lim = &q.figures.thresholds;
-    if q.figures.n_severe_non_ortho > 0 {
-        out.push(format!(
-            "warning: {} faces have non-orthogonality over {} deg (max {} deg)",
-            q.figures.n_severe_non_ortho,
-            g(lim.non_ortho_deg),
-            q.figures.max_non_ortho.map_or("-".into(), g)
-        ));
-    }
-    if q.figures.n_high_skew > 0 && !q.failed_checks.iter().any(|c| c.contains("skewness")) {
-        out.push(format!(
-            "warning: {} faces have skewness over {} (max {})",
-            q.figures.n_high_skew,
+    let (f, lim) = (&q.figures, &q.figures.thresholds);
+    let skew_failed = q.failed_checks.iter().any(|c| c.contains("skewness"));
+    // (faces over the limit, what they have, the limit, the worst value);
+    // the skewness only when its hard check has not already said so.
+    let over_limits = [
+        (
+            f.n_severe_non_ortho,
+            "non-orthogonality over",
+            format!("{} deg", g(lim.non_ortho_deg)),
+            format!("max {} deg", f.max_non_ortho.map_or("-".into(), g)),
+        ),
+        (
+            if skew_failed { 0 } else { f.n_high_skew },
+            "skewness over",
             g(lim.skewness),
-            g(q.figures.max_skewness)
-        ));
-    }
-    if q.figures.n_small_weights > 0 {
-        out.push(format!(
-            "warning: {} faces have an interpolation weight under {} (min {})",
-            q.figures.n_small_weights,
+            format!("max {}", g(f.max_skewness)),
+        ),
+        (
+            f.n_small_weights,
+            "an interpolation weight under",
             g(lim.min_face_weight),
-            g(q.figures.min_face_weight)
-        ));
-    }
-    if q.figures.n_small_vol_ratio > 0 {
-        out.push(format!(
-            "warning: {} faces have a neighbour volume ratio under {} (min {})",
-            q.figures.n_small_vol_ratio,
+            format!("min {}", g(f.min_face_weight)),
+        ),
+        (
+            f.n_small_vol_ratio,
+            "a neighbour volume ratio under",
             g(lim.min_vol_ratio),
-            g(q.figures.min_vol_ratio)
-        ));
+            format!("min {}", g(f.min_vol_ratio)),
+        ),
+    ];
+    for (n, what, limit, worst) in over_limits {
+        if n > 0 {
+            out.push(format!("warning: {n} faces have {what} {limit} ({worst})"));
+        }
     }
     out.extend(r.input_warnings.iter().cloned());
     for l in &r.layers {
