@@ -419,6 +419,21 @@ fn write_polymesh_files(dir: &Path, mesh: &PolyMesh, format: Format) -> Result<u
     Ok(bytes)
 }
 
+/// Writes the list file `name` into `dir`: its header `head`, the list
+/// `body` puts, the footer; returns its bytes.
+fn write_list_file(
+    dir: &Path,
+    name: &str,
+    head: String,
+    body: impl FnOnce(&mut File) -> Result<(), IoError>,
+) -> Result<u64, IoError> {
+    let mut out = File::create(&dir.join(name))?;
+    out.put(head.as_bytes())?;
+    body(&mut out)?;
+    out.put(FOOTER.as_bytes())?;
+    out.finish()
+}
+
 /// `points`; returns its bytes.
 fn write_points(
     dir: &Path,
@@ -426,22 +441,17 @@ fn write_points(
     mesh: &PolyMesh,
     format: Format,
 ) -> Result<u64, IoError> {
-    let mut out = File::create(&dir.join("points"))?;
-    out.put(header("vectorField", location, "points", format, None).as_bytes())?;
-    match format {
-        Format::Binary => {
-            put_binary_list(&mut out, &mesh.points, |p, b| {
-                for x in [p.x, p.y, p.z] {
-                    b.extend_from_slice(&x.to_le_bytes());
-                }
-            })?;
-        }
-        Format::Ascii => put_ascii_list(&mut out, mesh.points.iter(), |s, p| {
+    let head = header("vectorField", location, "points", format, None);
+    write_list_file(dir, "points", head, |out| match format {
+        Format::Binary => put_binary_list(out, &mesh.points, |p, b| {
+            for x in [p.x, p.y, p.z] {
+                b.extend_from_slice(&x.to_le_bytes());
+            }
+        }),
+        Format::Ascii => put_ascii_list(out, mesh.points.iter(), |s, p| {
             let _ = writeln!(s, "({:?} {:?} {:?})", p.x, p.y, p.z);
-        })?,
-    }
-    out.put(FOOTER.as_bytes())?;
-    out.finish()
+        }),
+    })
 }
 
 /// `faces`: a faceList in ascii, a faceCompactList in binary (as OpenFOAM
@@ -452,17 +462,19 @@ fn write_faces(
     mesh: &PolyMesh,
     format: Format,
 ) -> Result<u64, IoError> {
-    let mut out = File::create(&dir.join("faces"))?;
-    match format {
+    let class = match format {
+        Format::Binary => "faceCompactList",
+        Format::Ascii => "faceList",
+    };
+    let head = header(class, location, "faces", format, None);
+    write_list_file(dir, "faces", head, |out| match format {
         Format::Binary => {
-            out.put(header("faceCompactList", location, "faces", format, None).as_bytes())?;
-            put_binary_labels(&mut out, &mesh.face_offsets)?;
-            put_binary_labels(&mut out, &mesh.face_verts)?;
+            put_binary_labels(out, &mesh.face_offsets)?;
+            put_binary_labels(out, &mesh.face_verts)
         }
         Format::Ascii => {
-            out.put(header("faceList", location, "faces", format, None).as_bytes())?;
             let faces = (0..mesh.n_faces()).map(|f| mesh.face(f));
-            put_ascii_list(&mut out, faces, |s, v| {
+            put_ascii_list(out, faces, |s, v| {
                 let _ = write!(s, "{}(", v.len());
                 for (i, x) in v.iter().enumerate() {
                     if i > 0 {
@@ -471,11 +483,9 @@ fn write_faces(
                     let _ = write!(s, "{x}");
                 }
                 s.push_str(")\n");
-            })?;
+            })
         }
-    }
-    out.put(FOOTER.as_bytes())?;
-    out.finish()
+    })
 }
 
 /// A labelList file (`owner`, `neighbour`); returns its bytes.
@@ -487,16 +497,13 @@ fn write_labels(
     labels: &[u32],
     format: Format,
 ) -> Result<u64, IoError> {
-    let mut out = File::create(&dir.join(name))?;
-    out.put(header("labelList", location, name, format, Some(note)).as_bytes())?;
-    match format {
-        Format::Binary => put_binary_labels(&mut out, labels)?,
-        Format::Ascii => put_ascii_list(&mut out, labels.iter(), |s, l| {
+    let head = header("labelList", location, name, format, Some(note));
+    write_list_file(dir, name, head, |out| match format {
+        Format::Binary => put_binary_labels(out, labels),
+        Format::Ascii => put_ascii_list(out, labels.iter(), |s, l| {
             let _ = writeln!(s, "{l}");
-        })?,
-    }
-    out.put(FOOTER.as_bytes())?;
-    out.finish()
+        }),
+    })
 }
 
 /// One zone to write: its name, its labels and (face zones) its flip map.
