@@ -307,7 +307,9 @@ fn source_surface(
     super::budget::check_shape(lc, i, g, size)?;
     let v = |a: Option<[f64; 3]>| DVec3::from_array(a.unwrap_or([0.0; 3]));
     let built = match shape {
-        ShapeKind::Sphere => shapes::icosphere(v(g.center), g.radius.unwrap_or(0.0), size, &patch),
+        ShapeKind::Sphere => {
+            shapes::cube_sphere(v(g.center), g.radius.unwrap_or(0.0), size, &patch)
+        }
         ShapeKind::Ellipsoid => shapes::ellipsoid(v(g.center), v(g.semi_axes), size, &patch),
         ShapeKind::Box => shapes::box_surface(v(g.min), v(g.max), size, &patch),
         ShapeKind::Cylinder => {

@@ -3,11 +3,13 @@
 //! sphere, ellipsoid, box, capped cylinder and the DARPA SUBOFF bare hull.
 //! Every shape takes the patch name its triangles get.
 
+pub mod cube_sphere;
 pub mod cuboid;
 pub mod revolve;
 pub mod sphere;
 pub mod suboff;
 
+pub use cube_sphere::cube_sphere;
 pub use cuboid::{box_surface, box_surface_named};
 pub use revolve::cylinder;
 pub use sphere::{ellipsoid, icosphere, icosphere_levels};
