@@ -307,11 +307,12 @@ pub struct LayerStage {
     /// layered patches with different settings meet (0: a step).
     pub blend_rings: Option<u32>,
     /// Recombine the layered wall's triangles into quads where they make
-    /// good ones, with hexahedral layers over them; off by default (over
-    /// near-equilateral walls the quads are 60°/120° rhombi, whose layers
-    /// are far less accurate than prisms).
-    #[serde(default)]
-    pub quads: bool,
+    /// good ones (near-square: corner angles within
+    /// `layers::QuadParams::min_angle` of 90°), with hexahedral layers over
+    /// them; on when not given (`None`). Near-equilateral walls pair only
+    /// into 60°/120° rhombi, which the angle window refuses, so they keep
+    /// their prisms.
+    pub quads: Option<bool>,
 }
 
 /// The octree stage.

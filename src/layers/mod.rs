@@ -182,6 +182,11 @@ pub struct LayerParams {
     /// thin for even a first layer (a spire's apex), its slivers are left
     /// to the tetrahedra. Reported as `cut_by_narrow`.
     pub bare_faces: Vec<bool>,
+    /// Faces of `faces` (by index) never recombined into quads (empty:
+    /// none): walls with cells on their other side too (an interface with
+    /// another meshed region, a baffle layered on both sides), whose cells
+    /// there meet the wall's triangles, not a quad.
+    pub keep_triangles: Vec<bool>,
 }
 
 impl LayerParams {
@@ -217,6 +222,7 @@ impl Default for LayerParams {
             quads: None,
             max_thickness: Vec::new(),
             bare_faces: Vec::new(),
+            keep_triangles: Vec::new(),
         }
     }
 }
@@ -437,7 +443,7 @@ pub fn grow(surface: &Surface, params: &LayerParams) -> Result<Layers, LayerErro
         let ta = std::time::Instant::now();
         let topo = topology::Topology::build_split(surface, params, &split);
         let mate = match &params.quads {
-            Some(qp) => quads::recombine_topology(surface, &topo, qp),
+            Some(qp) => quads::recombine_topology(surface, &topo, qp, &params.keep_triangles),
             None => Vec::new(),
         };
         let mut unfan = vec![false; topo.n_cols()];

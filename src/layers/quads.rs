@@ -34,15 +34,19 @@ pub struct QuadParams {
     pub max_aspect: f64,
     /// Larger over smaller area of the two triangles.
     pub max_area_ratio: f64,
+    /// Least share of a patch's layered area the quads must cover for the
+    /// patch to keep them; below it the patch stays all triangles.
+    pub min_patch_share: f64,
 }
 
 impl Default for QuadParams {
     fn default() -> Self {
         QuadParams {
-            min_angle: 45.0,
+            min_angle: 65.0,
             max_warp: 15.0,
             max_aspect: 3.0,
             max_area_ratio: 2.0,
+            min_patch_share: 0.5,
         }
     }
 }
@@ -134,8 +138,15 @@ pub(super) fn quad_of(topo: &Topology, f: usize, k: usize) -> Option<[u32; 4]> {
 }
 
 /// The matching: for each face of `topo`, the face it is paired with, or
-/// [`NONE`].
-pub(super) fn recombine_topology(surface: &Surface, topo: &Topology, qp: &QuadParams) -> Vec<u32> {
+/// [`NONE`]; faces flagged in `keep` (by index, missing ones false) stay
+/// unpaired.
+pub(super) fn recombine_topology(
+    surface: &Surface,
+    topo: &Topology,
+    qp: &QuadParams,
+    keep: &[bool],
+) -> Vec<u32> {
+    let kept = |f: usize| keep.get(f).copied().unwrap_or(false);
     let nf = topo.faces.len();
     let pts = &surface.points;
     // Candidate edges of the dual graph: (quality, f, g), f < g.
@@ -143,9 +154,12 @@ pub(super) fn recombine_topology(surface: &Surface, topo: &Topology, qp: &QuadPa
     // Per face, its acceptable partners.
     let mut adj: Vec<[u32; 3]> = vec![[NONE; 3]; nf];
     for (f, (of, partners)) in topo.faces.iter().zip(adj.iter_mut()).enumerate() {
+        if kept(f) {
+            continue;
+        }
         for (k, partner) in partners.iter_mut().enumerate() {
             let g = of.nbr[k];
-            if g == NONE || topo.faces[g as usize].patch != of.patch {
+            if g == NONE || kept(g as usize) || topo.faces[g as usize].patch != of.patch {
                 continue;
             }
             let Some(v) = quad_of(topo, f, k) else {
@@ -170,7 +184,51 @@ pub(super) fn recombine_topology(surface: &Surface, topo: &Topology, qp: &QuadPa
         }
     }
     augment(&adj, &mut mate);
+    drop_scattered(surface, topo, qp.min_patch_share, &mut mate);
     mate
+}
+
+/// Unpairs every face of a patch whose quads cover less than `share` of its
+/// layered area. A patch of near-equilateral triangles (remeshed, or rings
+/// staggered by half a step) pairs only here and there, where a pair's
+/// angles happen to fall within the window: those few quads save few cells,
+/// and each is a hexahedral column among prisms whose mixed front measured
+/// worse (the SUBOFF half-hull example at a 65° window: 19% of the area in
+/// quads, max non-orthogonality 66.2° against 57.3° over triangles alone).
+fn drop_scattered(surface: &Surface, topo: &Topology, share: f64, mate: &mut [u32]) {
+    let n_patch = topo
+        .faces
+        .iter()
+        .map(|f| f.patch as usize + 1)
+        .max()
+        .unwrap_or(0);
+    let mut total = vec![0.0f64; n_patch];
+    let mut paired = vec![0.0f64; n_patch];
+    for (f, of) in topo.faces.iter().enumerate() {
+        let [a, b, c] = of.v.map(|i| surface.points[i as usize]);
+        let area = 0.5 * (b - a).cross(c - a).length();
+        total[of.patch as usize] += area;
+        if mate[f] != NONE {
+            paired[of.patch as usize] += area;
+        }
+    }
+    for p in (0..n_patch).filter(|&p| total[p] > 0.0) {
+        tracing::debug!(
+            "quads: patch {p}: {:.1}% of the layered area in quads{}",
+            100.0 * paired[p] / total[p],
+            if paired[p] < share * total[p] {
+                ", under the share: kept as triangles"
+            } else {
+                ""
+            }
+        );
+    }
+    for (f, of) in topo.faces.iter().enumerate() {
+        let p = of.patch as usize;
+        if paired[p] < share * total[p] {
+            mate[f] = NONE;
+        }
+    }
 }
 
 /// Longest alternating path (in faces) [`augment`] searches.
@@ -250,7 +308,7 @@ fn search(adj: &[[u32; 3]], mate: &[u32], on_path: &mut [bool], path: &mut Vec<u
 /// keep a pair as triangles (prisms) where its hexahedra would not be valid.
 pub fn recombine(surface: &Surface, params: &LayerParams, qp: &QuadParams) -> Vec<Quad> {
     let topo = Topology::build(surface, params);
-    let mate = recombine_topology(surface, &topo, qp);
+    let mate = recombine_topology(surface, &topo, qp, &params.keep_triangles);
     let mut out = Vec::new();
     for (f, &g) in mate.iter().enumerate() {
         if g == NONE || (g as usize) < f {

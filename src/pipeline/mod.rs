@@ -290,6 +290,10 @@ fn mesh_regions(
         });
     }
     let planes = params::DomainPlanes::of(case, &table);
+    let mut meshed = vec![false; set.regions.len()];
+    for t in targets {
+        meshed[t.region] = true;
+    }
     let job = region::RegionJob {
         lc,
         surface,
@@ -298,6 +302,7 @@ fn mesh_regions(
         planes: &planes,
         stop,
         narrow,
+        meshed: &meshed,
     };
     let meshed: Vec<anyhow::Result<region::RegionCells>> = {
         use rayon::prelude::*;

@@ -42,6 +42,8 @@ pub struct RegionJob<'a> {
     pub stop: Option<StopAfter>,
     /// The remesher's narrow features (see `surface::remesh::narrow`).
     pub narrow: Option<&'a crate::surface::remesh::narrow::Narrow>,
+    /// Whether each region of `set` is meshed in this run (by index).
+    pub meshed: &'a [bool],
 }
 
 /// The cells of one region.
@@ -203,6 +205,9 @@ fn finish(
 /// and the layer spec of every surface patch.
 struct Walls {
     layered: Vec<(u32, layers::Side)>,
+    /// Per `layered` face: cells lie on its other side too (a meshed
+    /// region beyond it, or this one: a baffle), so it stays a triangle.
+    shared: Vec<bool>,
     bare: Vec<[u32; 3]>,
     specs: Vec<Option<LayerSpec>>,
 }
@@ -228,15 +233,20 @@ impl Walls {
         };
         check_bare_baffles(job.lc, surface, region, name, &wants_layers)?;
         let mut layered = Vec::new();
+        let mut shared = Vec::new();
         let mut bare = Vec::new();
         for &(t, side) in &region.sides {
             let p = surface.patch[t as usize] as usize;
             if wants_layers(p, side) {
-                let ls = match side {
-                    Side::Front => layers::Side::Normal,
-                    Side::Back => layers::Side::Against,
+                let (ls, beyond) = match side {
+                    Side::Front => (layers::Side::Normal, 2 * t as usize + 1),
+                    Side::Back => (layers::Side::Against, 2 * t as usize),
                 };
                 layered.push((t, ls));
+                let other = job.set.side_region.get(beyond).copied();
+                shared.push(
+                    other.is_some_and(|r| job.meshed.get(r as usize).copied().unwrap_or(false)),
+                );
             } else {
                 // A bare wall seen from this region: oriented into the region.
                 let [a, b, c] = surface.triangles[t as usize];
@@ -248,6 +258,7 @@ impl Walls {
         }
         Ok(Walls {
             layered,
+            shared,
             bare,
             specs,
         })
@@ -288,6 +299,7 @@ fn grow_layers(
         zone,
         front_patch,
     );
+    lp.keep_triangles = walls.shared.clone();
     // The caps go with the remesher's size cap on narrow features
     // (`sizing.feature_size`): without it a wing's trailing edge between
     // two domain planes counts as a narrow wedge where its open section
