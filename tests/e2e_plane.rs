@@ -94,7 +94,7 @@ fn hemisphere(quads: bool) {
         }
     }
     // Volume: the box minus the dome closed by the plane.
-    let sphere = hexdom::surface::shapes::icosphere(DVec3::ZERO, 0.5, 0.1, "dome").unwrap();
+    let sphere = hexdom::surface::shapes::cube_sphere(DVec3::ZERO, 0.5, 0.1, "dome").unwrap();
     let clipped = hexdom::surface::clip::clip_to_box(
         &sphere,
         DVec3::new(-2.0, -1.6, 0.0),

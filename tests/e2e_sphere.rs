@@ -68,7 +68,7 @@ fn full_sphere_mesh_conserves_volume_and_passes_checkmesh() {
     assert_eq!(q.shapes.prism, 4 * wall.size);
     // The cells fill the box minus the (triangulated) sphere exactly.
     let sphere =
-        hexdom::surface::shapes::icosphere(hexdom::geom::DVec3::ZERO, 0.5, 0.1, "s").unwrap();
+        hexdom::surface::shapes::cube_sphere(hexdom::geom::DVec3::ZERO, 0.5, 0.1, "s").unwrap();
     let v_sphere: f64 = (0..sphere.triangles.len())
         .map(|t| {
             let [a, b, c] = sphere.corners(t);

@@ -2,7 +2,7 @@
 //! into quads (checked from the coordinates alone: corner angles, warp,
 //! patches, area), the hexahedral layers over them, and the shipped sphere
 //! and SUBOFF examples end to end through checkMesh, with `layers.quads`
-//! on and off (the default).
+//! on (the default) and off.
 
 mod common;
 mod layers_common;
@@ -106,24 +106,58 @@ fn check_recombination(s: &Surface, qp: &QuadParams) -> f64 {
     in_quads / total
 }
 
-/// The example sphere's wall (radius 0.5, size 0.05): near-equilateral
-/// triangles pair into rhombi of 60°/120°; all but a few are paired (the
-/// matching's augmenting paths leave 40 of 3920 triangles: 99% by area).
+/// The example sphere's wall (radius 0.5, size 0.05), a cube-sphere: its
+/// squares pair again, all but those by the cube's corners, whose angles
+/// near 60°/120° are outside the window (72 of 1536 squares), and the four
+/// round each face's centre, split across a slight valley (24).
 #[test]
-fn sphere_wall_recombines_into_good_quads() {
-    let s = hexdom::surface::shapes::icosphere(DVec3::ZERO, 0.5, 0.05, "sphere").unwrap();
-    let frac = check_recombination(&s, &QuadParams::default());
-    println!("sphere wall: {:.1}% of the area in quads", 100.0 * frac);
-    assert!(frac >= 0.95, "{frac}");
+fn cube_sphere_wall_recombines_into_near_squares() {
+    let s = hexdom::surface::shapes::cube_sphere(DVec3::ZERO, 0.5, 0.05, "sphere").unwrap();
+    let qp = QuadParams::default();
+    let frac = check_recombination(&s, &qp);
+    println!(
+        "cube-sphere wall: {:.1}% of the area in quads",
+        100.0 * frac
+    );
+    assert!(frac >= 0.9, "{frac}");
+    let params = LayerParams::all_faces(&s, LayerSpec::geometric(3, 0.01, 1.2));
+    let quads = recombine(&s, &params, &qp);
+    assert_eq!(quads.len(), 1536 - 72 - 24);
+    // Every quad is one of the grid's squares: its dropped edge is a
+    // diagonal, longer than each of its four sides.
+    for q in &quads {
+        let p = q.v.map(|v| s.points[v as usize]);
+        let diag = p[0].distance(p[2]);
+        for i in 0..4 {
+            assert!(p[i].distance(p[(i + 1) % 4]) < diag, "{q:?}");
+        }
+    }
 }
 
-/// The SUBOFF hull: staggered rings, so the quads are warped rhombi.
+/// Near-equilateral walls (an icosphere, SUBOFF's staggered rings) pair
+/// only into rhombi of about 60°/120°: the window refuses most, and the few
+/// left are under the patch share, so the walls stay all triangles.
 #[test]
-fn suboff_wall_recombines_into_good_quads() {
-    let s = hexdom::surface::shapes::suboff(0.04, "hull").unwrap();
-    let frac = check_recombination(&s, &QuadParams::default());
-    println!("SUBOFF hull: {:.1}% of the area in quads", 100.0 * frac);
-    assert!(frac >= 0.9, "{frac}");
+fn near_equilateral_walls_stay_triangles() {
+    let ico = hexdom::surface::shapes::icosphere(DVec3::ZERO, 0.5, 0.05, "sphere").unwrap();
+    let hull = hexdom::surface::shapes::suboff(0.04, "hull").unwrap();
+    for (name, s) in [("icosphere", ico), ("SUBOFF", hull)] {
+        let params = LayerParams::all_faces(&s, LayerSpec::geometric(3, 0.01, 1.2));
+        assert!(
+            recombine(&s, &params, &QuadParams::default()).is_empty(),
+            "{name}"
+        );
+        let all = QuadParams {
+            min_patch_share: 0.0,
+            ..QuadParams::default()
+        };
+        let frac = check_recombination(&s, &all);
+        println!(
+            "{name}: {:.1}% of the area in quads within the window",
+            100.0 * frac
+        );
+        assert!(frac < 0.5, "{name}: {frac}");
+    }
 }
 
 /// A cube with one patch per side: every split square becomes its square
@@ -203,13 +237,13 @@ fn cube_layers_over_quads_are_hexahedra() {
     assert_eq!(quad.report[0].faces_extruded, s.triangles.len());
 }
 
-/// Layers over a curved wall of (slightly warped) quads: 8 layers on an
-/// icosphere, every cell positive, volume conserved to round-off (the wall
-/// quads' first-vertex fan is the pair's own diagonal), the front closed,
-/// and nearly half the cells of the triangles' prisms.
+/// Layers over a curved wall of (slightly warped) quads: 8 layers on a
+/// cube-sphere, every cell positive, volume conserved to round-off (the
+/// wall quads' first-vertex fan is the pair's own diagonal), the front
+/// closed, and nearly half the cells of the triangles' prisms.
 #[test]
 fn sphere_layers_over_quads_conserve_volume() {
-    let s = icosphere(3, 1.0, DVec3::ZERO, 0);
+    let s = hexdom::surface::shapes::cube_sphere(DVec3::ZERO, 1.0, 0.1, "wall0").unwrap();
     let spec = LayerSpec::geometric(8, 0.004, 1.2);
     let layers = grow(&s, &with_quads(&s, spec)).unwrap();
     let nt = s.triangles.len();
@@ -241,14 +275,15 @@ fn example_with_quads(text: &str, quads: bool) -> String {
     format!("{text}\n[layers]\nquads = {quads}\n")
 }
 
-/// The shipped sphere: Mesh OK with quads and without; without (the
-/// default), today's mesh (64,801 cells); with, fewer cells, all layers,
-/// no worse non-orthogonality.
+/// The shipped sphere: Mesh OK with quads (the default) and without; with
+/// them, the figures: at most 55,000 cells, half of them
+/// hexahedra, all layers, no worse non-orthogonality than today's prisms
+/// over the icosphere (56.3°); without, over ten thousand cells more.
 #[test]
 fn sphere_example_with_and_without_quads() {
     let text = include_str!("../examples/sphere.toml");
     let dir = tempfile::tempdir().unwrap();
-    let s = mesh_case(&example_with_quads(text, true), dir.path());
+    let s = mesh_case(text, dir.path());
     let out = assert_mesh_ok(&dir.path().join("case"), &[]);
     let q = &s.quality.shapes;
     let n = s.mesh.n_cells;
@@ -260,35 +295,32 @@ fn sphere_example_with_and_without_quads() {
     assert_full_layers(&s);
     assert!(non_ortho <= 56.3, "{non_ortho}");
     assert!(q.hex * 2 > n, "hexahedra {} of {n}", q.hex);
+    assert!(n <= 55_000, "{n}");
 
     let dir2 = tempfile::tempdir().unwrap();
-    let t = mesh_case(text, dir2.path());
+    let t = mesh_case(&example_with_quads(text, false), dir2.path());
     assert_mesh_ok(&dir2.path().join("case"), &[]);
-    assert_eq!(t.mesh.n_cells, 64_801);
     assert_full_layers(&t);
-    assert!(n + 12_000 < t.mesh.n_cells, "{n} vs {}", t.mesh.n_cells);
+    assert!(n + 10_000 < t.mesh.n_cells, "{n} vs {}", t.mesh.n_cells);
 }
 
-/// The shipped SUBOFF hull: Mesh OK with quads, all layers, no worse
-/// non-orthogonality than over triangles (63.7°), tens of thousands of
-/// cells fewer. Ignored: it is Mesh OK (116,299 cells, skewness 2.62), but
-/// its max non-orthogonality is 66.0°, over the bound; every other figure
-/// here holds (run with `--ignored`).
+/// The shipped SUBOFF hull: its staggered rings are near-equilateral, so
+/// with quads on (the default) the hull stays all triangles (the few
+/// rhombi inside the window are under the patch share): every wall face a
+/// triangle, all layers, Mesh OK, max non-orthogonality within today's
+/// 60.8° (the quads the old 45° window made gave 66.0°).
 #[test]
-#[ignore = "with quads SUBOFF's max non-orthogonality is 66.0 deg, over the 63.7 deg bound (the skewness-4.21 face of earlier octrees is gone)"]
-fn suboff_example_with_quads() {
+fn suboff_example_keeps_its_triangles() {
     let text = include_str!("../examples/suboff.toml");
     let dir = tempfile::tempdir().unwrap();
-    let s = mesh_case(&example_with_quads(text, true), dir.path());
+    let s = mesh_case(text, dir.path());
     let out = assert_mesh_ok(&dir.path().join("case"), &[]);
-    let q = &s.quality.shapes;
-    let n = s.mesh.n_cells;
     let non_ortho = figure_after(&out, "Mesh non-orthogonality Max:").unwrap();
-    println!(
-        "SUBOFF, quads: {n} cells, hex {} prism {} tet {} poly {}, max non-ortho {non_ortho}",
-        q.hex, q.prism, q.tet, q.polyhedron
-    );
     assert_full_layers(&s);
-    assert!(non_ortho <= 63.7, "{non_ortho}");
-    assert!(n < 165_514 - 30_000, "{n}");
+    assert!(non_ortho <= 60.8, "{non_ortho}");
+    let m = &s.mesh;
+    let hull = m.patches.iter().find(|p| p.name == "hull").unwrap();
+    for f in hull.start..hull.start + hull.size {
+        assert_eq!(m.face(f).len(), 3, "hull face {f}");
+    }
 }

@@ -408,6 +408,88 @@ mod tests {
         }
     }
 
+    /// A strip of `k` rhombi of 60°/120° (two equilateral triangles each).
+    fn rhombus_strip(k: usize) -> Surface {
+        let h = 3f64.sqrt() / 2.0;
+        let mut points = Vec::new();
+        for i in 0..=k {
+            points.push(DVec3::new(i as f64, 0.0, 0.0));
+            points.push(DVec3::new(i as f64 + 0.5, h, 0.0));
+        }
+        let mut triangles = Vec::new();
+        for i in 0..k as u32 {
+            let (a, b, c, d) = (2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1);
+            triangles.push([a, b, d]);
+            triangles.push([b, c, d]);
+        }
+        Surface::one_patch(points, triangles, "wall")
+    }
+
+    #[test]
+    fn rhombi_of_equilateral_triangles_are_refused() {
+        let s = rhombus_strip(6);
+        let qp = QuadParams {
+            min_patch_share: 0.0,
+            ..QuadParams::default()
+        };
+        assert!(recombine(&s, &params(&s), &qp).is_empty());
+        // The old 45° window took them.
+        let wide = QuadParams {
+            min_angle: 45.0,
+            ..qp
+        };
+        assert!(!recombine(&s, &params(&s), &wide).is_empty());
+    }
+
+    #[test]
+    fn a_patch_mostly_left_as_triangles_keeps_no_quads() {
+        // Two squares (split) beside a strip of rhombi, one patch: the
+        // squares are under half the area, so the patch stays triangles;
+        // with no share asked, the squares pair.
+        let mut s = rhombus_strip(6);
+        let base = s.points.len() as u32;
+        for (x, y) in [
+            (-2.0, 0.0),
+            (-1.0, 0.0),
+            (-2.0, 1.0),
+            (-1.0, 1.0),
+            (0.0, 1.0),
+        ] {
+            s.points.push(DVec3::new(x, y, 0.0));
+        }
+        // Squares (-2..-1) and (-1..0) by the strip's first point (0, 0).
+        let (p00, p10, p01, p11, p21) = (base, base + 1, base + 2, base + 3, base + 4);
+        s.triangles.extend([
+            [p00, p10, p11],
+            [p00, p11, p01],
+            [p10, 0, p21],
+            [p10, p21, p11],
+        ]);
+        s.patch.extend([0; 4]);
+        assert!(recombine(&s, &params(&s), &QuadParams::default()).is_empty());
+        let all = QuadParams {
+            min_patch_share: 0.0,
+            ..QuadParams::default()
+        };
+        assert_eq!(recombine(&s, &params(&s), &all).len(), 2);
+    }
+
+    #[test]
+    fn kept_triangles_are_never_paired() {
+        let s = grid(3, 0.0);
+        let mut p = params(&s);
+        // Keep the first square's two triangles and one of the second's.
+        p.keep_triangles = vec![false; s.triangles.len()];
+        for f in [0, 1, 2] {
+            p.keep_triangles[f] = true;
+        }
+        let q = recombine(&s, &p, &QuadParams::default());
+        assert_eq!(q.len(), 9 - 2);
+        for quad in &q {
+            assert!(quad.triangles.iter().all(|&t| t > 2), "{quad:?}");
+        }
+    }
+
     #[test]
     fn augmenting_paths_pair_what_greedy_leaves() {
         // A strip of 2k triangles alternating up and down: greedy by quality

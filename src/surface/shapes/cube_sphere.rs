@@ -1,8 +1,9 @@
 //! The sphere as a cube-sphere: the six faces of a cube, each an `n × n`
 //! grid, mapped to the sphere by the equi-angular (gnomonic) map, so that
 //! every grid line is a great circle and the grid's squares are nearly
-//! square (corner angles between 60° at the cube's corners, where three
-//! squares meet, and 90° over most of each face). Each square is split
+//! square (corner angles 90° at the faces' centres, down to about 60° at
+//! the cube's corners, where three squares meet; sides within 1 : 1/√2 by
+//! the midpoints of the cube's edges). Each square is split
 //! into two triangles along its shorter diagonal, which is the pair the
 //! layers' quad recombination finds again: the wall is quad-dominant and
 //! its layers hexahedral, where an icosphere's near-equilateral triangles
@@ -69,7 +70,10 @@ fn cube_sphere_grid(n: usize) -> (Vec<DVec3>, Vec<[u32; 3]>) {
                     // layers measured 58.3° non-orthogonal. Those four take
                     // the other diagonal (they are nearly square, so it is
                     // nearly as short): four right angles at the centre,
-                    // 55.1° at most on the sphere example.
+                    // 55.1° at most on the sphere example. That diagonal
+                    // is a slight valley (it is not on the hull of the
+                    // square's corners), so those squares stay triangles
+                    // under prisms: the recombination pairs across ridges.
                     let centre = (2 * p + 1).abs_diff(n) == 1 && (2 * q + 1).abs_diff(n) == 1;
                     if (d(0, 2) <= d(1, 3)) != centre {
                         triangles.push([sq[0], sq[1], sq[2]]);
@@ -198,7 +202,10 @@ mod tests {
         }
         // Half a square has 45° corners; split along the shorter diagonal,
         // the rhombi by the cube's corners make near-equilateral halves.
-        assert!(worst > 40.0, "min angle {worst}");
+        // The squares by the midpoints of the cube's edges are the most
+        // stretched, rectangles of about 1 by 1/√2: halves of atan(1/√2),
+        // 35.3°.
+        assert!(worst > 35.0, "min angle {worst}");
     }
 
     #[test]
