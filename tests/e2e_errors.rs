@@ -87,9 +87,9 @@ fn region_point_outside_every_region() {
 #[test]
 fn region_point_on_the_surface() {
     let dir = tempfile::tempdir().unwrap();
-    // An icosphere vertex lies exactly on the surface.
+    // A vertex of the built-in sphere lies exactly on the surface.
     let text = format!("{SPHERE}\n[[regions]]\nname = \"inside\"\npoint = [0.0, 0.0, 0.5]\n");
-    let s = hexdom::surface::shapes::icosphere(hexdom::geom::DVec3::ZERO, 0.5, 0.2, "b").unwrap();
+    let s = hexdom::surface::shapes::cube_sphere(hexdom::geom::DVec3::ZERO, 0.5, 0.2, "b").unwrap();
     let p = s.points[0];
     let text = text.replace(
         "[0.0, 0.0, 0.5]",

@@ -59,7 +59,7 @@ fn assert_zone_volumes(m: &hexdom::mesh::PolyMesh, semi: [f64; 3], ell_size: f64
     let o = hexdom::geom::DVec3::ZERO;
     let semi = hexdom::geom::DVec3::from_array(semi);
     let ell = hexdom::surface::shapes::ellipsoid(o, semi, ell_size, "e").unwrap();
-    let sph = hexdom::surface::shapes::icosphere(o, 0.5, sph_size, "s").unwrap();
+    let sph = hexdom::surface::shapes::cube_sphere(o, 0.5, sph_size, "s").unwrap();
     let (ve, vs) = (signed_volume(&ell), signed_volume(&sph));
     let (vo, vi) = (zone_vol("outer"), zone_vol("inner"));
     assert!(((vi - vs) / vs).abs() < 1e-9, "inner {vi} vs {vs}");
