@@ -2,8 +2,9 @@
 """Write the built-in hexdom shapes (sphere, DARPA SUBOFF hull) as ASCII STL.
 
 hexdom has no surface writer, so the peers (snappyHexMesh, gmsh) get the
-body from this script: an icosphere subdivided until its edges are at most
-the wall size, and the SUBOFF hull as a surface of revolution of the
+body from this script: the sphere as hexdom builds it, a cube-sphere (six
+equi-angular grids whose sides are at most the wall size, each square split
+along its shorter diagonal), and the SUBOFF hull as a surface of revolution of the
 published profile (shared/reference/suboff.md, Table 1 of DTRC/SHD-1298-01)
 with rings spaced at the wall size, finer near the tips where the radius is
 small. Triangles are oriented with outward normals.
@@ -60,6 +61,55 @@ def icosphere(center, radius, size):
                     tris.append((grid[(i + 1, j)], grid[(i + 1, j + 1)],
                                  grid[(i, j + 1)]))
     return points, tris
+
+
+def cube_sphere(center, radius, size):
+    """Six equi-angular n x n grids on the cube's faces, projected onto the
+    sphere; n is the fewest whose grid sides (chords of pi/(2n)) are at most
+    the size. Each square becomes two triangles along its shorter diagonal."""
+    n = 1
+    while 2.0 * radius * math.sin(math.pi / (4.0 * n)) > size:
+        n += 1
+    index = {}
+    points = []
+
+    def point(d):
+        norm = math.sqrt(sum(c * c for c in d))
+        q = tuple(center[i] + radius * d[i] / norm for i in range(3))
+        key = tuple(round(c, 9) for c in q)
+        if key not in index:
+            index[key] = len(points)
+            points.append(q)
+        return index[key]
+
+    tris = []
+    for axis in range(3):
+        for sgn in (1.0, -1.0):
+            # (u, v, w) right-handed with w the outward face normal.
+            u_ax, v_ax = (axis + 1) % 3, (axis + 2) % 3
+            if sgn < 0:
+                u_ax, v_ax = v_ax, u_ax
+
+            def at(i, j):
+                d = [0.0, 0.0, 0.0]
+                d[axis] = sgn
+                d[u_ax] = math.tan(-math.pi / 4 + math.pi / 2 * i / n)
+                d[v_ax] = math.tan(-math.pi / 4 + math.pi / 2 * j / n)
+                return d
+            grid = {(i, j): point(at(i, j)) for i in range(n + 1) for j in range(n + 1)}
+            for i in range(n):
+                for j in range(n):
+                    a, b = grid[(i, j)], grid[(i + 1, j)]
+                    c, d = grid[(i + 1, j + 1)], grid[(i, j + 1)]
+                    if dist(points[a], points[c]) <= dist(points[b], points[d]):
+                        tris += [(a, b, c), (a, c, d)]
+                    else:
+                        tris += [(a, b, d), (b, c, d)]
+    return points, tris
+
+
+def dist(p, q):
+    return math.sqrt(sum((p[i] - q[i]) ** 2 for i in range(3)))
 
 
 FT = 0.3048
@@ -196,7 +246,7 @@ def write_stl(path, name, points, tris):
 def main(argv):
     if len(argv) == 8 and argv[1] == "sphere":
         c = tuple(float(v) for v in argv[2:5])
-        pts, tris = icosphere(c, float(argv[5]), float(argv[6]))
+        pts, tris = cube_sphere(c, float(argv[5]), float(argv[6]))
         write_stl(argv[7], "body", pts, tris)
     elif len(argv) == 4 and argv[1] == "suboff":
         pts, tris = suboff(float(argv[2]))
