@@ -17,52 +17,6 @@ import math
 import sys
 
 
-def icosphere(center, radius, size):
-    """Icosahedron split (each edge into n) and projected onto the sphere."""
-    t = (1.0 + 5.0 ** 0.5) / 2.0
-    verts = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0),
-             (0, -1, t), (0, 1, t), (0, -1, -t), (0, 1, -t),
-             (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)]
-    faces = [(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11),
-             (1, 5, 9), (5, 11, 4), (11, 10, 2), (10, 7, 6), (7, 1, 8),
-             (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8), (3, 8, 9),
-             (4, 9, 5), (2, 4, 11), (6, 2, 10), (8, 6, 7), (9, 8, 1)]
-    # Edge of the unit icosahedron is 2/|v| on the unit sphere ~ 1.05 rad.
-    edge = 1.0515 * radius
-    n = max(1, math.ceil(edge / size))
-    index = {}
-    points = []
-
-    def point(p):
-        norm = math.sqrt(sum(c * c for c in p))
-        q = tuple(center[i] + radius * p[i] / norm for i in range(3))
-        key = tuple(round(c, 9) for c in q)
-        if key not in index:
-            index[key] = len(points)
-            points.append(q)
-        return index[key]
-
-    tris = []
-    for a, b, c in faces:
-        A, B, C = verts[a], verts[b], verts[c]
-
-        def bary(i, j):
-            # Point i steps along AB, j along AC (i + j <= n).
-            return tuple(A[k] + (B[k] - A[k]) * i / n + (C[k] - A[k]) * j / n
-                         for k in range(3))
-        grid = {}
-        for i in range(n + 1):
-            for j in range(n + 1 - i):
-                grid[(i, j)] = point(bary(i, j))
-        for i in range(n):
-            for j in range(n - i):
-                tris.append((grid[(i, j)], grid[(i + 1, j)], grid[(i, j + 1)]))
-                if i + j + 1 < n:
-                    tris.append((grid[(i + 1, j)], grid[(i + 1, j + 1)],
-                                 grid[(i, j + 1)]))
-    return points, tris
-
-
 def cube_sphere(center, radius, size):
     """Six equi-angular n x n grids on the cube's faces, projected onto the
     sphere; n is the fewest whose grid sides (chords of pi/(2n)) are at most
