@@ -2,7 +2,7 @@
 //! into quads (checked from the coordinates alone: corner angles, warp,
 //! patches, area), the hexahedral layers over them, and the shipped sphere
 //! and SUBOFF examples end to end through checkMesh, with `layers.quads`
-//! on (the default) and off.
+//! on (as the sphere example asks) and off (the default).
 
 mod common;
 mod layers_common;
@@ -272,10 +272,13 @@ fn assert_full_layers(s: &hexdom::summary::Summary) {
 }
 
 fn example_with_quads(text: &str, quads: bool) -> String {
+    if text.contains("quads = true") {
+        return text.replace("quads = true", &format!("quads = {quads}"));
+    }
     format!("{text}\n[layers]\nquads = {quads}\n")
 }
 
-/// The shipped sphere: Mesh OK with quads (the default) and without; with
+/// The shipped sphere: Mesh OK with quads (its case asks for them) and without; with
 /// them, the figures: at most 55,000 cells, half of them
 /// hexahedra, all layers, no worse non-orthogonality than today's prisms
 /// over the icosphere (56.3°); without, over ten thousand cells more.
@@ -283,7 +286,7 @@ fn example_with_quads(text: &str, quads: bool) -> String {
 fn sphere_example_with_and_without_quads() {
     let text = include_str!("../examples/sphere.toml");
     let dir = tempfile::tempdir().unwrap();
-    let s = mesh_case(text, dir.path());
+    let s = mesh_case(&example_with_quads(text, true), dir.path());
     let out = assert_mesh_ok(&dir.path().join("case"), &[]);
     let q = &s.quality.shapes;
     let n = s.mesh.n_cells;
@@ -305,7 +308,7 @@ fn sphere_example_with_and_without_quads() {
 }
 
 /// The shipped SUBOFF hull: its staggered rings are near-equilateral, so
-/// with quads on (the default) the hull stays all triangles (the few
+/// with quads on the hull stays all triangles (the few
 /// rhombi inside the window are under the patch share): every wall face a
 /// triangle, all layers, Mesh OK, max non-orthogonality within today's
 /// 60.8° (the quads the old 45° window made gave 66.0°).
@@ -313,7 +316,7 @@ fn sphere_example_with_and_without_quads() {
 fn suboff_example_keeps_its_triangles() {
     let text = include_str!("../examples/suboff.toml");
     let dir = tempfile::tempdir().unwrap();
-    let s = mesh_case(text, dir.path());
+    let s = mesh_case(&example_with_quads(text, true), dir.path());
     let out = assert_mesh_ok(&dir.path().join("case"), &[]);
     let non_ortho = figure_after(&out, "Mesh non-orthogonality Max:").unwrap();
     assert_full_layers(&s);
