@@ -435,7 +435,7 @@ fn tilted_plate_across_a_channel_folds_up_to_its_walls() {
 /// The tilted plate across the channel as one row of rectangles 0.1 by
 /// 1.0 (a coarse CAD plate, not remeshed): its folds run the whole width
 /// in one edge, so the fans round them are strips 1.0 long and 0.02 wide.
-/// The cavity passes its own check (and `tetgen -d`; TetGen `-pY` fills it
+/// The cavity passes its own check (and TetGen's `-d` check; TetGen `-pY` fills it
 /// without Steiner points, 857 tets in 0.2 s), but the fill ends stuck
 /// with 352 open faces after about 230 s on a loaded machine, the Delaunay
 /// resort failing too: its recovery leaves the 32 long triangles (0.1 by

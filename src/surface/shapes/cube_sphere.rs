@@ -210,12 +210,6 @@ mod tests {
 
     #[test]
     fn bad_arguments_are_errors() {
-        assert!(cube_sphere(DVec3::ZERO, -1.0, 0.1, "x").is_err());
-        assert!(cube_sphere(DVec3::ZERO, 1.0, 0.0, "x").is_err());
-        assert!(cube_sphere(DVec3::NAN, 1.0, 0.1, "x").is_err());
-        assert!(matches!(
-            cube_sphere(DVec3::ZERO, 1.0, 1e-6, "x"),
-            Err(ShapeError::TooFine { .. })
-        ));
+        crate::surface::shapes::sphere::tests::bad_sphere_arguments_are_errors(cube_sphere);
     }
 }

@@ -300,7 +300,7 @@ impl LatitudeMap {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::geom::triangle::min_angle_deg;
 
@@ -364,15 +364,23 @@ mod tests {
         assert!(worst > 38.0, "min angle {worst}");
     }
 
-    #[test]
-    fn bad_arguments_are_errors() {
-        assert!(icosphere(DVec3::ZERO, -1.0, 0.1, "x").is_err());
-        assert!(icosphere(DVec3::ZERO, 1.0, 0.0, "x").is_err());
-        assert!(icosphere(DVec3::NAN, 1.0, 0.1, "x").is_err());
+    /// A sphere constructor refuses a negative radius, a zero size, a
+    /// centre that is not finite and a size too fine to mesh.
+    pub(crate) fn bad_sphere_arguments_are_errors(
+        make: fn(DVec3, f64, f64, &str) -> Result<Surface, ShapeError>,
+    ) {
+        assert!(make(DVec3::ZERO, -1.0, 0.1, "x").is_err());
+        assert!(make(DVec3::ZERO, 1.0, 0.0, "x").is_err());
+        assert!(make(DVec3::NAN, 1.0, 0.1, "x").is_err());
         assert!(matches!(
-            icosphere(DVec3::ZERO, 1.0, 1e-6, "x"),
+            make(DVec3::ZERO, 1.0, 1e-6, "x"),
             Err(ShapeError::TooFine { .. })
         ));
+    }
+
+    #[test]
+    fn bad_arguments_are_errors() {
+        bad_sphere_arguments_are_errors(icosphere);
         assert!(ellipsoid(DVec3::ZERO, DVec3::new(1.0, 0.0, 1.0), 0.1, "x").is_err());
     }
 }
