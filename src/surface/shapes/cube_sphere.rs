@@ -9,7 +9,8 @@
 //! its layers hexahedral, where an icosphere's near-equilateral triangles
 //! only pair into 60°/120° rhombi.
 
-use super::{check_count, finite, positive, ShapeError, MAX_TRIANGLES};
+use super::sphere::check_sphere;
+use super::{ShapeError, MAX_TRIANGLES};
 use crate::surface::Surface;
 use glam::DVec3;
 use rustc_hash::FxHashMap;
@@ -106,11 +107,7 @@ pub fn cube_sphere(
     size: f64,
     patch: &str,
 ) -> Result<Surface, ShapeError> {
-    const SHAPE: &str = "sphere";
-    finite(SHAPE, "centre", center)?;
-    positive(SHAPE, "radius", radius)?;
-    positive(SHAPE, "size", size)?;
-    check_count(SHAPE, 4.0 * std::f64::consts::PI * radius * radius, size)?;
+    check_sphere(center, radius, size)?;
     let ratio = (size / (2.0 * radius)).min(1.0);
     let mut n = ((FRAC_PI_4 / ratio.asin()).ceil() as usize).max(1);
     // Round-off in the inverse: step to the coarsest n that fits.
@@ -123,7 +120,7 @@ pub fn cube_sphere(
     let estimate = 12.0 * (n as f64).powi(2);
     if estimate > MAX_TRIANGLES as f64 {
         return Err(ShapeError::TooFine {
-            shape: SHAPE,
+            shape: "sphere",
             size,
             estimate,
         });

@@ -84,6 +84,17 @@ fn max_edge(points: &[DVec3], triangles: &[[u32; 3]]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The arguments of a sphere checked as every sphere constructor checks
+/// them: a finite centre, a positive radius and size, and a triangle
+/// count within the limit.
+pub(crate) fn check_sphere(center: DVec3, radius: f64, size: f64) -> Result<(), ShapeError> {
+    const SHAPE: &str = "sphere";
+    finite(SHAPE, "centre", center)?;
+    positive(SHAPE, "radius", radius)?;
+    positive(SHAPE, "size", size)?;
+    check_count(SHAPE, 4.0 * std::f64::consts::PI * radius * radius, size)
+}
+
 /// A sphere of `radius` around `center` with every edge at most `size`.
 /// Vertices lie on the sphere; triangles face outward, patch `patch`.
 pub fn icosphere(
@@ -92,11 +103,7 @@ pub fn icosphere(
     size: f64,
     patch: &str,
 ) -> Result<Surface, ShapeError> {
-    const SHAPE: &str = "sphere";
-    finite(SHAPE, "centre", center)?;
-    positive(SHAPE, "radius", radius)?;
-    positive(SHAPE, "size", size)?;
-    check_count(SHAPE, 4.0 * std::f64::consts::PI * radius * radius, size)?;
+    check_sphere(center, radius, size)?;
     // Icosahedron edge on the unit sphere is 1.0515; the projection
     // stretches the grid near face centres, so correct once by measurement.
     let mut n = ((1.0515 * radius / size).ceil() as usize).max(1);
