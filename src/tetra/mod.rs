@@ -37,6 +37,7 @@ mod kernel;
 pub mod ortho;
 pub mod quality;
 mod recover;
+mod refill;
 mod rescue;
 mod seal;
 
@@ -82,21 +83,23 @@ pub struct TetParams {
 /// points with its boundary recovered by flips. `HEXDOM_DELAUNAY=first`,
 /// `resort` or `off` overrides it (a debug hook).
 ///
-/// `First` is faster (the whole run's processor time about half on the
-/// sphere and on suboff, the tetra stage several times less) but not the
-/// default:
-/// on three of the six examples its worst face is worse than the
-/// advance's (suboff 61.7 against 60.8 degrees, sphere_in_ellipsoid 57.6
-/// against 55.2, suboff_half 69.9 against 57.3), though better on the
-/// sphere and on cube_in_box (69.6 against 73.4, no face over 70).
+/// `First` is the default: with the worst spots of every fill re-filled
+/// by the advance (`refill`), it gives a better worst face than the
+/// advance on the smooth examples (sphere 54.05 against 55.12 degrees,
+/// sphere_in_ellipsoid 55.13 against 55.16, suboff 55.13 against 59.91,
+/// suboff_half 55.14 against 58.60), fewer cells, and about half the
+/// run's time. Where recovery leaves a boundary triangle missing (CAD
+/// parts with sharp edges, fans and thin layers) the advance fills the
+/// cavity at once, as with `Resort`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DelaunayUse {
     /// Never.
     Off,
-    /// When the advance ends stuck, on the whole cavity (the default).
+    /// When the advance ends stuck, on the whole cavity.
     Resort,
-    /// Before the advance; the advance only where recovery falls short or
-    /// the fill leaves a flat tet (the pocket round it). Guarded: a
+    /// Before the advance (the default); the advance fills the whole
+    /// cavity where recovery falls short, and the pocket round a flat tet
+    /// of the fill. Guarded: a
     /// finished fill (after the quality pass and the repair) with a face
     /// over 70 degrees or a tet under `quality::MIN_QUALITY` is held
     /// against the advance's fill of the whole cavity and the better kept
@@ -118,7 +121,7 @@ impl Default for TetParams {
             seal_rounds: 6,
             carve: true,
             work_per_face: 2000,
-            delaunay: DelaunayUse::Resort,
+            delaunay: DelaunayUse::First,
         }
     }
 }
@@ -204,6 +207,9 @@ tet_stats! {
         /// degrees or flat tets after the quality pass and repair), so
         /// that the advance filled the cavity too and the better was kept.
         delaunay_guarded: Fallback,
+        /// Holes round the worst faces of a Delaunay-first fill that the
+        /// advance filled anew, better (`refill`).
+        refilled_holes: Work,
         /// 2-3 flips done by the quality pass.
         flips23: Work,
         /// 3-2 flips done by the quality pass.
@@ -484,7 +490,8 @@ pub fn fill(
         }
     }
     let t0 = Instant::now();
-    let by_delaunay = |stats: &mut TetStats| delaunay_fill(points, boundary, size, params, stats);
+    let by_delaunay =
+        |stats: &mut TetStats| delaunay_fill(points, boundary, size, params, false, stats);
     let mode = match std::env::var("HEXDOM_DELAUNAY").as_deref() {
         Ok("first") => DelaunayUse::First,
         Ok("resort") => DelaunayUse::Resort,
@@ -499,7 +506,10 @@ pub fn fill(
     let n0 = points.len();
     let first = if params.delaunay == DelaunayUse::First {
         let mut stats = TetStats::default();
-        by_delaunay(&mut stats).map(|(p, t)| finish(n0, p, t, stats, t0, &outer, params))
+        delaunay_fill(points, boundary, size, params, true, &mut stats).map(|(p, t)| {
+            let f = finish(n0, p, t, stats, t0, &outer, params);
+            refined(f, &outer, size, params)
+        })
     } else {
         None
     };
@@ -521,8 +531,9 @@ pub fn fill(
                 delaunay: DelaunayUse::Resort,
                 ..params.clone()
             };
-            let other = advance_or_resort(points, boundary, size, &resort, &by_delaunay)
-                .map(|(p, t, s)| finish(n0, p, t, s, t1, &outer, params));
+            let other = advance_or_resort(points, boundary, size, &resort, &by_delaunay).map(
+                |(p, t, s)| refined(finish(n0, p, t, s, t1, &outer, params), &outer, size, params),
+            );
             let mut kept = match other {
                 Ok(g) => {
                     let (mut kept, dropped) = if g.rank() < f.rank() { (g, f) } else { (f, g) };
@@ -540,7 +551,7 @@ pub fn fill(
         }
         None => {
             let (p, t, s) = advance_or_resort(points, boundary, size, params, &by_delaunay)?;
-            finish(n0, p, t, s, t0, &outer, params)
+            refined(finish(n0, p, t, s, t0, &outer, params), &outer, size, params)
         }
     };
     let Finished {
@@ -614,6 +625,25 @@ impl Finished {
     }
 }
 
+/// `f` with the holes round its worst faces re-filled by the advance
+/// (`refill`), and its figures measured again if any was.
+fn refined(
+    mut f: Finished,
+    outer: &ortho::OuterCells,
+    size: &(dyn Fn(DVec3) -> f64 + Sync),
+    params: &TetParams,
+) -> Finished {
+    let n = refill::refill_worst(&mut f.pts, &mut f.tets, outer, size, params, &mut f.stats);
+    if n > 0 {
+        f.stats.refilled_holes += n;
+        let (worst, severe) = ortho::non_orthogonality(&f.pts, &f.tets, outer);
+        f.stats.max_non_orthogonality = worst;
+        f.severe = severe;
+        f.stats.min_quality_after = improve::min_quality(&f.pts, &f.tets);
+    }
+    f
+}
+
 /// The quality pass (`improve`) and the non-orthogonality repair (`ortho`)
 /// on a fill begun at `t0` whose points from `n_fixed` on are its own.
 fn finish(
@@ -655,6 +685,7 @@ fn delaunay_fill(
     boundary: &[[u32; 3]],
     size: &(dyn Fn(DVec3) -> f64 + Sync),
     params: &TetParams,
+    first: bool,
     stats: &mut TetStats,
 ) -> Option<(Vec<DVec3>, Vec<[u32; 4]>)> {
     let t = Instant::now();
@@ -676,13 +707,20 @@ fn delaunay_fill(
         o.pocket.len(),
         t.elapsed().as_secs_f64()
     );
+    if first && o.missing > 0 {
+        // Recovery falls short where the cavity is CAD-like (sharp edges,
+        // fans, thin layers): there the advance fills better, and sooner
+        // than a pocket, the quality pass and the repair here would.
+        tracing::debug!("tetra delaunay-first fill: {} boundary triangles not recovered; the advance fills the cavity", o.missing);
+        return None;
+    }
     let mut tets = o.tets;
     let mut pocket = o.pocket;
     // Only where the Delaunay fill comes first: the resort runs after the
     // advance has stuck on this very cavity (the thin-layer CAD cavities of
     // tests/tetra_thin.rs), and a pocket handed back to it was not tried
     // there, so the resort keeps its flat tets for the quality pass.
-    let opened = if params.delaunay == DelaunayUse::First {
+    let opened = if first {
         open_flat_tets(points, &mut tets, &mut pocket)
     } else {
         0
