@@ -448,6 +448,24 @@ fn validate(points: &[DVec3], boundary: &[[u32; 3]]) -> Result<(), TetraError> {
     Ok(())
 }
 
+/// Debug hook: with `HEXDOM_TETRA_DUMP` set to a folder, the fill problem
+/// is written there for replay (see `dump::read_cavity`).
+fn dump_cavity_if_asked(input: &TetInput, size: &(dyn Fn(DVec3) -> f64 + Sync)) {
+    if let Some(dir) = std::env::var_os("HEXDOM_TETRA_DUMP") {
+        let path = Path::new(&dir).join(format!("cavity_{}.bin", input.boundary.len()));
+        let written = dump::write_cavity(
+            &path,
+            input.points,
+            input.boundary,
+            input.outer_centres,
+            size,
+        );
+        if let Err(e) = written {
+            tracing::warn!("could not write {}: {e}", path.display());
+        }
+    }
+}
+
 /// Fill the cavity of `input` with tetrahedra.
 ///
 /// `input.points` are the boundary points (never moved); `input.boundary`
@@ -476,13 +494,7 @@ pub fn fill(
             triangles: boundary.len(),
         });
     }
-    // Debug hook: replayable dump of the fill problem (see dump::read_cavity).
-    if let Some(dir) = std::env::var_os("HEXDOM_TETRA_DUMP") {
-        let path = Path::new(&dir).join(format!("cavity_{}.bin", boundary.len()));
-        if let Err(e) = dump::write_cavity(&path, points, boundary, outer_centres, size) {
-            tracing::warn!("could not write {}: {e}", path.display());
-        }
-    }
+    dump_cavity_if_asked(input, size);
     let t0 = Instant::now();
     let by_delaunay = |stats: &mut TetStats| delaunay_fill(points, boundary, size, params, stats);
     let mode = match std::env::var("HEXDOM_DELAUNAY").as_deref() {
@@ -549,9 +561,26 @@ pub fn fill(
         mut stats,
         ..
     } = done;
-    // Drop interior points no tet uses (left behind by deleted tets).
+    let new_points = used_new_points(n0, &pts, &mut tets);
+    stats.tets = tets.len();
+    stats.new_points = new_points.len();
+    let out = TetFill {
+        new_points,
+        tets,
+        stats,
+    };
+    if params.verify {
+        verify(points, boundary, &out)?;
+    }
+    Ok(out)
+}
+
+/// The interior points (ids from `n0` on) some tet of `tets` uses, in id
+/// order; the tets are renumbered to them. Points left behind by deleted
+/// tets are dropped; the boundary points (ids below `n0`) keep their ids.
+fn used_new_points(n0: usize, pts: &[DVec3], tets: &mut [[u32; 4]]) -> Vec<DVec3> {
     let mut remap = vec![u32::MAX; pts.len()];
-    for t in &tets {
+    for t in tets.iter() {
         for &p in t {
             remap[p as usize] = 0;
         }
@@ -570,17 +599,7 @@ pub fn fill(
             }
         }
     }
-    stats.tets = tets.len();
-    stats.new_points = new_points.len();
-    let out = TetFill {
-        new_points,
-        tets,
-        stats,
-    };
-    if params.verify {
-        verify(points, boundary, &out)?;
-    }
-    Ok(out)
+    new_points
 }
 
 /// A fill after its quality pass and non-orthogonality repair, with the
