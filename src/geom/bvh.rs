@@ -88,11 +88,7 @@ impl Bvh {
         }
     }
 
-    /// Number of primitives.
-    pub fn len(&self) -> usize {
-        self.order.len()
-    }
-
+    /// Whether the hierarchy holds no primitive.
     pub fn is_empty(&self) -> bool {
         self.order.is_empty()
     }

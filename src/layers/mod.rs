@@ -59,7 +59,6 @@ use crate::surface::Surface;
 use glam::DVec3;
 use thiserror::Error;
 
-pub use prism::{prism_is_valid, prism_tets};
 pub use quads::{recombine, Quad, QuadParams};
 
 /// Which side of a wall triangle the layers grow on.

@@ -29,7 +29,8 @@ pub const PRISM_TETS: [[usize; 4]; 12] = [
 
 /// The tetrahedra of the prism with corners `p` (see the module doc), as
 /// corner positions.
-pub fn prism_tets(p: &[DVec3; 6]) -> [[DVec3; 4]; 12] {
+#[cfg(test)]
+fn prism_tets(p: &[DVec3; 6]) -> [[DVec3; 4]; 12] {
     PRISM_TETS.map(|t| t.map(|i| p[i]))
 }
 

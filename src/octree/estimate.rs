@@ -72,22 +72,14 @@ const BATCH: usize = 512;
 /// most about `budget` cubes: always splitting next the open cubes that
 /// could hold the most leaves, so the count is exact where it is cheap and
 /// the estimate is spent where the uncertainty is largest.
-pub fn estimate_leaves(
-    grid: RootGrid,
-    field: &SizeField,
-    max_level: u8,
-    budget: usize,
-) -> LeafEstimate {
-    estimate_leaves_within(grid, field, max_level, budget, 0.0)
-}
-
-/// [`estimate_leaves`] that stops as soon as the leaves are proven to be at
-/// most `limit`: the settled leaves plus each open cube's upper bound (the
-/// leaves it would make were the field everywhere its lower bound over the
-/// cube) are under it. The estimate returned is then under `limit` too; a
-/// count over `limit` goes on as [`estimate_leaves`] does, so the estimate
-/// of a refusal is the same. A limit a case is far from costs one round of
-/// split tests over the roots instead of all of them.
+///
+/// It stops as soon as the leaves are proven to be at most `limit`: the
+/// settled leaves plus each open cube's upper bound (the leaves it would
+/// make were the field everywhere its lower bound over the cube) are under
+/// it. The estimate returned is then under `limit` too; a count over
+/// `limit` goes on to the end (the same as with a limit of 0), so the
+/// estimate of a refusal is the same. A limit a case is far from costs one
+/// round of split tests over the roots instead of all of them.
 pub fn estimate_leaves_within(
     grid: RootGrid,
     field: &SizeField,
@@ -218,6 +210,17 @@ fn uniform_leaves(edge: f64, size: f64, levels: u8) -> f64 {
     }
     let k = ((edge / size).log2().ceil() as i32).clamp(0, levels as i32);
     8f64.powi(k)
+}
+
+/// The estimate with no early stop (a limit of 0), for the tests.
+#[cfg(test)]
+fn estimate_leaves(
+    grid: RootGrid,
+    field: &SizeField,
+    max_level: u8,
+    budget: usize,
+) -> LeafEstimate {
+    estimate_leaves_within(grid, field, max_level, budget, 0.0)
 }
 
 #[cfg(test)]

@@ -114,19 +114,7 @@ pub fn remesh(
     surface: &Surface,
     params: &RemeshParams,
 ) -> Result<(Surface, RemeshReport), RemeshError> {
-    remesh_sized(surface, params, None)
-}
-
-/// Like [`remesh`], with the target edge length at a point given by
-/// `size` instead of per patch on the patches selected by
-/// `params.target_size_per_patch` (their values are then ignored).
-/// Precondition: `size` is positive and finite near the surface.
-pub fn remesh_sized(
-    surface: &Surface,
-    params: &RemeshParams,
-    size: Option<&dyn Fn(DVec3) -> f64>,
-) -> Result<(Surface, RemeshReport), RemeshError> {
-    remesh_bounded(surface, params, size, MAX_GROWTH).map(|(s, r, _)| (s, r))
+    remesh_bounded(surface, params, MAX_GROWTH).map(|(s, r, _)| (s, r))
 }
 
 /// Like [`remesh`], also returning the input's narrow features (in the
@@ -136,14 +124,13 @@ pub fn remesh_with_narrow(
     surface: &Surface,
     params: &RemeshParams,
 ) -> Result<(Surface, RemeshReport, narrow::Narrow), RemeshError> {
-    remesh_bounded(surface, params, None, MAX_GROWTH)
+    remesh_bounded(surface, params, MAX_GROWTH)
 }
 
-/// [`remesh_sized`] stopping at `growth` times the estimated count.
+/// [`remesh_with_narrow`] stopping at `growth` times the estimated count.
 fn remesh_bounded(
     surface: &Surface,
     params: &RemeshParams,
-    size: Option<&dyn Fn(DVec3) -> f64>,
     growth: f64,
 ) -> Result<(Surface, RemeshReport, narrow::Narrow), RemeshError> {
     let start = std::time::Instant::now();
@@ -207,18 +194,14 @@ fn remesh_bounded(
     );
     // Cap the target where features run closer than it or the surface is
     // thinner than it: target-sized triangles there cannot keep good angles.
-    let base_target = |p: DVec3, patch: u32| match size {
-        Some(s) => s(p),
-        None => patch_target[patch as usize],
-    };
+    let base_target = |_: DVec3, patch: u32| patch_target[patch as usize];
     let sel_corners: Vec<[DVec3; 3]> = sel_tris
         .iter()
         .map(|&t| surface.corners(t as usize))
         .collect();
     let tri_target: Vec<f64> = sel_tris
         .iter()
-        .zip(&sel_corners)
-        .map(|(&t, c)| base_target((c[0] + c[1] + c[2]) / 3.0, surface.patch[t as usize]))
+        .map(|&t| patch_target[surface.patch[t as usize] as usize])
         .collect();
     let local = if params.cap_by_feature_size {
         let tri_floor: Vec<f64> = sel_tris
@@ -240,7 +223,6 @@ fn remesh_bounded(
         feats.kind,
         &proj,
         &patch_target,
-        size,
         cos_feature,
         e_frozen,
     );
@@ -549,7 +531,7 @@ mod tests {
         let area_estimate = 0.02 / (3f64.sqrt() / 4.0 * 0.004 * 0.004);
         assert!((rep.estimated_triangles / area_estimate - 1.0).abs() < 1e-9);
         assert!((out.triangles.len() as f64) < MAX_GROWTH * rep.estimated_triangles);
-        let err = remesh_bounded(&s, &params, None, 0.5).unwrap_err();
+        let err = remesh_bounded(&s, &params, 0.5).unwrap_err();
         let msg = err.to_string();
         assert!(
             matches!(err, RemeshError::Runaway { faces, limit, .. }

@@ -55,7 +55,6 @@ pub struct Remesher<'a> {
     pub proj: &'a Projector,
     /// Target edge length by patch (only read for remeshed patches).
     pub patch_target: &'a [f64],
-    pub size_fn: Option<&'a dyn Fn(DVec3) -> f64>,
     /// Cap on the target from the input's local feature size.
     pub local: Option<&'a LocalSize>,
     pub cos_feature: f64,
@@ -149,7 +148,6 @@ impl<'a> Remesher<'a> {
         kind: Vec<Kind>,
         proj: &'a Projector,
         patch_target: &'a [f64],
-        size_fn: Option<&'a dyn Fn(DVec3) -> f64>,
         cos_feature: f64,
         e_frozen: Vec<bool>,
     ) -> Self {
@@ -162,7 +160,6 @@ impl<'a> Remesher<'a> {
             kind,
             proj,
             patch_target,
-            size_fn,
             local: None,
             cos_feature,
             e_frozen,
@@ -222,18 +219,13 @@ impl<'a> Remesher<'a> {
 
     /// Target edge length for an edge through `p` between faces of `h`.
     fn target(&self, p: DVec3, h: u32) -> f64 {
-        let t = if let Some(f) = self.size_fn {
-            f(p)
-        } else {
-            let mut t = f64::INFINITY;
-            for g in [h, h ^ 1] {
-                let f = self.m.face(g);
-                if f != NONE {
-                    t = t.min(self.patch_target[self.f_patch[f as usize] as usize]);
-                }
+        let mut t = f64::INFINITY;
+        for g in [h, h ^ 1] {
+            let f = self.m.face(g);
+            if f != NONE {
+                t = t.min(self.patch_target[self.f_patch[f as usize] as usize]);
             }
-            t
-        };
+        }
         match self.local {
             Some(l) => {
                 let hint = &self.size_hint[self.m.from(h) as usize];
@@ -906,7 +898,6 @@ mod tests {
             feats.kind,
             &proj,
             &targets,
-            None,
             30f64.to_radians().cos(),
             Vec::new(),
         );
