@@ -642,6 +642,11 @@ mod tests {
         SizeField::new(s, &p).unwrap()
     }
 
+    /// The field of [`two_plates`] with `p`, which must be valid.
+    fn plates_field(p: SizingParams) -> SizeField {
+        field(&two_plates(), p)
+    }
+
     /// The `i`-th of a fixed spread of points round the plates.
     fn probe(i: usize) -> DVec3 {
         let t = i as f64;
@@ -663,15 +668,11 @@ mod tests {
 
     #[test]
     fn grows_linearly_from_the_wall() {
-        let s = two_plates();
-        let f = field(
-            &s,
-            SizingParams {
-                wall_size: vec![0.01],
-                max_size: 1.0,
-                ..Default::default()
-            },
-        );
+        let f = plates_field(SizingParams {
+            wall_size: vec![0.01],
+            max_size: 1.0,
+            ..Default::default()
+        });
         let p = DVec3::new(0.5, 0.5, -0.3);
         assert!((f.size_at(p) - (0.01 + 0.2 * 0.3)).abs() < 1e-12);
         assert_eq!(f.size_at(DVec3::new(0.5, 0.5, -100.0)), 1.0);
@@ -746,15 +747,11 @@ mod tests {
 
     #[test]
     fn wall_band_delays_growth() {
-        let s = two_plates();
-        let f = field(
-            &s,
-            SizingParams {
-                wall_size: vec![0.01],
-                wall_band: 3.0,
-                ..Default::default()
-            },
-        );
+        let f = plates_field(SizingParams {
+            wall_size: vec![0.01],
+            wall_band: 3.0,
+            ..Default::default()
+        });
         let at = |z: f64| f.size_at(DVec3::new(0.5, 0.5, -z));
         assert!((at(0.02) - 0.01).abs() < 1e-15);
         assert!((at(0.3) - (0.01 + 0.2 * 0.27)).abs() < 1e-12);
@@ -789,27 +786,23 @@ mod tests {
 
     #[test]
     fn zones_and_gap() {
-        let s = two_plates();
-        let f = field(
-            &s,
-            SizingParams {
-                wall_size: vec![0.1],
-                max_size: 1.0,
-                zones: vec![RefinementZone {
-                    shape: ZoneShape::Cylinder {
-                        a: DVec3::new(5.0, 0.0, 0.0),
-                        b: DVec3::new(6.0, 0.0, 0.0),
-                        radius: 0.5,
-                    },
-                    size: 0.01,
-                }],
-                gap: Some(GapRefinement {
-                    cells_across: 4.0,
-                    min_size: 0.001,
-                }),
-                ..Default::default()
-            },
-        );
+        let f = plates_field(SizingParams {
+            wall_size: vec![0.1],
+            max_size: 1.0,
+            zones: vec![RefinementZone {
+                shape: ZoneShape::Cylinder {
+                    a: DVec3::new(5.0, 0.0, 0.0),
+                    b: DVec3::new(6.0, 0.0, 0.0),
+                    radius: 0.5,
+                },
+                size: 0.01,
+            }],
+            gap: Some(GapRefinement {
+                cells_across: 4.0,
+                min_size: 0.001,
+            }),
+            ..Default::default()
+        });
         assert!((f.size_at(DVec3::new(5.5, 0.3, 0.0)) - 0.01).abs() < 1e-15);
         assert!((f.size_at(DVec3::new(5.5, 1.5, 0.0)) - (0.01 + 0.2)).abs() < 1e-12);
         // Gap of 0.1 with 4 cells across: 0.025 on both plates.

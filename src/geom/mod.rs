@@ -11,6 +11,8 @@ pub mod incidence;
 pub mod intersect;
 pub mod polygon;
 pub mod predicates;
+#[cfg(test)]
+pub(crate) mod pseudo_random;
 pub mod tri_box;
 pub mod triangle;
 pub mod union_find;

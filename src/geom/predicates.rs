@@ -178,13 +178,8 @@ mod tests {
     fn filtered_side_matches_exact_orient3d() {
         // Random points, points on the plane, and points a rounding hair
         // off it (where only the exact fallback can tell).
-        let mut z = 0x2545_f491_4f6c_dd1du64;
-        let mut r = || {
-            z ^= z << 13;
-            z ^= z >> 7;
-            z ^= z << 17;
-            (z >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut u = crate::geom::pseudo_random::uniform(0x2545_f491_4f6c_dd1d);
+        let mut r = || u() - 0.5;
         for _ in 0..2000 {
             let a = DVec3::new(r(), r(), r());
             let b = DVec3::new(r(), r(), r());

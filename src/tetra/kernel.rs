@@ -172,24 +172,15 @@ fn dual_simplex(cols: &[[f64; 4]], cost: &[f64]) -> Option<[f64; 4]> {
 mod tests {
     use super::*;
 
-    /// The faces of the cube [0, 1]³, normals inward.
+    /// The faces of the cube [0, 1]³, two triangles a side, normals inward.
     fn cube() -> Vec<[DVec3; 3]> {
-        let p = |i: usize| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, (i >> 2) as f64);
-        // Quads as outward corner loops, split, then reversed to face inward.
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        let mut t = Vec::new();
-        for q in quads {
-            t.push([p(q[0]), p(q[2]), p(q[1])]);
-            t.push([p(q[0]), p(q[3]), p(q[2])]);
-        }
-        t
+        let s = crate::surface::shapes::box_surface(DVec3::ZERO, DVec3::ONE, 1.0, "cube").unwrap();
+        (0..s.triangles.len())
+            .map(|t| {
+                let [a, b, c] = s.corners(t);
+                [a, c, b]
+            })
+            .collect()
     }
 
     #[test]

@@ -1034,13 +1034,8 @@ mod tests {
     fn lattice(jitter: f64) -> (Vec<DVec3>, Vec<[u32; 4]>) {
         let n = 5usize;
         let id = |i: usize, j: usize, k: usize| (i + n * (j + n * k)) as u32;
-        let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut u = crate::geom::pseudo_random::uniform(0x2545_f491_4f6c_dd1d);
+        let mut rnd = move || u() - 0.5;
         let mut pts = Vec::new();
         for k in 0..n {
             for j in 0..n {

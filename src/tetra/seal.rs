@@ -305,12 +305,9 @@ pub(crate) mod tests {
             }
             tris = next;
         }
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut u = crate::geom::pseudo_random::uniform(0x2545_f491_4f6c_dd1d);
         for p in pts.iter_mut() {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            *p *= 0.4 + 0.8 * (seed >> 11) as f64 / (1u64 << 53) as f64;
+            *p *= 0.4 + 0.8 * u();
         }
         // Outward as built: reverse so the normals point into the pocket.
         let tris: Vec<[u32; 3]> = tris.into_iter().map(|[a, b, c]| [a, c, b]).collect();
