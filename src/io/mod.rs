@@ -1,4 +1,5 @@
-//! Writers and readers: OpenFOAM polyMesh, VTU for ParaView, JSON report.
+//! Writers and readers: OpenFOAM polyMesh (written and read), VTU for
+//! ParaView, and the output folder they are staged in (`case_dir`).
 
 pub mod case_dir;
 pub mod openfoam;
