@@ -206,8 +206,8 @@ fn with_quads(s: &Surface, spec: LayerSpec) -> LayerParams {
 #[test]
 fn cube_layers_over_quads_are_hexahedra() {
     // Even: on an odd grid round-off makes a few flat outermost tops a
-    // valley (orient3d 4e-17) along the pair's diagonal, and the exact
-    // ridge test keeps those quads prisms.
+    // valley (orient3d 4e-17) along the pair's diagonal, split along the
+    // other one (see the next test), so the front would differ.
     let n = 6;
     let s = cube(n, 1.0);
     let spec = LayerSpec::geometric(4, 0.02, 1.2);
@@ -265,6 +265,79 @@ fn cube_layers_over_quads_are_hexahedra() {
     b.sort_unstable();
     assert_eq!(a, b, "the front changed");
     assert_eq!(quad.report[0].faces_extruded, s.triangles.len());
+}
+
+/// On an odd grid round-off makes some of the cube's flat outermost tops
+/// a valley along the pair's own diagonal (orient3d about 4e-17): those
+/// tops are split along the other diagonal, a ridge, so every quad off
+/// the fanned edges still gets its hexahedral column (refusing them left
+/// 24 of the 54 quads on n = 5 as prisms). The front stays closed over the
+/// same points with as many triangles, and the triangles it does not share
+/// with the prisms' front are flipped tops whose new diagonal is a ridge
+/// or flat seen from the cavity (exact).
+#[test]
+fn cube_layers_over_flat_valley_tops_are_hexahedra() {
+    for n in [5, 7] {
+        let s = cube(n, 1.0);
+        let spec = LayerSpec::geometric(4, 0.02, 1.2);
+        let tri = grow(&s, &LayerParams::all_faces(&s, spec)).unwrap();
+        let quad = grow(&s, &with_quads(&s, spec)).unwrap();
+        check_layers(&quad, NO_PATCH);
+        assert_front_closed(&quad);
+        assert_volume_conserved(&quad, &s);
+        println!(
+            "cube {n}: {} hexahedral columns, {} quads as prisms",
+            quad.hex_columns, quad.quads_as_prisms
+        );
+        assert_eq!(quad.hex_columns, 6 * (n - 2) * (n - 2));
+        assert_eq!(quad.quads_as_prisms, 0);
+        let key = |t: &[u32; 3]| {
+            let mut k = *t;
+            k.sort_unstable();
+            k
+        };
+        let old: std::collections::HashSet<[u32; 3]> = tri.front.iter().map(key).collect();
+        assert_eq!(tri.front.len(), quad.front.len());
+        let points = |f: &[[u32; 3]]| {
+            let mut v: Vec<u32> = f.iter().flatten().copied().collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        };
+        assert_eq!(points(&tri.front), points(&quad.front));
+        let new: Vec<[u32; 3]> = quad
+            .front
+            .iter()
+            .filter(|t| !old.contains(&key(t)))
+            .copied()
+            .collect();
+        assert!(!new.is_empty() && new.len() % 2 == 0, "{}", new.len());
+        let edge = |a: u32, b: u32| (a.min(b), a.max(b));
+        let old_edges: std::collections::HashSet<(u32, u32)> = tri
+            .front
+            .iter()
+            .flat_map(|t| (0..3).map(move |i| edge(t[i], t[(i + 1) % 3])))
+            .collect();
+        let p = |v: u32| quad.cells.points[v as usize];
+        for t in &new {
+            // Its partner across the new diagonal, the one edge of `t` the
+            // prisms' front does not have.
+            let diag: Vec<(u32, u32)> = (0..3)
+                .map(|i| edge(t[i], t[(i + 1) % 3]))
+                .filter(|e| !old_edges.contains(e))
+                .collect();
+            assert_eq!(diag.len(), 1, "{t:?}");
+            let (a, b) = diag[0];
+            let partner = new
+                .iter()
+                .filter(|u| *u != t && u.contains(&a) && u.contains(&b))
+                .collect::<Vec<_>>();
+            assert_eq!(partner.len(), 1, "{t:?}");
+            let opp = *partner[0].iter().find(|v| !t.contains(v)).unwrap();
+            let o = hexdom::geom::predicates::orient3d(p(t[0]), p(t[1]), p(t[2]), p(opp));
+            assert!(o <= 0.0, "valley {o} at {t:?}");
+        }
+    }
 }
 
 /// Layers over a curved wall of (slightly warped) quads: 8 layers on a

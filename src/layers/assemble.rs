@@ -181,9 +181,8 @@ impl State<'_> {
     /// between levels `k` and `k + 1`, outward, each with the element whose
     /// side (or top and bottom) it is: the quad's bottom and top (corners
     /// a, d, b, c with a-b the dropped edge) and the four sides. The top of
-    /// the outermost layer is front: the caller splits it along its corners
-    /// 0-2 into the two faces' own top triangles, the front they would have
-    /// as prisms.
+    /// the outermost layer is front: the caller splits it along the
+    /// diagonal [`State::top_diagonal`] picks.
     fn hex_cell(&self, f: usize, k: u32, out: &mut Vec<(usize, Poly, Role)>) {
         out.clear();
         let g = self.mate[f] as usize;
@@ -220,11 +219,9 @@ impl State<'_> {
     /// a valid hexahedron (exactly positive face pyramids from its centre,
     /// each face fanned from its own centre: see
     /// `cell_is_valid_from_face_centres`; the two-diagonal star test would
-    /// refuse every first layer thinner than the wall quad's warp), and the
-    /// front split of the outermost top is a ridge or flat seen from the
-    /// cavity (exact). Across a valley the frontal mesher may close the
-    /// fold with one flat tetrahedron on both triangles, two faces shared by
-    /// the same two cells, which OpenFOAM refuses.
+    /// refuse every first layer thinner than the wall quad's warp). The
+    /// outermost top needs no test of its own: [`State::top_diagonal`]
+    /// always finds a split that is a ridge or flat.
     fn hex_is_valid(&self, f: usize) -> bool {
         let n = self.n_elem(f);
         let mut polys = Vec::with_capacity(6);
@@ -232,10 +229,41 @@ impl State<'_> {
             self.hex_cell(f, k, &mut polys);
             let pts = self.poly_points(polys.iter().map(|(_, p, _)| p));
             let refs: Vec<&[DVec3]> = pts.iter().map(|v| &v[..]).collect();
-            let t = &pts[1];
             cell_is_valid_from_face_centres(&refs)
-                && (k + 1 < n || orient3d(t[0], t[1], t[2], t[3]) <= 0.0)
         })
+    }
+
+    /// Whether the front split of the top of quad face `f`'s hexahedral
+    /// column (corners 0..4 as [`State::hex_cell`] gives them) runs along
+    /// corners 1-3, the other diagonal, rather than 0-2, the pair's own
+    /// (its two faces' own top triangles, the front they would have as
+    /// prisms). The split must be a ridge or flat seen from the cavity:
+    /// across a valley the frontal mesher may close the fold with one flat
+    /// tetrahedron on both triangles, two faces shared by the same two
+    /// cells, which OpenFOAM refuses. Of four points not coplanar exactly
+    /// one diagonal is a ridge (the two folds' orientations are opposite),
+    /// so the pair's own is kept where it is a ridge or flat, the other
+    /// taken where it is a valley; a flat square's top, coplanar up to
+    /// round-off, is a valley half the time.
+    fn top_diagonal(&self, f: usize) -> bool {
+        let [a, d, b, c] = self.hex_top(f).map(|(r, l)| self.pos(r, l as usize));
+        orient3d(a, d, b, c) > 0.0
+    }
+
+    /// The outermost top of quad face `f`'s column, corners a, d, b, c as
+    /// in [`State::hex_cell`].
+    fn hex_top(&self, f: usize) -> [Corner; 4] {
+        let n = self.n_elem(f);
+        let g = self.mate[f] as usize;
+        let (i, j) = (self.mate_side[f] as usize, self.mate_side[g] as usize);
+        let (ef, eg) = (&self.dirs.elems[f], &self.dirs.elems[g]);
+        [
+            ef.rays[i],
+            eg.rays[(j + 2) % 3],
+            ef.rays[(i + 1) % 3],
+            ef.rays[(i + 2) % 3],
+        ]
+        .map(|r| (r, n))
     }
 
     /// The first layer of element `e` whose cell is not valid, if any.
@@ -646,6 +674,13 @@ fn build_front(st: &State, params: &LayerParams) -> Vec<FrontTri> {
         let n = st.n_elem(e);
         let (t, m) = triangles(st.top(e, n));
         out.extend_from_slice(&t[..m]);
+        // A pair whose own split is a valley has its top split along the
+        // other diagonal if it becomes a hexahedral column, which is
+        // decided after the loop: both splits are checked.
+        let g = st.mate[e];
+        if g != NONE && e < g as usize && n > 0 && st.top_diagonal(e) {
+            out.extend_from_slice(&split_quad_other(st.hex_top(e)));
+        }
         for i in 0..el.n as usize {
             let Some(lo) = exposed_from(st, params, e, i) else {
                 continue;
@@ -661,6 +696,11 @@ fn build_front(st: &State, params: &LayerParams) -> Vec<FrontTri> {
 
 fn split_quad<T: Copy>(q: [T; 4]) -> [[T; 3]; 2] {
     [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
+}
+
+/// The split of quad `q` along its other diagonal, corners 1-3.
+fn split_quad_other<T: Copy>(q: [T; 4]) -> [[T; 3]; 2] {
+    [[q[1], q[2], q[3]], [q[1], q[3], q[0]]]
 }
 
 /// The triangles of side `p` of the cell of element `e` at level `k`
@@ -684,7 +724,7 @@ fn side_triangles(st: &State, e: usize, k: u32, p: Poly) -> ([[Corner; 3]; 2], u
         .flat_map(|&r| [st.pos(r, k as usize), st.pos(r, k as usize + 1)]);
     let x = corners.fold(DVec3::ZERO, |a, b| a + b) / (2 * rays.len()) as f64;
     let q = p.0;
-    let other = [[q[1], q[2], q[3]], [q[1], q[3], q[0]]];
+    let other = split_quad_other(q);
     let side = |c: &[Corner; 3]| {
         let [a, b, d] = c.map(|(r, l)| st.pos(r, l as usize));
         orient3d(a, b, d, x).signum()
@@ -875,6 +915,7 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
         if in_hex[e0] && !hex_first[e0] {
             continue;
         }
+        let flip_top = hex_first[e0] && st.top_diagonal(e0);
         for k in 0..n {
             let (e1, hex) = (e0, hex_first[e0]);
             faces.clear();
@@ -891,6 +932,7 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
                                   patch: u32| {
                     let (t, m) = match role {
                         Role::Side(_) => side_triangles(st, e, k, p),
+                        Role::Top if flip_top => (split_quad_other(p.0), 2),
                         _ => triangles(p),
                     };
                     for tri in &t[..m] {
