@@ -412,30 +412,45 @@ fn sphere_example_with_and_without_quads() {
     assert!(n + 10_000 < t.mesh.n_cells, "{n} vs {}", t.mesh.n_cells);
 }
 
-/// The shipped SUBOFF hull with quads: its rows of squares make
-/// hexahedral columns, so the mesh has over 15,000 cells fewer than with
-/// prisms; all layers and Mesh OK either way. The quads' columns are
-/// face-split polyhedra under the fill, and their last layer is about a
-/// fortieth of the wall size thin, so the tets on the split halves see the
-/// columns' centres aslant: max non-orthogonality about 68° against about
-/// 60° with prisms (under checkMesh's 70° either way), which is why the
-/// example keeps prisms.
+/// The shipped SUBOFF hull: its last layer is about a fortieth of the wall
+/// size, under `QuadParams::min_top_ratio`, so with quads on (the default)
+/// its squares stay prisms and the mesh is the one without quads (141,697
+/// cells, about 60° max non-orthogonality; hexahedra there gave 67.7°: the
+/// tets on the split halves see the columns' centres aslant). With a last
+/// layer ten times thicker (a quarter of the size) the squares make
+/// hexahedral columns, over 15,000 cells fewer than prisms (measured
+/// 115,768 against 148,714), and the non-orthogonality is no more than a
+/// degree over the prisms' (measured 59.53° against 61.90°). All layers
+/// and Mesh OK every time.
 #[test]
 fn suboff_example_with_and_without_quads() {
     let text = include_str!("../examples/suboff.toml");
-    let dir = tempfile::tempdir().unwrap();
-    let q = mesh_case(&example_with_quads(text, true), dir.path());
-    let out = assert_mesh_ok(&dir.path().join("case"), &[]);
-    let q_ortho = figure_after(&out, "Mesh non-orthogonality Max:").unwrap();
-    assert_full_layers(&q);
-    let dir2 = tempfile::tempdir().unwrap();
-    let t = mesh_case(&example_with_quads(text, false), dir2.path());
-    let out = assert_mesh_ok(&dir2.path().join("case"), &[]);
-    let t_ortho = figure_after(&out, "Mesh non-orthogonality Max:").unwrap();
-    assert_full_layers(&t);
+    assert!(!text.contains("quads"));
+    let run = |text: &str| {
+        let dir = tempfile::tempdir().unwrap();
+        let s = mesh_case(text, dir.path());
+        let out = assert_mesh_ok(&dir.path().join("case"), &[]);
+        assert_full_layers(&s);
+        (
+            s,
+            figure_after(&out, "Mesh non-orthogonality Max:").unwrap(),
+        )
+    };
+    let (q, q_ortho) = run(text);
+    let (t, t_ortho) = run(&example_with_quads(text, false));
     let (nq, nt) = (q.mesh.n_cells, t.mesh.n_cells);
     println!("SUBOFF: quads {nq} cells, {q_ortho} deg; prisms {nt} cells, {t_ortho} deg");
-    assert!(nq + 15_000 < nt, "{nq} vs {nt}");
-    assert!(q.quality.shapes.hex > t.quality.shapes.hex + 15_000);
-    assert!(q_ortho < 70.0 && t_ortho <= 60.8, "{q_ortho} {t_ortho}");
+    assert_eq!(nq, nt);
+    assert_eq!(q.quality.shapes.hex, t.quality.shapes.hex);
+    assert!(q_ortho <= 60.8 && t_ortho <= 60.8, "{q_ortho} {t_ortho}");
+
+    let thick = text.replace("first_height = 1e-4", "first_height = 1e-3");
+    assert_ne!(thick, text);
+    let (h, h_ortho) = run(&thick);
+    let (tk, tk_ortho) = run(&example_with_quads(&thick, false));
+    let (nh, ntk) = (h.mesh.n_cells, tk.mesh.n_cells);
+    println!("SUBOFF, thick last layer: quads {nh} cells, {h_ortho} deg; prisms {ntk} cells, {tk_ortho} deg");
+    assert!(nh + 15_000 < ntk, "{nh} vs {ntk}");
+    assert!(h.quality.shapes.hex > tk.quality.shapes.hex + 15_000);
+    assert!(h_ortho <= tk_ortho + 1.0, "{h_ortho} {tk_ortho}");
 }

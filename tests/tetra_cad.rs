@@ -8,17 +8,22 @@
 //! first layer, all but its aspect-ratio check: see
 //! `assert_valid_but_for_aspect`). Hexahedral columns beside the fans
 //! failed checkMesh on the ring (a face of skewness 5.0); the layers now
-//! keep prisms there (`layers::quads::kept_faces`).
+//! keep prisms there (`layers::quads::kept_faces`). Both stacks' last
+//! layers are thinner than `QuadParams::min_top_ratio` of the size, so
+//! their quads stay prisms.
 
 mod cad_parts;
 mod common;
 
 use cad_parts::Part;
 use common::{assert_mesh_ok, check_mesh, figure_after, mesh_case};
+use hexdom::layers::QuadParams;
 use hexdom::mesh::quality::{cell_geometry, face_geometry};
 use std::path::Path;
 
 const SIZE: f64 = 0.1;
+/// The layers' growth ratio (three layers).
+const GROWTH: f64 = 1.2;
 
 fn case_text(stl: &Path, name: &str, first_height: f64, lo: [f64; 3], hi: [f64; 3]) -> String {
     format!(
@@ -29,7 +34,7 @@ file = "{}"
 [patches.{name}]
 type = "wall"
 size = {SIZE}
-layers = {{ count = 3, first_height = {first_height}, growth = 1.2 }}
+layers = {{ count = 3, first_height = {first_height}, growth = {GROWTH} }}
 
 [domain]
 min = {lo:?}
@@ -81,17 +86,25 @@ fn mesh_part(part: &Part, name: &str, first_height: f64, lo: [f64; 3], hi: [f64;
     );
     assert!(s.quality.shapes.tet > 0, "{name}: no tetrahedra");
     // The default quads are in use: the flat faces off the sharp edges carry
-    // hexahedral columns, whose bottoms are the wall's quad faces.
+    // hexahedral columns, whose bottoms are the wall's quad faces, where
+    // the last layer is at least `QuadParams::min_top_ratio` of the size;
+    // under a thinner one (these cases' last layers are 0.144 and 0.00144
+    // of the size) every quad stays two prisms.
     let m = &s.mesh;
     let wall = m.patches.iter().find(|p| p.name == name).unwrap();
     let wall_quads = (wall.start..wall.start + wall.size)
         .filter(|&f| m.face(f).len() == 4)
         .count();
-    assert!(
-        wall_quads * 10 >= wall.size,
-        "{name}: {wall_quads} wall quads of {}",
-        wall.size
-    );
+    let last = first_height * GROWTH * GROWTH;
+    if last >= QuadParams::default().min_top_ratio * SIZE {
+        assert!(
+            wall_quads * 10 >= wall.size,
+            "{name}: {wall_quads} wall quads of {}",
+            wall.size
+        );
+    } else {
+        assert_eq!(wall_quads, 0, "{name}: wall quads under a thin last layer");
+    }
     if first_height >= 1e-2 * SIZE {
         assert_mesh_ok(&dir.path().join("case"), &[]);
     } else {

@@ -233,6 +233,18 @@ impl State<'_> {
         })
     }
 
+    /// True when the outermost layer of quad face `f`'s column is at least
+    /// `min_ratio` of its top's mean edge thick (the mean of its four
+    /// corners' last steps; `f` has layers).
+    fn top_is_thick(&self, f: usize, min_ratio: f64) -> bool {
+        let top = self.hex_top(f);
+        let hi = top.map(|(r, l)| self.pos(r, l as usize));
+        let lo = top.map(|(r, l)| self.pos(r, l as usize - 1));
+        let h: f64 = (0..4).map(|i| hi[i].distance(lo[i])).sum();
+        let e: f64 = (0..4).map(|i| hi[i].distance(hi[(i + 1) % 4])).sum();
+        h >= min_ratio * e
+    }
+
     /// Whether the front split of the top of quad face `f`'s hexahedral
     /// column (corners 0..4 as [`State::hex_cell`] gives them) runs along
     /// corners 1-3, the other diagonal, rather than 0-2, the pair's own
@@ -892,11 +904,17 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
     };
     // Quads whose every layer is a valid hexahedron are emitted as
     // hexahedra (from their lower-numbered face); the others stay prisms.
+    // Under a top thinner than `min_top_ratio` of its size, too.
+    let min_top = params.quads.as_ref().map_or(0.0, |q| q.min_top_ratio);
     let hex_first: Vec<bool> = (0..ne)
         .into_par_iter()
         .map(|e| {
             let g = st.mate[e];
-            g != NONE && e < g as usize && n_elem[e] > 0 && st.hex_is_valid(e)
+            g != NONE
+                && e < g as usize
+                && n_elem[e] > 0
+                && st.top_is_thick(e, min_top)
+                && st.hex_is_valid(e)
         })
         .collect();
     let mut in_hex = hex_first.clone();
@@ -909,6 +927,17 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
     let quads_as_prisms = (0..ne)
         .filter(|&e| st.mate[e] != NONE && e < st.mate[e] as usize && !hex_first[e])
         .count();
+    if quads_as_prisms > 0 {
+        let thin = (0..ne)
+            .filter(|&e| {
+                let g = st.mate[e];
+                g != NONE && e < g as usize && n_elem[e] > 0 && !st.top_is_thick(e, min_top)
+            })
+            .count();
+        tracing::debug!(
+            "layers: {quads_as_prisms} quads left as prisms, {thin} of them under a last layer thinner than {min_top} of their size"
+        );
+    }
     let mut cellp: Vec<(usize, Poly, Role)> = Vec::with_capacity(8);
     for e0 in 0..ne {
         let n = n_elem[e0];

@@ -39,7 +39,21 @@ pub struct QuadParams {
     /// triangles by the caller, not counted); below it the patch stays all
     /// triangles.
     pub min_patch_share: f64,
+    /// Least height of a hexahedral column's outermost layer over the mean
+    /// edge of its top (see `assemble`): below it the pair stays two
+    /// columns of prisms. The tets on each half of a split top see the
+    /// column's centre a sixth of the quad aside, and under a thin last
+    /// layer nothing below the face makes up for it.
+    pub min_top_ratio: f64,
 }
+
+/// The default [`QuadParams::min_top_ratio`]. Measured on SUBOFF (wall
+/// size 0.04, ten layers, growth 1.3) against the same hull with prisms,
+/// the last layer over the size: 0.027 gave 67.7° max non-orthogonality
+/// against 59.9°, 0.053 62.4° against 60.2°, 0.11 62.8° against 56.9°, 0.16
+/// 61.4° (half the squares hexahedra); 0.21 gave 59.0° against 58.4°, and
+/// the built-in sphere's 0.29 is as good as its prisms.
+pub const MIN_TOP_RATIO: f64 = 0.2;
 
 impl Default for QuadParams {
     fn default() -> Self {
@@ -49,6 +63,7 @@ impl Default for QuadParams {
             max_aspect: 3.0,
             max_area_ratio: 2.0,
             min_patch_share: 0.5,
+            min_top_ratio: MIN_TOP_RATIO,
         }
     }
 }
