@@ -191,9 +191,15 @@ fn cube_sides_recombine_into_their_squares() {
     );
 }
 
+/// Quads with no least last layer: these stacks' outermost layers are a
+/// tenth to a seventh of the wall size, under the default
+/// `min_top_ratio`, and the tests are about the hexahedra's geometry.
 fn with_quads(s: &Surface, spec: LayerSpec) -> LayerParams {
     LayerParams {
-        quads: Some(QuadParams::default()),
+        quads: Some(QuadParams {
+            min_top_ratio: 0.0,
+            ..QuadParams::default()
+        }),
         ..LayerParams::all_faces(s, spec)
     }
 }
@@ -222,6 +228,16 @@ fn cube_layers_over_quads_are_hexahedra() {
     );
     assert_eq!(quad.hex_columns, 6 * (n - 2) * (n - 2));
     assert_eq!(quad.quads_as_prisms, 0);
+    // With the default least last layer (a fifth of the top's edge) the
+    // same quads, under a last layer of about a tenth, stay prisms.
+    let default = LayerParams {
+        quads: Some(QuadParams::default()),
+        ..LayerParams::all_faces(&s, spec)
+    };
+    let thin = grow(&s, &default).unwrap();
+    assert_eq!(thin.hex_columns, 0);
+    assert_eq!(thin.quads_as_prisms, quad.hex_columns);
+    assert_eq!(thin.cells.n_cells(), tri.cells.n_cells());
     // The wall's quad faces (the hexahedral columns' bottoms) keep off the
     // cube's edges: no corner with two coordinates on the cube's faces.
     let cells = &quad.cells;
@@ -311,7 +327,11 @@ fn cube_layers_over_flat_valley_tops_are_hexahedra() {
             .filter(|t| !old.contains(&key(t)))
             .copied()
             .collect();
-        assert!(!new.is_empty() && new.len() % 2 == 0, "{}", new.len());
+        assert!(
+            !new.is_empty() && new.len().is_multiple_of(2),
+            "{}",
+            new.len()
+        );
         let edge = |a: u32, b: u32| (a.min(b), a.max(b));
         let old_edges: std::collections::HashSet<(u32, u32)> = tri
             .front

@@ -10,7 +10,7 @@
 //! failed checkMesh on the ring (a face of skewness 5.0); the layers now
 //! keep prisms there (`layers::quads::kept_faces`). Both stacks' last
 //! layers are thinner than `QuadParams::min_top_ratio` of the size, so
-//! their quads stay prisms.
+//! only the smaller squares of the default stack become hexahedra.
 
 mod cad_parts;
 mod common;
@@ -87,27 +87,22 @@ fn mesh_part(part: &Part, name: &str, first_height: f64, lo: [f64; 3], hi: [f64;
     assert!(s.quality.shapes.tet > 0, "{name}: no tetrahedra");
     // The default quads are in use: the flat faces off the sharp edges carry
     // hexahedral columns, whose bottoms are the wall's quad faces, where
-    // the last layer is at least `QuadParams::min_top_ratio` of the size;
-    // under a thinner one (these cases' last layers are 0.144 and 0.00144
-    // of the size) every quad stays two prisms.
+    // the last layer is at least `QuadParams::min_top_ratio` of the top's
+    // mean edge: with the default stack (a last layer of 0.144 of the
+    // size) on some squares (measured 369 on the ring, 43 on the box),
+    // with the thin one (0.00144) on none.
     let m = &s.mesh;
     let wall = m.patches.iter().find(|p| p.name == name).unwrap();
     let wall_quads = (wall.start..wall.start + wall.size)
         .filter(|&f| m.face(f).len() == 4)
         .count();
     let last = first_height * GROWTH * GROWTH;
-    if last >= QuadParams::default().min_top_ratio * SIZE {
-        assert!(
-            wall_quads * 10 >= wall.size,
-            "{name}: {wall_quads} wall quads of {}",
-            wall.size
-        );
-    } else {
-        assert_eq!(wall_quads, 0, "{name}: wall quads under a thin last layer");
-    }
+    assert!(last < QuadParams::default().min_top_ratio * SIZE);
     if first_height >= 1e-2 * SIZE {
+        assert!(wall_quads > 0, "{name}: no wall quads");
         assert_mesh_ok(&dir.path().join("case"), &[]);
     } else {
+        assert_eq!(wall_quads, 0, "{name}: wall quads under a thin last layer");
         assert_valid_but_for_aspect(&dir.path().join("case"), name);
     }
 }
