@@ -191,9 +191,15 @@ fn cube_sides_recombine_into_their_squares() {
     );
 }
 
+/// Quads with no least last layer: these stacks' outermost layers are a
+/// tenth to a seventh of the wall size, under the default
+/// `min_top_ratio`, and the tests are about the hexahedra's geometry.
 fn with_quads(s: &Surface, spec: LayerSpec) -> LayerParams {
     LayerParams {
-        quads: Some(QuadParams::default()),
+        quads: Some(QuadParams {
+            min_top_ratio: 0.0,
+            ..QuadParams::default()
+        }),
         ..LayerParams::all_faces(s, spec)
     }
 }
@@ -206,8 +212,8 @@ fn with_quads(s: &Surface, spec: LayerSpec) -> LayerParams {
 #[test]
 fn cube_layers_over_quads_are_hexahedra() {
     // Even: on an odd grid round-off makes a few flat outermost tops a
-    // valley (orient3d 4e-17) along the pair's diagonal, and the exact
-    // ridge test keeps those quads prisms.
+    // valley (orient3d 4e-17) along the pair's diagonal, split along the
+    // other one (see the next test), so the front would differ.
     let n = 6;
     let s = cube(n, 1.0);
     let spec = LayerSpec::geometric(4, 0.02, 1.2);
@@ -222,6 +228,16 @@ fn cube_layers_over_quads_are_hexahedra() {
     );
     assert_eq!(quad.hex_columns, 6 * (n - 2) * (n - 2));
     assert_eq!(quad.quads_as_prisms, 0);
+    // With the default least last layer (a fifth of the top's edge) the
+    // same quads, under a last layer of about a tenth, stay prisms.
+    let default = LayerParams {
+        quads: Some(QuadParams::default()),
+        ..LayerParams::all_faces(&s, spec)
+    };
+    let thin = grow(&s, &default).unwrap();
+    assert_eq!(thin.hex_columns, 0);
+    assert_eq!(thin.quads_as_prisms, quad.hex_columns);
+    assert_eq!(thin.cells.n_cells(), tri.cells.n_cells());
     // The wall's quad faces (the hexahedral columns' bottoms) keep off the
     // cube's edges: no corner with two coordinates on the cube's faces.
     let cells = &quad.cells;
@@ -265,6 +281,83 @@ fn cube_layers_over_quads_are_hexahedra() {
     b.sort_unstable();
     assert_eq!(a, b, "the front changed");
     assert_eq!(quad.report[0].faces_extruded, s.triangles.len());
+}
+
+/// On an odd grid round-off makes some of the cube's flat outermost tops
+/// a valley along the pair's own diagonal (orient3d about 4e-17): those
+/// tops are split along the other diagonal, a ridge, so every quad off
+/// the fanned edges still gets its hexahedral column (refusing them left
+/// 24 of the 54 quads on n = 5 as prisms). The front stays closed over the
+/// same points with as many triangles, and the triangles it does not share
+/// with the prisms' front are flipped tops whose new diagonal is a ridge
+/// or flat seen from the cavity (exact).
+#[test]
+fn cube_layers_over_flat_valley_tops_are_hexahedra() {
+    for n in [5, 7] {
+        let s = cube(n, 1.0);
+        let spec = LayerSpec::geometric(4, 0.02, 1.2);
+        let tri = grow(&s, &LayerParams::all_faces(&s, spec)).unwrap();
+        let quad = grow(&s, &with_quads(&s, spec)).unwrap();
+        check_layers(&quad, NO_PATCH);
+        assert_front_closed(&quad);
+        assert_volume_conserved(&quad, &s);
+        println!(
+            "cube {n}: {} hexahedral columns, {} quads as prisms",
+            quad.hex_columns, quad.quads_as_prisms
+        );
+        assert_eq!(quad.hex_columns, 6 * (n - 2) * (n - 2));
+        assert_eq!(quad.quads_as_prisms, 0);
+        let key = |t: &[u32; 3]| {
+            let mut k = *t;
+            k.sort_unstable();
+            k
+        };
+        let old: std::collections::HashSet<[u32; 3]> = tri.front.iter().map(key).collect();
+        assert_eq!(tri.front.len(), quad.front.len());
+        let points = |f: &[[u32; 3]]| {
+            let mut v: Vec<u32> = f.iter().flatten().copied().collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        };
+        assert_eq!(points(&tri.front), points(&quad.front));
+        let new: Vec<[u32; 3]> = quad
+            .front
+            .iter()
+            .filter(|t| !old.contains(&key(t)))
+            .copied()
+            .collect();
+        assert!(
+            !new.is_empty() && new.len().is_multiple_of(2),
+            "{}",
+            new.len()
+        );
+        let edge = |a: u32, b: u32| (a.min(b), a.max(b));
+        let old_edges: std::collections::HashSet<(u32, u32)> = tri
+            .front
+            .iter()
+            .flat_map(|t| (0..3).map(move |i| edge(t[i], t[(i + 1) % 3])))
+            .collect();
+        let p = |v: u32| quad.cells.points[v as usize];
+        for t in &new {
+            // Its partner across the new diagonal, the one edge of `t` the
+            // prisms' front does not have.
+            let diag: Vec<(u32, u32)> = (0..3)
+                .map(|i| edge(t[i], t[(i + 1) % 3]))
+                .filter(|e| !old_edges.contains(e))
+                .collect();
+            assert_eq!(diag.len(), 1, "{t:?}");
+            let (a, b) = diag[0];
+            let partner = new
+                .iter()
+                .filter(|u| *u != t && u.contains(&a) && u.contains(&b))
+                .collect::<Vec<_>>();
+            assert_eq!(partner.len(), 1, "{t:?}");
+            let opp = *partner[0].iter().find(|v| !t.contains(v)).unwrap();
+            let o = hexdom::geom::predicates::orient3d(p(t[0]), p(t[1]), p(t[2]), p(opp));
+            assert!(o <= 0.0, "valley {o} at {t:?}");
+        }
+    }
 }
 
 /// Layers over a curved wall of (slightly warped) quads: 8 layers on a
@@ -339,30 +432,45 @@ fn sphere_example_with_and_without_quads() {
     assert!(n + 10_000 < t.mesh.n_cells, "{n} vs {}", t.mesh.n_cells);
 }
 
-/// The shipped SUBOFF hull with quads: its rows of squares make
-/// hexahedral columns, so the mesh has over 15,000 cells fewer than with
-/// prisms; all layers and Mesh OK either way. The quads' columns are
-/// face-split polyhedra under the fill, and their last layer is about a
-/// fortieth of the wall size thin, so the tets on the split halves see the
-/// columns' centres aslant: max non-orthogonality about 68° against about
-/// 60° with prisms (under checkMesh's 70° either way), which is why the
-/// example keeps prisms.
+/// The shipped SUBOFF hull: its last layer is about a fortieth of the wall
+/// size, under `QuadParams::min_top_ratio`, so with quads on (the default)
+/// its squares stay prisms and the mesh is the one without quads (141,697
+/// cells, about 60° max non-orthogonality; hexahedra there gave 67.7°: the
+/// tets on the split halves see the columns' centres aslant). With a last
+/// layer ten times thicker (a quarter of the size) the squares make
+/// hexahedral columns, over 15,000 cells fewer than prisms (measured
+/// 115,768 against 148,714), and the non-orthogonality is no more than a
+/// degree over the prisms' (measured 59.53° against 61.90°). All layers
+/// and Mesh OK every time.
 #[test]
 fn suboff_example_with_and_without_quads() {
     let text = include_str!("../examples/suboff.toml");
-    let dir = tempfile::tempdir().unwrap();
-    let q = mesh_case(&example_with_quads(text, true), dir.path());
-    let out = assert_mesh_ok(&dir.path().join("case"), &[]);
-    let q_ortho = figure_after(&out, "Mesh non-orthogonality Max:").unwrap();
-    assert_full_layers(&q);
-    let dir2 = tempfile::tempdir().unwrap();
-    let t = mesh_case(&example_with_quads(text, false), dir2.path());
-    let out = assert_mesh_ok(&dir2.path().join("case"), &[]);
-    let t_ortho = figure_after(&out, "Mesh non-orthogonality Max:").unwrap();
-    assert_full_layers(&t);
+    assert!(!text.contains("quads"));
+    let run = |text: &str| {
+        let dir = tempfile::tempdir().unwrap();
+        let s = mesh_case(text, dir.path());
+        let out = assert_mesh_ok(&dir.path().join("case"), &[]);
+        assert_full_layers(&s);
+        (
+            s,
+            figure_after(&out, "Mesh non-orthogonality Max:").unwrap(),
+        )
+    };
+    let (q, q_ortho) = run(text);
+    let (t, t_ortho) = run(&example_with_quads(text, false));
     let (nq, nt) = (q.mesh.n_cells, t.mesh.n_cells);
     println!("SUBOFF: quads {nq} cells, {q_ortho} deg; prisms {nt} cells, {t_ortho} deg");
-    assert!(nq + 15_000 < nt, "{nq} vs {nt}");
-    assert!(q.quality.shapes.hex > t.quality.shapes.hex + 15_000);
-    assert!(q_ortho < 70.0 && t_ortho <= 60.8, "{q_ortho} {t_ortho}");
+    assert_eq!(nq, nt);
+    assert_eq!(q.quality.shapes.hex, t.quality.shapes.hex);
+    assert!(q_ortho <= 60.8 && t_ortho <= 60.8, "{q_ortho} {t_ortho}");
+
+    let thick = text.replace("first_height = 1e-4", "first_height = 1e-3");
+    assert_ne!(thick, text);
+    let (h, h_ortho) = run(&thick);
+    let (tk, tk_ortho) = run(&example_with_quads(&thick, false));
+    let (nh, ntk) = (h.mesh.n_cells, tk.mesh.n_cells);
+    println!("SUBOFF, thick last layer: quads {nh} cells, {h_ortho} deg; prisms {ntk} cells, {tk_ortho} deg");
+    assert!(nh + 15_000 < ntk, "{nh} vs {ntk}");
+    assert!(h.quality.shapes.hex > tk.quality.shapes.hex + 15_000);
+    assert!(h_ortho <= tk_ortho + 1.0, "{h_ortho} {tk_ortho}");
 }
