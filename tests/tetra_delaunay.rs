@@ -18,61 +18,49 @@ fn delaunay_first() -> TetParams {
     }
 }
 
-fn fills_by_delaunay(name: &str) {
+/// Where recovery leaves boundary triangles missing (the flanged ring's
+/// cavity: 24; the slotted box's: 2; sharp edges, fans), the
+/// Delaunay-first fill hands the cavity to the advance at
+/// once: no Delaunay fill is kept or guarded, and the fill is the
+/// advance's (as the `Resort` setting gives it) with its worst spots
+/// re-filled where better, so never worse than that.
+fn handed_to_the_advance(name: &str) {
     let c = stored_cavity(name);
     let size = nearest_size(&c.points, &c.sizes);
     let input = TetInput::new(&c.points, &c.boundary).with_outer_centres(&c.outer_centres);
-    let f = fill(&input, &size, &delaunay_first()).unwrap_or_else(|e| panic!("{name}: {e}"));
-    eprintln!(
-        "{name}: {} boundary triangles, {} tets, {} new points; fallbacks {:?}; max non-orthogonality {:.1} deg",
-        c.boundary.len(),
-        f.tets.len(),
-        f.new_points.len(),
-        f.stats.fallbacks(),
-        f.stats.max_non_orthogonality
-    );
-    // The Delaunay fill was made: returned, or turned down by the guard
-    // (faces over 70 degrees after the repair) for the advance's.
-    assert_eq!(
-        f.stats.delaunay_fills.max(f.stats.delaunay_guarded),
-        1,
-        "{name}: the Delaunay path was not taken"
-    );
-    check_fill(&c.points, &c.boundary, &f);
-}
-
-/// The guard on the Delaunay-first fill: on the flanged ring its finished
-/// fill keeps faces over 70 degrees, so the default path (the advance)
-/// fills the cavity too and the better is returned, never worse than the
-/// default's fill by the worst angle.
-#[test]
-fn flanged_ring_delaunay_first_fill_is_guarded_by_the_advance() {
-    let c = stored_cavity("cavity_ring.bin");
-    let size = nearest_size(&c.points, &c.sizes);
-    let input = TetInput::new(&c.points, &c.boundary).with_outer_centres(&c.outer_centres);
     let f = fill(&input, &size, &delaunay_first()).unwrap_or_else(|e| panic!("first: {e}"));
-    let d = fill(&input, &size, &TetParams::default()).unwrap_or_else(|e| panic!("default: {e}"));
+    let resort = TetParams {
+        delaunay: DelaunayUse::Resort,
+        ..TetParams::default()
+    };
+    let r = fill(&input, &size, &resort).unwrap_or_else(|e| panic!("resort: {e}"));
     eprintln!(
-        "ring: delaunay-first {} tets, {:.2} deg; default {} tets, {:.2} deg",
+        "{name}: delaunay-first {} tets, {:.2} deg; resort {} tets, {:.2} deg",
         f.tets.len(),
         f.stats.max_non_orthogonality,
-        d.tets.len(),
-        d.stats.max_non_orthogonality
+        r.tets.len(),
+        r.stats.max_non_orthogonality
     );
-    assert_eq!(f.stats.delaunay_guarded, 1, "{:?}", f.stats.fallbacks());
-    assert_eq!(d.stats.delaunay_guarded, 0);
+    assert_eq!(f.stats.delaunay_fills, 0, "{:?}", f.stats.fallbacks());
+    assert_eq!(f.stats.delaunay_guarded, 0, "{:?}", f.stats.fallbacks());
+    // The advance's fill, its worst spots re-filled only where better.
     assert!(
-        f.stats.max_non_orthogonality <= d.stats.max_non_orthogonality,
+        f.stats.max_non_orthogonality <= r.stats.max_non_orthogonality,
         "{} > {}",
         f.stats.max_non_orthogonality,
-        d.stats.max_non_orthogonality
+        r.stats.max_non_orthogonality
     );
     check_fill(&c.points, &c.boundary, &f);
 }
 
 #[test]
-fn slotted_box_cavity_fills_by_delaunay_and_recovery() {
-    fills_by_delaunay("cavity_slotbox.bin");
+fn flanged_ring_cavity_goes_to_the_advance() {
+    handed_to_the_advance("cavity_ring.bin");
+}
+
+#[test]
+fn slotted_box_cavity_goes_to_the_advance() {
+    handed_to_the_advance("cavity_slotbox.bin");
 }
 
 /// The Delaunay path triangulates the boundary's own points only: a point
@@ -102,4 +90,32 @@ fn delaunay_fill_ignores_points_off_the_boundary() {
     assert_eq!(f.tets.len(), 1, "tets {:?}", f.tets);
     assert!(f.tets.iter().flatten().all(|&v| v != 4), "{:?}", f.tets);
     check_fill(&points, &boundary, &f);
+}
+
+/// The refill on the half SUBOFF's cavity (stored from
+/// examples/suboff_half.toml): after the Delaunay fill, its quality pass
+/// and its repair, the faces at the stern's tip (where the layers' fronts
+/// close round the axis) stay at 63.6 degrees; the holes round them,
+/// filled anew by the advance, bring the worst face under 57 (55.1
+/// measured), every boundary face kept.
+#[test]
+fn suboff_half_stern_holes_are_refilled_by_the_advance() {
+    let c = stored_cavity("cavity_suboff_half.bin");
+    let size = nearest_size(&c.points, &c.sizes);
+    let input = TetInput::new(&c.points, &c.boundary).with_outer_centres(&c.outer_centres);
+    let f = fill(&input, &size, &delaunay_first()).unwrap_or_else(|e| panic!("{e}"));
+    eprintln!(
+        "suboff_half: {} tets, {} holes refilled, {:.2} deg",
+        f.tets.len(),
+        f.stats.refilled_holes,
+        f.stats.max_non_orthogonality
+    );
+    assert_eq!(f.stats.delaunay_fills, 1, "{:?}", f.stats.fallbacks());
+    assert!(f.stats.refilled_holes >= 1);
+    assert!(
+        f.stats.max_non_orthogonality < 57.0,
+        "{}",
+        f.stats.max_non_orthogonality
+    );
+    check_fill(&c.points, &c.boundary, &f);
 }

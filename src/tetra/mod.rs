@@ -83,21 +83,23 @@ pub struct TetParams {
 /// points with its boundary recovered by flips. `HEXDOM_DELAUNAY=first`,
 /// `resort` or `off` overrides it (a debug hook).
 ///
-/// `First` is the default: with the worst spots of every fill re-filled
-/// by the advance (`refill`), it gives a better worst face than the
-/// advance on the smooth examples (sphere 54.05 against 55.12 degrees,
-/// sphere_in_ellipsoid 55.13 against 55.16, suboff 55.13 against 59.91,
-/// suboff_half 55.14 against 58.60), fewer cells, and about half the
-/// run's time. Where recovery leaves a boundary triangle missing (CAD
-/// parts with sharp edges, fans and thin layers) the advance fills the
-/// cavity at once, as with `Resort`.
+/// `First`, with the worst spots of its fill re-filled by the advance
+/// (`refill`), gives a better worst face than the default on the smooth
+/// examples (sphere 54.05 against 55.12 degrees, sphere_in_ellipsoid 55.13
+/// against 55.16, suboff 55.13 against 59.91, suboff_half 55.14 against
+/// 58.60), fewer cells and about half the run's time; where recovery
+/// leaves a boundary triangle missing (CAD parts with sharp edges, fans
+/// and thin layers) it hands the cavity to the advance at once. It is not
+/// the default yet: on the wing of tests/e2e_wing.rs it leaves one tet
+/// that joins two cells by two faces (checkMesh fails), and the thin-layer
+/// CAD fills of tests/tetra_thin.rs fail with it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DelaunayUse {
     /// Never.
     Off,
-    /// When the advance ends stuck, on the whole cavity.
+    /// When the advance ends stuck, on the whole cavity (the default).
     Resort,
-    /// Before the advance (the default); the advance fills the whole
+    /// Before the advance; the advance fills the whole
     /// cavity where recovery falls short, and the pocket round a flat tet
     /// of the fill. Guarded: a
     /// finished fill (after the quality pass and the repair) with a face
@@ -121,7 +123,7 @@ impl Default for TetParams {
             seal_rounds: 6,
             carve: true,
             work_per_face: 2000,
-            delaunay: DelaunayUse::First,
+            delaunay: DelaunayUse::Resort,
         }
     }
 }
@@ -502,8 +504,10 @@ pub fn fill(
     }
     dump_cavity_if_asked(input, size);
     let t0 = Instant::now();
-    let by_delaunay =
-        |stats: &mut TetStats| delaunay_fill(points, boundary, size, params, false, stats);
+    let by_delaunay = |stats: &mut TetStats| {
+        let none = ortho::OuterCells::default();
+        delaunay_fill(points, boundary, size, params, false, &none, stats)
+    };
     let mode = match std::env::var("HEXDOM_DELAUNAY").as_deref() {
         Ok("first") => DelaunayUse::First,
         Ok("resort") => DelaunayUse::Resort,
@@ -518,7 +522,7 @@ pub fn fill(
     let n0 = points.len();
     let first = if params.delaunay == DelaunayUse::First {
         let mut stats = TetStats::default();
-        delaunay_fill(points, boundary, size, params, true, &mut stats).map(|(p, t)| {
+        delaunay_fill(points, boundary, size, params, true, &outer, &mut stats).map(|(p, t)| {
             let f = finish(n0, p, t, stats, t0, &outer, params);
             refined(f, &outer, size, params)
         })
@@ -544,7 +548,14 @@ pub fn fill(
                 ..params.clone()
             };
             let other = advance_or_resort(points, boundary, size, &resort, &by_delaunay).map(
-                |(p, t, s)| refined(finish(n0, p, t, s, t1, &outer, params), &outer, size, params),
+                |(p, t, s)| {
+                    refined(
+                        finish(n0, p, t, s, t1, &outer, params),
+                        &outer,
+                        size,
+                        params,
+                    )
+                },
             );
             let mut kept = match other {
                 Ok(g) => {
@@ -563,7 +574,12 @@ pub fn fill(
         }
         None => {
             let (p, t, s) = advance_or_resort(points, boundary, size, params, &by_delaunay)?;
-            refined(finish(n0, p, t, s, t0, &outer, params), &outer, size, params)
+            let f = finish(n0, p, t, s, t0, &outer, params);
+            if params.delaunay == DelaunayUse::First {
+                refined(f, &outer, size, params)
+            } else {
+                f
+            }
         }
     };
     let Finished {
@@ -705,6 +721,7 @@ fn delaunay_fill(
     size: &(dyn Fn(DVec3) -> f64 + Sync),
     params: &TetParams,
     first: bool,
+    outer: &ortho::OuterCells,
     stats: &mut TetStats,
 ) -> Option<(Vec<DVec3>, Vec<[u32; 4]>)> {
     let t = Instant::now();
@@ -740,7 +757,7 @@ fn delaunay_fill(
     // tests/tetra_thin.rs), and a pocket handed back to it was not tried
     // there, so the resort keeps its flat tets for the quality pass.
     let opened = if first {
-        open_flat_tets(points, &mut tets, &mut pocket)
+        open_flat_tets(points, outer, &mut tets, &mut pocket)
     } else {
         0
     };
@@ -783,23 +800,86 @@ fn delaunay_fill(
     Some((pts, tets))
 }
 
+/// The face `fc` (local corners) of tet `t`, ordered so that the tet lies
+/// on its positive side (a hole's face, normal into the hole).
+fn face_towards(points: &[DVec3], t: [u32; 4], fc: [usize; 3]) -> [u32; 3] {
+    let mut f = fc.map(|i| t[i]);
+    let opp = t[6 - fc[0] - fc[1] - fc[2]];
+    let [a, b, c] = f.map(|x| points[x as usize]);
+    if crate::geom::predicates::orient3d(a, b, c, points[opp as usize]) < 0.0 {
+        f.swap(0, 1);
+    }
+    f
+}
+
 /// Below this mean ratio a tet of the Delaunay fill counts as flat: four
 /// boundary points nearly on one plane (two wall triangles meeting at
 /// almost 180 degrees, a tet folded over them) that no flip or point move
 /// in the quality pass can mend, as all its corners are fixed.
 const FLAT_DELAUNAY: f64 = quality::MIN_QUALITY;
 
+/// Below this mean ratio a Delaunay tet on two boundary faces counts as
+/// folded over them (both halves of a split hexahedron top, a fold of the
+/// wall), whatever the outer cells: the wing's trailing edge gave one of
+/// aspect ratio 5,584 that joined two cells by two faces.
+const FOLDED_DELAUNAY: f64 = 0.05;
+
+/// The boundary faces (sorted) of `tets`: faces used once that are not
+/// faces of `pocket` (what is left open).
+fn pocket_walls(tets: &[[u32; 4]], pocket: &[[u32; 3]]) -> rustc_hash::FxHashSet<[u32; 3]> {
+    use check::{sorted3, TET_FACES};
+    let mut uses: rustc_hash::FxHashMap<[u32; 3], u32> = rustc_hash::FxHashMap::default();
+    for t in tets {
+        for fc in TET_FACES {
+            *uses.entry(sorted3(fc.map(|i| t[i]))).or_default() += 1;
+        }
+    }
+    let open: rustc_hash::FxHashSet<[u32; 3]> = pocket.iter().map(|f| sorted3(*f)).collect();
+    uses.into_iter()
+        .filter(|(k, n)| *n == 1 && !open.contains(k))
+        .map(|(k, _)| k)
+        .collect()
+}
+
 /// Takes the flat tets of a Delaunay fill out with every tet that shares a
 /// face with one of them, and adds the hole to `pocket` (faces with the
 /// hole on their positive side, as the cavity boundary's), so that the
 /// advance fills it with points of its own. Returns how many flat tets
 /// there were.
-fn open_flat_tets(points: &[DVec3], tets: &mut Vec<[u32; 4]>, pocket: &mut Vec<[u32; 3]>) -> usize {
-    use crate::geom::predicates::orient3d;
+fn open_flat_tets(
+    points: &[DVec3],
+    outer: &ortho::OuterCells,
+    tets: &mut Vec<[u32; 4]>,
+    pocket: &mut Vec<[u32; 3]>,
+) -> usize {
     use check::{sorted3, TET_FACES};
     use rustc_hash::{FxHashMap, FxHashSet};
+    // A tet on two boundary faces of one outer cell (both halves of a
+    // hexahedron's split top) would join the two cells by two faces,
+    // which checkMesh fails, however shaped.
+    let on_one_cell = |t: [u32; 4]| {
+        let centres: Vec<DVec3> = TET_FACES
+            .iter()
+            .filter_map(|fc| outer.get(&sorted3(fc.map(|j| t[j]))))
+            .map(|(o, _)| o)
+            .collect();
+        (0..centres.len()).any(|i| centres[i + 1..].contains(&centres[i]))
+    };
+    let walls: FxHashSet<[u32; 3]> = pocket_walls(tets, pocket);
+    let on_two_walls = |t: [u32; 4]| {
+        TET_FACES
+            .iter()
+            .filter(|fc| walls.contains(&sorted3(fc.map(|j| t[j]))))
+            .count()
+            >= 2
+    };
     let flat: Vec<usize> = (0..tets.len())
-        .filter(|&i| quality::tet_quality(points, tets[i]) < FLAT_DELAUNAY)
+        .filter(|&i| {
+            let q = quality::tet_quality(points, tets[i]);
+            q < FLAT_DELAUNAY
+                || on_one_cell(tets[i])
+                || (q < FOLDED_DELAUNAY && on_two_walls(tets[i]))
+        })
         .collect();
     if flat.is_empty() {
         return 0;
@@ -839,13 +919,7 @@ fn open_flat_tets(points: &[DVec3], tets: &mut Vec<[u32; 4]>, pocket: &mut Vec<[
                 drop[i] = true;
                 continue;
             }
-            let mut f = fc.map(|i| t[i]);
-            let opp = t[6 - fc[0] - fc[1] - fc[2]];
-            let [a, b, c] = f.map(|x| points[x as usize]);
-            if orient3d(a, b, c, points[opp as usize]) < 0.0 {
-                f.swap(0, 1);
-            }
-            added.push(f);
+            added.push(face_towards(points, *t, fc));
         }
     }
     let mut i = 0;
@@ -977,6 +1051,7 @@ mod tests {
                 "carved_pockets",
                 "delaunay_fills",
                 "delaunay_guarded",
+                "refilled_holes",
                 "flips23",
                 "flips32",
                 "smooth_moves",

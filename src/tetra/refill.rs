@@ -1,10 +1,9 @@
-//! The worst spots of a finished fill re-filled by the advance.
+//! The worst spots of a Delaunay-first fill re-filled by the advance.
 //!
 //! The Delaunay fill uses only the cavity's own points, and the quality
 //! pass and the repair mend most of what that leaves. Where the gap is
 //! thick for its spacing (a stern's tip, where the layers' fronts close
-//! round the axis) a few faces stay well over the rest; the advance's own
-//! fills keep such spots too. Round each such
+//! round the axis) a few faces stay well over the rest. Round each such
 //! face the tets at its corners are taken out, and the hole they leave,
 //! a small cavity whose faces are kept (cavity boundary faces with their
 //! outer cells, and the faces of the tets round it with theirs), is
@@ -17,8 +16,7 @@ use super::adjacency::{TetAdjacency, NONE};
 use super::check::{sorted3, TET_FACES};
 use super::ortho::{boundary_cos, OuterCells};
 use super::quality::non_orthogonality_deg;
-use super::{advance_or_resort, finish, validate, DelaunayUse, TetParams, TetStats};
-use crate::geom::predicates::orient3d;
+use super::{advance_or_resort, face_towards, finish, validate, DelaunayUse, TetParams, TetStats};
 use glam::DVec3;
 use rustc_hash::{FxHashMap, FxHashSet};
 use std::time::Instant;
@@ -43,7 +41,10 @@ fn face_angles(pts: &[DVec3], adj: &TetAdjacency, outer: &OuterCells) -> Vec<(f6
                 [t1, t2],
             ));
         } else if let Some((o, n)) = outer.get(key) {
-            out.push((boundary_cos(n, o, centroid(t1)).acos().to_degrees(), [t1, NONE]));
+            out.push((
+                boundary_cos(n, o, centroid(t1)).acos().to_degrees(),
+                [t1, NONE],
+            ));
         }
     }
     out
@@ -153,25 +154,23 @@ fn refill_hole(
                 let o = other.unwrap_or(NONE);
                 if t < o {
                     let [a, b, c] = key.map(|i| pts[i as usize]);
-                    old_worst = old_worst.max(non_orthogonality_deg(a, b, c, centroid(t), centroid(o)));
+                    old_worst =
+                        old_worst.max(non_orthogonality_deg(a, b, c, centroid(t), centroid(o)));
                 }
                 continue;
             }
-            let mut f = fc.map(|i| v[i]);
-            let opp = v[6 - fc[0] - fc[1] - fc[2]];
-            let [a, b, c] = f.map(|x| pts[x as usize]);
-            if orient3d(a, b, c, pts[opp as usize]) < 0.0 {
-                f.swap(0, 1);
-            }
+            let f = face_towards(pts, v, fc);
             let beyond = match other {
                 Some(o) => {
                     let [a, b, c] = key.map(|i| pts[i as usize]);
-                    old_worst = old_worst.max(non_orthogonality_deg(a, b, c, centroid(t), centroid(o)));
+                    old_worst =
+                        old_worst.max(non_orthogonality_deg(a, b, c, centroid(t), centroid(o)));
                     centroid(o)
                 }
                 None => match outer.get(&key) {
                     Some((o, n)) => {
-                        old_worst = old_worst.max(boundary_cos(n, o, centroid(t)).acos().to_degrees());
+                        old_worst =
+                            old_worst.max(boundary_cos(n, o, centroid(t)).acos().to_degrees());
                         o
                     }
                     None => DVec3::NAN,
