@@ -9,7 +9,7 @@ mod layers_common;
 
 use common::{assert_mesh_ok, figure_after, mesh_case};
 use glam::DVec3;
-use hexdom::layers::{grow, recombine, LayerParams, LayerSpec, QuadParams};
+use hexdom::layers::{grow, recombine, LayerParams, LayerSpec, Layers, QuadParams};
 use hexdom::mesh::cells::NO_PATCH;
 use hexdom::surface::Surface;
 use layers_common::*;
@@ -204,6 +204,27 @@ fn with_quads(s: &Surface, spec: LayerSpec) -> LayerParams {
     }
 }
 
+/// An n×n-per-side cube layered without and with quads (4 layers, first
+/// 0.02, growth 1.2): the quad layers checked (cells valid, front closed,
+/// volume conserved) and every inner square of each side a hexahedral
+/// column, none left as prisms.
+fn cube_with_hex_columns(n: usize) -> (Surface, LayerSpec, Layers, Layers) {
+    let s = cube(n, 1.0);
+    let spec = LayerSpec::geometric(4, 0.02, 1.2);
+    let tri = grow(&s, &LayerParams::all_faces(&s, spec)).unwrap();
+    let quad = grow(&s, &with_quads(&s, spec)).unwrap();
+    check_layers(&quad, NO_PATCH);
+    assert_front_closed(&quad);
+    assert_volume_conserved(&quad, &s);
+    println!(
+        "cube {n}: {} hexahedral columns, {} quads as prisms",
+        quad.hex_columns, quad.quads_as_prisms
+    );
+    assert_eq!(quad.hex_columns, 6 * (n - 2) * (n - 2));
+    assert_eq!(quad.quads_as_prisms, 0);
+    (s, spec, tri, quad)
+}
+
 /// Layers over the cube's quads: hexahedra (the outermost with its top
 /// split into the front's two triangles) over the squares off the cube's
 /// edges, prisms over the ring of squares with a corner on an edge, whose
@@ -215,19 +236,7 @@ fn cube_layers_over_quads_are_hexahedra() {
     // valley (orient3d 4e-17) along the pair's diagonal, split along the
     // other one (see the next test), so the front would differ.
     let n = 6;
-    let s = cube(n, 1.0);
-    let spec = LayerSpec::geometric(4, 0.02, 1.2);
-    let tri = grow(&s, &LayerParams::all_faces(&s, spec)).unwrap();
-    let quad = grow(&s, &with_quads(&s, spec)).unwrap();
-    check_layers(&quad, NO_PATCH);
-    assert_front_closed(&quad);
-    assert_volume_conserved(&quad, &s);
-    println!(
-        "cube: {} hexahedral columns, {} quads as prisms",
-        quad.hex_columns, quad.quads_as_prisms
-    );
-    assert_eq!(quad.hex_columns, 6 * (n - 2) * (n - 2));
-    assert_eq!(quad.quads_as_prisms, 0);
+    let (s, spec, tri, quad) = cube_with_hex_columns(n);
     // With the default least last layer (a fifth of the top's edge) the
     // same quads, under a last layer of about a tenth, stay prisms.
     let default = LayerParams {
@@ -294,19 +303,7 @@ fn cube_layers_over_quads_are_hexahedra() {
 #[test]
 fn cube_layers_over_flat_valley_tops_are_hexahedra() {
     for n in [5, 7] {
-        let s = cube(n, 1.0);
-        let spec = LayerSpec::geometric(4, 0.02, 1.2);
-        let tri = grow(&s, &LayerParams::all_faces(&s, spec)).unwrap();
-        let quad = grow(&s, &with_quads(&s, spec)).unwrap();
-        check_layers(&quad, NO_PATCH);
-        assert_front_closed(&quad);
-        assert_volume_conserved(&quad, &s);
-        println!(
-            "cube {n}: {} hexahedral columns, {} quads as prisms",
-            quad.hex_columns, quad.quads_as_prisms
-        );
-        assert_eq!(quad.hex_columns, 6 * (n - 2) * (n - 2));
-        assert_eq!(quad.quads_as_prisms, 0);
+        let (_, _, tri, quad) = cube_with_hex_columns(n);
         let key = |t: &[u32; 3]| {
             let mut k = *t;
             k.sort_unstable();
