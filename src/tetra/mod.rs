@@ -40,6 +40,7 @@ mod recover;
 mod refill;
 mod rescue;
 mod seal;
+mod untwin;
 
 use glam::DVec3;
 use std::path::Path;
@@ -573,7 +574,16 @@ pub fn fill(
             kept
         }
         None => {
-            let (p, t, s) = advance_or_resort(points, boundary, size, params, &by_delaunay)?;
+            // Handed over by the Delaunay-first fill or not tried: the
+            // advance, with the Delaunay resort should it stick.
+            let resort = TetParams {
+                delaunay: match params.delaunay {
+                    DelaunayUse::First => DelaunayUse::Resort,
+                    other => other,
+                },
+                ..params.clone()
+            };
+            let (p, t, s) = advance_or_resort(points, boundary, size, &resort, &by_delaunay)?;
             let f = finish(n0, p, t, s, t0, &outer, params);
             if params.delaunay == DelaunayUse::First {
                 refined(f, &outer, size, params)
@@ -637,6 +647,9 @@ struct Finished {
     stats: TetStats,
     /// Faces over checkMesh's limit of 70 degrees (`ortho::non_orthogonality`).
     severe: usize,
+    /// Tets on two faces of one outer cell (`untwin`): checkMesh fails the
+    /// mesh on each.
+    twins: usize,
 }
 
 impl Finished {
@@ -644,15 +657,15 @@ impl Finished {
     /// advance may make (`quality::MIN_QUALITY`: checkMesh fails such a
     /// cell on its aspect ratio or skewness).
     fn sound(&self) -> bool {
-        self.severe == 0 && self.stats.min_quality_after >= quality::MIN_QUALITY
+        self.twins == 0 && self.severe == 0 && self.stats.min_quality_after >= quality::MIN_QUALITY
     }
 
-    /// What the guard compares, lower better: flat tets at all, then the
-    /// worst angle (what a solver feels), then the faces over 70 degrees,
-    /// then the tets.
+    /// What the guard compares, lower better: tets joining two faces of
+    /// one outer cell or flat tets at all, then the worst angle (what a
+    /// solver feels), then the faces over 70 degrees, then the tets.
     fn rank(&self) -> (bool, f64, usize, usize) {
         (
-            self.stats.min_quality_after < quality::MIN_QUALITY,
+            self.twins > 0 || self.stats.min_quality_after < quality::MIN_QUALITY,
             self.stats.max_non_orthogonality,
             self.severe,
             self.tets.len(),
@@ -675,6 +688,7 @@ fn refined(
         f.stats.max_non_orthogonality = worst;
         f.severe = severe;
         f.stats.min_quality_after = improve::min_quality(&f.pts, &f.tets);
+        f.twins = untwin::count(&f.tets, outer);
     }
     f
 }
@@ -692,6 +706,12 @@ fn finish(
 ) -> Finished {
     stats.time_advance = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
+    let (mended, left) = untwin::untwin(&pts, &mut tets, outer);
+    if mended + left > 0 {
+        tracing::debug!(
+            "tetra: {mended} tets on two faces of one outer cell flipped away, {left} left"
+        );
+    }
     improve::improve(&mut pts, n_fixed, &mut tets, params, &mut stats);
     if params.ortho_repair {
         let os = ortho::repair(&mut pts, n_fixed, &mut tets, outer);
@@ -702,12 +722,14 @@ fn finish(
     }
     let (worst, severe) = ortho::non_orthogonality(&pts, &tets, outer);
     stats.max_non_orthogonality = worst;
+    let twins = untwin::count(&tets, outer);
     stats.time_improve = t1.elapsed().as_secs_f64();
     Finished {
         pts,
         tets,
         stats,
         severe,
+        twins,
     }
 }
 
@@ -857,14 +879,7 @@ fn open_flat_tets(
     // A tet on two boundary faces of one outer cell (both halves of a
     // hexahedron's split top) would join the two cells by two faces,
     // which checkMesh fails, however shaped.
-    let on_one_cell = |t: [u32; 4]| {
-        let centres: Vec<DVec3> = TET_FACES
-            .iter()
-            .filter_map(|fc| outer.get(&sorted3(fc.map(|j| t[j]))))
-            .map(|(o, _)| o)
-            .collect();
-        (0..centres.len()).any(|i| centres[i + 1..].contains(&centres[i]))
-    };
+    let on_one_cell = |t: [u32; 4]| untwin::twin_faces(outer, t).is_some();
     let walls: FxHashSet<[u32; 3]> = pocket_walls(tets, pocket);
     let on_two_walls = |t: [u32; 4]| {
         TET_FACES

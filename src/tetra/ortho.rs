@@ -50,30 +50,6 @@ const WORST_GAIN: f64 = 0.5;
 /// Largest ring of tets around an edge that edge removal tries.
 const MAX_RING: usize = 6;
 
-/// All triangulations of a convex `n`-gon with corners `0..n`, as corner
-/// triples (Catalan many: 5 for n = 5, 14 for n = 6).
-fn polygon_triangulations(n: usize) -> Vec<Vec<[usize; 3]>> {
-    fn rec(lo: usize, hi: usize) -> Vec<Vec<[usize; 3]>> {
-        // Triangulations of the sub-polygon lo..=hi (edge lo-hi closes it).
-        if hi < lo + 2 {
-            return vec![Vec::new()];
-        }
-        let mut out = Vec::new();
-        for m in lo + 1..hi {
-            for l in rec(lo, m) {
-                for r in rec(m, hi) {
-                    let mut t = l.clone();
-                    t.extend_from_slice(&r);
-                    t.push([lo, m, hi]);
-                    out.push(t);
-                }
-            }
-        }
-        out
-    }
-    rec(0, n - 1)
-}
-
 /// `(worst, excess)` `a` improves on `b`: a lower excess score without
 /// raising the worst angle (above the target), or, where the worst is high,
 /// a clearly lower worst whatever the excess (the worst face is what a
@@ -443,60 +419,14 @@ impl<'a> Mesh<'a> {
         if !(4..=MAX_RING).contains(&n) {
             return false;
         }
-        // Equator: each ring tet contributes the pair of its other corners;
-        // chain the pairs into one cycle (an open chain is a boundary edge).
-        let pairs: Vec<[u32; 2]> = ring
-            .iter()
-            .map(|&t| {
-                let mut o = self.adj.tet(t).into_iter().filter(|&x| x != u && x != w);
-                [o.next().unwrap_or(NONE), o.next().unwrap_or(NONE)]
-            })
-            .collect();
-        let mut cyc = vec![pairs[0][0], pairs[0][1]];
-        let mut used = vec![false; n];
-        used[0] = true;
-        while cyc.len() < n {
-            let last = cyc[cyc.len() - 1];
-            let Some(j) = (0..n).find(|&j| !used[j] && pairs[j].contains(&last)) else {
-                return false;
-            };
-            used[j] = true;
-            cyc.push(if pairs[j][0] == last {
-                pairs[j][1]
-            } else {
-                pairs[j][0]
-            });
-        }
-        let closes = (0..n)
-            .any(|j| !used[j] && pairs[j].contains(&cyc[n - 1]) && pairs[j].contains(&cyc[0]));
-        if !closes {
+        let Some(cyc) = flips::equator(self.pts, &self.adj, u, w, &ring) else {
             return false;
-        }
-        let mut uniq = cyc.clone();
-        uniq.sort_unstable();
-        uniq.dedup();
-        if uniq.len() != n {
-            return false;
-        }
-        // Orient the cycle so that u sees it counter-clockwise.
-        let (pu, pw) = (self.p(u), self.p(w));
-        let axis = pw - pu;
-        let c = cyc.iter().map(|&x| self.p(x)).sum::<DVec3>() / n as f64;
-        let turn: f64 = (0..n)
-            .map(|i| {
-                let a = self.p(cyc[i]) - c;
-                let b = self.p(cyc[(i + 1) % n]) - c;
-                a.cross(b).dot(axis)
-            })
-            .sum();
-        if turn > 0.0 {
-            cyc.reverse();
-        }
+        };
         let mut best: Option<(f64, f64, Vec<[u32; 4]>)> = None;
         let old_set: Vec<[u32; 4]> = ring.iter().map(|&i| self.adj.tet(i)).collect();
         let (w0, s0, q0) = self.judge(&old_set, &ring);
         let floor = Q_FLOOR.min(q0);
-        for tri in polygon_triangulations(n) {
+        for tri in flips::polygon_triangulations(n) {
             let mut new = Vec::with_capacity(2 * tri.len());
             for [i, j, k] in tri {
                 let (a, b, cc) = (cyc[i], cyc[j], cyc[k]);
