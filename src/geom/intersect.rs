@@ -135,6 +135,52 @@ pub fn triangles_intersect(t: [DVec3; 3], u: [DVec3; 3]) -> bool {
     false
 }
 
+/// Whether triangles `t` and `u` (vertex ids) meet anywhere beyond the
+/// vertices and edges they share. Exact.
+pub fn triangles_clash(points: &[DVec3], t: [u32; 3], u: [u32; 3]) -> bool {
+    triangles_clash_by(|v| points[v as usize], t, u)
+}
+
+/// [`triangles_clash`] with each vertex id's position given by `p` (for
+/// triangles over points not yet in an array, as a pyramid's apex).
+pub fn triangles_clash_by(p: impl Fn(u32) -> DVec3, t: [u32; 3], u: [u32; 3]) -> bool {
+    let p = &p;
+    let shared: Vec<u32> = t.iter().copied().filter(|v| u.contains(v)).collect();
+    let tp = t.map(p);
+    let up = u.map(p);
+    match shared.len() {
+        0 => triangles_intersect(tp, up),
+        1 => {
+            // The intersection, if more than the shared vertex, reaches the
+            // edge opposite it in one of the two triangles.
+            let s = shared[0];
+            let opp = |x: [u32; 3]| {
+                let k = x.iter().position(|&v| v == s).unwrap_or(0);
+                (p(x[(k + 1) % 3]), p(x[(k + 2) % 3]))
+            };
+            let (a, b) = opp(t);
+            let (c, d) = opp(u);
+            segment_triangle(a, b, up[0], up[1], up[2]) != SegTri::Disjoint
+                || segment_triangle(c, d, tp[0], tp[1], tp[2]) != SegTri::Disjoint
+        }
+        2 => {
+            // Non-coplanar planes meet only along the shared edge; coplanar
+            // triangles overlap when both lie on the same side of it.
+            let (v, w) = (p(shared[0]), p(shared[1]));
+            let a = p(*t.iter().find(|x| !shared.contains(x)).unwrap_or(&t[0]));
+            let b = p(*u.iter().find(|x| !shared.contains(x)).unwrap_or(&u[0]));
+            if orient3d(v, w, a, b) != 0.0 {
+                return false;
+            }
+            (0..3).any(|d| {
+                let sa = sign(orient2d_dropped(v, w, a, d));
+                sa != 0 && sa == sign(orient2d_dropped(v, w, b, d))
+            })
+        }
+        _ => true,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

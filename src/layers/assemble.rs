@@ -12,6 +12,7 @@ use super::directions::{Directions, SlidePlane};
 use super::heights::Plan;
 use super::prism::{cell_is_valid_from_face_centres, polyhedron_is_valid, prism_is_valid};
 use super::proximity::Free;
+use super::pyramids::{PyramidSite, PyramidSites};
 use super::topology::{Topology, NONE};
 use super::{LayerParams, LayerReport, Layers};
 use crate::geom::intersect::triangles_intersect;
@@ -895,13 +896,6 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
     cells.face_patch.reserve(n_cells * 5);
     cells.cell_start.reserve(n_cells);
     cells.cell_zone.reserve(n_cells);
-    let ids = |p: Poly| -> [u32; 4] {
-        let mut v = [0u32; 4];
-        for (x, &q) in v.iter_mut().zip(&p.0[..p.1]) {
-            *x = id(q);
-        }
-        v
-    };
     // Quads whose every layer is a valid hexahedron are emitted as
     // hexahedra (from their lower-numbered face); the others stay prisms.
     // Under a top thinner than `min_top_ratio` of its size, too.
@@ -923,15 +917,42 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
             in_hex[st.mate[e] as usize] = true;
         }
     }
+    // A thin top's valid hexahedra may go under a pyramid instead (see
+    // `PyramidSites`): emitted last, as prisms, with the hexahedra beside.
+    let pyramids = params.quads.as_ref().is_some_and(|q| q.pyramids);
+    let site_first: Vec<bool> = (0..ne)
+        .into_par_iter()
+        .map(|e| {
+            let g = st.mate[e];
+            pyramids
+                && g != NONE
+                && e < g as usize
+                && n_elem[e] > 0
+                && !st.top_is_thick(e, min_top)
+                && st.hex_is_valid(e)
+        })
+        .collect();
+    let mut in_site = site_first.clone();
+    for e in 0..ne {
+        if site_first[e] {
+            in_site[st.mate[e] as usize] = true;
+        }
+    }
     let hex_columns = hex_first.iter().filter(|&&h| h).count();
     let quads_as_prisms = (0..ne)
-        .filter(|&e| st.mate[e] != NONE && e < st.mate[e] as usize && !hex_first[e])
+        .filter(|&e| {
+            st.mate[e] != NONE && e < st.mate[e] as usize && !hex_first[e] && !site_first[e]
+        })
         .count();
     if quads_as_prisms > 0 {
         let thin = (0..ne)
             .filter(|&e| {
                 let g = st.mate[e];
-                g != NONE && e < g as usize && n_elem[e] > 0 && !st.top_is_thick(e, min_top)
+                g != NONE
+                    && e < g as usize
+                    && n_elem[e] > 0
+                    && !site_first[e]
+                    && !st.top_is_thick(e, min_top)
             })
             .count();
         tracing::debug!(
@@ -939,83 +960,73 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
         );
     }
     let mut cellp: Vec<(usize, Poly, Role)> = Vec::with_capacity(8);
+    let mut col = Column {
+        st,
+        params,
+        n_elem: &n_elem,
+        id: &id,
+        faces: &mut faces,
+        polys: &mut polys,
+        cellp: &mut cellp,
+    };
     for e0 in 0..ne {
         let n = n_elem[e0];
-        if in_hex[e0] && !hex_first[e0] {
+        if (in_hex[e0] && !hex_first[e0]) || in_site[e0] {
             continue;
         }
-        let flip_top = hex_first[e0] && st.top_diagonal(e0);
-        for k in 0..n {
-            let (e1, hex) = (e0, hex_first[e0]);
-            faces.clear();
-            if hex {
-                st.hex_cell(e1, k, &mut cellp);
-            } else {
-                st.cell(e1, k, &mut polys);
-                cellp.clear();
-                cellp.extend(polys.iter().map(|&(p, r)| (e1, p, r)));
+        let kind = if hex_first[e0] {
+            Kind::Hexahedra {
+                flip_top: st.top_diagonal(e0),
             }
-            for &(e, p, role) in &cellp {
-                let front_tris = |faces: &mut Vec<([u32; 4], usize, u32)>,
-                                  front: &mut Vec<[u32; 3]>,
-                                  patch: u32| {
-                    let (t, m) = match role {
-                        Role::Side(_) => side_triangles(st, e, k, p),
-                        Role::Top if flip_top => (split_quad_other(p.0), 2),
-                        _ => triangles(p),
-                    };
-                    for tri in &t[..m] {
-                        let v = tri.map(id);
-                        faces.push(([v[0], v[1], v[2], 0], 3, patch));
-                        front.push(v);
-                    }
-                };
-                match role {
-                    Role::Bottom => {
-                        let wall = if k == 0 && e < nf {
-                            topo.faces[e].patch
-                        } else {
-                            NO_PATCH
-                        };
-                        faces.push((ids(p), p.1, wall));
-                    }
-                    Role::Top => {
-                        if k + 1 == n {
-                            front_tris(&mut faces, &mut front, params.front_patch);
-                        } else {
-                            faces.push((ids(p), p.1, NO_PATCH));
-                        }
-                    }
-                    Role::Side(i) => {
-                        let g = st.dirs.elems[e].nbr[i];
-                        if g != NONE {
-                            if k < n_elem[g as usize] {
-                                faces.push((ids(p), p.1, NO_PATCH));
-                            } else {
-                                front_tris(&mut faces, &mut front, params.front_patch);
-                            }
-                        } else {
-                            let (patch, on_plane) = side_patch(st, params, e, i);
-                            if patch == NO_PATCH {
-                                front_tris(&mut faces, &mut front, NO_PATCH);
-                            } else {
-                                if on_plane {
-                                    let fid = cells.n_faces() + faces.len();
-                                    plane_side_faces.push((fid as u32, patch));
-                                }
-                                faces.push((ids(p), p.1, patch));
-                            }
-                        }
-                    }
-                }
-            }
-            cells.add_cell(faces.iter().map(|(v, n, p)| (&v[..*n], *p)), params.zone);
-        }
-        let e = e0;
-        if n == 0 && e < nf {
-            front.push(topo.faces[e].col.map(|c| topo.col_vertex[c as usize]));
+        } else {
+            Kind::Prisms
+        };
+        col.emit(e0, kind, &mut cells, &mut front, &mut plane_side_faces);
+        if n == 0 && e0 < nf {
+            front.push(topo.faces[e0].col.map(|c| topo.col_vertex[c as usize]));
             bare_wall.push((front.len() - 1) as u32);
         }
+    }
+    // The sites of pyramids last, as prisms (what they stay where no
+    // pyramid fits), each followed in `sites.hexes` by its hexahedra under
+    // a quad top.
+    let mut sites = PyramidSites {
+        first_cell: cells.n_cells() as u32,
+        hexes: CellSoup::new(),
+        sites: Vec::new(),
+    };
+    let (mut no_front, mut no_plane) = (Vec::new(), Vec::new());
+    for e0 in (0..ne).filter(|&e| site_first[e]) {
+        let g = st.mate[e0] as usize;
+        let c0 = cells.n_cells();
+        let tops = [e0, g].map(|e| {
+            col.emit(
+                e,
+                Kind::Prisms,
+                &mut cells,
+                &mut front,
+                &mut plane_side_faces,
+            )
+            .expect("a site's columns have layers") as u32
+        });
+        let h0 = sites.hexes.n_cells();
+        col.emit(
+            e0,
+            Kind::UnderPyramid,
+            &mut sites.hexes,
+            &mut no_front,
+            &mut no_plane,
+        );
+        let quad = st.hex_top(e0).map(&id);
+        debug_assert!(tops
+            .iter()
+            .all(|&t| front[t as usize].iter().all(|v| quad.contains(v))));
+        sites.sites.push(PyramidSite {
+            quad,
+            tops,
+            prisms: (cells.n_cells() - c0) as u32,
+            hexes: (sites.hexes.n_cells() - h0) as u32,
+        });
     }
 
     // Front points: tangential size and the last layer height under them.
@@ -1063,9 +1074,135 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
         thin_fan_columns: Vec::new(),
         hex_columns,
         quads_as_prisms,
+        pyramid_sites: sites,
         report,
         face_layers: n_elem[..nf].to_vec(),
         face_ratio,
+    }
+}
+
+/// How [`Column::emit`] makes a column's cells.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    /// One prism (or fan cell) per layer.
+    Prisms,
+    /// One hexahedron per layer over the element's quad, the outermost top
+    /// split into front triangles along the diagonal `flip_top` names
+    /// (see [`State::top_diagonal`]).
+    Hexahedra { flip_top: bool },
+    /// Hexahedra whose outermost top is one quad face, a pyramid's base
+    /// (nothing of it goes to the front).
+    UnderPyramid,
+}
+
+/// What the cells of one column are made from, with scratch space reused
+/// from column to column.
+struct Column<'s, 'a> {
+    st: &'s State<'a>,
+    params: &'s LayerParams,
+    n_elem: &'s [u32],
+    id: &'s dyn Fn(Corner) -> u32,
+    /// Faces of one cell as (vertices, count, patch).
+    faces: &'s mut Vec<([u32; 4], usize, u32)>,
+    polys: &'s mut Vec<(Poly, Role)>,
+    cellp: &'s mut Vec<(usize, Poly, Role)>,
+}
+
+impl Column<'_, '_> {
+    /// Adds the cells of element `e0`'s column to `cells` (its quad's,
+    /// unless `kind` is [`Kind::Prisms`]), its exposed faces to `front`
+    /// and its side faces on a plane to `plane_side_faces`. Returns the
+    /// index in `front` of the outermost top's first triangle, if it has
+    /// layers and its top went there.
+    fn emit(
+        &mut self,
+        e0: usize,
+        kind: Kind,
+        cells: &mut CellSoup,
+        front: &mut Vec<[u32; 3]>,
+        plane_side_faces: &mut Vec<(u32, u32)>,
+    ) -> Option<usize> {
+        let (st, params, id) = (self.st, self.params, self.id);
+        let (topo, nf) = (st.topo, st.topo.faces.len());
+        let n = self.n_elem[e0];
+        let ids = |p: Poly| -> [u32; 4] {
+            let mut v = [0u32; 4];
+            for (x, &q) in v.iter_mut().zip(&p.0[..p.1]) {
+                *x = id(q);
+            }
+            v
+        };
+        let flip_top = kind == Kind::Hexahedra { flip_top: true };
+        let mut top_at = None;
+        for k in 0..n {
+            let faces = &mut *self.faces;
+            faces.clear();
+            if kind == Kind::Prisms {
+                st.cell(e0, k, self.polys);
+                self.cellp.clear();
+                self.cellp
+                    .extend(self.polys.iter().map(|&(p, r)| (e0, p, r)));
+            } else {
+                st.hex_cell(e0, k, self.cellp);
+            }
+            for &(e, p, role) in self.cellp.iter() {
+                let front_tris = |faces: &mut Vec<([u32; 4], usize, u32)>,
+                                  front: &mut Vec<[u32; 3]>,
+                                  patch: u32| {
+                    let (t, m) = match role {
+                        Role::Side(_) => side_triangles(st, e, k, p),
+                        Role::Top if flip_top => (split_quad_other(p.0), 2),
+                        _ => triangles(p),
+                    };
+                    for tri in &t[..m] {
+                        let v = tri.map(id);
+                        faces.push(([v[0], v[1], v[2], 0], 3, patch));
+                        front.push(v);
+                    }
+                };
+                match role {
+                    Role::Bottom => {
+                        let wall = if k == 0 && e < nf {
+                            topo.faces[e].patch
+                        } else {
+                            NO_PATCH
+                        };
+                        faces.push((ids(p), p.1, wall));
+                    }
+                    Role::Top => {
+                        if k + 1 == n && kind != Kind::UnderPyramid {
+                            top_at = Some(front.len());
+                            front_tris(faces, front, params.front_patch);
+                        } else {
+                            faces.push((ids(p), p.1, NO_PATCH));
+                        }
+                    }
+                    Role::Side(i) => {
+                        let g = st.dirs.elems[e].nbr[i];
+                        if g != NONE {
+                            if k < self.n_elem[g as usize] {
+                                faces.push((ids(p), p.1, NO_PATCH));
+                            } else {
+                                front_tris(faces, front, params.front_patch);
+                            }
+                        } else {
+                            let (patch, on_plane) = side_patch(st, params, e, i);
+                            if patch == NO_PATCH {
+                                front_tris(faces, front, NO_PATCH);
+                            } else {
+                                if on_plane {
+                                    let fid = cells.n_faces() + faces.len();
+                                    plane_side_faces.push((fid as u32, patch));
+                                }
+                                faces.push((ids(p), p.1, patch));
+                            }
+                        }
+                    }
+                }
+            }
+            cells.add_cell(faces.iter().map(|(v, n, p)| (&v[..*n], *p)), params.zone);
+        }
+        top_at
     }
 }
 

@@ -51,6 +51,7 @@ mod fans;
 mod heights;
 mod prism;
 mod proximity;
+pub mod pyramids;
 pub mod quads;
 mod topology;
 
@@ -59,6 +60,7 @@ use crate::surface::Surface;
 use glam::DVec3;
 use thiserror::Error;
 
+pub use pyramids::{PyramidParams, PyramidSite, PyramidSites};
 pub use quads::{recombine, Quad, QuadParams};
 
 /// Which side of a wall triangle the layers grow on.
@@ -386,6 +388,11 @@ pub struct Layers {
     /// hexahedron over them would not be valid.
     pub hex_columns: usize,
     pub quads_as_prisms: usize,
+    /// Quads under a last layer too thin for a split top (see
+    /// `QuadParams::min_top_ratio`) that may carry a pyramid instead: still
+    /// prisms in `cells` and `front`, until `pyramids::place` puts the
+    /// pyramids on (with `QuadParams::pyramids`; else none).
+    pub pyramid_sites: PyramidSites,
     pub report: Vec<LayerReport>,
     /// Per face of `LayerParams::faces`: its layer count, and its achieved
     /// over requested stack thickness (0 where it got no layer).

@@ -45,6 +45,11 @@ pub struct QuadParams {
     /// column's centre a sixth of the quad aside, and under a thin last
     /// layer nothing below the face makes up for it.
     pub min_top_ratio: f64,
+    /// Under a top thinner than `min_top_ratio`, make the pair's hexahedra
+    /// all the same and leave their top whole, for a pyramid the pipeline
+    /// puts on it once the octree is known (`pyramids`); where none fits
+    /// the pair stays prisms.
+    pub pyramids: bool,
 }
 
 /// The default [`QuadParams::min_top_ratio`]. Measured on SUBOFF (wall
@@ -64,6 +69,7 @@ impl Default for QuadParams {
             max_area_ratio: 2.0,
             min_patch_share: 0.5,
             min_top_ratio: MIN_TOP_RATIO,
+            pyramids: true,
         }
     }
 }

@@ -71,11 +71,13 @@ pub fn mesh_region(
     let mut soup = CellSoup::new();
     soup.points = job.surface.points.clone();
     let mut front = Vec::new();
+    let mut sites = layers::PyramidSites::default();
     let octree_only = matches!(job.stop, Some(StopAfter::Octree { .. }));
     if !walls.layered.is_empty() && !octree_only {
         let grown = grow_layers(job, &walls, zone, &mut clock, &mut summary)?;
         front = grown.front;
         soup = grown.cells;
+        sites = grown.pyramid_sites;
     }
     if let Some(StopAfter::Layers { .. }) = job.stop {
         return finish(soup, summary, clock);
@@ -89,6 +91,9 @@ pub fn mesh_region(
     let (field, grid, sizes) = size_field(job, &tris, &mut clock)?;
     let oct = octree_stage(job, target, tris, &field, grid, &sizes, &front, &soup, zone)?;
     record_octree(&oct, &mut clock, &mut summary);
+    if !octree_only {
+        place_pyramids(job, &mut soup, &mut front, &sites, &oct, zone, &mut summary);
+    }
     let first_cell = soup.n_cells() as u32;
     let first_face = soup.n_faces() as u32;
     let off = soup.append(&oct.emitted.soup, 0);
@@ -476,6 +481,61 @@ fn octree_stage(
         Some(&front_set),
         &op,
     )?)
+}
+
+/// Puts the pyramids on the layers' thin hexahedral tops (see
+/// `layers::pyramids`), clear of the front, the kept octants' exposed
+/// faces and the domain planes; the sites without one keep their prisms.
+fn place_pyramids(
+    job: &RegionJob,
+    soup: &mut CellSoup,
+    front: &mut Vec<[u32; 3]>,
+    sites: &layers::PyramidSites,
+    oct: &OctreeStage,
+    zone: u32,
+    summary: &mut RegionSummary,
+) {
+    if sites.sites.is_empty() {
+        return;
+    }
+    let pts = &oct.emitted.soup.points;
+    // Octant faces are convex (a square with hanging points on its
+    // edges): fanned from a corner, the zero-area fan triangles left out.
+    let octant_triangles: Vec<[DVec3; 3]> = oct
+        .emitted
+        .exposed
+        .iter()
+        .flat_map(|e| {
+            let v = &e.verts;
+            (1..v.len().saturating_sub(1)).filter_map(move |i| {
+                let t = [v[0], v[i], v[i + 1]].map(|k| pts[k as usize]);
+                let area = (t[1] - t[0]).cross(t[2] - t[0]);
+                (area != DVec3::ZERO).then_some(t)
+            })
+        })
+        .collect();
+    let planes = &job.planes.layers;
+    let inside = |p: DVec3| planes.iter().all(|pl| pl.normal.dot(p - pl.point) > 0.0);
+    let placed = layers::pyramids::place(
+        soup,
+        front,
+        sites,
+        &layers::pyramids::Obstacles {
+            triangles: &octant_triangles,
+            inside: &inside,
+        },
+        &layers::PyramidParams::default(),
+        zone,
+    );
+    tracing::info!(
+        "layers: {} pyramids on thin hexahedral tops, {} such quads kept as prisms",
+        placed.pyramids,
+        placed.prisms
+    );
+    summary.lines.push(format!(
+        "layers: {} pyramids on thin hexahedral tops ({} kept as prisms)",
+        placed.pyramids, placed.prisms
+    ));
 }
 
 /// The cavity between the front and the kept octants: extracted and
