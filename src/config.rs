@@ -316,6 +316,10 @@ pub struct LayerStage {
     /// 60°/120° rhombi, which the angle window refuses, so they keep their
     /// prisms too.
     pub quads: Option<bool>,
+    /// Put pyramids on the hexahedral columns whose last layer is too thin
+    /// for a split top (`layers::pyramids`); on when not given, `false`
+    /// keeps those quads as prisms.
+    pub pyramids: Option<bool>,
 }
 
 /// The octree stage.

@@ -64,7 +64,12 @@ pub struct PyramidParams {
     /// down to it keeps its prisms.
     pub min_height: f64,
     /// Largest height as a fraction of the free distance along the top's
-    /// normal to the next front triangle or octant face.
+    /// normal to the next front triangle or octant face. Measured on SUBOFF
+    /// (height 0.5): 0.3, 0.35, 0.4 and 0.5 gave 60.5°, 61.4°, 59.9° and
+    /// 61.8° max non-orthogonality, all on tetrahedron–tetrahedron faces;
+    /// a height of 0.3 to 0.4 made thousands of pyramid–tetrahedron faces
+    /// over 50° (a flat pyramid's centre is far below its sides' normals),
+    /// 0.6 and 0.7 squeezed the tetrahedra above the apexes (66.8°, 68.3°).
     pub clearance: f64,
     /// Least distance from the apex to any other point of the cavity, as
     /// a fraction of the apex height.
@@ -76,7 +81,7 @@ impl Default for PyramidParams {
         PyramidParams {
             height: 0.5,
             min_height: 0.2,
-            clearance: 0.5,
+            clearance: 0.4,
             point_clearance: 0.3,
         }
     }
@@ -130,7 +135,7 @@ pub fn place(
     let boxes: Vec<Aabb> = front
         .iter()
         .map(|t| Aabb::from_points(t.iter().map(|&v| &pts[v as usize])))
-        .chain(obstacles.triangles.iter().map(|t| Aabb::from_points(t)))
+        .chain(obstacles.triangles.iter().map(Aabb::from_points))
         .collect();
     let bvh = Bvh::build(&boxes);
     let apexes: Vec<Option<DVec3>> = sites
@@ -391,4 +396,208 @@ fn push_cell_of(to: &mut CellSoup, from: &CellSoup, c: usize) {
         .cell_faces(c)
         .map(|f| (from.face(f), from.face_patch[f]));
     to.add_cell(faces, from.cell_zone[c]);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A unit square wall quad under one layer 0.1 thick: its two prisms
+    /// in a soup, the hexahedron beside, the two top triangles as front.
+    fn one_site() -> (CellSoup, Vec<[u32; 3]>, PyramidSites) {
+        let mut cells = CellSoup::new();
+        for z in [0.0, 0.1] {
+            for (x, y) in [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)] {
+                cells.add_point(DVec3::new(x, y, z));
+            }
+        }
+        let add = |soup: &mut CellSoup, faces: &[&[u32]]| {
+            soup.add_cell(
+                faces
+                    .iter()
+                    .enumerate()
+                    .map(|(i, f)| (*f, if i == 0 { 0 } else { NO_PATCH })),
+                0,
+            );
+        };
+        add(
+            &mut cells,
+            &[
+                &[0, 2, 1],
+                &[4, 5, 6],
+                &[0, 1, 5, 4],
+                &[1, 2, 6, 5],
+                &[2, 0, 4, 6],
+            ],
+        );
+        add(
+            &mut cells,
+            &[
+                &[0, 3, 2],
+                &[4, 6, 7],
+                &[2, 3, 7, 6],
+                &[3, 0, 4, 7],
+                &[0, 2, 6, 4],
+            ],
+        );
+        let mut hexes = CellSoup::new();
+        add(
+            &mut hexes,
+            &[
+                &[0, 3, 2, 1],
+                &[4, 5, 6, 7],
+                &[0, 1, 5, 4],
+                &[1, 2, 6, 5],
+                &[2, 3, 7, 6],
+                &[3, 0, 4, 7],
+            ],
+        );
+        let sites = PyramidSites {
+            first_cell: 0,
+            sites: vec![PyramidSite {
+                quad: [4, 5, 6, 7],
+                tops: [0, 1],
+                prisms: 2,
+                hexes: 1,
+            }],
+            hexes,
+        };
+        (cells, vec![[4, 5, 6], [4, 6, 7]], sites)
+    }
+
+    /// A square octant face over the quad at height `z`, facing down.
+    fn lid(z: f64) -> Vec<[DVec3; 3]> {
+        let p = |x: f64, y: f64| DVec3::new(x, y, z);
+        vec![
+            [p(-2.0, -2.0), p(-2.0, 3.0), p(3.0, 3.0)],
+            [p(-2.0, -2.0), p(3.0, 3.0), p(3.0, -2.0)],
+        ]
+    }
+
+    fn run(
+        lid_z: f64,
+        inside: &(dyn Fn(DVec3) -> bool + Sync),
+    ) -> (CellSoup, Vec<[u32; 3]>, Placed) {
+        let (mut cells, mut front, sites) = one_site();
+        let octants = lid(lid_z);
+        let obstacles = Obstacles {
+            triangles: &octants,
+            inside,
+        };
+        let placed = place(
+            &mut cells,
+            &mut front,
+            &sites,
+            &obstacles,
+            &PyramidParams::default(),
+            0,
+        );
+        (cells, front, placed)
+    }
+
+    /// Sum of a cell's outward face area vectors (zero when closed) and
+    /// its volume by the divergence theorem.
+    fn closure_and_volume(cells: &CellSoup, c: usize) -> (DVec3, f64) {
+        let mut area = DVec3::ZERO;
+        let mut vol = 0.0;
+        for f in cells.cell_faces(c) {
+            let v: Vec<DVec3> = cells
+                .face(f)
+                .iter()
+                .map(|&i| cells.points[i as usize])
+                .collect();
+            for i in 1..v.len() - 1 {
+                let a = (v[i] - v[0]).cross(v[i + 1] - v[0]) / 2.0;
+                area += a;
+                vol += a.dot(v[0] + v[i] + v[i + 1]) / 9.0;
+            }
+        }
+        (area, vol)
+    }
+
+    #[test]
+    fn a_free_top_gets_a_pyramid_half_its_edge_high() {
+        let (cells, front, placed) = run(3.0, &|_| true);
+        assert_eq!(
+            placed,
+            Placed {
+                pyramids: 1,
+                prisms: 0
+            }
+        );
+        // The hexahedron and the pyramid instead of the two prisms.
+        assert_eq!(cells.n_cells(), 2);
+        assert_eq!(cells.cell_faces(0).len(), 6);
+        assert_eq!(cells.cell_faces(1).len(), 5);
+        let apex = cells.points.len() as u32 - 1;
+        assert!((cells.points[apex as usize] - DVec3::new(0.5, 0.5, 0.6)).length() < 1e-12);
+        // Its four sides are the front, outward (up and away from the quad).
+        assert_eq!(front.len(), 4);
+        for t in &front {
+            assert!(t.contains(&apex));
+            let [a, b, c] = t.map(|v| cells.points[v as usize]);
+            assert!((b - a).cross(c - a).z > 0.0);
+        }
+        for c in 0..2 {
+            let (area, vol) = closure_and_volume(&cells, c);
+            assert!(area.length() < 1e-12 && vol > 0.0, "cell {c}: {area} {vol}");
+        }
+    }
+
+    #[test]
+    fn an_octant_near_lowers_the_apex_and_one_too_near_keeps_the_prisms() {
+        // Free distance 0.5 above the top: the apex at 0.4 of it.
+        let (cells, _, placed) = run(0.6, &|_| true);
+        assert_eq!(placed.pyramids, 1);
+        let apex = *cells.points.last().unwrap();
+        assert!((apex.z - 0.3).abs() < 1e-12, "{apex}");
+        // 0.2 free: at most 0.08 high, under the least height (0.2 edges).
+        let (cells, front, placed) = run(0.3, &|_| true);
+        assert_eq!(
+            placed,
+            Placed {
+                pyramids: 0,
+                prisms: 1
+            }
+        );
+        let (orig, orig_front, _) = one_site();
+        assert_eq!(cells.face_verts, orig.face_verts);
+        assert_eq!(cells.cell_start, orig.cell_start);
+        assert_eq!(cells.points.len(), orig.points.len());
+        assert_eq!(front, orig_front);
+    }
+
+    #[test]
+    fn an_apex_outside_the_domain_or_through_a_front_keeps_the_prisms() {
+        // The domain ends under the lowest apex tried (0.2 edges up), and
+        // just over it.
+        let (_, _, placed) = run(3.0, &|p| p.z < 0.25);
+        assert_eq!(placed.prisms, 1);
+        let (_, _, placed) = run(3.0, &|p| p.z < 0.35);
+        assert_eq!(placed.pyramids, 1);
+        // A front triangle leaning over the quad, clear of the normal ray
+        // but through the pyramid's sides at every height tried.
+        let (mut cells, mut front, sites) = one_site();
+        let p = [
+            cells.add_point(DVec3::new(0.9, 0.5, 0.12)),
+            cells.add_point(DVec3::new(1.6, 0.0, 0.9)),
+            cells.add_point(DVec3::new(1.6, 1.0, 0.9)),
+        ];
+        front.push(p);
+        let octants = lid(3.0);
+        let obstacles = Obstacles {
+            triangles: &octants,
+            inside: &|_| true,
+        };
+        let placed = place(
+            &mut cells,
+            &mut front,
+            &sites,
+            &obstacles,
+            &PyramidParams::default(),
+            0,
+        );
+        assert_eq!(placed.prisms, 1);
+        assert_eq!(front.len(), 3);
+    }
 }

@@ -137,7 +137,10 @@ pub fn layer_params(
         lp.blend_rings = r;
     }
     if case.layers.quads.unwrap_or(true) {
-        lp.quads = Some(layers::QuadParams::default());
+        lp.quads = Some(layers::QuadParams {
+            pyramids: case.layers.pyramids.unwrap_or(true),
+            ..Default::default()
+        });
     }
     if let Some(f) = case.layers.max_fill {
         lp.proximity_fraction = f;
