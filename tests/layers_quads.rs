@@ -238,15 +238,42 @@ fn cube_layers_over_quads_are_hexahedra() {
     let n = 6;
     let (s, spec, tri, quad) = cube_with_hex_columns(n);
     // With the default least last layer (a fifth of the top's edge) the
-    // same quads, under a last layer of about a tenth, stay prisms.
+    // same quads, under a last layer of about a tenth, get no split top:
+    // they are pyramid sites, prisms until the pipeline puts the pyramids
+    // on, with one hexahedron per layer beside; with no pyramids, prisms.
     let default = LayerParams {
         quads: Some(QuadParams::default()),
         ..LayerParams::all_faces(&s, spec)
     };
     let thin = grow(&s, &default).unwrap();
     assert_eq!(thin.hex_columns, 0);
-    assert_eq!(thin.quads_as_prisms, quad.hex_columns);
+    assert_eq!(thin.quads_as_prisms, 0);
+    assert_eq!(thin.pyramid_sites.sites.len(), quad.hex_columns);
+    assert_eq!(thin.pyramid_sites.hexes.n_cells(), 4 * quad.hex_columns);
     assert_eq!(thin.cells.n_cells(), tri.cells.n_cells());
+    assert_eq!(thin.front.len(), tri.front.len());
+    for site in &thin.pyramid_sites.sites {
+        assert_eq!((site.prisms, site.hexes), (8, 4));
+        for t in site.tops {
+            let top = thin.front[t as usize];
+            assert!(
+                top.iter().all(|v| site.quad.contains(v)),
+                "{top:?} {site:?}"
+            );
+        }
+    }
+    let no_pyramids = LayerParams {
+        quads: Some(QuadParams {
+            pyramids: false,
+            ..QuadParams::default()
+        }),
+        ..LayerParams::all_faces(&s, spec)
+    };
+    let prisms = grow(&s, &no_pyramids).unwrap();
+    assert_eq!(prisms.quads_as_prisms, quad.hex_columns);
+    assert!(prisms.pyramid_sites.sites.is_empty());
+    assert_eq!(prisms.cells.n_cells(), thin.cells.n_cells());
+    assert_eq!(prisms.front.len(), thin.front.len());
     // The wall's quad faces (the hexahedral columns' bottoms) keep off the
     // cube's edges: no corner with two coordinates on the cube's faces.
     let cells = &quad.cells;
@@ -431,14 +458,17 @@ fn sphere_example_with_and_without_quads() {
 
 /// The shipped SUBOFF hull: its last layer is about a fortieth of the wall
 /// size, under `QuadParams::min_top_ratio`, so with quads on (the default)
-/// its squares stay prisms and the mesh is the one without quads (141,697
-/// cells, about 60° max non-orthogonality; hexahedra there gave 67.7°: the
-/// tets on the split halves see the columns' centres aslant). With a last
+/// its squares get no split top (hexahedra there gave 67.7°: the tets on
+/// the split halves see the columns' centres aslant) but hexahedra under
+/// pyramids: at most 130,000 cells (measured 120,670) against the
+/// prisms' 141,697, over 30,000 hexahedra more, the non-orthogonality at
+/// most 60.8° (measured 59.9° both). With `layers.pyramids = false` the
+/// squares stay prisms, the mesh the one without quads. With a last
 /// layer ten times thicker (a quarter of the size) the squares make
-/// hexahedral columns, over 15,000 cells fewer than prisms (measured
-/// 115,768 against 148,714), and the non-orthogonality is no more than a
-/// degree over the prisms' (measured 59.53° against 61.90°). All layers
-/// and Mesh OK every time.
+/// hexahedral columns with split tops, over 15,000 cells fewer than prisms
+/// (measured 115,768 against 148,714), and the non-orthogonality is no
+/// more than a degree over the prisms' (measured 59.53° against 61.90°).
+/// All layers and Mesh OK every time.
 #[test]
 fn suboff_example_with_and_without_quads() {
     let text = include_str!("../examples/suboff.toml");
@@ -456,10 +486,24 @@ fn suboff_example_with_and_without_quads() {
     let (q, q_ortho) = run(text);
     let (t, t_ortho) = run(&example_with_quads(text, false));
     let (nq, nt) = (q.mesh.n_cells, t.mesh.n_cells);
-    println!("SUBOFF: quads {nq} cells, {q_ortho} deg; prisms {nt} cells, {t_ortho} deg");
-    assert_eq!(nq, nt);
-    assert_eq!(q.quality.shapes.hex, t.quality.shapes.hex);
+    let (qs, ts) = (&q.quality.shapes, &t.quality.shapes);
+    println!(
+        "SUBOFF: quads {nq} cells (hex {} prism {} tet {} pyramid {}), {q_ortho} deg; prisms {nt} cells, {t_ortho} deg",
+        qs.hex, qs.prism, qs.tet, qs.pyramid
+    );
+    assert!(nq <= 130_000 && nq + 15_000 < nt, "{nq} vs {nt}");
+    assert!(
+        qs.pyramid > 3_000 && ts.pyramid == 0,
+        "{} {}",
+        qs.pyramid,
+        ts.pyramid
+    );
+    assert!(qs.hex > ts.hex + 30_000, "{} vs {}", qs.hex, ts.hex);
     assert!(q_ortho <= 60.8 && t_ortho <= 60.8, "{q_ortho} {t_ortho}");
+    let off = example_with_quads(text, true).replace("[layers]", "[layers]\npyramids = false");
+    let (p, _) = run(&off);
+    assert_eq!(p.mesh.n_cells, nt);
+    assert_eq!(p.quality.shapes.hex, ts.hex);
 
     let thick = text.replace("first_height = 1e-4", "first_height = 1e-3");
     assert_ne!(thick, text);

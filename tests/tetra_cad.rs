@@ -90,7 +90,7 @@ fn mesh_part(part: &Part, name: &str, first_height: f64, lo: [f64; 3], hi: [f64;
     // the last layer is at least `QuadParams::min_top_ratio` of the top's
     // mean edge: with the default stack (a last layer of 0.144 of the
     // size) on some squares (measured 369 on the ring, 43 on the box),
-    // with the thin one (0.00144) on none.
+    // with the thin one (0.00144) under pyramids.
     let m = &s.mesh;
     let wall = m.patches.iter().find(|p| p.name == name).unwrap();
     let wall_quads = (wall.start..wall.start + wall.size)
@@ -102,7 +102,10 @@ fn mesh_part(part: &Part, name: &str, first_height: f64, lo: [f64; 3], hi: [f64;
         assert!(wall_quads > 0, "{name}: no wall quads");
         assert_mesh_ok(&dir.path().join("case"), &[]);
     } else {
-        assert_eq!(wall_quads, 0, "{name}: wall quads under a thin last layer");
+        // Under the thin last layer the quads' hexahedra carry pyramids
+        // (`layers.pyramids`): one per wall quad, none split.
+        let pyramids = s.quality.shapes.pyramid;
+        assert_eq!(wall_quads, pyramids, "{name}: wall quads without a pyramid");
         assert_valid_but_for_aspect(&dir.path().join("case"), name);
     }
 }
