@@ -122,17 +122,21 @@ impl CellStreams {
         let mut cell = std::mem::take(&mut self.scratch);
         cell.fill(mesh, c, faces);
         match vtk_shape(&cell) {
-            Some((ty, verts)) => {
-                self.connectivity.extend(verts.iter().map(|&v| v as i64));
-                self.types.push(ty);
+            Some(numbered) => {
+                self.connectivity
+                    .extend(numbered.verts().iter().map(|&v| v as i64));
+                self.types.push(numbered.ty);
                 self.face_offsets.push(-1);
             }
             None => {
                 self.any_poly = true;
-                let mut verts = cell.verts.clone();
+                let start = self.connectivity.len();
+                self.connectivity
+                    .extend(cell.verts.iter().map(|&v| v as i64));
+                let verts = &mut self.connectivity[start..];
                 verts.sort_unstable();
-                verts.dedup();
-                self.connectivity.extend(verts.iter().map(|&v| v as i64));
+                let n = dedup_sorted(verts);
+                self.connectivity.truncate(start + n);
                 self.types.push(VTK_POLYHEDRON);
                 self.face_stream.push(cell.len() as i64);
                 for f in cell.iter() {
@@ -163,6 +167,19 @@ impl CellStreams {
         );
         self.any_poly |= next.any_poly;
     }
+}
+
+/// Moves the distinct values of the sorted `v` to its front; returns
+/// their count.
+fn dedup_sorted(v: &mut [i64]) -> usize {
+    let mut n = 0;
+    for i in 0..v.len() {
+        if n == 0 || v[i] != v[n - 1] {
+            v[n] = v[i];
+            n += 1;
+        }
+    }
+    n
 }
 
 /// The data of one array, borrowed from where it already is: written

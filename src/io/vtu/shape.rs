@@ -5,6 +5,11 @@
 //! hexahedron or tetrahedron, the first triangle for a wedge, the quad
 //! reversed for a pyramid) and the other vertices are reached along the
 //! edge leaving each base vertex.
+//!
+//! The cell is worked on in local vertex numbers (at most 8, else it is no
+//! VTK shape) with a table of its directed edges, so a cell costs a few
+//! dozen small-array steps: no search of its faces per vertex or per
+//! model face, and no allocation.
 
 use crate::mesh::polymesh::PolyMesh;
 
@@ -78,88 +83,192 @@ impl CellFaces {
     }
 }
 
-fn same_cycle(a: &[u32], b: &[u32]) -> bool {
-    a.len() == b.len()
-        && b.iter()
-            .position(|&x| x == a[0])
-            .is_some_and(|j| (0..a.len()).all(|i| a[i] == b[(j + i) % b.len()]))
+/// A cell's vertices in the order of a VTK cell model (at most 8).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct Numbered {
+    pub(super) ty: u8,
+    verts: [u32; 8],
+    n: usize,
 }
 
-/// Tries to number the cell's vertices as VTK model `model` with the given
-/// base face (model vertices `0..base.len()`), the rest reached by the edge
-/// leaving each base vertex; checks every model face against the cell.
-fn match_model(
-    faces: &CellFaces,
-    base: Vec<u32>,
-    model: &[&[usize]],
-    n_verts: usize,
-) -> Option<Vec<u32>> {
-    let nb = base.len();
-    let mut verts = base;
-    if n_verts == nb + 1 {
-        // Apex: the one vertex not in the base.
-        let apex = *faces.verts.iter().find(|v| !verts.contains(v))?;
-        verts.push(apex);
-    } else {
-        for k in 0..nb {
-            let (b, base) = (verts[k], &verts[..nb]);
-            let up = faces.iter().find_map(|f| {
-                (0..f.len()).find_map(|i| {
-                    let (x, y) = (f[i], f[(i + 1) % f.len()]);
-                    if x == b && !base.contains(&y) {
-                        Some(y)
-                    } else if y == b && !base.contains(&x) {
-                        Some(x)
-                    } else {
-                        None
-                    }
-                })
-            })?;
-            verts.push(up);
-        }
+impl Numbered {
+    pub(super) fn verts(&self) -> &[u32] {
+        &self.verts[..self.n]
     }
-    if verts.len() != n_verts {
-        return None;
-    }
-    for mf in model {
-        // Model faces have 3 or 4 vertices: no allocation per face.
-        let mut want = [0u32; 4];
-        for (w, &i) in want.iter_mut().zip(mf.iter()) {
-            *w = verts[i];
+}
+
+/// Face-vertex entries of the largest VTK shape (a hexahedron's 6 × 4).
+const MAX_ENTRIES: usize = 24;
+
+/// A candidate cell in local vertex numbers: `ids[l]` is local vertex
+/// `l`'s id, `lv` the faces' entries in local numbers, and `edge[a][b]`
+/// one more than the face holding the directed edge `a → b` (0: none).
+struct Local {
+    ids: [u32; 8],
+    n: usize,
+    lv: [u8; MAX_ENTRIES],
+    edge: [[u8; 8]; 8],
+}
+
+impl Local {
+    /// The cell in local numbers; `None` when it has more than 8 vertices
+    /// or a directed edge in two faces (so it is no VTK shape: each model's
+    /// faces use each directed edge once).
+    fn new(faces: &CellFaces) -> Option<Local> {
+        let mut l = Local {
+            ids: [0; 8],
+            n: 0,
+            lv: [0; MAX_ENTRIES],
+            edge: [[0; 8]; 8],
+        };
+        for (e, &v) in faces.verts.iter().enumerate() {
+            let k = match l.ids[..l.n].iter().position(|&x| x == v) {
+                Some(k) => k,
+                None if l.n < 8 => {
+                    l.ids[l.n] = v;
+                    l.n += 1;
+                    l.n - 1
+                }
+                None => return None,
+            };
+            l.lv[e] = k as u8;
         }
-        let want = &want[..mf.len()];
-        if !faces.iter().any(|f| same_cycle(want, f)) {
+        let mut start = 0;
+        for (i, &end) in faces.end.iter().enumerate() {
+            let f = &l.lv[start..end];
+            for (j, &a) in f.iter().enumerate() {
+                let b = if j + 1 == f.len() { f[0] } else { f[j + 1] };
+                let slot = &mut l.edge[a as usize][b as usize];
+                if *slot != 0 {
+                    return None;
+                }
+                *slot = i as u8 + 1;
+            }
+            start = end;
+        }
+        Some(l)
+    }
+
+    /// Face `i` in local numbers.
+    fn face<'a>(&'a self, faces: &CellFaces, i: usize) -> &'a [u8] {
+        let start = if i == 0 { 0 } else { faces.end[i - 1] };
+        &self.lv[start..faces.end[i]]
+    }
+
+    /// Numbers the cell as `model` over the base face `base` (local
+    /// numbers, model vertices `0..base.len()`): the vertex off the base
+    /// for a model of one more vertex, else the vertex across the edge
+    /// leaving each base vertex; then checks that every model face is a
+    /// face of the cell, by the one face holding its first directed edge.
+    /// Returns the numbering in vertex ids.
+    fn number(
+        &self,
+        faces: &CellFaces,
+        base: &[u8],
+        model: &[&[usize]],
+        n_verts: usize,
+    ) -> Option<[u32; 8]> {
+        let nb = base.len();
+        if self.n != n_verts {
             return None;
         }
+        let mut verts = [0u8; 8];
+        verts[..nb].copy_from_slice(base);
+        let on_base = base.iter().fold(0u32, |m, &b| m | 1 << b);
+        let off_base = (0..self.n as u8).filter(|&v| on_base & 1 << v == 0);
+        if n_verts == nb + 1 {
+            verts[nb] = off_base.clone().next()?;
+        } else if n_verts == 2 * nb {
+            for k in 0..nb {
+                let b = base[k] as usize;
+                verts[nb + k] = off_base
+                    .clone()
+                    .find(|&y| self.edge[b][y as usize] != 0 || self.edge[y as usize][b] != 0)?;
+            }
+        } else {
+            return None;
+        }
+        for mf in model {
+            let (v0, v1) = (verts[mf[0]], verts[mf[1]]);
+            let i = self.edge[v0 as usize][v1 as usize];
+            if i == 0 {
+                return None;
+            }
+            let f = self.face(faces, i as usize - 1);
+            if f.len() != mf.len() {
+                return None;
+            }
+            // f holds v0 -> v1, so v0 is in it: walk on from there.
+            let mut j = f.iter().position(|&x| x == v0)?;
+            for &m in &mf[1..] {
+                j = if j + 1 == f.len() { 0 } else { j + 1 };
+                if f[j] != verts[m] {
+                    return None;
+                }
+            }
+        }
+        let mut out = [0u32; 8];
+        for (o, &v) in out.iter_mut().zip(&verts[..n_verts]) {
+            *o = self.ids[v as usize];
+        }
+        Some(out)
     }
-    Some(verts)
 }
 
 /// VTK type and vertex numbering of a cell when it is exactly a VTK shape.
-pub(super) fn vtk_shape(faces: &CellFaces) -> Option<(u8, Vec<u32>)> {
-    let n_tri = faces.iter().filter(|f| f.len() == 3).count();
-    let n_quad = faces.iter().filter(|f| f.len() == 4).count();
-    let rev = |f: &[u32]| f.iter().rev().copied().collect::<Vec<u32>>();
-    match (faces.len(), n_tri, n_quad) {
-        (6, 0, 6) => {
-            match_model(faces, rev(faces.face(0)), HEX_FACES, 8).map(|v| (VTK_HEXAHEDRON, v))
+///
+/// Precondition: no face repeats a vertex (the builder refuses such
+/// faces). Under it a cell that is a model has exactly the model's faces,
+/// so each base vertex has one edge off the base, and the numbering does
+/// not depend on the order edges are looked at.
+pub(super) fn vtk_shape(faces: &CellFaces) -> Option<Numbered> {
+    let (mut n_tri, mut n_quad) = (0, 0);
+    for f in faces.iter() {
+        match f.len() {
+            3 => n_tri += 1,
+            4 => n_quad += 1,
+            _ => {}
         }
-        (5, 2, 3) => {
-            let t = faces.iter().find(|f| f.len() == 3)?;
-            match_model(faces, t.to_vec(), WEDGE_FACES, 6).map(|v| (VTK_WEDGE, v))
-        }
-        (5, 4, 1) => {
-            let q = faces.iter().find(|f| f.len() == 4)?;
-            match_model(faces, rev(q), PYR_FACES, 5).map(|v| (VTK_PYRAMID, v))
-        }
-        (4, 4, 0) => match_model(faces, rev(faces.face(0)), TET_FACES, 4).map(|v| (VTK_TETRA, v)),
-        _ => None,
     }
+    let (ty, model, n_verts) = match (faces.len(), n_tri, n_quad) {
+        (6, 0, 6) => (VTK_HEXAHEDRON, HEX_FACES, 8),
+        (5, 2, 3) => (VTK_WEDGE, WEDGE_FACES, 6),
+        (5, 4, 1) => (VTK_PYRAMID, PYR_FACES, 5),
+        (4, 4, 0) => (VTK_TETRA, TET_FACES, 4),
+        _ => return None,
+    };
+    let local = Local::new(faces)?;
+    let first = |len: usize| (0..faces.len()).find(|&i| local.face(faces, i).len() == len);
+    // The base face: its index and whether it is reversed.
+    let (bi, rev) = match ty {
+        VTK_HEXAHEDRON | VTK_TETRA => (0, true),
+        VTK_WEDGE => (first(3)?, false),
+        _ => (first(4)?, true),
+    };
+    let f = local.face(faces, bi);
+    let mut base = [0u8; 4];
+    for (k, b) in base.iter_mut().take(f.len()).enumerate() {
+        *b = if rev { f[f.len() - 1 - k] } else { f[k] };
+    }
+    let verts = local.number(faces, &base[..f.len()], model, n_verts)?;
+    Some(Numbered {
+        ty,
+        verts,
+        n: n_verts,
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// True when `a` and `b` are the same cycle of vertices (any rotation).
+    fn same_cycle(a: &[u32], b: &[u32]) -> bool {
+        a.len() == b.len()
+            && b.iter()
+                .position(|&x| x == a[0])
+                .is_some_and(|j| (0..a.len()).all(|i| a[i] == b[(j + i) % b.len()]))
+    }
 
     /// The faces given as vertex lists, already outward.
     fn cell_of(lists: &[Vec<u32>]) -> CellFaces {
@@ -182,8 +291,9 @@ mod tests {
             vec![0, 4, 6, 2],
             vec![1, 3, 7, 5],
         ];
-        let (ty, v) = vtk_shape(&cell_of(&faces)).unwrap();
-        assert_eq!(ty, VTK_HEXAHEDRON);
+        let numbered = vtk_shape(&cell_of(&faces)).unwrap();
+        assert_eq!(numbered.ty, VTK_HEXAHEDRON);
+        let v = numbered.verts();
         // The VTK base 0-1-2-3 has its normal towards 4-5-6-7.
         let base: Vec<u32> = v[..4].to_vec();
         assert!(same_cycle(
