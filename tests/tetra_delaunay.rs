@@ -124,9 +124,9 @@ fn suboff_half_stern_holes_are_refilled_by_the_advance() {
 /// between the two domain planes): the pocket the Delaunay-first fill
 /// leaves round its flat tets was closed by a tet over both halves of a
 /// layer cell's split side (mean ratio 0.004), which joins the two cells
-/// by two faces and fails checkMesh. No flip takes it apart there, so the
-/// guard holds the fill against the advance's: what is returned has no
-/// such tet, every boundary face kept.
+/// by two faces and failed checkMesh on its aspect ratio (5,584). No flip
+/// takes it apart there, so the guard holds the fill against the
+/// advance's: what is returned has no such tet, every boundary face kept.
 #[test]
 fn wing_fill_never_joins_one_outer_cell_by_two_faces() {
     let c = stored_cavity("cavity_wing_te.bin");

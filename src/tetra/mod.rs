@@ -647,8 +647,9 @@ struct Finished {
     stats: TetStats,
     /// Faces over checkMesh's limit of 70 degrees (`ortho::non_orthogonality`).
     severe: usize,
-    /// Tets on two faces of one outer cell (`untwin`): checkMesh fails the
-    /// mesh on each.
+    /// Tets on two faces of one outer cell (`untwin`): checkMesh flags the
+    /// two cells joined twice, and fails the tet's aspect ratio where it is
+    /// flat (the wing's was).
     twins: usize,
 }
 
@@ -706,12 +707,6 @@ fn finish(
 ) -> Finished {
     stats.time_advance = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let (mended, left) = untwin::untwin(&pts, &mut tets, outer);
-    if mended + left > 0 {
-        tracing::debug!(
-            "tetra: {mended} tets on two faces of one outer cell flipped away, {left} left"
-        );
-    }
     improve::improve(&mut pts, n_fixed, &mut tets, params, &mut stats);
     if params.ortho_repair {
         let os = ortho::repair(&mut pts, n_fixed, &mut tets, outer);
@@ -817,6 +812,15 @@ fn delaunay_fill(
         *stats += &s;
         pts = p;
         tets.extend(t);
+        if first {
+            // The pocket's rescues may close one in (the wing's trailing
+            // edge did); a Delaunay-first fill that keeps one meets the
+            // guard (`Finished::twins`).
+            let (mended, left) = untwin::untwin(&pts, &mut tets, outer);
+            if mended + left > 0 {
+                tracing::debug!("tetra delaunay pocket: {mended} tets on two faces of one outer cell flipped away, {left} left");
+            }
+        }
     }
     stats.delaunay_fills += 1;
     Some((pts, tets))

@@ -1,14 +1,14 @@
 //! Tets on two boundary faces of one outer cell, taken apart by a flip.
 //!
-//! Such a tet (over both halves of a hexahedron's split top, or two wall
-//! triangles of one layer cell at a fold) joins the two cells by two
-//! faces, which OpenFOAM refuses however well the tet is shaped. The
-//! Delaunay fill makes them where the cell's faces are nearly coplanar,
-//! and a pocket or rescue of the advance can close one in. Each is flipped
-//! away: a 2-3 flip across one of its two other faces, or a 3-2 flip of
-//! its edge off both twin faces, whichever keeps the tiling and makes no
-//! twin-joining tet itself. The quality pass and the repair that follow
-//! then mend the shapes.
+//! Such a tet (over both halves of a hexahedron's split top, or of a layer
+//! cell's split side) joins the two cells by two faces; where it is flat
+//! as well, checkMesh fails its aspect ratio (the wing's trailing edge
+//! gave 5,584). A pocket the Delaunay-first fill leaves to the advance can
+//! close one in. Each is flipped away: a 2-3 flip across one of its two
+//! other faces, or the removal of its edge off both twin faces, whichever
+//! keeps the tiling and makes no such tet itself; the quality pass and the
+//! repair that follow mend the shapes. A Delaunay-first fill that keeps
+//! one meets the guard (the advance fills the cavity too).
 
 use super::adjacency::TetAdjacency;
 use super::check::{sorted3, TET_FACES};
