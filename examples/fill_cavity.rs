@@ -52,7 +52,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         f.stats.max_non_orthogonality,
         f.stats.fallback_total()
     );
-    let doubled = tets_on_one_outer_cell_twice(&c, &f.tets);
+    let doubled = util::tets_on_one_outer_cell_twice(&c, &f.tets);
     if doubled > 0 {
         println!("{doubled} tets have two faces on one outer cell (checkMesh refuses them)");
     }
@@ -70,31 +70,4 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     Ok(())
-}
-
-/// Tets with two of their faces on boundary triangles of the same outer
-/// cell: OpenFOAM refuses two cells joined by more than one face.
-fn tets_on_one_outer_cell_twice(c: &dump::CavityDump, tets: &[[u32; 4]]) -> usize {
-    let key = |mut t: [u32; 3]| {
-        t.sort_unstable();
-        t
-    };
-    let outer: std::collections::HashMap<[u32; 3], [u64; 3]> = c
-        .boundary
-        .iter()
-        .zip(&c.outer_centres)
-        .filter(|(_, o)| o.is_finite())
-        .map(|(t, o)| (key(*t), o.to_array().map(f64::to_bits)))
-        .collect();
-    tets.iter()
-        .filter(|t| {
-            let cells: Vec<[u64; 3]> = (0..4)
-                .filter_map(|i| {
-                    let f = [t[(i + 1) % 4], t[(i + 2) % 4], t[(i + 3) % 4]];
-                    outer.get(&key(f)).copied()
-                })
-                .collect();
-            (0..cells.len()).any(|i| cells[i + 1..].contains(&cells[i]))
-        })
-        .count()
 }

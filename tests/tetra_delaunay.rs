@@ -132,32 +132,9 @@ fn wing_fill_never_joins_one_outer_cell_by_two_faces() {
     let c = stored_cavity("cavity_wing_te.bin");
     let size = nearest_size(&c.points, &c.sizes);
     let input = TetInput::new(&c.points, &c.boundary).with_outer_centres(&c.outer_centres);
-    let key = |mut t: [u32; 3]| {
-        t.sort_unstable();
-        t
-    };
-    let outer: std::collections::HashMap<[u32; 3], [u64; 3]> = c
-        .boundary
-        .iter()
-        .zip(&c.outer_centres)
-        .filter(|(_, o)| o.is_finite())
-        .map(|(t, o)| (key(*t), o.to_array().map(f64::to_bits)))
-        .collect();
     for params in [delaunay_first(), TetParams::default()] {
         let f = fill(&input, &size, &params).unwrap_or_else(|e| panic!("{e}"));
-        let twins = f
-            .tets
-            .iter()
-            .filter(|t| {
-                let cells: Vec<[u64; 3]> = (0..4)
-                    .filter_map(|i| {
-                        outer.get(&key([t[(i + 1) % 4], t[(i + 2) % 4], t[(i + 3) % 4]]))
-                    })
-                    .copied()
-                    .collect();
-                (0..cells.len()).any(|i| cells[i + 1..].contains(&cells[i]))
-            })
-            .count();
+        let twins = util::tets_on_one_outer_cell_twice(&c, &f.tets);
         assert_eq!(twins, 0, "{:?}: {:?}", params.delaunay, f.stats.fallbacks());
         check_fill(&c.points, &c.boundary, &f);
     }

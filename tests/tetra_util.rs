@@ -243,3 +243,32 @@ pub fn stored_cavity(name: &str) -> hexdom::tetra::dump::CavityDump {
         .join(name);
     hexdom::tetra::dump::read_cavity(&path).expect("readable cavity dump")
 }
+
+/// Tets with two of their faces on boundary triangles of one outer cell
+/// (the same outer centre): OpenFOAM flags two cells joined by more than
+/// one face.
+pub fn tets_on_one_outer_cell_twice(
+    c: &hexdom::tetra::dump::CavityDump,
+    tets: &[[u32; 4]],
+) -> usize {
+    let key = |mut t: [u32; 3]| {
+        t.sort_unstable();
+        t
+    };
+    let outer: HashMap<[u32; 3], [u64; 3]> = c
+        .boundary
+        .iter()
+        .zip(&c.outer_centres)
+        .filter(|(_, o)| o.is_finite())
+        .map(|(t, o)| (key(*t), o.to_array().map(f64::to_bits)))
+        .collect();
+    tets.iter()
+        .filter(|t| {
+            let cells: Vec<[u64; 3]> = (0..4)
+                .filter_map(|i| outer.get(&key([t[(i + 1) % 4], t[(i + 2) % 4], t[(i + 3) % 4]])))
+                .copied()
+                .collect();
+            (0..cells.len()).any(|i| cells[i + 1..].contains(&cells[i]))
+        })
+        .count()
+}
