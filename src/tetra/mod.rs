@@ -882,7 +882,8 @@ fn open_flat_tets(
     use rustc_hash::{FxHashMap, FxHashSet};
     // A tet on two boundary faces of one outer cell (both halves of a
     // hexahedron's split top) would join the two cells by two faces,
-    // which checkMesh fails, however shaped.
+    // which checkMesh flags (and fails on the aspect ratio where the tet
+    // is flat, as such tets mostly are).
     let on_one_cell = |t: [u32; 4]| untwin::twin_faces(outer, t).is_some();
     let walls: FxHashSet<[u32; 3]> = pocket_walls(tets, pocket);
     let on_two_walls = |t: [u32; 4]| {
