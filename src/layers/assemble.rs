@@ -900,44 +900,33 @@ fn emit(st: &State, params: &LayerParams, free: &Free, cuts: [&[bool]; 2]) -> La
     // hexahedra (from their lower-numbered face); the others stay prisms.
     // Under a top thinner than `min_top_ratio` of its size, too.
     let min_top = params.quads.as_ref().map_or(0.0, |q| q.min_top_ratio);
-    let hex_first: Vec<bool> = (0..ne)
-        .into_par_iter()
-        .map(|e| {
-            let g = st.mate[e];
-            g != NONE
-                && e < g as usize
-                && n_elem[e] > 0
-                && st.top_is_thick(e, min_top)
-                && st.hex_is_valid(e)
-        })
-        .collect();
-    let mut in_hex = hex_first.clone();
-    for e in 0..ne {
-        if hex_first[e] {
-            in_hex[st.mate[e] as usize] = true;
-        }
-    }
     // A thin top's valid hexahedra may go under a pyramid instead (see
     // `PyramidSites`): emitted last, as prisms, with the hexahedra beside.
+    // Each pair's validity is tested once for both uses.
     let pyramids = params.quads.as_ref().is_some_and(|q| q.pyramids);
-    let site_first: Vec<bool> = (0..ne)
+    let (hex_first, site_first): (Vec<bool>, Vec<bool>) = (0..ne)
         .into_par_iter()
         .map(|e| {
             let g = st.mate[e];
-            pyramids
-                && g != NONE
-                && e < g as usize
-                && n_elem[e] > 0
-                && !st.top_is_thick(e, min_top)
-                && st.hex_is_valid(e)
+            if g == NONE || e >= g as usize || n_elem[e] == 0 {
+                return (false, false);
+            }
+            let thick = st.top_is_thick(e, min_top);
+            if !(thick || pyramids) || !st.hex_is_valid(e) {
+                return (false, false);
+            }
+            (thick, !thick)
         })
-        .collect();
-    let mut in_site = site_first.clone();
-    for e in 0..ne {
-        if site_first[e] {
-            in_site[st.mate[e] as usize] = true;
+        .unzip();
+    // Each pair marked on both its faces.
+    let both = |first: &[bool]| {
+        let mut all = first.to_vec();
+        for e in (0..ne).filter(|&e| first[e]) {
+            all[st.mate[e] as usize] = true;
         }
-    }
+        all
+    };
+    let (in_hex, in_site) = (both(&hex_first), both(&site_first));
     let hex_columns = hex_first.iter().filter(|&&h| h).count();
     let quads_as_prisms = (0..ne)
         .filter(|&e| {
