@@ -717,7 +717,12 @@ fn finish(
     }
     let (worst, severe) = ortho::non_orthogonality(&pts, &tets, outer);
     stats.max_non_orthogonality = worst;
-    let twins = untwin::count(&tets, outer);
+    // Only the Delaunay-first guard reads it.
+    let twins = if params.delaunay == DelaunayUse::First {
+        untwin::count(&tets, outer)
+    } else {
+        0
+    };
     stats.time_improve = t1.elapsed().as_secs_f64();
     Finished {
         pts,
