@@ -85,15 +85,16 @@ pub struct TetParams {
 /// `resort` or `off` overrides it (a debug hook).
 ///
 /// `First`, with the worst spots of its fill re-filled by the advance
-/// (`refill`), gives a better worst face than the default on the smooth
-/// examples (sphere 54.05 against 55.12 degrees, sphere_in_ellipsoid 55.13
-/// against 55.16, suboff 55.13 against 59.91, suboff_half 55.14 against
-/// 58.60), fewer cells and about half the run's time; where recovery
-/// leaves a boundary triangle missing (CAD parts with sharp edges, fans
-/// and thin layers) it hands the cavity to the advance at once. It is not
-/// the default yet: on the wing of tests/e2e_wing.rs it leaves one tet
-/// that joins two cells by two faces (checkMesh fails), and the thin-layer
-/// CAD fills of tests/tetra_thin.rs fail with it.
+/// (`refill`), gives a better worst face than the default on the sphere
+/// (54.05 against 55.12 degrees), sphere_in_ellipsoid (55.13 against
+/// 55.16) and suboff_half (59.91 against 61.94), fewer cells, and fills
+/// the sphere's cavity 3.8 times as fast; where recovery leaves a boundary
+/// triangle missing (CAD parts with sharp edges, fans and thin layers) it
+/// hands the cavity to the advance at once, whose fill is then the
+/// default's. It is not the default: on suboff's cavity (with the
+/// pyramids) it is no faster and its worst face is 0.5 degrees worse
+/// (60.37 against 59.91), and on cube_in_box's fluid cavity the recovery
+/// that falls short costs more time than the fill.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DelaunayUse {
     /// Never.
@@ -583,13 +584,14 @@ pub fn fill(
                 },
                 ..params.clone()
             };
+            // The refill is for the Delaunay fill's worst spots: a
+            // cavity handed over gets the advance's fill as the default
+            // mode makes it. A refill of it ran for minutes on the
+            // thin-layer CAD cavities (tests/tetra_thin.rs), hole after
+            // hole of needles, and mended one of the building's 41 faces
+            // over 70 degrees.
             let (p, t, s) = advance_or_resort(points, boundary, size, &resort, &by_delaunay)?;
-            let f = finish(n0, p, t, s, t0, &outer, params);
-            if params.delaunay == DelaunayUse::First {
-                refined(f, &outer, size, params)
-            } else {
-                f
-            }
+            finish(n0, p, t, s, t0, &outer, params)
         }
     };
     let Finished {

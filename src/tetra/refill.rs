@@ -16,7 +16,8 @@ use super::adjacency::{TetAdjacency, NONE};
 use super::check::{sorted3, TET_FACES};
 use super::ortho::{boundary_cos, OuterCells};
 use super::quality::non_orthogonality_deg;
-use super::{advance_or_resort, face_towards, finish, validate, DelaunayUse, TetParams, TetStats};
+use super::advance::Mesher;
+use super::{face_towards, finish, validate, DelaunayUse, TetParams, TetStats};
 use glam::DVec3;
 use rustc_hash::{FxHashMap, FxHashSet};
 use std::time::Instant;
@@ -27,6 +28,8 @@ pub(super) const REFILL_DEG: f64 = 55.0;
 const MAX_HOLES: usize = 64;
 /// Largest hole (in tets) re-filled: a bigger one is left as it is.
 const MAX_HOLE_TETS: usize = 600;
+/// Candidate checks a refill's advance may make per face of its hole.
+const HOLE_WORK_PER_FACE: usize = 400;
 
 /// Non-orthogonality (degrees) of every face of `tets` that has a tet on
 /// both sides or an outer cell, with the tets on it.
@@ -190,12 +193,21 @@ fn refill_hole(
     if validate(&lp, &lb).is_err() {
         return None;
     }
+    // A refill is a try, not a must: its advance gets work for the hole's
+    // own faces only (the fill's bound counts 2000 faces more than it has,
+    // as much as a whole small cavity) and no last resorts (the seal, the
+    // relaxed rounds, the Delaunay resort); a hole its advance and
+    // restarts do not close stays as it was.
     let hole_params = TetParams {
         delaunay: DelaunayUse::Resort,
+        work_per_face: (HOLE_WORK_PER_FACE * lb.len()).div_ceil(lb.len() + 2000),
         ..params.clone()
     };
-    let no_delaunay = |_: &mut TetStats| None;
-    let (p, t, s) = advance_or_resort(&lp, &lb, size, &hole_params, &no_delaunay).ok()?;
+    let mut m = Mesher::new(&lp, &lb, size, &hole_params);
+    if !m.run_restarts(false) {
+        return None;
+    }
+    let (p, t, s) = m.finish();
     let louter = OuterCells::new(&lp, &lb, &lo);
     let f = finish(lp.len(), p, t, s, t0, &louter, &hole_params);
     tracing::debug!(
