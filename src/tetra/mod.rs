@@ -533,47 +533,7 @@ pub fn fill(
     };
     let done = match first {
         Some(f) if f.sound() => f,
-        Some(f) => {
-            // The guard: a Delaunay-first fill with faces over checkMesh's
-            // limit or flat tets is never returned without the default
-            // path's fill (the advance, the Delaunay resort if it sticks)
-            // to hold it against; the better of the two is kept.
-            tracing::debug!(
-                "tetra delaunay-first fill: {} faces over 70 deg, worst {:.2} deg, worst mean ratio {:.2e}; the advance fills the cavity too",
-                f.severe,
-                f.stats.max_non_orthogonality,
-                f.stats.min_quality_after
-            );
-            let t1 = Instant::now();
-            let resort = TetParams {
-                delaunay: DelaunayUse::Resort,
-                ..params.clone()
-            };
-            let other = advance_or_resort(points, boundary, size, &resort, &by_delaunay).map(
-                |(p, t, s)| {
-                    refined(
-                        finish(n0, p, t, s, t1, &outer, params),
-                        &outer,
-                        size,
-                        params,
-                    )
-                },
-            );
-            let mut kept = match other {
-                Ok(g) => {
-                    let (mut kept, dropped) = if g.rank() < f.rank() { (g, f) } else { (f, g) };
-                    kept.stats.time_advance += dropped.stats.time_advance;
-                    kept.stats.time_improve += dropped.stats.time_improve;
-                    kept
-                }
-                Err(e) => {
-                    tracing::debug!("tetra advance after the delaunay-first fill: {e}");
-                    f
-                }
-            };
-            kept.stats.delaunay_guarded += 1;
-            kept
-        }
+        Some(f) => guarded(f, points, boundary, size, params, &outer, &by_delaunay),
         None => {
             // Handed over by the Delaunay-first fill or not tried: the
             // advance, with the Delaunay resort should it stick.
@@ -612,6 +572,50 @@ pub fn fill(
         verify(points, boundary, &out)?;
     }
     Ok(out)
+}
+
+/// The guard: a Delaunay-first fill `f` with faces over checkMesh's limit
+/// or flat tets is never returned without the default path's fill (the
+/// advance, the Delaunay resort if it sticks) to hold it against; the
+/// better of the two is kept.
+fn guarded(
+    f: Finished,
+    points: &[DVec3],
+    boundary: &[[u32; 3]],
+    size: &(dyn Fn(DVec3) -> f64 + Sync),
+    params: &TetParams,
+    outer: &ortho::OuterCells,
+    by_delaunay: &dyn Fn(&mut TetStats) -> Option<(Vec<DVec3>, Vec<[u32; 4]>)>,
+) -> Finished {
+    tracing::debug!(
+        "tetra delaunay-first fill: {} faces over 70 deg, worst {:.2} deg, worst mean ratio {:.2e}; the advance fills the cavity too",
+        f.severe,
+        f.stats.max_non_orthogonality,
+        f.stats.min_quality_after
+    );
+    let t1 = Instant::now();
+    let resort = TetParams {
+        delaunay: DelaunayUse::Resort,
+        ..params.clone()
+    };
+    let other = advance_or_resort(points, boundary, size, &resort, by_delaunay).map(|(p, t, s)| {
+        let n0 = points.len();
+        refined(finish(n0, p, t, s, t1, outer, params), outer, size, params)
+    });
+    let mut kept = match other {
+        Ok(g) => {
+            let (mut kept, dropped) = if g.rank() < f.rank() { (g, f) } else { (f, g) };
+            kept.stats.time_advance += dropped.stats.time_advance;
+            kept.stats.time_improve += dropped.stats.time_improve;
+            kept
+        }
+        Err(e) => {
+            tracing::debug!("tetra advance after the delaunay-first fill: {e}");
+            f
+        }
+    };
+    kept.stats.delaunay_guarded += 1;
+    kept
 }
 
 /// The interior points (ids from `n0` on) some tet of `tets` uses, in id

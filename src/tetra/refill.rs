@@ -13,10 +13,10 @@
 //! better than before, so a refill can never make the fill worse.
 
 use super::adjacency::{TetAdjacency, NONE};
+use super::advance::Mesher;
 use super::check::{sorted3, TET_FACES};
 use super::ortho::{boundary_cos, OuterCells};
 use super::quality::non_orthogonality_deg;
-use super::advance::Mesher;
 use super::{face_towards, finish, validate, DelaunayUse, TetParams, TetStats};
 use glam::DVec3;
 use rustc_hash::{FxHashMap, FxHashSet};
