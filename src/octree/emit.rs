@@ -11,10 +11,9 @@
 //! same vertices; and every edge of a cell is split the same way in the
 //! two faces of the cell that use it, so each cell is edge-closed.
 
-use super::tree::{pack, unpack, Octree, FACE_DIRS};
+use super::tree::{pack, unpack, Octree, PackedHash, PackedMap, PackedSet, FACE_DIRS};
 use crate::mesh::cells::{CellSoup, NO_PATCH};
 use rayon::prelude::*;
-use rustc_hash::{FxHashMap, FxHashSet};
 
 /// Patches and zone for emission.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -50,22 +49,39 @@ pub struct Emitted {
 struct Emitter<'a> {
     tree: &'a Octree,
     /// Packed unit positions of every leaf corner (all leaves, kept or not).
-    corners: &'a FxHashSet<u128>,
+    corners: &'a PackedSet,
 }
 
-/// The packed corners of every leaf of `tree`.
-fn all_corners(tree: &Octree) -> FxHashSet<u128> {
-    let mut set = FxHashSet::with_capacity_and_hasher(2 * tree.len() + 64, Default::default());
-    for i in 0..tree.len() {
-        let a = tree.anchor(i);
-        let s = tree.size_units(i);
-        for c in 0..8u32 {
-            set.insert(pack([
-                a[0] + (c & 1) * s,
-                a[1] + ((c >> 1) & 1) * s,
-                a[2] + ((c >> 2) & 1) * s,
-            ]));
-        }
+/// The packed corners of every leaf of `tree`. Runs of leaves collect
+/// their corners on all threads, each run without its repeats (leaves
+/// close in Morton order share most corners), so the set takes about a
+/// third of the eight inserts per leaf.
+fn all_corners(tree: &Octree) -> PackedSet {
+    let runs: Vec<Vec<u128>> = (0..tree.len())
+        .into_par_iter()
+        .chunks(CHUNK)
+        .map(|leaves| {
+            let mut v = Vec::with_capacity(8 * leaves.len());
+            for i in leaves {
+                let a = tree.anchor(i);
+                let s = tree.size_units(i);
+                for c in 0..8u32 {
+                    v.push(pack([
+                        a[0] + (c & 1) * s,
+                        a[1] + ((c >> 1) & 1) * s,
+                        a[2] + ((c >> 2) & 1) * s,
+                    ]));
+                }
+            }
+            v.sort_unstable();
+            v.dedup();
+            v
+        })
+        .collect();
+    let n: usize = runs.iter().map(Vec::len).sum();
+    let mut set = PackedSet::with_capacity_and_hasher(n, PackedHash);
+    for r in runs {
+        set.extend(r);
     }
     set
 }
@@ -160,8 +176,8 @@ fn emit_chunk(em: &Emitter, kept: &[bool], leaves: &[u32], params: &EmitParams) 
     let mut out = Chunk::default();
     // About 1.2 distinct points per leaf in a run; sized so it never rehashes
     // in the common case.
-    let mut local: FxHashMap<u128, u32> =
-        FxHashMap::with_capacity_and_hasher(2 * leaves.len() + 64, Default::default());
+    let mut local: PackedMap<u32> =
+        PackedMap::with_capacity_and_hasher(2 * leaves.len() + 64, PackedHash);
     out.uniq.reserve(2 * leaves.len() + 64);
     out.pts.reserve(28 * leaves.len());
     out.face_end.reserve(7 * leaves.len());
@@ -251,8 +267,7 @@ pub fn emit(tree: &Octree, kept: &[bool], params: &EmitParams) -> Emitted {
     soup.face_patch.reserve(n_faces);
     soup.cell_start.reserve(leaves.len());
     soup.cell_zone.reserve(leaves.len());
-    let mut ids: FxHashMap<u128, u32> =
-        FxHashMap::with_capacity_and_hasher(corners.len(), Default::default());
+    let mut ids: PackedMap<u32> = PackedMap::with_capacity_and_hasher(corners.len(), PackedHash);
     let mut exposed = Vec::new();
     let mut cell_leaf = Vec::with_capacity(leaves.len());
     let mut remap = Vec::new();

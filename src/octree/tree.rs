@@ -114,6 +114,52 @@ pub(crate) fn pack(p: [u32; 3]) -> u128 {
     p[0] as u128 | (p[1] as u128) << 22 | (p[2] as u128) << 44
 }
 
+/// A hasher for [`pack`]ed positions. `FxHash` over the two 64-bit words
+/// of such a key mixes badly (leaf corners are multiples of large powers of
+/// two, so most keys share their low bits): lookups probed long chains, at
+/// about three times the cost of this multiply-xorshift mix.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct PackedHash;
+
+/// The state of [`PackedHash`]: one mixed word.
+pub(crate) struct PackedHasher(u64);
+
+impl std::hash::BuildHasher for PackedHash {
+    type Hasher = PackedHasher;
+    #[inline]
+    fn build_hasher(&self) -> PackedHasher {
+        PackedHasher(0)
+    }
+}
+
+impl std::hash::Hasher for PackedHasher {
+    #[inline]
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    #[inline]
+    fn write_u64(&mut self, k: u64) {
+        let x = (self.0 ^ k).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        self.0 = x ^ (x >> 31);
+    }
+    #[inline]
+    fn write_u128(&mut self, k: u128) {
+        let x = (k as u64) ^ ((k >> 64) as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        self.write_u64(x);
+    }
+}
+
+/// A hash map keyed by [`pack`]ed positions.
+pub(crate) type PackedMap<V> = std::collections::HashMap<u128, V, PackedHash>;
+
+/// A hash set of [`pack`]ed positions.
+pub(crate) type PackedSet = std::collections::HashSet<u128, PackedHash>;
+
 /// The unit position [`pack`] packed.
 #[inline]
 pub(crate) fn unpack(k: u128) -> [u32; 3] {
