@@ -23,7 +23,7 @@
 
 use super::classify::{LeafClass, TriangleSet};
 use super::tree::{all_dirs, pack, unpack, Octree, OctreeError, FACE_DIRS};
-use crate::geom::{Aabb, DVec3};
+use crate::geom::{Aabb, DVec3, UnionFind};
 use rayon::prelude::*;
 
 /// How thick the carved gap is, in units of the local leaf edge, measured
@@ -395,43 +395,50 @@ fn gap_stats(tree: &Octree, kept: &[bool], front: &TriangleSet) -> GapStats {
 /// Keeps only the largest face-connected set of kept leaves: small islands
 /// of octants cut off by the carving (in a layer band, between close
 /// walls) would be bodies inside the cavity that the tetrahedra must wrap
-/// in a thin shell; the cavity is better off without them. Returns the
+/// in a thin shell; the cavity is better off without them. Of sets of
+/// equal size, the one whose first leaf comes last is kept. Returns the
 /// number of leaves removed.
+///
+/// The face adjacencies are found on all threads, each from the leaf on
+/// its lower side (the three positive faces), and joined in one union-find
+/// pass, whose roots are the sets' first leaves whatever the order.
 pub fn drop_islands(tree: &Octree, kept: &mut [bool]) -> usize {
     let n = tree.len();
-    let mut comp = vec![u32::MAX; n];
-    let mut sizes: Vec<usize> = Vec::new();
-    let mut stack = Vec::new();
-    let mut nb = Vec::new();
-    for start in 0..n {
-        if !kept[start] || comp[start] != u32::MAX {
-            continue;
-        }
-        let c = sizes.len() as u32;
-        let mut size = 0;
-        comp[start] = c;
-        stack.push(start);
-        while let Some(i) = stack.pop() {
-            size += 1;
-            for d in FACE_DIRS {
-                nb.clear();
-                tree.neighbours(i, d, &mut nb);
-                for &j in &nb {
-                    if kept[j] && comp[j] == u32::MAX {
-                        comp[j] = c;
-                        stack.push(j);
-                    }
+    let k: &[bool] = kept;
+    let pairs: Vec<(u32, u32)> = (0..n)
+        .into_par_iter()
+        .filter(|&i| k[i])
+        .fold(
+            || (Vec::new(), Vec::with_capacity(8)),
+            |(mut acc, mut nb): (Vec<(u32, u32)>, Vec<usize>), i| {
+                for d in [FACE_DIRS[1], FACE_DIRS[3], FACE_DIRS[5]] {
+                    nb.clear();
+                    tree.neighbours(i, d, &mut nb);
+                    acc.extend(nb.iter().filter(|&&j| k[j]).map(|&j| (i as u32, j as u32)));
                 }
-            }
-        }
-        sizes.push(size);
+                (acc, nb)
+            },
+        )
+        .map(|(acc, _)| acc)
+        .flatten_iter()
+        .collect();
+    let mut sets = UnionFind::new(n);
+    for (a, b) in pairs {
+        sets.union(a as usize, b as usize);
     }
-    let Some(big) = (0..sizes.len()).max_by_key(|&c| sizes[c]) else {
+    // Set sizes by root (a set's first leaf).
+    let mut size = vec![0u32; n];
+    for i in 0..n {
+        if kept[i] {
+            size[sets.find(i)] += 1;
+        }
+    }
+    let Some(big) = (0..n).filter(|&r| size[r] > 0).max_by_key(|&r| size[r]) else {
         return 0;
     };
     let mut removed = 0;
     for i in 0..n {
-        if kept[i] && comp[i] != big as u32 {
+        if kept[i] && sets.find(i) != big {
             kept[i] = false;
             removed += 1;
         }
