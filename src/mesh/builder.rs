@@ -436,38 +436,41 @@ fn validate(
     (0..n_cells)
         .into_par_iter()
         .with_min_len(1024)
-        .try_for_each_init(Vec::new, |edges, c| {
-            for f in soup.cell_faces(c) {
-                let verts = soup.face(f);
-                let bad = |why: String| MeshError::DegenerateFace {
-                    cell: c as u32,
-                    face: (f - soup.cell_start[c] as usize) as u32,
-                    why,
-                    at: describe_face(soup, f),
-                };
-                if verts.len() < 3 {
-                    return Err(bad(format!("{} vertices", verts.len())));
-                }
-                if let Some(&v) = verts.iter().find(|&&v| v as usize >= n_points) {
-                    return Err(bad(format!("vertex {v} but only {n_points} points")));
-                }
-                for i in 0..verts.len() {
-                    if verts[i + 1..].contains(&verts[i]) {
-                        return Err(bad(format!("vertex {} repeated", verts[i])));
-                    }
-                }
-                let p = soup.face_patch[f];
-                if p != NO_PATCH && p as usize >= patches.len() {
-                    return Err(MeshError::BadPatch {
+        .try_for_each_init(
+            || (Vec::new(), Vec::new()),
+            |scratch, c| {
+                for f in soup.cell_faces(c) {
+                    let verts = soup.face(f);
+                    let bad = |why: String| MeshError::DegenerateFace {
                         cell: c as u32,
                         face: (f - soup.cell_start[c] as usize) as u32,
-                        patch: p,
-                        n_patches: patches.len(),
-                    });
+                        why,
+                        at: describe_face(soup, f),
+                    };
+                    if verts.len() < 3 {
+                        return Err(bad(format!("{} vertices", verts.len())));
+                    }
+                    if let Some(&v) = verts.iter().find(|&&v| v as usize >= n_points) {
+                        return Err(bad(format!("vertex {v} but only {n_points} points")));
+                    }
+                    for i in 0..verts.len() {
+                        if verts[i + 1..].contains(&verts[i]) {
+                            return Err(bad(format!("vertex {} repeated", verts[i])));
+                        }
+                    }
+                    let p = soup.face_patch[f];
+                    if p != NO_PATCH && p as usize >= patches.len() {
+                        return Err(MeshError::BadPatch {
+                            cell: c as u32,
+                            face: (f - soup.cell_start[c] as usize) as u32,
+                            patch: p,
+                            n_patches: patches.len(),
+                        });
+                    }
                 }
-            }
-            check_cell_closed(soup, c, edges)
-        })
+                check_cell_closed(soup, c, scratch)
+            },
+        )
 }
 
 /// Position of `b` relative to `a`: `Some(true)` when `b` is `a` reversed
@@ -644,11 +647,25 @@ fn match_faces(
 
 /// Checks that cell `c` is closed edge-wise: each directed edge of its
 /// faces has its reverse in another face of the cell, and no directed edge
-/// appears twice. `table` is scratch space (an open-addressing set).
-fn check_cell_closed(soup: &CellSoup, c: usize, table: &mut Vec<u64>) -> Result<(), MeshError> {
+/// appears twice. `scratch` is scratch space: the cell's directed edges,
+/// gathered once, then an open-addressing set of them.
+fn check_cell_closed(
+    soup: &CellSoup,
+    c: usize,
+    scratch: &mut (Vec<u64>, Vec<u64>),
+) -> Result<(), MeshError> {
     const EMPTY: u64 = u64::MAX;
-    let n_edges: usize = soup.cell_faces(c).map(|f| soup.face(f).len()).sum();
-    let bits = (2 * n_edges).next_power_of_two().trailing_zeros().max(4);
+    let (edges, table) = scratch;
+    edges.clear();
+    for f in soup.cell_faces(c) {
+        let v = soup.face(f);
+        edges.extend(v.windows(2).map(|w| ((w[0] as u64) << 32) | w[1] as u64));
+        edges.push(((v[v.len() - 1] as u64) << 32) | v[0] as u64);
+    }
+    let bits = (2 * edges.len())
+        .next_power_of_two()
+        .trailing_zeros()
+        .max(4);
     let mask = (1usize << bits) - 1;
     table.clear();
     table.resize(1 << bits, EMPTY);
@@ -664,13 +681,7 @@ fn check_cell_closed(soup: &CellSoup, c: usize, table: &mut Vec<u64>) -> Result<
             why,
         }
     };
-    let edges = || {
-        soup.cell_faces(c).flat_map(move |f| {
-            let v = soup.face(f);
-            (0..v.len()).map(move |i| ((v[i] as u64) << 32) | v[(i + 1) % v.len()] as u64)
-        })
-    };
-    for e in edges() {
+    for &e in edges.iter() {
         let mut i = slot(e);
         loop {
             if table[i] == EMPTY {
@@ -683,7 +694,7 @@ fn check_cell_closed(soup: &CellSoup, c: usize, table: &mut Vec<u64>) -> Result<
             i = (i + 1) & mask;
         }
     }
-    for e in edges() {
+    for &e in edges.iter() {
         let r = e.rotate_left(32);
         let mut i = slot(r);
         loop {
