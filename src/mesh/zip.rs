@@ -145,18 +145,41 @@ fn adjacency(soup: &CellSoup) -> (Vec<u32>, Vec<u32>) {
     (adj.start, adj.items)
 }
 
-/// True when `x` lies on the open segment `ab`, decided exactly.
-fn strictly_inside(a: DVec3, b: DVec3, x: DVec3) -> bool {
-    let k = dominant_axis(b - a);
-    let (lo, hi) = if a[k] < b[k] {
-        (a[k], b[k])
-    } else {
-        (b[k], a[k])
-    };
-    if !(x[k] > lo && x[k] < hi) {
-        return false;
+/// The open segment `ab` set up for many [`OpenSegment::holds`] tests:
+/// its dominant axis and its range along it.
+struct OpenSegment {
+    a: DVec3,
+    b: DVec3,
+    k: usize,
+    lo: f64,
+    hi: f64,
+}
+
+impl OpenSegment {
+    fn new(a: DVec3, b: DVec3) -> OpenSegment {
+        let k = dominant_axis(b - a);
+        let (lo, hi) = if a[k] < b[k] {
+            (a[k], b[k])
+        } else {
+            (b[k], a[k])
+        };
+        OpenSegment { a, b, k, lo, hi }
     }
-    (0..3).all(|drop| orient2d_dropped(a, b, x, drop) == 0.0)
+
+    /// True when `x` lies on the open segment, decided exactly.
+    #[inline]
+    fn holds(&self, x: DVec3) -> bool {
+        if !(x[self.k] > self.lo && x[self.k] < self.hi) {
+            return false;
+        }
+        (0..3).all(|drop| orient2d_dropped(self.a, self.b, x, drop) == 0.0)
+    }
+}
+
+/// True when `x` lies on the open segment `ab`, decided exactly.
+#[cfg(test)]
+fn strictly_inside(a: DVec3, b: DVec3, x: DVec3) -> bool {
+    OpenSegment::new(a, b).holds(x)
 }
 
 /// Collects the points strictly inside edge `ab` reachable from `a` or `b`
@@ -169,7 +192,7 @@ fn points_on_edge(
     out: &mut Vec<u32>,
     stack: &mut Vec<u32>,
 ) {
-    let (pa, pb) = (points[a as usize], points[b as usize]);
+    let seg = OpenSegment::new(points[a as usize], points[b as usize]);
     stack.clear();
     stack.extend([a, b]);
     while let Some(p) = stack.pop() {
@@ -178,7 +201,7 @@ fn points_on_edge(
             if x == a || x == b || out.contains(&x) {
                 continue;
             }
-            if strictly_inside(pa, pb, points[x as usize]) {
+            if seg.holds(points[x as usize]) {
                 out.push(x);
                 stack.push(x);
             }
