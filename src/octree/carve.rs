@@ -22,7 +22,7 @@
 //! removed leaves until none is bad (the kept set shrinks, so it ends).
 
 use super::classify::{LeafClass, TriangleSet};
-use super::tree::{pack, unpack, Octree, OctreeError, FACE_DIRS};
+use super::tree::{all_dirs, pack, unpack, Octree, OctreeError, FACE_DIRS};
 use crate::geom::{Aabb, DVec3, UnionFind};
 use rayon::prelude::*;
 
@@ -156,33 +156,16 @@ fn check_points(tree: &Octree, i: usize, out: &mut Vec<[u32; 3]>) {
 
 /// The leaf in each octant around `v` (bit `k` set = positive side on
 /// axis `k`), searched from leaf `hint` (any leaf; a near one is faster).
-/// A leaf found for one octant is tried first for the next ones (a leaf
-/// larger than a unit cell covers several octants around a point on its
-/// face or edge), and is the next search's hint.
 fn octants(tree: &Octree, v: [u32; 3], hint: usize) -> [Option<usize>; 8] {
     let mut o = [None; 8];
-    let mut last: Option<(usize, [u32; 3], u32)> = None;
-    let mut hint = hint;
     for (c, oc) in o.iter_mut().enumerate() {
         let p = [
             v[0] as i64 - 1 + (c & 1) as i64,
             v[1] as i64 - 1 + ((c >> 1) & 1) as i64,
             v[2] as i64 - 1 + ((c >> 2) & 1) as i64,
         ];
-        if p.iter().any(|&x| x < 0) {
-            continue;
-        }
-        let p = [p[0] as u32, p[1] as u32, p[2] as u32];
-        if let Some((j, a, s)) = last {
-            if (0..3).all(|k| p[k] >= a[k] && p[k] - a[k] < s) {
-                *oc = Some(j);
-                continue;
-            }
-        }
-        *oc = tree.find_near(p, hint);
-        if let Some(j) = *oc {
-            last = Some((j, tree.anchor(j), tree.size_units(j)));
-            hint = j;
+        if p.iter().all(|&x| x >= 0) {
+            *oc = tree.find_near([p[0] as u32, p[1] as u32, p[2] as u32], hint);
         }
     }
     o
@@ -266,9 +249,11 @@ fn border_leaves(tree: &Octree, kept: &[bool]) -> Vec<usize> {
                         acc.push(i);
                     }
                 } else {
-                    nb.clear();
-                    tree.neighbours_all(i, &mut nb);
-                    acc.extend(nb.iter().copied().filter(|&j| kept[j]));
+                    for d in all_dirs() {
+                        nb.clear();
+                        tree.neighbours(i, d, &mut nb);
+                        acc.extend(nb.iter().copied().filter(|&j| kept[j]));
+                    }
                 }
                 (acc, nb)
             },
@@ -328,9 +313,11 @@ pub fn make_manifold(tree: &Octree, kept: &mut [bool]) -> usize {
         let mut nb = Vec::new();
         let mut next = Vec::new();
         for &j in &bad {
-            nb.clear();
-            tree.neighbours_all(j, &mut nb);
-            next.extend(nb.iter().copied().filter(|&n| kept[n]));
+            for d in all_dirs() {
+                nb.clear();
+                tree.neighbours(j, d, &mut nb);
+                next.extend(nb.iter().copied().filter(|&n| kept[n]));
+            }
         }
         next.sort_unstable();
         next.dedup();
@@ -450,9 +437,9 @@ pub fn drop_islands(tree: &Octree, kept: &mut [bool]) -> usize {
         return 0;
     };
     let mut removed = 0;
-    for (i, k) in kept.iter_mut().enumerate() {
-        if *k && sets.find(i) != big {
-            *k = false;
+    for i in 0..n {
+        if kept[i] && sets.find(i) != big {
+            kept[i] = false;
             removed += 1;
         }
     }

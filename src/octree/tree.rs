@@ -354,42 +354,6 @@ impl Octree {
         self.touching(q, s, d, i, out);
     }
 
-    /// Appends to `out` every leaf touching leaf `i` across a face, edge or
-    /// corner: the leaves [`neighbours`](Self::neighbours) finds over the 26
-    /// directions, a leaf at least as large as `i` listed once for all the
-    /// directions it covers (their searches are skipped), smaller ones once
-    /// per direction they touch.
-    pub fn neighbours_all(&self, i: usize, out: &mut Vec<usize>) {
-        let a = self.anchor(i);
-        let s = self.size_units(i);
-        // Found leaves at least as large as `i`: anchor and edge.
-        let mut large: [([u32; 3], u32); 26] = [([0; 3], 0); 26];
-        let mut n_large = 0;
-        'dirs: for d in all_dirs() {
-            let mut q = [0u32; 3];
-            for k in 0..3 {
-                let c = a[k] as i64 + d[k] as i64 * s as i64;
-                if c < 0 || c >= self.n_units[k] as i64 {
-                    continue 'dirs;
-                }
-                q[k] = c as u32;
-            }
-            let covered = large[..n_large]
-                .iter()
-                .any(|(b, t)| (0..3).all(|k| q[k] >= b[k] && q[k] - b[k] < *t));
-            if covered {
-                continue;
-            }
-            let from = out.len();
-            self.touching(q, s, d, i, out);
-            if out.len() == from + 1 && self.size_units(out[from]) >= s {
-                let j = out[from];
-                large[n_large] = (self.anchor(j), self.size_units(j));
-                n_large += 1;
-            }
-        }
-    }
-
     fn touching(&self, q: [u32; 3], s: u32, d: [i32; 3], hint: usize, out: &mut Vec<usize>) {
         let Some(j) = self.find_near(q, hint) else {
             return;
@@ -443,36 +407,6 @@ pub fn all_dirs() -> impl Iterator<Item = [i32; 3]> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn neighbours_all_is_the_union_over_directions() {
-        let grid =
-            RootGrid::fit_box(Aabb::new(DVec3::ZERO, DVec3::new(3.0, 2.0, 2.0)), 1.0).unwrap();
-        let mut t = Octree::roots(grid);
-        crate::octree::balance::split_leaves(&mut t, &[0, 3, 5, 6]);
-        crate::octree::balance::split_leaves(&mut t, &[1, 2, 9, 20, 31]);
-        crate::octree::balance::split_leaves(&mut t, &[4, 12, 40]);
-        let (mut finer, mut coarser) = (0, 0);
-        let mut one = Vec::new();
-        for i in 0..t.len() {
-            let mut all = Vec::new();
-            t.neighbours_all(i, &mut all);
-            all.sort_unstable();
-            all.dedup();
-            let mut union = Vec::new();
-            for d in all_dirs() {
-                one.clear();
-                t.neighbours(i, d, &mut one);
-                union.extend_from_slice(&one);
-            }
-            union.sort_unstable();
-            union.dedup();
-            assert_eq!(all, union, "leaf {i}");
-            finer += all.iter().filter(|&&j| t.levels[j] > t.levels[i]).count();
-            coarser += all.iter().filter(|&&j| t.levels[j] < t.levels[i]).count();
-        }
-        assert!(finer > 0 && coarser > 0, "{finer} {coarser}");
-    }
 
     #[test]
     fn find_near_agrees_with_find() {
