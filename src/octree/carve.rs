@@ -437,9 +437,9 @@ pub fn drop_islands(tree: &Octree, kept: &mut [bool]) -> usize {
         return 0;
     };
     let mut removed = 0;
-    for i in 0..n {
-        if kept[i] && sets.find(i) != big {
-            kept[i] = false;
+    for (i, k) in kept.iter_mut().enumerate() {
+        if *k && sets.find(i) != big {
+            *k = false;
             removed += 1;
         }
     }
