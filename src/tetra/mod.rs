@@ -34,6 +34,7 @@ mod front;
 mod grid;
 pub mod improve;
 mod kernel;
+pub mod merge;
 pub mod ortho;
 pub mod quality;
 mod recover;
