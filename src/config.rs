@@ -343,6 +343,9 @@ pub struct OctreeStage {
 pub struct TetraStage {
     /// Quality-pass sweeps (smoothing and flips).
     pub quality_sweeps: Option<u32>,
+    /// Agglomerate the fill's tetrahedra into convex polyhedra where the
+    /// faces stay orthogonal enough (`tetra::merge`). Default: false.
+    pub merge: Option<bool>,
 }
 
 /// Output mesh layout.

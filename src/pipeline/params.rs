@@ -252,6 +252,15 @@ pub fn tet_params(case: &Case) -> TetParams {
     tp
 }
 
+/// How the fill's tets are merged into polyhedra, or `None` with
+/// `tetra.merge = false`.
+pub fn merge_params(case: &Case) -> Option<crate::tetra::merge::MergeParams> {
+    case.tetra
+        .merge
+        .unwrap_or(false)
+        .then(crate::tetra::merge::MergeParams::default)
+}
+
 /// The bounding box of the region's walls, and the extent the octree's
 /// grid and the largest size follow: the domain box's, else the walls'.
 pub fn region_extent(case: &Case, surface: &Surface, tris: &[u32]) -> (Aabb, Option<Aabb>, f64) {

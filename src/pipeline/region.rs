@@ -124,8 +124,14 @@ pub fn mesh_region(
         ),
     );
 
-    let fill = fill_cavity(job, &soup, &cav, &field)?;
-    add_tets(&mut soup, &fill, &wall_patch, zone);
+    let outer = outer_centres(&soup, &cav.triangles);
+    let fill = fill_cavity(job, &soup, &cav, &outer, &field)?;
+    let merged = params::merge_params(&job.lc.case)
+        .map(|mp| merge_tets(&mut soup, &fill, &cav.triangles, &outer, &mp));
+    match &merged {
+        Some(m) => add_cells(&mut soup, &fill, &m.cells, &wall_patch, zone),
+        None => add_tets(&mut soup, &fill, &wall_patch, zone),
+    }
     clock.done(
         "tetra",
         format!(
@@ -136,6 +142,9 @@ pub fn mesh_region(
         ),
     );
     record_fill(&fill, &mut summary);
+    if let Some(m) = &merged {
+        record_merge(m, &mut summary);
+    }
     finish(soup, summary, clock)
 }
 
@@ -589,16 +598,17 @@ fn cavity_stage(
 /// Fills each separate cavity (an enclosing shell and the bodies inside
 /// it) on its own, in parallel, and joins the fills: interior point ids are
 /// renumbered after the soup's points.
+/// `outer` is [`outer_centres`] of the cavity's triangles.
 fn fill_cavity(
     job: &RegionJob,
     soup: &CellSoup,
     cav: &Cavity,
+    outer: &[DVec3],
     field: &SizeField,
 ) -> anyhow::Result<tetra::TetFill> {
     use rayon::prelude::*;
     let tp = params::tet_params(&job.lc.case);
     let size_fn = |p: DVec3| field.size_at(p);
-    let outer = outer_centres(soup, &cav.triangles);
     let fills: Vec<tetra::TetFill> = cav
         .regions
         .par_iter()
@@ -648,6 +658,65 @@ fn add_tets(
     for t in &fill.tets {
         let [a, b, c, d] = *t;
         let faces = [[a, c, b], [a, b, d], [b, c, d], [a, d, c]];
+        let labelled: Vec<([u32; 3], u32)> = faces
+            .iter()
+            .map(|f| (*f, wall_patch.get(&tri_key(f)).copied().unwrap_or(NO_PATCH)))
+            .collect();
+        soup.add_cell(labelled.iter().map(|(f, p)| (&f[..], *p)), zone);
+    }
+}
+
+/// Merges the fill's tets into convex polyhedra (`tetra::merge`), each
+/// cavity triangle kept with the centre of the cell beyond it (`outer`,
+/// from [`outer_centres`]) to judge the merged cells' faces by.
+fn merge_tets(
+    soup: &mut CellSoup,
+    fill: &tetra::TetFill,
+    triangles: &[[u32; 3]],
+    outer: &[DVec3],
+    mp: &tetra::merge::MergeParams,
+) -> tetra::merge::Agglomeration {
+    let boundary: FxHashMap<[u32; 3], DVec3> = triangles
+        .iter()
+        .zip(outer)
+        .map(|(t, &c)| (tri_key(t), c))
+        .collect();
+    let n = soup.points.len();
+    soup.points.extend_from_slice(&fill.new_points);
+    let merged = tetra::merge::agglomerate(&soup.points, &fill.tets, &boundary, mp);
+    soup.points.truncate(n);
+    merged
+}
+
+/// The merge's counts in the region's summary and its `tet_counts`.
+fn record_merge(merged: &tetra::merge::Agglomeration, summary: &mut RegionSummary) {
+    summary.lines.push(format!(
+        "merged: {} tetrahedra into {} convex polyhedra",
+        merged.merged_tets, merged.merged_cells
+    ));
+    summary
+        .tet_counts
+        .push(("merged_cells".to_string(), merged.merged_cells));
+    summary
+        .tet_counts
+        .push(("merged_tets".to_string(), merged.merged_tets));
+}
+
+/// Adds the fill's points and its tets grouped into `cells` (each a list of
+/// tet ids, from `tetra::merge`) to the soup; a face on a wall or a cap
+/// gets that patch. One-tet cells come out as [`add_tets`] writes them.
+fn add_cells(
+    soup: &mut CellSoup,
+    fill: &tetra::TetFill,
+    cells: &[Vec<u32>],
+    wall_patch: &FxHashMap<[u32; 3], u32>,
+    zone: u32,
+) {
+    for &p in &fill.new_points {
+        soup.add_point(p);
+    }
+    for cell in cells {
+        let faces = tetra::merge::cell_faces(&fill.tets, cell);
         let labelled: Vec<([u32; 3], u32)> = faces
             .iter()
             .map(|f| (*f, wall_patch.get(&tri_key(f)).copied().unwrap_or(NO_PATCH)))
