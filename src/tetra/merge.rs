@@ -460,7 +460,9 @@ fn orient3d_fast(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
 /// Groups the fill's tets (positively oriented, over `points`) into convex
 /// cells. `outer` holds every cavity boundary triangle by its sorted
 /// vertex ids with the centre of the cell beyond it, NaN where there is
-/// none (a wall, a cap): those faces are never merged away.
+/// none (a wall, a cap): those faces are never merged away, and are judged
+/// as boundary faces (a bare wall with another region's cells beyond must
+/// be given that cell's centre, or its non-orthogonality is not bounded).
 pub fn agglomerate(
     points: &[DVec3],
     tets: &[[u32; 4]],
