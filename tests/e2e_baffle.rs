@@ -6,9 +6,9 @@
 
 mod common;
 
-use common::{assert_mesh_ok, figure_after, mesh_case};
+use common::{assert_mesh_ok, figure_after, mesh_case, total_volume};
 use hexdom::config::LoadedCase;
-use hexdom::mesh::quality::{cell_geometry, face_geometry};
+use hexdom::mesh::quality::face_geometry;
 use hexdom::mesh::PolyMesh;
 use std::path::Path;
 
@@ -95,12 +95,6 @@ layout = "{layout}"
 
 fn box_volume() -> f64 {
     (0..3).map(|k| BOX_MAX[k] - BOX_MIN[k]).product()
-}
-
-fn total_volume(m: &PolyMesh) -> f64 {
-    let (fc, fa) = face_geometry(m);
-    let (_, vols) = cell_geometry(m, &fc, &fa);
-    vols.iter().sum()
 }
 
 fn patch<'a>(m: &'a PolyMesh, name: &str) -> &'a hexdom::mesh::Patch {

@@ -4,41 +4,7 @@
 
 mod common;
 
-use common::{assert_mesh_ok, figure_after, mesh_case};
-use hexdom::mesh::quality::{cell_geometry, face_geometry};
-
-/// A coarser version of examples/sphere.toml, quick enough for a test.
-const SPHERE: &str = r#"
-[[geometry]]
-shape = "sphere"
-radius = 0.5
-patch = "sphere"
-
-[patches.sphere]
-type = "wall"
-size = 0.1
-layers = { count = 4, first_height = 0.01, growth = 1.2 }
-
-[domain]
-min = [-2.0, -1.6, -1.6]
-max = [3.0, 1.6, 1.6]
-sides.xmin = { name = "inlet", type = "patch" }
-sides.xmax = { name = "outlet", type = "patch" }
-default = { name = "sides", type = "symmetry" }
-
-[sizing]
-max_size = 0.4
-
-[[regions]]
-name = "fluid"
-point = [-1.5, 0.0, 0.0]
-"#;
-
-fn total_volume(mesh: &hexdom::mesh::PolyMesh) -> f64 {
-    let (fc, fa) = face_geometry(mesh);
-    let (_, vols) = cell_geometry(mesh, &fc, &fa);
-    vols.iter().sum()
-}
+use common::{assert_mesh_ok, figure_after, mesh_case, total_volume, SPHERE};
 
 #[test]
 fn castellated_sphere_passes_checkmesh() {

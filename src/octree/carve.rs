@@ -405,23 +405,7 @@ fn gap_stats(tree: &Octree, kept: &[bool], front: &TriangleSet) -> GapStats {
 pub fn drop_islands(tree: &Octree, kept: &mut [bool]) -> usize {
     let n = tree.len();
     let k: &[bool] = kept;
-    let pairs: Vec<(u32, u32)> = (0..n)
-        .into_par_iter()
-        .filter(|&i| k[i])
-        .fold(
-            || (Vec::new(), Vec::with_capacity(8)),
-            |(mut acc, mut nb): (Vec<(u32, u32)>, Vec<usize>), i| {
-                for d in [FACE_DIRS[1], FACE_DIRS[3], FACE_DIRS[5]] {
-                    nb.clear();
-                    tree.neighbours(i, d, &mut nb);
-                    acc.extend(nb.iter().filter(|&&j| k[j]).map(|&j| (i as u32, j as u32)));
-                }
-                (acc, nb)
-            },
-        )
-        .map(|(acc, _)| acc)
-        .flatten_iter()
-        .collect();
+    let pairs = tree.face_pairs(|i| k[i]);
     let mut sets = UnionFind::new(n);
     for (a, b) in pairs {
         sets.union(a as usize, b as usize);

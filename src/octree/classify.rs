@@ -10,7 +10,7 @@
 //! centres of uncut leaves (the tests do).
 
 use super::morton;
-use super::tree::{Octree, OctreeError, FACE_DIRS};
+use super::tree::{Octree, OctreeError};
 use crate::geom::{tri_box::triangle_box_overlap, Aabb, Bvh, DVec3, UnionFind};
 use crate::surface::Surface;
 use rayon::prelude::*;
@@ -202,27 +202,7 @@ pub fn flood_fill(tree: &Octree, cut: &[bool], seed: DVec3) -> Result<Vec<LeafCl
     if cut[start] {
         return Err(OctreeError::SeedCut(seed));
     }
-    let pairs: Vec<(u32, u32)> = (0..tree.len())
-        .into_par_iter()
-        .filter(|&i| !cut[i])
-        .fold(
-            || (Vec::new(), Vec::with_capacity(8)),
-            |(mut acc, mut nb): (Vec<(u32, u32)>, Vec<usize>), i| {
-                for d in [FACE_DIRS[1], FACE_DIRS[3], FACE_DIRS[5]] {
-                    nb.clear();
-                    tree.neighbours(i, d, &mut nb);
-                    acc.extend(
-                        nb.iter()
-                            .filter(|&&j| !cut[j])
-                            .map(|&j| (i as u32, j as u32)),
-                    );
-                }
-                (acc, nb)
-            },
-        )
-        .map(|(acc, _)| acc)
-        .flatten_iter()
-        .collect();
+    let pairs = tree.face_pairs(|i| !cut[i]);
     let mut sets = UnionFind::new(tree.len());
     for (a, b) in pairs {
         sets.union(a as usize, b as usize);

@@ -336,6 +336,34 @@ impl Octree {
         self.unit_of(x).and_then(|p| self.find(p))
     }
 
+    /// Every face adjacency between two leaves that both pass `keep`, once,
+    /// as (the leaf on the lower side, the leaf across its positive x, y or
+    /// z face), found on all threads in leaf order.
+    pub fn face_pairs(&self, keep: impl Fn(usize) -> bool + Sync) -> Vec<(u32, u32)> {
+        use rayon::prelude::*;
+        (0..self.len())
+            .into_par_iter()
+            .filter(|&i| keep(i))
+            .fold(
+                || (Vec::new(), Vec::with_capacity(8)),
+                |(mut acc, mut nb): (Vec<(u32, u32)>, Vec<usize>), i| {
+                    for d in [FACE_DIRS[1], FACE_DIRS[3], FACE_DIRS[5]] {
+                        nb.clear();
+                        self.neighbours(i, d, &mut nb);
+                        acc.extend(
+                            nb.iter()
+                                .filter(|&&j| keep(j))
+                                .map(|&j| (i as u32, j as u32)),
+                        );
+                    }
+                    (acc, nb)
+                },
+            )
+            .map(|(acc, _)| acc)
+            .flatten_iter()
+            .collect()
+    }
+
     /// Appends to `out` every leaf touching leaf `i` across direction `d`
     /// (each component −1, 0 or 1, not all 0: a face, edge or corner), by
     /// descending the same-size neighbour cube wherever it holds smaller

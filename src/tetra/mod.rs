@@ -575,6 +575,10 @@ pub fn fill(
     Ok(out)
 }
 
+/// The Delaunay resort as the default path calls it: points and tets of the
+/// whole cavity, or None where it fails.
+type DelaunayResort<'a> = dyn Fn(&mut TetStats) -> Option<(Vec<DVec3>, Vec<[u32; 4]>)> + 'a;
+
 /// The guard: a Delaunay-first fill `f` with faces over checkMesh's limit
 /// or flat tets is never returned without the default path's fill (the
 /// advance, the Delaunay resort if it sticks) to hold it against; the
@@ -586,7 +590,7 @@ fn guarded(
     size: &(dyn Fn(DVec3) -> f64 + Sync),
     params: &TetParams,
     outer: &ortho::OuterCells,
-    by_delaunay: &dyn Fn(&mut TetStats) -> Option<(Vec<DVec3>, Vec<[u32; 4]>)>,
+    by_delaunay: &DelaunayResort,
 ) -> Finished {
     tracing::debug!(
         "tetra delaunay-first fill: {} faces over 70 deg, worst {:.2} deg, worst mean ratio {:.2e}; the advance fills the cavity too",
@@ -972,7 +976,7 @@ fn advance_or_resort(
     boundary: &[[u32; 3]],
     size: &(dyn Fn(DVec3) -> f64 + Sync),
     params: &TetParams,
-    by_delaunay: &dyn Fn(&mut TetStats) -> Option<(Vec<DVec3>, Vec<[u32; 4]>)>,
+    by_delaunay: &DelaunayResort,
 ) -> Result<(Vec<DVec3>, Vec<[u32; 4]>, TetStats), TetraError> {
     let mut m = advance::Mesher::new(points, boundary, size, params);
     let resort = params.delaunay == DelaunayUse::Resort;

@@ -105,3 +105,37 @@ pub fn assert_report_agrees(s: &Summary, case: &Path) -> serde_json::Value {
     }
     json
 }
+
+/// A coarser version of examples/sphere.toml, quick enough for a test.
+pub const SPHERE: &str = r#"
+[[geometry]]
+shape = "sphere"
+radius = 0.5
+patch = "sphere"
+
+[patches.sphere]
+type = "wall"
+size = 0.1
+layers = { count = 4, first_height = 0.01, growth = 1.2 }
+
+[domain]
+min = [-2.0, -1.6, -1.6]
+max = [3.0, 1.6, 1.6]
+sides.xmin = { name = "inlet", type = "patch" }
+sides.xmax = { name = "outlet", type = "patch" }
+default = { name = "sides", type = "symmetry" }
+
+[sizing]
+max_size = 0.4
+
+[[regions]]
+name = "fluid"
+point = [-1.5, 0.0, 0.0]
+"#;
+
+/// The sum of the cells' volumes (OpenFOAM's own cell geometry).
+pub fn total_volume(mesh: &hexdom::mesh::PolyMesh) -> f64 {
+    let (fc, fa) = hexdom::mesh::quality::face_geometry(mesh);
+    let (_, vols) = hexdom::mesh::quality::cell_geometry(mesh, &fc, &fa);
+    vols.iter().sum()
+}
