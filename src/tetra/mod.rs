@@ -93,9 +93,10 @@ pub struct TetParams {
 /// triangle missing (CAD parts with sharp edges, fans and thin layers) it
 /// hands the cavity to the advance at once, whose fill is then the
 /// default's. It is not the default: on suboff's cavity (with the
-/// pyramids) it is no faster and its worst face is 0.5 degrees worse
-/// (60.37 against 59.91), and on cube_in_box's fluid cavity the recovery
-/// that falls short costs more time than the fill.
+/// pyramids) it is barely faster (4.9 s against 5.2 s) and the mesh's
+/// worst face is worse (60.37 against 59.91 degrees), and on cube_in_box's
+/// fluid cavity the recovery that falls short costs more time than the
+/// fill saves (16.5 s against 11.4 s).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DelaunayUse {
     /// Never.
