@@ -344,7 +344,7 @@ pub struct TetraStage {
     /// Quality-pass sweeps (smoothing and flips).
     pub quality_sweeps: Option<u32>,
     /// Agglomerate the fill's tetrahedra into convex polyhedra where the
-    /// faces stay orthogonal enough (`tetra::merge`). Default: false.
+    /// faces stay orthogonal enough (`tetra::merge`). Default: true.
     pub merge: Option<bool>,
 }
 

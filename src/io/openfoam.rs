@@ -595,6 +595,14 @@ fn write_system(dir: &Path, existing: &Path, control: bool) -> Result<(), IoErro
 /// Steady incompressible schemes: second order where it is safe on a
 /// hex-dominant mesh with tetrahedra (limited gradients and corrected
 /// normal gradients for the non-orthogonal faces of the tet band).
+/// Gradients are least squares, which are exact for a linear field on
+/// every cell shape; Gauss linear is not on skewed cells (it takes a
+/// face's value where the line between the two cell centres crosses the
+/// face, not at the face's centre), and through the non-orthogonal
+/// correction that error reaches the fluxes: potential flow round
+/// examples/sphere.toml reaches a wall speed of 1.5018 (exact 1.5) with
+/// least squares against 1.5121 with Gauss linear, and 1.5029 against
+/// 1.5225 with the fill's tets merged into polyhedra (`tetra.merge`).
 const FV_SCHEMES: &str = "\
 ddtSchemes
 {
@@ -603,8 +611,8 @@ ddtSchemes
 
 gradSchemes
 {
-    default         Gauss linear;
-    limited         cellLimited Gauss linear 1;
+    default         leastSquares;
+    limited         cellLimited leastSquares 1;
     grad(U)         $limited;
     grad(k)         $limited;
     grad(epsilon)   $limited;

@@ -257,7 +257,7 @@ pub fn tet_params(case: &Case) -> TetParams {
 pub fn merge_params(case: &Case) -> Option<crate::tetra::merge::MergeParams> {
     case.tetra
         .merge
-        .unwrap_or(false)
+        .unwrap_or(true)
         .then(crate::tetra::merge::MergeParams::default)
 }
 

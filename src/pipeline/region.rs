@@ -21,7 +21,7 @@ use crate::surface::regions::{Region, RegionSet, Side};
 use crate::surface::Surface;
 use crate::tetra;
 use anyhow::Context;
-use rustc_hash::FxHashMap;
+use rustc_hash::{FxHashMap, FxHashSet};
 
 /// Where a stage-only mode stops, and the patch it shows its faces on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -127,7 +127,7 @@ pub fn mesh_region(
     let outer = outer_centres(&soup, &cav.triangles);
     let fill = fill_cavity(job, &soup, &cav, &outer, &field)?;
     let merged = params::merge_params(&job.lc.case)
-        .map(|mp| merge_tets(&mut soup, &fill, &cav.triangles, &outer, &mp));
+        .map(|mp| merge_tets(&mut soup, &fill, &cav.triangles, &outer, &walls.bare_shared, &mp));
     match &merged {
         Some(m) => add_cells(&mut soup, &fill, &m.cells, &wall_patch, zone),
         None => add_tets(&mut soup, &fill, &wall_patch, zone),
@@ -223,6 +223,9 @@ struct Walls {
     /// region beyond it, or this one: a baffle), so it stays a triangle.
     shared: Vec<bool>,
     bare: Vec<[u32; 3]>,
+    /// The `bare` faces with cells of a meshed region on their other side
+    /// (an interface between two regions), by sorted vertex ids.
+    bare_shared: FxHashSet<[u32; 3]>,
     specs: Vec<Option<LayerSpec>>,
 }
 
@@ -249,19 +252,23 @@ impl Walls {
         let mut layered = Vec::new();
         let mut shared = Vec::new();
         let mut bare = Vec::new();
+        let mut bare_shared = FxHashSet::default();
         for &(t, side) in &region.sides {
             let p = surface.patch[t as usize] as usize;
+            let (ls, beyond) = match side {
+                Side::Front => (layers::Side::Normal, 2 * t as usize + 1),
+                Side::Back => (layers::Side::Against, 2 * t as usize),
+            };
+            let other = job.set.side_region.get(beyond).copied();
+            let meshed_beyond =
+                other.is_some_and(|r| job.meshed.get(r as usize).copied().unwrap_or(false));
             if wants_layers(p, side) {
-                let (ls, beyond) = match side {
-                    Side::Front => (layers::Side::Normal, 2 * t as usize + 1),
-                    Side::Back => (layers::Side::Against, 2 * t as usize),
-                };
                 layered.push((t, ls));
-                let other = job.set.side_region.get(beyond).copied();
-                shared.push(
-                    other.is_some_and(|r| job.meshed.get(r as usize).copied().unwrap_or(false)),
-                );
+                shared.push(meshed_beyond);
             } else {
+                if meshed_beyond {
+                    bare_shared.insert(tri_key(&surface.triangles[t as usize]));
+                }
                 // A bare wall seen from this region: oriented into the region.
                 let [a, b, c] = surface.triangles[t as usize];
                 bare.push(match side {
@@ -274,6 +281,7 @@ impl Walls {
             layered,
             shared,
             bare,
+            bare_shared,
             specs,
         })
     }
@@ -668,12 +676,14 @@ fn add_tets(
 
 /// Merges the fill's tets into convex polyhedra (`tetra::merge`), each
 /// cavity triangle kept with the centre of the cell beyond it (`outer`,
-/// from [`outer_centres`]) to judge the merged cells' faces by.
+/// from [`outer_centres`]) to judge the merged cells' faces by; the tets on
+/// a wall with another region's cells beyond (`interface`) stay single.
 fn merge_tets(
     soup: &mut CellSoup,
     fill: &tetra::TetFill,
     triangles: &[[u32; 3]],
     outer: &[DVec3],
+    interface: &FxHashSet<[u32; 3]>,
     mp: &tetra::merge::MergeParams,
 ) -> tetra::merge::Agglomeration {
     let boundary: FxHashMap<[u32; 3], DVec3> = triangles
@@ -683,7 +693,7 @@ fn merge_tets(
         .collect();
     let n = soup.points.len();
     soup.points.extend_from_slice(&fill.new_points);
-    let merged = tetra::merge::agglomerate(&soup.points, &fill.tets, &boundary, mp);
+    let merged = tetra::merge::agglomerate(&soup.points, &fill.tets, &boundary, interface, mp);
     soup.points.truncate(n);
     merged
 }

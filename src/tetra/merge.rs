@@ -24,7 +24,7 @@
 
 use crate::geom::predicates::orient3d;
 use crate::geom::DVec3;
-use rustc_hash::FxHashMap;
+use rustc_hash::{FxHashMap, FxHashSet};
 
 const NONE: u32 = u32::MAX;
 
@@ -199,6 +199,8 @@ struct State<'a> {
     /// Cluster of each tet (a cluster's id is one of its tets').
     of: Vec<u32>,
     clusters: Vec<Cluster>,
+    /// Tets that stay cells of their own (on a face in `fixed`).
+    fixed: Vec<bool>,
     params: MergeParams,
 }
 
@@ -213,6 +215,7 @@ impl<'a> State<'a> {
         points: &'a [DVec3],
         tets: &'a [[u32; 4]],
         outer: &FxHashMap<[u32; 3], DVec3>,
+        fixed: &FxHashSet<[u32; 3]>,
         params: MergeParams,
     ) -> Self {
         let mut by_face: FxHashMap<[u32; 3], [u32; 2]> = FxHashMap::default();
@@ -256,23 +259,30 @@ impl<'a> State<'a> {
                 }
             })
             .collect();
+        let fixed = tets
+            .iter()
+            .map(|&tet| tet_faces(tet).iter().any(|f| fixed.contains(&key(*f))))
+            .collect();
         State {
             points,
             tets,
             beyond,
             of: (0..tets.len() as u32).collect(),
             clusters,
+            fixed,
             params,
         }
     }
 
     /// The cell the clusters `group` (distinct, ascending) would make,
-    /// judged: `None` when it is too large, not strictly convex, meets one
-    /// cell over two faces, or its faces' non-orthogonality or skewness
-    /// break the bounds.
+    /// judged: `None` when it holds a fixed tet, is too large, is not
+    /// strictly convex, meets one cell over two faces, or its faces'
+    /// non-orthogonality or skewness break the bounds.
     fn judge(&self, group: &[u32]) -> Option<Verdict> {
         let members = || group.iter().map(|&g| &self.clusters[g as usize]);
-        if members().map(|c| c.tets.len()).sum::<usize>() > self.params.max_tets {
+        if members().map(|c| c.tets.len()).sum::<usize>() > self.params.max_tets
+            || group.iter().any(|&g| self.fixed[g as usize])
+        {
             return None;
         }
         let vol: f64 = members().map(|c| c.vol).sum();
@@ -461,15 +471,19 @@ fn orient3d_fast(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
 /// cells. `outer` holds every cavity boundary triangle by its sorted
 /// vertex ids with the centre of the cell beyond it, NaN where there is
 /// none (a wall, a cap): those faces are never merged away, and are judged
-/// as boundary faces (a bare wall with another region's cells beyond must
-/// be given that cell's centre, or its non-orthogonality is not bounded).
+/// as boundary faces. A tet with a face in `fixed` (sorted vertex ids) stays
+/// a cell of its own: there a wall is bare but has cells beyond it that the
+/// merge does not see (another meshed region's), so a merged cell's centre
+/// could not be judged against them; fixing the tets keeps such a wall's
+/// faces as the fill made them, on both sides.
 pub fn agglomerate(
     points: &[DVec3],
     tets: &[[u32; 4]],
     outer: &FxHashMap<[u32; 3], DVec3>,
+    fixed: &FxHashSet<[u32; 3]>,
     params: &MergeParams,
 ) -> Agglomeration {
-    let mut st = State::new(points, tets, outer, *params);
+    let mut st = State::new(points, tets, outer, fixed, *params);
     // Pairs first: a matching of single tets, best first.
     loop {
         let pairs = st.adjacent_pairs(|c| c.tets.len() == 1);
@@ -537,7 +551,7 @@ mod tests {
         // Apexes straight above and below the triangle's centroid: convex.
         let (p, t) = two_tets([0.3, 0.3, 1.0], [0.3, 0.3, -1.0]);
         assert!(pair_is_convex(p[0], p[1], p[2], p[3], p[4]));
-        let a = agglomerate(&p, &t, &as_boundary(&t), &MergeParams::default());
+        let a = agglomerate(&p, &t, &as_boundary(&t), &FxHashSet::default(), &MergeParams::default());
         assert_eq!(a.cells, vec![vec![0, 1]]);
         assert_eq!((a.merged_cells, a.merged_tets), (1, 2));
         let faces = cell_faces(&t, &a.cells[0]);
@@ -548,7 +562,7 @@ mod tests {
         // the union has a reflex edge.
         let (p, t) = two_tets([0.3, 0.3, 1.0], [2.0, 2.0, -0.2]);
         assert!(!pair_is_convex(p[0], p[1], p[2], p[3], p[4]));
-        let a = agglomerate(&p, &t, &as_boundary(&t), &MergeParams::default());
+        let a = agglomerate(&p, &t, &as_boundary(&t), &FxHashSet::default(), &MergeParams::default());
         assert_eq!(a.cells, vec![vec![0], vec![1]]);
         assert_eq!(a.merged_cells, 0);
 
@@ -556,7 +570,7 @@ mod tests {
         // strictly convex.
         let (p, t) = two_tets([0.5, 0.5, 1.0], [0.5, -0.5, -1.0]);
         assert!(!pair_is_convex(p[0], p[1], p[2], p[3], p[4]));
-        let a = agglomerate(&p, &t, &as_boundary(&t), &MergeParams::default());
+        let a = agglomerate(&p, &t, &as_boundary(&t), &FxHashSet::default(), &MergeParams::default());
         assert_eq!(a.merged_cells, 0);
     }
 
@@ -581,7 +595,7 @@ mod tests {
         let (p, t) = two_tets([0.3, 0.3, 1.0], [0.3, 0.3, -1.0]);
         let mut outer = as_boundary(&t);
         outer.insert([0, 1, 2], DVec3::NAN);
-        let a = agglomerate(&p, &t, &outer, &MergeParams::default());
+        let a = agglomerate(&p, &t, &outer, &FxHashSet::default(), &MergeParams::default());
         assert_eq!(a.merged_cells, 0);
     }
 }
