@@ -2,11 +2,14 @@
 """Potential flow round the sphere on a hexdom case, judged against the exact
 solution: max |U|/U_inf on the sphere is 1.5.
 
-    bench/potential_flow.py CASE_DIR [WALL_PATCH]
+    bench/potential_flow.py [--gauss-linear] CASE_DIR [WALL_PATCH]
 
 Writes 0/U and 0/p into CASE_DIR (inlet U = (1 0 0), outlet p = 0, the
 sphere slip, the sides as they are: symmetry), sets the laplacian and snGrad
-schemes to full non-orthogonal correction, runs Debian's potentialFoam
+schemes to full non-orthogonal correction (with --gauss-linear, also the
+default gradient to `Gauss linear` instead of the case's own, hexdom's
+`leastSquares`: the figure a case folder with its own fvSchemes would give),
+runs Debian's potentialFoam
 with -writephi, and reconstructs each cell's velocity from the face fluxes by
 least squares, U = (sum S S^T/|S|)^-1 sum S phi/|S| (v1912's potentialFoam
 writes a wrong U on cells that are not axis-aligned; its fluxes are right).
@@ -50,6 +53,16 @@ def full_correction(case):
         text = f.read()
     text = text.replace("Gauss linear limited corrected 0.5", "Gauss linear corrected")
     text = text.replace("limited corrected 0.5", "corrected")
+    with open(path, "w") as f:
+        f.write(text)
+
+
+def gauss_linear(case):
+    """The case's default gradient scheme set to `Gauss linear`."""
+    path = os.path.join(case, "system", "fvSchemes")
+    with open(path) as f:
+        text = f.read()
+    text = re.sub(r"(gradSchemes\s*\{\s*default\s+)[^;]*;", r"\1Gauss linear;", text)
     with open(path, "w") as f:
         f.write(text)
 
@@ -183,13 +196,16 @@ def exact_speed(x, radius):
 
 
 def main(argv):
-    if len(argv) < 2:
+    args = [a for a in argv[1:] if a != "--gauss-linear"]
+    if not args:
         print(__doc__)
         return 2
-    case = argv[1]
-    wall = argv[2] if len(argv) > 2 else "sphere"
+    case = args[0]
+    wall = args[1] if len(args) > 1 else "sphere"
     write_fields(case, wall)
     full_correction(case)
+    if "--gauss-linear" in argv:
+        gauss_linear(case)
     env = dict(os.environ, WM_PROJECT_DIR="/usr/share/openfoam")
     with open(os.path.join(case, "log.potentialFoam"), "w") as log:
         rc = subprocess.call(["potentialFoam", "-writephi"], cwd=case, env=env,
@@ -236,7 +252,8 @@ def main(argv):
         speeds.append(speed)
         errors.append(abs(speed - exact_speed(x, radius)))
     umax = max(speeds)
-    print(f"potential flow, {case}: {len(on_wall)} cells on `{wall}` (radius {radius:.4f}); "
+    grad = "Gauss linear" if "--gauss-linear" in argv else "the case's"
+    print(f"potential flow ({grad} gradients), {case}: {len(on_wall)} cells on `{wall}` (radius {radius:.4f}); "
           f"max |U|/U_inf = {umax:.4f} (exact 1.5 on the wall, {100 * (umax / 1.5 - 1):+.2f}%); "
           f"mean |U| error against the exact flow at the cell centres {sum(errors) / len(errors):.4f}")
     return 0

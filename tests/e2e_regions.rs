@@ -112,3 +112,51 @@ fn shipped_sphere_in_ellipsoid_example_passes_checkmesh() {
     assert_zone_volumes(m, [4.0, 2.0, 2.0], 0.25, 0.05);
     assert_mesh_ok(&dir.path().join("case"), &[]);
 }
+
+/// The non-orthogonality of the interface's faces (the one face zone), in
+/// degrees, sorted.
+fn interface_angles(m: &hexdom::mesh::PolyMesh) -> Vec<f64> {
+    let metrics = hexdom::mesh::quality::Metrics::compute(m);
+    let mut deg: Vec<f64> = m.face_zones[0]
+        .faces
+        .iter()
+        .map(|&f| {
+            metrics.ortho[f as usize]
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees()
+        })
+        .collect();
+    deg.sort_by(f64::total_cmp);
+    deg
+}
+
+/// Merging the fill's tets into polyhedra (on by default) leaves the tets
+/// on a wall between two meshed regions as they are, on both sides: each
+/// region's merge cannot see the other's cells, so the interface's faces
+/// are exactly those of the unmerged mesh, while elsewhere cells merge.
+#[test]
+fn merging_keeps_the_interface_faces_as_the_fill_made_them() {
+    let a_dir = tempfile::tempdir().unwrap();
+    let merged = mesh_case(FIG1, a_dir.path());
+    let b_dir = tempfile::tempdir().unwrap();
+    let plain = mesh_case(&format!("{FIG1}\n[tetra]\nmerge = false\n"), b_dir.path());
+    assert!(
+        merged.mesh.n_cells < plain.mesh.n_cells,
+        "{} merged vs {} plain cells",
+        merged.mesh.n_cells,
+        plain.mesh.n_cells
+    );
+    let (am, ap) = (
+        interface_angles(&merged.mesh),
+        interface_angles(&plain.mesh),
+    );
+    assert_eq!(am.len(), ap.len());
+    for (x, y) in am.iter().zip(&ap) {
+        assert!(
+            (x - y).abs() < 1e-9,
+            "interface face {x} merged vs {y} plain"
+        );
+    }
+    assert_mesh_ok(&a_dir.path().join("case"), &[]);
+}

@@ -1,8 +1,9 @@
-//! End to end: `tetra.merge` on the sphere in a box. Merged, the fill's
-//! tets become fewer cells (convex polyhedra) over the same triangles: the
-//! mesh passes checkMesh, holds the same volume, loses exactly the cells
-//! the report says were merged away, and its worst face is no worse. With
-//! `merge = false` the mesh is the one of a case without the key.
+//! End to end: `tetra.merge` (on by default) on the sphere in a box.
+//! Merged, the fill's tets become fewer cells (convex polyhedra) over the
+//! same triangles: the mesh passes checkMesh, holds the same volume, loses
+//! exactly the cells the report says were merged away, and its worst face
+//! is no worse than with `merge = false`. With `merge = true` the mesh is
+//! the one of a case without the key.
 
 mod common;
 
@@ -20,9 +21,12 @@ fn count(s: &Summary, name: &str) -> Option<usize> {
 #[test]
 fn merged_sphere_has_fewer_cells_same_volume_and_passes_checkmesh() {
     let plain_dir = tempfile::tempdir().unwrap();
-    let plain = mesh_case(SPHERE, plain_dir.path());
+    let plain = mesh_case(
+        &format!("{SPHERE}\n[tetra]\nmerge = false\n"),
+        plain_dir.path(),
+    );
     let dir = tempfile::tempdir().unwrap();
-    let merged = mesh_case(&format!("{SPHERE}\n[tetra]\nmerge = true\n"), dir.path());
+    let merged = mesh_case(SPHERE, dir.path());
 
     let (cells, tets) = (
         count(&merged, "merged_cells"),
@@ -64,11 +68,11 @@ fn merged_sphere_has_fewer_cells_same_volume_and_passes_checkmesh() {
 }
 
 #[test]
-fn merge_false_is_the_mesh_without_the_key() {
+fn merge_true_is_the_mesh_without_the_key() {
     let a_dir = tempfile::tempdir().unwrap();
     let a = mesh_case(SPHERE, a_dir.path());
     let b_dir = tempfile::tempdir().unwrap();
-    let b = mesh_case(&format!("{SPHERE}\n[tetra]\nmerge = false\n"), b_dir.path());
+    let b = mesh_case(&format!("{SPHERE}\n[tetra]\nmerge = true\n"), b_dir.path());
     assert_eq!(a.mesh.points, b.mesh.points);
     assert_eq!(a.mesh.owner, b.mesh.owner);
     assert_eq!(a.mesh.neighbour, b.mesh.neighbour);

@@ -125,14 +125,30 @@ pub fn mesh_region(
     );
 
     let outer = outer_centres(&soup, &cav.triangles);
+    let started = std::time::Instant::now();
     let fill = fill_cavity(job, &soup, &cav, &outer, &field)?;
-    let merged = params::merge_params(&job.lc.case)
-        .map(|mp| merge_tets(&mut soup, &fill, &cav.triangles, &outer, &walls.bare_shared, &mp));
+    let filled = started.elapsed().as_secs_f64();
+    let merged = params::merge_params(&job.lc.case).map(|mp| {
+        merge_tets(
+            &mut soup,
+            &fill,
+            &cav.triangles,
+            &outer,
+            &walls.bare_shared,
+            &mp,
+        )
+    });
+    let n_tets = fill.tets.len() as u64;
+    let mut parts = vec![StagePart::new("fill", filled, n_tets, "tets")];
+    if merged.is_some() {
+        let merging = started.elapsed().as_secs_f64() - filled;
+        parts.push(StagePart::new("merge", merging, n_tets, "tets"));
+    }
     match &merged {
         Some(m) => add_cells(&mut soup, &fill, &m.cells, &wall_patch, zone),
         None => add_tets(&mut soup, &fill, &wall_patch, zone),
     }
-    clock.done(
+    clock.done_with_parts(
         "tetra",
         format!(
             "{} tetrahedra, {} interior points, fallbacks {:?}",
@@ -140,6 +156,7 @@ pub fn mesh_region(
             fill.new_points.len(),
             fill.stats.fallbacks()
         ),
+        parts,
     );
     record_fill(&fill, &mut summary);
     if let Some(m) = &merged {

@@ -28,6 +28,13 @@ use rustc_hash::{FxHashMap, FxHashSet};
 
 const NONE: u32 = u32::MAX;
 
+/// The kinds of merge round: pairs of single tets, the cells round an
+/// edge, any two adjacent cells.
+const ROUND_KINDS: usize = 3;
+const TET_PAIRS: usize = 0;
+const EDGE_RINGS: usize = 1;
+const CELL_PAIRS: usize = 2;
+
 /// How far merging may go.
 #[derive(Clone, Copy, Debug)]
 pub struct MergeParams {
@@ -146,15 +153,17 @@ fn strictly_convex(points: &[DVec3], faces: &[[u32; 3]], verts: &[u32]) -> bool 
     })
 }
 
-/// Non-orthogonality (degrees) of a face with outward area `s` from a cell
-/// centred at `own` to the cell centred at `nei`, as checkMesh computes it.
-fn non_ortho_deg(own: DVec3, nei: DVec3, s: DVec3) -> f64 {
+/// The cosine of the non-orthogonality of a face with outward area `s`
+/// from a cell centred at `own` to the cell centred at `nei`, as checkMesh
+/// computes the angle (-1 when the centres or the face are degenerate).
+/// Bounds are compared as cosines, so no angle is taken per face.
+fn non_ortho_cos(own: DVec3, nei: DVec3, s: DVec3) -> f64 {
     let d = nei - own;
     let l = d.length() * s.length();
     if l == 0.0 {
-        return 180.0;
+        return -1.0;
     }
-    (d.dot(s) / l).clamp(-1.0, 1.0).acos().to_degrees()
+    (d.dot(s) / l).clamp(-1.0, 1.0)
 }
 
 /// checkMesh's skewness of a face (centre `fc`, area `s`, corners `corners`)
@@ -201,13 +210,20 @@ struct State<'a> {
     clusters: Vec<Cluster>,
     /// Tets that stay cells of their own (on a face in `fixed`).
     fixed: Vec<bool>,
+    /// Per kind of round (pairs of tets, edge rings, pairs of cells), the
+    /// clusters changed since the last round of that kind.
+    changed: [Vec<bool>; ROUND_KINDS],
     params: MergeParams,
+    /// The cosines of `params`' two angle bounds.
+    free_cos: f64,
+    max_cos: f64,
 }
 
-/// Judged merge: the merged cell's worst non-orthogonality, for ordering.
+/// Judged merge: the cosine of the merged cell's worst non-orthogonality,
+/// for ordering (best first: the highest).
 #[derive(Clone, Copy, Debug)]
 struct Verdict {
-    worst_deg: f64,
+    worst_cos: f64,
 }
 
 impl<'a> State<'a> {
@@ -270,7 +286,10 @@ impl<'a> State<'a> {
             of: (0..tets.len() as u32).collect(),
             clusters,
             fixed,
+            changed: std::array::from_fn(|_| vec![true; tets.len()]),
             params,
+            free_cos: params.free_non_ortho_deg.to_radians().cos(),
+            max_cos: params.max_non_ortho_deg.to_radians().cos(),
         }
     }
 
@@ -286,7 +305,7 @@ impl<'a> State<'a> {
             return None;
         }
         let vol: f64 = members().map(|c| c.vol).sum();
-        if vol <= 0.0 {
+        if vol <= 0.0 || !self.tet_pair_convex(group) {
             return None;
         }
         let centre = members().map(|c| c.vol * c.centre).sum::<DVec3>() / vol;
@@ -294,7 +313,7 @@ impl<'a> State<'a> {
         let mut faces: Vec<[u32; 3]> = Vec::with_capacity(16);
         let mut verts: Vec<u32> = Vec::with_capacity(16);
         let mut beyond_cells: Vec<(u64, u64, u64)> = Vec::with_capacity(16);
-        let (mut before_deg, mut after_deg) = (0.0f64, 0.0f64);
+        let (mut before_cos, mut after_cos) = (1.0f64, 1.0f64);
         let (mut before_skew, mut after_skew) = (0.0f64, 0.0f64);
         for &t in members().flat_map(|c| c.tets.iter()) {
             let own = self.of[t as usize];
@@ -315,7 +334,7 @@ impl<'a> State<'a> {
                         if group.binary_search(&cu).is_ok() {
                             // Removed by this merge: its angle counts as
                             // replaced.
-                            before_deg = before_deg.max(non_ortho_deg(own_before, c, s));
+                            before_cos = before_cos.min(non_ortho_cos(own_before, c, s));
                             before_skew =
                                 before_skew.max(skewness(fc, s, corners, own_before, Some(c)));
                             continue;
@@ -336,18 +355,21 @@ impl<'a> State<'a> {
                     }
                 }
                 if let Some(n) = nei {
-                    before_deg = before_deg.max(non_ortho_deg(own_before, n, s));
-                    after_deg = after_deg.max(non_ortho_deg(centre, n, s));
+                    before_cos = before_cos.min(non_ortho_cos(own_before, n, s));
+                    after_cos = after_cos.min(non_ortho_cos(centre, n, s));
+                    if after_cos < self.max_cos {
+                        // Over the cap whatever the faces replaced.
+                        return None;
+                    }
                 }
                 before_skew = before_skew.max(skewness(fc, s, corners, own_before, nei));
                 after_skew = after_skew.max(skewness(fc, s, corners, centre, nei));
             }
         }
         let p = &self.params;
-        let deg_bound = before_deg
-            .max(p.free_non_ortho_deg)
-            .min(p.max_non_ortho_deg);
-        if after_deg > deg_bound || after_skew > before_skew.max(p.free_skewness) {
+        // The angle bound max(before, free) capped at max, as cosines.
+        let cos_bound = before_cos.min(self.free_cos).max(self.max_cos);
+        if after_cos < cos_bound || after_skew > before_skew.max(p.free_skewness) {
             return None;
         }
         beyond_cells.sort_unstable();
@@ -358,8 +380,33 @@ impl<'a> State<'a> {
             return None;
         }
         Some(Verdict {
-            worst_deg: after_deg,
+            worst_cos: after_cos,
         })
+    }
+
+    /// False only for two single tets whose union is not strictly convex:
+    /// the quick exact test of [`pair_is_convex`], made before the faces are
+    /// measured (the full test in [`State::judge`] agrees with it).
+    fn tet_pair_convex(&self, group: &[u32]) -> bool {
+        let [x, y] = group else { return true };
+        let (cx, cy) = (&self.clusters[*x as usize], &self.clusters[*y as usize]);
+        if cx.tets.len() != 1 || cy.tets.len() != 1 {
+            return true;
+        }
+        let (tx, ty) = (
+            self.tets[cx.tets[0] as usize],
+            self.tets[cy.tets[0] as usize],
+        );
+        let (Some(&d), Some(&e)) = (
+            tx.iter().find(|v| !ty.contains(v)),
+            ty.iter().find(|v| !tx.contains(v)),
+        ) else {
+            return true;
+        };
+        let shared: Vec<u32> = tx.iter().copied().filter(|v| ty.contains(v)).collect();
+        let [a, b, c] = shared[..] else { return true };
+        let p = |v: u32| self.points[v as usize];
+        pair_is_convex(p(a), p(b), p(c), p(d), p(e))
     }
 
     /// Joins the clusters of `group` (ascending) into its first.
@@ -431,17 +478,24 @@ impl<'a> State<'a> {
         rings
     }
 
-    /// One greedy round over `groups`: judged as the cells are now, best
-    /// first, each taken if none of its clusters changed since the round
-    /// began and it still passes. Returns the merges made.
-    fn round(&mut self, groups: Vec<Vec<u32>>) -> usize {
+    /// One greedy round of kind `kind` over `groups`: judged as the cells
+    /// are now, best first, each taken if none of its clusters changed
+    /// since the round began and it still passes. A group is judged only
+    /// where one of its clusters, or a cluster next to one, changed since
+    /// the last round of its kind: elsewhere the verdict is the one that
+    /// round gave, and it was not taken. Returns the merges made.
+    fn round(&mut self, kind: usize, groups: Vec<Vec<u32>>) -> usize {
+        use rayon::prelude::*;
+        let near = self.near_changed(kind);
         let mut judged: Vec<(f64, Vec<u32>)> = groups
-            .into_iter()
-            .filter_map(|g| self.judge(&g).map(|v| (v.worst_deg, g)))
+            .into_par_iter()
+            .filter(|g| g.iter().any(|&c| near[c as usize]))
+            .filter_map(|g| self.judge(&g).map(|v| (v.worst_cos, g)))
             .collect();
         // Larger groups first at equal quality would be arbitrary; the
-        // order is by worst angle, then ids, so it is fixed.
-        judged.sort_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.cmp(&b.1)));
+        // order is by worst angle (the highest cosine first), then ids, so
+        // it is fixed.
+        judged.sort_by(|a, b| b.0.total_cmp(&a.0).then_with(|| a.1.cmp(&b.1)));
         let mut touched = vec![false; self.clusters.len()];
         let mut made = 0;
         for (_, g) in judged {
@@ -453,10 +507,33 @@ impl<'a> State<'a> {
                 for &c in &g {
                     touched[c as usize] = true;
                 }
+                for changed in &mut self.changed {
+                    changed[g[0] as usize] = true;
+                }
                 made += 1;
             }
         }
         made
+    }
+
+    /// Per cluster: whether it or a cluster next to it changed since the
+    /// last round of kind `kind`, which this clears.
+    fn near_changed(&mut self, kind: usize) -> Vec<bool> {
+        let changed = std::mem::replace(&mut self.changed[kind], vec![false; self.clusters.len()]);
+        let mut near = changed.clone();
+        for (c, cl) in self.clusters.iter().enumerate() {
+            if !changed[c] {
+                continue;
+            }
+            for &t in &cl.tets {
+                for b in &self.beyond[t as usize] {
+                    if let Beyond::Tet(u) = *b {
+                        near[self.of[u as usize] as usize] = true;
+                    }
+                }
+            }
+        }
+        near
     }
 }
 
@@ -487,7 +564,7 @@ pub fn agglomerate(
     // Pairs first: a matching of single tets, best first.
     loop {
         let pairs = st.adjacent_pairs(|c| c.tets.len() == 1);
-        if pairs.is_empty() || st.round(pairs) == 0 {
+        if pairs.is_empty() || st.round(TET_PAIRS, pairs) == 0 {
             break;
         }
     }
@@ -495,9 +572,9 @@ pub fn agglomerate(
     // size bound.
     loop {
         let rings = st.edge_rings();
-        let made = st.round(rings);
+        let made = st.round(EDGE_RINGS, rings);
         let pairs = st.adjacent_pairs(|c| !c.tets.is_empty());
-        if made + st.round(pairs) == 0 {
+        if made + st.round(CELL_PAIRS, pairs) == 0 {
             break;
         }
     }
@@ -551,7 +628,13 @@ mod tests {
         // Apexes straight above and below the triangle's centroid: convex.
         let (p, t) = two_tets([0.3, 0.3, 1.0], [0.3, 0.3, -1.0]);
         assert!(pair_is_convex(p[0], p[1], p[2], p[3], p[4]));
-        let a = agglomerate(&p, &t, &as_boundary(&t), &FxHashSet::default(), &MergeParams::default());
+        let a = agglomerate(
+            &p,
+            &t,
+            &as_boundary(&t),
+            &FxHashSet::default(),
+            &MergeParams::default(),
+        );
         assert_eq!(a.cells, vec![vec![0, 1]]);
         assert_eq!((a.merged_cells, a.merged_tets), (1, 2));
         let faces = cell_faces(&t, &a.cells[0]);
@@ -562,7 +645,13 @@ mod tests {
         // the union has a reflex edge.
         let (p, t) = two_tets([0.3, 0.3, 1.0], [2.0, 2.0, -0.2]);
         assert!(!pair_is_convex(p[0], p[1], p[2], p[3], p[4]));
-        let a = agglomerate(&p, &t, &as_boundary(&t), &FxHashSet::default(), &MergeParams::default());
+        let a = agglomerate(
+            &p,
+            &t,
+            &as_boundary(&t),
+            &FxHashSet::default(),
+            &MergeParams::default(),
+        );
         assert_eq!(a.cells, vec![vec![0], vec![1]]);
         assert_eq!(a.merged_cells, 0);
 
@@ -570,7 +659,13 @@ mod tests {
         // strictly convex.
         let (p, t) = two_tets([0.5, 0.5, 1.0], [0.5, -0.5, -1.0]);
         assert!(!pair_is_convex(p[0], p[1], p[2], p[3], p[4]));
-        let a = agglomerate(&p, &t, &as_boundary(&t), &FxHashSet::default(), &MergeParams::default());
+        let a = agglomerate(
+            &p,
+            &t,
+            &as_boundary(&t),
+            &FxHashSet::default(),
+            &MergeParams::default(),
+        );
         assert_eq!(a.merged_cells, 0);
     }
 
@@ -595,7 +690,13 @@ mod tests {
         let (p, t) = two_tets([0.3, 0.3, 1.0], [0.3, 0.3, -1.0]);
         let mut outer = as_boundary(&t);
         outer.insert([0, 1, 2], DVec3::NAN);
-        let a = agglomerate(&p, &t, &outer, &FxHashSet::default(), &MergeParams::default());
+        let a = agglomerate(
+            &p,
+            &t,
+            &outer,
+            &FxHashSet::default(),
+            &MergeParams::default(),
+        );
         assert_eq!(a.merged_cells, 0);
     }
 }
