@@ -623,18 +623,18 @@ mod tests {
             .collect()
     }
 
+    /// The tets merged with every face they do not share a boundary.
+    fn merge_alone(p: &[DVec3], t: &[[u32; 4]]) -> Agglomeration {
+        let (fixed, params) = (FxHashSet::default(), MergeParams::default());
+        agglomerate(p, t, &as_boundary(t), &fixed, &params)
+    }
+
     #[test]
     fn convex_pair_merges_and_reflex_pair_does_not() {
         // Apexes straight above and below the triangle's centroid: convex.
         let (p, t) = two_tets([0.3, 0.3, 1.0], [0.3, 0.3, -1.0]);
         assert!(pair_is_convex(p[0], p[1], p[2], p[3], p[4]));
-        let a = agglomerate(
-            &p,
-            &t,
-            &as_boundary(&t),
-            &FxHashSet::default(),
-            &MergeParams::default(),
-        );
+        let a = merge_alone(&p, &t);
         assert_eq!(a.cells, vec![vec![0, 1]]);
         assert_eq!((a.merged_cells, a.merged_tets), (1, 2));
         let faces = cell_faces(&t, &a.cells[0]);
@@ -645,13 +645,7 @@ mod tests {
         // the union has a reflex edge.
         let (p, t) = two_tets([0.3, 0.3, 1.0], [2.0, 2.0, -0.2]);
         assert!(!pair_is_convex(p[0], p[1], p[2], p[3], p[4]));
-        let a = agglomerate(
-            &p,
-            &t,
-            &as_boundary(&t),
-            &FxHashSet::default(),
-            &MergeParams::default(),
-        );
+        let a = merge_alone(&p, &t);
         assert_eq!(a.cells, vec![vec![0], vec![1]]);
         assert_eq!(a.merged_cells, 0);
 
@@ -659,13 +653,7 @@ mod tests {
         // strictly convex.
         let (p, t) = two_tets([0.5, 0.5, 1.0], [0.5, -0.5, -1.0]);
         assert!(!pair_is_convex(p[0], p[1], p[2], p[3], p[4]));
-        let a = agglomerate(
-            &p,
-            &t,
-            &as_boundary(&t),
-            &FxHashSet::default(),
-            &MergeParams::default(),
-        );
+        let a = merge_alone(&p, &t);
         assert_eq!(a.merged_cells, 0);
     }
 
@@ -698,5 +686,19 @@ mod tests {
             &MergeParams::default(),
         );
         assert_eq!(a.merged_cells, 0);
+    }
+
+    #[test]
+    fn a_tet_on_a_fixed_face_stays_single() {
+        // The convex pair of the first test, one of its outer faces fixed
+        // (an interface): nothing merges; without it, the pair does.
+        let (p, t) = two_tets([0.3, 0.3, 1.0], [0.3, 0.3, -1.0]);
+        let outer = as_boundary(&t);
+        let face = key(tet_faces(t[1])[1]);
+        assert!(outer.contains_key(&face));
+        let fixed: FxHashSet<[u32; 3]> = [face].into_iter().collect();
+        let a = agglomerate(&p, &t, &outer, &fixed, &MergeParams::default());
+        assert_eq!(a.cells, vec![vec![0], vec![1]]);
+        assert_eq!(merge_alone(&p, &t).merged_cells, 1);
     }
 }
