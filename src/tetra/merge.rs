@@ -305,7 +305,8 @@ impl<'a> State<'a> {
             return None;
         }
         let vol: f64 = members().map(|c| c.vol).sum();
-        if vol <= 0.0 || !self.tet_pair_convex(group) {
+        let pair = self.tet_pair_convex(group);
+        if vol <= 0.0 || pair == Some(false) {
             return None;
         }
         let centre = members().map(|c| c.vol * c.centre).sum::<DVec3>() / vol;
@@ -376,7 +377,7 @@ impl<'a> State<'a> {
         if beyond_cells.windows(2).any(|w| w[0] == w[1]) {
             return None;
         }
-        if !strictly_convex(pts, &faces, &verts) {
+        if pair.is_none() && !strictly_convex(pts, &faces, &verts) {
             return None;
         }
         Some(Verdict {
@@ -384,14 +385,15 @@ impl<'a> State<'a> {
         })
     }
 
-    /// False only for two single tets whose union is not strictly convex:
-    /// the quick exact test of [`pair_is_convex`], made before the faces are
-    /// measured (the full test in [`State::judge`] agrees with it).
-    fn tet_pair_convex(&self, group: &[u32]) -> bool {
-        let [x, y] = group else { return true };
+    /// For two single tets, whether their union is strictly convex by the
+    /// quick exact test of [`pair_is_convex`], made before the faces are
+    /// measured and in place of the full test (which agrees with it);
+    /// `None` for any other group.
+    fn tet_pair_convex(&self, group: &[u32]) -> Option<bool> {
+        let [x, y] = group else { return None };
         let (cx, cy) = (&self.clusters[*x as usize], &self.clusters[*y as usize]);
         if cx.tets.len() != 1 || cy.tets.len() != 1 {
-            return true;
+            return None;
         }
         let (tx, ty) = (
             self.tets[cx.tets[0] as usize],
@@ -401,12 +403,12 @@ impl<'a> State<'a> {
             tx.iter().find(|v| !ty.contains(v)),
             ty.iter().find(|v| !tx.contains(v)),
         ) else {
-            return true;
+            return None;
         };
         let shared: Vec<u32> = tx.iter().copied().filter(|v| ty.contains(v)).collect();
-        let [a, b, c] = shared[..] else { return true };
+        let [a, b, c] = shared[..] else { return None };
         let p = |v: u32| self.points[v as usize];
-        pair_is_convex(p(a), p(b), p(c), p(d), p(e))
+        Some(pair_is_convex(p(a), p(b), p(c), p(d), p(e)))
     }
 
     /// Joins the clusters of `group` (ascending) into its first.
