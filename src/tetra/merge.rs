@@ -192,6 +192,10 @@ fn skewness(fc: DVec3, s: DVec3, corners: [DVec3; 3], own: DVec3, nei: Option<DV
     sv.length() / fd
 }
 
+/// A face as [`skewness`] measures it: centre, area, corners, the centre of
+/// its cell and of the cell beyond (if any).
+type SkewFace = (DVec3, DVec3, [DVec3; 3], DVec3, Option<DVec3>);
+
 /// A cell being built: its tets, volume and volume centroid.
 #[derive(Clone, Debug)]
 struct Cluster {
@@ -315,7 +319,10 @@ impl<'a> State<'a> {
         let mut verts: Vec<u32> = Vec::with_capacity(16);
         let mut beyond_cells: Vec<(u64, u64, u64)> = Vec::with_capacity(16);
         let (mut before_cos, mut after_cos) = (1.0f64, 1.0f64);
-        let (mut before_skew, mut after_skew) = (0.0f64, 0.0f64);
+        // The faces' skewness before the merge is needed only where the
+        // merged cell's passes the free bound: kept to measure then.
+        let mut before_faces: Vec<SkewFace> = Vec::with_capacity(32);
+        let mut after_skew = 0.0f64;
         for &t in members().flat_map(|c| c.tets.iter()) {
             let own = self.of[t as usize];
             let own_before = self.clusters[own as usize].centre;
@@ -336,8 +343,7 @@ impl<'a> State<'a> {
                             // Removed by this merge: its angle counts as
                             // replaced.
                             before_cos = before_cos.min(non_ortho_cos(own_before, c, s));
-                            before_skew =
-                                before_skew.max(skewness(fc, s, corners, own_before, Some(c)));
+                            before_faces.push((fc, s, corners, own_before, Some(c)));
                             continue;
                         }
                         beyond_cells.push((0, cu as u64, 0));
@@ -363,14 +369,19 @@ impl<'a> State<'a> {
                         return None;
                     }
                 }
-                before_skew = before_skew.max(skewness(fc, s, corners, own_before, nei));
+                before_faces.push((fc, s, corners, own_before, nei));
                 after_skew = after_skew.max(skewness(fc, s, corners, centre, nei));
             }
         }
         let p = &self.params;
         // The angle bound max(before, free) capped at max, as cosines.
         let cos_bound = before_cos.min(self.free_cos).max(self.max_cos);
-        if after_cos < cos_bound || after_skew > before_skew.max(p.free_skewness) {
+        if after_cos < cos_bound
+            || (after_skew > p.free_skewness
+                && before_faces.iter().all(|&(fc, s, corners, own, nei)| {
+                    after_skew > skewness(fc, s, corners, own, nei)
+                }))
+        {
             return None;
         }
         beyond_cells.sort_unstable();
