@@ -15,7 +15,7 @@ use super::polymesh::{CellZone, FaceZone, Patch, PatchSpec, PolyMesh};
 use crate::geom::incidence::pair_runs;
 use crate::geom::Incidence;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
 /// Face zone label of a soup face that is in no face zone.
 pub const NO_ZONE: u32 = u32::MAX;
@@ -157,7 +157,6 @@ pub fn build_polymesh_with(
     lap("face_cell");
     let partner = match_faces(soup, &face_cell, patches, opts.baffle_pairs)?;
     lap("match");
-    lap("closed");
     let perm = if opts.renumber {
         let old_of_new = reverse_cuthill_mckee(soup, &partner, &face_cell);
         let mut new_of_old = vec![0u32; n_cells];
@@ -168,6 +167,7 @@ pub fn build_polymesh_with(
     } else {
         None
     };
+    lap("renumber");
     let old = |c: usize| perm.as_ref().map_or(c, |p| p.0[c] as usize);
     let new = |c: u32| perm.as_ref().map_or(c, |p| p.1[c as usize]);
 
@@ -267,27 +267,40 @@ pub fn build_polymesh_with(
 
     lap("order");
     // Drop unused points (checkMesh rejects them), keeping their order.
-    let mut point_map = vec![u32::MAX; soup.points.len()];
-    for &f in &order {
-        for &v in soup.face(f as usize) {
-            point_map[v as usize] = 0;
+    // The points the output faces use are those of all soup faces: every
+    // soup face is output, or matched with an output face of the same
+    // vertex set; so they are marked from the soup's flat vertex list.
+    let used: Vec<AtomicBool> = (0..soup.points.len())
+        .map(|_| AtomicBool::new(false))
+        .collect();
+    soup.face_verts.par_chunks(1 << 16).for_each(|vs| {
+        for &v in vs {
+            used[v as usize].store(true, Ordering::Relaxed);
         }
-    }
+    });
+    let mut point_map = vec![u32::MAX; soup.points.len()];
     let mut points = Vec::with_capacity(soup.points.len());
     for (i, m) in point_map.iter_mut().enumerate() {
-        if *m == 0 {
+        if used[i].load(Ordering::Relaxed) {
             *m = points.len() as u32;
             points.push(soup.points[i]);
         }
     }
+    drop(used);
 
+    let lens: Vec<u32> = order
+        .par_iter()
+        .with_min_len(4096)
+        .map(|&f| soup.face(f as usize).len() as u32)
+        .collect();
     let mut face_offsets = Vec::with_capacity(n_out + 1);
     face_offsets.push(0u32);
     let mut total = 0u32;
-    for &f in &order {
-        total += soup.face(f as usize).len() as u32;
+    for &n in &lens {
+        total += n;
         face_offsets.push(total);
     }
+    drop(lens);
     let mut face_verts = vec![0u32; total as usize];
     {
         // Faces are filled in parallel chunks of whole faces.
@@ -338,6 +351,7 @@ pub fn build_polymesh_with(
         None => Vec::new(),
         Some(fz) => build_face_zones(soup, &fz, &order, n_internal, &partner)?,
     };
+    lap("owner and zones");
 
     Ok(PolyMesh {
         points,
@@ -509,18 +523,30 @@ fn match_faces(
 ) -> Result<Vec<AtomicU32>, MeshError> {
     let n_faces = soup.n_faces();
     let n_points = soup.points.len();
-    let min_vert = |f: usize| *soup.face(f).iter().min().unwrap();
+    // Each face's smallest vertex and an order-free fingerprint of its
+    // vertex set, found in one pass in face order (the faces' vertices are
+    // read one after another, once).
+    let (min_vert, fps): (Vec<u32>, Vec<u64>) = (0..n_faces)
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(|f| {
+            let v = soup.face(f);
+            (*v.iter().min().unwrap(), fingerprint(v))
+        })
+        .unzip();
 
-    // Faces grouped by smallest vertex.
+    // Faces grouped by smallest vertex: the faces in a group are those of
+    // the cells round one point, near one another in the soup.
     let Incidence {
         start: bucket_start,
         items: by_min,
     } = {
         let n_runs = pair_runs();
         Incidence::from_pair_runs(n_points, n_runs, |k| {
-            (k * n_faces / n_runs..(k + 1) * n_faces / n_runs).map(|f| (min_vert(f), f as u32))
+            (k * n_faces / n_runs..(k + 1) * n_faces / n_runs).map(|f| (min_vert[f], f as u32))
         })
     };
+    drop(min_vert);
 
     let partner: Vec<AtomicU32> = (0..n_faces).map(|_| AtomicU32::new(u32::MAX)).collect();
 
@@ -595,14 +621,10 @@ fn match_faces(
                 if faces.len() < 2 {
                     return Ok(());
                 }
-                // An order-free fingerprint of each vertex set groups the
-                // candidates; sets are then compared exactly.
+                // The fingerprints group the candidates; sets are then
+                // compared exactly.
                 keyed.clear();
-                keyed.extend(
-                    faces
-                        .iter()
-                        .map(|&f| (fingerprint(soup.face(f as usize)), f)),
-                );
+                keyed.extend(faces.iter().map(|&f| (fps[f as usize], f)));
                 keyed.sort_unstable();
                 let mut g = 0;
                 let mut group: Vec<u32> = Vec::with_capacity(4);
@@ -725,6 +747,37 @@ fn reverse_cuthill_mckee(soup: &CellSoup, partner: &[AtomicU32], face_cell: &[u3
         .into_par_iter()
         .map(|c| nbrs(c).count() as u32)
         .collect();
+    // Each cell's neighbours (in face order) listed once on all threads, so
+    // the serial walk below reads one short row per cell.
+    let mut start = Vec::with_capacity(n + 1);
+    start.push(0u32);
+    let mut total = 0u32;
+    for &d in &degree {
+        total += d;
+        start.push(total);
+    }
+    let mut adj = vec![0u32; total as usize];
+    {
+        const CELLS: usize = 1 << 12;
+        let mut rest: &mut [u32] = &mut adj;
+        let mut pieces = Vec::with_capacity(n.div_ceil(CELLS));
+        for b in (0..n).step_by(CELLS) {
+            let e = (b + CELLS).min(n);
+            let (here, after) = rest.split_at_mut((start[e] - start[b]) as usize);
+            pieces.push((b, e, here));
+            rest = after;
+        }
+        pieces.into_par_iter().for_each(|(b, e, out)| {
+            let mut k = 0;
+            for c in b..e {
+                for x in nbrs(c) {
+                    out[k] = x;
+                    k += 1;
+                }
+            }
+        });
+    }
+    let row = |c: usize| &adj[start[c] as usize..start[c + 1] as usize];
     let mut seeds: Vec<u32> = (0..n as u32).collect();
     seeds.par_sort_by_key(|&c| (degree[c as usize], c));
     let mut visited = vec![false; n];
@@ -741,7 +794,7 @@ fn reverse_cuthill_mckee(soup: &CellSoup, partner: &[AtomicU32], face_cell: &[u3
             let c = order[head] as usize;
             head += 1;
             local.clear();
-            local.extend(nbrs(c).filter(|&x| !visited[x as usize]));
+            local.extend(row(c).iter().copied().filter(|&x| !visited[x as usize]));
             local.sort_unstable_by_key(|&x| (degree[x as usize], x));
             local.dedup();
             for &x in &local {

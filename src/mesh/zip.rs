@@ -27,7 +27,9 @@ use rustc_hash::FxHashMap;
 /// given with distinct vertices; points are not duplicated (two points at
 /// the same position would both be inserted).
 pub fn zip_soup(soup: &mut CellSoup) -> usize {
+    let t0 = std::time::Instant::now();
     let adj = adjacency(soup);
+    let t_adj = t0.elapsed().as_secs_f64();
     let points = &soup.points;
     let n_faces = soup.n_faces();
 
@@ -35,6 +37,16 @@ pub fn zip_soup(soup: &mut CellSoup) -> usize {
     // from its lower to its higher end.
     const PBLOCK: usize = 1 << 12;
     let n_points = points.len();
+    // Points with two neighbours in one direction: only at such a point can
+    // an edge leaving it hold another of its neighbours.
+    let forks: Vec<bool> = (0..n_points)
+        .into_par_iter()
+        .with_min_len(1024)
+        .map_init(Vec::new, |dirs, a| {
+            let row = &adj.1[adj.0[a] as usize..adj.0[a + 1] as usize];
+            has_aligned_pair(points, a as u32, row, dirs)
+        })
+        .collect();
     let hanging: FxHashMap<u64, Vec<u32>> = (0..n_points.div_ceil(PBLOCK))
         .into_par_iter()
         .flat_map_iter(|blk| {
@@ -47,11 +59,17 @@ pub fn zip_soup(soup: &mut CellSoup) -> usize {
                     // Each edge once: from its lower end, or from its
                     // higher end when only that direction exists (an
                     // unzipped cell's edge beside a split face).
-                    if (b as usize) < a {
-                        let (bs, be) = (adj.0[b as usize] as usize, adj.0[b as usize + 1] as usize);
-                        if adj.1[bs..be].binary_search(&(a as u32)).is_ok() {
-                            continue;
-                        }
+                    let (bs, be) = (adj.0[b as usize] as usize, adj.0[b as usize + 1] as usize);
+                    let both_ways = adj.1[bs..be].binary_search(&(a as u32)).is_ok();
+                    if (b as usize) < a && both_ways {
+                        continue;
+                    }
+                    // A point of the open edge reachable from `a` (or `b`)
+                    // is a neighbour of `a` in `b`'s direction (or of `b` in
+                    // `a`'s, when `a` is `b`'s neighbour too): with no such
+                    // pair at either end there is nothing to find.
+                    if both_ways && !forks[a] && !forks[b as usize] {
+                        continue;
                     }
                     on_edge.clear();
                     points_on_edge(points, &adj, a as u32, b, &mut on_edge, &mut stack);
@@ -66,6 +84,11 @@ pub fn zip_soup(soup: &mut CellSoup) -> usize {
         })
         .collect();
     drop(adj);
+    tracing::debug!(
+        adjacency = t_adj,
+        edges = t0.elapsed().as_secs_f64(),
+        "zip_soup"
+    );
     if hanging.is_empty() {
         return 0;
     }
@@ -134,12 +157,25 @@ pub fn zip_soup(soup: &mut CellSoup) -> usize {
 fn adjacency(soup: &CellSoup) -> (Vec<u32>, Vec<u32>) {
     // Every edge of a closed cell appears in both directions within the
     // cell, so recording a -> b for each directed face edge covers both.
+    // An edge is in the faces of every cell round it: a small table of the
+    // edges just recorded drops most of those repeats before the grouping
+    // (the rows are deduplicated anyway, so they do not depend on it).
+    const SEEN_BITS: u32 = 12;
     let (n_faces, n_runs) = (soup.n_faces(), pair_runs());
     let mut adj = Incidence::from_pair_runs(soup.points.len(), n_runs, |k| {
-        (k * n_faces / n_runs..(k + 1) * n_faces / n_runs).flat_map(|f| {
-            let v = soup.face(f);
-            (0..v.len()).map(move |i| (v[i], v[(i + 1) % v.len()]))
-        })
+        let mut seen = vec![u64::MAX; 1 << SEEN_BITS];
+        (k * n_faces / n_runs..(k + 1) * n_faces / n_runs)
+            .flat_map(|f| {
+                let v = soup.face(f);
+                (0..v.len()).map(move |i| (v[i], v[(i + 1) % v.len()]))
+            })
+            .filter(move |&(a, b)| {
+                let e = ((a as u64) << 32) | b as u64;
+                let slot = (e.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - SEEN_BITS)) as usize;
+                let fresh = seen[slot] != e;
+                seen[slot] = e;
+                fresh
+            })
     });
     adj.sort_dedup_rows();
     (adj.start, adj.items)
@@ -209,6 +245,36 @@ fn points_on_edge(
     }
 }
 
+/// True when two of `a`'s neighbours `row` may lie in the same direction
+/// from `a` (exactly: one of them on the ray through the other). A
+/// conservative floating filter: exactly aligned neighbours have unit
+/// directions within a few rounding errors of each other, far below
+/// `ALIGNED`; a non-finite direction counts as aligned.
+fn has_aligned_pair(points: &[DVec3], a: u32, row: &[u32], dirs: &mut Vec<DVec3>) -> bool {
+    const ALIGNED: f64 = 1e-9;
+    let pa = points[a as usize];
+    dirs.clear();
+    for &x in row {
+        let n = (points[x as usize] - pa).normalize();
+        if !n.is_finite() {
+            return true;
+        }
+        dirs.push(n);
+    }
+    dirs.sort_unstable_by(|u, v| u.x.total_cmp(&v.x));
+    for i in 0..dirs.len() {
+        for v in &dirs[i + 1..] {
+            if v.x - dirs[i].x > ALIGNED {
+                break;
+            }
+            if (*v - dirs[i]).abs().max_element() <= ALIGNED {
+                return true;
+            }
+        }
+    }
+    false
+}
+
 /// Sorts points on segment `ab` by their distance from `a`, exactly (by the
 /// dominant-axis coordinate, which is monotone along the segment).
 fn sort_along(points: &[DVec3], a: u32, b: u32, v: &mut [u32]) {
@@ -253,5 +319,27 @@ mod tests {
             DVec3::X,
             DVec3::new(0.5, 1e-300, 0.0)
         ));
+    }
+
+    #[test]
+    fn aligned_neighbours_are_flagged() {
+        let points = vec![
+            DVec3::ZERO,
+            DVec3::new(0.5, 1.0, 1.5),
+            DVec3::new(0.25, 0.5, 0.75),
+            DVec3::X,
+            DVec3::Y,
+            DVec3::Z,
+            -DVec3::X,
+            DVec3::new(1.0, 1e-7, 0.0),
+        ];
+        let mut dirs = Vec::new();
+        // 2 lies on the ray through 1.
+        assert!(has_aligned_pair(&points, 0, &[3, 1, 4, 2], &mut dirs));
+        // Opposite, crossing and nearly (not exactly) aligned directions.
+        assert!(!has_aligned_pair(&points, 0, &[3, 4, 5, 6, 1], &mut dirs));
+        assert!(!has_aligned_pair(&points, 0, &[3, 7], &mut dirs));
+        // A neighbour at the point itself has no direction: flagged.
+        assert!(has_aligned_pair(&points, 0, &[0, 3], &mut dirs));
     }
 }

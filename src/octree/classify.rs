@@ -81,33 +81,71 @@ impl TriangleSet {
 }
 
 /// For each leaf, whether its closed box overlaps a triangle of `set`.
-///
-/// Descends the tree from the roots carrying the triangles whose boxes
-/// overlap the current cube (each child filters its parent's list), so
-/// the exact test runs only at leaves and only on those candidates: the
-/// same candidates a BVH box query per leaf would give, found with work
-/// proportional to the cubes near the surface.
 pub fn cut_leaves(tree: &Octree, set: &TriangleSet) -> Vec<bool> {
+    let boxes: Vec<Aabb> = (0..set.corners.len() as u32)
+        .map(|i| *set.bvh.primitive_box(i))
+        .collect();
+    cut_leaves_by_boxes(tree, &set.corners, &boxes)
+}
+
+/// For each leaf, whether its closed box overlaps one of the triangles
+/// `corners` (whose boxes are `boxes`).
+///
+/// Each root cube gets the triangles whose boxes overlap it (a triangle's
+/// box spans a small range of roots); the tree is then descended from the
+/// roots carrying the triangles whose boxes overlap the current cube (each
+/// child filters its parent's list), so the exact test runs only at leaves
+/// and only on those candidates: the same candidates a box query per leaf
+/// would give, found with work proportional to the cubes near the surface.
+fn cut_leaves_by_boxes(tree: &Octree, corners: &[[DVec3; 3]], boxes: &[Aabb]) -> Vec<bool> {
     let side = tree.level_units(0);
-    let mut roots = Vec::new();
-    for z in 0..tree.grid.dims[2] {
-        for y in 0..tree.grid.dims[1] {
-            for x in 0..tree.grid.dims[0] {
-                roots.push([x * side, y * side, z * side]);
+    let dims = tree.grid.dims;
+    let n_roots = (dims[0] * dims[1] * dims[2]) as usize;
+    let root_of = |x: u32, y: u32, z: u32| (x + dims[0] * (y + dims[1] * z)) as usize;
+    let mut cands: Vec<Vec<u32>> = vec![Vec::new(); n_roots];
+    let root_edge = tree.unit * side as f64;
+    for (i, b) in boxes.iter().enumerate() {
+        if b.is_empty() {
+            continue;
+        }
+        // A root index range one root wider than the box's on each side
+        // (the roots' world boxes are rounded), then the exact box test.
+        let range = |k: usize| {
+            let lo = ((b.min[k] - tree.grid.lo[k]) / root_edge[k]).floor() - 1.0;
+            let hi = ((b.max[k] - tree.grid.lo[k]) / root_edge[k]).floor() + 1.0;
+            let top = dims[k] as f64 - 1.0;
+            (lo.clamp(0.0, top) as u32, hi.clamp(0.0, top) as u32)
+        };
+        let (rx, ry, rz) = (range(0), range(1), range(2));
+        for z in rz.0..=rz.1 {
+            for y in ry.0..=ry.1 {
+                for x in rx.0..=rx.1 {
+                    let a = [x * side, y * side, z * side];
+                    if b.overlaps(&tree.cube_box(a, side)) {
+                        cands[root_of(x, y, z)].push(i as u32);
+                    }
+                }
             }
         }
     }
-    let hits: Vec<Vec<usize>> = roots
-        .par_iter()
-        .map(|&a| {
+    let tris = Tris { corners, boxes };
+    let hits: Vec<Vec<usize>> = (0..n_roots)
+        .into_par_iter()
+        .filter(|&r| !cands[r].is_empty())
+        .map(|r| {
+            let (x, y, z) = (
+                r as u32 % dims[0],
+                (r as u32 / dims[0]) % dims[1],
+                r as u32 / (dims[0] * dims[1]),
+            );
+            let a = [x * side, y * side, z * side];
             let k = morton::encode(a);
             let lo = tree.keys.partition_point(|&x| x < k);
             let hi = lo
                 + tree.keys[lo..].partition_point(|&x| x < k + (1u64 << (3 * tree.depth as u32)));
-            let mut cands = Vec::new();
-            set.bvh
-                .query_box(&tree.cube_box(a, side), |i| cands.push(i));
-            descend(tree, set, a, 0, lo, hi, &cands)
+            let mut out = Vec::new();
+            descend(tree, &tris, a, 0, lo, hi, &cands[r], &mut out, &mut Vec::new());
+            out
         })
         .collect();
     let mut cut = vec![false; tree.len()];
@@ -119,26 +157,40 @@ pub fn cut_leaves(tree: &Octree, set: &TriangleSet) -> Vec<bool> {
     cut
 }
 
-/// Cut leaves among `keys[lo..hi]`, the leaves inside the cube at `a`,
-/// level `l`, given the triangles whose boxes overlap that cube.
+/// Triangles by corners, with their boxes.
+struct Tris<'a> {
+    corners: &'a [[DVec3; 3]],
+    boxes: &'a [Aabb],
+}
+
+/// Appends to `out` the cut leaves among `keys[lo..hi]`, the leaves inside
+/// the cube at `a`, level `l`, given the triangles whose boxes overlap that
+/// cube. `spare` holds candidate lists for reuse, so the serial descent
+/// allocates one list per level, not one per cube.
+#[allow(clippy::too_many_arguments)]
 fn descend(
     tree: &Octree,
-    set: &TriangleSet,
+    tris: &Tris,
     a: [u32; 3],
     l: u8,
     lo: usize,
     hi: usize,
     cands: &[u32],
-) -> Vec<usize> {
+    out: &mut Vec<usize>,
+    spare: &mut Vec<Vec<u32>>,
+) {
     if cands.is_empty() || lo >= hi {
-        return Vec::new();
+        return;
     }
     if tree.levels[lo] == l {
         let b = tree.cube_box(a, tree.level_units(l));
-        let hit = cands
+        if cands
             .iter()
-            .any(|&i| triangle_box_overlap(&set.corners[i as usize], &b));
-        return if hit { vec![lo] } else { Vec::new() };
+            .any(|&i| triangle_box_overlap(&tris.corners[i as usize], &b))
+        {
+            out.push(lo);
+        }
+        return;
     }
     let h = tree.level_units(l + 1);
     let child = |c: u32| {
@@ -155,28 +207,43 @@ fn descend(
         bounds[c as usize] = keys.partition_point(|&x| x < k);
     }
     bounds[8] = keys.len();
-    let work = |c: u32| {
-        let ca = child(c);
-        let b = tree.cube_box(ca, h);
-        let sub: Vec<u32> = cands
-            .iter()
-            .copied()
-            .filter(|&i| set.bvh.primitive_box(i).overlaps(&b))
-            .collect();
-        descend(
-            tree,
-            set,
-            ca,
-            l + 1,
-            lo + bounds[c as usize],
-            lo + bounds[c as usize + 1],
-            &sub,
-        )
+    let filter = |c: u32, sub: &mut Vec<u32>| {
+        let b = tree.cube_box(child(c), h);
+        sub.clear();
+        sub.extend(
+            cands
+                .iter()
+                .copied()
+                .filter(|&i| tris.boxes[i as usize].overlaps(&b)),
+        );
     };
+    let range = |c: u32| (lo + bounds[c as usize], lo + bounds[c as usize + 1]);
     if l < 4 && cands.len() > 64 {
-        (0..8u32).into_par_iter().map(work).flatten_iter().collect()
+        let parts: Vec<Vec<usize>> = (0..8u32)
+            .into_par_iter()
+            .map(|c| {
+                let (clo, chi) = range(c);
+                let (mut found, mut sub, mut spare) = (Vec::new(), Vec::new(), Vec::new());
+                if clo < chi {
+                    filter(c, &mut sub);
+                    descend(tree, tris, child(c), l + 1, clo, chi, &sub, &mut found, &mut spare);
+                }
+                found
+            })
+            .collect();
+        for p in parts {
+            out.extend(p);
+        }
     } else {
-        (0..8u32).flat_map(work).collect()
+        let mut sub = spare.pop().unwrap_or_default();
+        for c in 0..8u32 {
+            let (clo, chi) = range(c);
+            if clo < chi {
+                filter(c, &mut sub);
+                descend(tree, tris, child(c), l + 1, clo, chi, &sub, out, spare);
+            }
+        }
+        spare.push(sub);
     }
 }
 
@@ -202,11 +269,14 @@ pub fn flood_fill(tree: &Octree, cut: &[bool], seed: DVec3) -> Result<Vec<LeafCl
     if cut[start] {
         return Err(OctreeError::SeedCut(seed));
     }
+    let t0 = std::time::Instant::now();
     let pairs = tree.face_pairs(|i| !cut[i]);
+    let t1 = std::time::Instant::now();
     let mut sets = UnionFind::new(tree.len());
     for (a, b) in pairs {
         sets.union(a as usize, b as usize);
     }
+    tracing::debug!(pairs = ?t1 - t0, unions = ?t1.elapsed(), "octree flood");
     let rs = sets.find(start);
     let class = (0..tree.len())
         .map(|i| {
@@ -230,8 +300,23 @@ pub fn classify(
     region: &Region,
 ) -> Result<Vec<LeafClass>, OctreeError> {
     let t0 = std::time::Instant::now();
-    let set = TriangleSet::new(surface, &region.triangles)?;
-    let cut = cut_leaves(tree, &set);
+    // Only the triangles' boxes are needed (no BVH): see `cut_leaves_by_boxes`.
+    let mut corners = Vec::with_capacity(region.triangles.len());
+    for &t in &region.triangles {
+        let tri = surface
+            .triangles
+            .get(t as usize)
+            .ok_or(OctreeError::BadTriangle(t))?;
+        if tri.iter().any(|&v| v as usize >= surface.points.len()) {
+            return Err(OctreeError::BadTriangle(t));
+        }
+        corners.push(surface.corners(t as usize));
+    }
+    let boxes: Vec<Aabb> = corners
+        .iter()
+        .map(|c| Aabb::from_points(c.iter()))
+        .collect();
+    let cut = cut_leaves_by_boxes(tree, &corners, &boxes);
     let t1 = std::time::Instant::now();
     let class = flood_fill(tree, &cut, region.seed);
     tracing::debug!(cut = ?t1 - t0, flood = ?t1.elapsed(), "octree classify");

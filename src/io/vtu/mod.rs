@@ -9,6 +9,7 @@
 mod shape;
 
 use super::{IoError, WriteFigures};
+use crate::geom::Incidence;
 use crate::mesh::polymesh::PolyMesh;
 use crate::mesh::quality::QualityReport;
 use rayon::prelude::*;
@@ -87,10 +88,10 @@ pub fn standard_cell_arrays(mesh: &PolyMesh, quality: &QualityReport) -> Vec<Cel
 }
 
 /// Cells numbered on one thread at a time in [`write_vtu`].
-const CELL_CHUNK: usize = 1 << 13;
+const CELL_CHUNK: usize = 1 << 12;
 
 /// The VTK cell streams of a run of cells: offsets count from the run's
-/// own start until [`CellStreams::append`] shifts them.
+/// own start until [`CellStreams::shift`] moves them past the runs before.
 struct CellStreams {
     connectivity: Vec<i64>,
     offsets: Vec<i64>,
@@ -150,22 +151,17 @@ impl CellStreams {
         self.scratch = cell;
     }
 
-    /// Appends the next run of cells, shifting its offsets.
-    fn append(&mut self, next: &CellStreams) {
-        let (conn, face) = (
-            self.connectivity.len() as i64,
-            self.face_stream.len() as i64,
-        );
-        self.connectivity.extend_from_slice(&next.connectivity);
-        self.offsets.extend(next.offsets.iter().map(|&o| o + conn));
-        self.types.extend_from_slice(&next.types);
-        self.face_stream.extend_from_slice(&next.face_stream);
-        self.face_offsets.extend(
-            next.face_offsets
-                .iter()
-                .map(|&o| if o < 0 { o } else { o + face }),
-        );
-        self.any_poly |= next.any_poly;
+    /// Makes the run's offsets count from the start of the whole stream,
+    /// given the connectivity and face-stream lengths of the runs before it.
+    fn shift(&mut self, conn: i64, face: i64) {
+        for o in &mut self.offsets {
+            *o += conn;
+        }
+        for o in &mut self.face_offsets {
+            if *o >= 0 {
+                *o += face;
+            }
+        }
     }
 }
 
@@ -182,12 +178,13 @@ fn dedup_sorted(v: &mut [i64]) -> usize {
     n
 }
 
-/// The data of one array, borrowed from where it already is: written
-/// little-endian straight into the file, never copied whole.
+/// The data of one array, borrowed from where it already is (the cell
+/// streams as the runs' pieces, one after another): written little-endian
+/// straight into the file, never copied whole.
 enum Data<'a> {
     Points(&'a [crate::geom::DVec3]),
-    I64(&'a [i64]),
-    U8(&'a [u8]),
+    I64(Vec<&'a [i64]>),
+    U8(Vec<&'a [u8]>),
     F64(&'a [f64]),
     I32(&'a [i32]),
 }
@@ -196,17 +193,18 @@ impl Data<'_> {
     fn n_bytes(&self) -> usize {
         match self {
             Data::Points(v) => v.len() * 24,
-            Data::I64(v) => v.len() * 8,
-            Data::U8(v) => v.len(),
+            Data::I64(parts) => parts.iter().map(|v| v.len() * 8).sum(),
+            Data::U8(parts) => parts.iter().map(|v| v.len()).sum(),
             Data::F64(v) => v.len() * 8,
             Data::I32(v) => v.len() * 4,
         }
     }
 
-    /// The values as little-endian bytes: borrowed as they are on a
-    /// little-endian machine (points copied out of their vectors),
-    /// converted on a big-endian one.
-    fn le_bytes(&self) -> Cow<'_, [u8]> {
+    /// The values as little-endian bytes, in pieces that follow one
+    /// another: borrowed as they are on a little-endian machine (points
+    /// copied out of their vectors, on all threads), converted on a
+    /// big-endian one.
+    fn le_bytes(&self) -> Vec<Cow<'_, [u8]>> {
         fn le<T: bytemuck::Pod, const N: usize>(
             v: &[T],
             to_le: impl Fn(T) -> [u8; N] + Sync,
@@ -219,18 +217,23 @@ impl Data<'_> {
         }
         match self {
             Data::Points(v) => {
-                let mut b = Vec::with_capacity(24 * v.len());
-                for p in v.iter() {
-                    for x in [p.x, p.y, p.z] {
-                        b.extend_from_slice(&x.to_le_bytes());
-                    }
-                }
-                Cow::Owned(b)
+                const RUN: usize = 1 << 12;
+                let mut b = vec![0u8; 24 * v.len()];
+                b.par_chunks_mut(24 * RUN)
+                    .zip(v.par_chunks(RUN))
+                    .for_each(|(out, pts)| {
+                        for (o, p) in out.chunks_exact_mut(24).zip(pts) {
+                            o[..8].copy_from_slice(&p.x.to_le_bytes());
+                            o[8..16].copy_from_slice(&p.y.to_le_bytes());
+                            o[16..].copy_from_slice(&p.z.to_le_bytes());
+                        }
+                    });
+                vec![Cow::Owned(b)]
             }
-            Data::I64(v) => le(v, i64::to_le_bytes),
-            Data::U8(v) => Cow::Borrowed(v),
-            Data::F64(v) => le(v, f64::to_le_bytes),
-            Data::I32(v) => le(v, i32::to_le_bytes),
+            Data::I64(parts) => parts.iter().map(|v| le(v, i64::to_le_bytes)).collect(),
+            Data::U8(parts) => parts.iter().map(|&v| Cow::Borrowed(v)).collect(),
+            Data::F64(v) => vec![le(v, f64::to_le_bytes)],
+            Data::I32(v) => vec![le(v, i32::to_le_bytes)],
         }
     }
 }
@@ -313,12 +316,63 @@ fn write_arrays(
                 // One base64 stream over the length header and the data, as
                 // VTK reads it.
                 let header = (a.data.n_bytes() as u64).to_le_bytes();
-                write_base64(&mut *w, header, &a.data.le_bytes())?;
+                let pieces = a.data.le_bytes();
+                let data = match pieces.as_slice() {
+                    [one] => Cow::Borrowed(&one[..]),
+                    _ => Cow::Owned(pieces.concat()),
+                };
+                write_base64(&mut *w, header, &data)?;
                 writeln!(w, "\n        </DataArray>")?;
             }
         }
     }
     Ok(())
+}
+
+/// Each cell's faces in increasing face order (as
+/// `PolyMesh::cell_faces` lists them). The cells are cut into one range
+/// per thread, each filling its own rows in one pass over the faces, so
+/// the rows need no joining.
+fn cell_face_lists(mesh: &PolyMesh) -> Incidence<u32> {
+    let (n_cells, n_internal) = (mesh.n_cells, mesh.neighbour.len());
+    let mut start = vec![0u32; n_cells + 1];
+    for &c in mesh.owner.iter().chain(&mesh.neighbour) {
+        start[c as usize + 1] += 1;
+    }
+    for c in 0..n_cells {
+        start[c + 1] += start[c];
+    }
+    let mut items = vec![0u32; start[n_cells] as usize];
+    let n_ranges = rayon::current_num_threads().clamp(1, 8);
+    let mut rest: &mut [u32] = &mut items;
+    let mut ranges = Vec::with_capacity(n_ranges);
+    for k in 0..n_ranges {
+        let (lo, hi) = (k * n_cells / n_ranges, (k + 1) * n_cells / n_ranges);
+        let (here, after) = rest.split_at_mut((start[hi] - start[lo]) as usize);
+        ranges.push((lo as u32, hi as u32, here));
+        rest = after;
+    }
+    ranges.into_par_iter().for_each(|(lo, hi, out)| {
+        let base = start[lo as usize];
+        let mut fill: Vec<u32> = start[lo as usize..hi as usize]
+            .iter()
+            .map(|&s| s - base)
+            .collect();
+        let mut put = |c: u32, f: usize| {
+            if (lo..hi).contains(&c) {
+                let k = &mut fill[(c - lo) as usize];
+                out[*k as usize] = f as u32;
+                *k += 1;
+            }
+        };
+        for (f, &o) in mesh.owner.iter().enumerate() {
+            put(o, f);
+            if f < n_internal {
+                put(mesh.neighbour[f], f);
+            }
+        }
+    });
+    Incidence { start, items }
 }
 
 /// Writes `mesh` as a `.vtu` file at `path` with the given cell data
@@ -343,10 +397,12 @@ pub fn write_vtu(
         }
     }
     let t0 = std::time::Instant::now();
-    let (off, cf) = mesh.cell_faces();
-    // The cells are numbered in chunks on all threads, each chunk's
-    // streams appended in cell order: the same bytes as one thread's.
-    let chunks: Vec<CellStreams> = (0..mesh.n_cells)
+    let cell_faces = cell_face_lists(mesh);
+    let t_faces = t0.elapsed().as_secs_f64();
+    // The cells are numbered in runs on all threads; each run's offsets
+    // are then shifted past the runs before it, and the runs are written
+    // one after another: the same bytes as one thread's streams.
+    let mut chunks: Vec<CellStreams> = (0..mesh.n_cells)
         .step_by(CELL_CHUNK)
         .collect::<Vec<_>>()
         .into_par_iter()
@@ -354,25 +410,30 @@ pub fn write_vtu(
             let last = (first + CELL_CHUNK).min(mesh.n_cells);
             let mut part = CellStreams::with_capacity(last - first);
             for c in first..last {
-                part.push_cell(mesh, c, &cf[off[c] as usize..off[c + 1] as usize]);
+                part.push_cell(mesh, c, cell_faces.row(c));
             }
             part
         })
         .collect();
-    let mut cells = CellStreams::with_capacity(mesh.n_cells);
+    drop(cell_faces);
+    let mut before = Vec::with_capacity(chunks.len());
+    let (mut conn, mut face) = (0i64, 0i64);
     for part in &chunks {
-        cells.append(part);
+        before.push((conn, face));
+        conn += part.connectivity.len() as i64;
+        face += part.face_stream.len() as i64;
     }
-    drop(chunks);
-    let CellStreams {
-        connectivity,
-        offsets,
-        types,
-        face_stream,
-        face_offsets,
-        any_poly,
-        ..
-    } = cells;
+    chunks
+        .par_iter_mut()
+        .zip(before)
+        .for_each(|(part, (conn, face))| part.shift(conn, face));
+    let any_poly = chunks.iter().any(|p| p.any_poly);
+    let pieces = |f: fn(&CellStreams) -> &[i64]| chunks.iter().map(f).collect::<Vec<_>>();
+    let connectivity = pieces(|p| &p.connectivity);
+    let offsets = pieces(|p| &p.offsets);
+    let face_stream = pieces(|p| &p.face_stream);
+    let face_offsets = pieces(|p| &p.face_offsets);
+    let types: Vec<&[u8]> = chunks.iter().map(|p| &p.types[..]).collect();
 
     let point_arrays = [Array {
         ty: "Float64",
@@ -385,19 +446,19 @@ pub fn write_vtu(
             ty: "Int64",
             name: "connectivity".into(),
             ncomp: 1,
-            data: Data::I64(&connectivity),
+            data: Data::I64(connectivity),
         },
         Array {
             ty: "Int64",
             name: "offsets".into(),
             ncomp: 1,
-            data: Data::I64(&offsets),
+            data: Data::I64(offsets),
         },
         Array {
             ty: "UInt8",
             name: "types".into(),
             ncomp: 1,
-            data: Data::U8(&types),
+            data: Data::U8(types),
         },
     ];
     if any_poly {
@@ -405,13 +466,13 @@ pub fn write_vtu(
             ty: "Int64",
             name: "faces".into(),
             ncomp: 1,
-            data: Data::I64(&face_stream),
+            data: Data::I64(face_stream),
         });
         cell_arrays.push(Array {
             ty: "Int64",
             name: "faceoffsets".into(),
             ncomp: 1,
-            data: Data::I64(&face_offsets),
+            data: Data::I64(face_offsets),
         });
     }
     let data_arrays: Vec<Array> = cell_data
@@ -455,7 +516,9 @@ pub fn write_vtu(
             w.write_all(b"  <AppendedData encoding=\"raw\">\n   _")?;
             for a in point_arrays.iter().chain(&cell_arrays).chain(&data_arrays) {
                 w.write_all(&(a.data.n_bytes() as u64).to_le_bytes())?;
-                w.write_all(&a.data.le_bytes())?;
+                for piece in a.data.le_bytes() {
+                    w.write_all(&piece)?;
+                }
             }
             w.write_all(b"\n  </AppendedData>\n")?;
         }
@@ -472,6 +535,7 @@ pub fn write_vtu(
     tracing::debug!(
         ?enc,
         bytes = fig.bytes,
+        faces_secs = t_faces,
         cells_secs = t_cells,
         secs = fig.seconds,
         mb_per_s = fig.mb_per_s(),
