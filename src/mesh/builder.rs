@@ -684,14 +684,6 @@ fn check_cell_closed(
         edges.extend(v.windows(2).map(|w| ((w[0] as u64) << 32) | w[1] as u64));
         edges.push(((v[v.len() - 1] as u64) << 32) | v[0] as u64);
     }
-    let bits = (2 * edges.len())
-        .next_power_of_two()
-        .trailing_zeros()
-        .max(4);
-    let mask = (1usize << bits) - 1;
-    table.clear();
-    table.resize(1 << bits, EMPTY);
-    let slot = |e: u64| (e.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - bits)) as usize;
     let open = |e: u64, why| {
         let (from, to) = ((e >> 32) as u32, e as u32);
         MeshError::OpenCell {
@@ -703,6 +695,17 @@ fn check_cell_closed(
             why,
         }
     };
+    if let Some(result) = check_small_cell_closed(edges, &open) {
+        return result;
+    }
+    let bits = (2 * edges.len())
+        .next_power_of_two()
+        .trailing_zeros()
+        .max(4);
+    let mask = (1usize << bits) - 1;
+    table.clear();
+    table.resize(1 << bits, EMPTY);
+    let slot = |e: u64| (e.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - bits)) as usize;
     for &e in edges.iter() {
         let mut i = slot(e);
         loop {
@@ -730,6 +733,59 @@ fn check_cell_closed(
         }
     }
     Ok(())
+}
+
+/// [`check_cell_closed`] for a cell over at most 8 points (every VTK
+/// shape): its directed edges as bits of an 8 × 8 matrix over local point
+/// numbers; closed when no bit is set twice and the matrix equals its
+/// transpose. The first offending edge in `edges`' order is reported, as
+/// the general check would. `None` when the cell has more points.
+fn check_small_cell_closed(
+    edges: &[u64],
+    open: &impl Fn(u64, &'static str) -> MeshError,
+) -> Option<Result<(), MeshError>> {
+    let mut ids = [u32::MAX; 8];
+    let mut n = 0usize;
+    let mut local = |v: u32| -> Option<u32> {
+        let hits = ids
+            .iter()
+            .enumerate()
+            .fold(0u32, |m, (k, &x)| m | ((x == v) as u32) << k);
+        if hits != 0 {
+            Some(hits.trailing_zeros())
+        } else if n < 8 {
+            ids[n] = v;
+            n += 1;
+            Some(n as u32 - 1)
+        } else {
+            None
+        }
+    };
+    let bit = |a: u32, b: u32| 1u64 << (8 * a + b);
+    let mut matrix = 0u64;
+    let mut first_twice = None;
+    let mut locals = [(0u32, 0u32); 64];
+    if edges.len() > locals.len() {
+        return None;
+    }
+    for (i, &e) in edges.iter().enumerate() {
+        let (a, b) = (local((e >> 32) as u32)?, local(e as u32)?);
+        locals[i] = (a, b);
+        if matrix & bit(a, b) != 0 && first_twice.is_none() {
+            first_twice = Some(e);
+        }
+        matrix |= bit(a, b);
+    }
+    if let Some(e) = first_twice {
+        return Some(Err(open(e, "is used twice in the same direction")));
+    }
+    for (i, &e) in edges.iter().enumerate() {
+        let (a, b) = locals[i];
+        if matrix & bit(b, a) == 0 {
+            return Some(Err(open(e, "has no reverse edge in another face of the cell")));
+        }
+    }
+    Some(Ok(()))
 }
 
 /// Reverse Cuthill–McKee order of the cells (returns old id per new id):
