@@ -523,30 +523,18 @@ fn match_faces(
 ) -> Result<Vec<AtomicU32>, MeshError> {
     let n_faces = soup.n_faces();
     let n_points = soup.points.len();
-    // Each face's smallest vertex and an order-free fingerprint of its
-    // vertex set, found in one pass in face order (the faces' vertices are
-    // read one after another, once).
-    let (min_vert, fps): (Vec<u32>, Vec<u64>) = (0..n_faces)
-        .into_par_iter()
-        .with_min_len(4096)
-        .map(|f| {
-            let v = soup.face(f);
-            (*v.iter().min().unwrap(), fingerprint(v))
-        })
-        .unzip();
+    let min_vert = |f: usize| *soup.face(f).iter().min().unwrap();
 
-    // Faces grouped by smallest vertex: the faces in a group are those of
-    // the cells round one point, near one another in the soup.
+    // Faces grouped by smallest vertex.
     let Incidence {
         start: bucket_start,
         items: by_min,
     } = {
         let n_runs = pair_runs();
         Incidence::from_pair_runs(n_points, n_runs, |k| {
-            (k * n_faces / n_runs..(k + 1) * n_faces / n_runs).map(|f| (min_vert[f], f as u32))
+            (k * n_faces / n_runs..(k + 1) * n_faces / n_runs).map(|f| (min_vert(f), f as u32))
         })
     };
-    drop(min_vert);
 
     let partner: Vec<AtomicU32> = (0..n_faces).map(|_| AtomicU32::new(u32::MAX)).collect();
 
@@ -621,10 +609,14 @@ fn match_faces(
                 if faces.len() < 2 {
                     return Ok(());
                 }
-                // The fingerprints group the candidates; sets are then
-                // compared exactly.
+                // An order-free fingerprint of each vertex set groups the
+                // candidates; sets are then compared exactly.
                 keyed.clear();
-                keyed.extend(faces.iter().map(|&f| (fps[f as usize], f)));
+                keyed.extend(
+                    faces
+                        .iter()
+                        .map(|&f| (fingerprint(soup.face(f as usize)), f)),
+                );
                 keyed.sort_unstable();
                 let mut g = 0;
                 let mut group: Vec<u32> = Vec::with_capacity(4);
@@ -695,9 +687,6 @@ fn check_cell_closed(
             why,
         }
     };
-    if let Some(result) = check_small_cell_closed(edges, &open) {
-        return result;
-    }
     let bits = (2 * edges.len())
         .next_power_of_two()
         .trailing_zeros()
@@ -733,59 +722,6 @@ fn check_cell_closed(
         }
     }
     Ok(())
-}
-
-/// [`check_cell_closed`] for a cell over at most 8 points (every VTK
-/// shape): its directed edges as bits of an 8 × 8 matrix over local point
-/// numbers; closed when no bit is set twice and the matrix equals its
-/// transpose. The first offending edge in `edges`' order is reported, as
-/// the general check would. `None` when the cell has more points.
-fn check_small_cell_closed(
-    edges: &[u64],
-    open: &impl Fn(u64, &'static str) -> MeshError,
-) -> Option<Result<(), MeshError>> {
-    let mut ids = [u32::MAX; 8];
-    let mut n = 0usize;
-    let mut local = |v: u32| -> Option<u32> {
-        let hits = ids
-            .iter()
-            .enumerate()
-            .fold(0u32, |m, (k, &x)| m | ((x == v) as u32) << k);
-        if hits != 0 {
-            Some(hits.trailing_zeros())
-        } else if n < 8 {
-            ids[n] = v;
-            n += 1;
-            Some(n as u32 - 1)
-        } else {
-            None
-        }
-    };
-    let bit = |a: u32, b: u32| 1u64 << (8 * a + b);
-    let mut matrix = 0u64;
-    let mut first_twice = None;
-    let mut locals = [(0u32, 0u32); 64];
-    if edges.len() > locals.len() {
-        return None;
-    }
-    for (i, &e) in edges.iter().enumerate() {
-        let (a, b) = (local((e >> 32) as u32)?, local(e as u32)?);
-        locals[i] = (a, b);
-        if matrix & bit(a, b) != 0 && first_twice.is_none() {
-            first_twice = Some(e);
-        }
-        matrix |= bit(a, b);
-    }
-    if let Some(e) = first_twice {
-        return Some(Err(open(e, "is used twice in the same direction")));
-    }
-    for (i, &e) in edges.iter().enumerate() {
-        let (a, b) = locals[i];
-        if matrix & bit(b, a) == 0 {
-            return Some(Err(open(e, "has no reverse edge in another face of the cell")));
-        }
-    }
-    Some(Ok(()))
 }
 
 /// Reverse Cuthill–McKee order of the cells (returns old id per new id):

@@ -121,26 +121,15 @@ impl Local {
             lv: [0; MAX_ENTRIES],
             edge: [[0; 8]; 8],
         };
-        if faces.verts.len() > MAX_ENTRIES {
-            return None;
-        }
         for (e, &v) in faces.verts.iter().enumerate() {
-            // All 8 slots compared at once (one vector compare), the
-            // unused ones masked off.
-            let hits = l
-                .ids
-                .iter()
-                .enumerate()
-                .fold(0u32, |m, (k, &x)| m | ((x == v) as u32) << k)
-                & ((1u32 << l.n) - 1);
-            let k = if hits != 0 {
-                hits.trailing_zeros() as usize
-            } else if l.n < 8 {
-                l.ids[l.n] = v;
-                l.n += 1;
-                l.n - 1
-            } else {
-                return None;
+            let k = match l.ids[..l.n].iter().position(|&x| x == v) {
+                Some(k) => k,
+                None if l.n < 8 => {
+                    l.ids[l.n] = v;
+                    l.n += 1;
+                    l.n - 1
+                }
+                None => return None,
             };
             l.lv[e] = k as u8;
         }
