@@ -12,7 +12,10 @@
 //! smaller cells starting at `a` (or `b`), so only the points adjacent to
 //! `a`, then to those, are tested. Collinearity is exact (`orient2d` on
 //! the three axis projections), betweenness is an exact coordinate
-//! comparison on the edge's dominant axis.
+//! comparison on the edge's dominant axis. Most points have no two
+//! neighbours in one direction (a floating filter with a wide margin says
+//! so, `has_aligned_pair`); an edge seen both ways between two such points
+//! can hold no other point and is not walked.
 
 use super::cells::CellSoup;
 use crate::geom::incidence::pair_runs;

@@ -144,7 +144,17 @@ fn cut_leaves_by_boxes(tree: &Octree, corners: &[[DVec3; 3]], boxes: &[Aabb]) ->
             let hi = lo
                 + tree.keys[lo..].partition_point(|&x| x < k + (1u64 << (3 * tree.depth as u32)));
             let mut out = Vec::new();
-            descend(tree, &tris, a, 0, lo, hi, &cands[r], &mut out, &mut Vec::new());
+            descend(
+                tree,
+                &tris,
+                a,
+                0,
+                lo,
+                hi,
+                &cands[r],
+                &mut out,
+                &mut Vec::new(),
+            );
             out
         })
         .collect();
@@ -226,7 +236,17 @@ fn descend(
                 let (mut found, mut sub, mut spare) = (Vec::new(), Vec::new(), Vec::new());
                 if clo < chi {
                     filter(c, &mut sub);
-                    descend(tree, tris, child(c), l + 1, clo, chi, &sub, &mut found, &mut spare);
+                    descend(
+                        tree,
+                        tris,
+                        child(c),
+                        l + 1,
+                        clo,
+                        chi,
+                        &sub,
+                        &mut found,
+                        &mut spare,
+                    );
                 }
                 found
             })
