@@ -13,6 +13,7 @@
 //! with an error before it would make more than [`MAX_GROWTH`] times the
 //! triangles the input's area and the target predict.
 
+pub mod apex;
 pub mod features;
 pub mod halfedge;
 pub mod narrow;
@@ -146,18 +147,64 @@ fn remesh_bounded(
         .collect();
     let cos_feature = params.feature_angle_deg.to_radians().cos();
 
-    // Cut the selected triangles into a manifold half-edge mesh.
+    // The input's own features: the size cap and the narrow features are
+    // measured on them, before any apex is structured.
     let (hm, orig_of, f_patch, sel_tris) = cut(surface, &selected);
     let e_frozen = frozen_edges(surface, &hm, &sel_tris);
-    let mut feats = features::detect(&hm, &f_patch, cos_feature, &e_frozen);
+    let feats = features::detect(&hm, &f_patch, cos_feature, &e_frozen);
+    let input_segments = feats.segments.clone();
+    let input_tris = sel_tris.clone();
+    // Cap the target where features run closer than it or the surface is
+    // thinner than it: target-sized triangles there cannot keep good angles.
+    let base_target = |_: DVec3, patch: u32| patch_target[patch as usize];
+    let input_corners: Vec<[DVec3; 3]> = sel_tris
+        .iter()
+        .map(|&t| surface.corners(t as usize))
+        .collect();
+    let input_target: Vec<f64> = sel_tris
+        .iter()
+        .map(|&t| patch_target[surface.patch[t as usize] as usize])
+        .collect();
+    let local = if params.cap_by_feature_size {
+        let tri_floor: Vec<f64> = sel_tris
+            .iter()
+            .map(|&t| {
+                let p = surface.patch[t as usize] as usize;
+                params.min_size_per_patch.get(p).copied().unwrap_or(0.0)
+            })
+            .collect();
+        sizing::LocalSize::build(
+            &input_corners,
+            &input_target,
+            &tri_floor,
+            &input_segments,
+        )
+    } else {
+        sizing::LocalSize::build(&[], &[], &[], &[])
+    };
+    let target = |p: DVec3, patch: u32| local.at(p, base_target(p, patch));
+
+    // Sharp apexes become rings and a fan, kept; the remesher works on
+    // the rest (the input itself when there is none).
+    let structured = apex::structure(surface, &selected, &target);
+    let (work, selected, (hm, orig_of, f_patch, sel_tris), e_frozen, mut feats) =
+        match &structured {
+            None => (surface, selected, (hm, orig_of, f_patch, sel_tris), e_frozen, feats),
+            Some(st) => {
+                let cut = cut(&st.surface, &st.selected);
+                let frozen = frozen_edges(&st.surface, &cut.0, &cut.3);
+                let feats = features::detect(&cut.0, &cut.2, cos_feature, &frozen);
+                (&st.surface, st.selected.clone(), cut, frozen, feats)
+            }
+        };
     // Vertices that must stay where they are and keep their input id: an
     // input vertex split into several mesh vertices (a pinch point), one
     // on a frozen edge, one that an untouched triangle uses too.
-    let mut copies = vec![0u32; surface.points.len()];
+    let mut copies = vec![0u32; work.points.len()];
     for &o in &orig_of {
         copies[o as usize] += 1;
     }
-    for (t, tri) in surface.triangles.iter().enumerate() {
+    for (t, tri) in work.triangles.iter().enumerate() {
         if !selected[t] {
             for &v in tri {
                 copies[v as usize] += 2;
@@ -179,42 +226,25 @@ fn remesh_bounded(
         triangles_in: surface.triangles.len(),
         feature_edges_in: feats.segments.len(),
         corners: feats.kind.iter().filter(|k| **k == Kind::Corner).count(),
+        apexes: structured.as_ref().map_or(0, |st| st.apexes.len()),
+        apex_triangles: structured.as_ref().map_or(0, |st| st.kept.len()),
         ..Default::default()
     };
     let proj = Projector::new(
         sel_tris
             .iter()
-            .map(|&t| surface.corners(t as usize))
+            .map(|&t| work.corners(t as usize))
             .collect(),
         sel_tris
             .iter()
-            .map(|&t| surface.patch[t as usize])
+            .map(|&t| work.patch[t as usize])
             .collect(),
         feats.segments.clone(),
     );
-    // Cap the target where features run closer than it or the surface is
-    // thinner than it: target-sized triangles there cannot keep good angles.
-    let base_target = |_: DVec3, patch: u32| patch_target[patch as usize];
     let sel_corners: Vec<[DVec3; 3]> = sel_tris
         .iter()
-        .map(|&t| surface.corners(t as usize))
+        .map(|&t| work.corners(t as usize))
         .collect();
-    let tri_target: Vec<f64> = sel_tris
-        .iter()
-        .map(|&t| patch_target[surface.patch[t as usize] as usize])
-        .collect();
-    let local = if params.cap_by_feature_size {
-        let tri_floor: Vec<f64> = sel_tris
-            .iter()
-            .map(|&t| {
-                let p = surface.patch[t as usize] as usize;
-                params.min_size_per_patch.get(p).copied().unwrap_or(0.0)
-            })
-            .collect();
-        sizing::LocalSize::build(&sel_corners, &tri_target, &tri_floor, &feats.segments)
-    } else {
-        sizing::LocalSize::build(&[], &[], &[], &[])
-    };
     rep.size_sources = local.len();
     let mut r = ops::Remesher::new(
         hm,
@@ -227,8 +257,7 @@ fn remesh_bounded(
         e_frozen,
     );
     r.local = (!local.is_empty()).then_some(&local);
-    let target = |p: DVec3, patch: u32| local.at(p, base_target(p, patch));
-    let estimate = estimate_triangles(&sel_corners, &sel_tris, &surface.patch, &target);
+    let estimate = estimate_triangles(&sel_corners, &sel_tris, &work.patch, &target);
     rep.estimated_triangles = estimate;
     r.estimate = estimate;
     let limit = growth * estimate + sel_tris.len() as f64;
@@ -252,21 +281,29 @@ fn remesh_bounded(
         patch_names: surface.patch_names.clone(),
         ..Default::default()
     };
-    let mut in_map = vec![NONE; surface.points.len()];
+    let mut in_map = vec![NONE; work.points.len()];
     let mut is_corner = Vec::new();
     let mut input_id = |v: u32, out: &mut Surface, is_corner: &mut Vec<bool>, corner: bool| {
         if in_map[v as usize] == NONE {
             in_map[v as usize] = out.points.len() as u32;
-            out.points.push(surface.points[v as usize]);
+            out.points.push(work.points[v as usize]);
             is_corner.push(corner);
         }
         in_map[v as usize]
     };
-    for (t, tri) in surface.triangles.iter().enumerate() {
+    // The structured apexes' triangles, by their output ids.
+    let mut apex_out = Vec::new();
+    let kept: &[u32] = structured.as_ref().map_or(&[], |st| &st.kept);
+    let mut kept_at = 0;
+    for (t, tri) in work.triangles.iter().enumerate() {
         if !selected[t] {
+            if kept.get(kept_at) == Some(&(t as u32)) {
+                apex_out.push(out.triangles.len() as u32);
+                kept_at += 1;
+            }
             let nt = tri.map(|v| input_id(v, &mut out, &mut is_corner, true));
             out.triangles.push(nt);
-            out.patch.push(surface.patch[t]);
+            out.patch.push(work.patch[t]);
         }
     }
     let m = &r.m;
@@ -298,19 +335,21 @@ fn remesh_bounded(
     rep.remeshed_triangles = remeshed.len();
     report::measure(&mut rep, &out, &remeshed, &is_corner, &target);
     let mut nar = narrow::Narrow::new(sizing::across(
-        &sel_corners,
-        &tri_target,
-        &feats.segments,
+        &input_corners,
+        &input_target,
+        &input_segments,
         true,
     ));
-    let (under, off, off_min) = narrow::count_small_angles(&mut nar, &out, &remeshed, &base_target);
+    // The apexes' rings and fans are slivers on a narrow wedge: counted too.
+    let counted: Vec<u32> = remeshed.iter().chain(&apex_out).copied().collect();
+    let (under, off, off_min) = narrow::count_small_angles(&mut nar, &out, &counted, &base_target);
     rep.triangles_under_25 = under;
     rep.triangles_under_25_off_narrow = off;
     rep.min_angle_off_narrow_deg = off_min;
     nar.sort_features();
     rep.narrow_features = nar.features.clone();
-    rep.hausdorff_out_to_in = report::one_sided_distance(&out, &remeshed, surface, &sel_tris);
-    rep.hausdorff_in_to_out = report::one_sided_distance(surface, &sel_tris, &out, &remeshed);
+    rep.hausdorff_out_to_in = report::one_sided_distance(&out, &counted, surface, &input_tris);
+    rep.hausdorff_in_to_out = report::one_sided_distance(surface, &input_tris, &out, &counted);
     rep.volume_in = report::signed_volume(surface);
     rep.volume_out = report::signed_volume(&out);
     rep.seconds = start.elapsed().as_secs_f64();

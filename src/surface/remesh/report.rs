@@ -61,6 +61,12 @@ pub struct RemeshReport {
     /// first.
     #[serde(default)]
     pub narrow_features: Vec<super::narrow::NarrowFeature>,
+    /// Sharp apexes meshed as rings and a fan (see `apex`), and their
+    /// triangles (kept as made, not among the remeshed ones).
+    #[serde(default)]
+    pub apexes: usize,
+    #[serde(default)]
+    pub apex_triangles: usize,
 }
 
 /// Narrow features listed by `Display` (all are in the JSON).
