@@ -57,6 +57,49 @@ pub struct Apex {
     pub rings: Vec<f64>,
     /// Sum of the angles of the apex's triangles at it (degrees).
     pub total_angle_deg: f64,
+    /// Its edges in fan order: unit direction from the apex, length, and
+    /// the smaller angle at the apex of the two triangles on the edge.
+    pub ridges: Vec<(DVec3, f64, f64)>,
+    /// The patch of its triangles.
+    pub patch: u32,
+}
+
+impl Apex {
+    /// Samples of the width across the apex's faces along each of its
+    /// edges, every `step` from the apex to the edge's end (`target` the
+    /// uncapped target there, `curve` the feature curve id they count
+    /// for): the narrow wedge as `narrow` measures it, the same at the
+    /// same distance on every edge, so the layers' cap thins the same
+    /// way all round the cone whichever of its edges are sharp.
+    pub fn width_samples(
+        &self,
+        apex: DVec3,
+        step: f64,
+        target: f64,
+        curve: u32,
+    ) -> Vec<super::sizing::Across> {
+        let mut out = Vec::new();
+        for &(dir, len, angle) in &self.ridges {
+            let w1 = 2.0 * (0.5 * angle).sin();
+            let n = (len / step).ceil().clamp(1.0, 1e6) as usize;
+            for j in 0..n {
+                let d = len * (j as f64 + 0.5) / n as f64;
+                let width = w1 * d;
+                if width >= target {
+                    break;
+                }
+                out.push(super::sizing::Across {
+                    at: apex + d * dir,
+                    width,
+                    target,
+                    tri: 0,
+                    curves: [curve, curve],
+                    wedge: true,
+                });
+            }
+        }
+        out
+    }
 }
 
 /// The input with its sharp apexes structured.
@@ -158,11 +201,23 @@ pub fn structure(
         for &(t, _, _) in &fan {
             taken[t as usize] = true;
         }
+        let angle = |&(_, x, y): &(u32, u32, u32)| {
+            (surface.points[x as usize] - p).angle_between(surface.points[y as usize] - p)
+        };
+        let ridges = (0..fan.len())
+            .map(|i| {
+                let prev = &fan[(i + fan.len() - 1) % fan.len()];
+                let e = surface.points[fan[i].1 as usize] - p;
+                (e.normalize(), e.length(), angle(&fan[i]).min(angle(prev)))
+            })
+            .collect();
         found.push((
             Apex {
                 vertex: v,
                 rings,
                 total_angle_deg: total.to_degrees(),
+                ridges,
+                patch,
             },
             fan,
         ));

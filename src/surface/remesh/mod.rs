@@ -334,12 +334,11 @@ fn remesh_bounded(
     rep.triangles_out = out.triangles.len();
     rep.remeshed_triangles = remeshed.len();
     report::measure(&mut rep, &out, &remeshed, &is_corner, &target);
-    let mut nar = narrow::Narrow::new(sizing::across(
-        &input_corners,
-        &input_target,
-        &input_segments,
-        true,
-    ));
+    let mut samples = sizing::across(&input_corners, &input_target, &input_segments, true);
+    if let Some(st) = &structured {
+        samples.extend(apex_samples(surface, &st.apexes, &samples, &patch_target));
+    }
+    let mut nar = narrow::Narrow::new(samples);
     // The apexes' rings and fans are slivers on a narrow wedge: counted too.
     let counted: Vec<u32> = remeshed.iter().chain(&apex_out).copied().collect();
     let (under, off, off_min) = narrow::count_small_angles(&mut nar, &out, &counted, &base_target);
@@ -354,6 +353,44 @@ fn remesh_bounded(
     rep.volume_out = report::signed_volume(&out);
     rep.seconds = start.elapsed().as_secs_f64();
     Ok((out, rep, nar))
+}
+
+/// The narrow-wedge samples of the structured `apexes` of `surface`
+/// (see [`apex::Apex::width_samples`]), every quarter target, each
+/// apex's counted for the curve of the nearest of the input's own
+/// samples `found` within its length (a new curve id where there is
+/// none), so that it joins the narrow feature already found there.
+fn apex_samples(
+    surface: &Surface,
+    apexes: &[apex::Apex],
+    found: &[sizing::Across],
+    patch_target: &[f64],
+) -> Vec<sizing::Across> {
+    let mut next_curve = found
+        .iter()
+        .map(|a| a.curves[0].max(a.curves[1]) + 1)
+        .max()
+        .unwrap_or(0);
+    let mut out = Vec::new();
+    for a in apexes {
+        let p = surface.points[a.vertex as usize];
+        let reach = a.ridges.iter().map(|r| r.1).fold(0.0, f64::max);
+        let curve = found
+            .iter()
+            .map(|s| (s.at.distance(p), s.curves[0]))
+            .filter(|&(d, _)| d <= reach)
+            .min_by(|x, y| x.0.total_cmp(&y.0))
+            .map_or_else(
+                || {
+                    next_curve += 1;
+                    next_curve - 1
+                },
+                |(_, c)| c,
+            );
+        let target = patch_target[a.patch as usize];
+        out.extend(a.width_samples(p, 0.25 * target, target, curve));
+    }
+    out
 }
 
 fn validate(surface: &Surface, params: &RemeshParams) -> Result<(), RemeshError> {
