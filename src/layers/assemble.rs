@@ -719,10 +719,9 @@ fn split_quad_other<T: Copy>(q: [T; 4]) -> [[T; 3]; 2] {
 /// The triangles of side `p` of the cell of element `e` at level `k`
 /// where it is exposed to the cavity: split as [`split_quad`] does, unless
 /// one of those two triangles has the cell's vertex centroid on its outer
-/// side, or that split folds as a valley seen from the cavity, while both
-/// of the other diagonal's have it inside (the inner side being the one at
-/// least three of the four triangles agree on) and that diagonal is a
-/// ridge or flat seen from the cavity. A prism
+/// side while both of the other diagonal's have it inside (the inner side
+/// being the one at least three of the four triangles agree on) and that
+/// diagonal is a ridge or flat seen from the cavity. A prism
 /// at a concave corner whose columns splay (the building's spire foot) can
 /// be exactly positive in all its decompositions and still have its
 /// centre beyond one split triangle: OpenFOAM's face-pyramid check
@@ -753,17 +752,8 @@ fn side_triangles(st: &State, e: usize, k: u32, p: Poly) -> ([[Corner; 3]; 2], u
     // the cavity: across a valley the frontal mesher may lay one flat
     // tetrahedron on both triangles (two faces between the same cells).
     let [a, b, c, d] = q.map(|(r, l)| st.pos(r, l as usize));
-    let fold = orient3d(b, c, d, a).signum();
-    let ridge = fold != -inner;
-    // Where the usual split folds as a valley (the other diagonal strictly
-    // a ridge), the other is taken whenever it keeps the centre inside:
-    // a flat tetrahedron on both triangles of a warped side quad at the
-    // building's crown-ledge corner met the prism beyond at 78°.
-    let valley = fold == inner;
-    if ridge
-        && (valley || s0.iter().any(|&v| v != inner))
-        && s1.iter().all(|&v| v == inner)
-    {
+    let ridge = orient3d(b, c, d, a).signum() != -inner;
+    if ridge && s0.iter().any(|&v| v != inner) && s1.iter().all(|&v| v == inner) {
         (other, 2)
     } else {
         (t, m)
