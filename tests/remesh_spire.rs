@@ -4,10 +4,11 @@
 //! and layered. Its faces between two ridges are narrower than the size for
 //! most of its height, so the size grades down toward their width, the
 //! layers thin and stop short of the apex, and the tetrahedra meet the
-//! bare wall there. Issue 18 asks for checkMesh's Mesh OK and
-//! non-orthogonality within 75°, which it does not meet yet (the ignored
-//! test): tet-tet faces of up to 86.5° at the needle's concave foot and
-//! near its apex, and one of skewness 5.1 near the apex.
+//! bare wall there. The apex is structured (`surface::remesh::apex`):
+//! rings no more than three times longer than their faces are wide, then
+//! a fan; before that, the remesher's rings there were up to 30 times
+//! longer than wide and the tetrahedra over both halves of one ring quad
+//! met at up to 86.5°, with one face of skewness 5.1.
 
 mod common;
 
@@ -111,6 +112,7 @@ fn a_needle_spire_meshes_with_valid_cells() {
     );
     assert!(wedge.layer_ratio_min < 1.0, "{wedge:?}");
     assert_eq!(rem.triangles_under_25_off_narrow, 0, "{rem}");
+    assert_eq!(rem.apexes, 1, "{rem}");
     let hs = hexdom::mesh::hotspots::hotspots(&s.mesh, &s.quality.metrics, 8);
     println!(
         "needle: {} cells, max non-orthogonality {:.2}°, worst {:?}",
@@ -120,13 +122,9 @@ fn a_needle_spire_meshes_with_valid_cells() {
     );
 }
 
-/// Issue 18: Mesh OK, and within 75° at the foot and the apex too. Not
-/// met: near the apex the slivers between the ridges (under a tenth as
-/// wide as long) give tetrahedra whose faces across a strip's diagonal
-/// stand near 90°, and the tetrahedra in the foot's concave corner reach
-/// 86.5° (86.6° and 85.7° at the same two places on the building).
+/// Issue 18: Mesh OK, and within 75° at the foot and the apex too (the
+/// worst faces left are at the plinth's convex rims, about 74.7°).
 #[test]
-#[ignore = "issue 18: the needle's foot and apex still give about 86 degrees and a skew face"]
 fn a_needle_spire_meshes_within_75_degrees() {
     let dir = tempfile::tempdir().unwrap();
     let s = mesh_spire(dir.path());

@@ -15,7 +15,7 @@
 //! [`MAX_TOTAL_ANGLE_DEG`] (a cone of half-angle under about 7°) the
 //! triangles are cut, before remeshing, into rings at distances `d_k`
 //! from the apex along its edges, spaced [`QUAD_ASPECT`] times the
-//! narrowest face's width there, `d_{k+1} = d_k (1 − QUAD_ASPECT · w₁)`
+//! narrowest face's width at the inner one, `d_{k+1} = d_k / (1 + QUAD_ASPECT · w₁)`
 //! with `w₁` that width per unit distance, from the distance where that
 //! spacing reaches the local size (the remesher's target there, feature
 //! cap included) down to [`TIP_FRACTION`] of it, and a fan from the last
@@ -24,7 +24,9 @@
 //! rings and the fan are kept as they are (the remesher sees them as
 //! untouched triangles, the outermost ring frozen as its border); the rest
 //! of each cone triangle, a trapezoid beyond the outer ring, is remeshed
-//! as two triangles of the input would be.
+//! as two triangles of the input would be. Only with the feature-size
+//! cap (`RemeshParams::cap_by_feature_size`): without it the size is the
+//! target everywhere.
 
 use crate::surface::Surface;
 use glam::DVec3;
@@ -174,7 +176,8 @@ pub fn structure(
         }
         // The face width per unit distance from the apex, narrowest face.
         let w1 = 2.0 * (0.5 * min_angle).sin();
-        let q = (1.0 - QUAD_ASPECT * w1).max(0.5);
+        // Each quad at most QUAD_ASPECT times as long as its narrow end.
+        let q = (1.0 / (1.0 + QUAD_ASPECT * w1)).max(0.5);
         let axis = fan
             .iter()
             .map(|&(_, x, _)| (surface.points[x as usize] - p).normalize_or_zero())

@@ -9,7 +9,10 @@
 //! sharp edges and patch boundaries; corners stay fixed. The loop itself
 //! is in `ops`, the measures in `report`, the features narrower than the
 //! target (where the 25° minimum angle is not owed, and the report counts
-//! the triangles under it) in `narrow`. The run is bounded: it stops
+//! the triangles under it) in `narrow`. Sharp apexes (a spire's tip)
+//! are cut into rings and a fan before the loop runs and kept as made
+//! (`apex`); the size cap and the narrow features are measured on the
+//! input as it was. The run is bounded: it stops
 //! with an error before it would make more than [`MAX_GROWTH`] times the
 //! triangles the input's area and the target predict.
 
@@ -184,9 +187,14 @@ fn remesh_bounded(
     };
     let target = |p: DVec3, patch: u32| local.at(p, base_target(p, patch));
 
-    // Sharp apexes become rings and a fan, kept; the remesher works on
-    // the rest (the input itself when there is none).
-    let structured = apex::structure(surface, &selected, &target);
+    // With the feature-size cap, sharp apexes become rings and a fan,
+    // kept; the remesher works on the rest (the input itself when there
+    // is none). Without it the size is the target everywhere, and so are
+    // the slivers toward an apex.
+    let structured = params
+        .cap_by_feature_size
+        .then(|| apex::structure(surface, &selected, &target))
+        .flatten();
     let (work, selected, (hm, orig_of, f_patch, sel_tris), e_frozen, mut feats) =
         match &structured {
             None => (surface, selected, (hm, orig_of, f_patch, sel_tris), e_frozen, feats),

@@ -207,6 +207,13 @@ impl fmt::Display for RemeshReport {
             "  Hausdorff (sampled): remeshed->input {:.3e}, input->remeshed {:.3e}",
             self.hausdorff_out_to_in, self.hausdorff_in_to_out
         )?;
+        if self.apexes > 0 {
+            writeln!(
+                f,
+                "  {} sharp apexes meshed as rings and a fan: {} triangles, kept as made",
+                self.apexes, self.apex_triangles
+            )?;
+        }
         writeln!(
             f,
             "  {} triangles under 25°, {} of them off the {} features narrower than the size (min angle off them {:.1}°)",
