@@ -148,7 +148,7 @@ pub fn structure(
         }
     }
     let mut taken = vec![false; surface.triangles.len()];
-    let mut found: Vec<(Apex, Vec<(u32, u32, u32)>)> = Vec::new();
+    let mut found: Vec<(Apex, Vec<Wing>)> = Vec::new();
     for v in 0..n as u32 {
         let tris = &around[start[v as usize] as usize..start[v as usize + 1] as usize];
         let Some(fan) = closed_fan(surface, v, tris, selected) else {
@@ -171,7 +171,8 @@ pub fn structure(
             min_angle = min_angle.min(ang);
             shortest = shortest.min(a.length());
         }
-        if !(total.to_degrees() < MAX_TOTAL_ANGLE_DEG) || !(min_angle > 0.0) {
+        let sharp = total.to_degrees() < MAX_TOTAL_ANGLE_DEG;
+        if !sharp || min_angle.is_nan() || min_angle <= 0.0 {
             continue;
         }
         // The face width per unit distance from the apex, narrowest face.
@@ -204,7 +205,7 @@ pub fn structure(
         for &(t, _, _) in &fan {
             taken[t as usize] = true;
         }
-        let angle = |&(_, x, y): &(u32, u32, u32)| {
+        let angle = |&(_, x, y): &Wing| {
             (surface.points[x as usize] - p).angle_between(surface.points[y as usize] - p)
         };
         let ridges = (0..fan.len())
@@ -281,17 +282,15 @@ pub fn structure(
     })
 }
 
+/// A triangle round an apex `v` as `(triangle, x, y)`: read `(v, x, y)`.
+type Wing = (u32, u32, u32);
+
 /// The triangles `tris` round `v` as `(triangle, x, y)` with each
 /// triangle read `(v, x, y)` in its own order, chained so that one's `y`
 /// is the next one's `x`, when they are all selected, on one patch, and
 /// close once round `v` (an interior vertex of a manifold fan); else
 /// `None`.
-fn closed_fan(
-    surface: &Surface,
-    v: u32,
-    tris: &[u32],
-    selected: &[bool],
-) -> Option<Vec<(u32, u32, u32)>> {
+fn closed_fan(surface: &Surface, v: u32, tris: &[u32], selected: &[bool]) -> Option<Vec<Wing>> {
     if tris.len() < 3 {
         return None;
     }
@@ -376,11 +375,8 @@ mod tests {
         let cone_in = area(&s, &mut (0..12).step_by(2));
         let cone_out = area(
             &st.surface,
-            &mut (0..st.surface.triangles.len()).filter(|&t| {
-                st.surface.triangles[t]
-                    .iter()
-                    .all(|&v| v == 6 || v < 6 || v >= 8)
-            }),
+            &mut (0..st.surface.triangles.len())
+                .filter(|&t| st.surface.triangles[t].iter().all(|&v| v != 7)),
         );
         assert!((cone_in - cone_out).length() < 1e-12 * cone_in.length());
         let apex = s.points[6];

@@ -176,12 +176,7 @@ fn remesh_bounded(
                 params.min_size_per_patch.get(p).copied().unwrap_or(0.0)
             })
             .collect();
-        sizing::LocalSize::build(
-            &input_corners,
-            &input_target,
-            &tri_floor,
-            &input_segments,
-        )
+        sizing::LocalSize::build(&input_corners, &input_target, &tri_floor, &input_segments)
     } else {
         sizing::LocalSize::build(&[], &[], &[], &[])
     };
@@ -195,16 +190,22 @@ fn remesh_bounded(
         .cap_by_feature_size
         .then(|| apex::structure(surface, &selected, &target))
         .flatten();
-    let (work, selected, (hm, orig_of, f_patch, sel_tris), e_frozen, mut feats) =
-        match &structured {
-            None => (surface, selected, (hm, orig_of, f_patch, sel_tris), e_frozen, feats),
-            Some(st) => {
-                let cut = cut(&st.surface, &st.selected);
-                let frozen = frozen_edges(&st.surface, &cut.0, &cut.3);
-                let feats = features::detect(&cut.0, &cut.2, cos_feature, &frozen);
-                (&st.surface, st.selected.clone(), cut, frozen, feats)
-            }
-        };
+    let (work, selected, (hm, orig_of, f_patch, sel_tris), e_frozen, mut feats) = match &structured
+    {
+        None => (
+            surface,
+            selected,
+            (hm, orig_of, f_patch, sel_tris),
+            e_frozen,
+            feats,
+        ),
+        Some(st) => {
+            let cut = cut(&st.surface, &st.selected);
+            let frozen = frozen_edges(&st.surface, &cut.0, &cut.3);
+            let feats = features::detect(&cut.0, &cut.2, cos_feature, &frozen);
+            (&st.surface, st.selected.clone(), cut, frozen, feats)
+        }
+    };
     // Vertices that must stay where they are and keep their input id: an
     // input vertex split into several mesh vertices (a pinch point), one
     // on a frozen edge, one that an untouched triangle uses too.
@@ -239,20 +240,11 @@ fn remesh_bounded(
         ..Default::default()
     };
     let proj = Projector::new(
-        sel_tris
-            .iter()
-            .map(|&t| work.corners(t as usize))
-            .collect(),
-        sel_tris
-            .iter()
-            .map(|&t| work.patch[t as usize])
-            .collect(),
+        sel_tris.iter().map(|&t| work.corners(t as usize)).collect(),
+        sel_tris.iter().map(|&t| work.patch[t as usize]).collect(),
         feats.segments.clone(),
     );
-    let sel_corners: Vec<[DVec3; 3]> = sel_tris
-        .iter()
-        .map(|&t| work.corners(t as usize))
-        .collect();
+    let sel_corners: Vec<[DVec3; 3]> = sel_tris.iter().map(|&t| work.corners(t as usize)).collect();
     rep.size_sources = local.len();
     let mut r = ops::Remesher::new(
         hm,
