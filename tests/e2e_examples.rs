@@ -132,9 +132,12 @@ fn building_example_end_to_end() {
         "{} faces got no layer, {thinned} thinned on narrow features: {b:?}",
         b.faces_requested - b.faces_extruded
     );
-    // Off the narrow features every face keeps layers (95% of all faces).
+    // Off the narrow features every face keeps layers (above); the faces
+    // with none are mostly the spire's structured tip (its rings and fan,
+    // 2,450 triangles, bare by the wedge's cap): 89.5% of all faces keep
+    // layers (95.6% before the tip was structured, on 22,626 faces).
     assert!(
-        b.faces_extruded as f64 >= 0.95 * b.faces_requested as f64,
+        b.faces_extruded as f64 >= 0.88 * b.faces_requested as f64,
         "{b:?}"
     );
     assert!(b.cut_by_narrow > 0 && s.report.contains("layers thinned on"));
