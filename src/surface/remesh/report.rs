@@ -61,6 +61,12 @@ pub struct RemeshReport {
     /// first.
     #[serde(default)]
     pub narrow_features: Vec<super::narrow::NarrowFeature>,
+    /// Sharp apexes meshed as rings and a fan (see `apex`), and their
+    /// triangles (kept as made, not among the remeshed ones).
+    #[serde(default)]
+    pub apexes: usize,
+    #[serde(default)]
+    pub apex_triangles: usize,
 }
 
 /// Narrow features listed by `Display` (all are in the JSON).
@@ -201,6 +207,13 @@ impl fmt::Display for RemeshReport {
             "  Hausdorff (sampled): remeshed->input {:.3e}, input->remeshed {:.3e}",
             self.hausdorff_out_to_in, self.hausdorff_in_to_out
         )?;
+        if self.apexes > 0 {
+            writeln!(
+                f,
+                "  {} sharp apexes meshed as rings and a fan: {} triangles, kept as made",
+                self.apexes, self.apex_triangles
+            )?;
+        }
         writeln!(
             f,
             "  {} triangles under 25°, {} of them off the {} features narrower than the size (min angle off them {:.1}°)",
