@@ -41,11 +41,11 @@ pub struct TriangleSet {
     pub bvh: Bvh,
 }
 
-impl TriangleSet {
-    /// Gathers triangles `ids` of `surface`; errors on an id out of range.
-    pub fn new(surface: &Surface, ids: &[u32]) -> Result<TriangleSet, OctreeError> {
-        let mut corners = Vec::with_capacity(ids.len());
-        for &t in ids {
+/// The corners of triangles `ids` of `surface`; errors on an id or a
+/// vertex out of range.
+fn checked_corners(surface: &Surface, ids: &[u32]) -> Result<Vec<[DVec3; 3]>, OctreeError> {
+    ids.iter()
+        .map(|&t| {
             let tri = surface
                 .triangles
                 .get(t as usize)
@@ -53,9 +53,18 @@ impl TriangleSet {
             if tri.iter().any(|&v| v as usize >= surface.points.len()) {
                 return Err(OctreeError::BadTriangle(t));
             }
-            corners.push(surface.corners(t as usize));
-        }
-        Ok(Self::from_corners(corners, ids.to_vec()))
+            Ok(surface.corners(t as usize))
+        })
+        .collect()
+}
+
+impl TriangleSet {
+    /// Gathers triangles `ids` of `surface`; errors on an id out of range.
+    pub fn new(surface: &Surface, ids: &[u32]) -> Result<TriangleSet, OctreeError> {
+        Ok(Self::from_corners(
+            checked_corners(surface, ids)?,
+            ids.to_vec(),
+        ))
     }
 
     /// A set from explicit triangle corners (e.g. a boundary-layer front),
@@ -321,17 +330,7 @@ pub fn classify(
 ) -> Result<Vec<LeafClass>, OctreeError> {
     let t0 = std::time::Instant::now();
     // Only the triangles' boxes are needed (no BVH): see `cut_leaves_by_boxes`.
-    let mut corners = Vec::with_capacity(region.triangles.len());
-    for &t in &region.triangles {
-        let tri = surface
-            .triangles
-            .get(t as usize)
-            .ok_or(OctreeError::BadTriangle(t))?;
-        if tri.iter().any(|&v| v as usize >= surface.points.len()) {
-            return Err(OctreeError::BadTriangle(t));
-        }
-        corners.push(surface.corners(t as usize));
-    }
+    let corners = checked_corners(surface, &region.triangles)?;
     let boxes: Vec<Aabb> = corners
         .iter()
         .map(|c| Aabb::from_points(c.iter()))
