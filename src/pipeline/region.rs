@@ -124,45 +124,71 @@ pub fn mesh_region(
         ),
     );
 
-    let outer = outer_centres(&soup, &cav.triangles);
-    let started = std::time::Instant::now();
-    let fill = fill_cavity(job, &soup, &cav, &outer, &field)?;
-    let filled = started.elapsed().as_secs_f64();
-    let merged = params::merge_params(&job.lc.case).map(|mp| {
-        merge_tets(
-            &mut soup,
-            &fill,
-            &cav.triangles,
-            &outer,
-            &walls.bare_shared,
-            &mp,
-        )
-    });
-    let n_tets = fill.tets.len() as u64;
-    let mut parts = vec![StagePart::new("fill", filled, n_tets, "tets")];
-    if merged.is_some() {
-        let merging = started.elapsed().as_secs_f64() - filled;
-        parts.push(StagePart::new("merge", merging, n_tets, "tets"));
-    }
-    match &merged {
-        Some(m) => add_cells(&mut soup, &fill, &m.cells, &wall_patch, zone),
-        None => add_tets(&mut soup, &fill, &wall_patch, zone),
-    }
-    clock.done_with_parts(
-        "tetra",
-        format!(
-            "{} tetrahedra, {} interior points, fallbacks {:?}",
-            fill.tets.len(),
-            fill.new_points.len(),
-            fill.stats.fallbacks()
-        ),
-        parts,
-    );
-    record_fill(&fill, &mut summary);
-    if let Some(m) = &merged {
-        record_merge(m, &mut summary);
-    }
+    let tets = TetBand {
+        walls: &walls,
+        wall_patch: &wall_patch,
+        field: &field,
+        zone,
+    };
+    tets.fill_and_merge(job, &mut soup, &cav, &mut clock, &mut summary)?;
     finish(soup, summary, clock)
+}
+
+/// What the tetrahedral stage of a region needs beside the soup and the
+/// cavity: the walls (for the interface faces the merge keeps), each wall
+/// and cap triangle's patch, the size field and the region's zone.
+struct TetBand<'a> {
+    walls: &'a Walls,
+    wall_patch: &'a FxHashMap<[u32; 3], u32>,
+    field: &'a SizeField,
+    zone: u32,
+}
+
+impl TetBand<'_> {
+    /// Fills the cavity with tets, merges them into polyhedra (unless
+    /// `tetra.merge = false`), adds the cells to the soup and reports the
+    /// stage with its timed `fill` and `merge` parts.
+    fn fill_and_merge(
+        &self,
+        job: &RegionJob,
+        soup: &mut CellSoup,
+        cav: &Cavity,
+        clock: &mut StageClock,
+        summary: &mut RegionSummary,
+    ) -> anyhow::Result<()> {
+        let outer = outer_centres(soup, &cav.triangles);
+        let started = std::time::Instant::now();
+        let fill = fill_cavity(job, soup, cav, &outer, self.field)?;
+        let filled = started.elapsed().as_secs_f64();
+        let interface = &self.walls.bare_shared;
+        let merged = params::merge_params(&job.lc.case)
+            .map(|mp| merge_tets(soup, &fill, &cav.triangles, &outer, interface, &mp));
+        let n_tets = fill.tets.len() as u64;
+        let mut parts = vec![StagePart::new("fill", filled, n_tets, "tets")];
+        if merged.is_some() {
+            let merging = started.elapsed().as_secs_f64() - filled;
+            parts.push(StagePart::new("merge", merging, n_tets, "tets"));
+        }
+        match &merged {
+            Some(m) => add_cells(soup, &fill, &m.cells, self.wall_patch, self.zone),
+            None => add_tets(soup, &fill, self.wall_patch, self.zone),
+        }
+        clock.done_with_parts(
+            "tetra",
+            format!(
+                "{} tetrahedra, {} interior points, fallbacks {:?}",
+                fill.tets.len(),
+                fill.new_points.len(),
+                fill.stats.fallbacks()
+            ),
+            parts,
+        );
+        record_fill(&fill, summary);
+        if let Some(m) = &merged {
+            record_merge(m, summary);
+        }
+        Ok(())
+    }
 }
 
 /// The octree stage's progress line with its timed parts, and its line in
