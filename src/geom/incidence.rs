@@ -72,12 +72,38 @@ impl<T: Copy + Default + Send + Sync> Incidence<T> {
             .into_par_iter()
             .map(|k| Incidence::from_pairs(n_rows, || pairs(k)))
             .collect();
-        let mut start = vec![0u32; n_rows + 1];
-        for r in 0..n_rows {
-            let len: u32 = parts.iter().map(|p| p.start[r + 1] - p.start[r]).sum();
-            start[r + 1] = start[r] + len;
+        Incidence::from_rows(
+            n_rows,
+            |r| parts.iter().map(|p| p.row(r).len()).sum(),
+            |r, out| {
+                let mut k = 0;
+                for p in &parts {
+                    let row = p.row(r);
+                    out[k..k + row.len()].copy_from_slice(row);
+                    k += row.len();
+                }
+            },
+        )
+    }
+
+    /// Lists of `n_rows` rows, row `r` of `len(r)` items written by
+    /// `fill(r, row)` into its own slice: the lengths are taken and blocks
+    /// of rows filled on all threads.
+    pub fn from_rows(
+        n_rows: usize,
+        len: impl Fn(usize) -> usize + Sync,
+        fill: impl Fn(usize, &mut [T]) + Sync,
+    ) -> Incidence<T> {
+        use rayon::prelude::*;
+        let lens: Vec<u32> = (0..n_rows).into_par_iter().map(|r| len(r) as u32).collect();
+        let mut start = Vec::with_capacity(n_rows + 1);
+        start.push(0u32);
+        let mut total = 0u32;
+        for &l in &lens {
+            total += l;
+            start.push(total);
         }
-        let mut items = vec![T::default(); start[n_rows] as usize];
+        let mut items = vec![T::default(); total as usize];
         // Blocks of rows are filled on all threads, each into its own slice.
         const ROWS: usize = 1 << 12;
         let mut blocks = Vec::with_capacity(n_rows.div_ceil(ROWS));
@@ -91,11 +117,9 @@ impl<T: Copy + Default + Send + Sync> Incidence<T> {
         blocks.into_par_iter().for_each(|(b, e, out)| {
             let mut k = 0;
             for r in b..e {
-                for p in &parts {
-                    let row = p.row(r);
-                    out[k..k + row.len()].copy_from_slice(row);
-                    k += row.len();
-                }
+                let n = (start[r + 1] - start[r]) as usize;
+                fill(r, &mut out[k..k + n]);
+                k += n;
             }
         });
         Incidence { start, items }
@@ -210,5 +234,24 @@ mod tests {
         b.items = items;
         b.start = start;
         assert_eq!(a, b);
+    }
+
+    #[test]
+    fn rows_by_length_and_fill_match_the_pairs() {
+        // Row r holds r % 5 items r, r + 1, ...: over several blocks of rows.
+        let n = 10_000;
+        let by_rows: Incidence<u32> = Incidence::from_rows(
+            n,
+            |r| r % 5,
+            |r, out| {
+                for (k, x) in out.iter_mut().enumerate() {
+                    *x = (r + k) as u32;
+                }
+            },
+        );
+        let by_pairs: Incidence<u32> = Incidence::from_pairs(n, || {
+            (0..n).flat_map(|r| (0..r % 5).map(move |k| (r as u32, (r + k) as u32)))
+        });
+        assert_eq!(by_rows, by_pairs);
     }
 }

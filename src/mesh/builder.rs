@@ -735,41 +735,19 @@ fn reverse_cuthill_mckee(soup: &CellSoup, partner: &[AtomicU32], face_cell: &[u3
             (p != u32::MAX).then(|| face_cell[p as usize])
         })
     };
-    let degree: Vec<u32> = (0..n)
-        .into_par_iter()
-        .map(|c| nbrs(c).count() as u32)
-        .collect();
     // Each cell's neighbours (in face order) listed once on all threads, so
     // the serial walk below reads one short row per cell.
-    let mut start = Vec::with_capacity(n + 1);
-    start.push(0u32);
-    let mut total = 0u32;
-    for &d in &degree {
-        total += d;
-        start.push(total);
-    }
-    let mut adj = vec![0u32; total as usize];
-    {
-        const CELLS: usize = 1 << 12;
-        let mut rest: &mut [u32] = &mut adj;
-        let mut pieces = Vec::with_capacity(n.div_ceil(CELLS));
-        for b in (0..n).step_by(CELLS) {
-            let e = (b + CELLS).min(n);
-            let (here, after) = rest.split_at_mut((start[e] - start[b]) as usize);
-            pieces.push((b, e, here));
-            rest = after;
-        }
-        pieces.into_par_iter().for_each(|(b, e, out)| {
-            let mut k = 0;
-            for c in b..e {
-                for x in nbrs(c) {
-                    out[k] = x;
-                    k += 1;
-                }
+    let adj: Incidence<u32> = Incidence::from_rows(
+        n,
+        |c| nbrs(c).count(),
+        |c, out| {
+            for (k, x) in nbrs(c).enumerate() {
+                out[k] = x;
             }
-        });
-    }
-    let row = |c: usize| &adj[start[c] as usize..start[c + 1] as usize];
+        },
+    );
+    let degree: Vec<u32> = (0..n).map(|c| adj.row(c).len() as u32).collect();
+    let row = |c: usize| adj.row(c);
     let mut seeds: Vec<u32> = (0..n as u32).collect();
     seeds.par_sort_by_key(|&c| (degree[c as usize], c));
     let mut visited = vec![false; n];
