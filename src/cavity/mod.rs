@@ -121,6 +121,15 @@ pub struct Cavity {
 }
 
 impl Cavity {
+    /// What the cavity holds, for the stage's progress line.
+    pub fn describe(&self) -> String {
+        let (n, shells) = (self.triangles.len(), self.shells.len());
+        format!(
+            "{n} triangles in {shells} shells, volume {:.4e}",
+            self.volume
+        )
+    }
+
     /// The splits grouped by hex cell: `(cell, indices into splits)`, by
     /// ascending cell id.
     pub fn splits_by_cell(&self) -> Vec<(u32, Vec<usize>)> {

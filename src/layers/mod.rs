@@ -117,6 +117,21 @@ impl LayerSpec {
             shortfall: Shortfall::KeepFirstHeight,
         }
     }
+
+    /// Total thickness of the stack as requested, before any thinning:
+    /// `total_thickness`, else the geometric sum of the layers.
+    pub fn requested_thickness(&self) -> f64 {
+        if let Some(t) = self.total_thickness {
+            return t;
+        }
+        let r = self.growth;
+        let n = self.layers as i32;
+        if (r - 1.0).abs() < 1e-12 {
+            self.first_height * n as f64
+        } else {
+            self.first_height * (r.powi(n) - 1.0) / (r - 1.0)
+        }
+    }
 }
 
 /// A plane of the domain (e.g. a side of the domain box): `normal` points

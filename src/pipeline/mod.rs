@@ -22,7 +22,7 @@ use crate::summary::{RegionSummary, StagePart, StageTime, Summary};
 use crate::surface::regions::{self, RegionSet};
 use crate::surface::Surface;
 use anyhow::{bail, Context};
-use region::StopAfter;
+use params::StopAfter;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -153,20 +153,11 @@ pub fn run(lc: &LoadedCase, opts: &RunOptions) -> anyhow::Result<Summary> {
     let target = case_dir::OutputTarget::prepare(&out_dir, opts.force)?;
 
     let input = surface_input::assemble_surface(lc)?;
+    clock.done("surface", input.describe());
     let mut remesh = input.remesh;
     let narrow = input.narrow;
     let input_warnings = input.warnings;
     let mut surface = input.surface;
-    clock.done(
-        "surface",
-        format!(
-            "{} triangles, {} points, {} patches ({} vertices merged)",
-            surface.triangles.len(),
-            surface.points.len(),
-            surface.patch_names.len(),
-            input.vertices_merged
-        ),
-    );
     check_closed(lc, &surface)?;
     let (set, targets) = regions_to_mesh(lc, &mut surface, &mut clock)?;
     let (soup, table, summaries) =
@@ -294,7 +285,7 @@ fn mesh_regions(
     for t in targets {
         meshed[t.region] = true;
     }
-    let job = region::RegionJob {
+    let job = params::RegionJob {
         lc,
         surface,
         set,

@@ -1,21 +1,110 @@
-//! The case's settings translated for each stage: one function per stage
-//! builds that stage's parameters from the case (and what the run knows:
-//! the patch table, the domain box, the region's faces), so the region's
-//! driver only calls the stages.
+//! The case's settings translated for each stage: [`RegionParams::from_case`]
+//! builds every stage's parameters for one region from the case (and what
+//! the run knows: the patch table, the domain planes, the region's walls),
+//! each stage's own struct, as snappyHexMesh builds one parameter object per
+//! phase, so the region's driver only hands them to the stages. The
+//! stage-only modes are a [`StopAfter`] flag.
 
 use super::patches::PatchTable;
 use crate::cavity::{self, CavityParams};
 use crate::config::{Case, LayerSide, LoadedCase, Shortfall};
 use crate::geom::{Aabb, DVec3};
-use crate::layers::{self, LayerParams, LayerSpec};
+use crate::layers::{self, LayerParams, LayerSpec, PyramidParams};
 use crate::mesh::NO_PATCH;
-use crate::octree::{stage::OctreeStageParams, EmitParams};
+use crate::octree::{stage::OctreeStageParams, EmitParams, RootGrid};
 use crate::sizing::{self, SizingParams};
+use crate::surface::regions::{Region, RegionSet, Side};
+use crate::surface::remesh::narrow::Narrow;
 use crate::surface::Surface;
-use crate::tetra::TetParams;
+use crate::tetra::{merge::MergeParams, TetParams};
+use rustc_hash::{FxHashMap, FxHashSet};
 
 /// Deepest octree level a leaf may reach.
 pub const MAX_LEVEL: u8 = 20;
+
+/// Where a stage-only mode stops, and the patch it shows its faces on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopAfter {
+    /// `layers.only`: the layer stacks, front and open sides on the patch.
+    Layers { front_patch: u32 },
+    /// `octree.only`: the castellated octree, exposed faces on the patch.
+    Octree { exposed_patch: u32 },
+}
+
+/// What every region's run shares: the case, the joined surface and its
+/// regions, and what the run built from the case once.
+pub struct RegionJob<'a> {
+    pub lc: &'a LoadedCase,
+    pub surface: &'a Surface,
+    pub set: &'a RegionSet,
+    pub table: &'a PatchTable,
+    pub planes: &'a DomainPlanes,
+    pub stop: Option<StopAfter>,
+    /// The remesher's narrow features (see `surface::remesh::narrow`).
+    pub narrow: Option<&'a Narrow>,
+    /// Whether each region of `set` is meshed in this run (by index).
+    pub meshed: &'a [bool],
+}
+
+/// Every stage's parameters for one region, each in the stage's own
+/// struct, built once by [`RegionParams::from_case`].
+pub struct RegionParams {
+    /// The region's walls: layered or bare, and each patch's layer spec.
+    pub walls: Walls,
+    /// `None` where no wall of the region is layered, or in `octree.only`.
+    pub layers: Option<LayerParams>,
+    pub sizing: SizingParams,
+    /// The octree's root cubes: over the domain box, else round the walls.
+    pub grid: RootGrid,
+    pub octree: OctreeStageParams,
+    pub pyramids: PyramidParams,
+    pub cavity: CavityParams,
+    pub tetra: TetParams,
+    /// `None` with `tetra.merge = false`.
+    pub merge: Option<MergeParams>,
+}
+
+impl RegionParams {
+    /// The parameters of region `region` (named `name`, cell zone `zone`,
+    /// wall triangles `tris`, each once) of the job's region set. Fails on
+    /// a case the region cannot be meshed with (a bare baffle, no room for
+    /// the octree's grid).
+    pub fn from_case(
+        job: &RegionJob,
+        region: &Region,
+        tris: &[u32],
+        name: &str,
+        zone: u32,
+    ) -> anyhow::Result<RegionParams> {
+        let case = &job.lc.case;
+        let walls = Walls::of(job, region, name)?;
+        let octree_only = matches!(job.stop, Some(StopAfter::Octree { .. }));
+        let layers =
+            (!walls.layered.is_empty() && !octree_only).then(|| layer_params(job, &walls, zone));
+        let (region_box, domain_box, extent) = region_extent(case, job.surface, tris);
+        let mut sp = sizing_params(case, wall_sizes(job.lc, job.surface), extent);
+        sp.wall_offset = wall_offsets(job.lc, job.surface);
+        let grid = match domain_box {
+            Some(b) => RootGrid::fit_box(b, sp.max_size)?,
+            None => RootGrid::cube_around(region_box, 0.05)?,
+        };
+        let exposed_patch = match job.stop {
+            Some(StopAfter::Octree { exposed_patch }) => Some(exposed_patch),
+            _ => None,
+        };
+        Ok(RegionParams {
+            walls,
+            layers,
+            sizing: sp,
+            grid,
+            octree: octree_params(case, job.table, zone, exposed_patch),
+            pyramids: PyramidParams::default(),
+            cavity: cavity_params(name),
+            tetra: tet_params(case),
+            merge: merge_params(case),
+        })
+    }
+}
 
 /// The six planes of the domain box, built once for the layers (normals
 /// into the box) and the cavity (caps on them), in the order x-min, x-max,
@@ -55,7 +144,7 @@ impl DomainPlanes {
 
 /// Wall size of each surface patch: its `size`, else `sizing.default_size`,
 /// else a fiftieth of the surface's extent.
-pub fn wall_sizes(lc: &LoadedCase, surface: &Surface) -> Vec<f64> {
+fn wall_sizes(lc: &LoadedCase, surface: &Surface) -> Vec<f64> {
     let extent = Aabb::from_points(surface.points.iter())
         .size()
         .max_element();
@@ -76,15 +165,11 @@ pub fn wall_sizes(lc: &LoadedCase, surface: &Surface) -> Vec<f64> {
 /// The boundary-layer stack's requested thickness per patch (0 without
 /// layers): the size field holds the wall size over it, so the octree's
 /// finest leaves reach past the layer front they face.
-pub fn wall_offsets(lc: &LoadedCase, surface: &Surface) -> Vec<f64> {
+fn wall_offsets(lc: &LoadedCase, surface: &Surface) -> Vec<f64> {
     surface
         .patch_names
         .iter()
-        .map(|n| {
-            layer_spec(lc, n).map_or(0.0, |(spec, _)| {
-                super::surface_input::stack_thickness(&spec)
-            })
-        })
+        .map(|n| layer_spec(lc, n).map_or(0.0, |(spec, _)| spec.requested_thickness()))
         .collect()
 }
 
@@ -112,22 +197,19 @@ pub fn layer_spec(lc: &LoadedCase, name: &str) -> Option<(LayerSpec, LayerSide)>
     Some((spec, l.side))
 }
 
-/// The layer stage's parameters: the faces to extrude with their specs,
-/// the case's `[layers]` settings, the domain planes; in layer-only mode
-/// the front and the open sides go to `front_patch`.
-pub fn layer_params(
-    case: &Case,
-    faces: Vec<(u32, layers::Side)>,
-    specs: Vec<Option<LayerSpec>>,
-    planes: &DomainPlanes,
-    zone: u32,
-    front_patch: Option<u32>,
-) -> LayerParams {
+/// The layer stage's parameters: the region's layered faces with their
+/// specs, the case's `[layers]` settings, the domain planes, the faces
+/// with cells beyond kept triangles, and with `sizing.feature_size` the
+/// caps on narrow features ([`narrow_caps`]); in layer-only mode the front
+/// and the open sides go to the mode's patch.
+fn layer_params(job: &RegionJob, walls: &Walls, zone: u32) -> LayerParams {
+    let case = &job.lc.case;
     let mut lp = LayerParams {
-        faces,
-        specs,
+        faces: walls.layered.clone(),
+        specs: walls.specs.clone(),
         zone,
-        domain: planes.layers.clone(),
+        domain: job.planes.layers.clone(),
+        keep_triangles: walls.shared.clone(),
         ..LayerParams::default()
     };
     if let Some(a) = case.layers.fan_angle {
@@ -145,9 +227,16 @@ pub fn layer_params(
     if let Some(f) = case.layers.max_fill {
         lp.proximity_fraction = f;
     }
-    if let Some(p) = front_patch {
-        lp.front_patch = p;
-        lp.open_side_patch = p;
+    if let Some(StopAfter::Layers { front_patch }) = job.stop {
+        lp.front_patch = front_patch;
+        lp.open_side_patch = front_patch;
+    }
+    // The caps go with the remesher's size cap on narrow features
+    // (`sizing.feature_size`): without it a wing's trailing edge between
+    // two domain planes counts as a narrow wedge where its open section
+    // curve closes on each plane, and its fanned layers would thin there.
+    if let Some(n) = job.narrow.filter(|_| case.sizing.feature_size) {
+        (lp.max_thickness, lp.bare_faces) = narrow_caps(job.surface, walls, n);
     }
     lp
 }
@@ -176,7 +265,7 @@ pub fn gradation(case: &Case) -> f64 {
 /// The size field's parameters: the wall sizes, the case's `[sizing]` and
 /// refinement zones; the largest size is `sizing.max_size`, else a tenth of
 /// `extent`.
-pub fn sizing_params(case: &Case, wall_size: Vec<f64>, extent: f64) -> SizingParams {
+fn sizing_params(case: &Case, wall_size: Vec<f64>, extent: f64) -> SizingParams {
     let smallest = wall_size.iter().cloned().fold(f64::INFINITY, f64::min);
     SizingParams {
         gradation: gradation(case),
@@ -214,7 +303,7 @@ pub const CARVE_DISTANCE: f64 = 0.39;
 /// patches; in castellated mode the inside leaves are kept and their
 /// exposed faces go to `exposed_patch`, otherwise the exposed faces stay
 /// unpatched for the cavity to replace.
-pub fn octree_params(
+fn octree_params(
     case: &Case,
     table: &PatchTable,
     zone: u32,
@@ -234,7 +323,7 @@ pub fn octree_params(
 
 /// The cavity's parameters: the defaults, with the offending faces of a
 /// failed check written to the temporary folder under the region's name.
-pub fn cavity_params(region: &str) -> CavityParams {
+fn cavity_params(region: &str) -> CavityParams {
     CavityParams {
         dump: Some(std::env::temp_dir().join(format!("hexdom_{region}_cavity.vtk"))),
         ..Default::default()
@@ -243,7 +332,7 @@ pub fn cavity_params(region: &str) -> CavityParams {
 
 /// The frontal mesher's parameters: the defaults, with
 /// `tetra.quality_sweeps` for both the smoothing sweeps and the flips.
-pub fn tet_params(case: &Case) -> TetParams {
+fn tet_params(case: &Case) -> TetParams {
     let mut tp = TetParams::default();
     if let Some(s) = case.tetra.quality_sweeps {
         tp.smooth_sweeps = s;
@@ -254,16 +343,13 @@ pub fn tet_params(case: &Case) -> TetParams {
 
 /// How the fill's tets are merged into polyhedra, or `None` with
 /// `tetra.merge = false`.
-pub fn merge_params(case: &Case) -> Option<crate::tetra::merge::MergeParams> {
-    case.tetra
-        .merge
-        .unwrap_or(true)
-        .then(crate::tetra::merge::MergeParams::default)
+fn merge_params(case: &Case) -> Option<MergeParams> {
+    case.tetra.merge.unwrap_or(true).then(MergeParams::default)
 }
 
 /// The bounding box of the region's walls, and the extent the octree's
 /// grid and the largest size follow: the domain box's, else the walls'.
-pub fn region_extent(case: &Case, surface: &Surface, tris: &[u32]) -> (Aabb, Option<Aabb>, f64) {
+fn region_extent(case: &Case, surface: &Surface, tris: &[u32]) -> (Aabb, Option<Aabb>, f64) {
     let domain_box = case
         .domain
         .as_ref()
@@ -275,6 +361,182 @@ pub fn region_extent(case: &Case, surface: &Surface, tris: &[u32]) -> (Aabb, Opt
     );
     let extent = domain_box.unwrap_or(region_box).size().max_element();
     (region_box, domain_box, extent)
+}
+
+/// The region's wall triangles split into those that get layers (with the
+/// side the layers grow on) and the bare ones (oriented into the region),
+/// and the layer spec of every surface patch.
+pub struct Walls {
+    pub layered: Vec<(u32, layers::Side)>,
+    /// Per `layered` face: cells lie on its other side too (a meshed
+    /// region beyond it, or this one: a baffle), so it stays a triangle.
+    pub shared: Vec<bool>,
+    pub bare: Vec<[u32; 3]>,
+    /// The `bare` faces with cells of a meshed region on their other side
+    /// (an interface between two regions), by sorted vertex ids.
+    pub bare_shared: FxHashSet<[u32; 3]>,
+    pub specs: Vec<Option<LayerSpec>>,
+}
+
+impl Walls {
+    /// The walls of `region` (named `name`) as the case's layer sides
+    /// split them; a baffle bare on both sides is an error.
+    pub fn of(job: &RegionJob, region: &Region, name: &str) -> anyhow::Result<Walls> {
+        let surface = job.surface;
+        let mut specs: Vec<Option<LayerSpec>> = vec![None; surface.patch_names.len()];
+        let mut sides: Vec<Option<LayerSide>> = vec![None; surface.patch_names.len()];
+        for (p, patch) in surface.patch_names.iter().enumerate() {
+            if let Some((spec, side)) = layer_spec(job.lc, patch) {
+                specs[p] = Some(spec);
+                sides[p] = Some(side);
+            }
+        }
+        let wants_layers = |p: usize, side: Side| {
+            matches!(
+                (sides[p], side),
+                (Some(LayerSide::Both), _)
+                    | (Some(LayerSide::Front), Side::Front)
+                    | (Some(LayerSide::Back), Side::Back)
+            )
+        };
+        check_bare_baffles(job.lc, surface, region, name, &wants_layers)?;
+        let mut layered = Vec::new();
+        let mut shared = Vec::new();
+        let mut bare = Vec::new();
+        let mut bare_shared = FxHashSet::default();
+        for &(t, side) in &region.sides {
+            let p = surface.patch[t as usize] as usize;
+            let (ls, beyond) = match side {
+                Side::Front => (layers::Side::Normal, 2 * t as usize + 1),
+                Side::Back => (layers::Side::Against, 2 * t as usize),
+            };
+            let other = job.set.side_region.get(beyond).copied();
+            let meshed_beyond =
+                other.is_some_and(|r| job.meshed.get(r as usize).copied().unwrap_or(false));
+            if wants_layers(p, side) {
+                layered.push((t, ls));
+                shared.push(meshed_beyond);
+            } else {
+                if meshed_beyond {
+                    bare_shared.insert(super::tri_key(&surface.triangles[t as usize]));
+                }
+                // A bare wall seen from this region: oriented into the region.
+                let [a, b, c] = surface.triangles[t as usize];
+                bare.push(match side {
+                    Side::Front => [a, b, c],
+                    Side::Back => [a, c, b],
+                });
+            }
+        }
+        Ok(Walls {
+            layered,
+            shared,
+            bare,
+            bare_shared,
+            specs,
+        })
+    }
+
+    /// The patch of every wall triangle of the region, by sorted vertex ids.
+    pub fn patch_by_key(&self, surface: &Surface, region: &Region) -> FxHashMap<[u32; 3], u32> {
+        region
+            .sides
+            .iter()
+            .map(|&(t, _)| {
+                (
+                    super::tri_key(&surface.triangles[t as usize]),
+                    surface.patch[t as usize],
+                )
+            })
+            .collect()
+    }
+}
+
+/// The layers on features narrower than their stack (see
+/// `surface::remesh::narrow`): each surface point of the layered walls may
+/// take a stack of [`NARROW_LAYER_FIT`] times the width of the nearest
+/// narrow feature, growing by [`NARROW_LAYER_SLOPE`] per unit distance
+/// from it, but not less than [`NARROW_LEAST_STACK`] first layers; a face
+/// with a point where a narrow wedge (a spire toward its apex) allows less
+/// than that gets no layer, its slivers left to the tetrahedra. Returns
+/// the cap by point and the bare flag by layered face.
+///
+/// Measured on the building (layers alone): without the cap, prisms over
+/// the ledge's and the spire's narrow triangles under a stack ten times
+/// their width fold into polyhedra with inverted face pyramids; a full
+/// stack kept to the spire's apex makes prism–prism faces of up to 86°.
+fn narrow_caps(surface: &Surface, walls: &Walls, narrow: &Narrow) -> (Vec<f64>, Vec<bool>) {
+    use crate::surface::remesh::sizing::Across;
+    let (k, slope) = (NARROW_LAYER_FIT, NARROW_LAYER_SLOPE);
+    let wedges = |a: &Across| if a.wedge { k } else { 0.0 };
+    let strips = |a: &Across| if a.wedge { 0.0 } else { k };
+    let mut cap = vec![f64::INFINITY; surface.points.len()];
+    let mut bare = vec![false; walls.layered.len()];
+    for (i, &(t, _)) in walls.layered.iter().enumerate() {
+        let Some(spec) = walls.specs[surface.patch[t as usize] as usize].as_ref() else {
+            continue;
+        };
+        let stack = spec.requested_thickness();
+        let least = NARROW_LEAST_STACK * spec.first_height;
+        for v in surface.triangles[t as usize] {
+            let p = surface.points[v as usize];
+            let w = narrow.graded_cap(p, stack, slope, &wedges);
+            let s = narrow.graded_cap(p, stack, slope, &strips);
+            bare[i] |= w.is_some_and(|w| w < least);
+            if let Some(c) = w.into_iter().chain(s).reduce(f64::min) {
+                cap[v as usize] = cap[v as usize].min(c.max(least));
+            }
+        }
+    }
+    (cap, bare)
+}
+
+/// On a feature narrower than the layer stack, the stack is at most this
+/// many times the feature's width (see [`narrow_caps`]).
+pub const NARROW_LAYER_FIT: f64 = 2.0;
+
+/// Growth of that cap per unit distance from the feature (the layers'
+/// own proximity limit grows as gently).
+pub const NARROW_LAYER_SLOPE: f64 = 0.5;
+
+/// The least stack the cap leaves, in first-layer heights; a wedge that
+/// allows less gets no layers there.
+pub const NARROW_LEAST_STACK: f64 = 2.0;
+
+/// A baffle (a triangle with this region on both sides) bare on both sides
+/// would put both sides' copies of its triangles into the cavity shell,
+/// pinched into zero thickness, which the tetrahedra cannot fill: refuse it
+/// and say how to layer it. Layers on one side are enough (the layer stack,
+/// closed at the free edges by its side faces, gives the cavity a body of
+/// non-zero thickness).
+fn check_bare_baffles(
+    lc: &LoadedCase,
+    surface: &Surface,
+    region: &Region,
+    name: &str,
+    wants_layers: &dyn Fn(usize, Side) -> bool,
+) -> anyhow::Result<()> {
+    // `sides` is sorted: a baffle triangle's two sides are neighbours.
+    for w in region.sides.windows(2) {
+        let (t, _) = w[0];
+        if w[1].0 != t {
+            continue;
+        }
+        let p = surface.patch[t as usize] as usize;
+        if !wants_layers(p, Side::Front) && !wants_layers(p, Side::Back) {
+            let c = surface.corners(t as usize);
+            anyhow::bail!(
+                "{}: patch `{}` has region `{name}` on both sides (a zero-thickness baffle, e.g. triangle {t} at ({:.4}, {:.4}, {:.4})) but no layers on either side; give patches.{}.layers (side = \"both\", \"front\" or \"back\")",
+                lc.path.display(),
+                surface.patch_names[p],
+                c[0].x,
+                c[0].y,
+                c[0].z,
+                surface.patch_names[p]
+            );
+        }
+    }
+    Ok(())
 }
 
 fn zone_of(z: &crate::config::RefinementZone) -> sizing::RefinementZone {

@@ -3,48 +3,23 @@
 //! front and the kept octants, and the tetrahedra that fill it. Returns the
 //! region's cells as one `CellSoup` whose first points are the surface's.
 //!
-//! [`mesh_region`] is the list of steps; each step calls its stage's entry
-//! function with the parameters `params` builds from the case.
+//! [`mesh_region`] is the list of steps, one [`RegionRun`] method a stage;
+//! each calls its stage's entry function with that stage's parameters, all
+//! built by `params::RegionParams::from_case`.
 
-use super::params::{self, DomainPlanes};
-use super::patches::PatchTable;
+use super::params::{self, RegionJob, RegionParams, StopAfter, Walls};
 use super::{tri_key, StageClock, Target};
 use crate::cavity::{self, Cavity, CavityInput, OctantFace};
-use crate::config::{LayerSide, LoadedCase};
 use crate::geom::DVec3;
-use crate::layers::{self, LayerSpec};
+use crate::layers::{self, PyramidParams, PyramidSites};
 use crate::mesh::{CellSoup, NO_PATCH};
-use crate::octree::{self, classify::TriangleSet, stage::OctreeStage, RootGrid};
+use crate::octree::{self, classify::TriangleSet, stage::OctreeStage};
 use crate::sizing::SizeField;
 use crate::summary::{RegionSummary, StagePart};
-use crate::surface::regions::{Region, RegionSet, Side};
-use crate::surface::Surface;
+use crate::surface::regions::Region;
 use crate::tetra;
 use anyhow::Context;
 use rustc_hash::{FxHashMap, FxHashSet};
-
-/// Where a stage-only mode stops, and the patch it shows its faces on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StopAfter {
-    /// `layers.only`: the layer stacks, front and open sides on the patch.
-    Layers { front_patch: u32 },
-    /// `octree.only`: the castellated octree, exposed faces on the patch.
-    Octree { exposed_patch: u32 },
-}
-
-/// What every region's run shares.
-pub struct RegionJob<'a> {
-    pub lc: &'a LoadedCase,
-    pub surface: &'a Surface,
-    pub set: &'a RegionSet,
-    pub table: &'a PatchTable,
-    pub planes: &'a DomainPlanes,
-    pub stop: Option<StopAfter>,
-    /// The remesher's narrow features (see `surface::remesh::narrow`).
-    pub narrow: Option<&'a crate::surface::remesh::narrow::Narrow>,
-    /// Whether each region of `set` is meshed in this run (by index).
-    pub meshed: &'a [bool],
-}
 
 /// The cells of one region.
 #[derive(Debug)]
@@ -62,118 +37,330 @@ pub fn mesh_region(
     progress: &super::Progress,
 ) -> anyhow::Result<RegionCells> {
     let region = &job.set.regions[target.region];
-    let mut summary = RegionSummary {
-        name: target.name.clone(),
-        ..Default::default()
-    };
-    let mut clock = StageClock::new(progress, Some(&target.name));
-    let walls = Walls::of(job, region, &target.name)?;
-    let mut soup = CellSoup::new();
-    soup.points = job.surface.points.clone();
-    let mut front = Vec::new();
-    let mut sites = layers::PyramidSites::default();
-    let octree_only = matches!(job.stop, Some(StopAfter::Octree { .. }));
-    if !walls.layered.is_empty() && !octree_only {
-        let grown = grow_layers(job, &walls, zone, &mut clock, &mut summary)?;
-        front = grown.front;
-        soup = grown.cells;
-        sites = grown.pyramid_sites;
-    }
-    if let Some(StopAfter::Layers { .. }) = job.stop {
-        return finish(soup, summary, clock);
-    }
-    // Bare-wall front triangles are boundary faces of the tetrahedra that
-    // meet them: remember their patch by vertex set.
-    let mut wall_patch = walls.patch_by_key(job.surface, region);
-    front.extend_from_slice(&walls.bare);
-
     let tris = region_triangles(region);
-    let (field, grid, sizes) = size_field(job, &tris, &mut clock)?;
-    let oct = octree_stage(job, target, tris, &field, grid, &sizes, &front, &soup, zone)?;
-    record_octree(&oct, &mut clock, &mut summary);
-    if !octree_only {
-        place_pyramids(job, &mut soup, &mut front, &sites, &oct, zone, &mut summary);
+    let p = RegionParams::from_case(job, region, &tris, &target.name, zone)?;
+    let mut run = RegionRun::new(job, &target.name, zone, progress);
+    let sites = run.grow_layers(&p)?;
+    if let Some(StopAfter::Layers { .. }) = job.stop {
+        return Ok(run.finish());
     }
-    let first_cell = soup.n_cells() as u32;
-    let first_face = soup.n_faces() as u32;
-    let off = soup.append(&oct.emitted.soup, 0);
-    if octree_only {
-        return finish(soup, summary, clock);
+    run.add_bare_walls(region, &p.walls);
+    let field = run.size_field(&p)?;
+    let oct = run.octree(target, tris, &field, &p)?;
+    run.place_pyramids(&sites, &oct, &p.pyramids);
+    let at = run.add_octants(&oct);
+    if let Some(StopAfter::Octree { .. }) = job.stop {
+        return Ok(run.finish());
     }
+    let cav = run.cavity(&oct, at, &p)?;
+    run.fill_and_merge(&cav, &field, &p)?;
+    Ok(run.finish())
+}
 
-    let cav = cavity_stage(
-        job,
-        &target.name,
-        &mut soup,
-        &front,
-        &oct,
-        [first_cell, first_face, off],
-    )?;
-    for cap in &cav.caps {
-        for t in &cap.patch_faces {
-            wall_patch.insert(tri_key(t), cap.patch);
+/// One region's run as it goes: the cells so far (the first points the
+/// surface's), the front the cavity will close on, the patch of each wall
+/// and cap triangle the tetrahedra may meet, the summary and the clock.
+struct RegionRun<'a> {
+    job: &'a RegionJob<'a>,
+    zone: u32,
+    soup: CellSoup,
+    front: Vec<[u32; 3]>,
+    /// Bare-wall and cap triangles are boundary faces of the tetrahedra
+    /// that meet them: their patch by sorted vertex ids.
+    wall_patch: FxHashMap<[u32; 3], u32>,
+    summary: RegionSummary,
+    clock: StageClock<'a>,
+}
+
+impl<'a> RegionRun<'a> {
+    fn new(job: &'a RegionJob<'a>, name: &str, zone: u32, progress: &'a super::Progress) -> Self {
+        let mut soup = CellSoup::new();
+        soup.points = job.surface.points.clone();
+        RegionRun {
+            job,
+            zone,
+            soup,
+            front: Vec::new(),
+            wall_patch: FxHashMap::default(),
+            summary: RegionSummary {
+                name: name.to_string(),
+                ..Default::default()
+            },
+            clock: StageClock::new(progress, Some(name)),
         }
     }
-    clock.done(
-        "cavity",
-        format!(
-            "{} triangles in {} shells, volume {:.4e}",
-            cav.triangles.len(),
-            cav.shells.len(),
-            cav.volume
-        ),
-    );
 
-    let tets = TetBand {
-        walls: &walls,
-        wall_patch: &wall_patch,
-        field: &field,
-        zone,
-    };
-    tets.fill_and_merge(job, &mut soup, &cav, &mut clock, &mut summary)?;
-    finish(soup, summary, clock)
-}
+    /// The region's cells and summary, with the stage times.
+    fn finish(mut self) -> RegionCells {
+        self.summary.stages = self.clock.stages;
+        RegionCells {
+            cells: self.soup,
+            summary: self.summary,
+        }
+    }
 
-/// What the tetrahedral stage of a region needs beside the soup and the
-/// cavity: the walls (for the interface faces the merge keeps), each wall
-/// and cap triangle's patch, the size field and the region's zone.
-struct TetBand<'a> {
-    walls: &'a Walls,
-    wall_patch: &'a FxHashMap<[u32; 3], u32>,
-    field: &'a SizeField,
-    zone: u32,
-}
+    /// Grows the layers on the region's layered walls (when it has any)
+    /// and reports them; their cells become the soup and their outer faces
+    /// the front. Returns the thin hexahedral tops that may take pyramids.
+    fn grow_layers(&mut self, p: &RegionParams) -> anyhow::Result<PyramidSites> {
+        let Some(lp) = &p.layers else {
+            return Ok(PyramidSites::default());
+        };
+        let job = self.job;
+        let grown = layers::grow(job.surface, lp).context("growing the boundary layers")?;
+        if let Some(n) = job.narrow {
+            let s = job.surface;
+            let faces = p.walls.layered.iter().enumerate().map(|(i, &(t, _))| {
+                let [a, b, c] = s.corners(t as usize);
+                let spec = p.walls.specs[s.patch[t as usize] as usize].as_ref();
+                let short = spec.is_some_and(|sp| grown.face_layers[i] < sp.layers);
+                ((a + b + c) / 3.0, short, grown.face_ratio[i])
+            });
+            self.summary.narrow_layers = n.features.clone();
+            crate::surface::remesh::narrow::count_layer_thinning(
+                n,
+                &mut self.summary.narrow_layers,
+                faces,
+            );
+        }
+        let line: Vec<String> = grown
+            .report
+            .iter()
+            .map(|r| {
+                format!(
+                    "{}: {:.1}% faces extruded, layers {:.2} mean / {} min of {}",
+                    r.name,
+                    100.0 * r.faces_extruded as f64 / r.faces_requested.max(1) as f64,
+                    r.layers_mean,
+                    r.layers_min,
+                    r.layers_requested
+                )
+            })
+            .collect();
+        self.clock.done(
+            "layers",
+            format!(
+                "{} cells ({} wall quads under hexahedra, {} left as prisms); {}",
+                grown.cells.n_cells(),
+                grown.hex_columns,
+                grown.quads_as_prisms,
+                line.join("; ")
+            ),
+        );
+        self.summary
+            .lines
+            .extend(line.into_iter().map(|l| format!("layers {l}")));
+        self.summary.layer_reports = grown.report;
+        self.soup = grown.cells;
+        self.front = grown.front;
+        Ok(grown.pyramid_sites)
+    }
 
-impl TetBand<'_> {
+    /// The bare walls join the front, and every wall triangle's patch is
+    /// remembered for the tetrahedra's faces on it.
+    fn add_bare_walls(&mut self, region: &Region, walls: &Walls) {
+        self.wall_patch = walls.patch_by_key(self.job.surface, region);
+        self.front.extend_from_slice(&walls.bare);
+    }
+
+    /// The size field of the region.
+    fn size_field(&mut self, p: &RegionParams) -> anyhow::Result<SizeField> {
+        let sp = &p.sizing;
+        let field = SizeField::new(self.job.surface, sp).context("building the size field")?;
+        let (sizes, max_size) = (&sp.wall_size, sp.max_size);
+        self.clock
+            .done("sizing", format!("wall sizes {sizes:?}, max {max_size}"));
+        Ok(field)
+    }
+
+    /// The octree stage over the region's wall triangles `tris`: checked
+    /// against the cell budget, then built, classified, carved against the
+    /// layer front and the walls under it (so that no octant survives
+    /// inside the layers) and emitted.
+    fn octree(
+        &mut self,
+        target: &Target,
+        tris: Vec<u32>,
+        field: &SizeField,
+        p: &RegionParams,
+    ) -> anyhow::Result<OctreeStage> {
+        let job = self.job;
+        let sizes = &p.sizing.wall_size;
+        super::budget::check_octree(
+            job.lc,
+            &target.name,
+            p.grid,
+            field,
+            sizes,
+            params::MAX_LEVEL,
+        )?;
+        let front_corners: Vec<[DVec3; 3]> = self
+            .front
+            .iter()
+            .map(|t| t.map(|v| self.soup.points[v as usize]))
+            .chain(tris.iter().map(|&t| job.surface.corners(t as usize)))
+            .collect();
+        let n_carve = front_corners.len() as u32;
+        let front_set = TriangleSet::from_corners(front_corners, (0..n_carve).collect());
+        let region = octree::Region {
+            triangles: tris,
+            seed: target.seed,
+        };
+        let oct = octree::stage::run(
+            job.surface,
+            &region,
+            field,
+            p.grid,
+            Some(&front_set),
+            &p.octree,
+        )?;
+        record_octree(&oct, &mut self.clock, &mut self.summary);
+        Ok(oct)
+    }
+
+    /// Puts the pyramids on the layers' thin hexahedral tops (see
+    /// `layers::pyramids`), clear of the front, the kept octants' exposed
+    /// faces and the domain planes; the sites without one keep their prisms.
+    fn place_pyramids(&mut self, sites: &PyramidSites, oct: &OctreeStage, pp: &PyramidParams) {
+        if sites.sites.is_empty() {
+            return;
+        }
+        let pts = &oct.emitted.soup.points;
+        // Octant faces are convex (a square with hanging points on its
+        // edges): fanned from a corner, the zero-area fan triangles left out.
+        let octant_triangles: Vec<[DVec3; 3]> = oct
+            .emitted
+            .exposed
+            .iter()
+            .flat_map(|e| {
+                let v = &e.verts;
+                (1..v.len().saturating_sub(1)).filter_map(move |i| {
+                    let t = [v[0], v[i], v[i + 1]].map(|k| pts[k as usize]);
+                    let area = (t[1] - t[0]).cross(t[2] - t[0]);
+                    (area != DVec3::ZERO).then_some(t)
+                })
+            })
+            .collect();
+        let planes = &self.job.planes.layers;
+        let inside = |p: DVec3| planes.iter().all(|pl| pl.normal.dot(p - pl.point) > 0.0);
+        let placed = layers::pyramids::place(
+            &mut self.soup,
+            &mut self.front,
+            sites,
+            &layers::pyramids::Obstacles {
+                triangles: &octant_triangles,
+                inside: &inside,
+            },
+            pp,
+            self.zone,
+        );
+        tracing::info!(
+            "layers: {} pyramids on thin hexahedral tops, {} such quads kept as prisms",
+            placed.pyramids,
+            placed.prisms
+        );
+        self.summary.lines.push(format!(
+            "layers: {} pyramids on thin hexahedral tops ({} kept as prisms)",
+            placed.pyramids, placed.prisms
+        ));
+    }
+
+    /// Appends the kept octants to the soup; returns where their cells,
+    /// faces and points start in it.
+    fn add_octants(&mut self, oct: &OctreeStage) -> [u32; 3] {
+        let first_cell = self.soup.n_cells() as u32;
+        let first_face = self.soup.n_faces() as u32;
+        let first_point = self.soup.append(&oct.emitted.soup, 0);
+        [first_cell, first_face, first_point]
+    }
+
+    /// The cavity between the front and the kept octants: extracted and
+    /// checked, the octants' exposed faces replaced by the cavity triangles
+    /// that split them, the points the caps added put into the soup, the
+    /// caps' triangles given their patches. `at` is [`Self::add_octants`]'.
+    fn cavity(
+        &mut self,
+        oct: &OctreeStage,
+        at: [u32; 3],
+        p: &RegionParams,
+    ) -> anyhow::Result<Cavity> {
+        let [first_cell, first_face, first_point] = at;
+        let exposed = &oct.emitted.exposed;
+        let octant_faces: Vec<OctantFace> = exposed
+            .iter()
+            .map(|e| OctantFace {
+                verts: e.verts.iter().map(|&v| v + first_point).collect(),
+                cell: first_cell + e.cell,
+            })
+            .collect();
+        let cav = cavity::extract(
+            &CavityInput {
+                points: &self.soup.points,
+                front: &self.front,
+                octant_faces: &octant_faces,
+                planes: &self.job.planes.cavity,
+            },
+            &p.cavity,
+        )?;
+        // Points the caps added inside themselves: their ids follow the soup's.
+        for &q in &cav.new_points {
+            self.soup.add_point(q);
+        }
+        let replacements: Vec<(u32, Vec<[u32; 3]>)> = cav
+            .splits
+            .iter()
+            .map(|s| {
+                (
+                    first_face + exposed[s.face as usize].face,
+                    s.triangles.clone(),
+                )
+            })
+            .collect();
+        cavity::replace_faces(&mut self.soup, &replacements)?;
+        for cap in &cav.caps {
+            for t in &cap.patch_faces {
+                self.wall_patch.insert(tri_key(t), cap.patch);
+            }
+        }
+        self.clock.done("cavity", cav.describe());
+        Ok(cav)
+    }
+
     /// Fills the cavity with tets, merges them into polyhedra (unless
     /// `tetra.merge = false`), adds the cells to the soup and reports the
     /// stage with its timed `fill` and `merge` parts.
     fn fill_and_merge(
-        &self,
-        job: &RegionJob,
-        soup: &mut CellSoup,
+        &mut self,
         cav: &Cavity,
-        clock: &mut StageClock,
-        summary: &mut RegionSummary,
+        field: &SizeField,
+        p: &RegionParams,
     ) -> anyhow::Result<()> {
+        let soup = &mut self.soup;
         let outer = outer_centres(soup, &cav.triangles);
         let started = std::time::Instant::now();
-        let fill = fill_cavity(job, soup, cav, &outer, self.field)?;
+        let fill = fill_cavity(soup, cav, &outer, field, &p.tetra)?;
         let filled = started.elapsed().as_secs_f64();
-        let interface = &self.walls.bare_shared;
-        let merged = params::merge_params(&job.lc.case)
-            .map(|mp| merge_tets(soup, &fill, &cav.triangles, &outer, interface, &mp));
+        let interface = &p.walls.bare_shared;
+        let merged = p
+            .merge
+            .as_ref()
+            .map(|mp| merge_tets(soup, &fill, &cav.triangles, &outer, interface, mp));
         let n_tets = fill.tets.len() as u64;
         let mut parts = vec![StagePart::new("fill", filled, n_tets, "tets")];
         if merged.is_some() {
             let merging = started.elapsed().as_secs_f64() - filled;
             parts.push(StagePart::new("merge", merging, n_tets, "tets"));
         }
-        match &merged {
-            Some(m) => add_cells(soup, &fill, &m.cells, self.wall_patch, self.zone),
-            None => add_tets(soup, &fill, self.wall_patch, self.zone),
-        }
-        clock.done_with_parts(
+        let singles: Vec<u32>;
+        let cells: Vec<&[u32]> = match &merged {
+            Some(m) => m.cells.iter().map(Vec::as_slice).collect(),
+            None => {
+                singles = (0..fill.tets.len() as u32).collect();
+                singles.chunks(1).collect()
+            }
+        };
+        add_cells(soup, &fill, &cells, &self.wall_patch, self.zone);
+        self.clock.done_with_parts(
             "tetra",
             format!(
                 "{} tetrahedra, {} interior points, fallbacks {:?}",
@@ -183,9 +370,9 @@ impl TetBand<'_> {
             ),
             parts,
         );
-        record_fill(&fill, summary);
+        record_fill(&fill, &mut self.summary);
         if let Some(m) = &merged {
-            record_merge(m, summary);
+            record_merge(m, &mut self.summary);
         }
         Ok(())
     }
@@ -247,251 +434,6 @@ fn record_fill(fill: &tetra::TetFill, summary: &mut RegionSummary) {
         .collect();
 }
 
-/// The region's cells and summary, with the stage times.
-fn finish(
-    cells: CellSoup,
-    mut summary: RegionSummary,
-    clock: StageClock,
-) -> anyhow::Result<RegionCells> {
-    summary.stages = clock.stages;
-    Ok(RegionCells { cells, summary })
-}
-
-/// The region's wall triangles split into those that get layers (with the
-/// side the layers grow on) and the bare ones (oriented into the region),
-/// and the layer spec of every surface patch.
-struct Walls {
-    layered: Vec<(u32, layers::Side)>,
-    /// Per `layered` face: cells lie on its other side too (a meshed
-    /// region beyond it, or this one: a baffle), so it stays a triangle.
-    shared: Vec<bool>,
-    bare: Vec<[u32; 3]>,
-    /// The `bare` faces with cells of a meshed region on their other side
-    /// (an interface between two regions), by sorted vertex ids.
-    bare_shared: FxHashSet<[u32; 3]>,
-    specs: Vec<Option<LayerSpec>>,
-}
-
-impl Walls {
-    fn of(job: &RegionJob, region: &Region, name: &str) -> anyhow::Result<Walls> {
-        let surface = job.surface;
-        let mut specs: Vec<Option<LayerSpec>> = vec![None; surface.patch_names.len()];
-        let mut sides: Vec<Option<LayerSide>> = vec![None; surface.patch_names.len()];
-        for (p, patch) in surface.patch_names.iter().enumerate() {
-            if let Some((spec, side)) = params::layer_spec(job.lc, patch) {
-                specs[p] = Some(spec);
-                sides[p] = Some(side);
-            }
-        }
-        let wants_layers = |p: usize, side: Side| {
-            matches!(
-                (sides[p], side),
-                (Some(LayerSide::Both), _)
-                    | (Some(LayerSide::Front), Side::Front)
-                    | (Some(LayerSide::Back), Side::Back)
-            )
-        };
-        check_bare_baffles(job.lc, surface, region, name, &wants_layers)?;
-        let mut layered = Vec::new();
-        let mut shared = Vec::new();
-        let mut bare = Vec::new();
-        let mut bare_shared = FxHashSet::default();
-        for &(t, side) in &region.sides {
-            let p = surface.patch[t as usize] as usize;
-            let (ls, beyond) = match side {
-                Side::Front => (layers::Side::Normal, 2 * t as usize + 1),
-                Side::Back => (layers::Side::Against, 2 * t as usize),
-            };
-            let other = job.set.side_region.get(beyond).copied();
-            let meshed_beyond =
-                other.is_some_and(|r| job.meshed.get(r as usize).copied().unwrap_or(false));
-            if wants_layers(p, side) {
-                layered.push((t, ls));
-                shared.push(meshed_beyond);
-            } else {
-                if meshed_beyond {
-                    bare_shared.insert(tri_key(&surface.triangles[t as usize]));
-                }
-                // A bare wall seen from this region: oriented into the region.
-                let [a, b, c] = surface.triangles[t as usize];
-                bare.push(match side {
-                    Side::Front => [a, b, c],
-                    Side::Back => [a, c, b],
-                });
-            }
-        }
-        Ok(Walls {
-            layered,
-            shared,
-            bare,
-            bare_shared,
-            specs,
-        })
-    }
-
-    /// The patch of every wall triangle of the region, by sorted vertex ids.
-    fn patch_by_key(&self, surface: &Surface, region: &Region) -> FxHashMap<[u32; 3], u32> {
-        region
-            .sides
-            .iter()
-            .map(|&(t, _)| {
-                (
-                    tri_key(&surface.triangles[t as usize]),
-                    surface.patch[t as usize],
-                )
-            })
-            .collect()
-    }
-}
-
-/// Grows the layers on the region's layered walls and reports them.
-fn grow_layers(
-    job: &RegionJob,
-    walls: &Walls,
-    zone: u32,
-    clock: &mut StageClock,
-    summary: &mut RegionSummary,
-) -> anyhow::Result<layers::Layers> {
-    let front_patch = match job.stop {
-        Some(StopAfter::Layers { front_patch }) => Some(front_patch),
-        _ => None,
-    };
-    let mut lp = params::layer_params(
-        &job.lc.case,
-        walls.layered.clone(),
-        walls.specs.clone(),
-        job.planes,
-        zone,
-        front_patch,
-    );
-    lp.keep_triangles = walls.shared.clone();
-    // The caps go with the remesher's size cap on narrow features
-    // (`sizing.feature_size`): without it a wing's trailing edge between
-    // two domain planes counts as a narrow wedge where its open section
-    // curve closes on each plane, and its fanned layers would thin there.
-    if let Some(n) = job.narrow.filter(|_| job.lc.case.sizing.feature_size) {
-        (lp.max_thickness, lp.bare_faces) = narrow_caps(job.surface, walls, n);
-    }
-    let grown = layers::grow(job.surface, &lp).context("growing the boundary layers")?;
-    if let Some(n) = job.narrow {
-        let s = job.surface;
-        let faces = walls.layered.iter().enumerate().map(|(i, &(t, _))| {
-            let [a, b, c] = s.corners(t as usize);
-            let spec = walls.specs[s.patch[t as usize] as usize].as_ref();
-            let short = spec.is_some_and(|sp| grown.face_layers[i] < sp.layers);
-            ((a + b + c) / 3.0, short, grown.face_ratio[i])
-        });
-        summary.narrow_layers = n.features.clone();
-        crate::surface::remesh::narrow::count_layer_thinning(n, &mut summary.narrow_layers, faces);
-    }
-    let line: Vec<String> = grown
-        .report
-        .iter()
-        .map(|r| {
-            format!(
-                "{}: {:.1}% faces extruded, layers {:.2} mean / {} min of {}",
-                r.name,
-                100.0 * r.faces_extruded as f64 / r.faces_requested.max(1) as f64,
-                r.layers_mean,
-                r.layers_min,
-                r.layers_requested
-            )
-        })
-        .collect();
-    clock.done(
-        "layers",
-        format!(
-            "{} cells ({} wall quads under hexahedra, {} left as prisms); {}",
-            grown.cells.n_cells(),
-            grown.hex_columns,
-            grown.quads_as_prisms,
-            line.join("; ")
-        ),
-    );
-    summary
-        .lines
-        .extend(line.into_iter().map(|l| format!("layers {l}")));
-    summary.layer_reports = grown.report.clone();
-    Ok(grown)
-}
-
-/// The layers on features narrower than their stack (see
-/// `surface::remesh::narrow`): each surface point of the layered walls may
-/// take a stack of [`NARROW_LAYER_FIT`] times the width of the nearest
-/// narrow feature, growing by [`NARROW_LAYER_SLOPE`] per unit distance
-/// from it, but not less than [`NARROW_LEAST_STACK`] first layers; a face
-/// with a point where a narrow wedge (a spire toward its apex) allows less
-/// than that gets no layer, its slivers left to the tetrahedra. Returns
-/// the cap by point and the bare flag by layered face.
-///
-/// Measured on the building (layers alone): without the cap, prisms over
-/// the ledge's and the spire's narrow triangles under a stack ten times
-/// their width fold into polyhedra with inverted face pyramids; a full
-/// stack kept to the spire's apex makes prism–prism faces of up to 86°.
-fn narrow_caps(
-    surface: &Surface,
-    walls: &Walls,
-    narrow: &crate::surface::remesh::narrow::Narrow,
-) -> (Vec<f64>, Vec<bool>) {
-    use crate::surface::remesh::sizing::Across;
-    let (k, slope) = (NARROW_LAYER_FIT, NARROW_LAYER_SLOPE);
-    let wedges = |a: &Across| if a.wedge { k } else { 0.0 };
-    let strips = |a: &Across| if a.wedge { 0.0 } else { k };
-    let mut cap = vec![f64::INFINITY; surface.points.len()];
-    let mut bare = vec![false; walls.layered.len()];
-    for (i, &(t, _)) in walls.layered.iter().enumerate() {
-        let Some(spec) = walls.specs[surface.patch[t as usize] as usize].as_ref() else {
-            continue;
-        };
-        let stack = super::surface_input::stack_thickness(spec);
-        let least = NARROW_LEAST_STACK * spec.first_height;
-        for v in surface.triangles[t as usize] {
-            let p = surface.points[v as usize];
-            let w = narrow.graded_cap(p, stack, slope, &wedges);
-            let s = narrow.graded_cap(p, stack, slope, &strips);
-            bare[i] |= w.is_some_and(|w| w < least);
-            if let Some(c) = w.into_iter().chain(s).reduce(f64::min) {
-                cap[v as usize] = cap[v as usize].min(c.max(least));
-            }
-        }
-    }
-    (cap, bare)
-}
-
-/// On a feature narrower than the layer stack, the stack is at most this
-/// many times the feature's width (see [`narrow_caps`]).
-pub const NARROW_LAYER_FIT: f64 = 2.0;
-
-/// Growth of that cap per unit distance from the feature (the layers'
-/// own proximity limit grows as gently).
-pub const NARROW_LAYER_SLOPE: f64 = 0.5;
-
-/// The least stack the cap leaves, in first-layer heights; a wedge that
-/// allows less gets no layers there.
-pub const NARROW_LEAST_STACK: f64 = 2.0;
-
-/// The size field of the region (its wall triangles `tris`), the octree's
-/// root grid, and the wall sizes.
-fn size_field(
-    job: &RegionJob,
-    tris: &[u32],
-    clock: &mut StageClock,
-) -> anyhow::Result<(SizeField, RootGrid, Vec<f64>)> {
-    let case = &job.lc.case;
-    let sizes = params::wall_sizes(job.lc, job.surface);
-    let (region_box, domain_box, extent) = params::region_extent(case, job.surface, tris);
-    let mut sp = params::sizing_params(case, sizes.clone(), extent);
-    sp.wall_offset = params::wall_offsets(job.lc, job.surface);
-    let max_size = sp.max_size;
-    let field = SizeField::new(job.surface, &sp).context("building the size field")?;
-    clock.done("sizing", format!("wall sizes {sizes:?}, max {max_size}"));
-    let grid = match domain_box {
-        Some(b) => RootGrid::fit_box(b, max_size)?,
-        None => RootGrid::cube_around(region_box, 0.05)?,
-    };
-    Ok((field, grid, sizes))
-}
-
 /// The region's wall triangles, each once.
 fn region_triangles(region: &Region) -> Vec<u32> {
     let mut v: Vec<u32> = region.sides.iter().map(|&(t, _)| t).collect();
@@ -499,166 +441,18 @@ fn region_triangles(region: &Region) -> Vec<u32> {
     v
 }
 
-/// The octree stage over the region's wall triangles `tris`: checked
-/// against the cell budget, then built, classified, carved against the
-/// layer front and the walls under it (so that no octant survives inside
-/// the layers) and emitted.
-#[allow(clippy::too_many_arguments)]
-fn octree_stage(
-    job: &RegionJob,
-    target: &Target,
-    tris: Vec<u32>,
-    field: &SizeField,
-    grid: RootGrid,
-    sizes: &[f64],
-    front: &[[u32; 3]],
-    soup: &CellSoup,
-    zone: u32,
-) -> anyhow::Result<OctreeStage> {
-    let case = &job.lc.case;
-    super::budget::check_octree(job.lc, &target.name, grid, field, sizes, params::MAX_LEVEL)?;
-    let front_corners: Vec<[DVec3; 3]> = front
-        .iter()
-        .map(|t| t.map(|v| soup.points[v as usize]))
-        .chain(tris.iter().map(|&t| job.surface.corners(t as usize)))
-        .collect();
-    let n_carve = front_corners.len() as u32;
-    let front_set = TriangleSet::from_corners(front_corners, (0..n_carve).collect());
-    let exposed_patch = match job.stop {
-        Some(StopAfter::Octree { exposed_patch }) => Some(exposed_patch),
-        _ => None,
-    };
-    let op = params::octree_params(case, job.table, zone, exposed_patch);
-    let region = octree::Region {
-        triangles: tris,
-        seed: target.seed,
-    };
-    Ok(octree::stage::run(
-        job.surface,
-        &region,
-        field,
-        grid,
-        Some(&front_set),
-        &op,
-    )?)
-}
-
-/// Puts the pyramids on the layers' thin hexahedral tops (see
-/// `layers::pyramids`), clear of the front, the kept octants' exposed
-/// faces and the domain planes; the sites without one keep their prisms.
-fn place_pyramids(
-    job: &RegionJob,
-    soup: &mut CellSoup,
-    front: &mut Vec<[u32; 3]>,
-    sites: &layers::PyramidSites,
-    oct: &OctreeStage,
-    zone: u32,
-    summary: &mut RegionSummary,
-) {
-    if sites.sites.is_empty() {
-        return;
-    }
-    let pts = &oct.emitted.soup.points;
-    // Octant faces are convex (a square with hanging points on its
-    // edges): fanned from a corner, the zero-area fan triangles left out.
-    let octant_triangles: Vec<[DVec3; 3]> = oct
-        .emitted
-        .exposed
-        .iter()
-        .flat_map(|e| {
-            let v = &e.verts;
-            (1..v.len().saturating_sub(1)).filter_map(move |i| {
-                let t = [v[0], v[i], v[i + 1]].map(|k| pts[k as usize]);
-                let area = (t[1] - t[0]).cross(t[2] - t[0]);
-                (area != DVec3::ZERO).then_some(t)
-            })
-        })
-        .collect();
-    let planes = &job.planes.layers;
-    let inside = |p: DVec3| planes.iter().all(|pl| pl.normal.dot(p - pl.point) > 0.0);
-    let placed = layers::pyramids::place(
-        soup,
-        front,
-        sites,
-        &layers::pyramids::Obstacles {
-            triangles: &octant_triangles,
-            inside: &inside,
-        },
-        &layers::PyramidParams::default(),
-        zone,
-    );
-    tracing::info!(
-        "layers: {} pyramids on thin hexahedral tops, {} such quads kept as prisms",
-        placed.pyramids,
-        placed.prisms
-    );
-    summary.lines.push(format!(
-        "layers: {} pyramids on thin hexahedral tops ({} kept as prisms)",
-        placed.pyramids, placed.prisms
-    ));
-}
-
-/// The cavity between the front and the kept octants: extracted and
-/// checked, the octants' exposed faces replaced by the cavity triangles
-/// that split them, the points the caps added put into the soup. `at` is
-/// where the octree's cells, faces and points start in `soup`.
-fn cavity_stage(
-    job: &RegionJob,
-    name: &str,
-    soup: &mut CellSoup,
-    front: &[[u32; 3]],
-    oct: &OctreeStage,
-    at: [u32; 3],
-) -> anyhow::Result<Cavity> {
-    let [first_cell, first_face, first_point] = at;
-    let exposed = &oct.emitted.exposed;
-    let octant_faces: Vec<OctantFace> = exposed
-        .iter()
-        .map(|e| OctantFace {
-            verts: e.verts.iter().map(|&v| v + first_point).collect(),
-            cell: first_cell + e.cell,
-        })
-        .collect();
-    let cav = cavity::extract(
-        &CavityInput {
-            points: &soup.points,
-            front,
-            octant_faces: &octant_faces,
-            planes: &job.planes.cavity,
-        },
-        &params::cavity_params(name),
-    )?;
-    // Points the caps added inside themselves: their ids follow the soup's.
-    for &p in &cav.new_points {
-        soup.add_point(p);
-    }
-    let replacements: Vec<(u32, Vec<[u32; 3]>)> = cav
-        .splits
-        .iter()
-        .map(|s| {
-            (
-                first_face + exposed[s.face as usize].face,
-                s.triangles.clone(),
-            )
-        })
-        .collect();
-    cavity::replace_faces(soup, &replacements)?;
-    Ok(cav)
-}
-
 /// Fills each separate cavity (an enclosing shell and the bodies inside
 /// it) on its own, in parallel, and joins the fills: interior point ids are
 /// renumbered after the soup's points.
 /// `outer` is [`outer_centres`] of the cavity's triangles.
 fn fill_cavity(
-    job: &RegionJob,
     soup: &CellSoup,
     cav: &Cavity,
     outer: &[DVec3],
     field: &SizeField,
+    tp: &tetra::TetParams,
 ) -> anyhow::Result<tetra::TetFill> {
     use rayon::prelude::*;
-    let tp = params::tet_params(&job.lc.case);
     let size_fn = |p: DVec3| field.size_at(p);
     let fills: Vec<tetra::TetFill> = cav
         .regions
@@ -672,7 +466,7 @@ fn fill_cavity(
             let tris: Vec<[u32; 3]> = ids.iter().map(|&t| cav.triangles[t as usize]).collect();
             let centres: Vec<DVec3> = ids.iter().map(|&t| outer[t as usize]).collect();
             let input = tetra::TetInput::new(&soup.points, &tris).with_outer_centres(&centres);
-            tetra::fill(&input, &size_fn, &tp)
+            tetra::fill(&input, &size_fn, tp)
         })
         .collect::<Result<_, _>>()
         .context("filling the cavity with tetrahedra")?;
@@ -693,28 +487,6 @@ fn fill_cavity(
         fill.stats += &f.stats;
     }
     Ok(fill)
-}
-
-/// Adds the fill's points and tetrahedra to the soup; a tet face on a wall
-/// or a cap gets that patch.
-fn add_tets(
-    soup: &mut CellSoup,
-    fill: &tetra::TetFill,
-    wall_patch: &FxHashMap<[u32; 3], u32>,
-    zone: u32,
-) {
-    for &p in &fill.new_points {
-        soup.add_point(p);
-    }
-    for t in &fill.tets {
-        let [a, b, c, d] = *t;
-        let faces = [[a, c, b], [a, b, d], [b, c, d], [a, d, c]];
-        let labelled: Vec<([u32; 3], u32)> = faces
-            .iter()
-            .map(|f| (*f, wall_patch.get(&tri_key(f)).copied().unwrap_or(NO_PATCH)))
-            .collect();
-        soup.add_cell(labelled.iter().map(|(f, p)| (&f[..], *p)), zone);
-    }
 }
 
 /// Merges the fill's tets into convex polyhedra (`tetra::merge`), each
@@ -756,12 +528,12 @@ fn record_merge(merged: &tetra::merge::Agglomeration, summary: &mut RegionSummar
 }
 
 /// Adds the fill's points and its tets grouped into `cells` (each a list of
-/// tet ids, from `tetra::merge`) to the soup; a face on a wall or a cap
-/// gets that patch. One-tet cells come out as [`add_tets`] writes them.
+/// tet ids: a merged polyhedron from `tetra::merge`, or one tet) to the
+/// soup; a face on a wall or a cap gets that patch.
 fn add_cells(
     soup: &mut CellSoup,
     fill: &tetra::TetFill,
-    cells: &[Vec<u32>],
+    cells: &[&[u32]],
     wall_patch: &FxHashMap<[u32; 3], u32>,
     zone: u32,
 ) {
@@ -810,42 +582,6 @@ fn outer_centres(soup: &CellSoup, triangles: &[[u32; 3]]) -> Vec<DVec3> {
             None => DVec3::NAN,
         })
         .collect()
-}
-
-/// A baffle (a triangle with this region on both sides) bare on both sides
-/// would put both sides' copies of its triangles into the cavity shell,
-/// pinched into zero thickness, which the tetrahedra cannot fill: refuse it
-/// and say how to layer it. Layers on one side are enough (the layer stack,
-/// closed at the free edges by its side faces, gives the cavity a body of
-/// non-zero thickness).
-fn check_bare_baffles(
-    lc: &LoadedCase,
-    surface: &Surface,
-    region: &Region,
-    name: &str,
-    wants_layers: &dyn Fn(usize, Side) -> bool,
-) -> anyhow::Result<()> {
-    // `sides` is sorted: a baffle triangle's two sides are neighbours.
-    for w in region.sides.windows(2) {
-        let (t, _) = w[0];
-        if w[1].0 != t {
-            continue;
-        }
-        let p = surface.patch[t as usize] as usize;
-        if !wants_layers(p, Side::Front) && !wants_layers(p, Side::Back) {
-            let c = surface.corners(t as usize);
-            anyhow::bail!(
-                "{}: patch `{}` has region `{name}` on both sides (a zero-thickness baffle, e.g. triangle {t} at ({:.4}, {:.4}, {:.4})) but no layers on either side; give patches.{}.layers (side = \"both\", \"front\" or \"back\")",
-                lc.path.display(),
-                surface.patch_names[p],
-                c[0].x,
-                c[0].y,
-                c[0].z,
-                surface.patch_names[p]
-            );
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]

@@ -24,6 +24,16 @@ pub struct SurfaceInput {
     pub warnings: Vec<String>,
 }
 
+impl SurfaceInput {
+    /// What the joined surface holds, for the stage's progress line.
+    pub fn describe(&self) -> String {
+        let s = &self.surface;
+        let (n, merged) = (s.triangles.len(), self.vertices_merged);
+        let (points, patches) = (s.points.len(), s.patch_names.len());
+        format!("{n} triangles, {points} points, {patches} patches ({merged} vertices merged)")
+    }
+}
+
 /// Reads or builds every geometry source of the case and joins them.
 pub fn assemble_surface(lc: &LoadedCase) -> anyhow::Result<SurfaceInput> {
     let mut out = SurfaceInput::default();
@@ -362,7 +372,7 @@ fn remesh_patches(lc: &LoadedCase, out: &mut SurfaceInput) -> anyhow::Result<()>
             .iter()
             .map(|n| {
                 super::params::layer_spec(lc, n)
-                    .map_or(0.0, |(l, _)| remesh::LAYER_FIT * stack_thickness(&l))
+                    .map_or(0.0, |(l, _)| remesh::LAYER_FIT * l.requested_thickness())
             })
             .collect(),
     };
@@ -373,20 +383,6 @@ fn remesh_patches(lc: &LoadedCase, out: &mut SurfaceInput) -> anyhow::Result<()>
     out.narrow = Some(narrow);
     out.surface = s;
     Ok(())
-}
-
-/// Total thickness of a layer stack as requested (before any thinning).
-pub(super) fn stack_thickness(l: &crate::layers::LayerSpec) -> f64 {
-    if let Some(t) = l.total_thickness {
-        return t;
-    }
-    let r = l.growth;
-    let n = l.layers as i32;
-    if (r - 1.0).abs() < 1e-12 {
-        l.first_height * n as f64
-    } else {
-        l.first_height * (r.powi(n) - 1.0) / (r - 1.0)
-    }
 }
 
 /// Appends `s` to `acc`, joining patches of the same name.
@@ -461,24 +457,30 @@ mod tests {
     use super::*;
     use std::path::Path;
 
-    #[test]
-    fn shapes_join_and_unknown_patch_is_named() {
-        let text = r#"
-[[geometry]]
-shape = "sphere"
-radius = 0.5
-size = 0.2
-patch = "ball"
+    /// A box of edge 4 round the origin, patch `walls`, triangles of `size`.
+    fn box_walls(size: f64) -> String {
+        format!(
+            r#"
 [[geometry]]
 shape = "box"
 min = [-2, -2, -2]
 max = [2, 2, 2]
-size = 1.0
+size = {size:?}
 patch = "walls"
-[patches.ball]
+"#
+        )
+    }
+
+    #[test]
+    fn shapes_join_and_unknown_patch_is_named() {
+        let ball = r#"
+[[geometry]]
+shape = "sphere"
+radius = 0.5
 size = 0.2
-"#;
-        let lc = LoadedCase::from_str(text, Path::new("c.toml")).unwrap();
+patch = "ball""#;
+        let text = format!("{ball}{}[patches.ball]\nsize = 0.2\n", box_walls(1.0));
+        let lc = LoadedCase::from_str(&text, Path::new("c.toml")).unwrap();
         let s = assemble_surface(&lc).unwrap().surface;
         assert_eq!(s.patch_names, vec!["ball", "walls"]);
         assert_eq!(s.patch.len(), s.triangles.len());
@@ -498,17 +500,8 @@ size = 0.2
     fn a_patch_far_coarser_than_its_size_is_named() {
         let text = |size: f64, remesh: bool| {
             format!(
-                r#"
-[[geometry]]
-shape = "box"
-min = [-2, -2, -2]
-max = [2, 2, 2]
-size = 4.0
-patch = "walls"
-[patches.walls]
-size = {size}
-remesh = {remesh}
-"#
+                "{}[patches.walls]\nsize = {size}\nremesh = {remesh}\n",
+                box_walls(4.0)
             )
         };
         let coarse = |size, remesh| {
