@@ -2,8 +2,8 @@
 //! limits, and which hard checks fail.
 
 use super::metrics::{rad_to_deg, Metrics};
+use super::number::{g, vec_g};
 use super::shape::{cell_shapes, CellShape, ShapeCounts};
-use super::text::{g, vec_g};
 use super::{SMALL, VSMALL};
 use crate::geom::UnionFind;
 use crate::mesh::polymesh::PolyMesh;

@@ -1,50 +1,9 @@
-//! checkMesh's text: the report printed as checkMesh prints it, figures
-//! formatted as C++ streams format them.
+//! checkMesh's text: the report printed as checkMesh prints it, its figures
+//! formatted by `number` (as C++ streams format them).
 
+use super::number::{g, vec_g};
 use super::report::QualityReport;
-use glam::DVec3;
 use std::fmt;
-
-/// Formats like C++'s default stream output (`%g`, 6 significant digits),
-/// which is how checkMesh prints its figures.
-pub fn g(x: f64) -> String {
-    if x == 0.0 {
-        return "0".into();
-    }
-    if !x.is_finite() {
-        return format!("{x}");
-    }
-    let e = x.abs().log10().floor() as i32;
-    // Rounding may bump the exponent (9.999995 -> 10).
-    let s = format!("{:.5e}", x);
-    let (mant, exp) = s.split_once('e').unwrap();
-    let exp: i32 = exp.parse().unwrap();
-    let _ = e;
-    if !(-4..6).contains(&exp) {
-        let mant = strip_zeros(mant);
-        format!(
-            "{}e{}{:02}",
-            mant,
-            if exp < 0 { '-' } else { '+' },
-            exp.abs()
-        )
-    } else {
-        let decimals = (5 - exp).max(0) as usize;
-        strip_zeros(&format!("{:.*}", decimals, x)).to_string()
-    }
-}
-
-fn strip_zeros(s: &str) -> &str {
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.')
-    } else {
-        s
-    }
-}
-
-pub(super) fn vec_g(v: DVec3) -> String {
-    format!("({} {} {})", g(v.x), g(v.y), g(v.z))
-}
 
 impl fmt::Display for QualityReport {
     fn fmt(&self, out: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -269,22 +228,4 @@ fn minimum(
         ("", ". OK.".into())
     };
     writeln!(out, "    {mark}Minimum {what} = {}{end}", g(value))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn g_formats_like_cpp() {
-        assert_eq!(g(1.0), "1");
-        assert_eq!(g(0.5), "0.5");
-        assert_eq!(g(123456.0), "123456");
-        assert_eq!(g(1234567.0), "1.23457e+06");
-        assert_eq!(g(0.0001234567), "0.000123457");
-        assert_eq!(g(0.00001234567), "1.23457e-05");
-        assert_eq!(g(-2.5e-17), "-2.5e-17");
-        assert_eq!(g(9.9999996), "10");
-        assert_eq!(g(45.0000004), "45");
-    }
 }
