@@ -9,7 +9,7 @@
 //! its layers hexahedral, where an icosphere's near-equilateral triangles
 //! only pair into 60°/120° rhombi.
 
-use super::sphere::check_sphere;
+use super::sphere::sphere_on_grid;
 use super::{ShapeError, MAX_TRIANGLES};
 use crate::surface::Surface;
 use glam::DVec3;
@@ -107,7 +107,14 @@ pub fn cube_sphere(
     size: f64,
     patch: &str,
 ) -> Result<Surface, ShapeError> {
-    check_sphere(center, radius, size)?;
+    sphere_on_grid(center, radius, size, patch, || {
+        cube_grid_fitting(radius, size)
+    })
+}
+
+/// The cube-sphere grid of the coarsest resolution whose grid edges, on a
+/// sphere of `radius`, are at most `size`: points on the unit sphere.
+fn cube_grid_fitting(radius: f64, size: f64) -> Result<(Vec<DVec3>, Vec<[u32; 3]>), ShapeError> {
     let ratio = (size / (2.0 * radius)).min(1.0);
     let mut n = ((FRAC_PI_4 / ratio.asin()).ceil() as usize).max(1);
     // Round-off in the inverse: step to the coarsest n that fits.
@@ -125,9 +132,7 @@ pub fn cube_sphere(
             estimate,
         });
     }
-    let (points, triangles) = cube_sphere_grid(n);
-    let points = points.into_iter().map(|p| center + p * radius).collect();
-    Ok(Surface::one_patch(points, triangles, patch))
+    Ok(cube_sphere_grid(n))
 }
 
 #[cfg(test)]

@@ -3,7 +3,7 @@
 //! The grid is one lattice over the whole box, so faces share their edge
 //! vertices and the surface is closed.
 
-use super::{check_count, finite, positive, ShapeError};
+use super::{check_count, check_inputs, ShapeError};
 use crate::surface::Surface;
 use glam::DVec3;
 use rustc_hash::FxHashMap;
@@ -23,20 +23,15 @@ pub fn box_surface_named(
     face_patches: [&str; 6],
 ) -> Result<Surface, ShapeError> {
     const SHAPE: &str = "box";
-    finite(SHAPE, "min corner", min)?;
-    finite(SHAPE, "max corner", max)?;
-    positive(SHAPE, "size", size)?;
+    let corners = [("min corner", min), ("max corner", max)];
+    check_inputs(SHAPE, &corners, &[("size", size)])?;
     let ext = max - min;
-    for (k, what) in [
-        "x extent (max - min)",
-        "y extent (max - min)",
-        "z extent (max - min)",
-    ]
-    .iter()
-    .enumerate()
-    {
-        positive(SHAPE, what, ext[k])?;
-    }
+    let extents = [
+        ("x extent (max - min)", ext.x),
+        ("y extent (max - min)", ext.y),
+        ("z extent (max - min)", ext.z),
+    ];
+    check_inputs(SHAPE, &[], &extents)?;
     let area = 2.0 * (ext.x * ext.y + ext.y * ext.z + ext.z * ext.x);
     check_count(SHAPE, area, size)?;
     let cells: [usize; 3] = std::array::from_fn(|k| ((ext[k] / size).ceil() as usize).max(1));

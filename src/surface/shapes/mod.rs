@@ -73,6 +73,23 @@ pub(crate) fn finite(
     }
 }
 
+/// The checks every shape makes of its input, in order: each of `points`
+/// finite, then each of `lengths` finite and positive; the first failure
+/// names the shape and the input.
+pub(crate) fn check_inputs(
+    shape: &'static str,
+    points: &[(&'static str, DVec3)],
+    lengths: &[(&'static str, f64)],
+) -> Result<(), ShapeError> {
+    for &(what, p) in points {
+        finite(shape, what, p)?;
+    }
+    for &(what, x) in lengths {
+        positive(shape, what, x)?;
+    }
+    Ok(())
+}
+
 /// Refuses sizes that would give more than [`MAX_TRIANGLES`] triangles,
 /// estimated from the area to cover.
 pub(crate) fn check_count(shape: &'static str, area: f64, size: f64) -> Result<(), ShapeError> {

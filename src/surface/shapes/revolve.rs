@@ -5,7 +5,7 @@
 //! near a tip have few points and the fan has no slivers. Also the capped
 //! cylinder, whose profile is two discs and a side.
 
-use super::{check_count, finite, positive, ShapeError};
+use super::{check_count, check_inputs, positive, ShapeError};
 use crate::surface::Surface;
 use glam::DVec3;
 use std::f64::consts::TAU;
@@ -126,10 +126,8 @@ pub fn cylinder(
     patch: &str,
 ) -> Result<Surface, ShapeError> {
     const SHAPE: &str = "cylinder";
-    finite(SHAPE, "first end", p0)?;
-    finite(SHAPE, "second end", p1)?;
-    positive(SHAPE, "radius", radius)?;
-    positive(SHAPE, "size", size)?;
+    let ends = [("first end", p0), ("second end", p1)];
+    check_inputs(SHAPE, &ends, &[("radius", radius), ("size", size)])?;
     let length = positive(SHAPE, "length |p1 - p0|", p0.distance(p1))?;
     check_count(SHAPE, TAU * radius * (radius + length), size)?;
     let n = ((TAU * radius / size).ceil() as usize).max(3);

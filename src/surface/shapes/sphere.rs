@@ -7,7 +7,7 @@
 //! conformally about their longest axis, so that triangles keep their
 //! shape rather than being stretched by the axis ratio.
 
-use super::{check_count, finite, positive, ShapeError, MAX_TRIANGLES};
+use super::{check_count, check_inputs, ShapeError, MAX_TRIANGLES};
 use crate::surface::Surface;
 use glam::DVec3;
 use rustc_hash::FxHashMap;
@@ -87,11 +87,10 @@ fn max_edge(points: &[DVec3], triangles: &[[u32; 3]]) -> f64 {
 /// The arguments of a sphere checked as every sphere constructor checks
 /// them: a finite centre, a positive radius and size, and a triangle
 /// count within the limit.
-pub(crate) fn check_sphere(center: DVec3, radius: f64, size: f64) -> Result<(), ShapeError> {
+fn check_sphere(center: DVec3, radius: f64, size: f64) -> Result<(), ShapeError> {
     const SHAPE: &str = "sphere";
-    finite(SHAPE, "centre", center)?;
-    positive(SHAPE, "radius", radius)?;
-    positive(SHAPE, "size", size)?;
+    let lengths = [("radius", radius), ("size", size)];
+    check_inputs(SHAPE, &[("centre", center)], &lengths)?;
     check_count(SHAPE, 4.0 * std::f64::consts::PI * radius * radius, size)
 }
 
@@ -103,7 +102,14 @@ pub fn icosphere(
     size: f64,
     patch: &str,
 ) -> Result<Surface, ShapeError> {
-    check_sphere(center, radius, size)?;
+    sphere_on_grid(center, radius, size, patch, || {
+        Ok(geodesic_fitting(radius, size))
+    })
+}
+
+/// The geodesic grid of the coarsest frequency whose edges, on a sphere
+/// of `radius`, are at most `size`: points on the unit sphere.
+fn geodesic_fitting(radius: f64, size: f64) -> (Vec<DVec3>, Vec<[u32; 3]>) {
     // Icosahedron edge on the unit sphere is 1.0515; the projection
     // stretches the grid near face centres, so correct once by measurement.
     let mut n = ((1.0515 * radius / size).ceil() as usize).max(1);
@@ -120,7 +126,7 @@ pub fn icosphere(
         n += 1;
     };
     // The correction may overshoot: take the coarsest frequency that fits.
-    let (mut points, triangles) = {
+    let (points, triangles) = {
         let mut best = (points, triangles);
         while n > 1 {
             let (p, t) = geodesic(n - 1);
@@ -132,9 +138,22 @@ pub fn icosphere(
         }
         best
     };
-    for p in &mut points {
-        *p = center + *p * radius;
-    }
+    (points, triangles)
+}
+
+/// A sphere of `radius` around `center`, patch `patch`, over the grid
+/// `grid` gives (points on the unit sphere, triangles outward), once the
+/// checks every sphere makes of its input pass.
+pub(crate) fn sphere_on_grid(
+    center: DVec3,
+    radius: f64,
+    size: f64,
+    patch: &str,
+    grid: impl FnOnce() -> Result<(Vec<DVec3>, Vec<[u32; 3]>), ShapeError>,
+) -> Result<Surface, ShapeError> {
+    check_sphere(center, radius, size)?;
+    let (points, triangles) = grid()?;
+    let points = points.into_iter().map(|p| center + p * radius).collect();
     Ok(Surface::one_patch(points, triangles, patch))
 }
 
@@ -155,14 +174,13 @@ pub fn ellipsoid(
     patch: &str,
 ) -> Result<Surface, ShapeError> {
     const SHAPE: &str = "ellipsoid";
-    finite(SHAPE, "centre", center)?;
-    for (k, what) in ["semi-axis x", "semi-axis y", "semi-axis z"]
-        .iter()
-        .enumerate()
-    {
-        positive(SHAPE, what, semi_axes[k])?;
-    }
-    positive(SHAPE, "size", size)?;
+    let lengths = [
+        ("semi-axis x", semi_axes.x),
+        ("semi-axis y", semi_axes.y),
+        ("semi-axis z", semi_axes.z),
+        ("size", size),
+    ];
+    check_inputs(SHAPE, &[("centre", center)], &lengths)?;
     let area = ellipsoid_area(semi_axes);
     check_count(SHAPE, area, size)?;
     // Frequency from the area an equilateral triangle of edge `size` covers,
