@@ -12,20 +12,58 @@ use crate::geom::predicates::orient3d;
 use glam::DVec3;
 
 /// The twelve tetrahedra, each ordered so a right prism gives positive volume.
-pub const PRISM_TETS: [[usize; 4]; 12] = [
-    [0, 1, 2, 5],
-    [0, 1, 5, 4],
-    [0, 4, 5, 3],
-    [0, 1, 2, 4],
-    [0, 2, 5, 4],
-    [1, 2, 0, 3],
-    [1, 2, 3, 5],
-    [1, 5, 3, 4],
-    [1, 0, 3, 5],
-    [2, 0, 4, 3],
-    [2, 3, 4, 5],
-    [2, 1, 4, 3],
-];
+pub const PRISM_TETS: [[usize; 4]; 12] = prism_tets_table();
+
+/// [`PRISM_TETS`] as the module doc defines it: the 4-subsets of the six
+/// corners but the three side quads, in lexicographic order, the first two
+/// swapped where the subset's volume on a right prism of integer corners
+/// (exact) is negative.
+const fn prism_tets_table() -> [[usize; 4]; 12] {
+    const P: [[i64; 3]; 6] = [
+        [0, 0, 0],
+        [1, 0, 0],
+        [0, 1, 0],
+        [0, 0, 1],
+        [1, 0, 1],
+        [0, 1, 1],
+    ];
+    const fn volume(t: [usize; 4]) -> i64 {
+        let [a, b, c, d] = [P[t[0]], P[t[1]], P[t[2]], P[t[3]]];
+        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+        let w = [d[0] - a[0], d[1] - a[1], d[2] - a[2]];
+        u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0])
+            + u[2] * (v[0] * w[1] - v[1] * w[0])
+    }
+    // A side quad (corners i, j of the bottom and i + 3, j + 3) is flat.
+    const fn is_side(t: [usize; 4]) -> bool {
+        t[0] < 3 && t[1] < 3 && t[2] == t[0] + 3 && t[3] == t[1] + 3
+    }
+    let mut out = [[0usize; 4]; 12];
+    let mut n = 0;
+    let mut a = 0;
+    while a < 6 {
+        let mut b = a + 1;
+        while b < 6 {
+            let mut c = b + 1;
+            while c < 6 {
+                let mut d = c + 1;
+                while d < 6 {
+                    let t = [a, b, c, d];
+                    if !is_side(t) {
+                        out[n] = if volume(t) > 0 { t } else { [b, a, c, d] };
+                        n += 1;
+                    }
+                    d += 1;
+                }
+                c += 1;
+            }
+            b += 1;
+        }
+        a += 1;
+    }
+    out
+}
 
 /// The tetrahedra of the prism with corners `p` (see the module doc), as
 /// corner positions.

@@ -411,47 +411,28 @@ mod tests {
                 cells.add_point(DVec3::new(x, y, z));
             }
         }
-        let add = |soup: &mut CellSoup, faces: &[&[u32]]| {
+        // The column over a base polygon (counter-clockwise seen from
+        // above, point `v + 4` over `v`): its base first, on the wall.
+        let add = |soup: &mut CellSoup, base: &[u32]| {
+            let n = base.len();
+            let mut faces: Vec<Vec<u32>> = vec![base.iter().rev().copied().collect()];
+            faces.push(base.iter().map(|v| v + 4).collect());
+            faces.extend((0..n).map(|i| {
+                let (a, b) = (base[i], base[(i + 1) % n]);
+                vec![a, b, b + 4, a + 4]
+            }));
             soup.add_cell(
                 faces
                     .iter()
                     .enumerate()
-                    .map(|(i, f)| (*f, if i == 0 { 0 } else { NO_PATCH })),
+                    .map(|(i, f)| (&f[..], if i == 0 { 0 } else { NO_PATCH })),
                 0,
             );
         };
-        add(
-            &mut cells,
-            &[
-                &[0, 2, 1],
-                &[4, 5, 6],
-                &[0, 1, 5, 4],
-                &[1, 2, 6, 5],
-                &[2, 0, 4, 6],
-            ],
-        );
-        add(
-            &mut cells,
-            &[
-                &[0, 3, 2],
-                &[4, 6, 7],
-                &[2, 3, 7, 6],
-                &[3, 0, 4, 7],
-                &[0, 2, 6, 4],
-            ],
-        );
+        add(&mut cells, &[0, 1, 2]);
+        add(&mut cells, &[2, 3, 0]);
         let mut hexes = CellSoup::new();
-        add(
-            &mut hexes,
-            &[
-                &[0, 3, 2, 1],
-                &[4, 5, 6, 7],
-                &[0, 1, 5, 4],
-                &[1, 2, 6, 5],
-                &[2, 3, 7, 6],
-                &[3, 0, 4, 7],
-            ],
-        );
+        add(&mut hexes, &[0, 1, 2, 3]);
         let sites = PyramidSites {
             first_cell: 0,
             sites: vec![PyramidSite {
@@ -479,20 +460,32 @@ mod tests {
         inside: &(dyn Fn(DVec3) -> bool + Sync),
     ) -> (CellSoup, Vec<[u32; 3]>, Placed) {
         let (mut cells, mut front, sites) = one_site();
+        let placed = place_under_lid(&mut cells, &mut front, &sites, lid_z, inside);
+        (cells, front, placed)
+    }
+
+    /// [`place`] with the default parameters under a [`lid`] at `lid_z`,
+    /// inside where `inside` says.
+    fn place_under_lid(
+        cells: &mut CellSoup,
+        front: &mut Vec<[u32; 3]>,
+        sites: &PyramidSites,
+        lid_z: f64,
+        inside: &(dyn Fn(DVec3) -> bool + Sync),
+    ) -> Placed {
         let octants = lid(lid_z);
         let obstacles = Obstacles {
             triangles: &octants,
             inside,
         };
-        let placed = place(
-            &mut cells,
-            &mut front,
-            &sites,
+        place(
+            cells,
+            front,
+            sites,
             &obstacles,
             &PyramidParams::default(),
             0,
-        );
-        (cells, front, placed)
+        )
     }
 
     /// Sum of a cell's outward face area vectors (zero when closed) and
@@ -584,19 +577,7 @@ mod tests {
             cells.add_point(DVec3::new(1.6, 1.0, 0.9)),
         ];
         front.push(p);
-        let octants = lid(3.0);
-        let obstacles = Obstacles {
-            triangles: &octants,
-            inside: &|_| true,
-        };
-        let placed = place(
-            &mut cells,
-            &mut front,
-            &sites,
-            &obstacles,
-            &PyramidParams::default(),
-            0,
-        );
+        let placed = place_under_lid(&mut cells, &mut front, &sites, 3.0, &|_| true);
         assert_eq!(placed.prisms, 1);
         assert_eq!(front.len(), 3);
     }
