@@ -22,6 +22,7 @@
 //! is taken, so a face between two merged cells is judged with both final
 //! centres by the later of the two merges.
 
+use super::check::sorted3;
 use crate::geom::predicates::orient3d;
 use crate::geom::DVec3;
 use rustc_hash::{FxHashMap, FxHashSet};
@@ -102,12 +103,6 @@ pub fn tet_faces(t: [u32; 4]) -> [[u32; 3]; 4] {
     [[a, c, b], [a, b, d], [b, c, d], [a, d, c]]
 }
 
-fn key(f: [u32; 3]) -> [u32; 3] {
-    let mut k = f;
-    k.sort_unstable();
-    k
-}
-
 /// The outward faces of a cell made of `cell`'s tets: their faces that no
 /// other tet of the cell shares, in tet order. A one-tet cell gives its
 /// four faces as [`tet_faces`] does.
@@ -118,12 +113,12 @@ pub fn cell_faces(tets: &[[u32; 4]], cell: &[u32]) -> Vec<[u32; 3]> {
     let mut count: FxHashMap<[u32; 3], u32> = FxHashMap::default();
     for &t in cell {
         for f in tet_faces(tets[t as usize]) {
-            *count.entry(key(f)).or_insert(0) += 1;
+            *count.entry(sorted3(f)).or_insert(0) += 1;
         }
     }
     cell.iter()
         .flat_map(|&t| tet_faces(tets[t as usize]))
-        .filter(|f| count[&key(*f)] == 1)
+        .filter(|f| count[&sorted3(*f)] == 1)
         .collect()
 }
 
@@ -241,7 +236,7 @@ impl<'a> State<'a> {
         let mut by_face: FxHashMap<[u32; 3], [u32; 2]> = FxHashMap::default();
         for (t, &tet) in tets.iter().enumerate() {
             for f in tet_faces(tet) {
-                let e = by_face.entry(key(f)).or_insert([NONE, NONE]);
+                let e = by_face.entry(sorted3(f)).or_insert([NONE, NONE]);
                 if e[0] == NONE {
                     e[0] = t as u32;
                 } else {
@@ -254,7 +249,7 @@ impl<'a> State<'a> {
             .enumerate()
             .map(|(t, &tet)| {
                 tet_faces(tet).map(|f| {
-                    let k = key(f);
+                    let k = sorted3(f);
                     let [u, v] = by_face[&k];
                     let other = if u == t as u32 { v } else { u };
                     match outer.get(&k) {
@@ -281,7 +276,7 @@ impl<'a> State<'a> {
             .collect();
         let fixed = tets
             .iter()
-            .map(|&tet| tet_faces(tet).iter().any(|f| fixed.contains(&key(*f))))
+            .map(|&tet| tet_faces(tet).iter().any(|f| fixed.contains(&sorted3(*f))))
             .collect();
         State {
             points,
@@ -626,7 +621,7 @@ mod tests {
         let mut count: FxHashMap<[u32; 3], u32> = FxHashMap::default();
         for &t in tets {
             for f in tet_faces(t) {
-                *count.entry(key(f)).or_insert(0) += 1;
+                *count.entry(sorted3(f)).or_insert(0) += 1;
             }
         }
         count
@@ -652,7 +647,7 @@ mod tests {
         assert_eq!((a.merged_cells, a.merged_tets), (1, 2));
         let faces = cell_faces(&t, &a.cells[0]);
         assert_eq!(faces.len(), 6);
-        assert!(!faces.iter().any(|f| key(*f) == [0, 1, 2]));
+        assert!(!faces.iter().any(|f| sorted3(*f) == [0, 1, 2]));
 
         // The lower apex far past edge bc: the segment misses the triangle,
         // the union has a reflex edge.
@@ -707,7 +702,7 @@ mod tests {
         // (an interface): nothing merges; without it, the pair does.
         let (p, t) = two_tets([0.3, 0.3, 1.0], [0.3, 0.3, -1.0]);
         let outer = as_boundary(&t);
-        let face = key(tet_faces(t[1])[1]);
+        let face = sorted3(tet_faces(t[1])[1]);
         assert!(outer.contains_key(&face));
         let fixed: FxHashSet<[u32; 3]> = [face].into_iter().collect();
         let a = agglomerate(&p, &t, &outer, &fixed, &MergeParams::default());

@@ -40,6 +40,7 @@ pub mod quality;
 mod recover;
 mod refill;
 mod rescue;
+mod resort;
 mod seal;
 mod untwin;
 
@@ -759,7 +760,7 @@ fn delaunay_fill(
     stats: &mut TetStats,
 ) -> Option<(Vec<DVec3>, Vec<[u32; 4]>)> {
     let t = Instant::now();
-    let o = match delaunay::fill_rounds(points, boundary) {
+    let o = match resort::fill_rounds(points, boundary) {
         Ok(Some(o)) => o,
         Ok(None) => {
             tracing::debug!("tetra delaunay fill: the inside leaks past the boundary");

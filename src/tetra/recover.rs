@@ -25,7 +25,7 @@
 //! removal stays missing, and the caller falls back.
 
 use super::check::{projection_axis, sorted3};
-use super::delaunay::{Delaunay, NONE};
+use super::delaunay::{face_of, Delaunay, NONE};
 use super::quality::mean_ratio;
 use crate::geom::predicates::{orient2d_dropped, orient3d, sign};
 use glam::DVec3;
@@ -42,11 +42,6 @@ const TRIANGLE_BUDGET: usize = 400;
 
 fn key2(a: u32, b: u32) -> (u32, u32) {
     (a.min(b), a.max(b))
-}
-
-/// The face of tet `v` opposite its corner `i`.
-pub(crate) fn face_of(v: [u32; 4], i: usize) -> [u32; 3] {
-    sorted3([v[(i + 1) % 4], v[(i + 2) % 4], v[(i + 3) % 4]])
 }
 
 /// The open segment `pq` meets the open triangle `abc` (exact).
