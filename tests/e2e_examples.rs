@@ -145,12 +145,15 @@ fn building_example_end_to_end() {
     assert!(feats
         .iter()
         .any(|f| f["layer_ratio_min"].as_f64().unwrap() < f["layer_ratio_mean"].as_f64().unwrap()));
-    // Issue 18 asks for 75°; the slivers left bare at the spire's apex
-    // still give a few tetrahedra up to about 87° (before the narrow
-    // caps: 556 faces over 75°, on the ledge's and spire's prisms).
+    // Issue 18 asks for 75° (74.1° with the crown's deep valleys split
+    // the other way and the spire's stuck pocket filled by the Delaunay
+    // resort alone; 78.4° before, 86.6° before the structured apex; 556
+    // faces over 75° before the narrow caps).
+    let worst = json["quality"]["max_non_ortho"].as_f64().unwrap();
+    assert!(worst <= 75.0, "max non-orthogonality {worst}°");
     let hs = hexdom::mesh::hotspots::hotspots(&s.mesh, &s.quality.metrics, 0);
     let over_70: usize = hs.pairs.iter().map(|p| p.over[3]).sum();
-    assert!(over_70 < 100, "{over_70} faces over 70°: {:?}", hs.pairs);
+    assert!(over_70 <= 10, "{over_70} faces over 70°: {:?}", hs.pairs);
     // The remeshed wall is what the layers grew from.
     let wall = s
         .mesh

@@ -28,6 +28,9 @@ use rayon::prelude::*;
 const SHRINK: f64 = 0.7;
 /// Validity rounds before an element is cut down to its valid layers.
 const MAX_ROUNDS: usize = 40;
+/// Fold (degrees between the two triangles' normals) past which an exposed
+/// side quad split as a valley takes its other diagonal (`side_triangles`).
+const DEEP_VALLEY_DEG: f64 = 20.0;
 /// Rounds of the front self-intersection check that shrink columns...
 const FRONT_ROUNDS: usize = 6;
 /// ...and then rounds that take the layers off the elements still crossing.
@@ -752,8 +755,19 @@ fn side_triangles(st: &State, e: usize, k: u32, p: Poly) -> ([[Corner; 3]; 2], u
     // the cavity: across a valley the frontal mesher may lay one flat
     // tetrahedron on both triangles (two faces between the same cells).
     let [a, b, c, d] = q.map(|(r, l)| st.pos(r, l as usize));
-    let ridge = orient3d(b, c, d, a).signum() != -inner;
-    if ridge && s0.iter().any(|&v| v != inner) && s1.iter().all(|&v| v == inner) {
+    let fold = orient3d(b, c, d, a).signum();
+    let ridge = fold != -inner;
+    // A deep valley of the usual split (its halves more than
+    // `DEEP_VALLEY_DEG` apart) invites one tetrahedron on both halves,
+    // the two faces a flat cell joins twice: the building's crown ledge
+    // had one at 78 degrees. The other diagonal is then a ridge, taken
+    // where it keeps the centre inside.
+    let deep = fold == inner && {
+        let n0 = (b - a).cross(c - a);
+        let n1 = (c - a).cross(d - a);
+        n0.angle_between(n1) > DEEP_VALLEY_DEG.to_radians()
+    };
+    if ridge && (deep || s0.iter().any(|&v| v != inner)) && s1.iter().all(|&v| v == inner) {
         (other, 2)
     } else {
         (t, m)

@@ -511,7 +511,15 @@ pub fn fill(
     let t0 = Instant::now();
     let by_delaunay = |stats: &mut TetStats| {
         let none = ortho::OuterCells::default();
-        delaunay_fill(points, boundary, size, params, false, &none, stats)
+        delaunay_fill(
+            points,
+            boundary,
+            size,
+            params,
+            ResortKind::Whole,
+            &none,
+            stats,
+        )
     };
     let mode = match std::env::var("HEXDOM_DELAUNAY").as_deref() {
         Ok("first") => DelaunayUse::First,
@@ -527,7 +535,16 @@ pub fn fill(
     let n0 = points.len();
     let first = if params.delaunay == DelaunayUse::First {
         let mut stats = TetStats::default();
-        delaunay_fill(points, boundary, size, params, true, &outer, &mut stats).map(|(p, t)| {
+        delaunay_fill(
+            points,
+            boundary,
+            size,
+            params,
+            ResortKind::First,
+            &outer,
+            &mut stats,
+        )
+        .map(|(p, t)| {
             let f = finish(n0, p, t, stats, t0, &outer, params);
             refined(f, &outer, size, params)
         })
@@ -553,7 +570,8 @@ pub fn fill(
             // thin-layer CAD cavities (tests/tetra_thin.rs), hole after
             // hole of needles, and mended one of the building's 41 faces
             // over 70 degrees.
-            let (p, t, s) = advance_or_resort(points, boundary, size, &resort, &by_delaunay)?;
+            let (p, t, s) =
+                advance_or_resort(points, boundary, size, &resort, &outer, &by_delaunay)?;
             finish(n0, p, t, s, t0, &outer, params)
         }
     };
@@ -605,10 +623,11 @@ fn guarded(
         delaunay: DelaunayUse::Resort,
         ..params.clone()
     };
-    let other = advance_or_resort(points, boundary, size, &resort, by_delaunay).map(|(p, t, s)| {
-        let n0 = points.len();
-        refined(finish(n0, p, t, s, t1, outer, params), outer, size, params)
-    });
+    let other =
+        advance_or_resort(points, boundary, size, &resort, outer, by_delaunay).map(|(p, t, s)| {
+            let n0 = points.len();
+            refined(finish(n0, p, t, s, t1, outer, params), outer, size, params)
+        });
     let mut kept = match other {
         Ok(g) => {
             let (mut kept, dropped) = if g.rank() < f.rank() { (g, f) } else { (f, g) };
@@ -746,6 +765,22 @@ fn finish(
     }
 }
 
+/// What a Delaunay fill is of, which decides what it does with what it
+/// cannot recover and with its flat tets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ResortKind {
+    /// The whole cavity, before any advance: a triangle not recovered
+    /// hands the cavity to the advance; flat tets and tets on two faces of
+    /// one outer cell are opened into the pocket the advance fills.
+    First,
+    /// The pocket the advance's restarts left open: what recovery leaves
+    /// and the flat tets go to the advance, as a smaller pocket.
+    Pocket,
+    /// The whole cavity, after the advance stuck on it and the pocket's
+    /// resort failed: flat tets kept for the quality pass.
+    Whole,
+}
+
 /// The Delaunay fill of the cavity (`delaunay`), with what boundary
 /// recovery leaves (a pocket round the triangles not recovered) filled by
 /// the frontal advance: the points (the cavity's, then any new ones) and
@@ -755,10 +790,11 @@ fn delaunay_fill(
     boundary: &[[u32; 3]],
     size: &(dyn Fn(DVec3) -> f64 + Sync),
     params: &TetParams,
-    first: bool,
+    kind: ResortKind,
     outer: &ortho::OuterCells,
     stats: &mut TetStats,
 ) -> Option<(Vec<DVec3>, Vec<[u32; 4]>)> {
+    let first = kind == ResortKind::First;
     let t = Instant::now();
     let o = match resort::fill_rounds(points, boundary) {
         Ok(Some(o)) => o,
@@ -787,11 +823,12 @@ fn delaunay_fill(
     }
     let mut tets = o.tets;
     let mut pocket = o.pocket;
-    // Only where the Delaunay fill comes first: the resort runs after the
-    // advance has stuck on this very cavity (the thin-layer CAD cavities of
+    // Not on the whole cavity's resort: it runs after the advance has
+    // stuck on this very cavity (the thin-layer CAD cavities of
     // tests/tetra_thin.rs), and a pocket handed back to it was not tried
-    // there, so the resort keeps its flat tets for the quality pass.
-    let opened = if first {
+    // there, so it keeps its flat tets for the quality pass. The open
+    // pocket's resort has the whole cavity's behind it.
+    let opened = if kind != ResortKind::Whole {
         open_flat_tets(points, outer, &mut tets, &mut pocket)
     } else {
         0
@@ -830,7 +867,7 @@ fn delaunay_fill(
         *stats += &s;
         pts = p;
         tets.extend(t);
-        if first {
+        if kind != ResortKind::Whole {
             // The pocket's rescues may close one in (the wing's trailing
             // edge did); a Delaunay-first fill that keeps one meets the
             // guard (`Finished::twins`).
@@ -969,20 +1006,62 @@ fn open_flat_tets(
     flat.len()
 }
 
+/// Rings of tets round the faces the restarts leave open that are taken
+/// out before the pocket's Delaunay resort. The open front itself is the
+/// advance's worst: on the building's spire (with the crown's deep
+/// valleys split the other way) it held edges of 1.6e-16 between the
+/// advance's own points and recovery left 27 of its 71 triangles missing;
+/// two rings out, all 234 were recovered and the building meshed at 74.1
+/// degrees, Mesh OK, where the whole cavity's resort failed checkMesh
+/// (five flat cells, aspect ratio 6.6e8).
+const POCKET_RESORT_RINGS: usize = 2;
+
 /// The frontal advance with its rescues; if the restarts leave faces
-/// open and the Delaunay resort is on, the cavity's Delaunay fill
-/// instead, and only if that fails the advance's last resorts.
+/// open and the Delaunay resort is on, the Delaunay fill of the pocket
+/// they leave (widened by `POCKET_RESORT_RINGS`), else of the whole
+/// cavity, and only if both fail the advance's last resorts.
 #[allow(clippy::type_complexity)]
 fn advance_or_resort(
     points: &[DVec3],
     boundary: &[[u32; 3]],
     size: &(dyn Fn(DVec3) -> f64 + Sync),
     params: &TetParams,
+    outer: &ortho::OuterCells,
     by_delaunay: &DelaunayResort,
 ) -> Result<(Vec<DVec3>, Vec<[u32; 4]>, TetStats), TetraError> {
     let mut m = advance::Mesher::new(points, boundary, size, params);
     let resort = params.delaunay == DelaunayUse::Resort;
     if !m.run_restarts(resort) && resort {
+        // The open pocket alone first, widened by `POCKET_RESORT_RINGS`
+        // rings of the advance's tets: the rest of its tets stay.
+        m.delete_around_open(POCKET_RESORT_RINGS);
+        let pocket: Vec<[u32; 3]> = m
+            .front
+            .alive_ids()
+            .iter()
+            .map(|&f| m.front.faces[f as usize].v)
+            .collect();
+        let mut stats = TetStats::default();
+        let filled = delaunay_fill(
+            &m.pts,
+            &pocket,
+            size,
+            params,
+            ResortKind::Pocket,
+            outer,
+            &mut stats,
+        );
+        if let Some((p, t)) = filled {
+            tracing::debug!(
+                "tetra delaunay resort: the open pocket of {} faces filled with {} tets",
+                pocket.len(),
+                t.len()
+            );
+            let (_, mut tets, mut s) = m.finish();
+            tets.extend(t);
+            s += &stats;
+            return Ok((p, tets, s));
+        }
         let mut stats = TetStats {
             restarts: m.stats.restarts,
             escalated_faces: m.stats.escalated_faces,
