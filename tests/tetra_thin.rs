@@ -10,9 +10,11 @@
 mod util;
 
 use hexdom::tetra::{fill, TetInput, TetParams};
-use util::{check_fill, nearest_size, stored_cavity};
+use util::{check_fill, nearest_size, stored_cavity, tets_on_one_outer_cell_twice};
 
-fn fills(name: &str) {
+/// Fills the stored cavity `name`, checks the fill, and returns how many of
+/// its tets lie on two faces of one outer cell.
+fn fills(name: &str) -> usize {
     // `HEXDOM_LOG=hexdom=debug` shows the rescues' progress and the
     // pockets the carve gets.
     if let Ok(f) = tracing_subscriber::EnvFilter::try_from_env("HEXDOM_LOG") {
@@ -36,14 +38,22 @@ fn fills(name: &str) {
         f.stats.max_non_orthogonality
     );
     check_fill(&c.points, &c.boundary, &f);
+    tets_on_one_outer_cell_twice(&c, &f.tets)
 }
 
+/// The ring's advance sticks; the Delaunay resort of the pocket it leaves
+/// (two rings of tets out round it) fills that pocket with no tet on two
+/// faces of one outer cell. The whole cavity's resort, which it had
+/// before, left 19 such tets (cells checkMesh flags as joined twice).
 #[test]
 fn thin_layer_ring_cavity_fills() {
-    fills("cavity_ring_thin.bin");
+    let twins = fills("cavity_ring_thin.bin");
+    assert_eq!(twins, 0, "{twins} tets on two faces of one outer cell");
 }
 
 #[test]
 fn thin_layer_slotted_box_cavity_fills() {
+    // Its pocket's resort fails and the whole cavity's fills it, with 3
+    // tets on two faces of one outer cell (owed by issue 15).
     fills("cavity_slotbox_thin.bin");
 }
