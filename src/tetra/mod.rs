@@ -1009,9 +1009,10 @@ fn open_flat_tets(
 /// Rings of tets round the faces the restarts leave open that are taken
 /// out before the pocket's Delaunay resort. The open front itself is the
 /// advance's worst: on the building's spire (with the crown's deep
-/// valleys split the other way) it held edges of 1.6e-16 between the
-/// advance's own points and recovery left 27 of its 71 triangles missing;
-/// two rings out, all 234 were recovered and the building meshed at 74.1
+/// valleys split the other way) its 104 faces gave a Delaunay recovery that
+/// left 27 of its 71 missing triangles missing, and the pocket then handed
+/// to the advance had points 1.6e-16 apart; two rings out, all 234 faces
+/// were recovered and the building meshed at 74.1
 /// degrees, Mesh OK, where the whole cavity's resort failed checkMesh
 /// (five flat cells, aspect ratio 6.6e8).
 const POCKET_RESORT_RINGS: usize = 2;
