@@ -532,6 +532,13 @@ pub fn fill(
         ..params.clone()
     };
     let outer = ortho::OuterCells::new(points, boundary, outer_centres);
+    let cavity = Cavity {
+        points,
+        boundary,
+        size,
+        outer: &outer,
+        by_delaunay: &by_delaunay,
+    };
     let n0 = points.len();
     let first = if params.delaunay == DelaunayUse::First {
         let mut stats = TetStats::default();
@@ -553,7 +560,7 @@ pub fn fill(
     };
     let done = match first {
         Some(f) if f.sound() => f,
-        Some(f) => guarded(f, points, boundary, size, params, &outer, &by_delaunay),
+        Some(f) => guarded(f, &cavity, params),
         None => {
             // Handed over by the Delaunay-first fill or not tried: the
             // advance, with the Delaunay resort should it stick.
@@ -570,8 +577,7 @@ pub fn fill(
             // thin-layer CAD cavities (tests/tetra_thin.rs), hole after
             // hole of needles, and mended one of the building's 41 faces
             // over 70 degrees.
-            let (p, t, s) =
-                advance_or_resort(points, boundary, size, &resort, &outer, &by_delaunay)?;
+            let (p, t, s) = advance_or_resort(&cavity, &resort)?;
             finish(n0, p, t, s, t0, &outer, params)
         }
     };
@@ -599,19 +605,22 @@ pub fn fill(
 /// whole cavity, or None where it fails.
 type DelaunayResort<'a> = dyn Fn(&mut TetStats) -> Option<(Vec<DVec3>, Vec<[u32; 4]>)> + 'a;
 
+/// The cavity one fill works on, with what every way of filling it needs.
+#[derive(Clone, Copy)]
+struct Cavity<'a> {
+    points: &'a [DVec3],
+    boundary: &'a [[u32; 3]],
+    size: &'a (dyn Fn(DVec3) -> f64 + Sync),
+    outer: &'a ortho::OuterCells,
+    /// The Delaunay resort of the whole cavity.
+    by_delaunay: &'a DelaunayResort<'a>,
+}
+
 /// The guard: a Delaunay-first fill `f` with faces over checkMesh's limit
 /// or flat tets is never returned without the default path's fill (the
 /// advance, the Delaunay resort if it sticks) to hold it against; the
 /// better of the two is kept.
-fn guarded(
-    f: Finished,
-    points: &[DVec3],
-    boundary: &[[u32; 3]],
-    size: &(dyn Fn(DVec3) -> f64 + Sync),
-    params: &TetParams,
-    outer: &ortho::OuterCells,
-    by_delaunay: &DelaunayResort,
-) -> Finished {
+fn guarded(f: Finished, cavity: &Cavity, params: &TetParams) -> Finished {
     tracing::debug!(
         "tetra delaunay-first fill: {} faces over 70 deg, worst {:.2} deg, worst mean ratio {:.2e}; the advance fills the cavity too",
         f.severe,
@@ -623,11 +632,16 @@ fn guarded(
         delaunay: DelaunayUse::Resort,
         ..params.clone()
     };
-    let other =
-        advance_or_resort(points, boundary, size, &resort, outer, by_delaunay).map(|(p, t, s)| {
-            let n0 = points.len();
-            refined(finish(n0, p, t, s, t1, outer, params), outer, size, params)
-        });
+    let Cavity {
+        points,
+        outer,
+        size,
+        ..
+    } = *cavity;
+    let other = advance_or_resort(cavity, &resort).map(|(p, t, s)| {
+        let n0 = points.len();
+        refined(finish(n0, p, t, s, t1, outer, params), outer, size, params)
+    });
     let mut kept = match other {
         Ok(g) => {
             let (mut kept, dropped) = if g.rank() < f.rank() { (g, f) } else { (f, g) };
@@ -1023,13 +1037,16 @@ const POCKET_RESORT_RINGS: usize = 2;
 /// cavity, and only if both fail the advance's last resorts.
 #[allow(clippy::type_complexity)]
 fn advance_or_resort(
-    points: &[DVec3],
-    boundary: &[[u32; 3]],
-    size: &(dyn Fn(DVec3) -> f64 + Sync),
+    cavity: &Cavity,
     params: &TetParams,
-    outer: &ortho::OuterCells,
-    by_delaunay: &DelaunayResort,
 ) -> Result<(Vec<DVec3>, Vec<[u32; 4]>, TetStats), TetraError> {
+    let Cavity {
+        points,
+        boundary,
+        size,
+        outer,
+        by_delaunay,
+    } = *cavity;
     let mut m = advance::Mesher::new(points, boundary, size, params);
     let resort = params.delaunay == DelaunayUse::Resort;
     if !m.run_restarts(resort) && resort {
