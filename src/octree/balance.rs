@@ -8,7 +8,10 @@
 //! cube of `P` on that side, hence that cube's anchor; conversely such an
 //! `N` touches some descendant of `P`. So one point location per direction
 //! and per family finds every violation, and none of the directions that
-//! stay inside `P` (siblings are never coarser) needs a look.
+//! stay inside `P` (siblings are never coarser) needs a look. Nor do the
+//! directions from `P` into its own parent `G`: a leaf there lies inside
+//! `G`, which holds `P`'s leaves, so it is no coarser than `P`. That leaves
+//! 19 of the 26 directions.
 //!
 //! Violating leaves are split one level per pass. Only the families of the
 //! new children and the families that asked for a split can be in
@@ -24,31 +27,57 @@ use rayon::prelude::*;
 /// number of leaves split.
 pub fn balance(tree: &mut Octree) -> usize {
     let dirs: Vec<[i32; 3]> = all_dirs().collect();
-    // Families as (parent key, parent level); roots' families (parent
-    // level 0) cannot have a coarser neighbour.
-    let mut front: Vec<(u64, u8)> = {
+    // Families as (parent key, parent level) with a leaf near them (a
+    // search hint); roots' families (parent level 0) cannot have a coarser
+    // neighbour. A family's leaves mostly come in one run, so repeats next
+    // to each other go before the sort.
+    let mut front: Vec<(u64, u8, u32)> = {
         let t: &Octree = tree;
-        let mut f: Vec<(u64, u8)> = (0..t.len())
+        let mut f: Vec<(u64, u8, u32)> = (0..t.len())
             .into_par_iter()
-            .filter(|&i| t.levels[i] >= 2)
-            .map(|i| parent_of(t, i))
+            .chunks(FAMILY_CHUNK)
+            .flat_map_iter(|run| {
+                let mut v: Vec<(u64, u8, u32)> = Vec::with_capacity(run.len() / 4 + 1);
+                for i in run {
+                    if t.levels[i] >= 2 {
+                        let (k, lp) = parent_of(t, i);
+                        if v.last().is_none_or(|&(pk, pl, _)| (pk, pl) != (k, lp)) {
+                            v.push((k, lp, i as u32));
+                        }
+                    }
+                }
+                v
+            })
             .collect();
-        f.par_sort_unstable();
-        f.dedup();
+        f.par_sort_unstable_by_key(|&(k, lp, _)| (k, lp));
+        f.dedup_by_key(|&mut (k, lp, _)| (k, lp));
         f
     };
+    let mut hinted = true;
     let mut splits = 0;
     loop {
         let t: &Octree = tree;
         // (leaf to split, family that asked).
         let found: Vec<(usize, (u64, u8))> = front
             .par_iter()
-            .flat_map_iter(|&(k, lp)| {
+            .flat_map_iter(|&(k, lp, near)| {
                 let a = morton::decode(k);
-                let s = t.level_units(lp) as i64;
-                // The family's first leaf: neighbours are near it in key order.
-                let hint = t.keys.partition_point(|&x| x < k);
+                let s = t.level_units(lp);
+                // A neighbour inside the family's own parent (a sibling
+                // cube) holds leaves no coarser than the family: skip it.
+                let up = [a[0] & s != 0, a[1] & s != 0, a[2] & s != 0];
+                let s = s as i64;
+                // Neighbours are near the family's leaves in key order.
+                let hint = if hinted {
+                    near as usize
+                } else {
+                    t.keys.partition_point(|&x| x < k)
+                };
                 dirs.iter().filter_map(move |d| {
+                    let outside = (0..3).any(|m| (d[m] == 1 && up[m]) || (d[m] == -1 && !up[m]));
+                    if !outside {
+                        return None;
+                    }
                     let q = [
                         a[0] as i64 + d[0] as i64 * s,
                         a[1] as i64 + d[1] as i64 * s,
@@ -80,9 +109,14 @@ pub fn balance(tree: &mut Octree) -> usize {
         next.dedup();
         splits += split.len();
         split_leaves(tree, &split);
-        front = next;
+        // The leaf indices changed: later passes search for their hints.
+        front = next.into_iter().map(|(k, lp)| (k, lp, 0)).collect();
+        hinted = false;
     }
 }
+
+/// Leaves per parallel task when the families are gathered.
+const FAMILY_CHUNK: usize = 4096;
 
 /// The family (parent cube key and level) of leaf `i`; `levels[i] ≥ 1`.
 fn parent_of(t: &Octree, i: usize) -> (u64, u8) {

@@ -22,7 +22,7 @@
 //! removed leaves until none is bad (the kept set shrinks, so it ends).
 
 use super::classify::{LeafClass, TriangleSet};
-use super::tree::{all_dirs, pack, unpack, Octree, OctreeError, FACE_DIRS};
+use super::tree::{all_dirs, LinearPack, Octree, OctreeError, FACE_DIRS};
 use crate::geom::{Aabb, DVec3, UnionFind};
 use rayon::prelude::*;
 
@@ -82,9 +82,9 @@ pub fn carve(
         .collect();
     let removed_clearance = tree.len() - kept.iter().filter(|&&k| k).count();
     let t1 = std::time::Instant::now();
-    let removed_manifold = make_manifold(tree, &mut kept);
+    let (removed_manifold, border) = manifold_border(tree, &mut kept);
     let t2 = std::time::Instant::now();
-    let gap = gap_stats(tree, &kept, front);
+    let gap = gap_stats(tree, &kept, &border, front);
     tracing::debug!(
         clearance = ?t1 - t0,
         manifold = ?t2 - t1,
@@ -156,7 +156,10 @@ fn check_points(tree: &Octree, i: usize, out: &mut Vec<[u32; 3]>) {
 
 /// The leaf in each octant around `v` (bit `k` set = positive side on
 /// axis `k`), searched from leaf `hint` (any leaf; a near one is faster).
+/// Octants inside `hint` itself need no search.
 fn octants(tree: &Octree, v: [u32; 3], hint: usize) -> [Option<usize>; 8] {
+    let a = tree.anchor(hint);
+    let s = tree.size_units(hint);
     let mut o = [None; 8];
     for (c, oc) in o.iter_mut().enumerate() {
         let p = [
@@ -165,53 +168,83 @@ fn octants(tree: &Octree, v: [u32; 3], hint: usize) -> [Option<usize>; 8] {
             v[2] as i64 - 1 + ((c >> 2) & 1) as i64,
         ];
         if p.iter().all(|&x| x >= 0) {
-            *oc = tree.find_near([p[0] as u32, p[1] as u32, p[2] as u32], hint);
+            let p = [p[0] as u32, p[1] as u32, p[2] as u32];
+            *oc = if (0..3).all(|k| p[k] >= a[k] && p[k] < a[k] + s) {
+                Some(hint)
+            } else {
+                tree.find_near(p, hint)
+            };
         }
     }
     o
 }
 
+/// The octants face-adjacent to some octant of `mask` (across each axis,
+/// octant `c` to `c ^ (1 << k)`).
+const fn face_step(m: u8) -> u8 {
+    ((m & 0x55) << 1)
+        | ((m & 0xaa) >> 1)
+        | ((m & 0x33) << 2)
+        | ((m & 0xcc) >> 2)
+        | ((m & 0x0f) << 4)
+        | ((m & 0xf0) >> 4)
+}
+
 /// Whether the octants in `mask` are face-connected (empty counts as yes).
-fn connected(mask: u8) -> bool {
+const fn connected(mask: u8) -> bool {
     if mask == 0 {
         return true;
     }
-    let start = mask.trailing_zeros() as u8;
-    let mut seen = 1u8 << start;
-    let mut stack = vec![start];
-    while let Some(c) = stack.pop() {
-        for k in 0..3 {
-            let n = c ^ (1 << k);
-            if mask & (1 << n) != 0 && seen & (1 << n) == 0 {
-                seen |= 1 << n;
-                stack.push(n);
-            }
+    let mut seen = mask & mask.wrapping_neg();
+    loop {
+        let grown = seen | (face_step(seen) & mask);
+        if grown == seen {
+            return seen == mask;
         }
+        seen = grown;
     }
-    seen == mask
+}
+
+/// Whether octant `o` is in `mask`.
+const fn kept_at(mask: u8, o: u8) -> bool {
+    mask & (1 << o) != 0
 }
 
 /// True when the kept-octant `mask` makes the boundary non-manifold at the
 /// point or along a half-axis leaving it.
-pub fn pattern_is_bad(mask: u8) -> bool {
+pub const fn pattern_is_bad(mask: u8) -> bool {
     if mask == 0 || mask == 0xff {
         return false;
     }
-    for a in 0..3 {
+    let mut a = 0;
+    while a < 3 {
         let (b, c) = ((a + 1) % 3, (a + 2) % 3);
-        for side in 0..2u8 {
-            let bit = |vb: u8, vc: u8| {
-                let o = (side << a) | (vb << b) | (vc << c);
-                mask & (1 << o) != 0
-            };
-            let (k00, k10, k11, k01) = (bit(0, 0), bit(1, 0), bit(1, 1), bit(0, 1));
+        let mut side = 0u8;
+        while side < 2 {
+            let k00 = kept_at(mask, side << a);
+            let k10 = kept_at(mask, (side << a) | (1 << b));
+            let k11 = kept_at(mask, (side << a) | (1 << b) | (1 << c));
+            let k01 = kept_at(mask, (side << a) | (1 << c));
             if k00 == k11 && k10 == k01 && k00 != k10 {
                 return true;
             }
+            side += 1;
         }
+        a += 1;
     }
     !connected(mask) || !connected(!mask)
 }
+
+/// [`pattern_is_bad`] of every mask.
+const BAD_PATTERNS: [bool; 256] = {
+    let mut t = [false; 256];
+    let mut m = 0;
+    while m < 256 {
+        t[m] = pattern_is_bad(m as u8);
+        m += 1;
+    }
+    t
+};
 
 /// The leaf to remove at `v`, if the kept pattern there is bad.
 fn fix_at(tree: &Octree, kept: &[bool], v: [u32; 3], hint: usize) -> Option<usize> {
@@ -222,7 +255,7 @@ fn fix_at(tree: &Octree, kept: &[bool], v: [u32; 3], hint: usize) -> Option<usiz
             mask |= 1 << c;
         }
     }
-    if !pattern_is_bad(mask) {
+    if !BAD_PATTERNS[mask as usize] {
         return None;
     }
     o.iter()
@@ -266,43 +299,57 @@ fn border_leaves(tree: &Octree, kept: &[bool]) -> Vec<usize> {
     out
 }
 
+/// Leaves per parallel task of a manifold repair pass.
+const MANIFOLD_CHUNK: usize = 256;
+
 /// Removes leaves until the kept boundary is manifold; returns how many.
 pub fn make_manifold(tree: &Octree, kept: &mut [bool]) -> usize {
+    manifold_border(tree, kept).0
+}
+
+/// [`make_manifold`], also returning every leaf whose check points it
+/// looked at (sorted, once each): a superset of the kept leaves with a face
+/// against a non-kept leaf, as each of those touches a leaf that was not
+/// kept from the start or was removed here.
+fn manifold_border(tree: &Octree, kept: &mut [bool]) -> (usize, Vec<usize>) {
     let mut leaves = border_leaves(tree, kept);
+    let mut seen = leaves.clone();
     let mut removed = 0;
     loop {
         let k: &[bool] = kept;
-        // (packed point, a leaf having it as a check point: a search hint).
-        let mut pts: Vec<(u128, u32)> = leaves
-            .par_iter()
-            .fold(
-                || (Vec::new(), Vec::with_capacity(27)),
-                |(mut v, mut tmp): (Vec<(u128, u32)>, Vec<[u32; 3]>), &i| {
+        let lin = LinearPack::new(tree);
+        // Runs of leaves on all threads, each asking about its check
+        // points once (a point shared by two runs is asked twice, which
+        // gives the same answer: `bad` is deduplicated below).
+        let mut bad: Vec<usize> = leaves
+            .par_chunks(MANIFOLD_CHUNK)
+            .flat_map_iter(|run| {
+                // (packed point, a leaf having it as a check point: a hint).
+                let mut pts: Vec<(u64, u32)> = Vec::with_capacity(27 * run.len());
+                let mut tmp = Vec::with_capacity(27);
+                for &i in run {
                     if k[i] {
                         tmp.clear();
                         check_points(tree, i, &mut tmp);
-                        v.extend(tmp.iter().map(|&p| (pack(p), i as u32)));
+                        pts.extend(tmp.iter().map(|&p| (lin.pack(p), i as u32)));
                     }
-                    (v, tmp)
-                },
-            )
-            .map(|(v, _)| v)
-            .flatten_iter()
-            .collect();
-        pts.par_sort_unstable_by_key(|&(p, _)| p);
-        pts.dedup_by_key(|&mut (p, _)| p);
-        let mut bad: Vec<usize> = pts
-            .par_iter()
-            .filter_map(|&(v, hint)| fix_at(tree, k, unpack(v), hint as usize))
+                }
+                pts.sort_unstable_by_key(|&(p, _)| p);
+                pts.dedup_by_key(|&mut (p, _)| p);
+                pts.into_iter()
+                    .filter_map(|(v, hint)| fix_at(tree, k, lin.unpack(v), hint as usize))
+            })
             .collect();
         if bad.is_empty() {
-            return removed;
+            seen.sort_unstable();
+            seen.dedup();
+            return (removed, seen);
         }
         bad.par_sort_unstable();
         bad.dedup();
         removed += bad.len();
         tracing::debug!(
-            points = pts.len(),
+            leaves = leaves.len(),
             removed = bad.len(),
             "manifold repair pass"
         );
@@ -321,6 +368,7 @@ pub fn make_manifold(tree: &Octree, kept: &mut [bool]) -> usize {
         }
         next.sort_unstable();
         next.dedup();
+        seen.extend_from_slice(&next);
         leaves = next;
     }
 }
@@ -333,9 +381,12 @@ pub fn exposed_squares(tree: &Octree, kept: &[bool], i: usize, f: usize, nb: &mu
     nb.retain(|&j| !kept[j]);
 }
 
-fn gap_stats(tree: &Octree, kept: &[bool], front: &TriangleSet) -> GapStats {
-    let per_leaf: Vec<(f64, f64, f64, usize)> = (0..tree.len())
-        .into_par_iter()
+/// The gap from the centres of the kept leaves' exposed squares to the
+/// front; `border` (sorted) holds every kept leaf that has such a square.
+fn gap_stats(tree: &Octree, kept: &[bool], border: &[usize], front: &TriangleSet) -> GapStats {
+    let per_leaf: Vec<(f64, f64, f64, usize)> = border
+        .par_iter()
+        .copied()
         .filter(|&i| kept[i])
         .map(|i| {
             let mut nb = Vec::new();

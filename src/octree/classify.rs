@@ -111,8 +111,10 @@ fn cut_leaves_by_boxes(tree: &Octree, corners: &[[DVec3; 3]], boxes: &[Aabb]) ->
     let dims = tree.grid.dims;
     let n_roots = (dims[0] * dims[1] * dims[2]) as usize;
     let root_of = |x: u32, y: u32, z: u32| (x + dims[0] * (y + dims[1] * z)) as usize;
-    let mut cands: Vec<Vec<u32>> = vec![Vec::new(); n_roots];
     let root_edge = tree.unit * side as f64;
+    // (root, triangle) for every triangle box overlapping a root box, then
+    // grouped by root with a counting sort: one list for all roots.
+    let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(2 * boxes.len());
     for (i, b) in boxes.iter().enumerate() {
         if b.is_empty() {
             continue;
@@ -131,16 +133,30 @@ fn cut_leaves_by_boxes(tree: &Octree, corners: &[[DVec3; 3]], boxes: &[Aabb]) ->
                 for x in rx.0..=rx.1 {
                     let a = [x * side, y * side, z * side];
                     if b.overlaps(&tree.cube_box(a, side)) {
-                        cands[root_of(x, y, z)].push(i as u32);
+                        pairs.push((root_of(x, y, z) as u32, i as u32));
                     }
                 }
             }
         }
     }
+    let mut start = vec![0u32; n_roots + 1];
+    for &(r, _) in &pairs {
+        start[r as usize + 1] += 1;
+    }
+    for r in 0..n_roots {
+        start[r + 1] += start[r];
+    }
+    let mut fill = start.clone();
+    let mut flat = vec![0u32; pairs.len()];
+    for &(r, i) in &pairs {
+        flat[fill[r as usize] as usize] = i;
+        fill[r as usize] += 1;
+    }
+    let cands = |r: usize| &flat[start[r] as usize..start[r + 1] as usize];
     let tris = Tris { corners, boxes };
     let hits: Vec<Vec<usize>> = (0..n_roots)
         .into_par_iter()
-        .filter(|&r| !cands[r].is_empty())
+        .filter(|&r| !cands(r).is_empty())
         .map(|r| {
             let (x, y, z) = (
                 r as u32 % dims[0],
@@ -160,7 +176,7 @@ fn cut_leaves_by_boxes(tree: &Octree, corners: &[[DVec3; 3]], boxes: &[Aabb]) ->
                 0,
                 lo,
                 hi,
-                &cands[r],
+                cands(r),
                 &mut out,
                 &mut Vec::new(),
             );

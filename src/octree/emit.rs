@@ -11,7 +11,7 @@
 //! same vertices; and every edge of a cell is split the same way in the
 //! two faces of the cell that use it, so each cell is edge-closed.
 
-use super::tree::{pack, unpack, Octree, PackedHash, PackedMap, PackedSet, FACE_DIRS};
+use super::tree::{LinearMap, LinearPack, LinearSet, Octree, PackedHash, FACE_DIRS};
 use crate::mesh::cells::{CellSoup, NO_PATCH};
 use rayon::prelude::*;
 
@@ -49,15 +49,16 @@ pub struct Emitted {
 struct Emitter<'a> {
     tree: &'a Octree,
     /// Packed unit positions of every leaf corner (all leaves, kept or not).
-    corners: &'a PackedSet,
+    corners: &'a LinearSet,
+    lin: LinearPack,
 }
 
 /// The packed corners of every leaf of `tree`. Runs of leaves collect
 /// their corners on all threads, each run without its repeats (leaves
 /// close in Morton order share most corners), so the set takes about a
 /// third of the eight inserts per leaf.
-fn all_corners(tree: &Octree) -> PackedSet {
-    let runs: Vec<Vec<u128>> = (0..tree.len())
+fn all_corners(tree: &Octree, lin: LinearPack) -> LinearSet {
+    let runs: Vec<Vec<u64>> = (0..tree.len())
         .into_par_iter()
         .chunks(CHUNK)
         .map(|leaves| {
@@ -66,7 +67,7 @@ fn all_corners(tree: &Octree) -> PackedSet {
                 let a = tree.anchor(i);
                 let s = tree.size_units(i);
                 for c in 0..8u32 {
-                    v.push(pack([
+                    v.push(lin.pack([
                         a[0] + (c & 1) * s,
                         a[1] + ((c >> 1) & 1) * s,
                         a[2] + ((c >> 2) & 1) * s,
@@ -79,14 +80,86 @@ fn all_corners(tree: &Octree) -> PackedSet {
         })
         .collect();
     let n: usize = runs.iter().map(Vec::len).sum();
-    let mut set = PackedSet::with_capacity_and_hasher(n, PackedHash);
+    let mut set = LinearSet::with_capacity_and_hasher(n, PackedHash);
     for r in runs {
         set.extend(r);
     }
     set
 }
 
+/// What the faces of one leaf look up, kept while that leaf is emitted:
+/// its lattice points at half its edge (corners, edge midpoints, face
+/// centres, centre; every point its squares use in a balanced tree), each
+/// asked of the corner set at most once and numbered at most once. A
+/// leaf's faces share their edges and corners, so this saves most of the
+/// hash lookups; points off the lattice go to the hash maps directly.
+struct LeafCache {
+    anchor: [u32; 3],
+    /// log2 of the lattice step.
+    shift: u32,
+    /// Lattice points per axis (3, or 2 for a one-unit leaf).
+    n: u32,
+    /// Corner test per lattice point: 0 not asked yet, 1 no, 2 yes.
+    corner: [u8; 27],
+    /// Run-local point id per lattice point (`u32::MAX`: not numbered yet).
+    id: [u32; 27],
+}
+
+impl LeafCache {
+    fn new() -> LeafCache {
+        LeafCache {
+            anchor: [0; 3],
+            shift: 0,
+            n: 2,
+            corner: [0; 27],
+            id: [u32::MAX; 27],
+        }
+    }
+
+    /// Starts on the leaf at anchor `a` with edge `s` units.
+    fn reset(&mut self, a: [u32; 3], s: u32) {
+        self.anchor = a;
+        let step = if s >= 2 { s / 2 } else { 1 };
+        self.shift = step.trailing_zeros();
+        self.n = s / step + 1;
+        self.corner = [0; 27];
+        self.id = [u32::MAX; 27];
+    }
+
+    /// The lattice slot of unit position `p`, if it is on the lattice.
+    #[inline]
+    fn slot(&self, p: [u32; 3]) -> Option<usize> {
+        let mask = (1u32 << self.shift) - 1;
+        let mut idx = 0;
+        let mut mul = 1;
+        for (&pk, &ak) in p.iter().zip(&self.anchor) {
+            let d = pk.wrapping_sub(ak);
+            let c = d >> self.shift;
+            if d & mask != 0 || c >= self.n {
+                return None;
+            }
+            idx += c * mul;
+            mul *= self.n;
+        }
+        Some(idx as usize)
+    }
+}
+
 impl Emitter<'_> {
+    /// Whether unit position `p` is a corner of some leaf.
+    #[inline]
+    fn is_corner(&self, p: [u32; 3], cache: &mut LeafCache) -> bool {
+        match cache.slot(p) {
+            Some(k) => {
+                if cache.corner[k] == 0 {
+                    cache.corner[k] = 1 + self.corners.contains(&self.lin.pack(p)) as u8;
+                }
+                cache.corner[k] == 2
+            }
+            None => self.corners.contains(&self.lin.pack(p)),
+        }
+    }
+
     /// Hanging points strictly inside the edge from `start` along axis `e`
     /// of length `t`, in increasing order. `start[e]` is a multiple of `t`
     /// and the edge lies on leaf boundaries.
@@ -97,24 +170,32 @@ impl Emitter<'_> {
     /// the midpoint's unit cells is aligned to a grid through the midpoint,
     /// so has it as a corner; and a leaf with the midpoint (an odd multiple
     /// of `t / 2` along `e`) as corner is at most `t / 2` wide.
-    fn hanging(&self, start: [u32; 3], e: usize, t: u32, out: &mut Vec<u128>) {
+    fn hanging(
+        &self,
+        start: [u32; 3],
+        e: usize,
+        t: u32,
+        out: &mut Vec<[u32; 3]>,
+        cache: &mut LeafCache,
+    ) {
         if t < 2 {
             return;
         }
         let h = t / 2;
         let mut mid = start;
         mid[e] = start[e] + h;
-        if !self.corners.contains(&pack(mid)) {
+        if !self.is_corner(mid, cache) {
             return;
         }
-        self.hanging(start, e, h, out);
-        out.push(pack(mid));
-        self.hanging(mid, e, h, out);
+        self.hanging(start, e, h, out, cache);
+        out.push(mid);
+        self.hanging(mid, e, h, out, cache);
     }
 
-    /// Appends to `out` the polygon (packed unit positions) of the square
-    /// on plane `axis = plane`, lower corner `q` (in the other two axes),
-    /// edge `t`, normal along `+axis` if `positive`, with all hanging points.
+    /// Appends to `out` the polygon (unit positions) of the square on
+    /// plane `axis = plane`, lower corner `q` (in the other two axes), edge
+    /// `t`, normal along `+axis` if `positive`, with all hanging points.
+    #[allow(clippy::too_many_arguments)]
     fn square(
         &self,
         axis: usize,
@@ -122,7 +203,8 @@ impl Emitter<'_> {
         q: [u32; 3],
         t: u32,
         positive: bool,
-        out: &mut Vec<u128>,
+        out: &mut Vec<[u32; 3]>,
+        cache: &mut LeafCache,
     ) {
         let (b, c) = ((axis + 1) % 3, (axis + 2) % 3);
         let corner = |db: u32, dc: u32| {
@@ -137,11 +219,11 @@ impl Emitter<'_> {
         let first = out.len();
         for k in 0..4 {
             let (p0, p1) = (cs[k], cs[(k + 1) % 4]);
-            out.push(pack(p0));
+            out.push(p0);
             let e = if p0[b] != p1[b] { b } else { c };
             let lo = if p0[e] < p1[e] { p0 } else { p1 };
             let from = out.len();
-            self.hanging(lo, e, t, out);
+            self.hanging(lo, e, t, out, cache);
             if p0[e] > p1[e] {
                 out[from..].reverse();
             }
@@ -157,7 +239,7 @@ impl Emitter<'_> {
 #[derive(Default)]
 struct Chunk {
     /// Distinct points of the run, in order of first use.
-    uniq: Vec<u128>,
+    uniq: Vec<u64>,
     /// Face vertices as indices into `uniq`.
     pts: Vec<u32>,
     /// End of each face in `pts`.
@@ -176,19 +258,32 @@ fn emit_chunk(em: &Emitter, kept: &[bool], leaves: &[u32], params: &EmitParams) 
     let mut out = Chunk::default();
     // About 1.2 distinct points per leaf in a run; sized so it never rehashes
     // in the common case.
-    let mut local: PackedMap<u32> =
-        PackedMap::with_capacity_and_hasher(2 * leaves.len() + 64, PackedHash);
+    let mut local: LinearMap<u32> =
+        LinearMap::with_capacity_and_hasher(2 * leaves.len() + 64, PackedHash);
     out.uniq.reserve(2 * leaves.len() + 64);
     out.pts.reserve(28 * leaves.len());
     out.face_end.reserve(7 * leaves.len());
-    let mut poly = Vec::with_capacity(32);
+    let mut poly: Vec<[u32; 3]> = Vec::with_capacity(32);
     let mut nb = Vec::new();
-    let mut push = |out: &mut Chunk, poly: &mut Vec<u128>| {
+    let mut cache = LeafCache::new();
+    let mut push = |out: &mut Chunk, poly: &mut Vec<[u32; 3]>, cache: &mut LeafCache| {
         for &p in poly.iter() {
-            let id = *local.entry(p).or_insert_with(|| {
-                out.uniq.push(p);
-                (out.uniq.len() - 1) as u32
-            });
+            let mut number = |p: [u32; 3]| {
+                let k = em.lin.pack(p);
+                *local.entry(k).or_insert_with(|| {
+                    out.uniq.push(k);
+                    (out.uniq.len() - 1) as u32
+                })
+            };
+            let id = match cache.slot(p) {
+                Some(k) => {
+                    if cache.id[k] == u32::MAX {
+                        cache.id[k] = number(p);
+                    }
+                    cache.id[k]
+                }
+                None => number(p),
+            };
             out.pts.push(id);
         }
         poly.clear();
@@ -198,6 +293,7 @@ fn emit_chunk(em: &Emitter, kept: &[bool], leaves: &[u32], params: &EmitParams) 
         let i = li as usize;
         let a = tree.anchor(i);
         let s = tree.size_units(i);
+        cache.reset(a, s);
         let n_before = out.face_end.len();
         for (f, d) in FACE_DIRS.iter().enumerate() {
             let axis = f / 2;
@@ -206,8 +302,8 @@ fn emit_chunk(em: &Emitter, kept: &[bool], leaves: &[u32], params: &EmitParams) 
             nb.clear();
             tree.neighbours(i, *d, &mut nb);
             if nb.is_empty() {
-                em.square(axis, plane, a, s, positive, &mut poly);
-                push(&mut out, &mut poly);
+                em.square(axis, plane, a, s, positive, &mut poly, &mut cache);
+                push(&mut out, &mut poly, &mut cache);
                 out.face_patch.push(params.domain_patches[f]);
                 out.face_exposed.push(false);
                 continue;
@@ -218,8 +314,8 @@ fn emit_chunk(em: &Emitter, kept: &[bool], leaves: &[u32], params: &EmitParams) 
                 } else {
                     (a, s)
                 };
-                em.square(axis, plane, q, t, positive, &mut poly);
-                push(&mut out, &mut poly);
+                em.square(axis, plane, q, t, positive, &mut poly, &mut cache);
+                push(&mut out, &mut poly, &mut cache);
                 if kept[j] {
                     out.face_patch.push(NO_PATCH);
                     out.face_exposed.push(false);
@@ -246,10 +342,12 @@ fn emit_chunk(em: &Emitter, kept: &[bool], leaves: &[u32], params: &EmitParams) 
 /// in leaf order: the result does not depend on the thread count.
 pub fn emit(tree: &Octree, kept: &[bool], params: &EmitParams) -> Emitted {
     let t0 = std::time::Instant::now();
-    let corners = all_corners(tree);
+    let lin = LinearPack::new(tree);
+    let corners = all_corners(tree, lin);
     let em = Emitter {
         tree,
         corners: &corners,
+        lin,
     };
     let leaves: Vec<u32> = (0..tree.len() as u32)
         .filter(|&i| kept[i as usize])
@@ -267,7 +365,7 @@ pub fn emit(tree: &Octree, kept: &[bool], params: &EmitParams) -> Emitted {
     soup.face_patch.reserve(n_faces);
     soup.cell_start.reserve(leaves.len());
     soup.cell_zone.reserve(leaves.len());
-    let mut ids: PackedMap<u32> = PackedMap::with_capacity_and_hasher(corners.len(), PackedHash);
+    let mut ids: LinearMap<u32> = LinearMap::with_capacity_and_hasher(corners.len(), PackedHash);
     let mut exposed = Vec::new();
     let mut cell_leaf = Vec::with_capacity(leaves.len());
     let mut remap = Vec::new();
@@ -275,7 +373,7 @@ pub fn emit(tree: &Octree, kept: &[bool], params: &EmitParams) -> Emitted {
         remap.clear();
         remap.extend(ch.uniq.iter().map(|&p| {
             *ids.entry(p).or_insert_with(|| {
-                soup.points.push(tree.coord(unpack(p)));
+                soup.points.push(tree.coord(lin.unpack(p)));
                 (soup.points.len() - 1) as u32
             })
         }));
@@ -327,11 +425,20 @@ mod tests {
     use super::*;
 
     #[test]
-    fn pack_round_trips_up_to_the_far_end() {
+    fn linear_pack_round_trips_up_to_the_far_end() {
+        use crate::geom::DVec3;
         let far = 1u32 << 21;
+        let grid = crate::octree::RootGrid {
+            lo: DVec3::ZERO,
+            hi: DVec3::ONE,
+            dims: [1, 1, 1],
+        };
+        let tree = Octree::roots(grid);
+        assert_eq!(tree.n_units, [far; 3]);
+        let lin = LinearPack::new(&tree);
         for p in [[0, 0, 0], [far, far, far], [far, 1, far - 1], [3, far, 7]] {
-            assert_eq!(unpack(pack(p)), p);
+            assert_eq!(lin.unpack(lin.pack(p)), p);
         }
-        assert_ne!(pack([0, 0, far]), pack([0, 0, 0]));
+        assert_ne!(lin.pack([0, 0, far]), lin.pack([0, 0, 0]));
     }
 }

@@ -5,7 +5,9 @@
 //! centre.
 //!
 //! Splitting emits the 8 children in Morton order, so the leaf list stays
-//! sorted without a sort; the top levels of the recursion run in parallel.
+//! sorted without a sort. Runs of roots are refined on all threads, each
+//! run depth first into one list of its own; with few roots the top levels
+//! of the recursion run in parallel instead.
 
 use super::morton;
 use super::tree::Octree;
@@ -42,16 +44,19 @@ fn child_anchor(a: [u32; 3], h: u32, c: u32) -> [u32; 3] {
     ]
 }
 
+/// The leaves the cube at unit anchor `a` and level `l` refines into,
+/// appended to `out` (keys and levels) depth first, so in Morton order.
 fn refine_seq(
     tree: &Octree,
     field: &SizeField,
     max_level: u8,
     a: [u32; 3],
     l: u8,
-    out: &mut Vec<(u64, u8)>,
+    out: &mut Leaves,
 ) {
     if !needs_split(tree, field, max_level, a, l) {
-        out.push((morton::encode(a), l));
+        out.keys.push(morton::encode(a));
+        out.levels.push(l);
         return;
     }
     let h = tree.level_units(l + 1);
@@ -60,6 +65,22 @@ fn refine_seq(
     }
 }
 
+/// Leaves as parallel lists of keys and levels.
+#[derive(Default)]
+struct Leaves {
+    keys: Vec<u64>,
+    levels: Vec<u8>,
+}
+
+/// Roots per parallel task when there are many: enough work per task that
+/// the task costs nothing, few enough that both threads get some.
+const ROOTS_PER_TASK: usize = 32;
+
+/// With fewer roots than this, the recursion itself is split across
+/// threads ([`refine_par`]) instead of the runs of roots.
+const FEW_ROOTS: usize = 64;
+
+/// [`refine_seq`] with the levels above `par_until` split on all threads.
 fn refine_par(
     tree: &Octree,
     field: &SizeField,
@@ -69,9 +90,9 @@ fn refine_par(
     par_until: u8,
 ) -> Vec<(u64, u8)> {
     if l >= par_until {
-        let mut out = Vec::new();
+        let mut out = Leaves::default();
         refine_seq(tree, field, max_level, a, l, &mut out);
-        return out;
+        return out.keys.into_iter().zip(out.levels).collect();
     }
     if !needs_split(tree, field, max_level, a, l) {
         return vec![(morton::encode(a), l)];
@@ -97,25 +118,42 @@ fn refine_par(
 /// the size field's lower bound over it, or the leaf is at `max_level`
 /// (capped by the tree's depth). Keeps the keys sorted.
 pub fn refine(tree: &mut Octree, field: &SizeField, max_level: u8) {
-    let leaves: Vec<(u64, u8)> = tree
-        .keys
-        .iter()
-        .copied()
-        .zip(tree.levels.iter().copied())
-        .collect();
     let t: &Octree = tree;
-    let parts: Vec<Vec<(u64, u8)>> = leaves
-        .par_iter()
-        .map(|&(k, l)| refine_par(t, field, max_level, morton::decode(k), l, l + PAR_LEVELS))
-        .collect();
-    let total = parts.iter().map(Vec::len).sum();
+    let runs: Vec<Leaves> = if t.len() >= FEW_ROOTS {
+        // Runs of leaves in order, each refined into one list of its own.
+        (0..t.len())
+            .into_par_iter()
+            .chunks(ROOTS_PER_TASK)
+            .map(|run| {
+                let mut out = Leaves::default();
+                for i in run {
+                    let (a, l) = (t.anchor(i), t.levels[i]);
+                    refine_seq(t, field, max_level, a, l, &mut out);
+                }
+                out
+            })
+            .collect()
+    } else {
+        (0..t.len())
+            .into_par_iter()
+            .map(|i| {
+                let (a, l) = (t.anchor(i), t.levels[i]);
+                let parts = refine_par(t, field, max_level, a, l, l + PAR_LEVELS);
+                let mut out = Leaves::default();
+                for (k, l) in parts {
+                    out.keys.push(k);
+                    out.levels.push(l);
+                }
+                out
+            })
+            .collect()
+    };
+    let total = runs.iter().map(|r| r.keys.len()).sum();
     let mut keys = Vec::with_capacity(total);
     let mut levels = Vec::with_capacity(total);
-    for p in parts {
-        for (k, l) in p {
-            keys.push(k);
-            levels.push(l);
-        }
+    for r in runs {
+        keys.extend_from_slice(&r.keys);
+        levels.extend_from_slice(&r.levels);
     }
     tree.keys = keys;
     tree.levels = levels;

@@ -106,18 +106,10 @@ pub struct Octree {
     pub unit: DVec3,
 }
 
-/// A unit position packed in one integer (22 bits per axis: positions run
-/// up to and including `n_units`, which may be `2^21`, so 66 bits), the key
-/// of leaf corners in hash sets.
-#[inline]
-pub(crate) fn pack(p: [u32; 3]) -> u128 {
-    p[0] as u128 | (p[1] as u128) << 22 | (p[2] as u128) << 44
-}
-
-/// A hasher for [`pack`]ed positions. `FxHash` over the two 64-bit words
-/// of such a key mixes badly (leaf corners are multiples of large powers of
-/// two, so most keys share their low bits): lookups probed long chains, at
-/// about three times the cost of this multiply-xorshift mix.
+/// A hasher for [`LinearPack`]ed positions. `FxHash` mixes such keys badly
+/// (leaf corners are multiples of large powers of two, so most keys share
+/// their low bits): lookups probed long chains, at about three times the
+/// cost of this multiply-xorshift mix.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct PackedHash;
 
@@ -147,25 +139,50 @@ impl std::hash::Hasher for PackedHasher {
         let x = (self.0 ^ k).wrapping_mul(0xbf58_476d_1ce4_e5b9);
         self.0 = x ^ (x >> 31);
     }
+}
+
+/// Unit positions of one tree (each coordinate up to and including
+/// `n_units`) as one `u64` each, `x + (nx + 1) · (y + (ny + 1) · z)`, which
+/// stays below `(2^21 + 1)^3 < 2^64` (three 22-bit fields would not fit),
+/// so hash tables of leaf corners take half the memory of 128-bit keys.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LinearPack {
+    sx: u64,
+    sy: u64,
+}
+
+impl LinearPack {
+    /// The packing of `tree`'s unit positions.
+    pub(crate) fn new(tree: &Octree) -> LinearPack {
+        LinearPack {
+            sx: tree.n_units[0] as u64 + 1,
+            sy: tree.n_units[1] as u64 + 1,
+        }
+    }
+
+    /// The key of unit position `p`.
     #[inline]
-    fn write_u128(&mut self, k: u128) {
-        let x = (k as u64) ^ ((k >> 64) as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-        self.write_u64(x);
+    pub(crate) fn pack(&self, p: [u32; 3]) -> u64 {
+        p[0] as u64 + self.sx * (p[1] as u64 + self.sy * p[2] as u64)
+    }
+
+    /// The unit position of key `k`.
+    #[inline]
+    pub(crate) fn unpack(&self, k: u64) -> [u32; 3] {
+        let yz = k / self.sx;
+        [
+            (k % self.sx) as u32,
+            (yz % self.sy) as u32,
+            (yz / self.sy) as u32,
+        ]
     }
 }
 
-/// A hash map keyed by [`pack`]ed positions.
-pub(crate) type PackedMap<V> = std::collections::HashMap<u128, V, PackedHash>;
+/// A hash map keyed by [`LinearPack`]ed positions.
+pub(crate) type LinearMap<V> = std::collections::HashMap<u64, V, PackedHash>;
 
-/// A hash set of [`pack`]ed positions.
-pub(crate) type PackedSet = std::collections::HashSet<u128, PackedHash>;
-
-/// The unit position [`pack`] packed.
-#[inline]
-pub(crate) fn unpack(k: u128) -> [u32; 3] {
-    let m = (1u128 << 22) - 1;
-    [(k & m) as u32, ((k >> 22) & m) as u32, (k >> 44) as u32]
-}
+/// A hash set of [`LinearPack`]ed positions.
+pub(crate) type LinearSet = std::collections::HashSet<u64, PackedHash>;
 
 /// The 6 face directions in the order -x, +x, -y, +y, -z, +z.
 pub const FACE_DIRS: [[i32; 3]; 6] = [
@@ -382,6 +399,8 @@ impl Octree {
         self.touching(q, s, d, i, out);
     }
 
+    /// Appends to `out` the leaves in the cube at `q` of edge `s` that touch
+    /// its side facing `−d` (the leaf we came from), in key order.
     fn touching(&self, q: [u32; 3], s: u32, d: [i32; 3], hint: usize, out: &mut Vec<usize>) {
         let Some(j) = self.find_near(q, hint) else {
             return;
@@ -390,6 +409,31 @@ impl Octree {
             out.push(j);
             return;
         }
+        // The cube is split and `j`, holding its anchor, is its first
+        // leaf: its leaves are the run from `j` on, up to the cube's key
+        // range end. A short run is scanned for the leaves against the
+        // side; a long one (an unbalanced tree) is descended instead.
+        let end = self.keys[j] + (1u64 << (3 * s.trailing_zeros()));
+        let from = out.len();
+        for m in j..(j + SCAN_RUN).min(self.len()) {
+            if self.keys[m] >= end {
+                return;
+            }
+            let b = self.anchor(m);
+            let t = self.size_units(m);
+            let against = (0..3).all(|k| match d[k] {
+                1 => b[k] == q[k],
+                -1 => b[k] + t == q[k] + s,
+                _ => true,
+            });
+            if against {
+                out.push(m);
+            }
+        }
+        if j + SCAN_RUN >= self.len() {
+            return;
+        }
+        out.truncate(from);
         let h = s / 2;
         for c in 0..8u32 {
             let mut ok = true;
@@ -424,6 +468,11 @@ impl Octree {
         })
     }
 }
+
+/// Leaves of a split neighbour cube scanned in key order before the search
+/// descends into it instead: 8 children and the grandchildren of a few of
+/// them, as in a balanced tree.
+const SCAN_RUN: usize = 32;
 
 /// The 26 neighbour directions.
 pub fn all_dirs() -> impl Iterator<Item = [i32; 3]> {
