@@ -106,10 +106,10 @@ pub struct Octree {
     pub unit: DVec3,
 }
 
-/// A hasher for [`LinearPack`]ed positions. `FxHash` mixes such keys badly
-/// (leaf corners are multiples of large powers of two, so most keys share
-/// their low bits): lookups probed long chains, at about three times the
-/// cost of this multiply-xorshift mix.
+/// A hasher for [`LinearPack`]ed positions: a multiply-xorshift mix, as
+/// leaf corners are multiples of large powers of two and most keys share
+/// their low bits (`FxHash` over the earlier 128-bit keys of the same
+/// positions probed long chains, at about three times this mix's cost).
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct PackedHash;
 
