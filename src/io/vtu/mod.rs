@@ -59,6 +59,9 @@ pub fn standard_cell_arrays(mesh: &PolyMesh, quality: &QualityReport) -> Vec<Cel
         }
     }
     let m = &quality.metrics;
+    // Two passes over the faces, each on one thread, side by side.
+    let (non_ortho, skewness) =
+        rayon::join(|| m.cell_non_ortho_deg(mesh), || m.cell_skewness(mesh));
     vec![
         CellArray {
             name: "cellShape".into(),
@@ -74,11 +77,11 @@ pub fn standard_cell_arrays(mesh: &PolyMesh, quality: &QualityReport) -> Vec<Cel
         },
         CellArray {
             name: "nonOrthogonality".into(),
-            values: CellValues::F64(m.cell_non_ortho_deg(mesh)),
+            values: CellValues::F64(non_ortho),
         },
         CellArray {
             name: "skewness".into(),
-            values: CellValues::F64(m.cell_skewness(mesh)),
+            values: CellValues::F64(skewness),
         },
         CellArray {
             name: "aspectRatio".into(),
@@ -86,6 +89,9 @@ pub fn standard_cell_arrays(mesh: &PolyMesh, quality: &QualityReport) -> Vec<Cel
         },
     ]
 }
+
+/// Bytes of the file buffer in [`write_vtu`].
+const WRITE_BUFFER: usize = 1 << 16;
 
 /// Cells numbered on one thread at a time in [`write_vtu`].
 const CELL_CHUNK: usize = 1 << 12;
@@ -102,6 +108,8 @@ struct CellStreams {
     any_poly: bool,
     /// Scratch: the faces of the cell being numbered.
     scratch: CellFaces,
+    /// Scratch: a polyhedron's vertices, sorted.
+    verts: Vec<u32>,
 }
 
 impl CellStreams {
@@ -114,14 +122,16 @@ impl CellStreams {
             face_offsets: Vec::with_capacity(n_cells),
             any_poly: false,
             scratch: CellFaces::default(),
+            verts: Vec::new(),
         }
     }
 
-    /// Adds cell `c` (its faces `faces`): a VTK shape by its numbering, any
-    /// other cell as a polyhedron with its outward faces.
-    fn push_cell(&mut self, mesh: &PolyMesh, c: usize, faces: &[u32]) {
+    /// Adds the cell of faces `faces` (its row of [`cell_face_lists`]): a
+    /// VTK shape by its numbering, any other cell as a polyhedron with its
+    /// outward faces.
+    fn push_cell(&mut self, mesh: &PolyMesh, faces: &[u32]) {
         let mut cell = std::mem::take(&mut self.scratch);
-        cell.fill(mesh, c, faces);
+        cell.fill(mesh, faces);
         match vtk_shape(&cell) {
             Some(numbered) => {
                 self.connectivity
@@ -131,13 +141,15 @@ impl CellStreams {
             }
             None => {
                 self.any_poly = true;
-                let start = self.connectivity.len();
-                self.connectivity
-                    .extend(cell.verts.iter().map(|&v| v as i64));
-                let verts = &mut self.connectivity[start..];
+                // The distinct vertices, sorted as 32-bit ids (half the
+                // bytes to move) before they are widened.
+                let verts = &mut self.verts;
+                verts.clear();
+                verts.extend_from_slice(&cell.verts);
                 verts.sort_unstable();
                 let n = dedup_sorted(verts);
-                self.connectivity.truncate(start + n);
+                self.connectivity
+                    .extend(verts[..n].iter().map(|&v| v as i64));
                 self.types.push(VTK_POLYHEDRON);
                 self.face_stream.push(cell.len() as i64);
                 for f in cell.iter() {
@@ -167,7 +179,7 @@ impl CellStreams {
 
 /// Moves the distinct values of the sorted `v` to its front; returns
 /// their count.
-fn dedup_sorted(v: &mut [i64]) -> usize {
+fn dedup_sorted(v: &mut [u32]) -> usize {
     let mut n = 0;
     for i in 0..v.len() {
         if n == 0 || v[i] != v[n - 1] {
@@ -329,10 +341,16 @@ fn write_arrays(
     Ok(())
 }
 
+/// Marks a face in [`cell_face_lists`]'s rows as one the cell is the
+/// neighbour of (so it is turned to face out of the cell): numbering the
+/// cell then needs no look at the face's owner.
+pub(super) const NEIGHBOUR_SIDE: u32 = 1 << 31;
+
 /// Each cell's faces in increasing face order (as
-/// `PolyMesh::cell_faces` lists them). The cells are cut into one range
-/// per thread, each filling its own rows in one pass over the faces, so
-/// the rows need no joining.
+/// `PolyMesh::cell_faces` lists them), those it is the neighbour of
+/// marked with [`NEIGHBOUR_SIDE`]. The cells are cut into one range per
+/// thread, each filling its own rows in one pass over the faces, so the
+/// rows need no joining. Precondition: fewer faces than the mark.
 fn cell_face_lists(mesh: &PolyMesh) -> Incidence<u32> {
     let (n_cells, n_internal) = (mesh.n_cells, mesh.neighbour.len());
     let mut start = vec![0u32; n_cells + 1];
@@ -358,17 +376,17 @@ fn cell_face_lists(mesh: &PolyMesh) -> Incidence<u32> {
             .iter()
             .map(|&s| s - base)
             .collect();
-        let mut put = |c: u32, f: usize| {
+        let mut put = |c: u32, f: u32| {
             if (lo..hi).contains(&c) {
                 let k = &mut fill[(c - lo) as usize];
-                out[*k as usize] = f as u32;
+                out[*k as usize] = f;
                 *k += 1;
             }
         };
         for (f, &o) in mesh.owner.iter().enumerate() {
-            put(o, f);
+            put(o, f as u32);
             if f < n_internal {
-                put(mesh.neighbour[f], f);
+                put(mesh.neighbour[f], f as u32 | NEIGHBOUR_SIDE);
             }
         }
     });
@@ -396,6 +414,12 @@ pub fn write_vtu(
             )));
         }
     }
+    if mesh.n_faces() >= NEIGHBOUR_SIDE as usize {
+        return Err(IoError::Invalid(format!(
+            "{} faces: the VTU writer takes fewer than {NEIGHBOUR_SIDE}",
+            mesh.n_faces()
+        )));
+    }
     let t0 = std::time::Instant::now();
     let cell_faces = cell_face_lists(mesh);
     let t_faces = t0.elapsed().as_secs_f64();
@@ -410,7 +434,7 @@ pub fn write_vtu(
             let last = (first + CELL_CHUNK).min(mesh.n_cells);
             let mut part = CellStreams::with_capacity(last - first);
             for c in first..last {
-                part.push_cell(mesh, c, cell_faces.row(c));
+                part.push_cell(mesh, cell_faces.row(c));
             }
             part
         })
@@ -495,7 +519,10 @@ pub fn write_vtu(
 
     let t_cells = t0.elapsed().as_secs_f64();
     let file = std::fs::File::create(path).map_err(|e| IoError::io(path, e))?;
-    let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
+    // A small buffer: the XML and the length headers gather in it, while
+    // the data pieces (most of the bytes, mostly larger than the buffer)
+    // go to the file as they are instead of being copied into it first.
+    let mut w = std::io::BufWriter::with_capacity(WRITE_BUFFER, file);
     let mut body = || -> std::io::Result<()> {
         w.write_all(b"<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <UnstructuredGrid>\n")?;
         writeln!(

@@ -11,6 +11,7 @@
 //! dozen small-array steps: no search of its faces per vertex or per
 //! model face, and no allocation.
 
+use super::NEIGHBOUR_SIDE;
 use crate::mesh::polymesh::PolyMesh;
 
 pub(super) const VTK_TETRA: u8 = 10;
@@ -54,16 +55,23 @@ pub(super) struct CellFaces {
 }
 
 impl CellFaces {
-    /// Cell `cell`'s faces `faces`, each turned to face out of the cell.
-    pub(super) fn fill(&mut self, mesh: &PolyMesh, cell: usize, faces: &[u32]) {
+    /// A cell's faces `faces` (a row of the cell's face lists, those it is
+    /// the neighbour of marked with [`NEIGHBOUR_SIDE`]), each turned to
+    /// face out of the cell. The vertices are pushed one by one: a face has
+    /// a handful, fewer than make a call to copy them pay.
+    pub(super) fn fill(&mut self, mesh: &PolyMesh, faces: &[u32]) {
         self.verts.clear();
         self.end.clear();
         for &f in faces {
-            let v = mesh.face(f as usize);
-            if mesh.owner[f as usize] as usize == cell {
-                self.verts.extend_from_slice(v);
+            let v = mesh.face((f & !NEIGHBOUR_SIDE) as usize);
+            if f & NEIGHBOUR_SIDE == 0 {
+                for &x in v {
+                    self.verts.push(x);
+                }
             } else {
-                self.verts.extend(v.iter().rev());
+                for &x in v.iter().rev() {
+                    self.verts.push(x);
+                }
             }
             self.end.push(self.verts.len());
         }
@@ -100,74 +108,119 @@ impl Numbered {
 /// Face-vertex entries of the largest VTK shape (a hexahedron's 6 × 4).
 const MAX_ENTRIES: usize = 24;
 
+/// Faces of the VTK shape with the most (a hexahedron's 6).
+const MAX_FACES: usize = 6;
+
+/// Slots of [`Local::new`]'s table of ids (a power of two, four times the
+/// most ids a VTK shape has).
+const SLOTS: usize = 32;
+
+/// The slot of [`Local::new`]'s table where the search for id `v` starts
+/// (Fibonacci hashing: the top bits of `v` times 2^32 over the golden ratio).
+fn home_slot(v: u32) -> usize {
+    (v.wrapping_mul(0x9e37_79b1) >> (32 - SLOTS.trailing_zeros())) as usize
+}
+
 /// A candidate cell in local vertex numbers: `ids[l]` is local vertex
-/// `l`'s id, `lv` the faces' entries in local numbers, and `edge[a][b]`
-/// one more than the face holding the directed edge `a → b` (0: none).
+/// `l`'s id, `lv` the faces' entries in local numbers (face `i` is
+/// `lv[start[i]..start[i + 1]]`), and `edge[a][b]` the face holding the
+/// directed edge `a → b` and the entry of `a` in it, packed by
+/// [`Local::slot`] (0: none). The entry an edge leads to makes a model
+/// face's check a walk from a known place: no search in the face.
 struct Local {
     ids: [u32; 8],
     n: usize,
     lv: [u8; MAX_ENTRIES],
+    start: [u8; MAX_FACES + 1],
     edge: [[u8; 8]; 8],
 }
 
 impl Local {
+    /// The edge table's value for entry `e` of face `i`: never 0, and
+    /// both fit (at most 6 faces, 24 entries).
+    fn slot(i: usize, e: usize) -> u8 {
+        (i << 5 | (e + 1)) as u8
+    }
+
+    /// The face and entry a nonzero edge-table value holds.
+    fn unslot(v: u8) -> (usize, usize) {
+        ((v >> 5) as usize, (v & 31) as usize - 1)
+    }
+
     /// The cell in local numbers; `None` when it has more than 8 vertices
     /// or a directed edge in two faces (so it is no VTK shape: each model's
-    /// faces use each directed edge once).
+    /// faces use each directed edge once). Precondition: at most
+    /// [`MAX_FACES`] faces of [`MAX_ENTRIES`] entries in all (the face
+    /// counts of a model, which [`vtk_shape`] checks first).
     fn new(faces: &CellFaces) -> Option<Local> {
         let mut l = Local {
             ids: [0; 8],
             n: 0,
             lv: [0; MAX_ENTRIES],
+            start: [0; MAX_FACES + 1],
             edge: [[0; 8]; 8],
         };
+        // Each id finds its local number in a small hash table (open
+        // addressing, at most 8 of its slots taken): a probe or two per
+        // entry, where comparing against every id taken so far costs
+        // several times more.
+        let mut table = [0u64; SLOTS];
         for (e, &v) in faces.verts.iter().enumerate() {
-            let k = match l.ids[..l.n].iter().position(|&x| x == v) {
-                Some(k) => k,
-                None if l.n < 8 => {
+            let key = u64::from(v) + 1;
+            let mut h = home_slot(v);
+            let k = loop {
+                let t = table[h];
+                if t == 0 {
+                    if l.n == 8 {
+                        return None;
+                    }
+                    table[h] = key << 8 | l.n as u64;
                     l.ids[l.n] = v;
                     l.n += 1;
-                    l.n - 1
+                    break l.n - 1;
                 }
-                None => return None,
+                if t >> 8 == key {
+                    break (t & 0xff) as usize;
+                }
+                h = (h + 1) % SLOTS;
             };
             l.lv[e] = k as u8;
         }
         let mut start = 0;
         for (i, &end) in faces.end.iter().enumerate() {
+            l.start[i] = start as u8;
+            // Each edge from the entry before (the last, for the first) to
+            // the entry at hand; local numbers are below 8, which the masks
+            // tell the compiler.
             let f = &l.lv[start..end];
-            for (j, &a) in f.iter().enumerate() {
-                let b = if j + 1 == f.len() { f[0] } else { f[j + 1] };
-                let slot = &mut l.edge[a as usize][b as usize];
+            let (mut a, mut ea) = (f[f.len() - 1] as usize & 7, end - 1);
+            for (e, &b) in (start..end).zip(f) {
+                let b = b as usize & 7;
+                let slot = &mut l.edge[a][b];
                 if *slot != 0 {
                     return None;
                 }
-                *slot = i as u8 + 1;
+                *slot = Local::slot(i, ea);
+                (a, ea) = (b, e);
             }
             start = end;
         }
+        l.start[faces.end.len()] = start as u8;
         Some(l)
     }
 
     /// Face `i` in local numbers.
-    fn face<'a>(&'a self, faces: &CellFaces, i: usize) -> &'a [u8] {
-        let start = if i == 0 { 0 } else { faces.end[i - 1] };
-        &self.lv[start..faces.end[i]]
+    fn face(&self, i: usize) -> &[u8] {
+        &self.lv[self.start[i] as usize..self.start[i + 1] as usize]
     }
 
     /// Numbers the cell as `model` over the base face `base` (local
-    /// numbers, model vertices `0..base.len()`): the vertex off the base
-    /// for a model of one more vertex, else the vertex across the edge
-    /// leaving each base vertex; then checks that every model face is a
-    /// face of the cell, by the one face holding its first directed edge.
-    /// Returns the numbering in vertex ids.
-    fn number(
-        &self,
-        faces: &CellFaces,
-        base: &[u8],
-        model: &[&[usize]],
-        n_verts: usize,
-    ) -> Option<[u32; 8]> {
+    /// numbers, model vertices `0..base.len()`): the lowest vertex off the
+    /// base for a model of one more vertex, else the lowest vertex off the
+    /// base sharing an edge with each base vertex; then checks that every
+    /// model face is a face of the cell, by the one face holding its first
+    /// directed edge. Returns the numbering in vertex ids.
+    fn number(&self, base: &[u8], model: &[&[usize]], n_verts: usize) -> Option<[u32; 8]> {
         let nb = base.len();
         if self.n != n_verts {
             return None;
@@ -190,19 +243,20 @@ impl Local {
         }
         for mf in model {
             let (v0, v1) = (verts[mf[0]], verts[mf[1]]);
-            let i = self.edge[v0 as usize][v1 as usize];
-            if i == 0 {
+            let slot = self.edge[v0 as usize][v1 as usize];
+            if slot == 0 {
                 return None;
             }
-            let f = self.face(faces, i as usize - 1);
-            if f.len() != mf.len() {
+            let (i, e) = Local::unslot(slot);
+            let (lo, hi) = (self.start[i] as usize, self.start[i + 1] as usize);
+            if hi - lo != mf.len() {
                 return None;
             }
-            // f holds v0 -> v1, so v0 is in it: walk on from there.
-            let mut j = f.iter().position(|&x| x == v0)?;
+            // Entry e is v0, followed in its face by v1: walk on from there.
+            let mut j = e;
             for &m in &mf[1..] {
-                j = if j + 1 == f.len() { 0 } else { j + 1 };
-                if f[j] != verts[m] {
+                j = if j + 1 == hi { lo } else { j + 1 };
+                if self.lv[j] != verts[m] {
                     return None;
                 }
             }
@@ -238,19 +292,19 @@ pub(super) fn vtk_shape(faces: &CellFaces) -> Option<Numbered> {
         _ => return None,
     };
     let local = Local::new(faces)?;
-    let first = |len: usize| (0..faces.len()).find(|&i| local.face(faces, i).len() == len);
+    let first = |len: usize| (0..faces.len()).find(|&i| local.face(i).len() == len);
     // The base face: its index and whether it is reversed.
     let (bi, rev) = match ty {
         VTK_HEXAHEDRON | VTK_TETRA => (0, true),
         VTK_WEDGE => (first(3)?, false),
         _ => (first(4)?, true),
     };
-    let f = local.face(faces, bi);
+    let f = local.face(bi);
     let mut base = [0u8; 4];
     for (k, b) in base.iter_mut().take(f.len()).enumerate() {
         *b = if rev { f[f.len() - 1 - k] } else { f[k] };
     }
-    let verts = local.number(faces, &base[..f.len()], model, n_verts)?;
+    let verts = local.number(&base[..f.len()], model, n_verts)?;
     Some(Numbered {
         ty,
         verts,
@@ -305,5 +359,31 @@ mod tests {
         split[0] = vec![0, 2, 3];
         split.push(vec![0, 3, 1]);
         assert!(vtk_shape(&cell_of(&split)).is_none());
+    }
+
+    /// Eight ids whose searches all start at one slot of the table (so
+    /// each new id probes past the others, round the table's end too)
+    /// number the cube as its plain ids do.
+    #[test]
+    fn colliding_ids_number_as_plain_ids() {
+        let faces: Vec<Vec<u32>> = vec![
+            vec![0, 2, 3, 1],
+            vec![4, 5, 7, 6],
+            vec![0, 1, 5, 4],
+            vec![2, 6, 7, 3],
+            vec![0, 4, 6, 2],
+            vec![1, 3, 7, 5],
+        ];
+        let plain = vtk_shape(&cell_of(&faces)).unwrap();
+        let last = SLOTS - 1;
+        let ids: Vec<u32> = (0u32..).filter(|&v| home_slot(v) == last).take(8).collect();
+        let relabelled: Vec<Vec<u32>> = faces
+            .iter()
+            .map(|f| f.iter().map(|&v| ids[v as usize]).collect())
+            .collect();
+        let numbered = vtk_shape(&cell_of(&relabelled)).unwrap();
+        assert_eq!(numbered.ty, plain.ty);
+        let expected: Vec<u32> = plain.verts().iter().map(|&v| ids[v as usize]).collect();
+        assert_eq!(numbered.verts(), &expected[..]);
     }
 }
