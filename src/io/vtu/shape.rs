@@ -334,17 +334,21 @@ mod tests {
         c
     }
 
-    #[test]
-    fn unit_hex_is_vtk_hexahedron() {
-        // Outward faces of the unit cube, vertex i at (i&1, (i>>1)&1, i>>2).
-        let faces: Vec<Vec<u32>> = vec![
+    /// Outward faces of the unit cube, vertex i at (i&1, (i>>1)&1, i>>2).
+    fn unit_cube_faces() -> Vec<Vec<u32>> {
+        vec![
             vec![0, 2, 3, 1],
             vec![4, 5, 7, 6],
             vec![0, 1, 5, 4],
             vec![2, 6, 7, 3],
             vec![0, 4, 6, 2],
             vec![1, 3, 7, 5],
-        ];
+        ]
+    }
+
+    #[test]
+    fn unit_hex_is_vtk_hexahedron() {
+        let faces = unit_cube_faces();
         let numbered = vtk_shape(&cell_of(&faces)).unwrap();
         assert_eq!(numbered.ty, VTK_HEXAHEDRON);
         let v = numbered.verts();
@@ -366,14 +370,7 @@ mod tests {
     /// number the cube as its plain ids do.
     #[test]
     fn colliding_ids_number_as_plain_ids() {
-        let faces: Vec<Vec<u32>> = vec![
-            vec![0, 2, 3, 1],
-            vec![4, 5, 7, 6],
-            vec![0, 1, 5, 4],
-            vec![2, 6, 7, 3],
-            vec![0, 4, 6, 2],
-            vec![1, 3, 7, 5],
-        ];
+        let faces = unit_cube_faces();
         let plain = vtk_shape(&cell_of(&faces)).unwrap();
         let last = SLOTS - 1;
         let ids: Vec<u32> = (0u32..).filter(|&v| home_slot(v) == last).take(8).collect();
