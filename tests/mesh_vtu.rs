@@ -28,10 +28,29 @@ fn array(xml: &str, name: &str) -> Vec<u8> {
     raw[8..].to_vec()
 }
 
-fn i64s(b: &[u8]) -> Vec<i64> {
-    b.chunks_exact(8)
-        .map(|c| i64::from_le_bytes(c.try_into().unwrap()))
-        .collect()
+/// The declared `type` of the `<DataArray Name="name">`.
+fn array_type(xml: &str, name: &str) -> String {
+    let at = xml.find(&format!("Name=\"{name}\"")).unwrap();
+    let tag = &xml[xml[..at].rfind("<DataArray").unwrap()..at];
+    let ty = &tag[tag.find("type=\"").unwrap() + 6..];
+    ty[..ty.find('"').unwrap()].to_string()
+}
+
+/// The integer `<DataArray Name="name">` as its declared type says,
+/// widened to i64.
+fn ints(xml: &str, name: &str) -> Vec<i64> {
+    let b = array(xml, name);
+    match array_type(xml, name).as_str() {
+        "Int32" => b
+            .chunks_exact(4)
+            .map(|c| i64::from(i32::from_le_bytes(c.try_into().unwrap())))
+            .collect(),
+        "Int64" => b
+            .chunks_exact(8)
+            .map(|c| i64::from_le_bytes(c.try_into().unwrap()))
+            .collect(),
+        t => panic!("{name}: {t} is no integer type of a cell stream"),
+    }
 }
 
 fn check(name: &str, mut soup: CellSoup, patches: &[PatchSpec]) {
@@ -55,14 +74,19 @@ fn check(name: &str, mut soup: CellSoup, patches: &[PatchSpec]) {
         })
         .collect();
     assert_eq!(pts, mesh.points);
-    let conn = i64s(&array(&xml, "connectivity"));
-    let offs = i64s(&array(&xml, "offsets"));
+    // VTK's reader takes the offsets only of the connectivity's type; a
+    // mesh this small is written Int32 (half of Int64's bytes).
+    assert_eq!(array_type(&xml, "connectivity"), "Int32", "{name}");
+    assert_eq!(array_type(&xml, "offsets"), "Int32", "{name}");
+    assert_eq!(array_type(&xml, "types"), "UInt8", "{name}");
+    let conn = ints(&xml, "connectivity");
+    let offs = ints(&xml, "offsets");
     let types = array(&xml, "types");
+    assert_eq!((offs.len(), types.len()), (mesh.n_cells, mesh.n_cells));
     let (faces, face_offs) = if xml.contains("Name=\"faces\"") {
-        (
-            i64s(&array(&xml, "faces")),
-            i64s(&array(&xml, "faceoffsets")),
-        )
+        assert_eq!(array_type(&xml, "faces"), "Int32", "{name}");
+        assert_eq!(array_type(&xml, "faceoffsets"), "Int32", "{name}");
+        (ints(&xml, "faces"), ints(&xml, "faceoffsets"))
     } else {
         (Vec::new(), vec![-1; mesh.n_cells])
     };

@@ -13,7 +13,7 @@ use crate::geom::Incidence;
 use crate::mesh::polymesh::PolyMesh;
 use crate::mesh::quality::QualityReport;
 use rayon::prelude::*;
-use shape::{vtk_shape, CellFaces, VTK_POLYHEDRON};
+use shape::{vtk_shape, CellFaces, MeshCell, VTK_POLYHEDRON};
 use std::borrow::Cow;
 use std::io::Write;
 use std::path::Path;
@@ -93,20 +93,28 @@ pub fn standard_cell_arrays(mesh: &PolyMesh, quality: &QualityReport) -> Vec<Cel
 /// Bytes of the file buffer in [`write_vtu`].
 const WRITE_BUFFER: usize = 1 << 16;
 
-/// Cells numbered on one thread at a time in [`write_vtu`].
-const CELL_CHUNK: usize = 1 << 12;
+/// Fewest and most cells numbered as one run in [`write_vtu`]: runs of
+/// about an eighth of a thread's share, so that the threads stay evenly
+/// loaded while each run's vectors are few and long.
+const MIN_RUN: usize = 1 << 12;
+const MAX_RUN: usize = 1 << 16;
 
-/// The VTK cell streams of a run of cells: offsets count from the run's
-/// own start until [`CellStreams::shift`] moves them past the runs before.
+/// A run's face-offset entry for a cell of a VTK shape (VTK's -1).
+const NO_FACES: u32 = u32::MAX;
+
+/// The VTK cell streams of a run of cells, as 32-bit values: point ids,
+/// counts, and ends counted from the run's own start (moved past the runs
+/// before only as they are written, [`Data::Ends`]).
 struct CellStreams {
-    connectivity: Vec<i64>,
-    offsets: Vec<i64>,
+    connectivity: Vec<u32>,
+    offsets: Vec<u32>,
     types: Vec<u8>,
-    face_stream: Vec<i64>,
-    /// -1 for a cell of a VTK shape, else the end of its faces in `face_stream`.
-    face_offsets: Vec<i64>,
+    face_stream: Vec<u32>,
+    /// [`NO_FACES`] for a cell of a VTK shape, else the end of its faces
+    /// in `face_stream`.
+    face_offsets: Vec<u32>,
     any_poly: bool,
-    /// Scratch: the faces of the cell being numbered.
+    /// Scratch: the faces of the polyhedron being written.
     scratch: CellFaces,
     /// Scratch: a polyhedron's vertices, sorted.
     verts: Vec<u32>,
@@ -130,50 +138,32 @@ impl CellStreams {
     /// VTK shape by its numbering, any other cell as a polyhedron with its
     /// outward faces.
     fn push_cell(&mut self, mesh: &PolyMesh, faces: &[u32]) {
-        let mut cell = std::mem::take(&mut self.scratch);
-        cell.fill(mesh, faces);
-        match vtk_shape(&cell) {
+        match vtk_shape(&MeshCell { mesh, row: faces }) {
             Some(numbered) => {
-                self.connectivity
-                    .extend(numbered.verts().iter().map(|&v| v as i64));
+                self.connectivity.extend_from_slice(numbered.verts());
                 self.types.push(numbered.ty);
-                self.face_offsets.push(-1);
+                self.face_offsets.push(NO_FACES);
             }
             None => {
                 self.any_poly = true;
-                // The distinct vertices, sorted as 32-bit ids (half the
-                // bytes to move) before they are widened.
+                let cell = &mut self.scratch;
+                cell.fill(mesh, faces);
                 let verts = &mut self.verts;
                 verts.clear();
                 verts.extend_from_slice(&cell.verts);
                 verts.sort_unstable();
                 let n = dedup_sorted(verts);
-                self.connectivity
-                    .extend(verts[..n].iter().map(|&v| v as i64));
+                self.connectivity.extend_from_slice(&verts[..n]);
                 self.types.push(VTK_POLYHEDRON);
-                self.face_stream.push(cell.len() as i64);
+                self.face_stream.push(cell.len() as u32);
                 for f in cell.iter() {
-                    self.face_stream.push(f.len() as i64);
-                    self.face_stream.extend(f.iter().map(|&v| v as i64));
+                    self.face_stream.push(f.len() as u32);
+                    self.face_stream.extend_from_slice(f);
                 }
-                self.face_offsets.push(self.face_stream.len() as i64);
+                self.face_offsets.push(self.face_stream.len() as u32);
             }
         }
-        self.offsets.push(self.connectivity.len() as i64);
-        self.scratch = cell;
-    }
-
-    /// Makes the run's offsets count from the start of the whole stream,
-    /// given the connectivity and face-stream lengths of the runs before it.
-    fn shift(&mut self, conn: i64, face: i64) {
-        for o in &mut self.offsets {
-            *o += conn;
-        }
-        for o in &mut self.face_offsets {
-            if *o >= 0 {
-                *o += face;
-            }
-        }
+        self.offsets.push(self.connectivity.len() as u32);
     }
 }
 
@@ -195,7 +185,18 @@ fn dedup_sorted(v: &mut [u32]) -> usize {
 /// straight into the file, never copied whole.
 enum Data<'a> {
     Points(&'a [crate::geom::DVec3]),
-    I64(Vec<&'a [i64]>),
+    /// Point ids and counts: `Int32` (their bytes as they are), or widened
+    /// to `Int64` when `wide`.
+    Ids {
+        parts: Vec<&'a [u32]>,
+        wide: bool,
+    },
+    /// Run-local ends, each run's moved on by its `u64` (the lengths of
+    /// the runs before), [`NO_FACES`] written as -1: `Int32` or `Int64`.
+    Ends {
+        parts: Vec<(&'a [u32], u64)>,
+        wide: bool,
+    },
     U8(Vec<&'a [u8]>),
     F64(&'a [f64]),
     I32(&'a [i32]),
@@ -203,19 +204,35 @@ enum Data<'a> {
 
 impl Data<'_> {
     fn n_bytes(&self) -> usize {
+        let width = |wide: bool| if wide { 8 } else { 4 };
         match self {
             Data::Points(v) => v.len() * 24,
-            Data::I64(parts) => parts.iter().map(|v| v.len() * 8).sum(),
+            Data::Ids { parts, wide } => {
+                parts.iter().map(|v| v.len()).sum::<usize>() * width(*wide)
+            }
+            Data::Ends { parts, wide } => {
+                parts.iter().map(|(v, _)| v.len()).sum::<usize>() * width(*wide)
+            }
             Data::U8(parts) => parts.iter().map(|v| v.len()).sum(),
             Data::F64(v) => v.len() * 8,
             Data::I32(v) => v.len() * 4,
         }
     }
 
+    /// The VTK type the values are written as.
+    fn vtk_type(&self) -> &'static str {
+        match self {
+            Data::Points(_) | Data::F64(_) => "Float64",
+            Data::Ids { wide: true, .. } | Data::Ends { wide: true, .. } => "Int64",
+            Data::Ids { .. } | Data::Ends { .. } | Data::I32(_) => "Int32",
+            Data::U8(_) => "UInt8",
+        }
+    }
+
     /// The values as little-endian bytes, in pieces that follow one
     /// another: borrowed as they are on a little-endian machine (points
-    /// copied out of their vectors, on all threads), converted on a
-    /// big-endian one.
+    /// copied out of their vectors, ends moved on, each on all threads),
+    /// converted on a big-endian one.
     fn le_bytes(&self) -> Vec<Cow<'_, [u8]>> {
         fn le<T: bytemuck::Pod, const N: usize>(
             v: &[T],
@@ -242,12 +259,44 @@ impl Data<'_> {
                     });
                 vec![Cow::Owned(b)]
             }
-            Data::I64(parts) => parts.iter().map(|v| le(v, i64::to_le_bytes)).collect(),
+            Data::Ids { parts, wide: false } => {
+                parts.iter().map(|v| le(v, u32::to_le_bytes)).collect()
+            }
+            Data::Ids { parts, wide: true } => parts
+                .par_iter()
+                .map(|v| Cow::Owned(le_values(v, |x| i64::from(x).to_le_bytes())))
+                .collect(),
+            Data::Ends { parts, wide } => parts
+                .par_iter()
+                .map(|&(v, base)| {
+                    let value = |x: u32| {
+                        if x == NO_FACES {
+                            -1
+                        } else {
+                            (u64::from(x) + base) as i64
+                        }
+                    };
+                    Cow::Owned(if *wide {
+                        le_values(v, |x| value(x).to_le_bytes())
+                    } else {
+                        le_values(v, |x| (value(x) as i32).to_le_bytes())
+                    })
+                })
+                .collect(),
             Data::U8(parts) => parts.iter().map(|&v| Cow::Borrowed(v)).collect(),
             Data::F64(v) => vec![le(v, f64::to_le_bytes)],
             Data::I32(v) => vec![le(v, i32::to_le_bytes)],
         }
     }
+}
+
+/// The little-endian bytes `to_le` gives each of `v`, one after another.
+fn le_values<const N: usize>(v: &[u32], to_le: impl Fn(u32) -> [u8; N]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(v.len() * N);
+    for &x in v {
+        out.extend_from_slice(&to_le(x));
+    }
+    out
 }
 
 /// Input bytes base64-encoded per task, and per write: multiples of 3, so
@@ -289,7 +338,6 @@ fn write_base64(w: &mut impl Write, header: [u8; 8], data: &[u8]) -> std::io::Re
 
 /// One `<DataArray>`: VTK type, name, components, data.
 struct Array<'a> {
-    ty: &'static str,
     name: String,
     ncomp: usize,
     data: Data<'a>,
@@ -315,7 +363,8 @@ fn write_arrays(
                 writeln!(
                     w,
                     "        <DataArray type=\"{}\" Name=\"{}\"{comp} format=\"appended\" offset=\"{appended}\"/>",
-                    a.ty, a.name
+                    a.data.vtk_type(),
+                    a.name
                 )?;
                 *appended += 8 + a.data.n_bytes();
             }
@@ -323,7 +372,8 @@ fn write_arrays(
                 write!(
                     w,
                     "        <DataArray type=\"{}\" Name=\"{}\"{comp} format=\"binary\">\n          ",
-                    a.ty, a.name
+                    a.data.vtk_type(),
+                    a.name
                 )?;
                 // One base64 stream over the length header and the data, as
                 // VTK reads it.
@@ -396,11 +446,28 @@ fn cell_face_lists(mesh: &PolyMesh) -> Incidence<u32> {
 /// Writes `mesh` as a `.vtu` file at `path` with the given cell data
 /// arrays (each with one value per cell). Returns the file's bytes and the
 /// time taken (logged at debug level too, with the cell numbering's share).
+///
+/// The cell streams are `Int32` (half the bytes of `Int64`, and VTK turns
+/// either into its own ids); a pair of them (connectivity and offsets,
+/// faces and faceoffsets, each pair of one type as VTK's reader requires)
+/// goes `Int64` only where its values pass `i32::MAX`.
 pub fn write_vtu(
     path: &Path,
     mesh: &PolyMesh,
     cell_data: &[CellArray],
     enc: Encoding,
+) -> Result<WriteFigures, IoError> {
+    write_vtu_narrow_to(path, mesh, cell_data, enc, i32::MAX as u64)
+}
+
+/// [`write_vtu`], its cell streams `Int32` while their values are at most
+/// `narrow_max` (a test sets it low to write the `Int64` form).
+fn write_vtu_narrow_to(
+    path: &Path,
+    mesh: &PolyMesh,
+    cell_data: &[CellArray],
+    enc: Encoding,
+    narrow_max: u64,
 ) -> Result<WriteFigures, IoError> {
     for a in cell_data {
         let n = match &a.values {
@@ -423,15 +490,16 @@ pub fn write_vtu(
     let t0 = std::time::Instant::now();
     let cell_faces = cell_face_lists(mesh);
     let t_faces = t0.elapsed().as_secs_f64();
-    // The cells are numbered in runs on all threads; each run's offsets
-    // are then shifted past the runs before it, and the runs are written
-    // one after another: the same bytes as one thread's streams.
-    let mut chunks: Vec<CellStreams> = (0..mesh.n_cells)
-        .step_by(CELL_CHUNK)
+    // The cells are numbered in runs on all threads and the runs written
+    // one after another, each run's ends moved past the runs before as
+    // they go out: the same bytes as one thread's streams.
+    let run = (mesh.n_cells / (8 * rayon::current_num_threads().max(1))).clamp(MIN_RUN, MAX_RUN);
+    let runs: Vec<CellStreams> = (0..mesh.n_cells)
+        .step_by(run)
         .collect::<Vec<_>>()
         .into_par_iter()
         .map(|first| {
-            let last = (first + CELL_CHUNK).min(mesh.n_cells);
+            let last = (first + run).min(mesh.n_cells);
             let mut part = CellStreams::with_capacity(last - first);
             for c in first..last {
                 part.push_cell(mesh, cell_faces.row(c));
@@ -440,46 +508,51 @@ pub fn write_vtu(
         })
         .collect();
     drop(cell_faces);
-    let mut before = Vec::with_capacity(chunks.len());
-    let (mut conn, mut face) = (0i64, 0i64);
-    for part in &chunks {
+    let mut before = Vec::with_capacity(runs.len());
+    let (mut conn, mut face) = (0u64, 0u64);
+    for part in &runs {
         before.push((conn, face));
-        conn += part.connectivity.len() as i64;
-        face += part.face_stream.len() as i64;
+        conn += part.connectivity.len() as u64;
+        face += part.face_stream.len() as u64;
     }
-    chunks
-        .par_iter_mut()
-        .zip(before)
-        .for_each(|(part, (conn, face))| part.shift(conn, face));
-    let any_poly = chunks.iter().any(|p| p.any_poly);
-    let pieces = |f: fn(&CellStreams) -> &[i64]| chunks.iter().map(f).collect::<Vec<_>>();
-    let connectivity = pieces(|p| &p.connectivity);
-    let offsets = pieces(|p| &p.offsets);
-    let face_stream = pieces(|p| &p.face_stream);
-    let face_offsets = pieces(|p| &p.face_offsets);
-    let types: Vec<&[u8]> = chunks.iter().map(|p| &p.types[..]).collect();
+    // Point ids, and counts of faces and face vertices, are below the
+    // point count or the stream lengths.
+    let n_points = mesh.points.len() as u64;
+    let wide_cells = conn.max(n_points) > narrow_max;
+    let wide_faces = face.max(n_points) > narrow_max;
+    let any_poly = runs.iter().any(|p| p.any_poly);
+    let ids = |f: fn(&CellStreams) -> &[u32]| runs.iter().map(f).collect::<Vec<_>>();
+    let ends = |f: fn(&CellStreams) -> &[u32], by: fn((u64, u64)) -> u64| {
+        runs.iter()
+            .zip(&before)
+            .map(|(p, &b)| (f(p), by(b)))
+            .collect::<Vec<_>>()
+    };
+    let types: Vec<&[u8]> = runs.iter().map(|p| &p.types[..]).collect();
 
     let point_arrays = [Array {
-        ty: "Float64",
         name: "Points".into(),
         ncomp: 3,
         data: Data::Points(&mesh.points),
     }];
     let mut cell_arrays = vec![
         Array {
-            ty: "Int64",
             name: "connectivity".into(),
             ncomp: 1,
-            data: Data::I64(connectivity),
+            data: Data::Ids {
+                parts: ids(|p| &p.connectivity),
+                wide: wide_cells,
+            },
         },
         Array {
-            ty: "Int64",
             name: "offsets".into(),
             ncomp: 1,
-            data: Data::I64(offsets),
+            data: Data::Ends {
+                parts: ends(|p| &p.offsets, |b| b.0),
+                wide: wide_cells,
+            },
         },
         Array {
-            ty: "UInt8",
             name: "types".into(),
             ncomp: 1,
             data: Data::U8(types),
@@ -487,29 +560,31 @@ pub fn write_vtu(
     ];
     if any_poly {
         cell_arrays.push(Array {
-            ty: "Int64",
             name: "faces".into(),
             ncomp: 1,
-            data: Data::I64(face_stream),
+            data: Data::Ids {
+                parts: ids(|p| &p.face_stream),
+                wide: wide_faces,
+            },
         });
         cell_arrays.push(Array {
-            ty: "Int64",
             name: "faceoffsets".into(),
             ncomp: 1,
-            data: Data::I64(face_offsets),
+            data: Data::Ends {
+                parts: ends(|p| &p.face_offsets, |b| b.1),
+                wide: wide_faces,
+            },
         });
     }
     let data_arrays: Vec<Array> = cell_data
         .iter()
         .map(|a| match &a.values {
             CellValues::F64(v) => Array {
-                ty: "Float64",
                 name: a.name.clone(),
                 ncomp: 1,
                 data: Data::F64(v),
             },
             CellValues::I32(v) => Array {
-                ty: "Int32",
                 name: a.name.clone(),
                 ncomp: 1,
                 data: Data::I32(v),
@@ -601,5 +676,98 @@ mod tests {
             }
             assert!(ours == one, "{n} bytes: the streams differ");
         }
+    }
+
+    /// Two cells apart: a unit cube (a VTK hexahedron) and a cube beside
+    /// it with one face split in two triangles (a polyhedron).
+    fn hex_and_polyhedron() -> PolyMesh {
+        let cube = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        let mut mesh = PolyMesh::default();
+        for (c, dx) in [(0u32, 0.0), (1, 2.0)] {
+            for i in 0..8u32 {
+                let b = |k: u32| f64::from((i >> k) & 1);
+                mesh.points
+                    .push(crate::geom::DVec3::new(b(0) + dx, b(1), b(2)));
+            }
+            let mut faces: Vec<Vec<u32>> = cube.iter().map(|f| f.to_vec()).collect();
+            if c == 1 {
+                faces[0] = vec![0, 2, 3];
+                faces.push(vec![0, 3, 1]);
+            }
+            for f in faces {
+                mesh.face_verts.extend(f.iter().map(|&v| v + 8 * c));
+                mesh.face_offsets.push(mesh.face_verts.len() as u32);
+                mesh.owner.push(c);
+            }
+        }
+        mesh.face_offsets.insert(0, 0);
+        mesh.n_cells = 2;
+        mesh
+    }
+
+    /// Each `<DataArray>` of a base64 file: its type, name and values
+    /// (integers widened to i64).
+    fn int_arrays(xml: &str) -> Vec<(String, String, Vec<i64>)> {
+        use base64::Engine as _;
+        let mut out = vec![];
+        for tag in xml.split("<DataArray ").skip(1) {
+            let attr = |k: &str| {
+                let at = tag.find(&format!("{k}=\"")).unwrap() + k.len() + 2;
+                tag[at..at + tag[at..].find('"').unwrap()].to_string()
+            };
+            let (ty, name) = (attr("type"), attr("Name"));
+            let body = &tag[tag.find('>').unwrap() + 1..tag.find("</DataArray>").unwrap()];
+            let raw = base64::engine::general_purpose::STANDARD
+                .decode(body.trim())
+                .unwrap();
+            let data = &raw[8..];
+            let values = match ty.as_str() {
+                "Int32" => data
+                    .chunks_exact(4)
+                    .map(|c| i64::from(i32::from_le_bytes(c.try_into().unwrap())))
+                    .collect(),
+                "Int64" => data
+                    .chunks_exact(8)
+                    .map(|c| i64::from_le_bytes(c.try_into().unwrap()))
+                    .collect(),
+                "UInt8" => data.iter().map(|&b| i64::from(b)).collect(),
+                _ => vec![],
+            };
+            out.push((ty, name, values));
+        }
+        out
+    }
+
+    /// The cell streams written `Int64` (as past `i32::MAX`) hold the
+    /// values of the `Int32` ones, each pair of streams of one type.
+    #[test]
+    fn wide_cell_streams_hold_the_narrow_values() {
+        let mesh = hex_and_polyhedron();
+        let dir = tempfile::tempdir().unwrap();
+        let read = |narrow_max: u64| {
+            let path = dir.path().join(format!("m{narrow_max}.vtu"));
+            write_vtu_narrow_to(&path, &mesh, &[], Encoding::Base64, narrow_max).unwrap();
+            int_arrays(&std::fs::read_to_string(&path).unwrap())
+        };
+        let (narrow, wide) = (read(i32::MAX as u64), read(0));
+        let cells = ["connectivity", "offsets", "faces", "faceoffsets"];
+        for (n, w) in narrow.iter().zip(&wide) {
+            assert_eq!(n.1, w.1);
+            assert_eq!(n.2, w.2, "{}", n.1);
+            if cells.contains(&n.1.as_str()) {
+                assert_eq!((n.0.as_str(), w.0.as_str()), ("Int32", "Int64"), "{}", n.1);
+            }
+        }
+        let values = |name: &str| &narrow.iter().find(|a| a.1 == name).unwrap().2;
+        assert_eq!(values("types"), &vec![12, 42]);
+        assert_eq!(values("offsets"), &vec![8, 16]);
+        assert_eq!(values("faceoffsets"), &vec![-1, 1 + 5 * 5 + 2 * 4]);
     }
 }

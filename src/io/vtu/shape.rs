@@ -9,7 +9,8 @@
 //! The cell is worked on in local vertex numbers (at most 8, else it is no
 //! VTK shape) with a table of its directed edges, so a cell costs a few
 //! dozen small-array steps: no search of its faces per vertex or per
-//! model face, and no allocation.
+//! model face, and no allocation. The faces are read where they are (the
+//! mesh's face lists, each with the side the cell is on), not copied.
 
 use super::NEIGHBOUR_SIDE;
 use crate::mesh::polymesh::PolyMesh;
@@ -91,6 +92,46 @@ impl CellFaces {
     }
 }
 
+/// The faces of one cell as the numbering reads them: face `i`'s vertex
+/// list and whether it is walked backwards to face out of the cell.
+pub(super) trait Faces {
+    fn count(&self) -> usize;
+    fn face(&self, i: usize) -> (&[u32], bool);
+}
+
+impl Faces for CellFaces {
+    fn count(&self) -> usize {
+        self.len()
+    }
+
+    fn face(&self, i: usize) -> (&[u32], bool) {
+        (CellFaces::face(self, i), false)
+    }
+}
+
+/// A cell's faces in the mesh: its row of the cell face lists, those it
+/// is the neighbour of marked with [`NEIGHBOUR_SIDE`].
+pub(super) struct MeshCell<'a> {
+    pub(super) mesh: &'a PolyMesh,
+    pub(super) row: &'a [u32],
+}
+
+impl Faces for MeshCell<'_> {
+    #[inline]
+    fn count(&self) -> usize {
+        self.row.len()
+    }
+
+    #[inline]
+    fn face(&self, i: usize) -> (&[u32], bool) {
+        let f = self.row[i];
+        (
+            self.mesh.face((f & !NEIGHBOUR_SIDE) as usize),
+            f & NEIGHBOUR_SIDE != 0,
+        )
+    }
+}
+
 /// A cell's vertices in the order of a VTK cell model (at most 8).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) struct Numbered {
@@ -152,7 +193,7 @@ impl Local {
     /// faces use each directed edge once). Precondition: at most
     /// [`MAX_FACES`] faces of [`MAX_ENTRIES`] entries in all (the face
     /// counts of a model, which [`vtk_shape`] checks first).
-    fn new(faces: &CellFaces) -> Option<Local> {
+    fn new(faces: &impl Faces) -> Option<Local> {
         let mut l = Local {
             ids: [0; 8],
             n: 0,
@@ -163,31 +204,41 @@ impl Local {
         // Each id finds its local number in a small hash table (open
         // addressing, at most 8 of its slots taken): a probe or two per
         // entry, where comparing against every id taken so far costs
-        // several times more.
+        // several times more (and a compare of all eight at once waits on
+        // the store of the id taken just before).
         let mut table = [0u64; SLOTS];
-        for (e, &v) in faces.verts.iter().enumerate() {
-            let key = u64::from(v) + 1;
-            let mut h = home_slot(v);
-            let k = loop {
-                let t = table[h];
-                if t == 0 {
-                    if l.n == 8 {
-                        return None;
+        let mut end = [0usize; MAX_FACES];
+        let mut e = 0;
+        for (i, end) in end.iter_mut().enumerate().take(faces.count()) {
+            let (v, rev) = faces.face(i);
+            let last = v.len() - 1;
+            for k in 0..v.len() {
+                let x = v[if rev { last - k } else { k }];
+                let key = u64::from(x) + 1;
+                let mut h = home_slot(x);
+                let local = loop {
+                    let t = table[h];
+                    if t == 0 {
+                        if l.n == 8 {
+                            return None;
+                        }
+                        table[h] = key << 8 | l.n as u64;
+                        l.ids[l.n] = x;
+                        l.n += 1;
+                        break l.n - 1;
                     }
-                    table[h] = key << 8 | l.n as u64;
-                    l.ids[l.n] = v;
-                    l.n += 1;
-                    break l.n - 1;
-                }
-                if t >> 8 == key {
-                    break (t & 0xff) as usize;
-                }
-                h = (h + 1) % SLOTS;
-            };
-            l.lv[e] = k as u8;
+                    if t >> 8 == key {
+                        break (t & 0xff) as usize;
+                    }
+                    h = (h + 1) % SLOTS;
+                };
+                l.lv[e] = local as u8;
+                e += 1;
+            }
+            *end = e;
         }
         let mut start = 0;
-        for (i, &end) in faces.end.iter().enumerate() {
+        for (i, &end) in end.iter().enumerate().take(faces.count()) {
             l.start[i] = start as u8;
             // Each edge from the entry before (the last, for the first) to
             // the entry at hand; local numbers are below 8, which the masks
@@ -205,7 +256,7 @@ impl Local {
             }
             start = end;
         }
-        l.start[faces.end.len()] = start as u8;
+        l.start[faces.count()] = start as u8;
         Some(l)
     }
 
@@ -275,16 +326,16 @@ impl Local {
 /// faces). Under it a cell that is a model has exactly the model's faces,
 /// so each base vertex has one edge off the base, and the numbering does
 /// not depend on the order edges are looked at.
-pub(super) fn vtk_shape(faces: &CellFaces) -> Option<Numbered> {
+pub(super) fn vtk_shape(faces: &impl Faces) -> Option<Numbered> {
     let (mut n_tri, mut n_quad) = (0, 0);
-    for f in faces.iter() {
-        match f.len() {
+    for i in 0..faces.count() {
+        match faces.face(i).0.len() {
             3 => n_tri += 1,
             4 => n_quad += 1,
             _ => {}
         }
     }
-    let (ty, model, n_verts) = match (faces.len(), n_tri, n_quad) {
+    let (ty, model, n_verts) = match (faces.count(), n_tri, n_quad) {
         (6, 0, 6) => (VTK_HEXAHEDRON, HEX_FACES, 8),
         (5, 2, 3) => (VTK_WEDGE, WEDGE_FACES, 6),
         (5, 4, 1) => (VTK_PYRAMID, PYR_FACES, 5),
@@ -292,7 +343,7 @@ pub(super) fn vtk_shape(faces: &CellFaces) -> Option<Numbered> {
         _ => return None,
     };
     let local = Local::new(faces)?;
-    let first = |len: usize| (0..faces.len()).find(|&i| local.face(i).len() == len);
+    let first = |len: usize| (0..faces.count()).find(|&i| local.face(i).len() == len);
     // The base face: its index and whether it is reversed.
     let (bi, rev) = match ty {
         VTK_HEXAHEDRON | VTK_TETRA => (0, true),
