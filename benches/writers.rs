@@ -4,8 +4,11 @@
 //! binary and ascii polyMesh, the VTU's cell arrays, the VTU in base64 and
 //! raw — and prints the median wall seconds, the mean CPU seconds (all
 //! threads; steadier than wall time on a loaded machine), MB/s, and the
-//! VTU (arrays included) over the binary polyMesh, by wall time. Run it on
-//! a quiet machine, and say the load with the figures.
+//! VTU (arrays included) over the binary polyMesh, by wall time; then the
+//! pipeline's pair, the binary polyMesh and the raw VTU with its arrays,
+//! written in turns (the order swapped each round) so that both see the
+//! same load, with the median of each and of their ratio per round. Run
+//! it on a quiet machine, and say the load with the figures.
 //!
 //! `cargo bench --bench writers` (or `HEXDOM_BENCH_CASE=examples/suboff.toml`).
 
@@ -120,6 +123,42 @@ fn main() {
     println!(
         "vtu base64 with its arrays / polyMesh binary: {:.2}",
         vtu / poly
+    );
+
+    // The pair in turns: each round's ratio is of two writes a moment
+    // apart, steadier on a loaded machine than the medians of two series.
+    let (mut poly, mut vtu, mut ratio) = (vec![], vec![], vec![]);
+    let dir = work.join("paired_polyMesh");
+    let path = work.join("paired.vtu");
+    for round in 0..repeats {
+        let write_poly = || {
+            write_polymesh(&dir, mesh, Format::Binary)
+                .expect("write polyMesh")
+                .seconds
+        };
+        let write_vtu_raw = || {
+            let t0 = Instant::now();
+            let arrays = standard_cell_arrays(mesh, quality);
+            write_vtu(&path, mesh, &arrays, Encoding::Raw).expect("write vtu");
+            t0.elapsed().as_secs_f64()
+        };
+        let (p, v) = if round % 2 == 0 {
+            let p = write_poly();
+            (p, write_vtu_raw())
+        } else {
+            let v = write_vtu_raw();
+            (write_poly(), v)
+        };
+        poly.push(p);
+        vtu.push(v);
+        ratio.push(v / p);
+    }
+    println!(
+        "in turns, {repeats} rounds: polyMesh binary {:.4} s, vtu raw with its arrays {:.4} s, \
+         ratio per round (median) {:.2}",
+        median(poly),
+        median(vtu),
+        median(ratio)
     );
     let _ = std::fs::remove_dir_all(&work);
 }

@@ -229,6 +229,35 @@ impl Data<'_> {
         }
     }
 
+    /// Writes the values' little-endian bytes to `w`: the points through
+    /// one small buffer used again and again (no copy of them all, whose
+    /// fresh pages cost more than the copy), the rest as [`Data::le_bytes`]
+    /// gives them.
+    fn write_le(&self, w: &mut impl Write) -> std::io::Result<()> {
+        match self {
+            Data::Points(v) => {
+                const RUN: usize = 1 << 12;
+                let mut b = Vec::with_capacity(24 * RUN);
+                for pts in v.chunks(RUN) {
+                    b.clear();
+                    for p in pts {
+                        b.extend_from_slice(&p.x.to_le_bytes());
+                        b.extend_from_slice(&p.y.to_le_bytes());
+                        b.extend_from_slice(&p.z.to_le_bytes());
+                    }
+                    w.write_all(&b)?;
+                }
+                Ok(())
+            }
+            _ => {
+                for piece in self.le_bytes() {
+                    w.write_all(&piece)?;
+                }
+                Ok(())
+            }
+        }
+    }
+
     /// The values as little-endian bytes, in pieces that follow one
     /// another: borrowed as they are on a little-endian machine (points
     /// copied out of their vectors, ends moved on, each on all threads),
@@ -618,9 +647,7 @@ fn write_vtu_narrow_to(
             w.write_all(b"  <AppendedData encoding=\"raw\">\n   _")?;
             for a in point_arrays.iter().chain(&cell_arrays).chain(&data_arrays) {
                 w.write_all(&(a.data.n_bytes() as u64).to_le_bytes())?;
-                for piece in a.data.le_bytes() {
-                    w.write_all(&piece)?;
-                }
+                a.data.write_le(&mut w)?;
             }
             w.write_all(b"\n  </AppendedData>\n")?;
         }
