@@ -9,6 +9,11 @@ use glam::DVec3;
 
 const LEAF_SIZE: usize = 4;
 
+/// Nodes a depth-first walk may hold at once. The build splits every range
+/// at its median, so a tree over `n < 2^32` primitives is at most 31 levels
+/// deep, and a walk holds at most one waiting sibling per level.
+const STACK: usize = 64;
+
 #[derive(Clone, Copy, Debug)]
 struct Node {
     bbox: Aabb,
@@ -124,10 +129,14 @@ impl Bvh {
         if self.nodes.is_empty() {
             return;
         }
-        let mut stack = Vec::with_capacity(64);
-        stack.push(0u32);
-        while let Some(ni) = stack.pop() {
-            let n = &self.nodes[ni as usize];
+        // On the stack, not the heap: the size field asks this for every
+        // cube the octree refines, and an allocation per call was a tenth
+        // of the refinement.
+        let mut stack = [0u32; STACK];
+        let mut len = 1;
+        while len > 0 {
+            len -= 1;
+            let n = &self.nodes[stack[len] as usize];
             if !enter(&n.bbox) {
                 continue;
             }
@@ -138,15 +147,41 @@ impl Bvh {
                     }
                 }
             } else {
-                stack.push(n.first + 1);
-                stack.push(n.first);
+                stack[len] = n.first + 1;
+                stack[len + 1] = n.first;
+                len += 2;
             }
         }
     }
 
     /// Nearest primitive to `p` within `max_dist`. `dist2(i)` returns the
-    /// squared distance from `p` to primitive `i`. Returns `(id, distance²)`.
+    /// squared distance from `p` to primitive `i` (or any measure never
+    /// below the squared distance to its node's box: nodes are pruned by
+    /// it). Returns `(id, distance²)`; of equal distances, the one met last
+    /// (nearer child first, depth first).
     pub fn nearest(
+        &self,
+        p: DVec3,
+        max_dist: f64,
+        dist2: impl FnMut(u32) -> f64,
+    ) -> Option<(u32, f64)> {
+        self.nearest_impl::<false>(p, max_dist, dist2)
+    }
+
+    /// [`nearest`](Self::nearest) for a `dist2` never below the squared
+    /// distance to the primitive's own box (a point's distance to what the
+    /// box bounds, as a triangle's closest point): a primitive whose box is
+    /// farther than the best so far is skipped before `dist2` runs.
+    pub fn nearest_within_boxes(
+        &self,
+        p: DVec3,
+        max_dist: f64,
+        dist2: impl FnMut(u32) -> f64,
+    ) -> Option<(u32, f64)> {
+        self.nearest_impl::<true>(p, max_dist, dist2)
+    }
+
+    fn nearest_impl<const BOX_TEST: bool>(
         &self,
         p: DVec3,
         max_dist: f64,
@@ -156,15 +191,28 @@ impl Bvh {
             return None;
         }
         let mut best = (u32::MAX, max_dist * max_dist);
-        let mut stack: Vec<(u32, f64)> = Vec::with_capacity(64);
-        stack.push((0, self.nodes[0].bbox.distance_squared(p)));
-        while let Some((ni, d)) = stack.pop() {
+        let d0 = self.nodes[0].bbox.distance_squared(p);
+        if d0 > best.1 {
+            return None;
+        }
+        // A child farther than the best when it would be pushed stays
+        // farther (the best only shrinks), so it is never pushed: the
+        // visits are those of a stack that pushes both children.
+        let mut stack = [(0u32, 0.0f64); STACK];
+        stack[0] = (0, d0);
+        let mut len = 1;
+        while len > 0 {
+            len -= 1;
+            let (ni, d) = stack[len];
             if d > best.1 {
                 continue;
             }
             let n = &self.nodes[ni as usize];
             if n.count > 0 {
                 for &q in &self.order[n.first as usize..(n.first + n.count) as usize] {
+                    if BOX_TEST && self.boxes[q as usize].distance_squared(p) > best.1 {
+                        continue;
+                    }
                     let dq = dist2(q);
                     if dq <= best.1 {
                         best = (q, dq);
@@ -174,13 +222,19 @@ impl Bvh {
                 let (l, r) = (n.first, n.first + 1);
                 let dl = self.nodes[l as usize].bbox.distance_squared(p);
                 let dr = self.nodes[r as usize].bbox.distance_squared(p);
-                // Push the farther first so the nearer is explored first.
-                if dl < dr {
-                    stack.push((r, dr));
-                    stack.push((l, dl));
+                // The farther goes below the nearer, which is explored first.
+                let (near, far) = if dl < dr {
+                    ((l, dl), (r, dr))
                 } else {
-                    stack.push((l, dl));
-                    stack.push((r, dr));
+                    ((r, dr), (l, dl))
+                };
+                if far.1 <= best.1 {
+                    stack[len] = far;
+                    len += 1;
+                }
+                if near.1 <= best.1 {
+                    stack[len] = near;
+                    len += 1;
                 }
             }
         }
@@ -201,9 +255,11 @@ impl Bvh {
         }
         let inv = DVec3::ONE / dir;
         let mut best = (u32::MAX, tmax);
-        let mut stack: Vec<u32> = vec![0];
-        while let Some(ni) = stack.pop() {
-            let n = &self.nodes[ni as usize];
+        let mut stack = [0u32; STACK];
+        let mut len = 1;
+        while len > 0 {
+            len -= 1;
+            let n = &self.nodes[stack[len] as usize];
             match n.bbox.ray_entry(o, inv, best.1) {
                 Some(_) => {}
                 None => continue,
@@ -217,8 +273,9 @@ impl Bvh {
                     }
                 }
             } else {
-                stack.push(n.first + 1);
-                stack.push(n.first);
+                stack[len] = n.first + 1;
+                stack[len + 1] = n.first;
+                len += 2;
             }
         }
         (best.0 != u32::MAX).then_some(best)
@@ -260,6 +317,40 @@ mod tests {
                 .fold(f64::INFINITY, f64::min);
             assert_eq!(d2, brute);
             assert_eq!(pts[id as usize].distance_squared(q), brute);
+        }
+    }
+
+    #[test]
+    fn box_tested_nearest_agrees_on_triangles() {
+        use crate::geom::triangle::closest_point;
+        let (pts, _) = point_boxes(900);
+        let tris: Vec<[DVec3; 3]> = pts
+            .chunks(3)
+            .map(|c| {
+                [
+                    c[0],
+                    c[0] + 0.05 * (c[1] - c[0]),
+                    c[0] + 0.05 * (c[2] - c[0]),
+                ]
+            })
+            .collect();
+        let boxes: Vec<Aabb> = tris.iter().map(|t| Aabb::from_points(t.iter())).collect();
+        let bvh = Bvh::build(&boxes);
+        for k in 0..200 {
+            let q = DVec3::new(0.005 * k as f64, 0.37, 0.61 - 0.002 * k as f64);
+            let d2 = |i: u32| {
+                let [a, b, c] = tris[i as usize];
+                closest_point(q, a, b, c).distance_squared(q)
+            };
+            for reach in [0.02, 0.1, 10.0] {
+                let plain = bvh.nearest(q, reach, d2);
+                assert_eq!(bvh.nearest_within_boxes(q, reach, d2), plain);
+                let brute = (0..tris.len() as u32)
+                    .map(d2)
+                    .filter(|&d| d <= reach * reach)
+                    .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.min(d))));
+                assert_eq!(plain.map(|p| p.1), brute);
+            }
         }
     }
 

@@ -23,7 +23,7 @@
 
 use super::classify::{LeafClass, TriangleSet};
 use super::tree::{all_dirs, LinearPack, Octree, OctreeError, FACE_DIRS};
-use crate::geom::{Aabb, DVec3, UnionFind};
+use crate::geom::{Aabb, DVec3};
 use rayon::prelude::*;
 
 /// How thick the carved gap is, in units of the local leaf edge, measured
@@ -450,17 +450,12 @@ fn gap_stats(tree: &Octree, kept: &[bool], border: &[usize], front: &TriangleSet
 /// equal size, the one whose first leaf comes last is kept. Returns the
 /// number of leaves removed.
 ///
-/// The face adjacencies are found on all threads, each from the leaf on
-/// its lower side (the three positive faces), and joined in one union-find
-/// pass, whose roots are the sets' first leaves whatever the order.
+/// The sets are [`Octree::face_sets`]' (found on all threads), whose roots
+/// are the sets' first leaves whatever the order of the joins.
 pub fn drop_islands(tree: &Octree, kept: &mut [bool]) -> usize {
     let n = tree.len();
     let k: &[bool] = kept;
-    let pairs = tree.face_pairs(|i| k[i]);
-    let mut sets = UnionFind::new(n);
-    for (a, b) in pairs {
-        sets.union(a as usize, b as usize);
-    }
+    let mut sets = tree.face_sets(|i| k[i]);
     // Set sizes by root (a set's first leaf).
     let mut size = vec![0u32; n];
     for i in 0..n {

@@ -11,7 +11,7 @@
 
 use super::morton;
 use super::tree::{Octree, OctreeError};
-use crate::geom::{tri_box::triangle_box_overlap, Aabb, Bvh, DVec3, UnionFind};
+use crate::geom::{tri_box::triangle_box_overlap, Aabb, Bvh, DVec3};
 use crate::surface::Surface;
 use rayon::prelude::*;
 
@@ -80,8 +80,9 @@ impl TriangleSet {
 
     /// Distance from `p` to the nearest triangle, if within `max_dist`.
     pub fn distance(&self, p: DVec3, max_dist: f64) -> Option<f64> {
+        // A triangle's closest point lies in its box: its box is tested first.
         self.bvh
-            .nearest(p, max_dist, |i| {
+            .nearest_within_boxes(p, max_dist, |i| {
                 let [a, b, c] = self.corners[i as usize];
                 crate::geom::triangle::closest_point(p, a, b, c).distance_squared(p)
             })
@@ -120,21 +121,31 @@ fn cut_leaves_by_boxes(tree: &Octree, corners: &[[DVec3; 3]], boxes: &[Aabb]) ->
             continue;
         }
         // A root index range one root wider than the box's on each side
-        // (the roots' world boxes are rounded), then the exact box test.
+        // (the roots' world boxes are rounded), narrowed by the exact test
+        // along each axis: boxes overlap exactly when they do along all
+        // three, so this keeps the roots the box test would.
         let range = |k: usize| {
             let lo = ((b.min[k] - tree.grid.lo[k]) / root_edge[k]).floor() - 1.0;
             let hi = ((b.max[k] - tree.grid.lo[k]) / root_edge[k]).floor() + 1.0;
             let top = dims[k] as f64 - 1.0;
-            (lo.clamp(0.0, top) as u32, hi.clamp(0.0, top) as u32)
+            let (lo, hi) = (lo.clamp(0.0, top) as u32, hi.clamp(0.0, top) as u32);
+            let at = |x: u32| {
+                let mut p = [0; 3];
+                p[k] = x * side;
+                tree.coord(p)[k]
+            };
+            let meets = |x: u32| b.min[k] <= at(x + 1) && at(x) <= b.max[k];
+            let first = (lo..=hi).find(|&x| meets(x))?;
+            let last = (first..=hi).rev().find(|&x| meets(x))?;
+            Some((first, last))
         };
-        let (rx, ry, rz) = (range(0), range(1), range(2));
+        let (Some(rx), Some(ry), Some(rz)) = (range(0), range(1), range(2)) else {
+            continue;
+        };
         for z in rz.0..=rz.1 {
             for y in ry.0..=ry.1 {
                 for x in rx.0..=rx.1 {
-                    let a = [x * side, y * side, z * side];
-                    if b.overlaps(&tree.cube_box(a, side)) {
-                        pairs.push((root_of(x, y, z) as u32, i as u32));
-                    }
+                    pairs.push((root_of(x, y, z) as u32, i as u32));
                 }
             }
         }
@@ -219,9 +230,17 @@ fn descend(
     }
     if tree.levels[lo] == l {
         let b = tree.cube_box(a, tree.level_units(l));
-        if cands
-            .iter()
-            .any(|&i| triangle_box_overlap(&tris.corners[i as usize], &b))
+        // A corner of a triangle in the closed box is a shared point: most
+        // cut leaves hold one, and this asks no predicate.
+        let holds_corner = || {
+            cands
+                .iter()
+                .any(|&i| tris.corners[i as usize].iter().any(|&p| b.contains(p)))
+        };
+        if holds_corner()
+            || cands
+                .iter()
+                .any(|&i| triangle_box_overlap(&tris.corners[i as usize], &b))
         {
             out.push(lo);
         }
@@ -242,14 +261,41 @@ fn descend(
         bounds[c as usize] = keys.partition_point(|&x| x < k);
     }
     bounds[8] = keys.len();
+    // Which children each candidate's box overlaps, from the cube's
+    // midpoint alone: it overlaps the cube, whose sides are the children's
+    // outer sides (the same `coord` values), so along each axis it reaches
+    // the lower half when its min is not above the midpoint and the upper
+    // half when its max is not below it (the closed-box test child by
+    // child, in six comparisons for all eight).
+    let mid = tree.coord([a[0] + h, a[1] + h, a[2] + h]);
+    let (mut small, mut large) = ([0u8; 256], Vec::new());
+    let masks: &mut [u8] = if cands.len() <= small.len() {
+        &mut small[..cands.len()]
+    } else {
+        large.resize(cands.len(), 0);
+        &mut large
+    };
+    for (m, &i) in masks.iter_mut().zip(cands) {
+        *m = {
+            let b = &tris.boxes[i as usize];
+            let mut m = 0xffu8;
+            for (k, lower) in [0x55u8, 0x33, 0x0f].into_iter().enumerate() {
+                let lo = if b.min[k] <= mid[k] { lower } else { 0 };
+                let hi = if b.max[k] >= mid[k] { !lower } else { 0 };
+                m &= lo | hi;
+            }
+            m
+        };
+    }
+    let masks: &[u8] = masks;
     let filter = |c: u32, sub: &mut Vec<u32>| {
-        let b = tree.cube_box(child(c), h);
         sub.clear();
         sub.extend(
             cands
                 .iter()
-                .copied()
-                .filter(|&i| tris.boxes[i as usize].overlaps(&b)),
+                .zip(masks)
+                .filter(|&(_, &m)| m & (1 << c) != 0)
+                .map(|(&i, _)| i),
         );
     };
     let range = |c: u32| (lo + bounds[c as usize], lo + bounds[c as usize + 1]);
@@ -296,10 +342,9 @@ fn descend(
 /// connected leaves are inside, the others outside. Errors when the seed
 /// is outside the grid or in a cut leaf.
 ///
-/// The fill is a union-find over face adjacencies: each uncut leaf looks
-/// up its uncut neighbours across its three positive faces only (every
-/// adjacency is seen once from its lower side), in parallel; the unions
-/// then run in one cheap sequential pass.
+/// The fill is a union-find over face adjacencies ([`Octree::face_sets`]:
+/// cubes of uncut leaves joined without a search, and the leaves across
+/// their positive faces looked up on all threads).
 pub fn flood_fill(tree: &Octree, cut: &[bool], seed: DVec3) -> Result<Vec<LeafClass>, OctreeError> {
     if cut.len() != tree.len() {
         return Err(OctreeError::LengthMismatch {
@@ -315,13 +360,8 @@ pub fn flood_fill(tree: &Octree, cut: &[bool], seed: DVec3) -> Result<Vec<LeafCl
         return Err(OctreeError::SeedCut(seed));
     }
     let t0 = std::time::Instant::now();
-    let pairs = tree.face_pairs(|i| !cut[i]);
-    let t1 = std::time::Instant::now();
-    let mut sets = UnionFind::new(tree.len());
-    for (a, b) in pairs {
-        sets.union(a as usize, b as usize);
-    }
-    tracing::debug!(pairs = ?t1 - t0, unions = ?t1.elapsed(), "octree flood");
+    let mut sets = tree.face_sets(|i| !cut[i]);
+    tracing::debug!(sets = ?t0.elapsed(), "octree flood");
     let rs = sets.find(start);
     let class = (0..tree.len())
         .map(|i| {

@@ -10,7 +10,7 @@
 //! function, [`Octree::coord`], so every stage sees the same boxes.
 
 use super::morton;
-use crate::geom::{Aabb, DVec3};
+use crate::geom::{Aabb, DVec3, UnionFind};
 use thiserror::Error;
 
 /// Bad octree input.
@@ -353,32 +353,91 @@ impl Octree {
         self.unit_of(x).and_then(|p| self.find(p))
     }
 
-    /// Every face adjacency between two leaves that both pass `keep`, once,
-    /// as (the leaf on the lower side, the leaf across its positive x, y or
-    /// z face), found on all threads in leaf order.
-    pub fn face_pairs(&self, keep: impl Fn(usize) -> bool + Sync) -> Vec<(u32, u32)> {
+    /// Disjoint sets over the leaves in which every two leaves passing
+    /// `keep` that share (part of) a face are joined, so each set of
+    /// leaves passing `keep` is a face-connected component; each set's root
+    /// is its first leaf.
+    ///
+    /// The leaves of a cube that all pass `keep` are face-connected among
+    /// themselves, so runs of leaves are grouped into such cubes (*blocks*:
+    /// from a leaf, the cube grows a level while the leaf is its first
+    /// corner and every leaf of the larger cube passes) and joined without
+    /// a search; only the faces of the blocks are searched, on all threads.
+    /// Two leaves of different blocks that share a face share it on a face
+    /// of both blocks (blocks are disjoint aligned cubes), so it lies on a
+    /// positive face of one of them: each block looks up the leaves across
+    /// its three positive faces only.
+    pub fn face_sets(&self, keep: impl Fn(usize) -> bool + Sync) -> UnionFind {
         use rayon::prelude::*;
-        (0..self.len())
+        let n = self.len();
+        // Per run of leaves: its blocks (first leaf, end) and the face
+        // adjacencies leaving them (block's first leaf, leaf across).
+        type Part = (Vec<(u32, u32)>, Vec<(u32, u32)>);
+        let parts: Vec<Part> = (0..n.div_ceil(BLOCK_RUN))
             .into_par_iter()
-            .filter(|&i| keep(i))
-            .fold(
-                || (Vec::new(), Vec::with_capacity(8)),
-                |(mut acc, mut nb): (Vec<(u32, u32)>, Vec<usize>), i| {
-                    for d in [FACE_DIRS[1], FACE_DIRS[3], FACE_DIRS[5]] {
+            .map(|r| {
+                let (from, to) = (r * BLOCK_RUN, ((r + 1) * BLOCK_RUN).min(n));
+                let mut blocks = Vec::with_capacity((to - from) / 4 + 1);
+                let mut pairs = Vec::with_capacity(to - from);
+                let mut nb = Vec::with_capacity(16);
+                let mut i = from;
+                while i < to {
+                    if !keep(i) {
+                        i += 1;
+                        continue;
+                    }
+                    let key = self.keys[i];
+                    let (mut l, mut end) = (self.levels[i], i + 1);
+                    // Blocks stay within the run, so runs are independent.
+                    'grow: while l > 0 {
+                        let span = 1u64 << (3 * (self.depth - l + 1) as u32);
+                        if key & (span - 1) != 0 {
+                            break;
+                        }
+                        let mut e = end;
+                        while e < n && self.keys[e] < key + span {
+                            if e >= to || !keep(e) {
+                                break 'grow;
+                            }
+                            e += 1;
+                        }
+                        end = e;
+                        l -= 1;
+                    }
+                    blocks.push((i as u32, end as u32));
+                    let a = morton::decode(key);
+                    let s = self.level_units(l);
+                    for k in 0..3 {
+                        let mut q = a;
+                        q[k] += s;
+                        if q[k] >= self.n_units[k] {
+                            continue;
+                        }
                         nb.clear();
-                        self.neighbours(i, d, &mut nb);
-                        acc.extend(
+                        self.touching(q, s, FACE_DIRS[2 * k + 1], end.min(n - 1), &mut nb);
+                        pairs.extend(
                             nb.iter()
                                 .filter(|&&j| keep(j))
                                 .map(|&j| (i as u32, j as u32)),
                         );
                     }
-                    (acc, nb)
-                },
-            )
-            .map(|(acc, _)| acc)
-            .flatten_iter()
-            .collect()
+                    i = end;
+                }
+                (blocks, pairs)
+            })
+            .collect();
+        let mut sets = UnionFind::new(n);
+        for (blocks, pairs) in &parts {
+            for &(b, e) in blocks {
+                for x in b + 1..e {
+                    sets.union(b as usize, x as usize);
+                }
+            }
+            for &(a, b) in pairs {
+                sets.union(a as usize, b as usize);
+            }
+        }
+        sets
     }
 
     /// Appends to `out` every leaf touching leaf `i` across direction `d`
@@ -469,6 +528,9 @@ impl Octree {
     }
 }
 
+/// Leaves per parallel task of [`Octree::face_sets`].
+const BLOCK_RUN: usize = 4096;
+
 /// Leaves of a split neighbour cube scanned in key order before the search
 /// descends into it instead: 8 children and the grandchildren of a few of
 /// them, as in a balanced tree.
@@ -484,6 +546,42 @@ pub fn all_dirs() -> impl Iterator<Item = [i32; 3]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn face_sets_match_leaf_by_leaf_unions() {
+        let grid =
+            RootGrid::fit_box(Aabb::new(DVec3::ZERO, DVec3::new(3.0, 2.0, 2.0)), 1.0).unwrap();
+        let mut t = Octree::roots(grid);
+        let mut seed = 5u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            seed >> 20
+        };
+        for _ in 0..4 {
+            let split: Vec<usize> = (0..t.len()).filter(|_| next() % 3 != 0).collect();
+            crate::octree::balance::split_leaves(&mut t, &split);
+        }
+        for share in [1, 4, 20, 1000] {
+            let keep: Vec<bool> = (0..t.len()).map(|_| next() % 1000 < 1000 - share).collect();
+            let mut want = UnionFind::new(t.len());
+            let mut nb = Vec::new();
+            for i in (0..t.len()).filter(|&i| keep[i]) {
+                for d in FACE_DIRS {
+                    nb.clear();
+                    t.neighbours(i, d, &mut nb);
+                    for &j in nb.iter().filter(|&&j| keep[j]) {
+                        want.union(i, j);
+                    }
+                }
+            }
+            let mut got = t.face_sets(|i| keep[i]);
+            for i in 0..t.len() {
+                assert_eq!(got.find(i), want.find(i), "leaf {i}, share {share}");
+            }
+        }
+    }
 
     #[test]
     fn find_near_agrees_with_find() {
