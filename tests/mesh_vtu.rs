@@ -108,7 +108,9 @@ fn check(name: &str, mut soup: CellSoup, patches: &[PatchSpec]) {
             .collect();
         match types[c] {
             12 => assert!(triple(v[0], v[1], v[3], v[4]) > 0.0, "{name}: hex {c}"),
-            13 => assert!(triple(v[0], v[1], v[2], v[3]) < 0.0, "{name}: wedge {c}"),
+            // VTK's parametric wedge: 0-1-2 turns toward 3-4-5 (its
+            // volume filter gives the other turn a negative volume).
+            13 => assert!(triple(v[0], v[1], v[2], v[3]) > 0.0, "{name}: wedge {c}"),
             14 => assert!(triple(v[0], v[1], v[3], v[4]) > 0.0, "{name}: pyramid {c}"),
             10 => assert!(triple(v[0], v[1], v[2], v[3]) > 0.0, "{name}: tet {c}"),
             42 => {

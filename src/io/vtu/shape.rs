@@ -2,8 +2,8 @@
 //! wedge (prism), pyramid or tetrahedron gets its vertices in the order
 //! VTK's cell model requires, checked face by face against the model.
 //! The base face is chosen by a fixed rule (the first face reversed for a
-//! hexahedron or tetrahedron, the first triangle for a wedge, the quad
-//! reversed for a pyramid) and the other vertices are reached along the
+//! hexahedron or tetrahedron, the first triangle reversed for a wedge, the
+//! quad reversed for a pyramid) and the other vertices are reached along the
 //! edge leaving each base vertex.
 //!
 //! The cell is worked on in local vertex numbers (at most 8, else it is no
@@ -30,12 +30,15 @@ const HEX_FACES: &[&[usize]] = &[
     &[0, 3, 2, 1],
     &[4, 5, 6, 7],
 ];
+// The wedge's triangle 0-1-2 turns (right-hand rule) toward 3-4-5, as in
+// VTK's parametric wedge: VTK 9's volume and quality filters give the
+// other turn a negative volume.
 const WEDGE_FACES: &[&[usize]] = &[
-    &[0, 1, 2],
-    &[3, 5, 4],
-    &[0, 3, 4, 1],
-    &[1, 4, 5, 2],
-    &[2, 5, 3, 0],
+    &[0, 2, 1],
+    &[3, 4, 5],
+    &[0, 1, 4, 3],
+    &[1, 2, 5, 4],
+    &[2, 0, 3, 5],
 ];
 const PYR_FACES: &[&[usize]] = &[
     &[0, 3, 2, 1],
@@ -347,8 +350,7 @@ pub(super) fn vtk_shape(faces: &impl Faces) -> Option<Numbered> {
     // The base face: its index and whether it is reversed.
     let (bi, rev) = match ty {
         VTK_HEXAHEDRON | VTK_TETRA => (0, true),
-        VTK_WEDGE => (first(3)?, false),
-        _ => (first(4)?, true),
+        _ => (first(if ty == VTK_WEDGE { 3 } else { 4 })?, true),
     };
     let f = local.face(bi);
     let mut base = [0u8; 4];
