@@ -250,17 +250,14 @@ mod tests {
     fn same_leaves_as_leaf_by_leaf_balance() {
         let grid =
             RootGrid::fit_box(Aabb::new(DVec3::ZERO, DVec3::new(3.0, 2.0, 2.0)), 1.0).unwrap();
-        let mut seed = 11u64;
+        let mut r = crate::geom::pseudo_random::uniform(11);
         for round in 0..6 {
             let mut t = Octree::roots(grid);
             // Deep splits at a few places, so whole chains need balancing.
             for _ in 0..5 + round {
-                seed = seed
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
                 let mut p = [0u32; 3];
                 for (k, pk) in p.iter_mut().enumerate() {
-                    *pk = ((seed >> (11 + 17 * k)) as u32) % t.n_units[k];
+                    *pk = (r() * t.n_units[k] as f64) as u32;
                 }
                 for _ in 0..4 + round % 3 {
                     let i = t.find(p).unwrap();

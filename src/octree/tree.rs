@@ -552,19 +552,13 @@ mod tests {
         let grid =
             RootGrid::fit_box(Aabb::new(DVec3::ZERO, DVec3::new(3.0, 2.0, 2.0)), 1.0).unwrap();
         let mut t = Octree::roots(grid);
-        let mut seed = 5u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            seed >> 20
-        };
+        let mut r = crate::geom::pseudo_random::uniform(5);
         for _ in 0..4 {
-            let split: Vec<usize> = (0..t.len()).filter(|_| next() % 3 != 0).collect();
+            let split: Vec<usize> = (0..t.len()).filter(|_| r() < 2.0 / 3.0).collect();
             crate::octree::balance::split_leaves(&mut t, &split);
         }
         for share in [1, 4, 20, 1000] {
-            let keep: Vec<bool> = (0..t.len()).map(|_| next() % 1000 < 1000 - share).collect();
+            let keep: Vec<bool> = (0..t.len()).map(|_| r() * 1000.0 >= share as f64).collect();
             let mut want = UnionFind::new(t.len());
             let mut nb = Vec::new();
             for i in (0..t.len()).filter(|&i| keep[i]) {
@@ -592,15 +586,14 @@ mod tests {
         crate::octree::balance::split_leaves(&mut t, &[0, 3, 5]);
         crate::octree::balance::split_leaves(&mut t, &[1, 2, 9, 20]);
         let s = t.n_units;
-        let mut seed = 7u64;
+        let mut r = crate::geom::pseudo_random::uniform(7);
         for _ in 0..5000 {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
             let p = [
-                (seed >> 10) as u32 % (s[0] + 3),
-                (seed >> 30) as u32 % s[1],
-                (seed >> 45) as u32 % s[2],
+                (r() * (s[0] + 3) as f64) as u32,
+                (r() * s[1] as f64) as u32,
+                (r() * s[2] as f64) as u32,
             ];
-            let hint = (seed >> 20) as usize % t.len();
+            let hint = (r() * t.len() as f64) as usize;
             assert_eq!(t.find_near(p, hint), t.find(p), "{p:?} from {hint}");
         }
     }
